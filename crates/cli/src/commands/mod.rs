@@ -1,0 +1,3 @@
+//! One module per `tmpnav` subcommand.
+
+pub mod check;

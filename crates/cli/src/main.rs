@@ -1,0 +1,44 @@
+//! `tmpnav`: task-motion planning for robot navigation in belief space.
+//!
+//! Each subcommand lives in its own module under `commands/`; this file only parses the
+//! command line and maps outcomes to the exit codes documented in the README.
+
+mod commands;
+mod exit;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Task-motion planning for robot navigation in belief space.
+#[derive(Debug, Parser)]
+#[command(name = "tmpnav", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Check a PDDL domain (and optionally a problem) and print a summary.
+    Check(commands::check::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => {
+            // clap prints help and version to stdout with success; real misuse is exit 2.
+            let code = if err.use_stderr() {
+                exit::Outcome::Usage
+            } else {
+                exit::Outcome::Success
+            };
+            let _ = err.print();
+            return code.into();
+        }
+    };
+    let outcome = match cli.command {
+        Command::Check(args) => commands::check::run(args),
+    };
+    outcome.into()
+}

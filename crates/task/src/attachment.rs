@@ -1,0 +1,141 @@
+//! The semantic-attachment interface (DESIGN.md §3).
+//!
+//! An attachment computes the values of *indirect* fluents (for the office domain
+//! `external` and `bound`) when the planner applies an action whose effects read them.
+//! The attachment is a pure function of its inputs: whatever it must remember between
+//! calls (for a motion-cost plugin, the robot's belief) is an opaque [`AttachmentState`]
+//! that the planner stores in each search node, hands back with each call, and receives,
+//! new, with the answer. That is what makes the task-level optimum real: the answer for a
+//! node never depends on the order in which the search happened to visit other nodes.
+
+use std::sync::Arc;
+
+/// Opaque state carried by the planner in every search node on behalf of an attachment.
+///
+/// The planner never looks inside; it compares states only through
+/// [`Attachment::state_key`] and [`Attachment::dominates`].
+pub type AttachmentState = Arc<[u8]>;
+
+/// One request to an attachment: a grounded action about to be applied in a node.
+#[derive(Debug, Clone, Copy)]
+pub struct Call<'a> {
+    /// Name of the grounded action, lower case as the domain declares it (`goto_region`).
+    pub action: &'a str,
+    /// The action's arguments (object names, lower case), in parameter order.
+    pub args: &'a [&'a str],
+    /// Arguments of the trigger fluent the action raised, e.g. `(triggered ?from ?to)`
+    /// gives `["s", "c4"]`: the `from` and `to` of the motion request.
+    pub trigger_args: &'a [&'a str],
+    /// The attachment state of the node the action is applied in.
+    pub state: &'a [u8],
+    /// True when the planner asks only to guide its heuristic, not to build a plan step.
+    pub is_heuristic: bool,
+}
+
+/// Waypoint of a motion plan: a pose and its covariance, for output and checking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    /// Mean pose `(x, y, θ)` in metres and radians.
+    pub pose: [f64; 3],
+    /// Row-major 3×3 covariance of the pose.
+    pub covariance: [f64; 9],
+    /// Identifier of the roadmap node (or other planner-specific vertex), if any.
+    pub node: Option<u64>,
+}
+
+/// The motion plan behind an answer: what the robot would drive, with its beliefs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MotionPlan {
+    /// Which goal instantiation was chosen (for a roadmap plugin, e.g. `c4#2`).
+    pub instantiation: String,
+    /// Waypoints from the start of the motion to its goal, both included.
+    pub waypoints: Vec<Waypoint>,
+}
+
+/// An attachment's answer for one [`Call`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Answer {
+    /// False when no motion satisfies the action (e.g. the goal covariance bound η cannot
+    /// be met from this state). The planner prunes only this successor.
+    pub feasible: bool,
+    /// Values of the indirect fluents, aligned with [`Attachment::indirect_fluents`].
+    /// Ignored when `feasible` is false.
+    pub values: Vec<f64>,
+    /// The attachment state of the successor node.
+    pub state: AttachmentState,
+}
+
+/// A failure inside an attachment. Distinct from an infeasible answer: an error is a
+/// fault (a plugin bug, a bad parameter) and stops the planner with a report.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("attachment `{attachment}` failed in `{call}`: {message}")]
+pub struct AttachmentError {
+    /// Name of the attachment (for a plugin, the plugin's name).
+    pub attachment: String,
+    /// Which entry point failed (`evaluate`, `initial_state`, …).
+    pub call: String,
+    /// What went wrong, in the attachment's own words.
+    pub message: String,
+}
+
+/// A semantic attachment: computes indirect fluents for the planner.
+///
+/// Contract the planner relies on:
+/// - `evaluate` is a pure function of its [`Call`]: the same call always gives the same
+///   answer. The planner caches answers by `(action, args, state_key(state))`.
+/// - When [`Attachment::thread_safe`] is true, calls may arrive concurrently from
+///   several threads; otherwise the planner serialises them.
+pub trait Attachment: Send + Sync {
+    /// Human-readable name used in messages.
+    fn name(&self) -> &str;
+
+    /// Names of the fluents the attachment writes (the POPF-TIF "indirect" variables),
+    /// e.g. `["external", "bound"]`. Zero-argument fluents, lower case.
+    fn indirect_fluents(&self) -> &[String];
+
+    /// Name of the trigger fluent whose raising by an action says which motion is asked
+    /// for, e.g. `triggered` for `(increase (triggered ?from ?to) 1)`.
+    fn trigger_fluent(&self) -> &str;
+
+    /// The attachment state of the initial search node.
+    fn initial_state(&self) -> Result<AttachmentState, AttachmentError>;
+
+    /// Answer one call.
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError>;
+
+    /// A lower bound on each indirect fluent's value for the action with these trigger
+    /// arguments from *any* state, aligned with [`Attachment::indirect_fluents`]; `None`
+    /// when the attachment cannot bound it. Used by admissible heuristics, so it must never
+    /// exceed a value `evaluate` can return.
+    fn lower_bound(
+        &self,
+        _action: &str,
+        _args: &[&str],
+        _trigger_args: &[&str],
+    ) -> Result<Option<Vec<f64>>, AttachmentError> {
+        Ok(None)
+    }
+
+    /// Whether state `a` dominates state `b`: every continuation from `a` costs no more
+    /// than the same continuation from `b`. `None` means "cannot tell" (no pruning).
+    fn dominates(&self, _a: &[u8], _b: &[u8]) -> Result<Option<bool>, AttachmentError> {
+        Ok(None)
+    }
+
+    /// A key identifying states that the attachment treats as equal, for duplicate
+    /// detection and caching. By default the bytes of the state themselves.
+    fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        Ok(state.to_vec())
+    }
+
+    /// The motion plan behind the answer to `call`, for output. `None` when the
+    /// attachment has no such plan to show.
+    fn motion_plan(&self, _call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
+        Ok(None)
+    }
+
+    /// Whether calls may be made concurrently from several threads.
+    fn thread_safe(&self) -> bool {
+        false
+    }
+}

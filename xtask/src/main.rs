@@ -1,0 +1,42 @@
+//! `cargo xtask`: the project's automation, in Rust so that it needs nothing but cargo.
+//!
+//! Subcommands: `demo`, `test`, `help`. Later issues add benchmarks and generators; each
+//! lives in its own module and is listed in [`USAGE`].
+
+mod tasks;
+
+use anyhow::{Result, bail};
+
+const USAGE: &str = "\
+usage: cargo xtask <command>
+
+commands:
+  demo     build everything in release and run the main job on the office scenario
+  test     every check: rustfmt, clippy (-D warnings), build all plugins, all tests
+  help     this text
+";
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("xtask: error: {err:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<()> {
+    let mut args = std::env::args().skip(1);
+    let command = args.next().unwrap_or_else(|| "help".to_owned());
+    let rest: Vec<String> = args.collect();
+    match command.as_str() {
+        "demo" => tasks::demo(&rest),
+        "test" => tasks::test(&rest),
+        "help" | "-h" | "--help" => {
+            print!("{USAGE}");
+            Ok(())
+        }
+        other => bail!("unknown command `{other}`\n\n{USAGE}"),
+    }
+}

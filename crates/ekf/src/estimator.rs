@@ -1,0 +1,106 @@
+//! The estimator interface the roadmap searches are generic over, and the step-by-step EKF.
+
+use nalgebra::{Point2, Vector2};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::{
+    EkfError,
+    drive::{EdgeDrive, Observations},
+    filter::{Belief, predict, update_stacked},
+    models::{Models, observe},
+};
+
+/// Propagates a belief along a roadmap edge.
+///
+/// `prepare` runs once per edge when the roadmap is built and may precompute anything that
+/// does not depend on the incoming belief (the Belief Roadmap's transfer matrix);
+/// `propagate` runs once per (belief, edge) during a search.
+pub trait Estimator {
+    /// What is precomputed per edge.
+    type Edge: Send + Sync;
+
+    /// Precomputes the belief-independent part of driving `drive`.
+    fn prepare(&self, drive: &EdgeDrive) -> Result<Self::Edge, EkfError>;
+
+    /// The belief on arrival at `drive.to` when leaving `drive.from` with `belief`.
+    fn propagate(&self, belief: &Belief, drive: &EdgeDrive, edge: &Self::Edge) -> Belief;
+
+    /// A short name for reports (`ekf`, `transfer`).
+    fn name(&self) -> &'static str;
+}
+
+/// The step-by-step EKF: one prediction per control, one stacked update per step that sees
+/// landmarks. Supports both observation modes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepEkf {
+    /// Motion and sensor noise.
+    pub models: Models,
+    /// Maximum-likelihood or sampled readings.
+    pub observations: Observations,
+}
+
+impl StepEkf {
+    /// A step-by-step EKF, after validating the models.
+    pub fn new(models: Models, observations: Observations) -> Result<Self, EkfError> {
+        models.validate()?;
+        Ok(Self {
+            models,
+            observations,
+        })
+    }
+}
+
+/// A standard normal deviate by Box–Muller (two uniforms in (0, 1]); kept here so the
+/// filter needs no distribution crate.
+fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+impl Estimator for StepEkf {
+    type Edge = ();
+
+    fn prepare(&self, _drive: &EdgeDrive) -> Result<(), EkfError> {
+        Ok(())
+    }
+
+    fn propagate(&self, belief: &Belief, drive: &EdgeDrive, _edge: &()) -> Belief {
+        let mut rng = match self.observations {
+            Observations::MaximumLikelihood => None,
+            Observations::Sampled { seed } => {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(drive.key);
+                Some(rng)
+            }
+        };
+        let mut b = *belief;
+        if let Some(turn) = drive.turn_from(b.mean.z) {
+            b = predict(&b, &turn, &self.models.motion);
+        }
+        let straight = drive.straight_control();
+        let mut readings: Vec<(Point2<f64>, Vector2<f64>)> = Vec::new();
+        for landmarks in &drive.observed {
+            b = predict(&b, &straight, &self.models.motion);
+            if landmarks.is_empty() {
+                continue;
+            }
+            readings.clear();
+            for l in landmarks {
+                let mut z = observe(&b.mean, l);
+                if let Some(rng) = rng.as_mut() {
+                    z.x += self.models.sensor.sigma_range * standard_normal(rng);
+                    z.y += self.models.sensor.sigma_bearing * standard_normal(rng);
+                }
+                readings.push((*l, z));
+            }
+            b = update_stacked(&b, &readings, &self.models.sensor);
+        }
+        b
+    }
+
+    fn name(&self) -> &'static str {
+        "ekf"
+    }
+}

@@ -1,0 +1,201 @@
+/*
+ * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.0.
+ *
+ * A plugin is a shared object exporting one function:
+ *
+ *     const tmpnav_plugin_table *tmpnav_plugin_v1(void);
+ *
+ * which returns a pointer to a static table (constants, then entry points). The host
+ * checks the ABI version and every struct size in the table before it calls anything,
+ * so a plugin compiled against another version of this header is refused with a message
+ * instead of being called into undefined behaviour.
+ *
+ * These types are the C view of the Rust crate tmpnav-abi (module ffi); a test compiles
+ * this header and compares every sizeof and offsetof with the Rust side.
+ *
+ * Ownership, used on every pointer below:
+ *   host-owned        allocated by the host, valid for the duration of the one call it
+ *                     is passed to; copy what you keep.
+ *   plugin-owned,     allocated by the plugin and handed to the host, which releases it
+ *   freed by host     exactly once with the matching free function of the table
+ *                     (free_buffer, free_error, free_motion_plan).
+ *   plugin-owned,     valid until the library is unloaded (static) or until
+ *   static/context    destroy(ctx) (context); the host never frees it.
+ *
+ * Every fallible entry point returns TMPNAV_OK or TMPNAV_ERROR. On error it may set
+ * *error_out to a NUL-terminated message (plugin-owned, freed by the host with
+ * free_error); error_out is never NULL. An error is a fault: the planner stops and reports
+ * it. An infeasible answer (feasible = 0) is not an error.
+ *
+ * The planner's guarantees: the plugin is a pure function of the call it receives (what
+ * it must remember travels in the attachment state, an opaque byte buffer the planner
+ * stores per search node), so calls may come in any order and be cached. Unless flags has
+ * TMPNAV_FLAG_THREAD_SAFE, the host never calls one context from two threads at once.
+ * All strings are NUL-terminated UTF-8.
+ */
+#ifndef TMPNAV_PLUGIN_H
+#define TMPNAV_PLUGIN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TMPNAV_ABI_MAJOR 1u
+#define TMPNAV_ABI_MINOR 0u
+
+/* Name of the entry symbol, for hosts that look it up with dlsym. */
+#define TMPNAV_PLUGIN_ENTRY_SYMBOL "tmpnav_plugin_v1"
+
+#define TMPNAV_OK 0
+#define TMPNAV_ERROR 1
+
+/* Bit of tmpnav_plugin_table.flags: calls on one context may run concurrently. */
+#define TMPNAV_FLAG_THREAD_SAFE 1u
+
+/* tmpnav_waypoint.node when the waypoint is not a roadmap node. */
+#define TMPNAV_NO_NODE UINT64_MAX
+
+/* Verdicts of dominates(). */
+#define TMPNAV_VERDICT_NO 0
+#define TMPNAV_VERDICT_YES 1
+#define TMPNAV_VERDICT_UNKNOWN (-1)
+
+/* One key=value parameter given to create(). */
+typedef struct tmpnav_param {
+    const char *key;   /* host-owned, valid during create() */
+    const char *value; /* host-owned, valid during create() */
+} tmpnav_param;
+
+/* A byte buffer from the plugin to the host (an attachment state, a key). */
+typedef struct tmpnav_buffer {
+    uint8_t *data; /* plugin-owned, freed by host: free_buffer(data, len) unless NULL;
+                      NULL only with len == 0 */
+    size_t len;
+} tmpnav_buffer;
+
+/* The fluents a context writes and reads, filled by fluents(). */
+typedef struct tmpnav_fluents {
+    const char *const *indirect; /* plugin-owned, context lifetime: n_indirect names */
+    size_t n_indirect;           /* at least 1 */
+    const char *trigger;         /* plugin-owned, context lifetime */
+} tmpnav_fluents;
+
+/* One request: a grounded action applied in a search node. */
+typedef struct tmpnav_call {
+    const char *action;             /* host-owned, valid during the call */
+    const char *const *args;        /* host-owned: n_args object names */
+    size_t n_args;
+    const char *const *trigger_args; /* host-owned: the trigger fluent's arguments
+                                        (from, to) */
+    size_t n_trigger_args;
+    const uint8_t *state;           /* host-owned: the node's attachment state; NULL
+                                       with state_len 0 in lower_bound() */
+    size_t state_len;
+    uint8_t is_heuristic;           /* 1: only guides the heuristic */
+} tmpnav_call;
+
+/* The answer to evaluate(). */
+typedef struct tmpnav_answer {
+    double *values;      /* host-owned, n_values entries pre-filled with NaN; write one
+                            value per indirect fluent, in fluents() order; finite and
+                            non-negative when feasible */
+    size_t n_values;     /* set by the host: equals tmpnav_fluents.n_indirect */
+    tmpnav_buffer state; /* set by the plugin: the successor's state (plugin-owned, freed
+                            by host); set it even when infeasible */
+    uint8_t feasible;    /* set by the plugin: 1 feasible, 0 not */
+} tmpnav_answer;
+
+/* One waypoint of a motion plan. */
+typedef struct tmpnav_waypoint {
+    double pose[3];        /* x, y (m), theta (rad) */
+    double covariance[9];  /* row-major 3x3 */
+    uint64_t node;         /* roadmap node id or TMPNAV_NO_NODE */
+} tmpnav_waypoint;
+
+/* The motion plan behind an answer, filled by motion_plan(). The struct itself is
+   host-owned; what it points to is plugin-owned and released by the host with
+   free_motion_plan(plan). */
+typedef struct tmpnav_motion_plan {
+    char *instantiation;        /* chosen goal instantiation label, e.g. "c4#2" */
+    tmpnav_waypoint *waypoints; /* n_waypoints entries, start and goal included */
+    size_t n_waypoints;
+} tmpnav_motion_plan;
+
+/* The table returned by tmpnav_plugin_v1(): plugin-owned, static. */
+typedef struct tmpnav_plugin_table {
+    uint32_t abi_major;           /* TMPNAV_ABI_MAJOR; first field in every version */
+    uint32_t abi_minor;           /* TMPNAV_ABI_MINOR; second field in every version */
+    uint32_t size_of_table;       /* sizeof(tmpnav_plugin_table) */
+    uint32_t size_of_param;       /* sizeof(tmpnav_param) */
+    uint32_t size_of_buffer;      /* sizeof(tmpnav_buffer) */
+    uint32_t size_of_fluents;     /* sizeof(tmpnav_fluents) */
+    uint32_t size_of_call;        /* sizeof(tmpnav_call) */
+    uint32_t size_of_answer;      /* sizeof(tmpnav_answer) */
+    uint32_t size_of_waypoint;    /* sizeof(tmpnav_waypoint) */
+    uint32_t size_of_motion_plan; /* sizeof(tmpnav_motion_plan) */
+    uint32_t flags;               /* TMPNAV_FLAG_* bits */
+    uint32_t reserved;            /* 0 */
+    const char *name;             /* static: what --plugin selects */
+    const char *version;          /* static */
+    const char *description;      /* static, one line */
+
+    /* Required. Build a context from the parameters (host-owned array of n_params) and
+       the scenario text (host-owned, scenario_len bytes plus a terminating NUL). On
+       success store the context in *ctx_out. */
+    int32_t (*create)(const tmpnav_param *params, size_t n_params, const char *scenario,
+                      size_t scenario_len, void **ctx_out, char **error_out);
+    /* Required. Release a context; called once, after every other call on it. */
+    void (*destroy)(void *ctx);
+    /* Required. Fill *out (host-owned) with the fluent names; called once after
+       create(). */
+    int32_t (*fluents)(void *ctx, tmpnav_fluents *out, char **error_out);
+    /* Required. The attachment state of the initial search node, into *state_out. */
+    int32_t (*initial_state)(void *ctx, tmpnav_buffer *state_out, char **error_out);
+    /* Required. Answer one call into *answer (host-owned, see tmpnav_answer). */
+    int32_t (*evaluate)(void *ctx, const tmpnav_call *call, tmpnav_answer *answer,
+                        char **error_out);
+    /* Optional. A lower bound of each indirect fluent for this action from any state
+       (call->state is NULL): write n_values doubles to values_out (host-owned) and set
+       *known_out to 1, or set *known_out to 0 when no bound is known. */
+    int32_t (*lower_bound)(void *ctx, const tmpnav_call *call, double *values_out,
+                           size_t n_values, uint8_t *known_out, char **error_out);
+    /* Optional. Whether state a dominates state b (every continuation from a costs no
+       more than from b): *verdict_out = TMPNAV_VERDICT_*. States are host-owned. */
+    int32_t (*dominates)(void *ctx, const uint8_t *a, size_t a_len, const uint8_t *b,
+                         size_t b_len, int32_t *verdict_out, char **error_out);
+    /* Optional. A key identifying states the plugin treats as equal, into *key_out.
+       NULL: the state bytes themselves are the key. */
+    int32_t (*state_key)(void *ctx, const uint8_t *state, size_t state_len,
+                         tmpnav_buffer *key_out, char **error_out);
+    /* Optional. The motion plan behind evaluate(call): fill *plan_out (host-owned
+       struct) and set *has_plan_out to 1, or set *has_plan_out to 0. */
+    int32_t (*motion_plan)(void *ctx, const tmpnav_call *call, tmpnav_motion_plan *plan_out,
+                           uint8_t *has_plan_out, char **error_out);
+    /* Required. Release a tmpnav_buffer's data (len as handed out). */
+    void (*free_buffer)(uint8_t *data, size_t len);
+    /* Required. Release an error message. */
+    void (*free_error)(char *message);
+    /* Required when motion_plan is set. Release what *plan points to. */
+    void (*free_motion_plan)(tmpnav_motion_plan *plan);
+} tmpnav_plugin_table;
+
+/* The entry point every plugin defines (GCC/Clang: make sure it is exported). */
+const tmpnav_plugin_table *tmpnav_plugin_v1(void);
+
+/* Initialise the constant part of a table: use as the first initialisers of a static
+   tmpnav_plugin_table, followed by the flags, the strings and the entry points. */
+#define TMPNAV_PLUGIN_TABLE_HEADER                                                      \
+    TMPNAV_ABI_MAJOR, TMPNAV_ABI_MINOR, (uint32_t)sizeof(tmpnav_plugin_table),          \
+        (uint32_t)sizeof(tmpnav_param), (uint32_t)sizeof(tmpnav_buffer),                \
+        (uint32_t)sizeof(tmpnav_fluents), (uint32_t)sizeof(tmpnav_call),                \
+        (uint32_t)sizeof(tmpnav_answer), (uint32_t)sizeof(tmpnav_waypoint),             \
+        (uint32_t)sizeof(tmpnav_motion_plan)
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TMPNAV_PLUGIN_H */

@@ -1,0 +1,407 @@
+//! The `#[repr(C)]` types of ABI 1.0, field for field the types of
+//! `include/tmpnav_plugin.h` (a test compiles the header and compares every `sizeof` and
+//! `offsetof` with these).
+//!
+//! Ownership is written on every pointer field. Three words are used throughout:
+//! - **host-owned**: allocated by the host, valid for the duration of the one call it is
+//!   passed to; the plugin must copy what it wants to keep.
+//! - **plugin-owned, freed by the host**: allocated by the plugin, handed to the host,
+//!   which releases it exactly once with the matching free function of the table
+//!   (`free_buffer`, `free_error`, `free_motion_plan`); the plugin never touches it again.
+//! - **plugin-owned, static / context lifetime**: allocated by the plugin and valid until
+//!   the library is unloaded (static) or until `destroy(ctx)` (context); the host never
+//!   frees it.
+
+use abi_stable::StableAbi;
+use std::ffi::{c_char, c_void};
+
+/// Major version of the ABI. A host refuses a plugin whose major differs: a new major
+/// is a new entry symbol (`tmpnav_plugin_v2`) and may change anything.
+pub const ABI_MAJOR: u32 = 1;
+/// Minor version of the ABI. A later minor only appends fields at the end of
+/// [`PluginTable`]; a host accepts plugins whose minor is at most its own.
+pub const ABI_MINOR: u32 = 0;
+
+/// Name of the one symbol every plugin exports: `const tmpnav_plugin_table
+/// *tmpnav_plugin_v1(void)`, returning a pointer to a static table.
+pub const ENTRY_SYMBOL: &str = "tmpnav_plugin_v1";
+/// Name of the extra symbol a plugin built with the Rust SDK exports: a static
+/// [`RustLayout`] that lets the host check the plugin's view of these types with
+/// abi_stable. C plugins do not have it.
+pub const RUST_LAYOUT_SYMBOL: &str = "tmpnav_plugin_v1_rust_layout";
+
+/// Return code of a call that succeeded.
+pub const STATUS_OK: i32 = 0;
+/// Return code of a call that failed; `*error_out` may then hold a message.
+pub const STATUS_ERROR: i32 = 1;
+
+/// Bit of [`PluginTable::flags`]: calls on one context may run concurrently.
+pub const FLAG_THREAD_SAFE: u32 = 1;
+
+/// [`Waypoint::node`] value meaning "no roadmap node".
+pub const NO_NODE: u64 = u64::MAX;
+
+/// `dominates` verdict: `a` does not dominate `b`.
+pub const VERDICT_NO: i32 = 0;
+/// `dominates` verdict: `a` dominates `b`.
+pub const VERDICT_YES: i32 = 1;
+/// `dominates` verdict: the plugin cannot tell.
+pub const VERDICT_UNKNOWN: i32 = -1;
+
+/// One `key=value` parameter given to `create`.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Param {
+    /// Host-owned NUL-terminated UTF-8 key, valid during `create`.
+    pub key: *const c_char,
+    /// Host-owned NUL-terminated UTF-8 value, valid during `create`.
+    pub value: *const c_char,
+}
+
+/// A byte buffer handed from the plugin to the host (an attachment state or a key).
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Buffer {
+    /// Plugin-owned, freed by the host with `free_buffer(data, len)` unless null. Null is
+    /// allowed only with `len == 0`.
+    pub data: *mut u8,
+    /// Length in bytes.
+    pub len: usize,
+}
+
+/// The fluents a context writes and reads, filled by `fluents`.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Fluents {
+    /// Plugin-owned array of `n_indirect` NUL-terminated names, context lifetime.
+    pub indirect: *const *const c_char,
+    /// Number of indirect fluents (at least 1).
+    pub n_indirect: usize,
+    /// Plugin-owned NUL-terminated name of the trigger fluent, context lifetime.
+    pub trigger: *const c_char,
+}
+
+/// One request: a grounded action applied in a search node.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Call {
+    /// Host-owned NUL-terminated action name, valid during the call.
+    pub action: *const c_char,
+    /// Host-owned array of `n_args` NUL-terminated argument names, valid during the call.
+    pub args: *const *const c_char,
+    /// Number of action arguments.
+    pub n_args: usize,
+    /// Host-owned array of the trigger fluent's arguments (`from`, `to`), valid during
+    /// the call.
+    pub trigger_args: *const *const c_char,
+    /// Number of trigger arguments.
+    pub n_trigger_args: usize,
+    /// Host-owned attachment state of the node, valid during the call. Null with
+    /// `state_len == 0` for `lower_bound` (which must hold for any state).
+    pub state: *const u8,
+    /// Length of `state` in bytes.
+    pub state_len: usize,
+    /// 1 when the planner asks only to guide its heuristic, 0 otherwise.
+    pub is_heuristic: u8,
+}
+
+/// The answer to `evaluate`.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Answer {
+    /// Host-owned array of `n_values` doubles, pre-filled with NaN; the plugin writes the
+    /// value of each indirect fluent, in the order of [`Fluents::indirect`].
+    pub values: *mut f64,
+    /// Number of entries in `values` (equals [`Fluents::n_indirect`]).
+    pub n_values: usize,
+    /// The successor's attachment state, set by the plugin (plugin-owned, freed by the
+    /// host). Must be set even when the answer is infeasible (it is then discarded).
+    pub state: Buffer,
+    /// Set by the plugin: 1 when the motion is feasible, 0 when not.
+    pub feasible: u8,
+}
+
+/// One waypoint of a motion plan.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    /// Mean pose `(x, y, θ)`, metres and radians.
+    pub pose: [f64; 3],
+    /// Row-major 3×3 covariance of the pose.
+    pub covariance: [f64; 9],
+    /// Roadmap node id, or [`NO_NODE`].
+    pub node: u64,
+}
+
+/// The motion plan behind an answer, filled by `motion_plan`.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct MotionPlan {
+    /// Plugin-owned NUL-terminated label of the chosen goal instantiation (e.g. `c4#2`).
+    pub instantiation: *mut c_char,
+    /// Plugin-owned array of `n_waypoints` waypoints, start and goal included.
+    pub waypoints: *mut Waypoint,
+    /// Number of waypoints.
+    pub n_waypoints: usize,
+}
+
+/// `create`: build a context from parameters and the scenario text.
+pub type CreateFn = unsafe extern "C" fn(
+    params: *const Param,
+    n_params: usize,
+    scenario: *const c_char,
+    scenario_len: usize,
+    ctx_out: *mut *mut c_void,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `destroy`: release a context.
+pub type DestroyFn = unsafe extern "C" fn(ctx: *mut c_void);
+/// `fluents`: the names of the indirect fluents and of the trigger fluent.
+pub type FluentsFn =
+    unsafe extern "C" fn(ctx: *mut c_void, out: *mut Fluents, error_out: *mut *mut c_char) -> i32;
+/// `initial_state`: the attachment state of the initial search node.
+pub type InitialStateFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    state_out: *mut Buffer,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `evaluate`: answer one call.
+pub type EvaluateFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    call: *const Call,
+    answer: *mut Answer,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `lower_bound`: a bound of each indirect fluent from any state.
+pub type LowerBoundFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    call: *const Call,
+    values_out: *mut f64,
+    n_values: usize,
+    known_out: *mut u8,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `dominates`: whether state `a` dominates state `b`.
+pub type DominatesFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    a: *const u8,
+    a_len: usize,
+    b: *const u8,
+    b_len: usize,
+    verdict_out: *mut i32,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `state_key`: a key identifying equal states.
+pub type StateKeyFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    state: *const u8,
+    state_len: usize,
+    key_out: *mut Buffer,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `motion_plan`: the motion behind the answer to a call.
+pub type MotionPlanFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    call: *const Call,
+    plan_out: *mut MotionPlan,
+    has_plan_out: *mut u8,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `free_buffer`: release a [`Buffer`]'s data.
+pub type FreeBufferFn = unsafe extern "C" fn(data: *mut u8, len: usize);
+/// `free_error`: release an error message.
+pub type FreeErrorFn = unsafe extern "C" fn(message: *mut c_char);
+/// `free_motion_plan`: release what a [`MotionPlan`] points to (not the struct itself,
+/// which the host owns).
+pub type FreeMotionPlanFn = unsafe extern "C" fn(plan: *mut MotionPlan);
+
+/// The table the entry symbol returns: constants first, then the entry points.
+///
+/// The table itself is plugin-owned with static lifetime (valid until the library is
+/// unloaded); the host never writes to it.
+///
+/// The function pointer types are spelled out in each field rather than through the
+/// aliases above: abi_stable's derive records a function pointer's signature only when
+/// it sees the `fn(..)` type itself.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct PluginTable {
+    /// [`ABI_MAJOR`] the plugin was built for. Always the first field, in every version.
+    pub abi_major: u32,
+    /// [`ABI_MINOR`] the plugin was built for. Always the second field.
+    pub abi_minor: u32,
+    /// `sizeof(tmpnav_plugin_table)` as the plugin sees it.
+    pub size_of_table: u32,
+    /// `sizeof(tmpnav_param)`.
+    pub size_of_param: u32,
+    /// `sizeof(tmpnav_buffer)`.
+    pub size_of_buffer: u32,
+    /// `sizeof(tmpnav_fluents)`.
+    pub size_of_fluents: u32,
+    /// `sizeof(tmpnav_call)`.
+    pub size_of_call: u32,
+    /// `sizeof(tmpnav_answer)`.
+    pub size_of_answer: u32,
+    /// `sizeof(tmpnav_waypoint)`.
+    pub size_of_waypoint: u32,
+    /// `sizeof(tmpnav_motion_plan)`.
+    pub size_of_motion_plan: u32,
+    /// Bit set of `FLAG_*` constants ([`FLAG_THREAD_SAFE`]).
+    pub flags: u32,
+    /// Zero; keeps the pointers below 8-byte aligned without implicit padding.
+    pub reserved: u32,
+    /// Plugin-owned static NUL-terminated plugin name (what `--plugin` names).
+    pub name: *const c_char,
+    /// Plugin-owned static NUL-terminated plugin version (e.g. `0.1.0`).
+    pub version: *const c_char,
+    /// Plugin-owned static NUL-terminated one-line description.
+    pub description: *const c_char,
+    /// Required.
+    pub create: Option<
+        unsafe extern "C" fn(
+            params: *const Param,
+            n_params: usize,
+            scenario: *const c_char,
+            scenario_len: usize,
+            ctx_out: *mut *mut c_void,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Required.
+    pub destroy: Option<unsafe extern "C" fn(ctx: *mut c_void)>,
+    /// Required.
+    pub fluents: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            out: *mut Fluents,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Required.
+    pub initial_state: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            state_out: *mut Buffer,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Required.
+    pub evaluate: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            call: *const Call,
+            answer: *mut Answer,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Optional (null: no bound known).
+    pub lower_bound: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            call: *const Call,
+            values_out: *mut f64,
+            n_values: usize,
+            known_out: *mut u8,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Optional (null: cannot tell).
+    pub dominates: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            a: *const u8,
+            a_len: usize,
+            b: *const u8,
+            b_len: usize,
+            verdict_out: *mut i32,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Optional (null: the state bytes are the key).
+    pub state_key: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            state: *const u8,
+            state_len: usize,
+            key_out: *mut Buffer,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Optional (null: no motion plans to show).
+    pub motion_plan: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            call: *const Call,
+            plan_out: *mut MotionPlan,
+            has_plan_out: *mut u8,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Required.
+    pub free_buffer: Option<unsafe extern "C" fn(data: *mut u8, len: usize)>,
+    /// Required.
+    pub free_error: Option<unsafe extern "C" fn(message: *mut c_char)>,
+    /// Optional, required when `motion_plan` is set.
+    pub free_motion_plan: Option<unsafe extern "C" fn(plan: *mut MotionPlan)>,
+}
+
+// SAFETY: the table is immutable after construction and holds only function pointers and
+// pointers to static NUL-terminated strings, which any thread may read.
+unsafe impl Sync for PluginTable {}
+
+impl PluginTable {
+    /// The size fields as this build of the SDK sees them, in the order of the table.
+    pub const fn expected_sizes() -> [(&'static str, u32); 8] {
+        [
+            ("tmpnav_plugin_table", size_u32::<PluginTable>()),
+            ("tmpnav_param", size_u32::<Param>()),
+            ("tmpnav_buffer", size_u32::<Buffer>()),
+            ("tmpnav_fluents", size_u32::<Fluents>()),
+            ("tmpnav_call", size_u32::<Call>()),
+            ("tmpnav_answer", size_u32::<Answer>()),
+            ("tmpnav_waypoint", size_u32::<Waypoint>()),
+            ("tmpnav_motion_plan", size_u32::<MotionPlan>()),
+        ]
+    }
+
+    /// The size fields as this table declares them, aligned with [`Self::expected_sizes`].
+    pub const fn declared_sizes(&self) -> [u32; 8] {
+        [
+            self.size_of_table,
+            self.size_of_param,
+            self.size_of_buffer,
+            self.size_of_fluents,
+            self.size_of_call,
+            self.size_of_answer,
+            self.size_of_waypoint,
+            self.size_of_motion_plan,
+        ]
+    }
+}
+
+const fn size_u32<T>() -> u32 {
+    // Every ABI struct is a few hundred bytes at most.
+    std::mem::size_of::<T>() as u32
+}
+
+/// What a Rust plugin exports under [`RUST_LAYOUT_SYMBOL`]: abi_stable's own version
+/// header, then abi_stable's description of [`PluginTable`] (and, through it, of every
+/// type it reaches) as the plugin was compiled.
+///
+/// The header comes first so that the host can check that the plugin's abi_stable
+/// describes layouts the way the host's does before it reads `layout`.
+#[repr(C)]
+pub struct RustLayout {
+    /// abi_stable's version header of the plugin.
+    pub abi_stable_header: abi_stable::library::AbiHeader,
+    /// abi_stable's layout of the plugin's [`PluginTable`].
+    pub table_layout: &'static abi_stable::type_layout::TypeLayout,
+}
+
+impl RustLayout {
+    /// The value for this build of the SDK.
+    pub const CURRENT: RustLayout = RustLayout {
+        abi_stable_header: abi_stable::library::AbiHeader::VALUE,
+        table_layout: <PluginTable as StableAbi>::LAYOUT,
+    };
+}

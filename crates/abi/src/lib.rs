@@ -1,0 +1,124 @@
+//! The stable C ABI of tmpnav motion-cost plugins (DESIGN.md §3), and the Rust SDK on top.
+//!
+//! This crate owns the contract between the planner and a plugin `.so`: the `#[repr(C)]`
+//! types in [`ffi`], their C view in `include/tmpnav_plugin.h` (the same types, checked
+//! field by field by a test that compiles the header), and [`sdk`], the safe trait
+//! [`MotionCostPlugin`] plus [`export_plugin!`] for plugins written in Rust. The loader
+//! that consumes the contract is `tmpnav-host`.
+//!
+//! # The contract
+//!
+//! A plugin exports one symbol, `const tmpnav_plugin_table *tmpnav_plugin_v1(void)`,
+//! returning a pointer to a static [`ffi::PluginTable`]: the ABI version (major, minor),
+//! the size of the table and of every struct as the plugin was compiled, the plugin's
+//! name, version and description, a flag word (thread safety), and the entry points.
+//!
+//! | entry point | required | when the planner calls it |
+//! |---|---|---|
+//! | `create(params, scenario) -> ctx \| error` | yes | once per `--plugin` use, before planning |
+//! | `fluents(ctx)` | yes | once, right after `create` |
+//! | `initial_state(ctx)` | yes | once per search, for the root node |
+//! | `evaluate(ctx, call, answer)` | yes | when the search applies an action that raises the trigger fluent |
+//! | `lower_bound(ctx, call)` | no | when a heuristic asks for an admissible bound of an action |
+//! | `dominates(ctx, a, b)` | no | when the search compares two nodes with equal facts |
+//! | `state_key(ctx, state)` | no | when the planner stores a state for duplicate detection and caching |
+//! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the final plan |
+//! | `destroy(ctx)` | yes | once, when the planner is done with the context |
+//! | `free_buffer`, `free_error`, `free_motion_plan` | yes (`free_motion_plan` if `motion_plan`) | for every buffer the plugin handed out, exactly once |
+//!
+//! Every fallible entry point returns [`ffi::STATUS_OK`] or [`ffi::STATUS_ERROR`]; on
+//! error it may store a message (freed by the host with `free_error`) in `*error_out`.
+//! An error is a fault and stops the planner with a report naming the plugin and the
+//! call; an *infeasible* answer (`feasible = 0`) is not an error: the planner prunes only
+//! that successor, and the same action may be feasible later from another state.
+//!
+//! What the planner guarantees a plugin:
+//! - **Purity in the state handed over.** The planner keeps no plugin state except the
+//!   attachment state bytes it stores in each search node. It may call `evaluate` for
+//!   the same state many times, in any order, or cache the answer by
+//!   `(action, args, state_key(state))`; a plugin must answer the same call the same way.
+//! - **Concurrency.** When the table's flags hold [`ffi::FLAG_THREAD_SAFE`], any entry
+//!   point except `create`/`destroy` may run on several threads at once for one context;
+//!   otherwise the host serialises all calls on a context with a lock.
+//! - **Pointers.** Everything the host passes is valid for the duration of the call
+//!   only (copy what you keep). Everything the plugin returns through an out-pointer is
+//!   the plugin's allocation, released by the host exactly once through the matching free
+//!   function. Strings are NUL-terminated UTF-8. The per-field rules are on each type in
+//!   [`ffi`].
+//!
+//! What the host checks, so that a broken plugin is refused or contained, never called
+//! into undefined behaviour: at load, the entry symbol, the major/minor version and every
+//! size, and (Rust plugins) the layout; at call time, status codes, null pointers where
+//! data is promised, buffer sizes (capped), values that are NaN, infinite or negative.
+//!
+//! # What abi_stable does here, and what it does not
+//!
+//! Every type in [`ffi`] derives [`abi_stable::StableAbi`], so abi_stable computes, at
+//! compile time, a full description of [`ffi::PluginTable`]: every field's name, type,
+//! offset and order, recursively through each struct it reaches and each function
+//! pointer's signature. [`export_plugin!`] exports that description (with abi_stable's
+//! own version header) as the static `tmpnav_plugin_v1_rust_layout`. The host compares it
+//! with its own using abi_stable's layout checker and refuses the plugin on any
+//! difference, quoting abi_stable's explanation. That catches what the size check cannot:
+//! fields reordered or retyped at equal size, a changed function signature.
+//!
+//! What abi_stable does *not* do here:
+//! - It cannot check a C plugin: there is no layout description in a C library. The C
+//!   path is guarded by the version and the sizes alone; the C header is kept identical to
+//!   [`ffi`] by a test that compares every `sizeof` and `offsetof`.
+//! - It does not load libraries for us. abi_stable's `RootModule` loader keeps one module
+//!   per interface per process and never unloads it, and its root-module checks keep
+//!   references into loaded libraries in process-wide tables. The planner loads several
+//!   plugins at once and unloads them again, so the host loads with `libloading` and calls
+//!   abi_stable's layout checker directly on the exported description. No prefix types are
+//!   involved, so the check leaves nothing behind that points into a library.
+//! - It does not make a call safe: it only proves that both sides agree on the types.
+//!   Values (null pointers, NaN costs, oversized buffers) are still checked by the host.
+//!
+//! # Writing a plugin in Rust
+//!
+//! Implement [`MotionCostPlugin`] and call [`export_plugin!`] once, in a `cdylib` crate
+//! (see `plugins/examples/rust-template`). The SDK turns every `Err(message)` and every
+//! panic into an error return, so a panic never unwinds across the boundary; the author
+//! writes no `unsafe`.
+//!
+//! ```
+//! use tmpnav_abi::{Answer, Call, MotionCostPlugin};
+//!
+//! /// Costs every motion 1.
+//! struct UnitCost;
+//!
+//! impl MotionCostPlugin for UnitCost {
+//!     const NAME: &'static std::ffi::CStr = c"unit";
+//!     const VERSION: &'static std::ffi::CStr = c"0.1.0";
+//!     const DESCRIPTION: &'static std::ffi::CStr = c"every motion costs 1";
+//!
+//!     fn create(_params: &[(&str, &str)], _scenario: &str) -> Result<Self, String> {
+//!         Ok(UnitCost)
+//!     }
+//!     fn indirect_fluents(&self) -> Vec<String> {
+//!         vec!["external".to_owned()]
+//!     }
+//!     fn trigger_fluent(&self) -> String {
+//!         "triggered".to_owned()
+//!     }
+//!     fn initial_state(&self) -> Result<Vec<u8>, String> {
+//!         Ok(Vec::new())
+//!     }
+//!     fn evaluate(&self, call: &Call<'_>) -> Result<Answer, String> {
+//!         Ok(Answer { feasible: true, values: vec![1.0], state: call.state.to_vec() })
+//!     }
+//! }
+//!
+//! tmpnav_abi::export_plugin!(UnitCost);
+//! ```
+
+pub mod ffi;
+#[doc(hidden)]
+pub mod layout_fixture;
+pub mod sdk;
+
+pub use sdk::{Answer, Call, MotionCostPlugin, MotionPlan, Waypoint};
+
+/// Path of the C header, for tools that compile C plugins against this build.
+pub const HEADER_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/include/tmpnav_plugin.h");

@@ -1,0 +1,622 @@
+//! The Rust SDK: a safe trait for plugin authors and the glue [`crate::export_plugin!`]
+//! puts behind it.
+//!
+//! Every entry point of the C table is a generic `extern "C"` trampoline here. A
+//! trampoline checks the host's pointers, converts them to Rust types, runs the author's
+//! method inside `catch_unwind`, and converts the result back: `Err(message)` and panics
+//! both become `STATUS_ERROR` with the message, so no unwinding ever crosses the boundary.
+
+use crate::ffi;
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// One request, as a plugin author sees it (mirrors `tmpnav_task::attachment::Call`).
+#[derive(Debug, Clone, Copy)]
+pub struct Call<'a> {
+    /// Grounded action name, lower case (`goto_region`).
+    pub action: &'a str,
+    /// The action's arguments, in parameter order.
+    pub args: &'a [&'a str],
+    /// Arguments of the trigger fluent, e.g. `["s", "c4"]` for `(triggered s c4)`.
+    pub trigger_args: &'a [&'a str],
+    /// The attachment state of the node (empty for `lower_bound`).
+    pub state: &'a [u8],
+    /// True when the planner only guides its heuristic with this call.
+    pub is_heuristic: bool,
+}
+
+/// An answer to [`MotionCostPlugin::evaluate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Answer {
+    /// False when no motion satisfies the action from this state.
+    pub feasible: bool,
+    /// One value per indirect fluent, in the order of
+    /// [`MotionCostPlugin::indirect_fluents`]; finite and non-negative when feasible.
+    pub values: Vec<f64>,
+    /// The successor's attachment state.
+    pub state: Vec<u8>,
+}
+
+/// A waypoint of a motion plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    /// Mean pose `(x, y, θ)`.
+    pub pose: [f64; 3],
+    /// Row-major 3×3 covariance.
+    pub covariance: [f64; 9],
+    /// Roadmap node, if any.
+    pub node: Option<u64>,
+}
+
+/// The motion plan behind an answer.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MotionPlan {
+    /// Label of the chosen goal instantiation.
+    pub instantiation: String,
+    /// Waypoints, start and goal included.
+    pub waypoints: Vec<Waypoint>,
+}
+
+/// A motion-cost plugin, written in safe Rust. Export it with
+/// [`export_plugin!`](crate::export_plugin).
+///
+/// Every method except `create` takes `&self`: a plugin is a pure function of the
+/// [`Call`] it receives (what it must remember between calls travels in the attachment
+/// state). `Send + Sync` is required because the host may destroy a context on another
+/// thread and, when [`Self::THREAD_SAFE`] is true, call it from several threads at once.
+pub trait MotionCostPlugin: Sized + Send + Sync + 'static {
+    /// Plugin name, what `--plugin` selects and messages quote.
+    const NAME: &'static CStr;
+    /// Plugin version.
+    const VERSION: &'static CStr;
+    /// One-line description for `tmpnav plugins`.
+    const DESCRIPTION: &'static CStr;
+    /// Whether the host may call one context from several threads at once. Safe Rust
+    /// with `Sync` makes that memory-safe, hence the default; set it to false if the
+    /// plugin serialises internally anyway and gains nothing from concurrency.
+    const THREAD_SAFE: bool = true;
+
+    /// Build a context from the `key=value` parameters and the scenario text.
+    fn create(params: &[(&str, &str)], scenario: &str) -> Result<Self, String>;
+    /// The indirect fluents this plugin writes (e.g. `external`, `bound`).
+    fn indirect_fluents(&self) -> Vec<String>;
+    /// The trigger fluent (e.g. `triggered`).
+    fn trigger_fluent(&self) -> String;
+    /// The attachment state of the initial search node.
+    fn initial_state(&self) -> Result<Vec<u8>, String>;
+    /// Answer one call.
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, String>;
+    /// A lower bound of each indirect fluent for this action from any state (the call's
+    /// state is empty), or `None`.
+    fn lower_bound(&self, call: &Call<'_>) -> Result<Option<Vec<f64>>, String> {
+        let _ = call;
+        Ok(None)
+    }
+    /// Whether state `a` dominates state `b`, or `None` when the plugin cannot tell.
+    fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, String> {
+        let _ = (a, b);
+        Ok(None)
+    }
+    /// A key identifying states the plugin treats as equal (default: the bytes).
+    fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
+        Ok(state.to_vec())
+    }
+    /// The motion plan behind the answer to `call`, or `None`.
+    fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, String> {
+        let _ = call;
+        Ok(None)
+    }
+}
+
+/// What a context pointer points to: the author's value and the C strings the table
+/// hands out with context lifetime.
+struct Context<P> {
+    plugin: P,
+    indirect: Vec<CString>,
+    indirect_ptrs: Vec<*const c_char>,
+    trigger: CString,
+}
+
+/// Build the table for `P`. Used by [`crate::export_plugin!`]; not for direct use.
+#[doc(hidden)]
+pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
+    let sizes = ffi::PluginTable::expected_sizes();
+    ffi::PluginTable {
+        abi_major: ffi::ABI_MAJOR,
+        abi_minor: ffi::ABI_MINOR,
+        size_of_table: sizes[0].1,
+        size_of_param: sizes[1].1,
+        size_of_buffer: sizes[2].1,
+        size_of_fluents: sizes[3].1,
+        size_of_call: sizes[4].1,
+        size_of_answer: sizes[5].1,
+        size_of_waypoint: sizes[6].1,
+        size_of_motion_plan: sizes[7].1,
+        flags: if P::THREAD_SAFE {
+            ffi::FLAG_THREAD_SAFE
+        } else {
+            0
+        },
+        reserved: 0,
+        name: P::NAME.as_ptr(),
+        version: P::VERSION.as_ptr(),
+        description: P::DESCRIPTION.as_ptr(),
+        create: Some(create::<P>),
+        destroy: Some(destroy::<P>),
+        fluents: Some(fluents::<P>),
+        initial_state: Some(initial_state::<P>),
+        evaluate: Some(evaluate::<P>),
+        lower_bound: Some(lower_bound::<P>),
+        dominates: Some(dominates::<P>),
+        state_key: Some(state_key::<P>),
+        motion_plan: Some(motion_plan::<P>),
+        free_buffer: Some(free_buffer),
+        free_error: Some(free_error),
+        free_motion_plan: Some(free_motion_plan),
+    }
+}
+
+/// Run `body`, turning `Err` and panics into `STATUS_ERROR` with a message.
+fn guard(error_out: *mut *mut c_char, body: impl FnOnce() -> Result<(), String>) -> i32 {
+    let outcome = catch_unwind(AssertUnwindSafe(body)).unwrap_or_else(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a non-string payload".to_owned());
+        Err(format!("panicked: {what}"))
+    });
+    match outcome {
+        Ok(()) => ffi::STATUS_OK,
+        Err(message) => {
+            if !error_out.is_null() {
+                // SAFETY: the host passes a valid `char **` (checked non-null above).
+                unsafe { *error_out = into_c_string(message) };
+            }
+            ffi::STATUS_ERROR
+        }
+    }
+}
+
+fn into_c_string(text: String) -> *mut c_char {
+    let bytes: Vec<u8> = text.into_bytes().into_iter().filter(|&b| b != 0).collect();
+    CString::new(bytes).unwrap_or_default().into_raw()
+}
+
+fn into_buffer(bytes: Vec<u8>) -> ffi::Buffer {
+    if bytes.is_empty() {
+        return ffi::Buffer {
+            data: std::ptr::null_mut(),
+            len: 0,
+        };
+    }
+    let boxed = bytes.into_boxed_slice();
+    let len = boxed.len();
+    ffi::Buffer {
+        data: Box::into_raw(boxed).cast::<u8>(),
+        len,
+    }
+}
+
+/// # Safety
+/// `ptr` is null or a NUL-terminated string valid for `'a`.
+unsafe fn str_arg<'a>(ptr: *const c_char, what: &str) -> Result<&'a str, String> {
+    if ptr.is_null() {
+        return Err(format!("the host passed a null {what}"));
+    }
+    // SAFETY: non-null and NUL-terminated by the ABI contract.
+    unsafe { CStr::from_ptr(ptr) }
+        .to_str()
+        .map_err(|_| format!("{what} is not UTF-8"))
+}
+
+/// # Safety
+/// `ptr` is null (with `len == 0`) or points to `len` NUL-terminated strings valid for `'a`.
+unsafe fn str_array<'a>(
+    ptr: *const *const c_char,
+    len: usize,
+    what: &str,
+) -> Result<Vec<&'a str>, String> {
+    if len == 0 {
+        return Ok(Vec::new());
+    }
+    if ptr.is_null() {
+        return Err(format!("the host passed a null {what} array"));
+    }
+    // SAFETY: `len` valid entries by the ABI contract.
+    let entries = unsafe { std::slice::from_raw_parts(ptr, len) };
+    entries
+        .iter()
+        // SAFETY: each entry is a NUL-terminated string by the ABI contract.
+        .map(|&entry| unsafe { str_arg(entry, what) })
+        .collect()
+}
+
+/// # Safety
+/// `ptr` is null (with `len == 0`) or points to `len` bytes valid for `'a`.
+unsafe fn byte_arg<'a>(ptr: *const u8, len: usize, what: &str) -> Result<&'a [u8], String> {
+    if len == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(format!("the host passed a null {what} of {len} bytes"));
+    }
+    // SAFETY: `len` readable bytes by the ABI contract.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+}
+
+/// # Safety
+/// `ctx` is null or was returned by `create::<P>` and not yet destroyed.
+unsafe fn context<'a, P>(ctx: *mut c_void) -> Result<&'a Context<P>, String> {
+    if ctx.is_null() {
+        return Err("the host passed a null context".to_owned());
+    }
+    // SAFETY: by the contract above.
+    Ok(unsafe { &*ctx.cast::<Context<P>>() })
+}
+
+/// Decode a call and run `body` on it.
+///
+/// # Safety
+/// `call` is null or a valid `tmpnav_call` for the duration of this function.
+unsafe fn with_call<R>(
+    call: *const ffi::Call,
+    body: impl FnOnce(&Call<'_>) -> Result<R, String>,
+) -> Result<R, String> {
+    if call.is_null() {
+        return Err("the host passed a null call".to_owned());
+    }
+    // SAFETY: non-null and valid by the contract.
+    let raw = unsafe { &*call };
+    // SAFETY: the pointers inside a call are valid for the call (ABI contract).
+    let (action, args, trigger_args, state) = unsafe {
+        (
+            str_arg(raw.action, "action name")?,
+            str_array(raw.args, raw.n_args, "argument")?,
+            str_array(raw.trigger_args, raw.n_trigger_args, "trigger argument")?,
+            byte_arg(raw.state, raw.state_len, "state")?,
+        )
+    };
+    body(&Call {
+        action,
+        args: &args,
+        trigger_args: &trigger_args,
+        state,
+        is_heuristic: raw.is_heuristic != 0,
+    })
+}
+
+fn write_out<T>(out: *mut T, value: T, what: &str) -> Result<(), String> {
+    if out.is_null() {
+        return Err(format!("the host passed a null {what} pointer"));
+    }
+    // SAFETY: non-null out-pointer the host provides for this call.
+    unsafe { out.write(value) };
+    Ok(())
+}
+
+unsafe extern "C" fn create<P: MotionCostPlugin>(
+    params: *const ffi::Param,
+    n_params: usize,
+    scenario: *const c_char,
+    scenario_len: usize,
+    ctx_out: *mut *mut c_void,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        let raw_params: &[ffi::Param] = if n_params == 0 {
+            &[]
+        } else if params.is_null() {
+            return Err("the host passed a null parameter array".to_owned());
+        } else {
+            // SAFETY: `n_params` entries by the ABI contract.
+            unsafe { std::slice::from_raw_parts(params, n_params) }
+        };
+        let mut pairs = Vec::with_capacity(raw_params.len());
+        for param in raw_params {
+            // SAFETY: keys and values are NUL-terminated strings valid during `create`.
+            let pair = unsafe {
+                (
+                    str_arg(param.key, "parameter key")?,
+                    str_arg(param.value, "parameter value")?,
+                )
+            };
+            pairs.push(pair);
+        }
+        // SAFETY: `scenario_len` bytes valid during `create` by the ABI contract.
+        let scenario_bytes = unsafe { byte_arg(scenario.cast::<u8>(), scenario_len, "scenario")? };
+        let scenario =
+            std::str::from_utf8(scenario_bytes).map_err(|e| format!("scenario text: {e}"))?;
+        let plugin = P::create(&pairs, scenario)?;
+        let indirect: Vec<CString> = plugin
+            .indirect_fluents()
+            .into_iter()
+            .map(|name| CString::new(name).map_err(|_| "fluent name contains NUL".to_owned()))
+            .collect::<Result<_, _>>()?;
+        let trigger = CString::new(plugin.trigger_fluent())
+            .map_err(|_| "trigger fluent name contains NUL".to_owned())?;
+        let indirect_ptrs = indirect.iter().map(|name| name.as_ptr()).collect();
+        let context = Box::new(Context {
+            plugin,
+            indirect,
+            indirect_ptrs,
+            trigger,
+        });
+        write_out(ctx_out, Box::into_raw(context).cast::<c_void>(), "context")
+    })
+}
+
+unsafe extern "C" fn destroy<P: MotionCostPlugin>(ctx: *mut c_void) {
+    if ctx.is_null() {
+        return;
+    }
+    // A panicking Drop must not unwind into the host; the context is gone either way.
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `ctx` came from `create::<P>` and the host destroys it once.
+        drop(unsafe { Box::from_raw(ctx.cast::<Context<P>>()) });
+    }));
+}
+
+unsafe extern "C" fn fluents<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    out: *mut ffi::Fluents,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context.
+        let context = unsafe { context::<P>(ctx)? };
+        write_out(
+            out,
+            ffi::Fluents {
+                indirect: context.indirect_ptrs.as_ptr(),
+                n_indirect: context.indirect.len(),
+                trigger: context.trigger.as_ptr(),
+            },
+            "fluents",
+        )
+    })
+}
+
+unsafe extern "C" fn initial_state<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    state_out: *mut ffi::Buffer,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context.
+        let context = unsafe { context::<P>(ctx)? };
+        let state = context.plugin.initial_state()?;
+        write_out(state_out, into_buffer(state), "state")
+    })
+}
+
+unsafe extern "C" fn evaluate<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    call: *const ffi::Call,
+    answer: *mut ffi::Answer,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context.
+        let context = unsafe { context::<P>(ctx)? };
+        if answer.is_null() {
+            return Err("the host passed a null answer".to_owned());
+        }
+        // SAFETY: the call is valid during this function.
+        let result = unsafe { with_call(call, |call| context.plugin.evaluate(call))? };
+        // SAFETY: non-null answer owned by the host for this call.
+        let out = unsafe { &mut *answer };
+        if result.values.len() != out.n_values {
+            return Err(format!(
+                "evaluate returned {} values for {} indirect fluents",
+                result.values.len(),
+                out.n_values
+            ));
+        }
+        if out.n_values > 0 {
+            if out.values.is_null() {
+                return Err("the host passed a null value array".to_owned());
+            }
+            // SAFETY: `n_values` writable doubles owned by the host.
+            unsafe { std::slice::from_raw_parts_mut(out.values, out.n_values) }
+                .copy_from_slice(&result.values);
+        }
+        out.feasible = u8::from(result.feasible);
+        out.state = into_buffer(result.state);
+        Ok(())
+    })
+}
+
+unsafe extern "C" fn lower_bound<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    call: *const ffi::Call,
+    values_out: *mut f64,
+    n_values: usize,
+    known_out: *mut u8,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context.
+        let context = unsafe { context::<P>(ctx)? };
+        // SAFETY: the call is valid during this function.
+        let bound = unsafe { with_call(call, |call| context.plugin.lower_bound(call))? };
+        let Some(bound) = bound else {
+            return write_out(known_out, 0, "known");
+        };
+        if bound.len() != n_values {
+            return Err(format!(
+                "lower_bound returned {} values for {n_values} indirect fluents",
+                bound.len()
+            ));
+        }
+        if n_values > 0 {
+            if values_out.is_null() {
+                return Err("the host passed a null value array".to_owned());
+            }
+            // SAFETY: `n_values` writable doubles owned by the host.
+            unsafe { std::slice::from_raw_parts_mut(values_out, n_values) }.copy_from_slice(&bound);
+        }
+        write_out(known_out, 1, "known")
+    })
+}
+
+unsafe extern "C" fn dominates<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    a: *const u8,
+    a_len: usize,
+    b: *const u8,
+    b_len: usize,
+    verdict_out: *mut i32,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context and two states valid during the call.
+        let (context, a, b) = unsafe {
+            (
+                context::<P>(ctx)?,
+                byte_arg(a, a_len, "state")?,
+                byte_arg(b, b_len, "state")?,
+            )
+        };
+        let verdict = match context.plugin.dominates(a, b)? {
+            Some(true) => ffi::VERDICT_YES,
+            Some(false) => ffi::VERDICT_NO,
+            None => ffi::VERDICT_UNKNOWN,
+        };
+        write_out(verdict_out, verdict, "verdict")
+    })
+}
+
+unsafe extern "C" fn state_key<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    state: *const u8,
+    state_len: usize,
+    key_out: *mut ffi::Buffer,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context and a state valid during the call.
+        let (context, state) =
+            unsafe { (context::<P>(ctx)?, byte_arg(state, state_len, "state")?) };
+        let key = context.plugin.state_key(state)?;
+        write_out(key_out, into_buffer(key), "key")
+    })
+}
+
+unsafe extern "C" fn motion_plan<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    call: *const ffi::Call,
+    plan_out: *mut ffi::MotionPlan,
+    has_plan_out: *mut u8,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context.
+        let context = unsafe { context::<P>(ctx)? };
+        // SAFETY: the call is valid during this function.
+        let plan = unsafe { with_call(call, |call| context.plugin.motion_plan(call))? };
+        let Some(plan) = plan else {
+            return write_out(has_plan_out, 0, "has_plan");
+        };
+        if plan_out.is_null() || has_plan_out.is_null() {
+            return Err("the host passed a null motion plan pointer".to_owned());
+        }
+        let waypoints: Box<[ffi::Waypoint]> = plan
+            .waypoints
+            .iter()
+            .map(|w| ffi::Waypoint {
+                pose: w.pose,
+                covariance: w.covariance,
+                node: w.node.unwrap_or(ffi::NO_NODE),
+            })
+            .collect();
+        let n_waypoints = waypoints.len();
+        write_out(
+            plan_out,
+            ffi::MotionPlan {
+                instantiation: into_c_string(plan.instantiation),
+                waypoints: Box::into_raw(waypoints).cast::<ffi::Waypoint>(),
+                n_waypoints,
+            },
+            "motion plan",
+        )?;
+        write_out(has_plan_out, 1, "has_plan")
+    })
+}
+
+unsafe extern "C" fn free_buffer(data: *mut u8, len: usize) {
+    if data.is_null() {
+        return;
+    }
+    // SAFETY: `data`/`len` came from `into_buffer` (a boxed slice of exactly `len`).
+    drop(unsafe { Box::from_raw(std::ptr::slice_from_raw_parts_mut(data, len)) });
+}
+
+unsafe extern "C" fn free_error(message: *mut c_char) {
+    if message.is_null() {
+        return;
+    }
+    // SAFETY: `message` came from `CString::into_raw` in `into_c_string`.
+    drop(unsafe { CString::from_raw(message) });
+}
+
+unsafe extern "C" fn free_motion_plan(plan: *mut ffi::MotionPlan) {
+    if plan.is_null() {
+        return;
+    }
+    // SAFETY: the host passes back the plan `motion_plan` filled, exactly once.
+    let plan = unsafe { &mut *plan };
+    if !plan.instantiation.is_null() {
+        // SAFETY: from `CString::into_raw`.
+        drop(unsafe { CString::from_raw(plan.instantiation) });
+        plan.instantiation = std::ptr::null_mut();
+    }
+    if !plan.waypoints.is_null() {
+        // SAFETY: from a boxed slice of exactly `n_waypoints` entries.
+        drop(unsafe {
+            Box::from_raw(std::ptr::slice_from_raw_parts_mut(
+                plan.waypoints,
+                plan.n_waypoints,
+            ))
+        });
+        plan.waypoints = std::ptr::null_mut();
+        plan.n_waypoints = 0;
+    }
+}
+
+/// Export a [`MotionCostPlugin`] from a `cdylib`: defines the entry symbol
+/// `tmpnav_plugin_v1` (the C contract) and `tmpnav_plugin_v1_rust_layout` (abi_stable's
+/// description of the types, so the host can refuse a plugin built against another
+/// layout). Use it once per library:
+///
+/// ```text
+/// tmpnav_abi::export_plugin!(MyPlugin);
+/// ```
+#[macro_export]
+macro_rules! export_plugin {
+    ($plugin:ty) => {
+        $crate::__export_plugin_with_layout!($plugin, $crate::ffi::RustLayout::CURRENT);
+    };
+}
+
+/// Not part of the API: [`export_plugin!`] with a chosen layout description (the host's
+/// tests use it to build a plugin that lies about its layout).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_plugin_with_layout {
+    ($plugin:ty, $layout:expr) => {
+        const _: () = {
+            static TABLE: $crate::ffi::PluginTable = $crate::sdk::table::<$plugin>();
+
+            /// The plugin's entry point (ABI 1).
+            #[unsafe(no_mangle)]
+            pub extern "C" fn tmpnav_plugin_v1() -> *const $crate::ffi::PluginTable {
+                &TABLE
+            }
+
+            /// abi_stable's description of this plugin's view of the ABI types.
+            #[unsafe(no_mangle)]
+            pub static tmpnav_plugin_v1_rust_layout: $crate::ffi::RustLayout = $layout;
+        };
+    };
+}

@@ -8,3 +8,7 @@
 //! loaded plugin to [`attachment::Attachment`].
 
 pub mod attachment;
+pub mod costs;
+pub mod heuristic;
+pub mod search;
+pub mod task;

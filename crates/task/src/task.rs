@@ -1,0 +1,759 @@
+//! The grounded task: what the search and the heuristics work on.
+//!
+//! Propositional facts are indices into [`Task::facts`]; numeric fluents are indices into
+//! [`Task::fluents`] and hold an `f64` in a [`State`], `NaN` meaning "undefined" (PDDL 2.1:
+//! a comparison over an undefined fluent is false, and an effect that reads or updates an
+//! undefined fluent makes the action inapplicable, as VAL has it).
+//!
+//! A ground operator is one grounded action. A durative action is kept as one atomic unit
+//! executed in sequence: `at start` conditions on the state before it, its start effects,
+//! then `over all` and `at end` conditions on the state after the start effects (nothing
+//! else happens inside the interval of a sequential schedule), then its end effects. An
+//! instantaneous `:action` has only the start part.
+
+use std::fmt;
+
+/// Index of a propositional fact.
+pub type FactId = usize;
+/// Index of a numeric fluent.
+pub type FluentId = usize;
+/// Index of a ground operator.
+pub type OpId = usize;
+
+/// A ground numeric fluent (function applied to objects).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fluent {
+    /// Function name, lower case.
+    pub function: String,
+    /// Object arguments, lower case.
+    pub args: Vec<String>,
+    /// True when an attachment writes this fluent (an indirect fluent such as `external`):
+    /// its value exists only while the operator that called the attachment is applied.
+    pub indirect: bool,
+}
+
+impl fmt::Display for Fluent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "({}", self.function)?;
+        for arg in &self.args {
+            write!(f, " {arg}")?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// A numeric expression over fluents.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Expr {
+    /// A number.
+    Const(f64),
+    /// The current value of a fluent.
+    Fluent(FluentId),
+    /// `?duration` of the operator being applied.
+    Duration,
+    /// `total-time` (only inside the metric).
+    TotalTime,
+    /// Sum.
+    Add(Box<Expr>, Box<Expr>),
+    /// Difference.
+    Sub(Box<Expr>, Box<Expr>),
+    /// Product.
+    Mul(Box<Expr>, Box<Expr>),
+    /// Quotient (division by zero is undefined).
+    Div(Box<Expr>, Box<Expr>),
+    /// Negation.
+    Neg(Box<Expr>),
+}
+
+impl Expr {
+    /// Value in `fluents`, with `duration` for `?duration` and `total_time` for
+    /// `total-time`; `None` when any fluent read is undefined.
+    pub fn eval(&self, fluents: &[f64], duration: f64, total_time: f64) -> Option<f64> {
+        let value = match self {
+            Expr::Const(c) => *c,
+            Expr::Fluent(f) => fluents[*f],
+            Expr::Duration => duration,
+            Expr::TotalTime => total_time,
+            Expr::Add(a, b) => {
+                a.eval(fluents, duration, total_time)? + b.eval(fluents, duration, total_time)?
+            }
+            Expr::Sub(a, b) => {
+                a.eval(fluents, duration, total_time)? - b.eval(fluents, duration, total_time)?
+            }
+            Expr::Mul(a, b) => {
+                a.eval(fluents, duration, total_time)? * b.eval(fluents, duration, total_time)?
+            }
+            Expr::Div(a, b) => {
+                let d = b.eval(fluents, duration, total_time)?;
+                if d == 0.0 {
+                    return None;
+                }
+                a.eval(fluents, duration, total_time)? / d
+            }
+            Expr::Neg(a) => -a.eval(fluents, duration, total_time)?,
+        };
+        (!value.is_nan()).then_some(value)
+    }
+
+    /// The fluents this expression reads.
+    pub fn fluents_read(&self, out: &mut Vec<FluentId>) {
+        match self {
+            Expr::Fluent(f) => out.push(*f),
+            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+                a.fluents_read(out);
+                b.fluents_read(out);
+            }
+            Expr::Neg(a) => a.fluents_read(out),
+            Expr::Const(_) | Expr::Duration | Expr::TotalTime => {}
+        }
+    }
+
+    /// The constant value, when the expression reads no fluent, duration or time.
+    pub fn as_const(&self) -> Option<f64> {
+        match self {
+            Expr::Const(c) => Some(*c),
+            Expr::Fluent(_) | Expr::Duration | Expr::TotalTime => None,
+            Expr::Neg(a) => Some(-a.as_const()?),
+            Expr::Add(a, b) => Some(a.as_const()? + b.as_const()?),
+            Expr::Sub(a, b) => Some(a.as_const()? - b.as_const()?),
+            Expr::Mul(a, b) => Some(a.as_const()? * b.as_const()?),
+            Expr::Div(a, b) => {
+                let d = b.as_const()?;
+                (d != 0.0).then(|| a.as_const().map(|n| n / d))?
+            }
+        }
+    }
+
+    /// `Some((constant, [(variable, coefficient)]))` when the expression is linear in its
+    /// fluents, `?duration` and `total-time` (variables are returned as [`LinearVar`]).
+    pub fn linear(&self) -> Option<(f64, Vec<(LinearVar, f64)>)> {
+        fn add(into: &mut Vec<(LinearVar, f64)>, var: LinearVar, coef: f64) {
+            match into.iter_mut().find(|(v, _)| *v == var) {
+                Some((_, c)) => *c += coef,
+                None => into.push((var, coef)),
+            }
+        }
+        fn scale(terms: (f64, Vec<(LinearVar, f64)>), k: f64) -> (f64, Vec<(LinearVar, f64)>) {
+            (
+                terms.0 * k,
+                terms.1.into_iter().map(|(v, c)| (v, c * k)).collect(),
+            )
+        }
+        Some(match self {
+            Expr::Const(c) => (*c, Vec::new()),
+            Expr::Fluent(f) => (0.0, vec![(LinearVar::Fluent(*f), 1.0)]),
+            Expr::Duration => (0.0, vec![(LinearVar::Duration, 1.0)]),
+            Expr::TotalTime => (0.0, vec![(LinearVar::TotalTime, 1.0)]),
+            Expr::Neg(a) => scale(a.linear()?, -1.0),
+            Expr::Add(a, b) | Expr::Sub(a, b) => {
+                let sign = if matches!(self, Expr::Sub(..)) {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let (ca, mut ta) = a.linear()?;
+                let (cb, tb) = b.linear()?;
+                for (v, c) in tb {
+                    add(&mut ta, v, sign * c);
+                }
+                (ca + sign * cb, ta)
+            }
+            Expr::Mul(a, b) => {
+                if let Some(k) = a.as_const() {
+                    scale(b.linear()?, k)
+                } else {
+                    scale(a.linear()?, b.as_const()?)
+                }
+            }
+            Expr::Div(a, b) => {
+                let d = b.as_const()?;
+                if d == 0.0 {
+                    return None;
+                }
+                scale(a.linear()?, 1.0 / d)
+            }
+        })
+    }
+}
+
+/// A variable of a linear expression (see [`Expr::linear`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearVar {
+    /// A fluent.
+    Fluent(FluentId),
+    /// `?duration`.
+    Duration,
+    /// `total-time`.
+    TotalTime,
+}
+
+/// A numeric comparison operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cmp {
+    /// `<`
+    Lt,
+    /// `<=`
+    Le,
+    /// `=`
+    Eq,
+    /// `>=`
+    Ge,
+    /// `>`
+    Gt,
+}
+
+impl Cmp {
+    /// Whether `a cmp b` holds.
+    pub fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Cmp::Lt => a < b,
+            Cmp::Le => a <= b,
+            Cmp::Eq => a == b,
+            Cmp::Ge => a >= b,
+            Cmp::Gt => a > b,
+        }
+    }
+}
+
+/// A condition over a state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Condition {
+    /// Always true.
+    True,
+    /// Always false.
+    False,
+    /// The fact holds.
+    Fact(FactId),
+    /// The fact does not hold.
+    NotFact(FactId),
+    /// A numeric comparison; false when either side is undefined.
+    Compare(Cmp, Expr, Expr),
+    /// All hold.
+    And(Vec<Condition>),
+    /// At least one holds.
+    Or(Vec<Condition>),
+}
+
+impl Condition {
+    /// Whether the condition holds in `state` (with `duration` for `?duration`).
+    pub fn holds(&self, state: &State, duration: f64) -> bool {
+        match self {
+            Condition::True => true,
+            Condition::False => false,
+            Condition::Fact(f) => state.has(*f),
+            Condition::NotFact(f) => !state.has(*f),
+            Condition::Compare(cmp, a, b) => {
+                match (
+                    a.eval(&state.fluents, duration, 0.0),
+                    b.eval(&state.fluents, duration, 0.0),
+                ) {
+                    (Some(x), Some(y)) => cmp.holds(x, y),
+                    _ => false,
+                }
+            }
+            Condition::And(parts) => parts.iter().all(|c| c.holds(state, duration)),
+            Condition::Or(parts) => parts.iter().any(|c| c.holds(state, duration)),
+        }
+    }
+
+    /// Facts that must hold for the condition to hold (its positive conjunctive part):
+    /// the condition's delete relaxation. Negative literals, disjunctions and numeric
+    /// comparisons are dropped, which only weakens the condition.
+    pub fn relaxed_facts(&self, out: &mut Vec<FactId>) {
+        match self {
+            Condition::Fact(f) => out.push(*f),
+            Condition::And(parts) => parts.iter().for_each(|p| p.relaxed_facts(out)),
+            _ => {}
+        }
+    }
+
+    /// Whether the condition can never hold.
+    pub fn is_false(&self) -> bool {
+        matches!(self, Condition::False)
+    }
+
+    /// The fluents the condition reads.
+    pub fn fluents_read(&self, out: &mut Vec<FluentId>) {
+        match self {
+            Condition::Compare(_, a, b) => {
+                a.fluents_read(out);
+                b.fluents_read(out);
+            }
+            Condition::And(parts) | Condition::Or(parts) => {
+                parts.iter().for_each(|p| p.fluents_read(out))
+            }
+            _ => {}
+        }
+    }
+
+    /// Facts mentioned (positively or negatively).
+    pub fn facts_mentioned(&self, out: &mut Vec<FactId>) {
+        match self {
+            Condition::Fact(f) | Condition::NotFact(f) => out.push(*f),
+            Condition::And(parts) | Condition::Or(parts) => {
+                parts.iter().for_each(|p| p.facts_mentioned(out))
+            }
+            _ => {}
+        }
+    }
+}
+
+/// How a numeric effect changes its fluent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NumericOp {
+    /// `assign`
+    Assign,
+    /// `increase`
+    Increase,
+    /// `decrease`
+    Decrease,
+    /// `scale-up`
+    ScaleUp,
+    /// `scale-down`
+    ScaleDown,
+}
+
+/// One numeric effect.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NumericEffect {
+    /// The fluent changed.
+    pub fluent: FluentId,
+    /// How.
+    pub op: NumericOp,
+    /// By what (evaluated in the state before the effect's happening).
+    pub expr: Expr,
+}
+
+/// A (possibly conditional) effect: when `condition` holds in the state before the
+/// happening, delete `dels`, add `adds` (adds win over deletes, PDDL 2.1) and apply
+/// `numeric`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Effect {
+    /// `True` for an unconditional effect.
+    pub condition: Condition,
+    /// Facts added.
+    pub adds: Vec<FactId>,
+    /// Facts deleted.
+    pub dels: Vec<FactId>,
+    /// Numeric effects.
+    pub numeric: Vec<NumericEffect>,
+    /// Action-cost terms `(coefficient, expr)`: what this effect adds to the cost being
+    /// minimised. A fluent that is only increased or decreased and appears only in the
+    /// metric (`act-cost`, `total-cost`) is not kept in the state; its effects become these
+    /// terms, `coefficient` being its weight in the metric (negated for `maximize`).
+    pub cost: Vec<(f64, Expr)>,
+}
+
+/// A ground operator (one grounded action).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Operator {
+    /// Action name, lower case.
+    pub name: String,
+    /// Object arguments, lower case.
+    pub args: Vec<String>,
+    /// `None` for an instantaneous action; the duration expression (evaluated in the state
+    /// at start) for a durative one.
+    pub duration: Option<Expr>,
+    /// Conditions at start (or the precondition of an instantaneous action).
+    pub pre_start: Condition,
+    /// Conditions over all, checked on the state after the start effects.
+    pub over_all: Condition,
+    /// Conditions at end, checked on the state after the start effects.
+    pub pre_end: Condition,
+    /// Effects at start (or the effect of an instantaneous action).
+    pub eff_start: Vec<Effect>,
+    /// Effects at end.
+    pub eff_end: Vec<Effect>,
+    /// The trigger fluent this operator raises at start (`(triggered ?from ?to)`), when an
+    /// attachment is in use and the operator reads one of its indirect fluents.
+    pub attachment_trigger: Option<FluentId>,
+    /// Whether the operator reads an indirect fluent and so needs an attachment answer.
+    pub calls_attachment: bool,
+}
+
+impl Operator {
+    /// `(name arg1 arg2 ...)`, as in a plan file.
+    pub fn display_name(&self) -> String {
+        let mut s = format!("({}", self.name);
+        for a in &self.args {
+            s.push(' ');
+            s.push_str(a);
+        }
+        s.push(')');
+        s
+    }
+}
+
+/// Whether the metric is minimised or maximised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sense {
+    /// `minimize`
+    Minimize,
+    /// `maximize`
+    Maximize,
+}
+
+/// The plan metric.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Metric {
+    /// No `:metric`: minimise the number of actions.
+    PlanLength,
+    /// `(:metric minimize|maximize expr)`, `expr` possibly with `total-time`.
+    Expression {
+        /// Minimise or maximise.
+        sense: Sense,
+        /// The expression.
+        expr: Expr,
+    },
+}
+
+/// A state: the facts that hold and the fluents' values (`NaN` = undefined).
+///
+/// Values are canonical (one `NaN`, no `-0.0`), so equality and hashing go through the
+/// bits of the values.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// Bitset of facts.
+    pub bits: Vec<u64>,
+    /// Values of fluents (`NaN` = undefined); change them with [`State::set_fluent`].
+    pub fluents: Vec<f64>,
+}
+
+impl PartialEq for State {
+    fn eq(&self, other: &Self) -> bool {
+        self.bits == other.bits
+            && self.fluents.len() == other.fluents.len()
+            && self
+                .fluents
+                .iter()
+                .zip(&other.fluents)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+}
+impl Eq for State {}
+impl std::hash::Hash for State {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.bits.hash(h);
+        for v in &self.fluents {
+            v.to_bits().hash(h);
+        }
+    }
+}
+
+fn canonical(value: f64) -> f64 {
+    if value.is_nan() {
+        f64::NAN
+    } else if value == 0.0 {
+        0.0
+    } else {
+        value
+    }
+}
+
+impl State {
+    /// A state with `num_facts` facts all false and the given fluent values.
+    pub fn new(num_facts: usize, fluents: Vec<f64>) -> State {
+        State {
+            bits: vec![0; num_facts.div_ceil(64)],
+            fluents: fluents.into_iter().map(canonical).collect(),
+        }
+    }
+
+    /// Whether fact `f` holds.
+    pub fn has(&self, f: FactId) -> bool {
+        self.bits[f / 64] >> (f % 64) & 1 == 1
+    }
+
+    /// Make fact `f` hold or not.
+    pub fn set(&mut self, f: FactId, value: bool) {
+        if value {
+            self.bits[f / 64] |= 1 << (f % 64);
+        } else {
+            self.bits[f / 64] &= !(1 << (f % 64));
+        }
+    }
+
+    /// Value of fluent `f` (`None` when undefined).
+    pub fn fluent(&self, f: FluentId) -> Option<f64> {
+        let v = self.fluents[f];
+        (!v.is_nan()).then_some(v)
+    }
+
+    /// Set fluent `f` (`NaN` makes it undefined).
+    pub fn set_fluent(&mut self, f: FluentId, value: f64) {
+        self.fluents[f] = canonical(value);
+    }
+
+    /// The facts that hold.
+    pub fn facts(&self) -> impl Iterator<Item = FactId> + '_ {
+        self.bits.iter().enumerate().flat_map(|(w, &bits)| {
+            (0..64)
+                .filter(move |b| bits >> b & 1 == 1)
+                .map(move |b| w * 64 + b)
+        })
+    }
+
+    /// Approximate heap size in bytes (for the memory limit).
+    pub fn heap_bytes(&self) -> usize {
+        self.bits.len() * 8 + self.fluents.len() * 8
+    }
+}
+
+/// A grounded planning task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    /// Names of facts, `(pred arg ...)`.
+    pub facts: Vec<String>,
+    /// The numeric fluents.
+    pub fluents: Vec<Fluent>,
+    /// The ground operators.
+    pub operators: Vec<Operator>,
+    /// The initial state.
+    pub init: State,
+    /// The goal.
+    pub goal: Condition,
+    /// The metric.
+    pub metric: Metric,
+    /// Fluents written by the attachment, in [`crate::attachment::Attachment::indirect_fluents`]
+    /// order (empty without an attachment).
+    pub indirect: Vec<FluentId>,
+}
+
+/// The gap between successive actions of a sequential schedule (VAL's `-t 0.001`).
+pub const EPSILON: f64 = 0.001;
+
+/// Why an operator could not be applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Inapplicable {
+    /// A condition at start does not hold.
+    StartCondition,
+    /// The duration is undefined or negative.
+    Duration,
+    /// An over-all condition does not hold.
+    OverAll,
+    /// A condition at end does not hold.
+    EndCondition,
+    /// An effect reads or updates an undefined fluent (or divides by zero).
+    UndefinedFluent,
+}
+
+impl fmt::Display for Inapplicable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Inapplicable::StartCondition => "a condition at start does not hold",
+            Inapplicable::Duration => "its duration is undefined or negative",
+            Inapplicable::OverAll => "an over-all condition does not hold",
+            Inapplicable::EndCondition => "a condition at end does not hold",
+            Inapplicable::UndefinedFluent => "an effect reads or updates an undefined fluent",
+        })
+    }
+}
+
+/// The result of applying an operator.
+#[derive(Debug, Clone)]
+pub struct Transition {
+    /// The state after the operator.
+    pub state: State,
+    /// Its duration (0 for an instantaneous action).
+    pub duration: f64,
+    /// Sum of its action-cost terms.
+    pub cost_terms: f64,
+}
+
+/// Apply one happening's effects, all evaluated in `before`, to `after`.
+pub fn apply_effects(
+    effects: &[Effect],
+    before: &State,
+    after: &mut State,
+    duration: f64,
+) -> Result<f64, Inapplicable> {
+    let mut cost = 0.0;
+    let mut adds = Vec::new();
+    let mut updates: Vec<(FluentId, f64)> = Vec::new();
+    for effect in effects {
+        if !effect.condition.holds(before, duration) {
+            continue;
+        }
+        for &d in &effect.dels {
+            after.set(d, false);
+        }
+        adds.extend_from_slice(&effect.adds);
+        for (coef, expr) in &effect.cost {
+            let value = expr
+                .eval(&before.fluents, duration, 0.0)
+                .ok_or(Inapplicable::UndefinedFluent)?;
+            cost += coef * value;
+        }
+        for ne in &effect.numeric {
+            let value = ne
+                .expr
+                .eval(&before.fluents, duration, 0.0)
+                .ok_or(Inapplicable::UndefinedFluent)?;
+            let current = before.fluent(ne.fluent);
+            let new = match ne.op {
+                NumericOp::Assign => value,
+                op => {
+                    let current = current.ok_or(Inapplicable::UndefinedFluent)?;
+                    match op {
+                        NumericOp::Increase => current + value,
+                        NumericOp::Decrease => current - value,
+                        NumericOp::ScaleUp => current * value,
+                        _ => current / value,
+                    }
+                }
+            };
+            updates.push((ne.fluent, new));
+        }
+    }
+    for a in adds {
+        after.set(a, true);
+    }
+    // Additive updates of the same fluent in one happening accumulate (they commute).
+    let mut seen: Vec<FluentId> = Vec::new();
+    for (f, new) in updates {
+        if seen.contains(&f) {
+            let base = before.fluents[f];
+            let delta = new - base;
+            let cur = after.fluents[f];
+            after.set_fluent(f, cur + delta);
+        } else {
+            seen.push(f);
+            after.set_fluent(f, new);
+        }
+        if after.fluents[f].is_nan() || after.fluents[f].is_infinite() {
+            return Err(Inapplicable::UndefinedFluent);
+        }
+    }
+    Ok(cost)
+}
+
+impl Task {
+    /// Whether the goal holds in `state`.
+    pub fn is_goal(&self, state: &State) -> bool {
+        self.goal.holds(state, 0.0)
+    }
+
+    /// The duration of `op` in `state` (0 for an instantaneous action).
+    pub fn duration(&self, op: &Operator, state: &State) -> Result<f64, Inapplicable> {
+        match &op.duration {
+            None => Ok(0.0),
+            Some(e) => match e.eval(&state.fluents, 0.0, 0.0) {
+                Some(d) if d >= 0.0 => Ok(d),
+                _ => Err(Inapplicable::Duration),
+            },
+        }
+    }
+
+    /// First half of applying `op`: start conditions, duration, start effects.
+    /// Returns the state after the start effects, the duration and the start effects'
+    /// action-cost terms.
+    pub fn apply_start(
+        &self,
+        op: &Operator,
+        state: &State,
+    ) -> Result<(State, f64, f64), Inapplicable> {
+        if !op.pre_start.holds(state, 0.0) {
+            return Err(Inapplicable::StartCondition);
+        }
+        let duration = self.duration(op, state)?;
+        let mut mid = state.clone();
+        let cost = apply_effects(&op.eff_start, state, &mut mid, duration)?;
+        Ok((mid, duration, cost))
+    }
+
+    /// Second half: write the attachment's indirect values (if any) into the middle
+    /// state, check over-all and end conditions, apply end effects, and forget the
+    /// indirect values again (they exist only during the action). Returns the end state
+    /// and the end effects' action-cost terms.
+    pub fn apply_end(
+        &self,
+        op: &Operator,
+        mut mid: State,
+        duration: f64,
+        indirect_values: Option<&[f64]>,
+    ) -> Result<(State, f64), Inapplicable> {
+        if let Some(values) = indirect_values {
+            for (&f, &v) in self.indirect.iter().zip(values) {
+                mid.set_fluent(f, v);
+            }
+        }
+        if !op.over_all.holds(&mid, duration) {
+            return Err(Inapplicable::OverAll);
+        }
+        if !op.pre_end.holds(&mid, duration) {
+            return Err(Inapplicable::EndCondition);
+        }
+        let mut end = mid.clone();
+        let cost = apply_effects(&op.eff_end, &mid, &mut end, duration)?;
+        for &f in &self.indirect {
+            end.set_fluent(f, self.init.fluents[f]);
+        }
+        Ok((end, cost))
+    }
+
+    /// Apply `op` in `state` with the attachment's indirect values, if any.
+    pub fn apply(
+        &self,
+        op: &Operator,
+        state: &State,
+        indirect_values: Option<&[f64]>,
+    ) -> Result<Transition, Inapplicable> {
+        let (mid, duration, c1) = self.apply_start(op, state)?;
+        let (state, c2) = self.apply_end(op, mid, duration, indirect_values)?;
+        Ok(Transition {
+            state,
+            duration,
+            cost_terms: c1 + c2,
+        })
+    }
+
+    /// The cost of a step from `before` (after `length` actions, next start `time`) by a
+    /// transition: action-cost terms plus the change in the metric's remaining part.
+    pub fn step_cost(
+        &self,
+        before: &State,
+        time: f64,
+        length: usize,
+        transition: &Transition,
+    ) -> Option<f64> {
+        let after_time = time + transition.duration + EPSILON;
+        let delta = self.metric_cost(&transition.state, after_time, length + 1)?
+            - self.metric_cost(before, time, length)?;
+        Some(transition.cost_terms + delta)
+    }
+
+    /// The metric's value to minimise after a plan with makespan `total_time` ends in
+    /// `state` (a maximised metric is negated). `None` when it reads an undefined fluent.
+    pub fn metric_cost(&self, state: &State, total_time: f64, plan_length: usize) -> Option<f64> {
+        match &self.metric {
+            Metric::PlanLength => Some(plan_length as f64),
+            Metric::Expression { sense, expr } => {
+                let v = expr.eval(&state.fluents, 0.0, total_time)?;
+                Some(if *sense == Sense::Minimize { v } else { -v })
+            }
+        }
+    }
+
+    /// The metric's value as PDDL states it (not negated), for reports.
+    pub fn metric_value(&self, state: &State, total_time: f64, plan_length: usize) -> Option<f64> {
+        match &self.metric {
+            Metric::PlanLength => Some(plan_length as f64),
+            Metric::Expression { expr, .. } => expr.eval(&state.fluents, 0.0, total_time),
+        }
+    }
+
+    /// Whether the metric reads `total-time`.
+    pub fn metric_uses_time(&self) -> bool {
+        fn uses(e: &Expr) -> bool {
+            match e {
+                Expr::TotalTime => true,
+                Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+                    uses(a) || uses(b)
+                }
+                Expr::Neg(a) => uses(a),
+                _ => false,
+            }
+        }
+        matches!(&self.metric, Metric::Expression { expr, .. } if uses(expr))
+    }
+}

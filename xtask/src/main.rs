@@ -3,6 +3,7 @@
 //! Subcommands: `demo`, `test`, `help`. Later issues add benchmarks and generators; each
 //! lives in its own module and is listed in [`USAGE`].
 
+mod pddl;
 mod tasks;
 
 use anyhow::{Result, bail};
@@ -13,6 +14,8 @@ usage: cargo xtask <command>
 commands:
   demo     build everything in release and run the main job on the office scenario
   test     every check: rustfmt, clippy (-D warnings), build all plugins, all tests
+  gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
+  bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
   help     this text
 ";
 
@@ -33,6 +36,8 @@ fn run() -> Result<()> {
     match command.as_str() {
         "demo" => tasks::demo(&rest),
         "test" => tasks::test(&rest),
+        "gen-office" => pddl::gen_office(&rest),
+        "bench-pddl" => pddl::bench_pddl(&rest),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())

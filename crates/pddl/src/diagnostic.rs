@@ -164,6 +164,13 @@ impl Diagnostics {
         self.items.push(diagnostic);
     }
 
+    /// Add one and return it for further decoration.
+    pub(crate) fn push_mut(&mut self, diagnostic: Diagnostic) -> &mut Diagnostic {
+        let index = self.items.len();
+        self.items.push(diagnostic);
+        &mut self.items[index]
+    }
+
     /// Add all of `other`.
     pub fn extend(&mut self, other: Diagnostics) {
         self.items.extend(other.items);

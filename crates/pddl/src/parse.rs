@@ -1139,6 +1139,14 @@ impl<'f> Parser<'f> {
                         format!("`{text}` is an object variable, not a number: only `?duration` and functions `(f ...)` have numeric values"),
                     );
                     return None;
+                } else if text
+                    .starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '.' || c == '+')
+                {
+                    self.error(
+                        span,
+                        format!("`{text}` is not a number: PDDL numbers are written like `10`, `-2` or `0.5`"),
+                    );
+                    return None;
                 } else {
                     self.error(
                         span,

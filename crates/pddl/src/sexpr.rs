@@ -223,7 +223,13 @@ fn unclosed(file: &Arc<SourceFile>, stack: &[Open]) -> Diagnostic {
         .split(|c: char| c.is_whitespace() || c == '(' || c == ')' || c == ';')
         .filter(|w| !w.is_empty());
     let what = match (words.next(), words.next()) {
-        (Some(head), Some(name)) if head.starts_with(':') => format!("`({head} {name}`"),
+        (Some(head), Some(name))
+            if [":action", ":durative-action", ":derived"]
+                .iter()
+                .any(|k| head.eq_ignore_ascii_case(k)) =>
+        {
+            format!("`({head} {name}`")
+        }
         (Some(head), _) => format!("`({head}`"),
         _ => "`(`".to_owned(),
     };

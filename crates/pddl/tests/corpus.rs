@@ -1,0 +1,161 @@
+//! The corpus: every well-formed domain and problem parses and checks without a single
+//! diagnostic; every malformed file gives exactly the diagnostic written in its header.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use tmpnav_pddl::*;
+
+fn corpus() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus")
+}
+
+fn sorted_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "pddl"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn load_domain(path: &Path) -> Domain {
+    let text = std::fs::read_to_string(path).unwrap();
+    parse_domain(&text, &path.display().to_string()).unwrap_or_else(|d| panic!("{}", d.render()))
+}
+
+#[test]
+fn well_formed_corpus_is_clean() {
+    let mut checked = 0;
+    for family in ["blocks", "gripper", "logistics", "numeric", "temporal"] {
+        let dir = corpus().join(family);
+        let domain = load_domain(&dir.join("domain.pddl"));
+        let diags = check_domain(&domain);
+        assert!(diags.is_empty(), "{family}: {}", diags.render());
+        let problems: Vec<PathBuf> = sorted_files(&dir)
+            .into_iter()
+            .filter(|p| p.file_name().unwrap() != "domain.pddl")
+            .collect();
+        assert!(!problems.is_empty(), "{family} has no problems");
+        for path in problems {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let problem = parse_problem(&text, &path.display().to_string())
+                .unwrap_or_else(|d| panic!("{}", d.render()));
+            let diags = check_problem(&domain, &problem);
+            assert!(diags.is_empty(), "{}", diags.render());
+            checked += 1;
+        }
+    }
+    assert!(checked >= 10);
+}
+
+/// The header of a malformed file:
+/// `; expect: error 7:14 predicate `holding` is not declared in this domain` and, for a
+/// problem file, `; domain: blocks/domain.pddl` (relative to the corpus).
+struct Expectation {
+    severity: Severity,
+    line: usize,
+    column: usize,
+    message: String,
+    domain: Option<PathBuf>,
+}
+
+fn expectation(path: &Path, text: &str) -> Expectation {
+    let mut expect = None;
+    let mut domain = None;
+    for line in text.lines().take_while(|l| l.starts_with(';')) {
+        if let Some(rest) = line.strip_prefix("; expect: ") {
+            let (severity, rest) = rest.split_once(' ').unwrap();
+            let (position, message) = rest.split_once(' ').unwrap();
+            let (l, c) = position.split_once(':').unwrap();
+            let severity = match severity {
+                "error" => Severity::Error,
+                "warning" => Severity::Warning,
+                other => panic!("{}: bad severity {other}", path.display()),
+            };
+            expect = Some((
+                severity,
+                l.parse().unwrap(),
+                c.parse().unwrap(),
+                message.to_owned(),
+            ));
+        } else if let Some(rest) = line.strip_prefix("; domain: ") {
+            domain = Some(corpus().join(rest.trim()));
+        }
+    }
+    let (severity, line, column, message) =
+        expect.unwrap_or_else(|| panic!("{} has no `; expect:` header", path.display()));
+    Expectation {
+        severity,
+        line,
+        column,
+        message,
+        domain,
+    }
+}
+
+/// All diagnostics of a file: parse errors, or else check errors and warnings.
+fn diagnose(path: &Path, text: &str, domain: Option<&Path>) -> Diagnostics {
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+    match domain {
+        None => match parse_domain(text, &name) {
+            Err(d) => d,
+            Ok(domain) => check_domain(&domain),
+        },
+        Some(domain_path) => {
+            let domain = load_domain(domain_path);
+            match parse_problem(text, &name) {
+                Err(d) => d,
+                Ok(problem) => check_problem(&domain, &problem),
+            }
+        }
+    }
+}
+
+#[test]
+fn malformed_files_give_their_expected_diagnostic() {
+    let files = sorted_files(&corpus().join("malformed"));
+    assert!(files.len() >= 25, "only {} malformed files", files.len());
+    let mut failures = Vec::new();
+    for path in &files {
+        let text = std::fs::read_to_string(path).unwrap();
+        let want = expectation(path, &text);
+        let diags = diagnose(path, &text, want.domain.as_deref());
+        let records = diags.records();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let expected = DiagnosticRecord {
+            file: name.clone(),
+            line: want.line,
+            column: want.column,
+            severity: want.severity,
+            message: want.message.clone(),
+        };
+        if records.first() != Some(&expected) {
+            failures.push(format!(
+                "{name}:\n  expected {}:{} {:?} {}\n  got      {}",
+                want.line,
+                want.column,
+                want.severity,
+                want.message,
+                records
+                    .iter()
+                    .map(|r| format!("{}:{} {:?} {}", r.line, r.column, r.severity, r.message))
+                    .collect::<Vec<_>>()
+                    .join("\n           ")
+            ));
+            continue;
+        }
+        // A file meant to show a warning must have nothing worse.
+        if want.severity == Severity::Warning {
+            assert!(!diags.has_errors(), "{name}: {}", diags.render());
+        }
+        // The rendering names the position and shows a caret.
+        let rendered = diags.render();
+        assert!(
+            rendered.contains(&format!("{name}:{}:{}", want.line, want.column)),
+            "{rendered}"
+        );
+        assert!(rendered.contains('^'), "{rendered}");
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

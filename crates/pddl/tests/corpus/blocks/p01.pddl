@@ -1,0 +1,6 @@
+;; Sussman's anomaly.
+(define (problem sussman)
+  (:domain blocks)
+  (:objects a b c)
+  (:init (clear c) (on c a) (ontable a) (clear b) (ontable b) (handempty))
+  (:goal (and (on a b) (on b c))))

@@ -21,6 +21,10 @@ struct Cli {
 enum Command {
     /// Check a PDDL domain (and optionally a problem) and print a summary.
     Check(commands::check::Args),
+    /// Plan for a PDDL domain and problem: plan on stdout, summary on stderr.
+    Solve(commands::solve::Args),
+    /// Validate a plan against a domain and problem and print its metric value.
+    Validate(commands::validate::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +43,8 @@ fn main() -> ExitCode {
     };
     let outcome = match cli.command {
         Command::Check(args) => commands::check::run(args),
+        Command::Solve(args) => commands::solve::run(args),
+        Command::Validate(args) => commands::validate::run(args),
     };
     outcome.into()
 }

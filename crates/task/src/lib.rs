@@ -1,14 +1,49 @@
 //! Task planner for tmpnav.
 //!
-//! Owns: grounding a parsed PDDL domain and problem, the search state (facts, numeric
-//! fluents, attachment state), heuristics, A* / weighted A* / greedy search, the sequential
-//! schedule of durative actions, the plan validator, and the [`attachment::Attachment`]
-//! trait through which semantic attachments (motion-cost plugins) are called.
-//! It knows nothing of geometry and nothing of the plugin ABI: `tmpnav-host` adapts a
-//! loaded plugin to [`attachment::Attachment`].
+//! Owns: grounding a parsed PDDL domain and problem ([`ground`]), the search state (facts,
+//! numeric fluents, attachment state; [`task`]), heuristics ([`heuristic`]), A* / weighted
+//! A* / greedy search ([`search`]), the sequential schedule of durative actions and its
+//! IPC plan output ([`plan_output`]), the plan validator ([`validate`]), and the
+//! [`attachment::Attachment`] trait through which semantic attachments (motion-cost
+//! plugins) are called. It knows nothing of geometry and nothing of the plugin ABI:
+//! `tmpnav-host` adapts a loaded plugin to [`attachment::Attachment`].
+//!
+//! The pieces follow Fast Downward's split: grounding (the translator) produces a
+//! [`task::Task`]; heuristics see only its delete relaxation; the search sees only the
+//! task, a heuristic and, optionally, an attachment. [`solve`] runs the three.
 
 pub mod attachment;
 pub mod costs;
+pub mod ground;
 pub mod heuristic;
+pub mod plan_output;
 pub mod search;
 pub mod task;
+pub mod validate;
+
+use attachment::Attachment;
+
+/// Why [`solve`] could not run a search to its end.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// Grounding refused the input.
+    #[error(transparent)]
+    Ground(#[from] ground::GroundError),
+    /// The search failed (attachment fault, negative cost, ...).
+    #[error(transparent)]
+    Search(#[from] search::SearchError),
+}
+
+/// Ground `problem` over `domain` and search it, calling `attachment` (when given) for
+/// the operators that read its indirect fluents. Returns the grounded task (to print the
+/// plan) and the search result.
+pub fn solve(
+    domain: &tmpnav_pddl::Domain,
+    problem: &tmpnav_pddl::Problem,
+    attachment: Option<&dyn Attachment>,
+    options: &search::Options,
+) -> Result<(task::Task, search::SearchResult), SolveError> {
+    let task = ground::ground(domain, problem, attachment)?;
+    let result = search::search(&task, attachment, options)?;
+    Ok((task, result))
+}

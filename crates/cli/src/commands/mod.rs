@@ -1,3 +1,5 @@
 //! One module per `tmpnav` subcommand.
 
 pub mod check;
+pub mod solve;
+pub mod validate;

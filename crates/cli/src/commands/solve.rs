@@ -1,0 +1,213 @@
+//! `tmpnav solve`: plan for a PDDL domain and problem with the task planner alone.
+//!
+//! The plan goes to stdout in the IPC temporal format, a summary to stderr (or everything
+//! as JSON on stdout with `--json`). [`run_with_attachment`] is the entry point for callers
+//! that bring a semantic attachment (the plugin host).
+
+use crate::exit::Outcome;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+use tmpnav_task::attachment::Attachment;
+use tmpnav_task::heuristic::HeuristicKind;
+use tmpnav_task::plan_output::{format_number, format_plan};
+use tmpnav_task::search::{self, Limits, Options, SearchKind, SearchResult};
+
+/// Arguments of `tmpnav solve`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The PDDL domain file.
+    #[arg(long)]
+    pub domain: PathBuf,
+    /// The PDDL problem file.
+    #[arg(long)]
+    pub problem: PathBuf,
+    /// Search algorithm: astar (optimal), wastar, gbfs.
+    #[arg(long, default_value = "astar")]
+    pub search: SearchKind,
+    /// Heuristic: lmcut, hmax, blind (admissible) or ff (with helpful actions).
+    #[arg(long, default_value = "lmcut")]
+    pub heuristic: HeuristicKind,
+    /// Weight of weighted A*.
+    #[arg(long, default_value_t = 2.0)]
+    pub weight: f64,
+    /// Stop after expanding this many nodes.
+    #[arg(long)]
+    pub max_nodes: Option<u64>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Stop when the search space exceeds this many MiB (estimated).
+    #[arg(long)]
+    pub max_memory: Option<u64>,
+    /// Print the result as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parse and check a domain and a problem, printing diagnostics on failure.
+pub fn load(
+    domain: &Path,
+    problem: &Path,
+) -> Result<(tmpnav_pddl::Domain, tmpnav_pddl::Problem), String> {
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|e| format!("error: cannot read {}: {e}", p.display()))
+    };
+    let dfile = tmpnav_pddl::SourceFile::new(domain.display().to_string(), read(domain)?);
+    let pfile = tmpnav_pddl::SourceFile::new(problem.display().to_string(), read(problem)?);
+    let d = tmpnav_pddl::parse_domain_file(&dfile).map_err(|d| d.render())?;
+    let diags = tmpnav_pddl::check_domain(&d);
+    if diags.has_errors() {
+        return Err(diags.render());
+    }
+    let p = tmpnav_pddl::parse_problem_file(&pfile).map_err(|d| d.render())?;
+    let diags = tmpnav_pddl::check_problem(&d, &p);
+    if diags.has_errors() {
+        return Err(diags.render());
+    }
+    Ok((d, p))
+}
+
+/// Run `tmpnav solve`.
+pub fn run(args: Args) -> Outcome {
+    run_with_attachment(&args, None)
+}
+
+/// Run `tmpnav solve` with an optional semantic attachment.
+pub fn run_with_attachment(args: &Args, attachment: Option<&dyn Attachment>) -> Outcome {
+    let (domain, problem) = match load(&args.domain, &args.problem) {
+        Ok(x) => x,
+        Err(message) => {
+            eprint!("{message}");
+            if !message.ends_with('\n') {
+                eprintln!();
+            }
+            return Outcome::InvalidInput;
+        }
+    };
+    if args.weight.is_nan() || args.weight < 1.0 {
+        eprintln!("error: --weight must be at least 1 (got {})", args.weight);
+        return Outcome::Usage;
+    }
+    let time_limit = match args.time_limit {
+        Some(t) if t.is_nan() || t <= 0.0 || !t.is_finite() => {
+            eprintln!("error: --time-limit must be a positive number of seconds (got {t})");
+            return Outcome::Usage;
+        }
+        t => t.map(Duration::from_secs_f64),
+    };
+    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let options = Options {
+        search: args.search,
+        heuristic: args.heuristic,
+        weight: args.weight,
+        limits: Limits {
+            max_nodes: args.max_nodes,
+            time_limit,
+            max_memory: args.max_memory.map(|m| m.saturating_mul(1 << 20)),
+            stop: Some(stop),
+        },
+        ..Options::default()
+    };
+    let (task, result) = match tmpnav_task::solve(&domain, &problem, attachment, &options) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    report(&task, &result, args.json)
+}
+
+fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> Outcome {
+    let (status, plan, outcome) = match &result.outcome {
+        search::Outcome::Solved { plan, optimal } => (
+            if *optimal { "optimal" } else { "solved" },
+            Some(plan),
+            Outcome::Success,
+        ),
+        search::Outcome::Unsolvable => ("unsolvable", None, Outcome::Unsolvable),
+        search::Outcome::LimitReached { best, .. } => {
+            ("limit-reached", best.as_ref(), Outcome::LimitReached)
+        }
+    };
+    let limit = match &result.outcome {
+        search::Outcome::LimitReached { limit, .. } => Some(limit.to_string()),
+        _ => None,
+    };
+    let s = &result.stats;
+    if json {
+        let steps: Vec<serde_json::Value> = plan
+            .map(|p| {
+                p.steps
+                    .iter()
+                    .map(|st| {
+                        let op = &task.operators[st.op];
+                        serde_json::json!({
+                            "start": st.start,
+                            "action": op.name,
+                            "args": op.args,
+                            "duration": op.duration.as_ref().map(|_| st.duration),
+                        })
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let value = serde_json::json!({
+            "status": status,
+            "limit": limit,
+            "metric": plan.map(|p| p.metric),
+            "makespan": plan.map(|p| p.makespan),
+            "bound": result.bound,
+            "heuristic": result.heuristic,
+            "initial_h": result.initial_h,
+            "expanded": s.expanded,
+            "generated": s.generated,
+            "evaluated": s.evaluated,
+            "attachment_calls": s.attachment_calls,
+            "attachment_cache_hits": s.cache_hits,
+            "pruned_infeasible": s.pruned_infeasible,
+            "pruned_dominated": s.pruned_dominated,
+            "memory_bytes": s.memory_bytes,
+            "time_s": s.time.as_secs_f64(),
+            "plan": steps,
+        });
+        println!("{value:#}");
+    } else {
+        if let Some(p) = plan {
+            print!("{}", format_plan(task, p));
+        }
+        let mut line = format!("{status}:");
+        if let Some(l) = &limit {
+            line.push_str(&format!(" {l} reached;"));
+        }
+        match plan {
+            Some(p) => line.push_str(&format!(
+                " cost {} makespan {:.3} actions {};",
+                format_number(p.metric),
+                p.makespan,
+                p.steps.len()
+            )),
+            None if outcome == Outcome::LimitReached => line.push_str(" no plan yet;"),
+            None => line.push_str(" no plan exists;"),
+        }
+        if let Some(b) = result.bound {
+            line.push_str(&format!(" proven bound {};", format_number(b)));
+        }
+        line.push_str(&format!(
+            " expanded {} generated {} heuristic {} time {:.3}s",
+            s.expanded,
+            s.generated,
+            result.heuristic,
+            s.time.as_secs_f64()
+        ));
+        if s.attachment_calls + s.cache_hits > 0 {
+            line.push_str(&format!(
+                "; attachment calls {} (cache hits {}, infeasible {}, dominated {})",
+                s.attachment_calls, s.cache_hits, s.pruned_infeasible, s.pruned_dominated
+            ));
+        }
+        eprintln!("{line}");
+    }
+    outcome
+}

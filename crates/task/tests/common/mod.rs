@@ -1,0 +1,146 @@
+//! Shared helpers of the task-planner tests: office problems with random coordinates and
+//! their brute-force optima.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+/// A small deterministic generator (SplitMix64), enough for test coordinates.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// An office instance: region names (`s`, `c1`..`c9`, `l`), coordinates, requested cubicles.
+pub struct Office {
+    pub names: Vec<String>,
+    pub coords: Vec<(f64, f64)>,
+    pub requested: Vec<usize>,
+}
+
+impl Office {
+    /// Nine cubicles at random in a 36 m × 25 m floor, `k` of them requested.
+    pub fn random(seed: u64, k: usize) -> Office {
+        let mut rng = Rng::new(seed);
+        let mut names = vec!["s".to_owned()];
+        names.extend((1..=9).map(|i| format!("c{i}")));
+        names.push("l".to_owned());
+        let coords = (0..names.len())
+            .map(|_| {
+                let x = (rng.unit() * 36.0 * 100.0).round() / 100.0;
+                let y = (rng.unit() * 25.0 * 100.0).round() / 100.0;
+                (x, y)
+            })
+            .collect();
+        let mut cubicles: Vec<usize> = (1..=9).collect();
+        for i in (1..cubicles.len()).rev() {
+            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
+            cubicles.swap(i, j);
+        }
+        let mut requested = cubicles[..k].to_vec();
+        requested.sort_unstable();
+        Office {
+            names,
+            coords,
+            requested,
+        }
+    }
+
+    pub fn dist(&self, a: usize, b: usize) -> f64 {
+        let (x1, y1) = self.coords[a];
+        let (x2, y2) = self.coords[b];
+        // Rounded to 3 decimals as written in the problem file.
+        (((x1 - x2).powi(2) + (y1 - y2).powi(2)).sqrt() * 1000.0).round() / 1000.0
+    }
+
+    pub fn lift(&self) -> usize {
+        self.names.len() - 1
+    }
+
+    /// The problem text; `with_dist` writes the static distance table (for the
+    /// office-static domain).
+    pub fn problem(&self, with_dist: bool) -> String {
+        let mut s =
+            String::from("(define (problem office-gen)\n  (:domain office)\n  (:objects r - robot");
+        for n in &self.names {
+            s.push(' ');
+            s.push_str(n);
+        }
+        s.push_str(
+            " - region)\n  (:init (robot_in r s) (lift l) (= (act-cost) 0) (= (goal-trace) 0)\n",
+        );
+        for c in 1..=9 {
+            let get = if self.requested.contains(&c) { 1 } else { 0 };
+            s.push_str(&format!("    (cubicle c{c}) (= (get c{c}) {get})\n"));
+        }
+        if with_dist {
+            for a in 0..self.names.len() {
+                for b in 0..self.names.len() {
+                    s.push_str(&format!(
+                        "    (= (dist {} {}) {:.3})\n",
+                        self.names[a],
+                        self.names[b],
+                        self.dist(a, b)
+                    ));
+                }
+            }
+        }
+        s.push_str("  )\n  (:goal (and (reached l)");
+        for &c in &self.requested {
+            s.push_str(&format!(" (collected {})", self.names[c]));
+        }
+        s.push_str("))\n  (:metric minimize (act-cost)))\n");
+        s
+    }
+
+    /// The cheapest visiting order by brute force over permutations, with a per-trip
+    /// cost `trip(distance, trips made before)`; each collection costs 4.
+    pub fn brute_force(&self, trip: &dyn Fn(f64, usize) -> f64) -> f64 {
+        let mut order = self.requested.clone();
+        let mut best = f64::INFINITY;
+        permute(&mut order, 0, &mut |perm| {
+            let mut at = 0;
+            let mut cost = 0.0;
+            for (i, &c) in perm.iter().enumerate() {
+                cost += trip(self.dist(at, c), i) + 4.0;
+                at = c;
+            }
+            cost += trip(self.dist(at, self.lift()), perm.len());
+            if cost < best {
+                best = cost;
+            }
+        });
+        best
+    }
+}
+
+fn permute(v: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
+    if k == v.len() {
+        f(v);
+        return;
+    }
+    for i in k..v.len() {
+        v.swap(k, i);
+        permute(v, k + 1, f);
+        v.swap(k, i);
+    }
+}
+
+pub fn domain_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/domains")
+        .join(name)
+}

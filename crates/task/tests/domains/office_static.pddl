@@ -1,0 +1,31 @@
+; The paper's office domain (Fig. 2) with the motion-cost attachment replaced by a
+; static distance table, so that optimal plans can be checked by brute force.
+(define (domain office-static)
+  (:requirements :typing :durative-actions :numeric-fluents)
+  (:types robot region)
+  (:predicates (robot_in ?v - robot ?r - region)
+               (collected ?r - region)
+               (reached ?r - region)
+               (cubicle ?r - region)
+               (lift ?r - region))
+  (:functions (act-cost) (dist ?a ?b - region) (get ?r - region))
+  (:durative-action goto_region
+    :parameters (?v - robot ?from ?to - region)
+    :duration (= ?duration 100)
+    :condition (and (at start (robot_in ?v ?from)) (at start (cubicle ?to)))
+    :effect (and (at start (not (robot_in ?v ?from)))
+                 (at end (robot_in ?v ?to))
+                 (at end (increase (act-cost) (dist ?from ?to)))))
+  (:durative-action collect_document
+    :parameters (?v - robot ?r - region)
+    :duration (= ?duration 20)
+    :condition (and (at start (robot_in ?v ?r)) (at start (> (get ?r) 0))
+                    (over all (robot_in ?v ?r)))
+    :effect (and (at end (collected ?r)) (at end (increase (act-cost) 4))))
+  (:durative-action goto_lift
+    :parameters (?v - robot ?from ?to - region)
+    :duration (= ?duration 100)
+    :condition (and (at start (robot_in ?v ?from)) (at start (lift ?to)))
+    :effect (and (at start (not (robot_in ?v ?from)))
+                 (at end (reached ?to))
+                 (at end (increase (act-cost) (dist ?from ?to))))))

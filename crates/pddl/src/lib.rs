@@ -20,6 +20,7 @@ pub mod ast;
 pub mod check;
 pub mod diagnostic;
 mod parse;
+pub mod plan;
 pub mod sexpr;
 pub mod source;
 
@@ -27,4 +28,5 @@ pub use ast::*;
 pub use check::{check_domain, check_problem};
 pub use diagnostic::{Diagnostic, DiagnosticRecord, Diagnostics, Severity};
 pub use parse::{parse_domain, parse_domain_file, parse_problem, parse_problem_file};
+pub use plan::{Plan, PlanFormat, PlanStep, parse_plan};
 pub use source::{LineColumn, SourceFile, Span};

@@ -253,6 +253,34 @@ fn point(field: &str, p: [f64; 2]) -> Result<Point, ScenarioError> {
     }
 }
 
+/// A simple polygon of non-zero area inside the bounds.
+fn polygon(field: &str, raw: &[[f64; 2]], bounds: &Rect) -> Result<Vec<Point>, ScenarioError> {
+    if raw.len() < 3 {
+        return Err(ScenarioError::invalid(field, "fewer than 3 points"));
+    }
+    let polygon = raw
+        .iter()
+        .enumerate()
+        .map(|(j, &p)| point(&format!("{field}[{j}]"), p))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(j) = polygon.iter().position(|p| !bounds.contains(p)) {
+        return Err(ScenarioError::invalid(
+            format!("{field}[{j}]"),
+            "outside the bounds",
+        ));
+    }
+    if let Some((a, b)) = geometry::self_intersection(&polygon) {
+        return Err(ScenarioError::invalid(
+            field,
+            format!("self-intersecting (edges {a} and {b} touch or cross)"),
+        ));
+    }
+    if geometry::signed_area(&polygon) == 0.0 {
+        return Err(ScenarioError::invalid(field, "zero area"));
+    }
+    Ok(polygon)
+}
+
 /// A PDDL name: a letter, then letters, digits, `-` or `_`.
 fn is_pddl_name(name: &str) -> bool {
     let mut chars = name.chars();
@@ -360,7 +388,11 @@ impl Scenario {
         if let Some(grid) = &occupancy {
             walls.extend(grid.trace_walls());
         }
-        let world = World::new(bounds, walls, occupancy);
+        let mut obstacles = Vec::new();
+        for (i, raw) in spec.obstacles.iter().enumerate() {
+            obstacles.push(polygon(&format!("obstacles[{i}]"), raw, &bounds)?);
+        }
+        let world = World::new(bounds, walls, occupancy).with_obstacles(obstacles);
 
         let mut regions: Vec<Region> = Vec::new();
         for (i, r) in spec.regions.iter().enumerate() {
@@ -380,31 +412,7 @@ impl Scenario {
                     format!("duplicate region `{}` (PDDL names ignore case)", r.name),
                 ));
             }
-            let pfield = format!("{field}.polygon");
-            if r.polygon.len() < 3 {
-                return Err(ScenarioError::invalid(pfield, "fewer than 3 points"));
-            }
-            let polygon = r
-                .polygon
-                .iter()
-                .enumerate()
-                .map(|(j, &p)| point(&format!("{pfield}[{j}]"), p))
-                .collect::<Result<Vec<_>, _>>()?;
-            if let Some(j) = polygon.iter().position(|p| !bounds.contains(p)) {
-                return Err(ScenarioError::invalid(
-                    format!("{pfield}[{j}]"),
-                    "outside the bounds",
-                ));
-            }
-            if let Some((a, b)) = geometry::self_intersection(&polygon) {
-                return Err(ScenarioError::invalid(
-                    pfield,
-                    format!("self-intersecting (edges {a} and {b} touch or cross)"),
-                ));
-            }
-            if geometry::signed_area(&polygon) == 0.0 {
-                return Err(ScenarioError::invalid(pfield, "zero area"));
-            }
+            let polygon = polygon(&format!("{field}.polygon"), &r.polygon, &bounds)?;
             let bbox = Rect::around(&polygon).unwrap_or(bounds);
             regions.push(Region {
                 name: r.name.clone(),

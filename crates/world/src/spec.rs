@@ -20,6 +20,9 @@ pub struct ScenarioSpec {
     /// Walls as polylines of `[x, y]` points.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub walls: Vec<Vec<[f64; 2]>>,
+    /// Solid obstacles as simple polygons of `[x, y]` points (their inside is not free).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<Vec<[f64; 2]>>,
     /// A ROS map_server YAML file, relative to the scenario file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub occupancy_map: Option<String>,

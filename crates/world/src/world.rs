@@ -3,7 +3,7 @@
 //! hierarchy of the walls; its glam types stay inside this module.
 
 use crate::defaults::limits::FREE_AREA_CELL;
-use crate::geometry::{Point, Rect, point_segment_distance};
+use crate::geometry::{Point, Rect, point_segment_distance, polygon_contains};
 use crate::occupancy::OccupancyGrid;
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::query::{self, PointQuery, Ray, RayCast};
@@ -22,6 +22,8 @@ pub struct World {
     bounds: Rect,
     walls: Vec<WallSegment>,
     occupancy: Option<OccupancyGrid>,
+    /// Solid polygons (their edges are also in `walls`).
+    obstacles: Vec<(Rect, Vec<Point>)>,
     /// `None` when there are no walls (parry's BVH wants at least one leaf).
     shape: Option<Polyline>,
 }
@@ -45,7 +47,42 @@ impl World {
     /// segments are dropped (they cannot block anything a point test would not).
     pub fn new(bounds: Rect, walls: Vec<WallSegment>, occupancy: Option<OccupancyGrid>) -> Self {
         let walls: Vec<WallSegment> = walls.into_iter().filter(|[a, b]| a != b).collect();
-        let shape = (!walls.is_empty()).then(|| {
+        let shape = Self::build_shape(&walls);
+        World {
+            bounds,
+            walls,
+            occupancy,
+            obstacles: Vec::new(),
+            shape,
+        }
+    }
+
+    /// Adds solid polygonal obstacles (pillars, blocks of rooms nobody enters): their edges
+    /// become walls and their interiors are not free space.
+    pub fn with_obstacles(mut self, obstacles: Vec<Vec<Point>>) -> Self {
+        for polygon in obstacles {
+            let n = polygon.len();
+            for i in 0..n {
+                let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+                if a != b {
+                    self.walls.push([a, b]);
+                }
+            }
+            if let Some(rect) = Rect::around(&polygon) {
+                self.obstacles.push((rect, polygon));
+            }
+        }
+        self.shape = Self::build_shape(&self.walls);
+        self
+    }
+
+    /// The solid obstacle polygons.
+    pub fn obstacles(&self) -> impl Iterator<Item = &[Point]> {
+        self.obstacles.iter().map(|(_, polygon)| polygon.as_slice())
+    }
+
+    fn build_shape(walls: &[WallSegment]) -> Option<Polyline> {
+        (!walls.is_empty()).then(|| {
             let vertices = walls
                 .iter()
                 .flat_map(|[a, b]| [to_parry(a), to_parry(b)])
@@ -54,13 +91,7 @@ impl World {
                 .map(|i| [2 * i, 2 * i + 1])
                 .collect();
             Polyline::new(vertices, Some(indices))
-        });
-        World {
-            bounds,
-            walls,
-            occupancy,
-            shape,
-        }
+        })
     }
 
     /// The world rectangle; the robot disc must stay inside it.
@@ -114,23 +145,28 @@ impl World {
             && p.y + radius <= self.bounds.max.y
     }
 
-    fn in_obstacle_cell(&self, p: &Point) -> bool {
+    /// Whether `p` lies in an obstacle cell or inside (or on) a solid obstacle polygon.
+    pub fn in_obstacle(&self, p: &Point) -> bool {
         self.occupancy
             .as_ref()
             .is_some_and(|grid| grid.point_blocked(p))
+            || self
+                .obstacles
+                .iter()
+                .any(|(rect, polygon)| rect.contains(p) && polygon_contains(polygon, p))
     }
 
     /// Whether a disc of `radius` centred at `p` is inside the bounds and touches no wall and
     /// no obstacle cell. Touching (distance exactly `radius`) counts as a collision.
     pub fn disc_free(&self, p: &Point, radius: f64) -> bool {
         self.inside_shrunk_bounds(p, radius)
-            && !self.in_obstacle_cell(p)
+            && !self.in_obstacle(p)
             && self.wall_distance(p) > radius
     }
 
     /// Whether the disc swept from `a` to `b` stays inside the bounds and touches no wall.
-    /// The bounds are convex, so checking both ends suffices for them; obstacle cells are
-    /// bounded by traced walls, so a sweep that crosses no wall stays in free cells.
+    /// The bounds are convex, so checking both ends suffices for them; obstacle cells and
+    /// polygons are bounded by walls, so a sweep that crosses no wall stays outside them.
     pub fn swept_disc_free(&self, a: &Point, b: &Point, radius: f64) -> bool {
         self.disc_free(a, radius)
             && self.disc_free(b, radius)
@@ -186,7 +222,7 @@ impl World {
                 if !blocked[r * columns + c]
                     && self.bounds.contains(&p)
                     && self.inside_shrunk_bounds(&p, radius)
-                    && !self.in_obstacle_cell(&p)
+                    && !self.in_obstacle(&p)
                 {
                     free_cells += 1;
                 }

@@ -184,3 +184,38 @@ fn visibility_through_a_door() {
     // From (8, 8) it crosses at y = 9: exactly the jamb end, which blocks.
     assert!(!s.landmark_visible(&p(8.0, 8.0), lm));
 }
+
+#[test]
+fn solid_obstacles_are_not_free_inside() {
+    let v = json!({
+        "bounds": { "min": [0, 0], "max": [20, 20] },
+        "obstacles": [ [[5, 5], [15, 5], [15, 10], [5, 10]] ],
+        "regions": [ { "name": "s", "kind": "start", "polygon": [[1,1],[4,1],[4,4],[1,4]] } ],
+        "robot": { "radius": 0.2 },
+        "start": { "mean": [2, 2, 0] }
+    });
+    let s = Scenario::from_json_str(&v.to_string(), Path::new("."), "obs").unwrap();
+    assert!(!s.robot_free(&p(10.0, 7.5)), "deep inside the block");
+    assert!(
+        !s.robot_free(&p(10.0, 10.1)),
+        "disc overlaps the block's edge"
+    );
+    assert!(s.robot_free(&p(10.0, 10.25)));
+    assert!(!s.robot_path_free(&p(2.0, 7.5), &p(18.0, 7.5)));
+    assert!(!s.world.line_of_sight(&p(2.0, 7.5), &p(18.0, 7.5)));
+    // Free area: (20 − 0.4)² minus the 10 × 5 block dilated by 0.2 m.
+    let exact = 19.6 * 19.6 - (50.0 + 2.0 * 0.2 * (10.0 + 5.0) + std::f64::consts::PI * 0.04);
+    assert!(
+        (s.free_area() - exact).abs() < 0.3,
+        "{} vs {exact}",
+        s.free_area()
+    );
+    let bad = json!({
+        "bounds": { "min": [0, 0], "max": [20, 20] },
+        "obstacles": [ [[5, 5], [15, 5]] ],
+        "regions": [ { "name": "s", "kind": "start", "polygon": [[1,1],[4,1],[4,4],[1,4]] } ],
+        "start": { "mean": [2, 2, 0] }
+    });
+    let e = Scenario::from_json_str(&bad.to_string(), Path::new("."), "obs").unwrap_err();
+    assert_eq!(e.to_string(), "obstacles[0]: fewer than 3 points");
+}

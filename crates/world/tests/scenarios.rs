@@ -94,9 +94,14 @@ fn office_matches_the_paper_layout() {
             "north corridor at x = {x}"
         );
     }
-    // Free area: below the 900 m² of the rectangle, above it minus a generous wall margin.
+    // Free area: the 900 m² rectangle less the 90 m² block of meeting rooms and a margin
+    // of 0.2 m around some 200 m of walls (each side), so roughly 730 m².
     let area = s.free_area();
-    assert!(area > 700.0 && area < 900.0, "free area {area}");
+    assert!(area > 700.0 && area < 780.0, "free area {area}");
+    assert!(
+        !s.robot_free(&p(18.0, 12.5)),
+        "inside the block of meeting rooms"
+    );
 }
 
 #[test]

@@ -57,7 +57,10 @@
 ;; as a numeric fluent, (= (prepared) 1), so some action has to assign it, and
 ;; collect_document must stay as printed, so it cannot count the documents down. One more
 ;; durative action therefore checks, with a single ADL precondition, that every cubicle
-;; with (get ?r) > 0 has been collected. It adds nothing to act-cost, so it leaves the
+;; with (get ?r) > 0 has been collected. It is written `(or (<= (get ?r) 0) (collected ?r))`
+;; rather than the equivalent `(imply (> (get ?r) 0) (collected ?r))` because VAL
+;; (`Validate -t 0.001`) mis-evaluates the negated comparison that `imply` turns into and
+;; rejects every plan that uses it; the `<=` form is accepted. It adds nothing to act-cost, so it leaves the
 ;; metric (and the paper's costs) unchanged; the `(= (prepared) 0)` condition keeps a
 ;; planner from applying it twice; its short duration keeps the makespan dominated by the
 ;; motions. It takes no robot argument: the check is about documents, not about who holds
@@ -67,6 +70,6 @@
  :duration (= ?duration 1)
  :condition (and (at start (= (prepared) 0))
                  (at start (forall (?r - region)
-                             (imply (> (get ?r) 0) (collected ?r)))))
+                             (or (<= (get ?r) 0) (collected ?r)))))
  :effect (at end (assign (prepared) 1)))
 )

@@ -382,3 +382,18 @@ fn file_errors_name_the_file() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn scenario_readme_shows_every_default_row() {
+    let readme = std::fs::read_to_string(
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/README.md"),
+    )
+    .unwrap();
+    for row in defaults::DEFAULTS {
+        let line = format!("| `{}` | {} | {} |", row.field, row.value, row.meaning);
+        assert!(
+            readme.contains(&line),
+            "scenarios/README.md lacks the row\n{line}"
+        );
+    }
+}

@@ -182,8 +182,16 @@ typedef struct tmpnav_plugin_table {
     void (*free_motion_plan)(tmpnav_motion_plan *plan);
 } tmpnav_plugin_table;
 
-/* The entry point every plugin defines (GCC/Clang: make sure it is exported). */
-const tmpnav_plugin_table *tmpnav_plugin_v1(void);
+/* Marks the entry point exported even when a plugin is built with -fvisibility=hidden. */
+#if defined(__GNUC__) || defined(__clang__)
+#define TMPNAV_EXPORT __attribute__((visibility("default")))
+#else
+#define TMPNAV_EXPORT
+#endif
+
+/* The entry point every plugin defines. It must not fail: it returns a pointer to a
+   static table (or NULL, which the host refuses). */
+TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
 
 /* Initialise the constant part of a table: use as the first initialisers of a static
    tmpnav_plugin_table, followed by the flags, the strings and the entry points. */

@@ -1,0 +1,165 @@
+//! Why a plugin was refused. Every message names the file and the reason.
+
+use std::path::PathBuf;
+use tmpnav_abi::ffi;
+
+/// A plugin could not be found, loaded, checked or started.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LoadError {
+    /// No `lib<name>.so` in any search directory.
+    #[error(
+        "plugin `{name}` not found: looked for {} in {}",
+        file_names.join(" or "),
+        display_dirs(searched)
+    )]
+    NotFound {
+        /// The name asked for.
+        name: String,
+        /// File names tried in each directory.
+        file_names: Vec<String>,
+        /// Directories searched, in order.
+        searched: Vec<PathBuf>,
+    },
+    /// The file could not be read.
+    #[error("{}: cannot read the plugin: {message}", path.display())]
+    Unreadable {
+        /// The plugin file.
+        path: PathBuf,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The file is not an ELF shared object.
+    #[error("{}: not a shared object ({reason})", path.display())]
+    NotSharedObject {
+        /// The plugin file.
+        path: PathBuf,
+        /// What was found instead.
+        reason: String,
+    },
+    /// The dynamic loader refused the file (e.g. a missing dependency).
+    #[error("{}: the dynamic loader refused it: {message}", path.display())]
+    Open {
+        /// The plugin file.
+        path: PathBuf,
+        /// The loader's message.
+        message: String,
+    },
+    /// The library does not export the entry symbol.
+    #[error("{}: missing entry symbol `{}`: {}", path.display(), ffi::ENTRY_SYMBOL, missing_entry_reason(*other_major))]
+    MissingEntrySymbol {
+        /// The plugin file.
+        path: PathBuf,
+        /// The major version of another `tmpnav_plugin_v<N>` symbol it exports, if any.
+        other_major: Option<u32>,
+    },
+    /// The entry function returned a null table.
+    #[error("{}: `{}` returned a null table", path.display(), ffi::ENTRY_SYMBOL)]
+    NullTable {
+        /// The plugin file.
+        path: PathBuf,
+    },
+    /// The plugin was built for an ABI older than this host supports.
+    #[error(
+        "{}: ABI version {}.{} is too old: this tmpnav supports ABI {}.0 to {}.{} \
+         (rebuild the plugin against the current tmpnav_plugin.h)",
+        path.display(), found.0, found.1, ffi::ABI_MAJOR, ffi::ABI_MAJOR, ffi::ABI_MINOR
+    )]
+    AbiTooOld {
+        /// The plugin file.
+        path: PathBuf,
+        /// `(major, minor)` the plugin declares.
+        found: (u32, u32),
+    },
+    /// The plugin was built for an ABI newer than this host supports.
+    #[error(
+        "{}: ABI version {}.{} is too new: this tmpnav supports ABI {}.0 to {}.{} \
+         (upgrade tmpnav, or build the plugin against ABI {}.{})",
+        path.display(), found.0, found.1, ffi::ABI_MAJOR, ffi::ABI_MAJOR, ffi::ABI_MINOR,
+        ffi::ABI_MAJOR, ffi::ABI_MINOR
+    )]
+    AbiTooNew {
+        /// The plugin file.
+        path: PathBuf,
+        /// `(major, minor)` the plugin declares.
+        found: (u32, u32),
+    },
+    /// A struct has another size in the plugin than in the host.
+    #[error(
+        "{}: struct size mismatch: sizeof({type_name}) is {found} in the plugin but {expected} \
+         in tmpnav (the plugin was compiled against a different tmpnav_plugin.h)",
+        path.display()
+    )]
+    SizeMismatch {
+        /// The plugin file.
+        path: PathBuf,
+        /// C name of the struct.
+        type_name: String,
+        /// Size the plugin declares.
+        found: u32,
+        /// Size the host expects.
+        expected: u32,
+    },
+    /// A Rust plugin's view of the SDK types differs from the host's (abi_stable).
+    #[error(
+        "{}: layout mismatch: the plugin was built against a different layout of the \
+         tmpnav-abi types; abi_stable says:\n{explanation}",
+        path.display()
+    )]
+    LayoutMismatch {
+        /// The plugin file.
+        path: PathBuf,
+        /// abi_stable's explanation.
+        explanation: String,
+    },
+    /// The table is malformed (a required entry point is null, a name is not UTF-8, …).
+    #[error("{}: invalid plugin table: {reason}", path.display())]
+    InvalidTable {
+        /// The plugin file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A parameter or the scenario cannot be passed to C (an interior NUL byte).
+    #[error("{}: cannot pass {what} to the plugin: it contains a NUL byte", path.display())]
+    Unpassable {
+        /// The plugin file.
+        path: PathBuf,
+        /// Which input.
+        what: String,
+    },
+    /// The plugin's `create` failed.
+    #[error("{}: plugin `{plugin}` failed to start: {call}() failed: {message}", path.display())]
+    Create {
+        /// The plugin file.
+        path: PathBuf,
+        /// The plugin's name.
+        plugin: String,
+        /// `create` or `fluents`.
+        call: String,
+        /// The plugin's own message.
+        message: String,
+    },
+}
+
+fn display_dirs(dirs: &[PathBuf]) -> String {
+    if dirs.is_empty() {
+        return "no directories (set TMPNAV_PLUGIN_PATH)".to_owned();
+    }
+    dirs.iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn missing_entry_reason(other_major: Option<u32>) -> String {
+    match other_major {
+        None => "not a tmpnav plugin, or the symbol is not exported".to_owned(),
+        Some(major) => format!(
+            "it exports `tmpnav_plugin_v{major}`, built for ABI {major}, which is too {} for \
+             this tmpnav (ABI {}.{})",
+            if major < ffi::ABI_MAJOR { "old" } else { "new" },
+            ffi::ABI_MAJOR,
+            ffi::ABI_MINOR
+        ),
+    }
+}

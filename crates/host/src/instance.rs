@@ -1,0 +1,579 @@
+//! A started plugin as the task planner's [`Attachment`]: every call converts the
+//! planner's types to the C ABI, calls the plugin, and checks what comes back.
+
+use crate::limits;
+use crate::plugin::{Plugin, bounded_c_str};
+use std::ffi::{CString, c_char, c_void};
+use std::sync::{Arc, Mutex, MutexGuard};
+use tmpnav_abi::ffi;
+use tmpnav_task::attachment::{
+    Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Waypoint,
+};
+
+/// A plugin context: what `create` returned, with the fluent names it declared.
+/// Dropping it calls the plugin's `destroy`.
+pub struct PluginAttachment {
+    plugin: Plugin,
+    ctx: *mut c_void,
+    indirect: Vec<String>,
+    trigger: String,
+    /// Held around every call when the plugin is not thread-safe.
+    serial: Mutex<()>,
+}
+
+// SAFETY: the context is only touched through the plugin's entry points, which are
+// called under `serial` unless the plugin declared itself thread-safe (the ABI's promise
+// that concurrent calls on one context are allowed).
+unsafe impl Send for PluginAttachment {}
+// SAFETY: as above.
+unsafe impl Sync for PluginAttachment {}
+
+impl std::fmt::Debug for PluginAttachment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PluginAttachment")
+            .field("plugin", &self.plugin.info().name)
+            .field("indirect", &self.indirect)
+            .field("trigger", &self.trigger)
+            .finish()
+    }
+}
+
+/// The C view of a [`Call`], owning the strings it points to.
+struct RawCall {
+    _action: CString,
+    _args: Vec<CString>,
+    _trigger_args: Vec<CString>,
+    _arg_ptrs: Vec<*const c_char>,
+    _trigger_ptrs: Vec<*const c_char>,
+    call: ffi::Call,
+}
+
+fn c_strings(items: &[&str]) -> Option<Vec<CString>> {
+    items.iter().map(|s| CString::new(*s).ok()).collect()
+}
+
+impl RawCall {
+    fn new(
+        action: &str,
+        args: &[&str],
+        trigger_args: &[&str],
+        state: &[u8],
+        heuristic: bool,
+    ) -> Option<RawCall> {
+        let action = CString::new(action).ok()?;
+        let args = c_strings(args)?;
+        let trigger_args = c_strings(trigger_args)?;
+        let arg_ptrs: Vec<*const c_char> = args.iter().map(|a| a.as_ptr()).collect();
+        let trigger_ptrs: Vec<*const c_char> = trigger_args.iter().map(|a| a.as_ptr()).collect();
+        let call = ffi::Call {
+            action: action.as_ptr(),
+            args: arg_ptrs.as_ptr(),
+            n_args: arg_ptrs.len(),
+            trigger_args: trigger_ptrs.as_ptr(),
+            n_trigger_args: trigger_ptrs.len(),
+            state: if state.is_empty() {
+                std::ptr::null()
+            } else {
+                state.as_ptr()
+            },
+            state_len: state.len(),
+            is_heuristic: u8::from(heuristic),
+        };
+        // The CStrings' heap buffers and the Vecs' buffers do not move when moved into
+        // the struct, so the pointers above stay valid for its lifetime.
+        Some(RawCall {
+            _action: action,
+            _args: args,
+            _trigger_args: trigger_args,
+            _arg_ptrs: arg_ptrs,
+            _trigger_ptrs: trigger_ptrs,
+            call,
+        })
+    }
+}
+
+fn describe(call: &Call<'_>) -> String {
+    if call.args.is_empty() {
+        format!("({})", call.action)
+    } else {
+        format!("({} {})", call.action, call.args.join(" "))
+    }
+}
+
+impl PluginAttachment {
+    pub(crate) fn new(plugin: Plugin, ctx: *mut c_void) -> Result<PluginAttachment, String> {
+        let mut attachment = PluginAttachment {
+            plugin,
+            ctx,
+            indirect: Vec::new(),
+            trigger: String::new(),
+            serial: Mutex::new(()),
+        };
+        // From here on a failure drops `attachment`, which destroys the context.
+        let (indirect, trigger) = attachment.read_fluents()?;
+        attachment.indirect = indirect;
+        attachment.trigger = trigger;
+        Ok(attachment)
+    }
+
+    /// The plugin this context belongs to.
+    pub fn plugin(&self) -> &Plugin {
+        &self.plugin
+    }
+
+    fn table(&self) -> &ffi::PluginTable {
+        &self.plugin.loaded.table
+    }
+
+    fn lock(&self) -> Option<MutexGuard<'_, ()>> {
+        if self.plugin.info().thread_safe {
+            None
+        } else {
+            // A poisoned lock only means another call panicked on the host side; the
+            // context itself is still as the plugin left it.
+            Some(self.serial.lock().unwrap_or_else(|e| e.into_inner()))
+        }
+    }
+
+    fn error(&self, call: &str, message: impl Into<String>) -> AttachmentError {
+        AttachmentError {
+            attachment: self.plugin.info().name.clone(),
+            call: call.to_owned(),
+            message: message.into(),
+        }
+    }
+
+    /// Turn a status and error message into a result.
+    fn status(&self, call: &str, status: i32, error: *mut c_char) -> Result<(), AttachmentError> {
+        if status == ffi::STATUS_OK {
+            if !error.is_null() {
+                // A message with success: release it, it means nothing.
+                let _ = self.plugin.take_error(error, status);
+            }
+            return Ok(());
+        }
+        Err(self.error(call, self.plugin.take_error(error, status)))
+    }
+
+    fn read_fluents(&self) -> Result<(Vec<String>, String), String> {
+        let Some(fluents) = self.table().fluents else {
+            return Err("no fluents entry point".to_owned());
+        };
+        let mut out = ffi::Fluents {
+            indirect: std::ptr::null(),
+            n_indirect: 0,
+            trigger: std::ptr::null(),
+        };
+        let mut error: *mut c_char = std::ptr::null_mut();
+        let status = {
+            let _guard = self.lock();
+            // SAFETY: a live context and host-owned out-pointers.
+            unsafe { fluents(self.ctx, &mut out, &mut error) }
+        };
+        if status != ffi::STATUS_OK {
+            return Err(self.plugin.take_error(error, status));
+        }
+        if out.n_indirect == 0 {
+            return Err("declared no indirect fluents".to_owned());
+        }
+        if out.n_indirect > limits::MAX_FLUENTS {
+            return Err(format!(
+                "declared {} indirect fluents, more than the cap of {}",
+                out.n_indirect,
+                limits::MAX_FLUENTS
+            ));
+        }
+        if out.indirect.is_null() || out.trigger.is_null() {
+            return Err("returned a null fluent name array or trigger name".to_owned());
+        }
+        // SAFETY: `n_indirect` pointers, context lifetime, by the ABI contract.
+        let names = unsafe { std::slice::from_raw_parts(out.indirect, out.n_indirect) };
+        let mut indirect = Vec::with_capacity(names.len());
+        for &name in names {
+            indirect.push(fluent_name(name)?);
+        }
+        Ok((indirect, fluent_name(out.trigger)?))
+    }
+
+    /// Take ownership of a buffer the plugin handed out: copy it (within the cap) and
+    /// release it with the plugin's `free_buffer`.
+    fn take_buffer(
+        &self,
+        call: &str,
+        what: &str,
+        buffer: ffi::Buffer,
+    ) -> Result<Vec<u8>, AttachmentError> {
+        if buffer.data.is_null() {
+            return if buffer.len == 0 {
+                Ok(Vec::new())
+            } else {
+                Err(self.error(
+                    call,
+                    format!(
+                        "returned a null {what} pointer with a length of {} bytes",
+                        buffer.len
+                    ),
+                ))
+            };
+        }
+        let free = |buffer: ffi::Buffer| {
+            if let Some(free_buffer) = self.table().free_buffer {
+                // SAFETY: handed out by this plugin, released exactly once.
+                unsafe { free_buffer(buffer.data, buffer.len) };
+            }
+        };
+        if buffer.len > limits::MAX_STATE_BYTES {
+            free(buffer);
+            return Err(self.error(
+                call,
+                format!(
+                    "returned a {what} of {} bytes, more than the cap of {} bytes",
+                    buffer.len,
+                    limits::MAX_STATE_BYTES
+                ),
+            ));
+        }
+        // SAFETY: `len` readable bytes handed out by the plugin.
+        let bytes = unsafe { std::slice::from_raw_parts(buffer.data, buffer.len) }.to_vec();
+        free(buffer);
+        Ok(bytes)
+    }
+
+    fn check_values(
+        &self,
+        call: &str,
+        context: &str,
+        values: &[f64],
+    ) -> Result<(), AttachmentError> {
+        for (name, &value) in self.indirect.iter().zip(values) {
+            if !value.is_finite() || value < 0.0 {
+                return Err(self.error(
+                    call,
+                    format!(
+                        "{context}: returned {name} = {value}; values of indirect fluents must be finite and non-negative"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn raw_call(
+        &self,
+        call_name: &str,
+        call: &Call<'_>,
+        state: &[u8],
+    ) -> Result<RawCall, AttachmentError> {
+        RawCall::new(
+            call.action,
+            call.args,
+            call.trigger_args,
+            state,
+            call.is_heuristic,
+        )
+        .ok_or_else(|| {
+            self.error(
+                call_name,
+                format!("{}: a name contains a NUL byte", describe(call)),
+            )
+        })
+    }
+
+    fn waypoints(
+        &self,
+        plan: &ffi::MotionPlan,
+        context: &str,
+    ) -> Result<MotionPlan, AttachmentError> {
+        let fail = |message: String| self.error("motion_plan", format!("{context}: {message}"));
+        if plan.instantiation.is_null() {
+            return Err(fail("returned a null instantiation label".to_owned()));
+        }
+        // SAFETY: a NUL-terminated string handed out by the plugin; read at most the cap.
+        let instantiation = unsafe { bounded_c_str(plan.instantiation, limits::MAX_NAME_BYTES) }
+            .ok_or_else(|| {
+                fail(format!(
+                    "instantiation label longer than {} bytes",
+                    limits::MAX_NAME_BYTES
+                ))
+            })?;
+        if plan.n_waypoints > limits::MAX_WAYPOINTS {
+            return Err(fail(format!(
+                "returned {} waypoints, more than the cap of {}",
+                plan.n_waypoints,
+                limits::MAX_WAYPOINTS
+            )));
+        }
+        if plan.n_waypoints > 0 && plan.waypoints.is_null() {
+            return Err(fail(format!(
+                "returned a null waypoint array of {} entries",
+                plan.n_waypoints
+            )));
+        }
+        let raw = if plan.n_waypoints == 0 {
+            &[][..]
+        } else {
+            // SAFETY: `n_waypoints` entries handed out by the plugin.
+            unsafe { std::slice::from_raw_parts(plan.waypoints, plan.n_waypoints) }
+        };
+        let mut waypoints = Vec::with_capacity(raw.len());
+        for (i, w) in raw.iter().enumerate() {
+            if w.pose.iter().chain(&w.covariance).any(|v| !v.is_finite()) {
+                return Err(fail(format!(
+                    "waypoint {i} has a non-finite pose or covariance"
+                )));
+            }
+            waypoints.push(Waypoint {
+                pose: w.pose,
+                covariance: w.covariance,
+                node: (w.node != ffi::NO_NODE).then_some(w.node),
+            });
+        }
+        Ok(MotionPlan {
+            instantiation,
+            waypoints,
+        })
+    }
+}
+
+fn fluent_name(ptr: *const c_char) -> Result<String, String> {
+    if ptr.is_null() {
+        return Err("returned a null fluent name".to_owned());
+    }
+    // SAFETY: a NUL-terminated string of context lifetime; read at most the cap.
+    let name = unsafe { bounded_c_str(ptr, limits::MAX_NAME_BYTES) }.ok_or_else(|| {
+        format!(
+            "a fluent name is longer than {} bytes",
+            limits::MAX_NAME_BYTES
+        )
+    })?;
+    if name.is_empty() || name.chars().any(char::is_whitespace) {
+        return Err(format!("`{name}` is not a fluent name"));
+    }
+    Ok(name.to_lowercase())
+}
+
+impl Drop for PluginAttachment {
+    fn drop(&mut self) {
+        if let Some(destroy) = self.table().destroy {
+            let _guard = self.lock();
+            // SAFETY: the context came from `create` and is destroyed exactly once,
+            // after every other call on it.
+            unsafe { destroy(self.ctx) };
+        }
+    }
+}
+
+impl Attachment for PluginAttachment {
+    fn name(&self) -> &str {
+        &self.plugin.info().name
+    }
+
+    fn indirect_fluents(&self) -> &[String] {
+        &self.indirect
+    }
+
+    fn trigger_fluent(&self) -> &str {
+        &self.trigger
+    }
+
+    fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+        let Some(initial_state) = self.table().initial_state else {
+            return Err(self.error("initial_state", "no initial_state entry point"));
+        };
+        let mut state = ffi::Buffer {
+            data: std::ptr::null_mut(),
+            len: 0,
+        };
+        let mut error: *mut c_char = std::ptr::null_mut();
+        let status = {
+            let _guard = self.lock();
+            // SAFETY: a live context and host-owned out-pointers.
+            unsafe { initial_state(self.ctx, &mut state, &mut error) }
+        };
+        self.status("initial_state", status, error)?;
+        Ok(Arc::from(self.take_buffer(
+            "initial_state",
+            "state",
+            state,
+        )?))
+    }
+
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+        let Some(evaluate) = self.table().evaluate else {
+            return Err(self.error("evaluate", "no evaluate entry point"));
+        };
+        let raw = self.raw_call("evaluate", call, call.state)?;
+        let mut values = vec![f64::NAN; self.indirect.len()];
+        let mut answer = ffi::Answer {
+            values: values.as_mut_ptr(),
+            n_values: values.len(),
+            state: ffi::Buffer {
+                data: std::ptr::null_mut(),
+                len: 0,
+            },
+            feasible: 0,
+        };
+        let mut error: *mut c_char = std::ptr::null_mut();
+        let status = {
+            let _guard = self.lock();
+            // SAFETY: a live context; the call and the answer are host-owned and valid
+            // for the duration of the call.
+            unsafe { evaluate(self.ctx, &raw.call, &mut answer, &mut error) }
+        };
+        let context = describe(call);
+        self.status("evaluate", status, error)
+            .map_err(|e| AttachmentError {
+                message: format!("{context}: {}", e.message),
+                ..e
+            })?;
+        let state = self
+            .take_buffer("evaluate", "state", answer.state)
+            .map_err(|e| AttachmentError {
+                message: format!("{context}: {}", e.message),
+                ..e
+            })?;
+        let feasible = answer.feasible != 0;
+        if feasible {
+            self.check_values("evaluate", &context, &values)?;
+        }
+        Ok(Answer {
+            feasible,
+            values,
+            state: Arc::from(state),
+        })
+    }
+
+    fn lower_bound(
+        &self,
+        action: &str,
+        args: &[&str],
+        trigger_args: &[&str],
+    ) -> Result<Option<Vec<f64>>, AttachmentError> {
+        let Some(lower_bound) = self.table().lower_bound else {
+            return Ok(None);
+        };
+        let call = Call {
+            action,
+            args,
+            trigger_args,
+            state: &[],
+            is_heuristic: true,
+        };
+        let raw = self.raw_call("lower_bound", &call, &[])?;
+        let mut values = vec![f64::NAN; self.indirect.len()];
+        let mut known = 0u8;
+        let mut error: *mut c_char = std::ptr::null_mut();
+        let status = {
+            let _guard = self.lock();
+            // SAFETY: a live context; every pointer is host-owned and valid for the call.
+            unsafe {
+                lower_bound(
+                    self.ctx,
+                    &raw.call,
+                    values.as_mut_ptr(),
+                    values.len(),
+                    &mut known,
+                    &mut error,
+                )
+            }
+        };
+        let context = describe(&call);
+        self.status("lower_bound", status, error)
+            .map_err(|e| AttachmentError {
+                message: format!("{context}: {}", e.message),
+                ..e
+            })?;
+        if known == 0 {
+            return Ok(None);
+        }
+        self.check_values("lower_bound", &context, &values)?;
+        Ok(Some(values))
+    }
+
+    fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, AttachmentError> {
+        let Some(dominates) = self.table().dominates else {
+            return Ok(None);
+        };
+        let mut verdict = ffi::VERDICT_UNKNOWN;
+        let mut error: *mut c_char = std::ptr::null_mut();
+        let status = {
+            let _guard = self.lock();
+            // SAFETY: a live context; both states and the out-pointers are host-owned.
+            unsafe {
+                dominates(
+                    self.ctx,
+                    a.as_ptr(),
+                    a.len(),
+                    b.as_ptr(),
+                    b.len(),
+                    &mut verdict,
+                    &mut error,
+                )
+            }
+        };
+        self.status("dominates", status, error)?;
+        match verdict {
+            ffi::VERDICT_YES => Ok(Some(true)),
+            ffi::VERDICT_NO => Ok(Some(false)),
+            ffi::VERDICT_UNKNOWN => Ok(None),
+            other => Err(self.error("dominates", format!("returned the unknown verdict {other}"))),
+        }
+    }
+
+    fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        let Some(state_key) = self.table().state_key else {
+            return Ok(state.to_vec());
+        };
+        let mut key = ffi::Buffer {
+            data: std::ptr::null_mut(),
+            len: 0,
+        };
+        let mut error: *mut c_char = std::ptr::null_mut();
+        let status = {
+            let _guard = self.lock();
+            // SAFETY: a live context; the state and out-pointers are host-owned.
+            unsafe { state_key(self.ctx, state.as_ptr(), state.len(), &mut key, &mut error) }
+        };
+        self.status("state_key", status, error)?;
+        self.take_buffer("state_key", "key", key)
+    }
+
+    fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
+        let Some(motion_plan) = self.table().motion_plan else {
+            return Ok(None);
+        };
+        let raw = self.raw_call("motion_plan", call, call.state)?;
+        let mut plan = ffi::MotionPlan {
+            instantiation: std::ptr::null_mut(),
+            waypoints: std::ptr::null_mut(),
+            n_waypoints: 0,
+        };
+        let mut has_plan = 0u8;
+        let mut error: *mut c_char = std::ptr::null_mut();
+        let status = {
+            let _guard = self.lock();
+            // SAFETY: a live context; the call and out-pointers are host-owned.
+            unsafe { motion_plan(self.ctx, &raw.call, &mut plan, &mut has_plan, &mut error) }
+        };
+        let context = describe(call);
+        self.status("motion_plan", status, error)
+            .map_err(|e| AttachmentError {
+                message: format!("{context}: {}", e.message),
+                ..e
+            })?;
+        if has_plan == 0 {
+            return Ok(None);
+        }
+        let converted = self.waypoints(&plan, &context);
+        if let Some(free_motion_plan) = self.table().free_motion_plan {
+            let _guard = self.lock();
+            // SAFETY: filled by this plugin's `motion_plan`, released exactly once.
+            unsafe { free_motion_plan(&mut plan) };
+        }
+        converted.map(Some)
+    }
+
+    fn thread_safe(&self) -> bool {
+        self.plugin.info().thread_safe
+    }
+}

@@ -1,0 +1,66 @@
+//! Loads tmpnav motion-cost plugins and adapts them to the task planner.
+//!
+//! This crate owns the host side of the contract in `tmpnav-abi`: finding a plugin
+//! ([`find_plugin`], [`list_plugins`]), loading and checking it ([`Plugin::load`]),
+//! starting it ([`Plugin::create`]), and presenting the started plugin to the planner as
+//! a [`tmpnav_task::attachment::Attachment`] ([`PluginAttachment`]).
+//!
+//! # What is refused at load
+//!
+//! Each with a [`LoadError`] naming the file and the reason: a file that is not a shared
+//! object; a library without the entry symbol `tmpnav_plugin_v1`; an ABI version too old
+//! or too new (major must be ours, minor at most ours); any struct whose size differs
+//! from ours; for Rust SDK plugins, any difference in the layout of the SDK's types
+//! (abi_stable's checker, quoted); a malformed table (a required entry point or name is
+//! null); and `create()` failing, with the plugin's own message.
+//!
+//! # What is contained at call time
+//!
+//! Each becomes a [`tmpnav_task::attachment::AttachmentError`] naming the plugin and the
+//! call, never undefined behaviour on the host side: error returns (with the plugin's
+//! message), NaN, infinite or negative values of indirect fluents, null pointers where
+//! data is promised, buffers beyond the caps in [`limits`], unknown status or verdict
+//! codes, and panics inside Rust plugins (the SDK catches them at the boundary and
+//! returns them as errors). A C plugin that corrupts memory or crashes cannot be
+//! contained in-process; that would need a separate process per plugin, which tmpnav
+//! does not do.
+//!
+//! # Lifetimes
+//!
+//! A [`Plugin`] keeps its library loaded; each [`PluginAttachment`] keeps its `Plugin`.
+//! The library is unloaded when the last of them is dropped. Any number of plugins,
+//! including several copies of the same file's contexts, may be loaded at once: each
+//! library gets its own handle and nothing is cached per process.
+
+mod error;
+mod instance;
+pub mod limits;
+mod plugin;
+mod search;
+
+pub use error::LoadError;
+pub use instance::PluginAttachment;
+pub use plugin::{Plugin, PluginInfo};
+pub use search::{
+    Listing, PLUGIN_PATH_VAR, file_names, find_plugin, find_plugin_in, is_path, list_plugins,
+    list_plugins_in, resolve, search_dirs,
+};
+
+/// Load a plugin by name or path and start it: the one call the CLI needs.
+pub fn start(
+    name_or_path: &str,
+    params: &[(String, String)],
+    scenario_text: &str,
+) -> Result<PluginAttachment, LoadError> {
+    Plugin::load(name_or_path)?.create(params, scenario_text)
+}
+
+/// Parse a `key=value` command-line parameter.
+pub fn parse_param(text: &str) -> Result<(String, String), String> {
+    match text.split_once('=') {
+        Some((key, value)) if !key.trim().is_empty() => {
+            Ok((key.trim().to_owned(), value.to_owned()))
+        }
+        _ => Err(format!("`{text}` is not of the form key=value")),
+    }
+}

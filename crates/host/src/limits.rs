@@ -1,0 +1,14 @@
+//! Caps on what a plugin may hand out, so that a broken plugin produces an error instead
+//! of exhausting memory. They are far above what a motion-cost plugin needs: a belief
+//! state is a few hundred bytes, a motion plan a few thousand waypoints.
+
+/// Largest attachment state or state key, in bytes (1 MiB).
+pub const MAX_STATE_BYTES: usize = 1 << 20;
+/// Most waypoints in one motion plan.
+pub const MAX_WAYPOINTS: usize = 1 << 20;
+/// Longest error message read from a plugin, in bytes.
+pub const MAX_MESSAGE_BYTES: usize = 1 << 16;
+/// Longest plugin name, version, description, fluent name or instantiation label.
+pub const MAX_NAME_BYTES: usize = 4096;
+/// Most indirect fluents one plugin may declare.
+pub const MAX_FLUENTS: usize = 64;

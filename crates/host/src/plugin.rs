@@ -1,0 +1,457 @@
+//! Loading a plugin library and checking its table before anything in it is called
+//! (other than the entry function itself).
+
+use crate::error::LoadError;
+use crate::instance::PluginAttachment;
+use crate::limits;
+use abi_stable::StableAbi;
+use abi_stable::abi_stability::abi_checking::check_layout_compatibility;
+use abi_stable::library::AbiHeader;
+use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
+use std::ffi::{CString, c_char, c_void};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use tmpnav_abi::ffi;
+
+/// What a plugin says about itself, plus where it was found.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PluginInfo {
+    /// The plugin's name (from its table).
+    pub name: String,
+    /// The plugin's version string.
+    pub version: String,
+    /// One-line description.
+    pub description: String,
+    /// ABI `(major, minor)` the plugin was built for.
+    pub abi_version: (u32, u32),
+    /// The file it was loaded from.
+    pub path: PathBuf,
+    /// Whether calls may run concurrently.
+    pub thread_safe: bool,
+    /// True for a Rust SDK plugin whose type layouts abi_stable checked; false for a
+    /// plugin guarded by version and sizes only (C).
+    pub layout_checked: bool,
+}
+
+/// A loaded, checked plugin library. Cheap to clone; the library stays loaded while a
+/// `Plugin` or any attachment created from it is alive, and is unloaded after the last.
+#[derive(Clone)]
+pub struct Plugin {
+    pub(crate) loaded: Arc<Loaded>,
+}
+
+impl std::fmt::Debug for Plugin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Plugin")
+            .field("info", &self.loaded.info)
+            .finish()
+    }
+}
+
+/// The library and a copy of its table. Field order matters: the table's function
+/// pointers point into `library`, which is dropped (unloaded) last.
+pub(crate) struct Loaded {
+    pub(crate) table: ffi::PluginTable,
+    pub(crate) info: PluginInfo,
+    _library: Library,
+}
+
+// SAFETY: `Loaded` is immutable after loading: a copy of a static table (function
+// pointers and pointers to static strings) and a library handle, which dlclose may
+// release from any thread.
+unsafe impl Send for Loaded {}
+// SAFETY: as above; shared references only read.
+unsafe impl Sync for Loaded {}
+
+impl Plugin {
+    /// Load a plugin given as a path (anything with a `/` or ending in `.so`) or a name
+    /// (looked up with [`crate::find_plugin`]).
+    pub fn load(name_or_path: &str) -> Result<Plugin, LoadError> {
+        let path = crate::search::resolve(name_or_path)?;
+        Plugin::load_path(&path)
+    }
+
+    /// Load the plugin at `path` and check its table.
+    pub fn load_path(path: &Path) -> Result<Plugin, LoadError> {
+        check_elf(path)?;
+        let flags = RTLD_NOW | RTLD_LOCAL;
+        // SAFETY: loading runs the library's initialisers; that is the one thing a
+        // plugin can do before it is checked, as with any shared library.
+        let library = unsafe { Library::open(Some(path), flags) }.map_err(|e| LoadError::Open {
+            path: path.to_owned(),
+            message: strip_path(&e.to_string(), path),
+        })?;
+        let table = read_table(path, &library)?;
+        let layout_checked = check_rust_layout(path, &library)?;
+        let info = PluginInfo {
+            name: static_str(path, table.name, "name")?,
+            version: static_str(path, table.version, "version")?,
+            description: static_str(path, table.description, "description")?,
+            abi_version: (table.abi_major, table.abi_minor),
+            path: path.to_owned(),
+            thread_safe: table.flags & ffi::FLAG_THREAD_SAFE != 0,
+            layout_checked,
+        };
+        check_entry_points(path, &table)?;
+        Ok(Plugin {
+            loaded: Arc::new(Loaded {
+                table,
+                info,
+                _library: library,
+            }),
+        })
+    }
+
+    /// What the plugin says about itself.
+    pub fn info(&self) -> &PluginInfo {
+        &self.loaded.info
+    }
+
+    /// Start the plugin: `create(params, scenario_text)`, then read its fluents. The
+    /// result is the planner's attachment; dropping it calls `destroy`.
+    pub fn create(
+        &self,
+        params: &[(String, String)],
+        scenario_text: &str,
+    ) -> Result<PluginAttachment, LoadError> {
+        let path = &self.loaded.info.path;
+        let unpassable = |what: String| LoadError::Unpassable {
+            path: path.clone(),
+            what,
+        };
+        let mut owned = Vec::with_capacity(params.len());
+        for (key, value) in params {
+            let key_c =
+                CString::new(key.as_str()).map_err(|_| unpassable(format!("parameter `{key}`")))?;
+            let value_c = CString::new(value.as_str())
+                .map_err(|_| unpassable(format!("the value of parameter `{key}`")))?;
+            owned.push((key_c, value_c));
+        }
+        let raw_params: Vec<ffi::Param> = owned
+            .iter()
+            .map(|(key, value)| ffi::Param {
+                key: key.as_ptr(),
+                value: value.as_ptr(),
+            })
+            .collect();
+        let scenario =
+            CString::new(scenario_text).map_err(|_| unpassable("the scenario text".to_owned()))?;
+        let create_failed = |call: &str, message: String| LoadError::Create {
+            path: path.clone(),
+            plugin: self.loaded.info.name.clone(),
+            call: call.to_owned(),
+            message,
+        };
+        let Some(create) = self.loaded.table.create else {
+            return Err(create_failed("create", "no create entry point".to_owned()));
+        };
+        let mut ctx: *mut c_void = std::ptr::null_mut();
+        let mut error: *mut c_char = std::ptr::null_mut();
+        // SAFETY: every pointer is valid for the call; the entry point was checked
+        // non-null and comes from a table whose version and sizes match ours.
+        let status = unsafe {
+            create(
+                raw_params.as_ptr(),
+                raw_params.len(),
+                scenario.as_ptr(),
+                scenario_text.len(),
+                &mut ctx,
+                &mut error,
+            )
+        };
+        if status != ffi::STATUS_OK {
+            let message = self.take_error(error, status);
+            return Err(create_failed("create", message));
+        }
+        if ctx.is_null() {
+            return Err(create_failed(
+                "create",
+                "returned success but a null context".to_owned(),
+            ));
+        }
+        PluginAttachment::new(self.clone(), ctx)
+            .map_err(|message| create_failed("fluents", message))
+    }
+
+    /// Read and release an error message the plugin handed out.
+    pub(crate) fn take_error(&self, error: *mut c_char, status: i32) -> String {
+        if error.is_null() {
+            return if status == ffi::STATUS_ERROR {
+                "failed without a message".to_owned()
+            } else {
+                format!("returned the unknown status {status}")
+            };
+        }
+        // SAFETY: a NUL-terminated string the plugin handed out; read at most the cap.
+        let text = unsafe { bounded_c_str(error, limits::MAX_MESSAGE_BYTES) };
+        if let Some(free_error) = self.loaded.table.free_error {
+            // SAFETY: handed out by this plugin, released exactly once.
+            unsafe { free_error(error) };
+        }
+        match text {
+            Some(text) => text,
+            None => format!(
+                "(its error message is longer than {} bytes or not terminated)",
+                limits::MAX_MESSAGE_BYTES
+            ),
+        }
+    }
+}
+
+/// Read a NUL-terminated string of at most `cap` bytes (lossy UTF-8), or `None` when no
+/// NUL comes within the cap.
+///
+/// # Safety
+/// `ptr` points to a NUL-terminated string or to at least `cap` readable bytes.
+pub(crate) unsafe fn bounded_c_str(ptr: *const c_char, cap: usize) -> Option<String> {
+    let mut bytes = Vec::new();
+    for i in 0..cap {
+        // SAFETY: by the function's contract every byte up to the NUL is readable.
+        let byte = unsafe { *ptr.cast::<u8>().add(i) };
+        if byte == 0 {
+            return Some(String::from_utf8_lossy(&bytes).into_owned());
+        }
+        bytes.push(byte);
+    }
+    None
+}
+
+fn check_elf(path: &Path) -> Result<(), LoadError> {
+    let unreadable = |e: std::io::Error| LoadError::Unreadable {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    let mut file = std::fs::File::open(path).map_err(unreadable)?;
+    let mut header = [0u8; 18];
+    let mut read = 0;
+    while read < header.len() {
+        match file.read(&mut header[read..]).map_err(unreadable)? {
+            0 => break,
+            n => read += n,
+        }
+    }
+    let not_so = |reason: String| LoadError::NotSharedObject {
+        path: path.to_owned(),
+        reason,
+    };
+    if read < 4 || header[..4] != *b"\x7fELF" {
+        return Err(not_so(if read == 0 {
+            "the file is empty".to_owned()
+        } else {
+            "no ELF header".to_owned()
+        }));
+    }
+    if read < header.len() {
+        return Err(not_so("truncated ELF header".to_owned()));
+    }
+    // e_type at offset 16, in the file's byte order (EI_DATA at offset 5).
+    let e_type = if header[5] == 2 {
+        u16::from_be_bytes([header[16], header[17]])
+    } else {
+        u16::from_le_bytes([header[16], header[17]])
+    };
+    match e_type {
+        3 => Ok(()),
+        1 => Err(not_so(
+            "an ELF relocatable object (.o), not linked with -shared".to_owned(),
+        )),
+        2 => Err(not_so("an ELF executable".to_owned())),
+        4 => Err(not_so("an ELF core dump".to_owned())),
+        other => Err(not_so(format!("ELF file of type {other}"))),
+    }
+}
+
+/// dlerror messages repeat the path; the error already names it.
+fn strip_path(message: &str, path: &Path) -> String {
+    let prefix = format!("{}: ", path.display());
+    message
+        .find(&prefix)
+        .map(|at| message[at + prefix.len()..].to_owned())
+        .unwrap_or_else(|| message.to_owned())
+}
+
+fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadError> {
+    type Entry = unsafe extern "C" fn() -> *const ffi::PluginTable;
+    // SAFETY: the symbol is looked up, not called, here.
+    let entry: Entry = match unsafe { library.get::<Entry>(ffi::ENTRY_SYMBOL) } {
+        Ok(symbol) => *symbol,
+        Err(_) => {
+            return Err(LoadError::MissingEntrySymbol {
+                path: path.to_owned(),
+                other_major: other_major(library),
+            });
+        }
+    };
+    // SAFETY: the entry symbol of ABI 1 is `const tmpnav_plugin_table *(void)`.
+    let table_ptr = unsafe { entry() };
+    if table_ptr.is_null() {
+        return Err(LoadError::NullTable {
+            path: path.to_owned(),
+        });
+    }
+    // Every version of the table starts with the two version words, so read only those
+    // before the version is known to be ours.
+    // SAFETY: a non-null table has at least its two leading u32 fields.
+    let (major, minor) = unsafe {
+        let words = table_ptr.cast::<u32>();
+        (words.read(), words.add(1).read())
+    };
+    if major < ffi::ABI_MAJOR {
+        return Err(LoadError::AbiTooOld {
+            path: path.to_owned(),
+            found: (major, minor),
+        });
+    }
+    if major > ffi::ABI_MAJOR || minor > ffi::ABI_MINOR {
+        return Err(LoadError::AbiTooNew {
+            path: path.to_owned(),
+            found: (major, minor),
+        });
+    }
+    // The size of the table comes next; read it before reading the whole table.
+    // SAFETY: ABI 1.x tables all have the size words after the version words.
+    let table_size = unsafe { table_ptr.cast::<u32>().add(2).read() };
+    let expected = ffi::PluginTable::expected_sizes();
+    if table_size != expected[0].1 {
+        return Err(LoadError::SizeMismatch {
+            path: path.to_owned(),
+            type_name: expected[0].0.to_owned(),
+            found: table_size,
+            expected: expected[0].1,
+        });
+    }
+    // SAFETY: the version and the table size are ours, so the table has our layout (for
+    // C plugins, as far as sizes can tell; Rust plugins are checked further below).
+    let table = unsafe { *table_ptr };
+    for ((type_name, expected), found) in expected.iter().zip(table.declared_sizes()) {
+        if found != *expected {
+            return Err(LoadError::SizeMismatch {
+                path: path.to_owned(),
+                type_name: (*type_name).to_owned(),
+                found,
+                expected: *expected,
+            });
+        }
+    }
+    Ok(table)
+}
+
+/// When `tmpnav_plugin_v1` is missing, an entry symbol of another major version says why.
+fn other_major(library: &Library) -> Option<u32> {
+    (0..=9u32)
+        .filter(|&major| major != ffi::ABI_MAJOR)
+        .find(|major| {
+            let name = format!("tmpnav_plugin_v{major}");
+            // SAFETY: looked up, never called.
+            unsafe { library.get::<*const c_void>(name.as_str()) }.is_ok()
+        })
+}
+
+/// For a Rust SDK plugin, compare its abi_stable layout of the table with ours.
+/// Returns whether a layout was checked (false: a C plugin, no layout to check).
+fn check_rust_layout(path: &Path, library: &Library) -> Result<bool, LoadError> {
+    // SAFETY: a data symbol; only its address is taken here.
+    let Ok(symbol) = (unsafe { library.get::<*const c_void>(ffi::RUST_LAYOUT_SYMBOL) }) else {
+        return Ok(false);
+    };
+    let layout_ptr: *const c_void = *symbol;
+    if layout_ptr.is_null() {
+        return Err(LoadError::InvalidTable {
+            path: path.to_owned(),
+            reason: format!("`{}` is null", ffi::RUST_LAYOUT_SYMBOL),
+        });
+    }
+    // abi_stable's version header is the first field and has a fixed layout across
+    // abi_stable versions; only when it is compatible is the rest read.
+    // SAFETY: the symbol is a `RustLayout`, whose first field is an `AbiHeader`.
+    let header = unsafe { &*layout_ptr.cast::<AbiHeader>() };
+    if !header.is_valid() || !header.is_compatible(&AbiHeader::VALUE) {
+        return Err(LoadError::LayoutMismatch {
+            path: path.to_owned(),
+            explanation: format!(
+                "the plugin was built with abi_stable ABI {}.{}, this tmpnav with {}.{}",
+                header.abi_major,
+                header.abi_minor,
+                AbiHeader::VALUE.abi_major,
+                AbiHeader::VALUE.abi_minor
+            ),
+        });
+    }
+    // SAFETY: a compatible abi_stable wrote a `RustLayout`.
+    let plugin_layout = unsafe { (*layout_ptr.cast::<ffi::RustLayout>()).table_layout };
+    // The checker wants `'static`; the layout lives as long as the library, which
+    // outlives this call, and the error is formatted before returning.
+    check_layout_compatibility(<ffi::PluginTable as StableAbi>::LAYOUT, plugin_layout).map_err(
+        |errors| LoadError::LayoutMismatch {
+            path: path.to_owned(),
+            explanation: explanation_only(&errors.to_string()),
+        },
+    )?;
+    Ok(true)
+}
+
+/// abi_stable's report prints both layouts in full (hundreds of lines) before its list of
+/// errors; keep the list, which is the explanation.
+fn explanation_only(report: &str) -> String {
+    let lines: Vec<&str> = report.lines().collect();
+    let start = lines
+        .iter()
+        .position(|line| line.trim_end().ends_with("error(s)."))
+        .unwrap_or(0);
+    let mut kept: Vec<&str> = Vec::new();
+    for line in &lines[start..] {
+        if line.trim().is_empty() && kept.last().is_none_or(|last| last.trim().is_empty()) {
+            continue;
+        }
+        kept.push(line.trim_end());
+    }
+    kept.join("\n").trim_end().to_owned()
+}
+
+fn static_str(path: &Path, ptr: *const c_char, what: &str) -> Result<String, LoadError> {
+    let invalid = |reason: String| LoadError::InvalidTable {
+        path: path.to_owned(),
+        reason,
+    };
+    if ptr.is_null() {
+        return Err(invalid(format!("the plugin {what} is null")));
+    }
+    // SAFETY: a static NUL-terminated string by the ABI contract; read at most the cap.
+    let bytes = unsafe { bounded_c_str(ptr, limits::MAX_NAME_BYTES) }.ok_or_else(|| {
+        invalid(format!(
+            "the plugin {what} is longer than {} bytes",
+            limits::MAX_NAME_BYTES
+        ))
+    })?;
+    if bytes.contains('\u{fffd}') {
+        return Err(invalid(format!("the plugin {what} is not UTF-8")));
+    }
+    if what == "name" && bytes.trim().is_empty() {
+        return Err(invalid("the plugin name is empty".to_owned()));
+    }
+    Ok(bytes)
+}
+
+fn check_entry_points(path: &Path, table: &ffi::PluginTable) -> Result<(), LoadError> {
+    let required = [
+        ("create", table.create.is_some()),
+        ("destroy", table.destroy.is_some()),
+        ("fluents", table.fluents.is_some()),
+        ("initial_state", table.initial_state.is_some()),
+        ("evaluate", table.evaluate.is_some()),
+        ("free_buffer", table.free_buffer.is_some()),
+        ("free_error", table.free_error.is_some()),
+        (
+            "free_motion_plan (required with motion_plan)",
+            table.motion_plan.is_none() || table.free_motion_plan.is_some(),
+        ),
+    ];
+    match required.iter().find(|(_, present)| !present) {
+        Some((name, _)) => Err(LoadError::InvalidTable {
+            path: path.to_owned(),
+            reason: format!("the required entry point `{name}` is null"),
+        }),
+        None => Ok(()),
+    }
+}

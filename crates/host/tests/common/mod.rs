@@ -1,0 +1,91 @@
+//! Building the test plugins: C fixtures are compiled here with the system C compiler,
+//! Rust fixtures are cargo examples of this package (built by `cargo test`).
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+pub fn include_dir() -> PathBuf {
+    workspace_root().join("crates/abi/include")
+}
+
+/// A fresh directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tmpnav-host-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Compile C `source` into `out` as a shared object (strict warnings).
+pub fn compile_c(source: &Path, defines: &[&str], out: &Path) -> PathBuf {
+    let mut command = Command::new("cc");
+    command.args([
+        "-std=c99",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-Wno-unused-function",
+        "-Wno-unused-const-variable",
+        "-Wno-unused-variable",
+        "-shared",
+        "-fPIC",
+        "-O1",
+    ]);
+    command.arg("-I").arg(include_dir());
+    for define in defines {
+        command.arg(format!("-D{define}"));
+    }
+    command.arg(source).arg("-o").arg(out).arg("-lm");
+    let output = command.output().expect("a C compiler `cc` on PATH");
+    assert!(
+        output.status.success(),
+        "cc failed for {}:\n{}",
+        source.display(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    out.to_owned()
+}
+
+/// `tests/fixtures/broken.c` built with `-D<define>` (or intact), as `lib<stem>.so` in `dir`.
+pub fn c_fixture(dir: &Path, stem: &str, defines: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/broken.c");
+    compile_c(&source, defines, &dir.join(format!("lib{stem}.so")))
+}
+
+/// The c-euclid example compiled from its source (the same file cargo builds).
+pub fn c_euclid(dir: &Path) -> PathBuf {
+    let source = workspace_root().join("plugins/examples/c-euclid/c_euclid.c");
+    compile_c(&source, &[], &dir.join("libc_euclid.so"))
+}
+
+/// A Rust fixture library built by cargo as an example of this package.
+pub fn rust_fixture(name: &str) -> PathBuf {
+    // The test binary is target/<profile>/deps/<test>-<hash>.
+    let exe = std::env::current_exe().unwrap();
+    let profile_dir = exe.parent().and_then(Path::parent).unwrap();
+    let path = profile_dir.join("examples").join(format!("lib{name}.so"));
+    assert!(
+        path.is_file(),
+        "{} is missing: `cargo test -p tmpnav-host` builds it",
+        path.display()
+    );
+    path
+}
+
+/// Whether `path` is mapped into this process (i.e. the library is loaded).
+pub fn is_mapped(path: &Path) -> bool {
+    let maps = std::fs::read_to_string("/proc/self/maps").unwrap();
+    let canonical = path.canonicalize().unwrap();
+    maps.lines()
+        .any(|line| line.ends_with(canonical.to_str().unwrap()))
+}
+
+/// The office scenario of the repository (regions are what the example plugins read).
+pub fn office_scenario() -> String {
+    std::fs::read_to_string(workspace_root().join("scenarios/office.json")).unwrap()
+}

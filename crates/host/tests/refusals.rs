@@ -1,0 +1,259 @@
+//! Every load-time refusal, with a deliberately broken plugin and the exact message.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{c_fixture, rust_fixture, scratch};
+use std::path::Path;
+use tmpnav_host::{LoadError, Plugin};
+
+fn refusal(path: &Path) -> String {
+    Plugin::load_path(path).unwrap_err().to_string()
+}
+
+#[test]
+fn a_file_that_is_not_a_shared_object_is_refused() {
+    let dir = scratch("not-so");
+    let text = dir.join("libtext.so");
+    std::fs::write(&text, "this is not a library\n").unwrap();
+    assert_eq!(
+        refusal(&text),
+        format!("{}: not a shared object (no ELF header)", text.display())
+    );
+
+    let empty = dir.join("libempty.so");
+    std::fs::write(&empty, "").unwrap();
+    assert_eq!(
+        refusal(&empty),
+        format!(
+            "{}: not a shared object (the file is empty)",
+            empty.display()
+        )
+    );
+
+    // An object file compiled but not linked with -shared.
+    let object = dir.join("libobject.so");
+    let status = std::process::Command::new("cc")
+        .args(["-c", "-x", "c", "-", "-o"])
+        .arg(&object)
+        .stdin(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(b"int x;\n")?;
+            child.wait()
+        })
+        .unwrap();
+    assert!(status.success());
+    assert_eq!(
+        refusal(&object),
+        format!(
+            "{}: not a shared object (an ELF relocatable object (.o), not linked with -shared)",
+            object.display()
+        )
+    );
+
+    let missing = dir.join("libmissing.so");
+    let message = refusal(&missing);
+    assert_eq!(
+        message,
+        format!(
+            "{}: cannot read the plugin: No such file or directory (os error 2)",
+            missing.display()
+        )
+    );
+}
+
+#[test]
+fn a_library_without_the_entry_symbol_is_refused() {
+    let dir = scratch("no-entry");
+    let path = c_fixture(&dir, "noentry", &["FAULT_NO_ENTRY"]);
+    assert_eq!(
+        refusal(&path),
+        format!(
+            "{}: missing entry symbol `tmpnav_plugin_v1`: not a tmpnav plugin, or the symbol is not exported",
+            path.display()
+        )
+    );
+    let v2 = c_fixture(&dir, "v2", &["FAULT_V2_ENTRY"]);
+    assert_eq!(
+        refusal(&v2),
+        format!(
+            "{}: missing entry symbol `tmpnav_plugin_v1`: it exports `tmpnav_plugin_v2`, built for \
+             ABI 2, which is too new for this tmpnav (ABI 1.0)",
+            v2.display()
+        )
+    );
+}
+
+#[test]
+fn a_null_table_is_refused() {
+    let dir = scratch("null-table");
+    let path = c_fixture(&dir, "nulltable", &["FAULT_NULL_TABLE"]);
+    assert_eq!(
+        refusal(&path),
+        format!(
+            "{}: `tmpnav_plugin_v1` returned a null table",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn an_abi_version_too_old_or_too_new_is_refused() {
+    let dir = scratch("versions");
+    let old = c_fixture(&dir, "old", &["FAULT_OLD_MAJOR"]);
+    assert_eq!(
+        refusal(&old),
+        format!(
+            "{}: ABI version 0.9 is too old: this tmpnav supports ABI 1.0 to 1.0 (rebuild the \
+             plugin against the current tmpnav_plugin.h)",
+            old.display()
+        )
+    );
+    let new_major = c_fixture(&dir, "newmajor", &["FAULT_NEW_MAJOR"]);
+    assert_eq!(
+        refusal(&new_major),
+        format!(
+            "{}: ABI version 2.0 is too new: this tmpnav supports ABI 1.0 to 1.0 (upgrade tmpnav, \
+             or build the plugin against ABI 1.0)",
+            new_major.display()
+        )
+    );
+    let new_minor = c_fixture(&dir, "newminor", &["FAULT_NEW_MINOR"]);
+    assert!(matches!(
+        Plugin::load_path(&new_minor),
+        Err(LoadError::AbiTooNew { found: (1, 1), .. })
+    ));
+}
+
+#[test]
+fn a_struct_size_mismatch_is_refused() {
+    let dir = scratch("sizes");
+    let call = c_fixture(&dir, "callsize", &["FAULT_CALL_SIZE"]);
+    let expected = std::mem::size_of::<tmpnav_abi::ffi::Call>();
+    assert_eq!(
+        refusal(&call),
+        format!(
+            "{}: struct size mismatch: sizeof(tmpnav_call) is {} in the plugin but {expected} in \
+             tmpnav (the plugin was compiled against a different tmpnav_plugin.h)",
+            call.display(),
+            expected - 8
+        )
+    );
+    let table = c_fixture(&dir, "tablesize", &["FAULT_TABLE_SIZE"]);
+    let expected = std::mem::size_of::<tmpnav_abi::ffi::PluginTable>();
+    assert_eq!(
+        refusal(&table),
+        format!(
+            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {} in the plugin but \
+             {expected} in tmpnav (the plugin was compiled against a different tmpnav_plugin.h)",
+            table.display(),
+            expected + 8
+        )
+    );
+}
+
+#[test]
+fn a_null_required_entry_point_is_refused() {
+    let dir = scratch("null-entry");
+    let path = c_fixture(&dir, "noevaluate", &["FAULT_NULL_EVALUATE"]);
+    assert_eq!(
+        refusal(&path),
+        format!(
+            "{}: invalid plugin table: the required entry point `evaluate` is null",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn a_rust_plugin_with_another_layout_is_refused_with_abi_stables_explanation() {
+    let path = rust_fixture("fixture_rust_skewed");
+    let message = refusal(&path);
+    let head = format!(
+        "{}: layout mismatch: the plugin was built against a different layout of the \
+         tmpnav-abi types; abi_stable says:\n",
+        path.display()
+    );
+    assert!(message.starts_with(&head), "{message}");
+    // abi_stable names the first field that differs: `dominates` where `lower_bound` was
+    // expected.
+    let explanation = &message[head.len()..];
+    assert!(explanation.starts_with("2 error(s).\n"), "{explanation}");
+    assert!(
+        explanation.contains("Error:unexpected field\nExpected:\n    field_name:lower_bound"),
+        "{explanation}"
+    );
+    assert!(
+        explanation.contains("Found:\n    field_name:dominates"),
+        "{explanation}"
+    );
+
+    // The same plugin exported with the SDK's own layout loads, and says it was checked.
+    let good = Plugin::load_path(&rust_fixture("fixture_rust_ok")).unwrap();
+    assert!(good.info().layout_checked);
+    assert_eq!(good.info().name, "fixture-rust");
+}
+
+#[test]
+fn a_failing_create_is_refused_with_the_plugins_own_message() {
+    let dir = scratch("create");
+    let path = c_fixture(&dir, "createfails", &["FAULT_CREATE"]);
+    let plugin = Plugin::load_path(&path).unwrap();
+    assert!(
+        !plugin.info().layout_checked,
+        "a C plugin has no layout to check"
+    );
+    let message = plugin.create(&[], "{}").unwrap_err().to_string();
+    assert_eq!(
+        message,
+        format!(
+            "{}: plugin `broken` failed to start: create() failed: cannot open the roadmap \
+             cache: permission denied",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn a_panic_in_create_is_refused_not_propagated() {
+    let path = rust_fixture("fixture_rust_ok");
+    let plugin = Plugin::load_path(&path).unwrap();
+    let params = [("panic_in".to_owned(), "create".to_owned())];
+    assert_eq!(
+        plugin.create(&params, "").unwrap_err().to_string(),
+        format!(
+            "{}: plugin `fixture-rust` failed to start: create() failed: panicked: asked to \
+             panic in create",
+            path.display()
+        )
+    );
+    let unknown = [("speed".to_owned(), "2".to_owned())];
+    assert_eq!(
+        plugin.create(&unknown, "").unwrap_err().to_string(),
+        format!(
+            "{}: plugin `fixture-rust` failed to start: create() failed: unknown parameter `speed`",
+            path.display()
+        )
+    );
+}
+
+#[test]
+fn a_name_that_is_nowhere_in_the_search_path_is_reported_with_the_path() {
+    let dir = scratch("not-found");
+    let err = tmpnav_host::find_plugin_in("config9", std::slice::from_ref(&dir)).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "plugin `config9` not found: looked for libconfig9.so in {}",
+            dir.display()
+        )
+    );
+    let err = tmpnav_host::find_plugin_in("my-plugin", &[]).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "plugin `my-plugin` not found: looked for libmy-plugin.so or libmy_plugin.so in no \
+         directories (set TMPNAV_PLUGIN_PATH)"
+    );
+}

@@ -1,7 +1,10 @@
 ; The office domain as the paper writes it: motion costs come from a semantic
 ; attachment through (triggered ?from ?to) and the indirect fluent (external).
+; Unlike the paper, a move to the region the robot is in is excluded: with a
+; history-dependent attachment such a zero-length move would still change the
+; attachment state, giving endless zero-cost successors.
 (define (domain office-attachment)
-  (:requirements :typing :durative-actions :numeric-fluents)
+  (:requirements :typing :durative-actions :numeric-fluents :equality :negative-preconditions)
   (:types robot region)
   (:predicates (robot_in ?v - robot ?r - region)
                (collected ?r - region)
@@ -13,7 +16,8 @@
   (:durative-action goto_region
     :parameters (?v - robot ?from ?to - region)
     :duration (= ?duration 100)
-    :condition (and (at start (robot_in ?v ?from)) (at start (cubicle ?to)))
+    :condition (and (at start (robot_in ?v ?from)) (at start (cubicle ?to))
+                    (at start (not (= ?from ?to))))
     :effect (and (at start (not (robot_in ?v ?from)))
                  (at start (increase (triggered ?from ?to) 1))
                  (at end (robot_in ?v ?to))

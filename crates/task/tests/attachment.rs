@@ -1,0 +1,263 @@
+//! The semantic-attachment path: a history-dependent in-process attachment ("fatigue":
+//! every trip costs distance × (1 + 0.1 · trips made so far), the trip count carried in the
+//! attachment state) must give the brute-force optimum, and the planner must honour
+//! infeasible answers, the cache and dominance.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{Office, domain_path};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use tmpnav_task::attachment::{Answer, Attachment, AttachmentError, AttachmentState, Call};
+use tmpnav_task::heuristic::HeuristicKind;
+use tmpnav_task::search::{Options, Outcome, SearchKind};
+
+struct Fatigue {
+    office: Office,
+    indirect: Vec<String>,
+    calls: AtomicU64,
+    /// A (from, to) pair the attachment refuses while fewer than `n` trips were made.
+    refuse: Option<(String, String, u32)>,
+    use_dominance: bool,
+    threads_ok: bool,
+}
+
+impl Fatigue {
+    fn new(office: Office) -> Fatigue {
+        Fatigue {
+            office,
+            indirect: vec!["external".to_owned(), "bound".to_owned()],
+            calls: AtomicU64::new(0),
+            refuse: None,
+            use_dominance: false,
+            threads_ok: false,
+        }
+    }
+    fn index(&self, name: &str) -> Result<usize, AttachmentError> {
+        self.office
+            .names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| AttachmentError {
+                attachment: "fatigue".into(),
+                call: "evaluate".into(),
+                message: format!("unknown region {name}"),
+            })
+    }
+    fn trips(state: &[u8]) -> u32 {
+        u32::from_le_bytes(state[..4].try_into().unwrap())
+    }
+}
+
+impl Attachment for Fatigue {
+    fn name(&self) -> &str {
+        "fatigue"
+    }
+    fn indirect_fluents(&self) -> &[String] {
+        &self.indirect
+    }
+    fn trigger_fluent(&self) -> &str {
+        "triggered"
+    }
+    fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+        Ok(Arc::from(0u32.to_le_bytes().to_vec()))
+    }
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        assert_eq!(
+            call.trigger_args.len(),
+            2,
+            "from/to come from (triggered ?from ?to)"
+        );
+        let from = self.index(call.trigger_args[0])?;
+        let to = self.index(call.trigger_args[1])?;
+        let trips = Fatigue::trips(call.state);
+        if let Some((f, t, n)) = &self.refuse {
+            if call.trigger_args[0] == f && call.trigger_args[1] == t && trips < *n {
+                return Ok(Answer {
+                    feasible: false,
+                    values: Vec::new(),
+                    state: Arc::from(call.state.to_vec()),
+                });
+            }
+        }
+        let cost = self.office.dist(from, to) * (1.0 + 0.1 * trips as f64);
+        Ok(Answer {
+            feasible: true,
+            values: vec![cost, 0.5],
+            state: Arc::from((trips + 1).to_le_bytes().to_vec()),
+        })
+    }
+    fn lower_bound(
+        &self,
+        _action: &str,
+        _args: &[&str],
+        trigger_args: &[&str],
+    ) -> Result<Option<Vec<f64>>, AttachmentError> {
+        let from = self.index(trigger_args[0])?;
+        let to = self.index(trigger_args[1])?;
+        Ok(Some(vec![self.office.dist(from, to), 0.0]))
+    }
+    fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, AttachmentError> {
+        // Fewer trips means every later trip is cheaper.
+        Ok(self
+            .use_dominance
+            .then(|| Fatigue::trips(a) <= Fatigue::trips(b)))
+    }
+    fn thread_safe(&self) -> bool {
+        self.threads_ok
+    }
+}
+
+fn solve(att: &Fatigue, heuristic: HeuristicKind, search: SearchKind) -> (f64, u64) {
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let domain = tmpnav_pddl::parse_domain(&domain_text, "office_attachment.pddl").unwrap();
+    let problem = tmpnav_pddl::parse_problem(&att.office.problem(false), "gen.pddl").unwrap();
+    let options = Options {
+        search,
+        heuristic,
+        ..Options::default()
+    };
+    let (_, result) = tmpnav_task::solve(&domain, &problem, Some(att), &options).unwrap();
+    match result.outcome {
+        Outcome::Solved { plan, .. } => (plan.metric, result.stats.attachment_calls),
+        other => panic!("not solved: {other:?}"),
+    }
+}
+
+fn fatigue_trip(d: f64, before: usize) -> f64 {
+    d * (1.0 + 0.1 * before as f64)
+}
+
+#[test]
+fn fatigue_optimum_equals_brute_force() {
+    for seed in 0..12u64 {
+        let k = 2 + (seed as usize % 5);
+        let att = Fatigue::new(Office::random(seed, k));
+        let expected = att.office.brute_force(&fatigue_trip);
+        for h in [HeuristicKind::LmCut, HeuristicKind::HMax] {
+            let (got, _) = solve(&att, h, SearchKind::AStar);
+            assert!(
+                (got - expected).abs() < 1e-6,
+                "seed {seed} k {k} {h:?}: {got} vs brute force {expected}"
+            );
+        }
+    }
+}
+
+#[test]
+fn fatigue_differs_from_the_memoryless_optimum_somewhere() {
+    // The carried state must matter: on some seed the fatigue optimum is not the
+    // distance optimum re-costed (otherwise the test above would prove little).
+    let mut differs = false;
+    for seed in 0..12u64 {
+        let office = Office::random(seed, 2 + (seed as usize % 5));
+        let plain = office.brute_force(&|d, _| d);
+        let fatigue = office.brute_force(&fatigue_trip);
+        if (fatigue - plain).abs() > 1e-6 {
+            differs = true;
+        }
+    }
+    assert!(differs);
+}
+
+#[test]
+fn dominance_and_threads_keep_the_optimum() {
+    for seed in 20..26u64 {
+        let mut att = Fatigue::new(Office::random(seed, 5));
+        let expected = att.office.brute_force(&fatigue_trip);
+        att.use_dominance = true;
+        att.threads_ok = true;
+        let (got, _) = solve(&att, HeuristicKind::LmCut, SearchKind::AStar);
+        assert!(
+            (got - expected).abs() < 1e-6,
+            "seed {seed}: {got} vs {expected}"
+        );
+    }
+}
+
+#[test]
+fn infeasible_answers_prune_only_that_successor() {
+    // Refuse the first trip s -> c_first of the optimal order while no trip was made: the
+    // planner must find the best plan that does not start with that trip (it may still
+    // use the same pair later, from another state).
+    for seed in 30..36u64 {
+        let office = Office::random(seed, 3);
+        let requested = office.requested.clone();
+        let mut best_without = f64::INFINITY;
+        let mut perms = vec![];
+        for &a in &requested {
+            for &b in &requested {
+                for &c in &requested {
+                    if a != b && b != c && a != c {
+                        perms.push([a, b, c]);
+                    }
+                }
+            }
+        }
+        let cost = |p: &[usize; 3]| {
+            let mut at = 0;
+            let mut total = 0.0;
+            for (i, &c) in p.iter().enumerate() {
+                total += fatigue_trip(office.dist(at, c), i) + 4.0;
+                at = c;
+            }
+            total + fatigue_trip(office.dist(at, office.lift()), 3)
+        };
+        let best = perms
+            .iter()
+            .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+            .unwrap();
+        let refused = best[0];
+        for p in &perms {
+            if p[0] != refused {
+                best_without = best_without.min(cost(p));
+            }
+        }
+        // Detours through an unrequested cubicle first could also avoid the refusal.
+        for x in 1..=9 {
+            if requested.contains(&x) {
+                continue;
+            }
+            for p in &perms {
+                let mut total = fatigue_trip(office.dist(0, x), 0);
+                let mut at = x;
+                for (i, &c) in p.iter().enumerate() {
+                    total += fatigue_trip(office.dist(at, c), i + 1) + 4.0;
+                    at = c;
+                }
+                total += fatigue_trip(office.dist(at, office.lift()), 4);
+                best_without = best_without.min(total);
+            }
+        }
+        let mut att = Fatigue::new(office);
+        att.refuse = Some(("s".into(), att.office.names[refused].clone(), 1));
+        let (got, _) = solve(&att, HeuristicKind::LmCut, SearchKind::AStar);
+        assert!(
+            (got - best_without).abs() < 1e-6,
+            "seed {seed}: {got} vs {best_without}"
+        );
+    }
+}
+
+#[test]
+fn answers_are_cached_by_action_and_state() {
+    let att = Fatigue::new(Office::random(7, 4));
+    let (_, calls) = solve(&att, HeuristicKind::HMax, SearchKind::AStar);
+    // Every call the search made was a distinct (action, state key) pair.
+    assert_eq!(calls, att.calls.load(Ordering::Relaxed));
+    // The search revisits states through reopening and cached answers; a second solve
+    // with a fresh cache makes exactly as many calls, so the count is deterministic.
+    let att2 = Fatigue::new(Office::random(7, 4));
+    let (_, calls2) = solve(&att2, HeuristicKind::HMax, SearchKind::AStar);
+    assert_eq!(calls, calls2);
+}
+
+#[test]
+fn greedy_with_attachment_finds_a_plan_no_cheaper_than_optimal() {
+    let att = Fatigue::new(Office::random(3, 6));
+    let expected = att.office.brute_force(&fatigue_trip);
+    let (got, _) = solve(&att, HeuristicKind::Ff, SearchKind::Greedy);
+    assert!(got >= expected - 1e-6);
+}

@@ -73,14 +73,16 @@ impl Attachment for Fatigue {
         let from = self.index(call.trigger_args[0])?;
         let to = self.index(call.trigger_args[1])?;
         let trips = Fatigue::trips(call.state);
-        if let Some((f, t, n)) = &self.refuse {
-            if call.trigger_args[0] == f && call.trigger_args[1] == t && trips < *n {
-                return Ok(Answer {
-                    feasible: false,
-                    values: Vec::new(),
-                    state: Arc::from(call.state.to_vec()),
-                });
-            }
+        if let Some((f, t, n)) = &self.refuse
+            && call.trigger_args[0] == f
+            && call.trigger_args[1] == t
+            && trips < *n
+        {
+            return Ok(Answer {
+                feasible: false,
+                values: Vec::new(),
+                state: Arc::from(call.state.to_vec()),
+            });
         }
         let cost = self.office.dist(from, to) * (1.0 + 0.1 * trips as f64);
         Ok(Answer {

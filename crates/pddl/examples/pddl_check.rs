@@ -27,6 +27,24 @@ fn main() -> std::process::ExitCode {
         },
         None => None,
     };
+    // Repeat the timed part: the machine may be busy, the minimum is the honest figure.
+    let repeats: usize = std::env::var("PDDL_CHECK_REPEATS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let mut best = f64::INFINITY;
+    for _ in 1..repeats {
+        let t0 = Instant::now();
+        if let Ok(d) = tmpnav_pddl::parse_domain(&domain_text, domain_path) {
+            let _ = tmpnav_pddl::check_domain(&d);
+            if let Some((path, text)) = &problem
+                && let Ok(p) = tmpnav_pddl::parse_problem(text, path)
+            {
+                let _ = tmpnav_pddl::check_problem(&d, &p);
+            }
+        }
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
     let started = Instant::now();
     let domain = match tmpnav_pddl::parse_domain(&domain_text, domain_path) {
         Ok(d) => d,
@@ -64,10 +82,13 @@ fn main() -> std::process::ExitCode {
             check.as_secs_f64() * 1e3
         );
     }
+    let best = best.min(total.as_secs_f64());
     println!(
-        "total: {:.3} ms for {:.2} MB",
+        "total: {:.3} ms for {:.2} MB (best of {repeats}: {:.3} ms, {:.1} MB/s)",
         total.as_secs_f64() * 1e3,
-        bytes as f64 / 1e6
+        bytes as f64 / 1e6,
+        best * 1e3,
+        bytes as f64 / 1e6 / best
     );
     if diags.has_errors() {
         std::process::ExitCode::from(1)

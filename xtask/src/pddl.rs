@@ -196,3 +196,33 @@ pub fn bench_pddl(args: &[String]) -> Result<()> {
         .env("PDDL_CHECK_REPEATS", "5");
     run_step("pddl_check (release) on the 1 MB logistics problem", cmd)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The committed problems are exactly what the generator writes.
+    #[test]
+    fn office_problems_are_current() {
+        for (stem, requested, why) in OFFICE_PROBLEMS {
+            let path = workspace_root().join(format!("domains/office/{stem}.pddl"));
+            let current = std::fs::read_to_string(&path).unwrap_or_default();
+            assert_eq!(
+                current,
+                office_problem(stem, requested, why),
+                "{} is stale: run `cargo xtask gen-office`",
+                path.display()
+            );
+        }
+    }
+
+    #[test]
+    fn big_problem_is_about_the_requested_size() {
+        let text = big_logistics_problem(300_000);
+        assert!(
+            (290_000..310_000).contains(&text.len()),
+            "{} bytes",
+            text.len()
+        );
+    }
+}

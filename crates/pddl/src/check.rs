@@ -160,8 +160,13 @@ impl<'a> Checker<'a> {
                     &file,
                     span,
                     format!(
-                        "{what} needs the requirement `{}`, which this {kind} does not declare",
-                        req.keyword()
+                        "{what} needs the requirement `{}`, which {} does not declare",
+                        req.keyword(),
+                        if kind == "domain" {
+                            "this domain"
+                        } else {
+                            "neither the domain nor this problem"
+                        }
                     ),
                 )
                 .with_note(format!("add `{}` to `(:requirements ...)`", req.keyword())),

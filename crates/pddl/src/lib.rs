@@ -28,5 +28,5 @@ pub use ast::*;
 pub use check::{check_domain, check_problem};
 pub use diagnostic::{Diagnostic, DiagnosticRecord, Diagnostics, Severity};
 pub use parse::{parse_domain, parse_domain_file, parse_problem, parse_problem_file};
-pub use plan::{Plan, PlanFormat, PlanStep, parse_plan};
+pub use plan::{Plan, PlanFormat, PlanStep, parse_plan, parse_plan_file};
 pub use source::{LineColumn, SourceFile, Span};

@@ -90,9 +90,16 @@ fn step_text(step: &PlanStep) -> String {
     s
 }
 
-/// Read a plan file in either format (decided by its first step).
+/// Read a plan file in either format (decided by its first step). `file` is the name used
+/// in diagnostics.
 pub fn parse_plan(source: &str, file: &str) -> Result<Plan, Diagnostics> {
-    let file = SourceFile::new(file, source);
+    parse_plan_file(&SourceFile::new(file, source))
+}
+
+/// [`parse_plan`] on an already wrapped file: keep the `Arc` to report problems found
+/// later (by a validator) at the steps' spans.
+pub fn parse_plan_file(file: &Arc<SourceFile>) -> Result<Plan, Diagnostics> {
+    let source = file.text();
     let mut diags = Diagnostics::new();
     let mut steps = Vec::new();
     let mut cost = None;
@@ -112,7 +119,7 @@ pub fn parse_plan(source: &str, file: &str) -> Result<Plan, Diagnostics> {
             match value {
                 Ok(v) => cost = Some(v),
                 Err(bad) => diags.push(Diagnostic::error(
-                    &file,
+                    file,
                     Span::new(line_start + at, line_start + line.len()),
                     format!("`{bad}` is not a number: expected `; cost = NUMBER`"),
                 )),
@@ -121,7 +128,7 @@ pub fn parse_plan(source: &str, file: &str) -> Result<Plan, Diagnostics> {
         if code.trim().is_empty() {
             continue;
         }
-        match step(&file, code, line_start) {
+        match step(file, code, line_start) {
             Ok(step) => {
                 let this = if step.time.is_some() {
                     PlanFormat::Temporal
@@ -139,11 +146,11 @@ pub fn parse_plan(source: &str, file: &str) -> Result<Plan, Diagnostics> {
                         };
                         diags.push(
                             Diagnostic::error(
-                                &file,
+                                file,
                                 step.span,
                                 format!("this step {got}, but the plan's first step is {want}: a plan is either temporal or sequential"),
                             )
-                            .with_label(&file, first_span, "the first step"),
+                            .with_label(file, first_span, "the first step"),
                         );
                     }
                     Some(_) => {}

@@ -12,7 +12,7 @@
               (capacity ?v - vehicle)
               (length ?from ?to - place)
               (burn-rate ?v - vehicle)
-              (load ?v - vehicle)
+              (carried ?v - vehicle)
               (max-load ?v - vehicle)
               (fuel-bought) - number)
   (:action drive
@@ -28,9 +28,9 @@
                  (assign (fuel ?v) (capacity ?v))))
   (:action load
     :parameters (?c - cargo ?v - vehicle ?p - place)
-    :precondition (and (at ?v ?p) (cargo-at ?c ?p) (< (load ?v) (max-load ?v)))
-    :effect (and (not (cargo-at ?c ?p)) (loaded ?c ?v) (increase (load ?v) 1)))
+    :precondition (and (at ?v ?p) (cargo-at ?c ?p) (< (carried ?v) (max-load ?v)))
+    :effect (and (not (cargo-at ?c ?p)) (loaded ?c ?v) (increase (carried ?v) 1)))
   (:action unload
     :parameters (?c - cargo ?v - vehicle ?p - place)
     :precondition (and (at ?v ?p) (loaded ?c ?v) (not (cargo-at ?c ?p)))
-    :effect (and (cargo-at ?c ?p) (not (loaded ?c ?v)) (decrease (load ?v) 1))))
+    :effect (and (cargo-at ?c ?p) (not (loaded ?c ?v)) (decrease (carried ?v) 1))))

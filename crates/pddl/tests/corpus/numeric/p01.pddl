@@ -7,7 +7,7 @@
          (= (length a b) 7.5) (= (length b a) 7.5)
          (= (length home b) 20) (= (length b home) 20)
          (= (fuel truck) 15) (= (capacity truck) 30) (= (burn-rate truck) 1)
-         (= (load truck) 0) (= (max-load truck) 2)
+         (= (carried truck) 0) (= (max-load truck) 2)
          (= (fuel-bought) 0))
   (:goal (and (cargo-at box b) (at truck home)))
   (:metric minimize (fuel-bought)))

@@ -7,7 +7,7 @@
          (= (length d x) 4) (= (length x d) 4) (= (length x y) 6) (= (length y x) 6)
          (= (fuel t1) 10) (= (capacity t1) 10) (= (burn-rate t1) 1.5)
          (= (fuel t2) 3) (= (capacity t2) 12) (= (burn-rate t2) 0.5)
-         (= (load t1) 0) (= (max-load t1) 2) (= (load t2) 0) (= (max-load t2) 1)
+         (= (carried t1) 0) (= (max-load t1) 2) (= (carried t2) 0) (= (max-load t2) 1)
          (= (fuel-bought) 0))
   (:goal (and (cargo-at c1 y) (cargo-at c2 y) (cargo-at c3 d)))
   (:metric minimize (+ (fuel-bought) (* 0 (fuel t1)))))

@@ -1,3 +1,4 @@
+;; Solvable: refuel at home (buys 25), then home -> a -> b -> home burns 37.5 of the 40.
 (define (problem fuel-1)
   (:domain fuel-transport)
   (:objects truck - vehicle home - depot a b - place box - cargo)
@@ -6,7 +7,7 @@
          (= (length home a) 10) (= (length a home) 10)
          (= (length a b) 7.5) (= (length b a) 7.5)
          (= (length home b) 20) (= (length b home) 20)
-         (= (fuel truck) 15) (= (capacity truck) 30) (= (burn-rate truck) 1)
+         (= (fuel truck) 15) (= (capacity truck) 40) (= (burn-rate truck) 1)
          (= (carried truck) 0) (= (max-load truck) 2)
          (= (fuel-bought) 0))
   (:goal (and (cargo-at box b) (at truck home)))

@@ -1,3 +1,4 @@
+;; Solvable: t1 takes c1 and c2 d -> x -> y (burns 15 of 20); t2 takes c3 y -> x -> d (5 of 6).
 (define (problem fuel-2)
   (:domain fuel-transport)
   (:objects t1 t2 - vehicle d - depot x y - place c1 c2 c3 - cargo)
@@ -5,8 +6,8 @@
          (cargo-at c1 x) (cargo-at c2 x) (cargo-at c3 y)
          (road d x) (road x d) (road x y) (road y x)
          (= (length d x) 4) (= (length x d) 4) (= (length x y) 6) (= (length y x) 6)
-         (= (fuel t1) 10) (= (capacity t1) 10) (= (burn-rate t1) 1.5)
-         (= (fuel t2) 3) (= (capacity t2) 12) (= (burn-rate t2) 0.5)
+         (= (fuel t1) 20) (= (capacity t1) 20) (= (burn-rate t1) 1.5)
+         (= (fuel t2) 6) (= (capacity t2) 12) (= (burn-rate t2) 0.5)
          (= (carried t1) 0) (= (max-load t1) 2) (= (carried t2) 0) (= (max-load t2) 1)
          (= (fuel-bought) 0))
   (:goal (and (cargo-at c1 y) (cargo-at c2 y) (cargo-at c3 d)))

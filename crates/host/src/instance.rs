@@ -156,6 +156,9 @@ impl PluginAttachment {
     }
 
     fn read_fluents(&self) -> Result<(Vec<String>, String), String> {
+        // Held for the call and for freeing what it returned: the free functions belong
+        // to the plugin too, and are serialised with it when it is not thread-safe.
+        let _guard = self.lock();
         let Some(fluents) = self.table().fluents else {
             return Err("no fluents entry point".to_owned());
         };
@@ -166,7 +169,6 @@ impl PluginAttachment {
         };
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
-            let _guard = self.lock();
             // SAFETY: a live context and host-owned out-pointers.
             unsafe { fluents(self.ctx, &mut out, &mut error) }
         };
@@ -377,6 +379,9 @@ impl Attachment for PluginAttachment {
     }
 
     fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+        // Held for the call and for freeing what it returned: the free functions belong
+        // to the plugin too, and are serialised with it when it is not thread-safe.
+        let _guard = self.lock();
         let Some(initial_state) = self.table().initial_state else {
             return Err(self.error("initial_state", "no initial_state entry point"));
         };
@@ -386,7 +391,6 @@ impl Attachment for PluginAttachment {
         };
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
-            let _guard = self.lock();
             // SAFETY: a live context and host-owned out-pointers.
             unsafe { initial_state(self.ctx, &mut state, &mut error) }
         };
@@ -399,6 +403,9 @@ impl Attachment for PluginAttachment {
     }
 
     fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+        // Held for the call and for freeing what it returned: the free functions belong
+        // to the plugin too, and are serialised with it when it is not thread-safe.
+        let _guard = self.lock();
         let Some(evaluate) = self.table().evaluate else {
             return Err(self.error("evaluate", "no evaluate entry point"));
         };
@@ -415,7 +422,6 @@ impl Attachment for PluginAttachment {
         };
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
-            let _guard = self.lock();
             // SAFETY: a live context; the call and the answer are host-owned and valid
             // for the duration of the call.
             unsafe { evaluate(self.ctx, &raw.call, &mut answer, &mut error) }
@@ -449,6 +455,8 @@ impl Attachment for PluginAttachment {
         args: &[&str],
         trigger_args: &[&str],
     ) -> Result<Option<Vec<f64>>, AttachmentError> {
+        // Held for the call and for freeing what it returned.
+        let _guard = self.lock();
         let Some(lower_bound) = self.table().lower_bound else {
             return Ok(None);
         };
@@ -464,7 +472,6 @@ impl Attachment for PluginAttachment {
         let mut known = 0u8;
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
-            let _guard = self.lock();
             // SAFETY: a live context; every pointer is host-owned and valid for the call.
             unsafe {
                 lower_bound(
@@ -491,13 +498,15 @@ impl Attachment for PluginAttachment {
     }
 
     fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, AttachmentError> {
+        // Held for the call and for freeing what it returned: the free functions belong
+        // to the plugin too, and are serialised with it when it is not thread-safe.
+        let _guard = self.lock();
         let Some(dominates) = self.table().dominates else {
             return Ok(None);
         };
         let mut verdict = ffi::VERDICT_UNKNOWN;
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
-            let _guard = self.lock();
             // SAFETY: a live context; both states and the out-pointers are host-owned.
             unsafe {
                 dominates(
@@ -521,6 +530,9 @@ impl Attachment for PluginAttachment {
     }
 
     fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        // Held for the call and for freeing what it returned: the free functions belong
+        // to the plugin too, and are serialised with it when it is not thread-safe.
+        let _guard = self.lock();
         let Some(state_key) = self.table().state_key else {
             return Ok(state.to_vec());
         };
@@ -530,7 +542,6 @@ impl Attachment for PluginAttachment {
         };
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
-            let _guard = self.lock();
             // SAFETY: a live context; the state and out-pointers are host-owned.
             unsafe { state_key(self.ctx, state.as_ptr(), state.len(), &mut key, &mut error) }
         };
@@ -539,6 +550,9 @@ impl Attachment for PluginAttachment {
     }
 
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
+        // Held for the call and for freeing what it returned: the free functions belong
+        // to the plugin too, and are serialised with it when it is not thread-safe.
+        let _guard = self.lock();
         let Some(motion_plan) = self.table().motion_plan else {
             return Ok(None);
         };
@@ -551,7 +565,6 @@ impl Attachment for PluginAttachment {
         let mut has_plan = 0u8;
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
-            let _guard = self.lock();
             // SAFETY: a live context; the call and out-pointers are host-owned.
             unsafe { motion_plan(self.ctx, &raw.call, &mut plan, &mut has_plan, &mut error) }
         };
@@ -566,7 +579,6 @@ impl Attachment for PluginAttachment {
         }
         let converted = self.waypoints(&plan, &context);
         if let Some(free_motion_plan) = self.table().free_motion_plan {
-            let _guard = self.lock();
             // SAFETY: filled by this plugin's `motion_plan`, released exactly once.
             unsafe { free_motion_plan(&mut plan) };
         }

@@ -25,6 +25,8 @@ enum Command {
     Solve(commands::solve::Args),
     /// Validate a plan against a domain and problem and print its metric value.
     Validate(commands::validate::Args),
+    /// List the motion-cost plugins found (or check the given ones).
+    Plugins(commands::plugins::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
         Command::Check(args) => commands::check::run(args),
         Command::Solve(args) => commands::solve::run(args),
         Command::Validate(args) => commands::validate::run(args),
+        Command::Plugins(args) => commands::plugins::run(args),
     };
     outcome.into()
 }

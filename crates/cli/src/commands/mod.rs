@@ -1,5 +1,6 @@
 //! One module per `tmpnav` subcommand.
 
 pub mod check;
+pub mod plugins;
 pub mod solve;
 pub mod validate;

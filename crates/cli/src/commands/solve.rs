@@ -43,6 +43,15 @@ pub struct Args {
     /// Print the result as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Motion-cost plugin (name or path) to use as the semantic attachment.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub plugin: Option<String>,
+    /// A plugin parameter (repeatable).
+    #[arg(long = "param", value_name = "KEY=VALUE", value_parser = tmpnav_host::parse_param)]
+    pub params: Vec<(String, String)>,
+    /// Scenario file whose text is handed to the plugin.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
 }
 
 /// Parse and check a domain and a problem, printing diagnostics on failure.
@@ -70,7 +79,14 @@ pub fn load(
 
 /// Run `tmpnav solve`.
 pub fn run(args: Args) -> Outcome {
-    run_with_attachment(&args, None)
+    match super::plugins::attachment_from_args(
+        args.plugin.as_deref(),
+        &args.params,
+        args.scenario.as_deref(),
+    ) {
+        Ok(attachment) => run_with_attachment(&args, attachment.as_ref().map(|a| a as _)),
+        Err(outcome) => outcome,
+    }
 }
 
 /// Run `tmpnav solve` with an optional semantic attachment.

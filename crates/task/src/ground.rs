@@ -64,6 +64,9 @@ fn err_at(source: &pddl::SourceFile, span: pddl::Span, message: impl Into<String
 
 type Binding = HashMap<String, String>;
 
+/// The durations an action may be given (one operator each) and the constraints they obey.
+type DurationChoice = (Vec<Expr>, Vec<(Cmp, Expr)>);
+
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Time {
     Start,
@@ -489,22 +492,25 @@ impl<'a> Grounder<'a> {
                         .map(|p| p.name.text.clone())
                         .zip(args.iter().cloned())
                         .collect();
-                    let Some(op) = self.ground_action(action, &binding, args.clone())? else {
+                    let ops = self.ground_action(action, &binding, args.clone())?;
+                    if ops.is_empty() {
                         done.insert((ai, args));
                         continue;
-                    };
-                    if !relaxed_pre(&op).iter().all(|f| reached.contains(f)) {
+                    }
+                    if !relaxed_pre(&ops[0]).iter().all(|f| reached.contains(f)) {
                         continue;
                     }
                     done.insert((ai, args));
-                    for e in op.eff_start.iter().chain(&op.eff_end) {
-                        for &a in &e.adds {
-                            if reached.insert(a) {
-                                progress = true;
+                    for op in ops {
+                        for e in op.eff_start.iter().chain(&op.eff_end) {
+                            for &a in &e.adds {
+                                if reached.insert(a) {
+                                    progress = true;
+                                }
                             }
                         }
+                        operators.push(op);
                     }
-                    operators.push(op);
                 }
             }
             if !progress {
@@ -756,7 +762,7 @@ impl<'a> Grounder<'a> {
         action: &pddl::Action,
         binding: &Binding,
         args: Vec<String>,
-    ) -> Result<Option<Operator>, GroundError> {
+    ) -> Result<Vec<Operator>, GroundError> {
         let src = self.domain.source.clone();
         let mut conds: [Vec<Condition>; 3] = [Vec::new(), Vec::new(), Vec::new()];
         if let Some(c) = action.condition() {
@@ -772,7 +778,7 @@ impl<'a> Grounder<'a> {
         let over_all = simplify(Condition::And(over_all));
         let pre_end = simplify(Condition::And(end));
         if pre_start.is_false() || over_all.is_false() || pre_end.is_false() {
-            return Ok(None);
+            return Ok(Vec::new());
         }
         let mut effs: [Vec<Effect>; 2] = [Vec::new(), Vec::new()];
         self.current_trigger = None;
@@ -787,17 +793,14 @@ impl<'a> Grounder<'a> {
         let [eff_start, eff_end] = effs;
         let eff_start = merge_effects(eff_start);
         let eff_end = merge_effects(eff_end);
-        let duration = match &action.body {
-            pddl::ActionBody::Instant { .. } => None,
+        let (durations, duration_constraints) = match &action.body {
+            pddl::ActionBody::Instant { .. } => (vec![None], Vec::new()),
             pddl::ActionBody::Durative { duration, .. } => {
-                Some(self.ground_duration(duration, binding, action, &src)?)
+                let (variants, constraints) =
+                    self.ground_duration(duration, binding, action, &src)?;
+                (variants.into_iter().map(Some).collect(), constraints)
             }
         };
-        if let Some(Expr::Const(d)) = &duration
-            && (d.is_nan() || *d < 0.0)
-        {
-            return Ok(None);
-        }
         // Which operators need the attachment.
         let mut read = Vec::new();
         for e in &eff_end {
@@ -833,22 +836,32 @@ impl<'a> Grounder<'a> {
                 ),
             ));
         }
-        Ok(Some(Operator {
-            name: action.name.text.clone(),
-            args,
-            duration,
-            pre_start,
-            over_all,
-            pre_end,
-            eff_start,
-            eff_end,
-            attachment_trigger: if calls_attachment {
-                self.current_trigger
-            } else {
-                None
-            },
-            calls_attachment,
-        }))
+        let mut ops = Vec::new();
+        for duration in durations {
+            if let Some(Expr::Const(d)) = &duration
+                && (d.is_nan() || *d < 0.0)
+            {
+                continue;
+            }
+            ops.push(Operator {
+                name: action.name.text.clone(),
+                args: args.clone(),
+                duration,
+                duration_constraints: duration_constraints.clone(),
+                pre_start: pre_start.clone(),
+                over_all: over_all.clone(),
+                pre_end: pre_end.clone(),
+                eff_start: eff_start.clone(),
+                eff_end: eff_end.clone(),
+                attachment_trigger: if calls_attachment {
+                    self.current_trigger
+                } else {
+                    None
+                },
+                calls_attachment,
+            });
+        }
+        Ok(ops)
     }
 
     fn ground_duration(
@@ -857,10 +870,11 @@ impl<'a> Grounder<'a> {
         binding: &Binding,
         action: &pddl::Action,
         src: &pddl::SourceFile,
-    ) -> Result<Expr, GroundError> {
+    ) -> Result<DurationChoice, GroundError> {
         let mut exact = None;
         let mut lower = None;
         let mut upper = None;
+        let mut bounds = Vec::new();
         for c in constraints {
             if c.time == Some(pddl::TimeSpec::AtEnd) {
                 return Err(err_at(
@@ -871,9 +885,9 @@ impl<'a> Grounder<'a> {
             }
             let v = self.ground_expr(&c.value, binding, src)?;
             match c.op {
-                pddl::CompareOp::Eq => exact = exact.or(Some(v)),
-                pddl::CompareOp::Ge => lower = Some(v),
-                pddl::CompareOp::Le => upper = Some(v),
+                pddl::CompareOp::Eq => exact = exact.or(Some(v.clone())),
+                pddl::CompareOp::Ge => lower = Some(v.clone()),
+                pddl::CompareOp::Le => upper = Some(v.clone()),
                 pddl::CompareOp::Lt | pddl::CompareOp::Gt => {
                     return Err(err_at(
                         src,
@@ -882,12 +896,23 @@ impl<'a> Grounder<'a> {
                     ));
                 }
             }
+            let cmp = match c.op {
+                pddl::CompareOp::Ge => Cmp::Ge,
+                pddl::CompareOp::Le => Cmp::Le,
+                _ => Cmp::Eq,
+            };
+            bounds.push((cmp, v));
         }
-        // A sequential schedule gains nothing from a longer action: take the shortest
-        // allowed duration (the upper bound when only that is given).
-        match exact.or(lower).or(upper) {
-            Some(e) => Ok(e),
-            None => Err(err_at(
+        // The search picks a duration: the exact one, or else the shortest and the longest
+        // allowed (two operators), since an action whose effects read ?duration (a charge)
+        // may be worth running long while a longer one otherwise only delays.
+        if let Some(e) = exact {
+            return Ok((vec![e], bounds));
+        }
+        match (lower, upper) {
+            (Some(l), Some(u)) => Ok((vec![l, u], bounds)),
+            (Some(e), None) | (None, Some(e)) => Ok((vec![e], bounds)),
+            (None, None) => Err(err_at(
                 src,
                 action.name.span,
                 format!("durative action `{}` has no duration", action.name),

@@ -858,6 +858,11 @@ fn open_bound(nodes: &[Node], admissible: bool, incumbent: Option<usize>) -> Opt
     bound.is_finite().then_some(bound)
 }
 
+/// `v` rounded to the 0.001 grid of plan files.
+pub fn round_to_grid(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
 /// Replay the path to `goal` and schedule it.
 fn extract_plan(task: &Task, nodes: &[Node], goal: usize) -> Result<Plan, SearchError> {
     let mut chain = Vec::new();
@@ -884,14 +889,18 @@ fn extract_plan(task: &Task, nodes: &[Node], goal: usize) -> Result<Plan, Search
             })?;
         cost_terms += transition.cost_terms;
         state = transition.state;
+        // The schedule lives on the 0.001 grid of the plan file, so that the times VAL
+        // reads are the times we checked: durations are rounded to 3 decimals (VAL's
+        // duration check has that tolerance) and each start is the previous end plus ε.
+        let printed = round_to_grid(n.duration);
         steps.push(PlanStep {
             op: n.op,
             start: t,
-            duration: n.duration,
+            duration: printed,
             attachment_state: n.indirect.as_ref().map(|_| parent.att.clone()),
             indirect_values: n.indirect.clone(),
         });
-        t += n.duration + EPSILON;
+        t = round_to_grid(t + printed + EPSILON);
     }
     let makespan = steps.last().map_or(0.0, |s| s.start + s.duration);
     let rest = task

@@ -354,6 +354,9 @@ pub struct Operator {
     /// `None` for an instantaneous action; the duration expression (evaluated in the state
     /// at start) for a durative one.
     pub duration: Option<Expr>,
+    /// Constraints `?duration cmp expr` the chosen duration must meet in the state at
+    /// start (from `:duration-inequalities`; empty for an exact duration).
+    pub duration_constraints: Vec<(Cmp, Expr)>,
     /// Conditions at start (or the precondition of an instantaneous action).
     pub pre_start: Condition,
     /// Conditions over all, checked on the state after the start effects.
@@ -527,7 +530,7 @@ pub const EPSILON: f64 = 0.001;
 pub enum Inapplicable {
     /// A condition at start does not hold.
     StartCondition,
-    /// The duration is undefined or negative.
+    /// The duration is undefined, negative or outside its constraints.
     Duration,
     /// An over-all condition does not hold.
     OverAll,
@@ -541,7 +544,9 @@ impl fmt::Display for Inapplicable {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Inapplicable::StartCondition => "a condition at start does not hold",
-            Inapplicable::Duration => "its duration is undefined or negative",
+            Inapplicable::Duration => {
+                "its duration is undefined, negative or outside its constraints"
+            }
             Inapplicable::OverAll => "an over-all condition does not hold",
             Inapplicable::EndCondition => "a condition at end does not hold",
             Inapplicable::UndefinedFluent => "an effect reads or updates an undefined fluent",
@@ -635,13 +640,27 @@ impl Task {
 
     /// The duration of `op` in `state` (0 for an instantaneous action).
     pub fn duration(&self, op: &Operator, state: &State) -> Result<f64, Inapplicable> {
-        match &op.duration {
-            None => Ok(0.0),
+        let d = match &op.duration {
+            None => return Ok(0.0),
             Some(e) => match e.eval(&state.fluents, 0.0, 0.0) {
-                Some(d) if d >= 0.0 => Ok(d),
-                _ => Err(Inapplicable::Duration),
+                Some(d) => d,
+                None => return Err(Inapplicable::Duration),
             },
+        };
+        if self.duration_allowed(op, state, d) {
+            Ok(d)
+        } else {
+            Err(Inapplicable::Duration)
         }
+    }
+
+    /// Whether `d` is a valid duration of `op` started in `state`.
+    pub fn duration_allowed(&self, op: &Operator, state: &State, d: f64) -> bool {
+        d >= 0.0
+            && op.duration_constraints.iter().all(|(cmp, e)| {
+                e.eval(&state.fluents, 0.0, 0.0)
+                    .is_some_and(|v| cmp.holds(d, v))
+            })
     }
 
     /// First half of applying `op`: start conditions, duration, start effects.
@@ -652,10 +671,25 @@ impl Task {
         op: &Operator,
         state: &State,
     ) -> Result<(State, f64, f64), Inapplicable> {
+        self.apply_start_with(op, state, None)
+    }
+
+    /// [`Task::apply_start`] with a stated duration (checked against the constraints)
+    /// instead of the operator's own.
+    pub fn apply_start_with(
+        &self,
+        op: &Operator,
+        state: &State,
+        stated: Option<f64>,
+    ) -> Result<(State, f64, f64), Inapplicable> {
         if !op.pre_start.holds(state, 0.0) {
             return Err(Inapplicable::StartCondition);
         }
-        let duration = self.duration(op, state)?;
+        let duration = match stated {
+            Some(d) if self.duration_allowed(op, state, d) => d,
+            Some(_) => return Err(Inapplicable::Duration),
+            None => self.duration(op, state)?,
+        };
         let mut mid = state.clone();
         let cost = apply_effects(&op.eff_start, state, &mut mid, duration)?;
         Ok((mid, duration, cost))

@@ -16,6 +16,9 @@
 
 use crate::task::{EPSILON, Metric, Sense, Task};
 
+/// How far a stated duration may be from the computed one (plan files print 3 decimals).
+pub const DURATION_TOLERANCE: f64 = 0.001;
+
 /// One line of a plan file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanLine {
@@ -106,6 +109,12 @@ pub fn parse_plan(text: &str, file: &str) -> Result<Vec<PlanLine>, PlanError> {
     Ok(lines)
 }
 
+fn is_inequality(op: &crate::task::Operator) -> bool {
+    op.duration_constraints
+        .iter()
+        .any(|(cmp, _)| *cmp != crate::task::Cmp::Eq)
+}
+
 /// A valid plan's figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Validation {
@@ -165,19 +174,32 @@ pub fn validate(task: &Task, plan: &[PlanLine], file: &str) -> Result<Validation
                 "not supported: {name} starts at {start:.3}, before the previous action ended at {end:.3} plus {EPSILON}: the validator checks sequential plans"
             )));
         }
-        let expected = task
-            .duration(op, &state)
-            .map_err(|why| at(format!("{name} cannot start: {why}")))?;
+        // With duration inequalities an action has one operator per duration the planner
+        // may choose; any stated duration within the constraints is valid.
         let duration = match (step.duration, op.duration.is_some()) {
-            (Some(d), true) => {
-                if (d - expected).abs() > 1e-6 * expected.abs().max(1.0) {
+            (Some(d), true) if !op.duration_constraints.is_empty() && is_inequality(op) => {
+                if !task.duration_allowed(op, &state, d) {
                     return Err(at(format!(
-                        "{name} is stated to last {d}, but its duration is {expected}"
+                        "{name} is stated to last {d}, outside its duration constraints"
                     )));
                 }
                 d
             }
-            (None, true) => expected,
+            (Some(d), true) => {
+                let expected = task
+                    .duration(op, &state)
+                    .map_err(|why| at(format!("{name} cannot start: {why}")))?;
+                // Plan files carry 3 decimals.
+                if (d - expected).abs() > DURATION_TOLERANCE {
+                    return Err(at(format!(
+                        "{name} is stated to last {d}, but its duration is {expected}"
+                    )));
+                }
+                expected
+            }
+            (None, true) => task
+                .duration(op, &state)
+                .map_err(|why| at(format!("{name} cannot start: {why}")))?,
             (Some(d), false) if d != 0.0 => {
                 return Err(at(format!(
                     "{name} is instantaneous but is given a duration of {d}"
@@ -185,12 +207,20 @@ pub fn validate(task: &Task, plan: &[PlanLine], file: &str) -> Result<Validation
             }
             _ => 0.0,
         };
-        let transition = task
-            .apply(op, &state, None)
+        let (mid, _, start_cost) = task
+            .apply_start_with(op, &state, op.duration.as_ref().map(|_| duration))
             .map_err(|why| at(format!("{name} is not applicable: {why}")))?;
-        cost_terms += transition.cost_terms;
-        state = transition.state;
-        let end = start + duration;
+        let (next, end_cost) = task
+            .apply_end(op, mid, duration, None)
+            .map_err(|why| at(format!("{name} is not applicable: {why}")))?;
+        cost_terms += start_cost + end_cost;
+        state = next;
+        // Timing follows the file, as in VAL: the stated duration, when there is one.
+        let end = start
+            + step
+                .duration
+                .filter(|_| op.duration.is_some())
+                .unwrap_or(duration);
         makespan = makespan.max(end);
         last_end = Some(end);
         clock = end + EPSILON;

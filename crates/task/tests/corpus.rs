@@ -1,0 +1,164 @@
+//! The PDDL corpus of crates/pddl: every solvable problem is solved, and every plan is
+//! accepted by the validator (the code behind `tmpnav validate`) with the metric the
+//! planner reported.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+use tmpnav_task::heuristic::HeuristicKind;
+use tmpnav_task::plan_output::format_plan;
+use tmpnav_task::search::{Options, Outcome, SearchKind};
+
+fn corpus(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../pddl/tests/corpus")
+        .join(rel)
+}
+
+fn load(dir: &str, problem: &str) -> (tmpnav_pddl::Domain, tmpnav_pddl::Problem) {
+    let d = std::fs::read_to_string(corpus(&format!("{dir}/domain.pddl"))).unwrap();
+    let p = std::fs::read_to_string(corpus(&format!("{dir}/{problem}.pddl"))).unwrap();
+    (
+        tmpnav_pddl::parse_domain(&d, "domain.pddl").unwrap(),
+        tmpnav_pddl::parse_problem(&p, &format!("{problem}.pddl")).unwrap(),
+    )
+}
+
+/// Solve, then validate the written plan text; returns the metric.
+fn solve_and_validate(dir: &str, problem: &str, search: SearchKind, h: HeuristicKind) -> f64 {
+    let (domain, prob) = load(dir, problem);
+    let options = Options {
+        search,
+        heuristic: h,
+        ..Options::default()
+    };
+    let (task, result) = tmpnav_task::solve(&domain, &prob, None, &options).unwrap();
+    let Outcome::Solved { plan, optimal } = result.outcome else {
+        panic!("{dir}/{problem}: not solved: {:?}", result.outcome);
+    };
+    assert_eq!(
+        optimal,
+        search == SearchKind::AStar && h != HeuristicKind::Ff
+    );
+    let text = format_plan(&task, &plan);
+    let lines = tmpnav_task::validate::parse_plan(&text, "plan").unwrap();
+    let v = tmpnav_task::validate::validate(&task, &lines, "plan")
+        .unwrap_or_else(|e| panic!("{dir}/{problem}: plan rejected: {e}\n{text}"));
+    assert!(
+        (v.metric - plan.metric).abs() < 1e-6,
+        "{dir}/{problem}: validator metric {} vs planner {}",
+        v.metric,
+        plan.metric
+    );
+    assert_eq!(v.actions, plan.steps.len());
+    plan.metric
+}
+
+#[test]
+fn classical_corpus_is_solved_optimally_and_validates() {
+    // Optimal plan lengths, checked by hand (blocks, gripper) or by agreement of A* with
+    // LM-cut, h_max and blind search (all admissible; see the loop).
+    for (dir, problem, expected) in [
+        ("blocks", "p01", 6.0),
+        ("blocks", "p02", 10.0),
+        ("gripper", "p01", 11.0),
+        ("gripper", "p02", 5.0),
+        ("logistics", "p01", 20.0),
+        ("logistics", "p02", 3.0),
+    ] {
+        for h in [
+            HeuristicKind::LmCut,
+            HeuristicKind::HMax,
+            HeuristicKind::Blind,
+        ] {
+            let got = solve_and_validate(dir, problem, SearchKind::AStar, h);
+            assert_eq!(got, expected, "{dir}/{problem} with {h:?}");
+        }
+    }
+}
+
+#[test]
+fn satisficing_plans_validate_and_are_no_better_than_optimal() {
+    for (dir, problem, optimum) in [
+        ("blocks", "p02", 10.0),
+        ("gripper", "p01", 11.0),
+        ("logistics", "p01", 20.0),
+    ] {
+        for search in [SearchKind::Greedy, SearchKind::WeightedAStar] {
+            let got = solve_and_validate(dir, problem, search, HeuristicKind::Ff);
+            assert!(got >= optimum, "{dir}/{problem} {search:?}: {got}");
+        }
+    }
+}
+
+#[test]
+fn temporal_problem_without_timed_literals_is_solved_and_validates() {
+    let lmcut = solve_and_validate("temporal", "p02", SearchKind::AStar, HeuristicKind::LmCut);
+    let blind = solve_and_validate("temporal", "p02", SearchKind::AStar, HeuristicKind::Blind);
+    assert!((lmcut - blind).abs() < 1e-9, "{lmcut} vs {blind}");
+}
+
+#[test]
+fn timed_initial_literals_are_refused_clearly() {
+    let (domain, prob) = load("temporal", "p01");
+    let err = tmpnav_task::solve(&domain, &prob, None, &Options::default()).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("not supported: timed initial literals"),
+        "{err}"
+    );
+}
+
+#[test]
+fn numeric_corpus_is_solved_optimally_and_validates() {
+    // p01 (header of the file): refuel once at home for 25, then home -> a -> b -> home
+    // burns 37.5 of the 40. p02: both trucks have the fuel they need, nothing is bought.
+    for (problem, expected) in [("p01", 25.0), ("p02", 0.0)] {
+        for h in [HeuristicKind::LmCut, HeuristicKind::Blind] {
+            let got = solve_and_validate("numeric", problem, SearchKind::AStar, h);
+            assert!(
+                (got - expected).abs() < 1e-9,
+                "numeric/{problem} {h:?}: {got}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_numeric_dead_end_is_proven_unsolvable() {
+    // The old p01 of the corpus: with a 30-unit tank every tour that brings the box from
+    // `a` to `b` and the truck home costs at least 35, so no plan exists.
+    let text = std::fs::read_to_string(corpus("numeric/p01.pddl"))
+        .unwrap()
+        .replace("(= (capacity truck) 40)", "(= (capacity truck) 30)");
+    let d = std::fs::read_to_string(corpus("numeric/domain.pddl")).unwrap();
+    let domain = tmpnav_pddl::parse_domain(&d, "domain.pddl").unwrap();
+    let prob = tmpnav_pddl::parse_problem(&text, "p.pddl").unwrap();
+    let (_, result) = tmpnav_task::solve(&domain, &prob, None, &Options::default()).unwrap();
+    assert!(
+        matches!(result.outcome, Outcome::Unsolvable),
+        "{:?}",
+        result.outcome
+    );
+}
+
+#[test]
+fn office_problems_of_the_workspace_are_solved_and_validate() {
+    // domains/office.pddl without a plugin: `external` is 0 in the problems, so only the
+    // collections (4 each) cost; the plan must still be a valid office plan.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let d = std::fs::read_to_string(root.join("domains/office.pddl")).unwrap();
+    let domain = tmpnav_pddl::parse_domain(&d, "office.pddl").unwrap();
+    for (c, cost) in [("c2", 8.0), ("c4", 16.0), ("c6", 24.0)] {
+        let p = std::fs::read_to_string(root.join(format!("domains/office/{c}.pddl"))).unwrap();
+        let prob = tmpnav_pddl::parse_problem(&p, "p.pddl").unwrap();
+        let (task, result) = tmpnav_task::solve(&domain, &prob, None, &Options::default()).unwrap();
+        let Outcome::Solved { plan, .. } = result.outcome else {
+            panic!("{c}: {:?}", result.outcome);
+        };
+        assert_eq!(plan.metric, cost, "{c}");
+        let text = format_plan(&task, &plan);
+        let lines = tmpnav_task::validate::parse_plan(&text, "plan").unwrap();
+        let v = tmpnav_task::validate::validate(&task, &lines, "plan").unwrap();
+        assert_eq!(v.metric, cost);
+    }
+}

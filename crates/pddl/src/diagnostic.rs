@@ -215,6 +215,15 @@ impl Diagnostics {
     /// Render every diagnostic as a human would want to read it: `file:line:column`, the
     /// source line and a caret under the offending token (rendered by codespan-reporting).
     pub fn render(&self) -> String {
+        self.render_styled(false)
+    }
+
+    /// [`Diagnostics::render`] with ANSI colours (for a terminal).
+    pub fn render_ansi(&self) -> String {
+        self.render_styled(true)
+    }
+
+    fn render_styled(&self, color: bool) -> String {
         let mut files = SimpleFiles::new();
         let mut ids: Vec<(*const SourceFile, usize)> = Vec::new();
         let mut id_of = |file: &Arc<SourceFile>, files: &mut SimpleFiles<String, String>| {
@@ -247,7 +256,14 @@ impl Diagnostics {
             .with_message(&d.message)
             .with_labels(labels)
             .with_notes(d.notes.clone());
-            match term::emit_into_string(&config, &files, &diagnostic) {
+            let rendered = if color {
+                let mut buffer = term::termcolor::Buffer::ansi();
+                term::emit_to_write_style(&mut buffer, &config, &files, &diagnostic)
+                    .map(|()| String::from_utf8_lossy(buffer.as_slice()).into_owned())
+            } else {
+                term::emit_into_string(&config, &files, &diagnostic)
+            };
+            match rendered {
                 Ok(text) => out.push_str(&text),
                 // The renderer only fails on spans outside the file, which `clamp` rules
                 // out; fall back to the one-line form rather than lose the diagnostic.

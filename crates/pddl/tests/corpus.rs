@@ -156,6 +156,8 @@ fn malformed_files_give_their_expected_diagnostic() {
             "{rendered}"
         );
         assert!(rendered.contains('^'), "{rendered}");
+        let colored = diags.render_ansi();
+        assert!(colored.contains("\u{1b}["), "{colored}");
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -85,7 +85,17 @@ pub fn run(args: Args) -> Outcome {
         }
         println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
     } else {
-        eprint!("{}", diags.render());
+        // Colour only for a person at a terminal (and never when NO_COLOR is set).
+        let color = std::io::IsTerminal::is_terminal(&std::io::stderr())
+            && std::env::var_os("NO_COLOR").is_none();
+        eprint!(
+            "{}",
+            if color {
+                diags.render_ansi()
+            } else {
+                diags.render()
+            }
+        );
         if ok && let Some(domain) = &domain {
             print!("{}", domain_summary(domain));
             if let Some(problem) = &problem {

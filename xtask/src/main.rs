@@ -3,6 +3,7 @@
 //! Subcommands: `demo`, `test`, `help`. Later issues add benchmarks and generators; each
 //! lives in its own module and is listed in [`USAGE`].
 
+mod bench_task;
 mod pddl;
 mod tasks;
 
@@ -16,6 +17,7 @@ commands:
   test     every check: rustfmt, clippy (-D warnings), build all plugins, all tests
   gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
+  bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle static office problem vs brute force
   help     this text
 ";
 
@@ -38,6 +40,7 @@ fn run() -> Result<()> {
         "test" => tasks::test(&rest),
         "gen-office" => pddl::gen_office(&rest),
         "bench-pddl" => pddl::bench_pddl(&rest),
+        "bench-task" => bench_task::bench_task(&rest),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())

@@ -1,0 +1,345 @@
+//! Hand-derived cases: heuristic values, PDDL semantics (ADL, undefined fluents, metrics),
+//! required-concurrency detection, search limits and bounds, and validator verdicts.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{Office, domain_path};
+use tmpnav_task::heuristic::{HeuristicKind, RelaxedTask};
+use tmpnav_task::plan_output::format_plan;
+use tmpnav_task::search::{Limit, Limits, Options, Outcome, SearchKind, search};
+use tmpnav_task::task::Task;
+use tmpnav_task::validate::{parse_plan, validate};
+
+fn ground(domain: &str, problem: &str) -> Result<Task, String> {
+    let d = tmpnav_pddl::parse_domain(domain, "d.pddl").map_err(|e| e.render())?;
+    let p = tmpnav_pddl::parse_problem(problem, "p.pddl").map_err(|e| e.render())?;
+    tmpnav_task::ground::ground(&d, &p, None).map_err(|e| e.to_string())
+}
+
+fn solve(task: &Task, h: HeuristicKind) -> (f64, String) {
+    let options = Options {
+        heuristic: h,
+        ..Options::default()
+    };
+    let result = search(task, None, &options).unwrap();
+    match result.outcome {
+        Outcome::Solved { plan, .. } => (plan.metric, format_plan(task, &plan)),
+        other => panic!("not solved: {other:?}"),
+    }
+}
+
+const LANDMARKS: &str = "(define (domain lm) (:requirements :strips :action-costs)
+  (:predicates (a) (b) (g))
+  (:functions (total-cost))
+  (:action get-a :effect (and (a) (increase (total-cost) 3)))
+  (:action get-b :effect (and (b) (increase (total-cost) 4)))
+  (:action finish :precondition (and (a) (b)) :effect (and (g) (increase (total-cost) 1))))";
+const LANDMARKS_P: &str = "(define (problem lm1) (:domain lm) (:init (= (total-cost) 0))
+  (:goal (g)) (:metric minimize (total-cost)))";
+
+#[test]
+fn heuristic_values_on_a_hand_computed_task() {
+    // h* = 3 + 4 + 1 = 8; h_max = max(3, 4) + 1 = 5; LM-cut finds the three landmarks
+    // {finish} (1), {get-a} (3), {get-b} (4): 8; the relaxed plan costs 8.
+    let task = ground(LANDMARKS, LANDMARKS_P).unwrap();
+    let costs = tmpnav_task::costs::lower_bounds(&task, None).unwrap();
+    let mut sorted = costs.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert_eq!(sorted, vec![1.0, 3.0, 4.0]);
+    for (kind, expected) in [
+        (HeuristicKind::Blind, 1.0),
+        (HeuristicKind::HMax, 5.0),
+        (HeuristicKind::LmCut, 8.0),
+        (HeuristicKind::Ff, 8.0),
+    ] {
+        let mut h = kind.build(RelaxedTask::new(&task, &costs));
+        assert_eq!(h.evaluate(&task.init, None), Some(expected), "{kind:?}");
+    }
+    assert_eq!(solve(&task, HeuristicKind::LmCut).0, 8.0);
+}
+
+#[test]
+fn lmcut_is_exact_on_a_choice_between_two_paths() {
+    // Two ways to g: via a (2 + 2) or directly (5). h* = 4; LM-cut = 4 (cuts {to-a, direct}
+    // of cost 2, then {a-to-g, direct} of 2); h_max = 4.
+    let d = "(define (domain two) (:requirements :strips :action-costs)
+      (:predicates (a) (g)) (:functions (total-cost))
+      (:action to-a :effect (and (a) (increase (total-cost) 2)))
+      (:action a-to-g :precondition (a) :effect (and (g) (increase (total-cost) 2)))
+      (:action direct :effect (and (g) (increase (total-cost) 5))))";
+    let task = ground(d, LANDMARKS_P.replace("lm)", "two)").as_str()).unwrap();
+    let costs = tmpnav_task::costs::lower_bounds(&task, None).unwrap();
+    let mut lmcut = HeuristicKind::LmCut.build(RelaxedTask::new(&task, &costs));
+    assert_eq!(lmcut.evaluate(&task.init, None), Some(4.0));
+    assert_eq!(solve(&task, HeuristicKind::LmCut).0, 4.0);
+}
+
+const BRIEFCASE: &str = "(define (domain briefcase)
+  (:requirements :adl)
+  (:types portable location)
+  (:constants bc - portable)
+  (:predicates (at ?y - portable ?x - location) (in ?x - portable) (visited ?l - location))
+  (:action move :parameters (?m ?l - location)
+    :precondition (and (at bc ?m) (not (= ?m ?l)))
+    :effect (and (at bc ?l) (not (at bc ?m)) (visited ?l)
+                 (forall (?z - portable) (when (and (in ?z) (not (= ?z bc)))
+                                              (and (at ?z ?l) (not (at ?z ?m)))))))
+  (:action take-out :parameters (?z - portable) :precondition (not (= ?z bc))
+    :effect (not (in ?z)))
+  (:action put-in :parameters (?z - portable ?l - location)
+    :precondition (and (not (= ?z bc)) (at ?z ?l) (at bc ?l) (not (in ?z)))
+    :effect (in ?z)))";
+
+#[test]
+fn adl_forall_when_equality_and_quantified_goals() {
+    let p = "(define (problem b1) (:domain briefcase)
+      (:objects home office shop - location paper pen - portable)
+      (:init (at bc home) (at paper home) (at pen office))
+      (:goal (and (forall (?z - portable) (imply (not (= ?z bc)) (at ?z shop)))
+                  (exists (?l - location) (and (visited ?l) (not (= ?l shop)))))))";
+    let task = ground(BRIEFCASE, p).unwrap();
+    // put-in paper, move home->office, put-in pen, move office->shop: 4 actions.
+    let (cost, plan) = solve(&task, HeuristicKind::LmCut);
+    assert_eq!(cost, 4.0, "{plan}");
+    let v = validate(&task, &parse_plan(&plan, "plan").unwrap(), "plan").unwrap();
+    assert_eq!(v.metric, 4.0);
+    assert_eq!(solve(&task, HeuristicKind::Blind).0, 4.0);
+}
+
+#[test]
+fn conditions_over_undefined_fluents_are_false() {
+    let d = "(define (domain u) (:requirements :numeric-fluents)
+      (:predicates (done)) (:functions (level) (other))
+      (:action go :precondition (> (level) 0) :effect (done))
+      (:action bump :effect (increase (other) 1)))";
+    // `level` is never given a value: `go` can never apply (and `bump` updates an
+    // undefined fluent, which is not applicable either).
+    let p = "(define (problem u1) (:domain u) (:init) (:goal (done)))";
+    let task = ground(d, p).unwrap();
+    let result = search(&task, None, &Options::default()).unwrap();
+    assert!(
+        matches!(result.outcome, Outcome::Unsolvable),
+        "{:?}",
+        result.outcome
+    );
+    // With a value the same task is solvable.
+    let p2 = "(define (problem u2) (:domain u) (:init (= (level) 1) (= (other) 0)) (:goal (done)))";
+    let task = ground(d, p2).unwrap();
+    assert_eq!(solve(&task, HeuristicKind::LmCut).0, 1.0);
+}
+
+#[test]
+fn maximize_metric_and_state_dependent_costs() {
+    // Refuel costs what is missing from the tank: filling at 2 costs 8, at 6 costs 4.
+    // Maximising the negated cost is the same as minimising it.
+    let d = "(define (domain tank) (:requirements :numeric-fluents :strips)
+      (:predicates (full) (at-b)) (:functions (fuel) (cost))
+      (:action drive :precondition (>= (fuel) 4) :effect (and (at-b) (decrease (fuel) 4)))
+      (:action fill :effect (and (full) (increase (cost) (- 10 (fuel))) (assign (fuel) 10))))";
+    let p = "(define (problem t1) (:domain tank) (:init (= (fuel) 6) (= (cost) 0))
+      (:goal (and (at-b) (full))) (:metric maximize (- 0 (cost))))";
+    let task = ground(d, p).unwrap();
+    // fill first (4), then drive: cost 4, metric -4; drive first then fill: 8.
+    let (metric, plan) = solve(&task, HeuristicKind::LmCut);
+    assert_eq!(metric, -4.0, "{plan}");
+    let v = validate(&task, &parse_plan(&plan, "plan").unwrap(), "plan").unwrap();
+    assert_eq!(v.metric, -4.0);
+}
+
+const FUSE: &str = "(define (domain fuse) (:requirements :durative-actions :typing)
+  (:types match fuse)
+  (:predicates (light) (unused ?m - match) (mended ?f - fuse) (handfree))
+  (:durative-action light-match :parameters (?m - match) :duration (= ?duration 8)
+    :condition (at start (unused ?m))
+    :effect (and (at start (not (unused ?m))) (at start (light)) (at end (not (light)))))
+  (:durative-action mend-fuse :parameters (?f - fuse) :duration (= ?duration 5)
+    :condition (and (at start (handfree)) (over all (light)))
+    :effect (and (at start (not (handfree))) (at end (mended ?f)) (at end (handfree)))))";
+
+#[test]
+fn required_concurrency_is_refused() {
+    let p = "(define (problem f1) (:domain fuse) (:objects m - match f - fuse)
+      (:init (unused m) (handfree)) (:goal (mended f)))";
+    let err = ground(FUSE, p).unwrap_err();
+    assert!(err.contains("not supported: required concurrency"), "{err}");
+    assert!(err.contains("(light)"), "{err}");
+    // A self-deleting over-all condition that only another action could restore.
+    let d = "(define (domain self) (:requirements :durative-actions)
+      (:predicates (p) (q))
+      (:durative-action a :duration (= ?duration 1) :condition (over all (p))
+        :effect (and (at start (not (p))) (at end (q))))
+      (:durative-action restore :duration (= ?duration 1) :effect (at end (p))))";
+    let p = "(define (problem s1) (:domain self) (:init (p)) (:goal (q)))";
+    let err = ground(d, p).unwrap_err();
+    assert!(err.contains("not supported: required concurrency"), "{err}");
+}
+
+#[test]
+fn total_time_metric_is_the_makespan() {
+    let d = "(define (domain t) (:requirements :durative-actions :typing)
+      (:types place) (:predicates (at ?p - place) (road ?a ?b - place))
+      (:functions (len ?a ?b - place))
+      (:durative-action go :parameters (?a ?b - place) :duration (= ?duration (len ?a ?b))
+        :condition (and (at start (at ?a)) (at start (road ?a ?b)))
+        :effect (and (at start (not (at ?a))) (at end (at ?b)))))";
+    // a->c directly takes 10; a->b->c takes 3 + 4 = 7 plus the 0.001 gap.
+    let p = "(define (problem t1) (:domain t) (:objects a b c - place)
+      (:init (at a) (road a b) (road b c) (road a c)
+             (= (len a b) 3) (= (len b c) 4) (= (len a c) 10))
+      (:goal (at c)) (:metric minimize (total-time)))";
+    let task = ground(d, p).unwrap();
+    let (metric, plan) = solve(&task, HeuristicKind::LmCut);
+    assert!((metric - 7.001).abs() < 1e-9, "{metric}\n{plan}");
+    let v = validate(&task, &parse_plan(&plan, "plan").unwrap(), "plan").unwrap();
+    assert!((v.makespan - 7.001).abs() < 1e-9);
+    assert!((v.metric - 7.001).abs() < 1e-9);
+}
+
+fn office_task(seed: u64, k: usize) -> (Office, Task) {
+    let office = Office::random(seed, k);
+    let d = std::fs::read_to_string(domain_path("office_static.pddl")).unwrap();
+    let task = ground(&d, &office.problem(true)).unwrap();
+    (office, task)
+}
+
+#[test]
+fn limits_stop_cleanly_with_a_sound_bound() {
+    let (office, task) = office_task(5, 6);
+    let optimum = office.brute_force(&|d, _| d);
+    for (limits, expected) in [
+        (
+            Limits {
+                max_nodes: Some(10),
+                ..Limits::default()
+            },
+            Limit::Nodes,
+        ),
+        (
+            Limits {
+                max_memory: Some(4096),
+                ..Limits::default()
+            },
+            Limit::Memory,
+        ),
+        (
+            Limits {
+                time_limit: Some(std::time::Duration::ZERO),
+                ..Limits::default()
+            },
+            Limit::Time,
+        ),
+    ] {
+        let options = Options {
+            limits,
+            ..Options::default()
+        };
+        let result = search(&task, None, &options).unwrap();
+        let Outcome::LimitReached { limit, best } = result.outcome else {
+            panic!("expected a limit: {:?}", result.outcome);
+        };
+        assert_eq!(limit, expected);
+        let bound = result.bound.expect("a bound");
+        assert!(
+            bound <= optimum + 1e-9,
+            "bound {bound} above optimum {optimum}"
+        );
+        if let Some(plan) = best {
+            assert!(plan.metric >= optimum - 1e-9);
+        }
+    }
+    // The node limit at the last moment: the bound grows towards the optimum.
+    let mut last = 0.0;
+    for n in [1, 20, 100, 200] {
+        let options = Options {
+            limits: Limits {
+                max_nodes: Some(n),
+                ..Limits::default()
+            },
+            ..Options::default()
+        };
+        let result = search(&task, None, &options).unwrap();
+        let bound = match result.outcome {
+            Outcome::Solved { plan, .. } => plan.metric,
+            _ => result.bound.unwrap(),
+        };
+        assert!(
+            bound <= optimum + 1e-9 && bound >= last - 1e-9,
+            "{n}: {bound}"
+        );
+        last = bound;
+    }
+}
+
+#[test]
+fn weighted_astar_reports_a_sound_bound() {
+    let (office, task) = office_task(11, 7);
+    let optimum = office.brute_force(&|d, _| d);
+    let options = Options {
+        search: SearchKind::WeightedAStar,
+        heuristic: HeuristicKind::LmCut,
+        weight: 3.0,
+        ..Options::default()
+    };
+    let result = search(&task, None, &options).unwrap();
+    let Outcome::Solved { plan, optimal } = result.outcome else {
+        panic!()
+    };
+    assert!(!optimal);
+    assert!(plan.metric <= 3.0 * optimum + 1e-9);
+    let bound = result.bound.unwrap();
+    assert!(bound <= optimum + 1e-9 && bound <= plan.metric + 1e-9);
+}
+
+#[test]
+fn validator_rejects_wrong_plans_and_costs_right_ones() {
+    let (office, task) = office_task(3, 2);
+    let [a, b] = [office.requested[0], office.requested[1]];
+    let n = |i: usize| office.names[i].clone();
+    let good = format!(
+        "0.000: (goto_region r s {a}) [100.000]\n100.001: (collect_document r {a}) [20.000]\n\
+         120.002: (goto_region r {a} {b}) [100.000]\n220.003: (collect_document r {b}) [20.000]\n\
+         240.004: (goto_lift r {b} l) [100.000]\n",
+        a = n(a),
+        b = n(b)
+    );
+    let v = validate(&task, &parse_plan(&good, "good").unwrap(), "good").unwrap();
+    let expected = office.dist(0, a) + office.dist(a, b) + office.dist(b, office.lift()) + 8.0;
+    assert!((v.metric - expected).abs() < 1e-9);
+    assert!((v.makespan - 340.004).abs() < 1e-9);
+    let cases = [
+        (
+            good.replace("240.004: (goto_lift", "230.000: (goto_lift"),
+            "not supported",
+        ),
+        (
+            good.replace("[20.000]\n120", "[25.000]\n120"),
+            "is stated to last",
+        ),
+        (
+            good.replace(
+                &format!("(collect_document r {})", n(b)),
+                "(collect_document r s)",
+            ),
+            "not an action",
+        ),
+        (
+            good.lines().take(4).collect::<Vec<_>>().join("\n"),
+            "goal does not hold",
+        ),
+        (
+            good.replace(
+                &format!("(goto_region r {} {})", n(a), n(b)),
+                &format!("(goto_region r s {})", n(b)),
+            ),
+            "not applicable",
+        ),
+    ];
+    for (plan, message) in cases {
+        let err = validate(&task, &parse_plan(&plan, "bad").unwrap(), "bad").unwrap_err();
+        assert!(
+            err.to_string().contains(message),
+            "{err} (wanted `{message}`)\n{plan}"
+        );
+    }
+}

@@ -44,6 +44,8 @@ struct Context<'a> {
     below_connective: bool,
     /// Checking a goal (problem).
     goal: bool,
+    /// Checking `:init` (problem).
+    init: bool,
 }
 
 struct Checker<'a> {
@@ -364,6 +366,7 @@ impl<'a> Checker<'a> {
             timed: false,
             below_connective: false,
             goal: false,
+            init: false,
         };
         match &action.body {
             ActionBody::Instant {
@@ -611,11 +614,16 @@ impl<'a> Checker<'a> {
                 .get(atom.predicate.as_str())
                 .map(|f| f.name.span);
             let name = &atom.predicate;
+            let written = self.file.slice(atom.span).to_owned();
             let d = self.error(
                 name.span,
                 format!("predicate `{name}` is not declared in this domain"),
             );
-            if is_function.is_some() {
+            if is_function.is_some() && ctx.init {
+                d.notes.push(format!(
+                    "`{name}` is a function: give it an initial value with `(= {written} NUMBER)`"
+                ));
+            } else if is_function.is_some() {
                 d.notes.push(format!(
                     "`{name}` is a function: compare or update its value, e.g. `(> ({name} ...) 0)`"
                 ));
@@ -837,18 +845,20 @@ impl<'a> Checker<'a> {
             timed: false,
             below_connective: false,
             goal: true,
+            init: false,
         };
+        let init_ctx = Context { init: true, ..ctx };
         let mut values: HashMap<(String, Vec<String>), (f64, Span)> = HashMap::new();
         for item in &problem.init {
             match &item.kind {
-                InitKind::Fact(atom) => self.atom(atom, &[], ctx),
+                InitKind::Fact(atom) => self.atom(atom, &[], init_ctx),
                 InitKind::Timed { atom, .. } => {
                     self.uses(
                         RequirementKind::TimedInitialLiterals,
                         item.span,
                         "a timed initial literal",
                     );
-                    self.atom(atom, &[], ctx);
+                    self.atom(atom, &[], init_ctx);
                 }
                 InitKind::Value(fluent, value) => {
                     self.uses(
@@ -856,7 +866,7 @@ impl<'a> Checker<'a> {
                         item.span,
                         "an initial fluent value",
                     );
-                    self.fluent(fluent, &[], ctx);
+                    self.fluent(fluent, &[], init_ctx);
                     let key = (
                         fluent.function.text.clone(),
                         fluent.args.iter().map(|a| a.name().text.clone()).collect(),

@@ -46,8 +46,27 @@ pub fn run(args: Args) -> Outcome {
             return Outcome::InvalidInput;
         }
     };
-    let result = tmpnav_task::validate::parse_plan(&text, &file)
-        .and_then(|plan| tmpnav_task::validate::validate(&task, &plan, &file));
+    // The plan is read by the PDDL crate's reader (diagnostics with line and column).
+    let source = tmpnav_pddl::SourceFile::new(file.clone(), text);
+    let plan = match tmpnav_pddl::parse_plan_file(&source) {
+        Ok(p) => p,
+        Err(diags) => {
+            eprint!("{}", diags.render());
+            return Outcome::InvalidInput;
+        }
+    };
+    let lines: Vec<tmpnav_task::validate::PlanLine> = plan
+        .steps
+        .iter()
+        .map(|s| tmpnav_task::validate::PlanLine {
+            line: source.line_column(s.span.start).line,
+            time: s.time,
+            action: s.action.text.clone(),
+            args: s.args.iter().map(|a| a.text.clone()).collect(),
+            duration: s.duration,
+        })
+        .collect();
+    let result = tmpnav_task::validate::validate(&task, &lines, &file);
     match result {
         Ok(v) => {
             if args.json {

@@ -5,6 +5,16 @@
 use std::path::{Path, PathBuf};
 use tmpnav_pddl::*;
 
+/// The well-formed families, each a `domain.pddl` with problems beside it.
+const FAMILIES: [&str; 6] = [
+    "blocks",
+    "gripper",
+    "logistics",
+    "adl",
+    "numeric",
+    "temporal",
+];
+
 fn corpus() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus")
 }
@@ -27,7 +37,7 @@ fn load_domain(path: &Path) -> Domain {
 #[test]
 fn well_formed_corpus_is_clean() {
     let mut checked = 0;
-    for family in ["blocks", "gripper", "logistics", "numeric", "temporal"] {
+    for family in FAMILIES {
         let dir = corpus().join(family);
         let domain = load_domain(&dir.join("domain.pddl"));
         let diags = check_domain(&domain);
@@ -192,7 +202,7 @@ fn val_accepts_the_well_formed_corpus() {
         return;
     };
     let mut pairs: Vec<(PathBuf, PathBuf)> = Vec::new();
-    for family in ["blocks", "gripper", "logistics", "numeric", "temporal"] {
+    for family in FAMILIES {
         let dir = corpus().join(family);
         for p in sorted_files(&dir) {
             if p.file_name().unwrap() != "domain.pddl" {

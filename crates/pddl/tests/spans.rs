@@ -142,7 +142,14 @@ fn spans_cover_their_text_in_every_corpus_file() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let corpus = root.join("tests/corpus");
     let mut pairs = Vec::new();
-    for family in ["blocks", "gripper", "logistics", "numeric", "temporal"] {
+    for family in [
+        "blocks",
+        "gripper",
+        "logistics",
+        "adl",
+        "numeric",
+        "temporal",
+    ] {
         for p in ["p01.pddl", "p02.pddl"] {
             if corpus.join(family).join(p).exists() {
                 pairs.push((

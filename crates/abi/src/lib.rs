@@ -19,10 +19,10 @@
 //! | `fluents(ctx)` | yes | once, right after `create` |
 //! | `initial_state(ctx)` | yes | once per search, for the root node |
 //! | `evaluate(ctx, call, answer)` | yes | when the search applies an action that raises the trigger fluent |
-//! | `lower_bound(ctx, call)` | no | when a heuristic asks for an admissible bound of an action |
-//! | `dominates(ctx, a, b)` | no | when the search compares two nodes with equal facts |
-//! | `state_key(ctx, state)` | no | when the planner stores a state for duplicate detection and caching |
-//! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the final plan |
+//! | `lower_bound(ctx, call)` | no | once per action, when the heuristic's action costs are set up |
+//! | `dominates(ctx, a, b)` | no | when a successor has the facts of a stored node of no greater cost ("unknown" switches pruning off) |
+//! | `state_key(ctx, state)` | no | for every state the search stores, for duplicate detection and its answer cache |
+//! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the returned plan (`tmpnav plan`) |
 //! | `destroy(ctx)` | yes | once, when the planner is done with the context |
 //! | `free_buffer`, `free_error`, `free_motion_plan` | yes (`free_motion_plan` if `motion_plan`) | for every buffer the plugin handed out, exactly once |
 //!
@@ -38,8 +38,9 @@
 //!   the same state many times, in any order, or cache the answer by
 //!   `(action, args, state_key(state))`; a plugin must answer the same call the same way.
 //! - **Concurrency.** When the table's flags hold [`ffi::FLAG_THREAD_SAFE`], any entry
-//!   point except `create`/`destroy` may run on several threads at once for one context;
-//!   otherwise the host serialises all calls on a context with a lock.
+//!   point except `create`/`destroy` may run on several threads at once for one context,
+//!   and the free functions may run on any thread; otherwise the host serialises all calls
+//!   on a context with a lock, the free functions included.
 //! - **Pointers.** Everything the host passes is valid for the duration of the call
 //!   only (copy what you keep). Everything the plugin returns through an out-pointer is
 //!   the plugin's allocation, released by the host exactly once through the matching free
@@ -50,6 +51,16 @@
 //! into undefined behaviour: at load, the entry symbol, the major/minor version and every
 //! size, and (Rust plugins) the layout; at call time, status codes, null pointers where
 //! data is promised, buffer sizes (capped), values that are NaN, infinite or negative.
+//!
+//! # Versioning
+//!
+//! The entry symbol carries the major version (`tmpnav_plugin_v1`), and the table starts,
+//! in every version, with `abi_major` and `abi_minor`. The host reads those two words
+//! first and accepts the plugin only with its own major and a minor no greater than its
+//! own; then it reads the table's size and refuses any difference, then every struct
+//! size. A later minor version may only append fields to the end of the table (the host
+//! of that version reads older, shorter tables up to their size); anything else is a new
+//! major version and a new entry symbol.
 //!
 //! # What abi_stable does here, and what it does not
 //!

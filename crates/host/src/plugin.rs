@@ -164,6 +164,10 @@ impl Plugin {
             let message = self.take_error(error, status);
             return Err(create_failed("create", message));
         }
+        if !error.is_null() {
+            // A message with success means nothing; release it.
+            let _ = self.take_error(error, status);
+        }
         if ctx.is_null() {
             return Err(create_failed(
                 "create",

@@ -70,7 +70,8 @@ pub fn read(file: &Arc<SourceFile>) -> Result<Vec<SExpr>, Diagnostics> {
     let bytes = text.as_bytes();
     let mut stack: Vec<Open> = Vec::new();
     let mut top: Vec<SExpr> = Vec::new();
-    let mut i = 0;
+    // A UTF-8 byte-order mark (Windows editors write one) is not part of the text.
+    let mut i = if text.starts_with('\u{feff}') { 3 } else { 0 };
     while i < bytes.len() {
         let b = bytes[i];
         match b {
@@ -277,6 +278,13 @@ mod tests {
         assert_eq!(items[0].span, Span::new(5, 6));
         assert_eq!(items[1].span, Span::new(7, 13));
         assert_eq!(items[2].atom(), Some("d"));
+    }
+
+    #[test]
+    fn byte_order_mark_is_skipped() {
+        let top = read_str("\u{feff}(a)").unwrap();
+        assert_eq!(top.len(), 1);
+        assert_eq!(top[0].span, Span::new(3, 6));
     }
 
     #[test]

@@ -40,6 +40,9 @@ enum LegendSymbol {
     Dot {
         colour: String,
     },
+    Ring {
+        colour: String,
+    },
     Star {
         colour: String,
     },
@@ -331,7 +334,7 @@ impl Picture {
         self.body.push(body);
         self.push_legend(
             label,
-            LegendSymbol::Dot {
+            LegendSymbol::Ring {
                 colour: colour.to_string(),
             },
         );
@@ -535,6 +538,10 @@ impl Picture {
                 ),
                 LegendSymbol::Dot { colour } => format!(
                     r#"<circle cx="{:.1}" cy="{y:.1}" r="3.5" fill="{colour}"/>"#,
+                    sx + 11.0
+                ),
+                LegendSymbol::Ring { colour } => format!(
+                    r#"<circle cx="{:.1}" cy="{y:.1}" r="3.5" fill="none" stroke="{colour}" stroke-width="1.5"/>"#,
                     sx + 11.0
                 ),
                 LegendSymbol::Star { colour } => star(sx + 11.0, y, 7.0, colour),

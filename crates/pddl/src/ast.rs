@@ -23,8 +23,9 @@
 //!   condition and effect use the same [`Condition`] and [`Effect`] trees as instantaneous
 //!   actions, with [`ConditionKind::Timed`] / [`EffectKind::Timed`] nodes for
 //!   `at start`, `at end` and `over all` (only ever directly under the action or under
-//!   `and`/`forall`/`when`; the checker rejects them elsewhere and rejects `over all`
-//!   in effects). Inside durative actions [`NumExprKind::Duration`] stands for
+//!   `and`/`forall`/`when`: the checker rejects them elsewhere, and requires one above
+//!   every atom, comparison and update of a durative action; the parser rejects
+//!   `over all` in effects). Inside durative actions [`NumExprKind::Duration`] stands for
 //!   `?duration`.
 //! * **Conditions.** [`ConditionKind`]: `and`, `or`, `not`, `imply`, `exists`, `forall`,
 //!   atoms, object equality `(= ?a ?b)` ([`ConditionKind::Equal`], both sides terms) and
@@ -37,6 +38,9 @@
 //! * **Numbers.** [`NumExpr`] holds numbers as `f64`, fluents ([`FluentRef`]), `?duration`,
 //!   `total-time` (metrics only) and `+ - * /` (n-ary `+` and `*` are folded to the left;
 //!   unary minus is [`NumExprKind::Neg`]).
+//! * **Objects.** The objects of a task are [`Problem::objects`] plus
+//!   [`Domain::constants`]; a checked problem never redeclares a constant with another
+//!   type (it gets a warning and the constant's type counts).
 //! * **Problems.** [`Problem::init`] lists facts, fluent values `(= (f a b) 3)` and timed
 //!   initial literals `(at 10 (p))` / `(at 10 (not (p)))`; everything not listed is false
 //!   (closed world) and fluents not listed are undefined. [`Problem::goal`] is a

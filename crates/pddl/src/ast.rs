@@ -39,8 +39,8 @@
 //!   `total-time` (metrics only) and `+ - * /` (n-ary `+` and `*` are folded to the left;
 //!   unary minus is [`NumExprKind::Neg`]).
 //! * **Objects.** The objects of a task are [`Problem::objects`] plus
-//!   [`Domain::constants`]; a checked problem never redeclares a constant with another
-//!   type (it gets a warning and the constant's type counts).
+//!   [`Domain::constants`]; an object that repeats a constant's name gets a warning,
+//!   and the constant's declaration (and type) is the one that counts.
 //! * **Problems.** [`Problem::init`] lists facts, fluent values `(= (f a b) 3)` and timed
 //!   initial literals `(at 10 (p))` / `(at 10 (not (p)))`; everything not listed is false
 //!   (closed world) and fluents not listed are undefined. [`Problem::goal`] is a

@@ -1,5 +1,6 @@
 //! SVG pictures for tmpnav: a scenario's map (walls, named regions, labelled landmarks), a
-//! roadmap, motion plans with 2σ covariance ellipses, several routes in distinct colours, and
+//! roadmap, motion plans with 2σ covariance ellipses (semi-axes twice the standard deviations
+//! of the x,y block, about 86% of the mass), several routes in distinct colours, and
 //! Monte Carlo traces, drawn in metres with axes and a legend (in the spirit of Fig. 3 of
 //! Thomas et al.).
 //!

@@ -43,6 +43,9 @@ enum LegendSymbol {
     Ring {
         colour: String,
     },
+    Cross {
+        colour: String,
+    },
     Star {
         colour: String,
     },
@@ -344,8 +347,7 @@ impl Picture {
     /// Draws a route (a polyline of positions) in the next palette colour and returns the
     /// colour used.
     pub fn add_route(&mut self, label: &str, positions: &[Point2<f64>]) -> String {
-        let colour = Palette::colour(self.routes).to_string();
-        self.routes += 1;
+        let colour = self.next_colour();
         self.draw_route(label, positions, &colour);
         colour
     }
@@ -382,8 +384,7 @@ impl Picture {
         positions: &[Point2<f64>],
         covariances: &[Matrix2<f64>],
     ) -> String {
-        let colour = Palette::colour(self.routes).to_string();
-        self.routes += 1;
+        let colour = self.next_colour();
         for (p, c) in positions.iter().zip(covariances) {
             if let Some(e) = self.ellipse(p, c, &colour) {
                 self.body.push(e);
@@ -425,8 +426,7 @@ impl Picture {
 
     /// Draws Monte Carlo traces (true robot positions of simulated runs) as thin polylines.
     pub fn add_traces(&mut self, label: &str, traces: &[Vec<Point2<f64>>]) -> String {
-        let colour = Palette::colour(self.routes).to_string();
-        self.routes += 1;
+        let colour = self.next_colour();
         let mut body = String::new();
         for trace in traces.iter().filter(|t| t.len() >= 2) {
             let d = self.polyline_d(trace);
@@ -445,6 +445,68 @@ impl Picture {
             },
         );
         colour
+    }
+
+    /// The next palette colour (what the next route, plan or trace set would get); for
+    /// callers that draw several pieces of one thing in one colour.
+    pub fn next_colour(&mut self) -> String {
+        let colour = Palette::colour(self.routes).to_string();
+        self.routes += 1;
+        colour
+    }
+
+    /// Draws one 2σ ellipse of a 2×2 position covariance (the semi-axes are twice the
+    /// standard deviations along the eigenvectors: about 86% of a 2-D Gaussian's mass).
+    pub fn add_ellipse(
+        &mut self,
+        centre: &Point2<f64>,
+        covariance_xy: &Matrix2<f64>,
+        colour: &str,
+    ) -> &mut Self {
+        if let Some(e) = self.ellipse(centre, covariance_xy, colour) {
+            self.body.push(e);
+        }
+        self
+    }
+
+    /// Draws one polyline in `colour` with `opacity` (0–1) and no legend entry; add one with
+    /// [`Picture::add_legend_line`].
+    pub fn add_trace(&mut self, points: &[Point2<f64>], colour: &str, opacity: f64) -> &mut Self {
+        if points.len() >= 2 {
+            let d = self.polyline_d(points);
+            self.body.push(format!(
+                r#"<path d="{d}" fill="none" stroke="{colour}" stroke-width="0.9" stroke-opacity="{:.2}"/>"#,
+                opacity.clamp(0.0, 1.0)
+            ));
+        }
+        self
+    }
+
+    /// Marks a point with a cross (e.g. where a simulated run collided) and lists `label`
+    /// once in the legend.
+    pub fn add_marker(&mut self, label: &str, point: &Point2<f64>, colour: &str) -> &mut Self {
+        let (x, y) = self.px(point);
+        self.labels.push(cross(x, y, colour));
+        self.push_legend(
+            label,
+            LegendSymbol::Cross {
+                colour: colour.to_string(),
+            },
+        );
+        self
+    }
+
+    /// Adds a legend entry drawn as a line in `colour`.
+    pub fn add_legend_line(&mut self, label: &str, colour: &str) -> &mut Self {
+        self.push_legend(
+            label,
+            LegendSymbol::Line {
+                colour: colour.to_string(),
+                width: 2.5,
+                dashed: false,
+            },
+        );
+        self
     }
 
     fn axes(&self) -> String {
@@ -544,6 +606,7 @@ impl Picture {
                     r#"<circle cx="{:.1}" cy="{y:.1}" r="3.5" fill="none" stroke="{colour}" stroke-width="1.5"/>"#,
                     sx + 11.0
                 ),
+                LegendSymbol::Cross { colour } => cross(sx + 11.0, y, colour),
                 LegendSymbol::Star { colour } => star(sx + 11.0, y, 7.0, colour),
                 LegendSymbol::Ellipse { colour } => format!(
                     r#"<ellipse cx="{:.1}" cy="{y:.1}" rx="10" ry="5" fill="{colour}" fill-opacity="0.15" stroke="{colour}"/>"#,
@@ -626,6 +689,20 @@ fn region_colours(kind: RegionKind) -> (&'static str, &'static str) {
         RegionKind::Object => ("#fff1c2", "#8a6100"),
         RegionKind::Goal => ("#fadbd8", "#b71c1c"),
     }
+}
+
+fn cross(cx: f64, cy: f64, colour: &str) -> String {
+    format!(
+        r#"<path d="M{:.1},{:.1} L{:.1},{:.1} M{:.1},{:.1} L{:.1},{:.1}" stroke="{colour}" stroke-width="2.2"/>"#,
+        cx - 5.0,
+        cy - 5.0,
+        cx + 5.0,
+        cy + 5.0,
+        cx - 5.0,
+        cy + 5.0,
+        cx + 5.0,
+        cy - 5.0
+    )
 }
 
 fn star(cx: f64, cy: f64, r: f64, colour: &str) -> String {

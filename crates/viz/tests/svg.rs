@@ -120,3 +120,30 @@ fn scenario_picture_names_regions_and_landmarks() {
     picture.add_route("a < b & c", &[Point2::new(1.0, 1.0), Point2::new(2.0, 2.0)]);
     assert!(picture.to_svg().contains(">a &lt; b &amp; c</text>"));
 }
+
+#[test]
+fn single_pieces_for_callers_that_style_their_own_runs() {
+    let mut picture = Picture::new(bounds(), 10.0);
+    let colour = picture.next_colour();
+    assert_eq!(colour, Palette::colour(0));
+    picture
+        .add_trace(
+            &[Point2::new(1.0, 1.0), Point2::new(3.0, 2.0)],
+            &colour,
+            0.4,
+        )
+        .add_legend_line("runs that arrived", &colour)
+        .add_marker("collision", &Point2::new(3.0, 2.0), "#d00")
+        .add_ellipse(
+            &Point2::new(5.0, 2.5),
+            &Matrix2::new(0.04, 0.0, 0.0, 0.01),
+            &colour,
+        );
+    let svg = picture.to_svg();
+    assert!(svg.contains(r#"stroke-opacity="0.40""#));
+    assert!(svg.contains(">runs that arrived</text>") && svg.contains(">collision</text>"));
+    // 2σ of σx = 0.2 m at 10 px/m is 4 px.
+    let rx = attributes(&svg, "ellipse", "rx");
+    assert!((rx[0] - 4.0).abs() < 1e-9, "{rx:?}");
+    assert_eq!(picture.next_colour(), Palette::colour(1));
+}

@@ -114,8 +114,7 @@ impl Attachment for Fatigue {
 
 fn solve(att: &Fatigue, heuristic: HeuristicKind, search: SearchKind) -> (f64, u64) {
     let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
-    let domain = tmpnav_pddl::parse_domain(&domain_text, "office_attachment.pddl").unwrap();
-    let problem = tmpnav_pddl::parse_problem(&att.office.problem(false), "gen.pddl").unwrap();
+    let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
     let options = Options {
         search,
         heuristic,

@@ -3,6 +3,8 @@
 //! planner reported.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::PathBuf;
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::format_plan;
@@ -12,6 +14,13 @@ fn corpus(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../pddl/tests/corpus")
         .join(rel)
+}
+
+fn texts(dir: &str, problem: &str) -> (String, String) {
+    (
+        std::fs::read_to_string(corpus(&format!("{dir}/domain.pddl"))).unwrap(),
+        std::fs::read_to_string(corpus(&format!("{dir}/{problem}.pddl"))).unwrap(),
+    )
 }
 
 fn load(dir: &str, problem: &str) -> (tmpnav_pddl::Domain, tmpnav_pddl::Problem) {
@@ -50,6 +59,8 @@ fn solve_and_validate(dir: &str, problem: &str, search: SearchKind, h: Heuristic
         plan.metric
     );
     assert_eq!(v.actions, plan.steps.len());
+    let (d, p) = texts(dir, problem);
+    common::dump(&format!("{dir}-{problem}-{search:?}-{h:?}"), &d, &p, &text);
     plan.metric
 }
 

@@ -4,14 +4,23 @@
 
 mod common;
 
-use common::{Office, domain_path};
+use common::{Office, domain_path, dump};
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::search::{Options, Outcome, SearchKind, search};
 
 fn solve_static(office: &Office, heuristic: HeuristicKind, kind: SearchKind) -> f64 {
+    solve_static_named(office, heuristic, kind, None)
+}
+
+fn solve_static_named(
+    office: &Office,
+    heuristic: HeuristicKind,
+    kind: SearchKind,
+    name: Option<&str>,
+) -> f64 {
     let domain_text = std::fs::read_to_string(domain_path("office_static.pddl")).unwrap();
-    let domain = tmpnav_pddl::parse_domain(&domain_text, "office_static.pddl").unwrap();
-    let problem = tmpnav_pddl::parse_problem(&office.problem(true), "gen.pddl").unwrap();
+    let problem_text = office.problem(true);
+    let (domain, problem) = common::parse_checked(&domain_text, &problem_text);
     let task = tmpnav_task::ground::ground(&domain, &problem, None).unwrap();
     let options = Options {
         search: kind,
@@ -20,7 +29,16 @@ fn solve_static(office: &Office, heuristic: HeuristicKind, kind: SearchKind) -> 
     };
     let result = search(&task, None, &options).unwrap();
     match result.outcome {
-        Outcome::Solved { plan, .. } => plan.metric,
+        Outcome::Solved { plan, .. } => {
+            let text = tmpnav_task::plan_output::format_plan(&task, &plan);
+            let lines = tmpnav_task::validate::parse_plan(&text, "plan").unwrap();
+            let v = tmpnav_task::validate::validate(&task, &lines, "plan").unwrap();
+            assert!((v.metric - plan.metric).abs() < 1e-9);
+            if let Some(name) = name {
+                dump(name, &domain_text, &problem_text, &text);
+            }
+            plan.metric
+        }
         other => panic!("not solved: {other:?}"),
     }
 }
@@ -31,7 +49,13 @@ fn astar_lmcut_matches_brute_force_on_fifty_seeds() {
         let k = 2 + (seed as usize % 7);
         let office = Office::random(seed, k);
         let expected = office.brute_force(&|d, _| d);
-        let got = solve_static(&office, HeuristicKind::LmCut, SearchKind::AStar);
+        let name = format!("office-seed{seed}-k{k}");
+        let got = solve_static_named(
+            &office,
+            HeuristicKind::LmCut,
+            SearchKind::AStar,
+            Some(&name),
+        );
         assert!(
             (got - expected).abs() < 1e-6,
             "seed {seed}, k {k}: A* cost {got}, brute force {expected}"

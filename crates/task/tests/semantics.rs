@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{Office, domain_path};
+use common::{Office, domain_path, dump};
 use tmpnav_task::heuristic::{HeuristicKind, RelaxedTask};
 use tmpnav_task::plan_output::format_plan;
 use tmpnav_task::search::{Limit, Limits, Options, Outcome, SearchKind, search};
@@ -14,7 +14,16 @@ use tmpnav_task::validate::{parse_plan, validate};
 fn ground(domain: &str, problem: &str) -> Result<Task, String> {
     let d = tmpnav_pddl::parse_domain(domain, "d.pddl").map_err(|e| e.render())?;
     let p = tmpnav_pddl::parse_problem(problem, "p.pddl").map_err(|e| e.render())?;
+    let diags = tmpnav_pddl::check_problem(&d, &p);
+    assert!(!diags.has_errors(), "{}", diags.render());
     tmpnav_task::ground::ground(&d, &p, None).map_err(|e| e.to_string())
+}
+
+fn solve_dump(name: &str, domain: &str, problem: &str) -> (f64, String, Task) {
+    let task = ground(domain, problem).unwrap();
+    let (metric, plan) = solve(&task, HeuristicKind::LmCut);
+    dump(name, domain, problem, &plan);
+    (metric, plan, task)
 }
 
 fn solve(task: &Task, h: HeuristicKind) -> (f64, String) {
@@ -98,9 +107,8 @@ fn adl_forall_when_equality_and_quantified_goals() {
       (:init (at bc home) (at paper home) (at pen office))
       (:goal (and (forall (?z - portable) (imply (not (= ?z bc)) (at ?z shop)))
                   (exists (?l - location) (and (visited ?l) (not (= ?l shop)))))))";
-    let task = ground(BRIEFCASE, p).unwrap();
     // put-in paper, move home->office, put-in pen, move office->shop: 4 actions.
-    let (cost, plan) = solve(&task, HeuristicKind::LmCut);
+    let (cost, plan, task) = solve_dump("briefcase", BRIEFCASE, p);
     assert_eq!(cost, 4.0, "{plan}");
     let v = validate(&task, &parse_plan(&plan, "plan").unwrap(), "plan").unwrap();
     assert_eq!(v.metric, 4.0);
@@ -132,16 +140,19 @@ fn conditions_over_undefined_fluents_are_false() {
 #[test]
 fn maximize_metric_and_state_dependent_costs() {
     // Refuel costs what is missing from the tank: filling at 2 costs 8, at 6 costs 4.
+    // (`:parameters ()` and the empty precondition are there because VAL refuses an
+    // action without them.)
     // Maximising the negated cost is the same as minimising it.
     let d = "(define (domain tank) (:requirements :numeric-fluents :strips)
       (:predicates (full) (at-b)) (:functions (fuel) (cost))
-      (:action drive :precondition (>= (fuel) 4) :effect (and (at-b) (decrease (fuel) 4)))
-      (:action fill :effect (and (full) (increase (cost) (- 10 (fuel))) (assign (fuel) 10))))";
+      (:action drive :parameters () :precondition (>= (fuel) 4)
+        :effect (and (at-b) (decrease (fuel) 4)))
+      (:action fill :parameters () :precondition (and)
+        :effect (and (full) (increase (cost) (- 10 (fuel))) (assign (fuel) 10))))";
     let p = "(define (problem t1) (:domain tank) (:init (= (fuel) 6) (= (cost) 0))
       (:goal (and (at-b) (full))) (:metric maximize (- 0 (cost))))";
-    let task = ground(d, p).unwrap();
     // fill first (4), then drive: cost 4, metric -4; drive first then fill: 8.
-    let (metric, plan) = solve(&task, HeuristicKind::LmCut);
+    let (metric, plan, task) = solve_dump("tank", d, p);
     assert_eq!(metric, -4.0, "{plan}");
     let v = validate(&task, &parse_plan(&plan, "plan").unwrap(), "plan").unwrap();
     assert_eq!(v.metric, -4.0);
@@ -188,8 +199,7 @@ fn total_time_metric_is_the_makespan() {
       (:init (at a) (road a b) (road b c) (road a c)
              (= (len a b) 3) (= (len b c) 4) (= (len a c) 10))
       (:goal (at c)) (:metric minimize (total-time)))";
-    let task = ground(d, p).unwrap();
-    let (metric, plan) = solve(&task, HeuristicKind::LmCut);
+    let (metric, plan, task) = solve_dump("total-time", d, p);
     assert!((metric - 7.001).abs() < 1e-9, "{metric}\n{plan}");
     let v = validate(&task, &parse_plan(&plan, "plan").unwrap(), "plan").unwrap();
     assert!((v.makespan - 7.001).abs() < 1e-9);

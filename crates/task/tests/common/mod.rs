@@ -73,15 +73,21 @@ impl Office {
     /// The problem text; `with_dist` writes the static distance table (for the
     /// office-static domain).
     pub fn problem(&self, with_dist: bool) -> String {
+        let domain = if with_dist {
+            "office-static"
+        } else {
+            "office-attachment"
+        };
         let mut s =
-            String::from("(define (problem office-gen)\n  (:domain office)\n  (:objects r - robot");
+            format!("(define (problem office-gen)\n  (:domain {domain})\n  (:objects r - robot");
         for n in &self.names {
             s.push(' ');
             s.push_str(n);
         }
-        s.push_str(
-            " - region)\n  (:init (robot_in r s) (lift l) (= (act-cost) 0) (= (goal-trace) 0)\n",
-        );
+        s.push_str(" - region)\n  (:init (robot_in r s) (lift l) (= (act-cost) 0)\n");
+        if !with_dist {
+            s.push_str("    (= (goal-trace) 0)\n");
+        }
         for c in 1..=9 {
             let get = if self.requested.contains(&c) { 1 } else { 0 };
             s.push_str(&format!("    (cubicle c{c}) (= (get c{c}) {get})\n"));
@@ -139,8 +145,34 @@ fn permute(v: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
     }
 }
 
+/// Parse a domain and a problem and run the PDDL checks on both (panics on any error).
+pub fn parse_checked(domain: &str, problem: &str) -> (tmpnav_pddl::Domain, tmpnav_pddl::Problem) {
+    let d = tmpnav_pddl::parse_domain(domain, "domain.pddl")
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let diags = tmpnav_pddl::check_domain(&d);
+    assert!(!diags.has_errors(), "{}", diags.render());
+    let p = tmpnav_pddl::parse_problem(problem, "problem.pddl")
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let diags = tmpnav_pddl::check_problem(&d, &p);
+    assert!(!diags.has_errors(), "{}", diags.render());
+    (d, p)
+}
+
 pub fn domain_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/domains")
         .join(name)
+}
+
+/// When `TMPNAV_DUMP_PLANS` names a directory, write the domain, problem and plan there
+/// (`NAME.domain.pddl`, `NAME.problem.pddl`, `NAME.plan`) so that the plans the tests
+/// produce can be checked with VAL by hand (`Validate -t 0.001 D P PLAN`).
+pub fn dump(name: &str, domain: &str, problem: &str, plan: &str) {
+    if let Some(dir) = std::env::var_os("TMPNAV_DUMP_PLANS") {
+        let dir = PathBuf::from(dir);
+        let _ = std::fs::create_dir_all(&dir);
+        let _ = std::fs::write(dir.join(format!("{name}.domain.pddl")), domain);
+        let _ = std::fs::write(dir.join(format!("{name}.problem.pddl")), problem);
+        let _ = std::fs::write(dir.join(format!("{name}.plan")), plan);
+    }
 }

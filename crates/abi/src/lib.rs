@@ -91,7 +91,10 @@
 //! Implement [`MotionCostPlugin`] and call [`export_plugin!`] once, in a `cdylib` crate
 //! (see `plugins/examples/rust-template`). The SDK turns every `Err(message)` and every
 //! panic into an error return, so a panic never unwinds across the boundary; the author
-//! writes no `unsafe`.
+//! writes no `unsafe`. The SDK replaces the plugin's panic hook (its own copy of std; the
+//! host's is untouched) with one that prints a single line: the default hook's backtrace
+//! would leave a symbolisation cache behind that pins the library in memory. Set
+//! `TMPNAV_PLUGIN_BACKTRACE=1` to keep Rust's default hook while debugging a plugin.
 //!
 //! ```
 //! use tmpnav_abi::{Answer, Call, MotionCostPlugin};

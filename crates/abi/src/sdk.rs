@@ -156,6 +156,41 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
     }
 }
 
+/// Environment variable that restores Rust's default panic output (with a backtrace when
+/// `RUST_BACKTRACE` asks for one) inside plugins.
+pub const BACKTRACE_VAR: &str = "TMPNAV_PLUGIN_BACKTRACE";
+
+/// Replace the plugin's panic hook (the plugin's own copy of std, not the host's) with
+/// one that prints a single line. Panics are turned into error messages anyway; the
+/// default hook's backtrace would cost a symbolisation cache that is never freed and,
+/// with it, keep the library from being unloaded.
+fn install_panic_hook(plugin: &'static CStr) {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os(BACKTRACE_VAR).is_some() {
+            return;
+        }
+        std::panic::set_hook(Box::new(move |info| {
+            let name = plugin.to_string_lossy();
+            let what = info
+                .payload()
+                .downcast_ref::<&str>()
+                .copied()
+                .or_else(|| info.payload().downcast_ref::<String>().map(String::as_str))
+                .unwrap_or("a non-string payload");
+            match info.location() {
+                Some(at) => eprintln!(
+                    "plugin `{name}` panicked at {}:{}:{}: {what} (set {BACKTRACE_VAR}=1 for a backtrace)",
+                    at.file(),
+                    at.line(),
+                    at.column()
+                ),
+                None => eprintln!("plugin `{name}` panicked: {what}"),
+            }
+        }));
+    });
+}
+
 /// Run `body`, turning `Err` and panics into `STATUS_ERROR` with a message.
 fn guard(error_out: *mut *mut c_char, body: impl FnOnce() -> Result<(), String>) -> i32 {
     let outcome = catch_unwind(AssertUnwindSafe(body)).unwrap_or_else(|payload| {
@@ -303,6 +338,7 @@ unsafe extern "C" fn create<P: MotionCostPlugin>(
     ctx_out: *mut *mut c_void,
     error_out: *mut *mut c_char,
 ) -> i32 {
+    install_panic_hook(P::NAME);
     guard(error_out, || {
         let raw_params: &[ffi::Param] = if n_params == 0 {
             &[]

@@ -172,4 +172,12 @@ fn panics_in_a_rust_plugin_become_errors_and_the_plugin_stays_usable() {
     assert_eq!(answer.values, vec![2.0]);
     assert_eq!(&answer.state[..], b"a");
     assert!(fine.thread_safe());
+
+    // A plugin that panicked can still be unloaded.
+    drop((evaluating, initial, dominating, fine));
+    assert!(
+        !common::is_mapped(&path),
+        "{} is still loaded",
+        path.display()
+    );
 }

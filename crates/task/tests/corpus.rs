@@ -75,6 +75,8 @@ fn classical_corpus_is_solved_optimally_and_validates() {
         ("gripper", "p02", 5.0),
         ("logistics", "p01", 20.0),
         ("logistics", "p02", 3.0),
+        // put-in dictionary, move home -> office, take-out paycheck.
+        ("adl", "p01", 3.0),
     ] {
         for h in [
             HeuristicKind::LmCut,
@@ -172,4 +174,37 @@ fn office_problems_of_the_workspace_are_solved_and_validate() {
         let v = tmpnav_task::validate::validate(&task, &lines, "plan").unwrap();
         assert_eq!(v.metric, cost);
     }
+}
+
+#[test]
+fn every_corpus_problem_is_solved_and_validates_or_refused_as_not_supported() {
+    // Walks the corpus so that problems added later are covered too: each is solved
+    // (A* with LM-cut) and its plan validated, or refused with "not supported: ...".
+    let mut solved = 0;
+    for entry in std::fs::read_dir(corpus("")).unwrap() {
+        let dir = entry.unwrap().path();
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        if !dir.join("domain.pddl").exists() {
+            continue; // malformed/ and office/ hold single files, not domain + problems
+        }
+        for p in std::fs::read_dir(&dir).unwrap() {
+            let p = p.unwrap().path();
+            let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+            if stem == "domain" || p.extension().is_none_or(|e| e != "pddl") {
+                continue;
+            }
+            let (domain, prob) = load(&name, &stem);
+            match tmpnav_task::solve(&domain, &prob, None, &Options::default()) {
+                Err(e) => assert!(
+                    e.to_string().contains("not supported"),
+                    "{name}/{stem}: {e}"
+                ),
+                Ok(_) => {
+                    solve_and_validate(&name, &stem, SearchKind::AStar, HeuristicKind::LmCut);
+                    solved += 1;
+                }
+            }
+        }
+    }
+    assert!(solved >= 10, "only {solved} corpus problems solved");
 }

@@ -165,13 +165,17 @@ pub const BACKTRACE_VAR: &str = "TMPNAV_PLUGIN_BACKTRACE";
 /// default hook's backtrace would cost a symbolisation cache that is never freed and,
 /// with it, keep the library from being unloaded.
 fn install_panic_hook(plugin: &'static CStr) {
+    // The hook captures nothing, so boxing it allocates nothing: an allocation owned by
+    // the plugin's std would be lost when the library is unloaded.
+    static NAME: std::sync::OnceLock<&'static CStr> = std::sync::OnceLock::new();
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         if std::env::var_os(BACKTRACE_VAR).is_some() {
             return;
         }
-        std::panic::set_hook(Box::new(move |info| {
-            let name = plugin.to_string_lossy();
+        let _ = NAME.set(plugin);
+        std::panic::set_hook(Box::new(|info| {
+            let name = NAME.get().map(|n| n.to_string_lossy()).unwrap_or_default();
             let what = info
                 .payload()
                 .downcast_ref::<&str>()

@@ -193,6 +193,9 @@ fn several_plugins_are_loaded_at_once_and_unloaded_again() {
     );
     let counter = c_fixture(&dir, "counter", &[]);
     let rust = rust_fixture("fixture_rust_ok");
+    // A second Rust plugin, with its own copy of std, loaded beside the first.
+    let rust_copy = dir.join("libfixture_rust_copy.so");
+    std::fs::copy(&rust, &rust_copy).unwrap();
 
     for round in 0..2 {
         let attachments = [
@@ -200,8 +203,9 @@ fn several_plugins_are_loaded_at_once_and_unloaded_again() {
             start(&euclid_b, &[("scale", "3")], SCENARIO).unwrap(),
             start(&counter, &[], "{}").unwrap(),
             start(&rust, &[], "").unwrap(),
+            start(&rust_copy, &[], "").unwrap(),
         ];
-        for path in [&euclid_a, &euclid_b, &counter, &rust] {
+        for path in [&euclid_a, &euclid_b, &counter, &rust, &rust_copy] {
             assert!(
                 is_mapped(path),
                 "round {round}: {} is loaded",
@@ -213,11 +217,13 @@ fn several_plugins_are_loaded_at_once_and_unloaded_again() {
             for _ in 0..4 {
                 scope.spawn(|| {
                     for _ in 0..50 {
-                        for (attachment, expected) in
-                            attachments
-                                .iter()
-                                .zip([200f64.sqrt(), 3.0 * 200f64.sqrt(), 1.0, 2.0])
-                        {
+                        for (attachment, expected) in attachments.iter().zip([
+                            200f64.sqrt(),
+                            3.0 * 200f64.sqrt(),
+                            1.0,
+                            2.0,
+                            2.0,
+                        ]) {
                             let state = attachment.initial_state().unwrap();
                             let answer =
                                 attachment.evaluate(&motion(&["s", "far"], &state)).unwrap();
@@ -228,7 +234,7 @@ fn several_plugins_are_loaded_at_once_and_unloaded_again() {
             }
         });
         drop(attachments);
-        for path in [&euclid_a, &euclid_b, &counter, &rust] {
+        for path in [&euclid_a, &euclid_b, &counter, &rust, &rust_copy] {
             assert!(
                 !is_mapped(path),
                 "round {round}: {} was unloaded",

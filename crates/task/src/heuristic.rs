@@ -5,10 +5,14 @@
 //! end conditions need that its start effects do not add; its add effects are every fact it
 //! adds at start or end, conditional effects included with their conditions dropped.
 //! Negative literals, disjunctions and **numeric conditions are ignored**, in operator
-//! preconditions and in the goal, and numeric effects are ignored. Every part of that is a
-//! relaxation (fewer conditions, more effects, no deletes), so any real plan is also a
-//! relaxed plan: h_max and LM-cut stay admissible, and a dead end they report (goal
-//! unreachable in the relaxation) is a real dead end.
+//! preconditions and in the goal, and numeric effects are ignored, with one exception: a
+//! fluent whose every update assigns a constant (a numeric flag such as the office
+//! domain's `prepared`) takes finitely many values, and `fluent = value` is then a relaxed
+//! fact that a comparison satisfied by only one of those values needs (see
+//! [`RelaxedTask::new`]). Every part of that is a relaxation (fewer conditions, more
+//! effects, no deletes), so any real plan is also a relaxed plan: h_max and LM-cut stay
+//! admissible, and a dead end they report (goal unreachable in the relaxation) is a real
+//! dead end.
 //!
 //! Operator costs are *lower bounds* of what the operator can cost in any state (see
 //! [`crate::costs`]): exact for constant action costs, the attachment's
@@ -16,7 +20,7 @@
 //! when nothing better is known. With lower-bound costs the admissible heuristics stay
 //! admissible for the real costs.
 
-use crate::task::{FactId, OpId, State, Task};
+use crate::task::{Condition, Expr, FactId, FluentId, NumericOp, OpId, State, Task};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -44,6 +48,10 @@ pub struct RelaxedTask {
     pub goal: Vec<FactId>,
     precondition_of: Vec<Vec<usize>>,
     no_pre: Vec<usize>,
+    /// Relaxed facts `fluent = value` for fluents that only ever take constant values
+    /// (see [`RelaxedTask::new`]); their ids follow the task's facts.
+    value_facts: Vec<(FluentId, f64)>,
+    num_task_facts: usize,
 }
 
 fn dedup(mut v: Vec<FactId>) -> Vec<FactId> {
@@ -52,9 +60,112 @@ fn dedup(mut v: Vec<FactId>) -> Vec<FactId> {
     v
 }
 
+/// Fluents whose every update assigns a constant (e.g. the office domain's `prepared`),
+/// with the values they can take: the initial value (when defined) and those constants.
+fn finite_domain_fluents(task: &Task) -> Vec<Option<Vec<f64>>> {
+    const MAX_VALUES: usize = 16;
+    let mut domains: Vec<Option<Vec<f64>>> = task
+        .init
+        .fluents
+        .iter()
+        .map(|v| Some(if v.is_nan() { Vec::new() } else { vec![*v] }))
+        .collect();
+    for &f in &task.indirect {
+        domains[f] = None;
+    }
+    for op in &task.operators {
+        for e in op.eff_start.iter().chain(&op.eff_end) {
+            for n in &e.numeric {
+                let slot = &mut domains[n.fluent];
+                match (n.op, n.expr.as_const(), slot.as_mut()) {
+                    (NumericOp::Assign, Some(c), Some(values)) => {
+                        if !values.contains(&c) {
+                            values.push(c);
+                        }
+                        if values.len() > MAX_VALUES {
+                            *slot = None;
+                        }
+                    }
+                    _ => *slot = None,
+                }
+            }
+        }
+    }
+    domains
+}
+
+/// The single value of a finite-domain fluent that satisfies a comparison with a
+/// constant: `Some(Some(v))`, `Some(None)` when no value does, `None` when it is not such
+/// a comparison or several values do.
+fn single_value(c: &Condition, domains: &[Option<Vec<f64>>]) -> Option<(FluentId, Option<f64>)> {
+    let Condition::Compare(cmp, a, b) = c else {
+        return None;
+    };
+    let (f, k, flipped) = match (a, b) {
+        (Expr::Fluent(f), other) => (*f, other.as_const()?, false),
+        (other, Expr::Fluent(f)) => (*f, other.as_const()?, true),
+        _ => return None,
+    };
+    let values = domains[f].as_ref()?;
+    let holds = |v: f64| {
+        if flipped {
+            cmp.holds(k, v)
+        } else {
+            cmp.holds(v, k)
+        }
+    };
+    let sat: Vec<f64> = values.iter().copied().filter(|&v| holds(v)).collect();
+    match sat.len() {
+        0 => Some((f, None)),
+        1 => Some((f, Some(sat[0]))),
+        _ => None,
+    }
+}
+
+fn conjuncts(c: &Condition) -> Vec<&Condition> {
+    match c {
+        Condition::And(parts) => parts.iter().flat_map(conjuncts).collect(),
+        other => vec![other],
+    }
+}
+
 impl RelaxedTask {
     /// Relax `task` with operator costs `costs` (one lower bound per operator).
+    ///
+    /// Numeric conditions are dropped, except comparisons of a constant with a fluent
+    /// whose every update assigns a constant (a numeric flag such as `(= (prepared) 1)`):
+    /// such a fluent takes finitely many values, so `fluent = value` becomes a relaxed
+    /// fact, true in a state when the fluent has that value and added by the operators
+    /// that assign it. A comparison that only one of those values satisfies needs that
+    /// fact. Every real value is one of them, so this is still a relaxation.
     pub fn new(task: &Task, costs: &[f64]) -> RelaxedTask {
+        let domains = finite_domain_fluents(task);
+        let num_task_facts = task.facts.len();
+        let mut value_facts: Vec<(FluentId, f64)> = Vec::new();
+        let value_fact =
+            |f: FluentId, v: f64, value_facts: &mut Vec<(FluentId, f64)>| match value_facts
+                .iter()
+                .position(|&(g, w)| g == f && w == v)
+            {
+                Some(i) => num_task_facts + i,
+                None => {
+                    value_facts.push((f, v));
+                    num_task_facts + value_facts.len() - 1
+                }
+            };
+        // Relaxed facts a condition needs; `None` if it can never hold.
+        let numeric_needs =
+            |c: &Condition, value_facts: &mut Vec<(FluentId, f64)>| -> Option<Vec<FactId>> {
+                let mut out = Vec::new();
+                for part in conjuncts(c) {
+                    match single_value(part, &domains) {
+                        Some((_, None)) => return None,
+                        Some((f, Some(v))) => out.push(value_fact(f, v, value_facts)),
+                        None => {}
+                    }
+                }
+                Some(out)
+            };
         let mut ops = Vec::new();
         for (id, op) in task.operators.iter().enumerate() {
             if [&op.pre_start, &op.over_all, &op.pre_end]
@@ -64,18 +175,47 @@ impl RelaxedTask {
                 continue;
             }
             let mut start_adds = Vec::new();
+            let mut start_assigned = Vec::new();
             for e in &op.eff_start {
                 start_adds.extend_from_slice(&e.adds);
+                start_assigned.extend(e.numeric.iter().map(|n| n.fluent));
             }
             let mut pre = Vec::new();
             op.pre_start.relaxed_facts(&mut pre);
+            let Some(numeric_start) = numeric_needs(&op.pre_start, &mut value_facts) else {
+                continue;
+            };
+            pre.extend(numeric_start);
             let mut later = Vec::new();
             op.over_all.relaxed_facts(&mut later);
             op.pre_end.relaxed_facts(&mut later);
             pre.extend(later.into_iter().filter(|f| !start_adds.contains(f)));
+            // Later numeric conditions count only on fluents the start effects leave alone.
+            for c in [&op.over_all, &op.pre_end] {
+                for part in conjuncts(c) {
+                    if let Some((f, v)) = single_value(part, &domains)
+                        && !start_assigned.contains(&f)
+                    {
+                        match v {
+                            Some(v) => pre.push(value_fact(f, v, &mut value_facts)),
+                            None => pre.push(usize::MAX),
+                        }
+                    }
+                }
+            }
+            if pre.contains(&usize::MAX) {
+                continue;
+            }
             let mut add = start_adds;
             for e in &op.eff_end {
                 add.extend_from_slice(&e.adds);
+            }
+            for e in op.eff_start.iter().chain(&op.eff_end) {
+                for n in &e.numeric {
+                    if let (Some(_), Some(c)) = (&domains[n.fluent], n.expr.as_const()) {
+                        add.push(value_fact(n.fluent, c, &mut value_facts));
+                    }
+                }
             }
             ops.push(RelaxedOp {
                 pre: dedup(pre),
@@ -86,7 +226,17 @@ impl RelaxedTask {
         }
         let mut goal = Vec::new();
         task.goal.relaxed_facts(&mut goal);
-        let num_facts = task.facts.len();
+        match numeric_needs(&task.goal, &mut value_facts) {
+            Some(extra) => goal.extend(extra),
+            // The goal can never hold: a goal fact nothing adds makes every state a dead end.
+            None => goal.push(usize::MAX),
+        }
+        let unreachable_goal = goal.contains(&usize::MAX);
+        let num_facts = num_task_facts + value_facts.len() + usize::from(unreachable_goal);
+        if unreachable_goal {
+            goal.retain(|&g| g != usize::MAX);
+            goal.push(num_facts - 1);
+        }
         let mut precondition_of = vec![Vec::new(); num_facts];
         let mut no_pre = Vec::new();
         for (i, op) in ops.iter().enumerate() {
@@ -103,7 +253,28 @@ impl RelaxedTask {
             goal: dedup(goal),
             precondition_of,
             no_pre,
+            value_facts,
+            num_task_facts,
         }
+    }
+
+    /// The relaxed facts that hold in `state`.
+    pub fn state_facts(&self, state: &State) -> Vec<FactId> {
+        let mut out: Vec<FactId> = state.facts().filter(|&f| f < self.num_task_facts).collect();
+        for (i, &(f, v)) in self.value_facts.iter().enumerate() {
+            if state.fluents[f] == v {
+                out.push(self.num_task_facts + i);
+            }
+        }
+        out
+    }
+
+    fn holds_in(&self, state: &State) -> Vec<bool> {
+        let mut holds = vec![false; self.num_facts];
+        for f in self.state_facts(state) {
+            holds[f] = true;
+        }
+        holds
     }
 }
 
@@ -161,7 +332,7 @@ impl HeuristicKind {
 /// The blind heuristic.
 #[derive(Debug)]
 pub struct Blind {
-    goal: Vec<FactId>,
+    relaxed: RelaxedTask,
     min_cost: f64,
 }
 
@@ -174,7 +345,7 @@ impl Blind {
             .map(|o| o.cost)
             .fold(f64::INFINITY, f64::min);
         Blind {
-            goal: relaxed.goal,
+            relaxed,
             min_cost: if min_cost.is_finite() { min_cost } else { 0.0 },
         }
     }
@@ -189,7 +360,8 @@ impl Heuristic for Blind {
     }
     fn evaluate(&mut self, state: &State, _: Option<&mut Vec<OpId>>) -> Option<f64> {
         // The real goal may have numeric parts, so "relaxed goal holds" can only promise 0.
-        if self.goal.iter().all(|&g| state.has(g)) {
+        let holds = self.relaxed.holds_in(state);
+        if self.relaxed.goal.iter().all(|&g| holds[g]) {
             Some(0.0)
         } else {
             Some(self.min_cost)
@@ -232,11 +404,9 @@ fn explore(rt: &RelaxedTask, state: &State, costs: &[f64], combine: Combine) -> 
     let mut unsat: Vec<usize> = rt.ops.iter().map(|o| o.pre.len()).collect();
     let mut value = vec![0.0f64; rt.ops.len()];
     let mut heap = BinaryHeap::new();
-    for f in state.facts() {
-        if f < rt.num_facts {
-            dist[f] = 0.0;
-            heap.push(Reverse((Key(0.0), f)));
-        }
+    for f in rt.state_facts(state) {
+        dist[f] = 0.0;
+        heap.push(Reverse((Key(0.0), f)));
     }
     let fire = |o: usize,
                 v: f64,
@@ -408,8 +578,8 @@ impl Heuristic for LmCut {
                     }
                 }
             };
-            for f in state.facts() {
-                if f < rt.num_facts && !reached[f] {
+            for f in rt.state_facts(state) {
+                if !reached[f] {
                     reached[f] = true;
                     queue.push(f);
                 }
@@ -461,13 +631,14 @@ impl Heuristic for Ff {
         if !goal_value(rt, &e.dist, Combine::Sum).is_finite() {
             return None;
         }
+        let holds = rt.holds_in(state);
         let mut marked = vec![false; rt.ops.len()];
         let mut fact_done = vec![false; rt.num_facts];
         let mut stack: Vec<FactId> = rt.goal.clone();
         let mut h = 0.0;
         let mut plan = Vec::new();
         while let Some(f) = stack.pop() {
-            if fact_done[f] || state.has(f) {
+            if fact_done[f] || holds[f] {
                 continue;
             }
             fact_done[f] = true;
@@ -482,7 +653,7 @@ impl Heuristic for Ff {
         }
         if let Some(preferred) = preferred {
             for o in plan {
-                if rt.ops[o].pre.iter().all(|&p| state.has(p)) {
+                if rt.ops[o].pre.iter().all(|&p| holds[p]) {
                     preferred.push(rt.ops[o].op);
                 }
             }

@@ -353,3 +353,22 @@ fn validator_rejects_wrong_plans_and_costs_right_ones() {
         );
     }
 }
+
+#[test]
+fn numeric_flags_become_relaxed_facts() {
+    // In domains/office.pddl, goto_lift needs (= (prepared) 1), which only prepare_delivery
+    // assigns, once every requested document is collected. Treating `prepared = 1` as a
+    // relaxed fact makes the four collections (4 each) landmarks of the lift: LM-cut gives
+    // 16 at the start of c4 (the optimum without a plugin, where motions cost 0), h_max 4.
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let d = std::fs::read_to_string(root.join("domains/office.pddl")).unwrap();
+    let p = std::fs::read_to_string(root.join("domains/office/c4.pddl")).unwrap();
+    let task = ground(&d, &p).unwrap();
+    let costs = tmpnav_task::costs::lower_bounds(&task, None).unwrap();
+    for (kind, expected) in [(HeuristicKind::LmCut, 16.0), (HeuristicKind::HMax, 4.0)] {
+        let mut h = kind.build(RelaxedTask::new(&task, &costs));
+        assert_eq!(h.evaluate(&task.init, None), Some(expected), "{kind:?}");
+    }
+    assert_eq!(solve(&task, HeuristicKind::LmCut).0, 16.0);
+    assert_eq!(solve(&task, HeuristicKind::Blind).0, 16.0);
+}

@@ -27,6 +27,8 @@ enum Command {
     Validate(commands::validate::Args),
     /// List the motion-cost plugins found (or check the given ones).
     Plugins(commands::plugins::Args),
+    /// Execute a plan.json many times with a simulated robot and an EKF (Monte Carlo).
+    Simulate(commands::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => commands::solve::run(args),
         Command::Validate(args) => commands::validate::run(args),
         Command::Plugins(args) => commands::plugins::run(args),
+        Command::Simulate(args) => commands::simulate::run(args),
     };
     outcome.into()
 }

@@ -8,19 +8,21 @@
 //! door, final error, NEES at each node) and their aggregate over many runs, executed in
 //! parallel and deterministic for a master seed whatever the thread count.
 //!
-//! It knows plans only as plain data ([`Mission`]: the start belief and, per navigation
-//! action, the goal region and the nodes of its motion plan); reading a plan file is the
-//! caller's business. It uses `tmpnav-world` for geometry and `tmpnav-ekf` for the models
+//! It executes plans as plain data ([`Mission`]: the start belief and, per navigation
+//! action, the goal region and the nodes of its motion plan); [`plan_file`] reads one out
+//! of the `plan.json` that `tmpnav plan` writes. It uses `tmpnav-world` for geometry and `tmpnav-ekf` for the models
 //! and the filter; it writes no second filter.
 
 pub mod controller;
 pub mod mission;
+pub mod plan_file;
 pub mod report;
 pub mod run;
 pub mod stats;
 
 pub use controller::WaypointController;
 pub use mission::{Leg, Mission, PlannedNode};
+pub use plan_file::{PlanFile, PlanFileError, parse_plan_json, read_plan_file};
 pub use report::{ComparisonRow, MonteCarlo, RegionRate, Report, Summary, compare_plans};
 pub use run::{
     CollisionEvent, LegRecord, NodeRecord, RunRecord, SimOptions, Simulator, TrueNoise,

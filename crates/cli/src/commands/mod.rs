@@ -2,5 +2,6 @@
 
 pub mod check;
 pub mod plugins;
+pub mod simulate;
 pub mod solve;
 pub mod validate;

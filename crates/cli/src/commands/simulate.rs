@@ -1,0 +1,191 @@
+//! `tmpnav simulate`: execute a plan.json many times with a simulated robot and an EKF.
+//!
+//! stdout: success and collision rates, final error (mean, 95th percentile), mean NEES and
+//! per goal region how often it was reached (and entered through its door). `--json`
+//! writes the summary and every run's record, `--svg` the true traces over the map with
+//! the planned path and its 2σ ellipses.
+
+use crate::exit::Outcome;
+use anyhow::{Context, Result, bail};
+use nalgebra::Point2;
+use std::path::PathBuf;
+use tmpnav_sim::{MonteCarlo, PlanFile, Report, Simulator, read_plan_file};
+use tmpnav_viz::{Picture, xy_block};
+use tmpnav_world::Scenario;
+
+/// Arguments of `tmpnav simulate`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The plan.json written by `tmpnav plan --out`.
+    #[arg(long)]
+    pub plan: PathBuf,
+    /// Number of simulated runs.
+    #[arg(long, default_value_t = 25, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub runs: u64,
+    /// Master seed; run i uses stream i of it, so results do not depend on --threads.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+    /// Write an SVG of the traces over the map, with the planned path and its ellipses.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+    /// Write the summary and the per-run records as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// Invalid input (exit 1) as opposed to a failure to write the outputs.
+struct Loaded {
+    plan: PlanFile,
+    scenario: Scenario,
+}
+
+fn load(args: &Args) -> Result<Loaded> {
+    let plan = read_plan_file(&args.plan)?;
+    let scenario = Scenario::load(&plan.scenario).with_context(|| {
+        format!(
+            "{}: the plan's scenario {}",
+            args.plan.display(),
+            plan.scenario.display()
+        )
+    })?;
+    Ok(Loaded { plan, scenario })
+}
+
+/// Run `tmpnav simulate`.
+pub fn run(args: Args) -> Outcome {
+    let loaded = match load(&args) {
+        Ok(loaded) => loaded,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return Outcome::InvalidInput;
+        }
+    };
+    match simulate(&args, &loaded) {
+        Ok(outcome) => outcome,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            Outcome::InvalidInput
+        }
+    }
+}
+
+fn simulate(args: &Args, loaded: &Loaded) -> Result<Outcome> {
+    let Loaded { plan, scenario } = loaded;
+    let simulator = Simulator::new(scenario, plan.mission.clone(), plan.sim_options(scenario))
+        .with_context(|| format!("{}", args.plan.display()))?;
+    let Ok(runs) = usize::try_from(args.runs) else {
+        bail!("--runs {} is too large for this machine", args.runs);
+    };
+    let report = MonteCarlo {
+        runs,
+        seed: args.seed,
+        threads: args.threads.and_then(|t| usize::try_from(t).ok()),
+    }
+    .execute(&simulator)?;
+    print_summary(plan, scenario, &report);
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report).context("serialising the report")?;
+        std::fs::write(path, text + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.svg {
+        let picture = picture(plan, scenario, &report);
+        picture
+            .write(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(Outcome::Success)
+}
+
+fn rate(value: f64, runs: usize) -> String {
+    format!(
+        "{value:.3} ({}/{runs})",
+        (value * runs as f64).round() as u64
+    )
+}
+
+fn print_summary(plan: &PlanFile, scenario: &Scenario, report: &Report) {
+    let s = &report.summary;
+    println!(
+        "plan: {} legs, {}, scenario {}; {} runs, seed {}",
+        plan.mission.legs.len(),
+        plan.config.as_deref().unwrap_or("unknown configuration"),
+        scenario.name,
+        s.runs,
+        s.seed
+    );
+    println!("success rate     {}", rate(s.success_rate, s.runs));
+    println!("collision rate   {}", rate(s.collision_rate, s.runs));
+    if let Some(door) = s.door_rate {
+        println!("door entries     {door:.3} of cubicle entries through the door");
+    }
+    println!(
+        "final error      mean {:.3} m, p95 {:.3} m (true position to the plan's last node)",
+        s.final_error_mean, s.final_error_p95
+    );
+    println!(
+        "estimation error mean {:.3} m at the end (true position to the estimate)",
+        s.final_estimation_error_mean
+    );
+    println!(
+        "NEES             mean {:.3} (3 if consistent; 95% interval per node over {} runs [{:.3}, {:.3}])",
+        s.nees_mean, s.runs, s.nees_interval_95[0], s.nees_interval_95[1]
+    );
+    for r in &s.regions {
+        let door = r
+            .door_rate
+            .map(|d| format!(", through the door {d:.3}"))
+            .unwrap_or_default();
+        println!(
+            "  leg {:>2} → {:<8} reached {:.3}{door}",
+            r.leg, r.region, r.reached_rate
+        );
+    }
+}
+
+fn picture(plan: &PlanFile, scenario: &Scenario, report: &Report) -> Picture {
+    let mut picture = Picture::of_scenario(scenario);
+    picture.set_title(format!(
+        "{}: {} simulated runs of the {} plan (seed {})",
+        scenario.name,
+        report.summary.runs,
+        plan.config.as_deref().unwrap_or("given"),
+        report.summary.seed
+    ));
+    let nodes: Vec<_> = plan
+        .mission
+        .legs
+        .iter()
+        .flat_map(|leg| &leg.nodes)
+        .collect();
+    let positions: Vec<Point2<f64>> = nodes.iter().map(|n| n.position).collect();
+    let covariances: Vec<_> = nodes
+        .iter()
+        .map(|n| {
+            n.covariance
+                .map(|c| xy_block(&c))
+                .unwrap_or_else(nalgebra::Matrix2::zeros)
+        })
+        .collect();
+    let trace = |r: &tmpnav_sim::RunRecord| -> Vec<Point2<f64>> {
+        r.trace.iter().map(|p| Point2::new(p[0], p[1])).collect()
+    };
+    let (ok, failed): (Vec<_>, Vec<_>) = report.records.iter().partition(|r| r.success);
+    picture.add_plan("planned path", &positions, &covariances);
+    picture.add_traces(
+        "true path, success",
+        &ok.iter().map(|r| trace(r)).collect::<Vec<_>>(),
+    );
+    if !failed.is_empty() {
+        picture.add_traces(
+            "true path, failed",
+            &failed.iter().map(|r| trace(r)).collect::<Vec<_>>(),
+        );
+    }
+    picture
+}

@@ -29,6 +29,8 @@ pub struct Call<'a> {
     /// The attachment state of the node the action is applied in.
     pub state: &'a [u8],
     /// True when the planner asks only to guide its heuristic, not to build a plan step.
+    /// (tmpnav's heuristics use [`Attachment::lower_bound`] instead, so the search sets it
+    /// to false; it is kept for attachments shared with POPF-TIF-style planners.)
     pub is_heuristic: bool,
 }
 
@@ -118,6 +120,11 @@ pub trait Attachment: Send + Sync {
 
     /// Whether state `a` dominates state `b`: every continuation from `a` costs no more
     /// than the same continuation from `b`. `None` means "cannot tell" (no pruning).
+    ///
+    /// "Dominates" includes feasibility: an action sequence feasible from `b` must be
+    /// feasible from `a`. The search drops a new node whose facts and fluents equal a stored
+    /// node's, whose cost so far is no lower, and whose attachment state that node's
+    /// dominates; it answers the first `None` by switching dominance pruning off.
     fn dominates(&self, _a: &[u8], _b: &[u8]) -> Result<Option<bool>, AttachmentError> {
         Ok(None)
     }

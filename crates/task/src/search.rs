@@ -400,16 +400,17 @@ impl AttachmentCalls<'_> {
     }
 }
 
-/// Heuristic values (and preferred operators) by facts: the heuristics read nothing else.
+/// Heuristic values (and preferred operators) by state (facts and fluents; numeric flags
+/// enter the relaxation), shared by nodes that differ only in their attachment state.
 struct HeuristicCache<'h> {
     heuristic: &'h mut dyn Heuristic,
-    cache: HashMap<Vec<u64>, (Option<f64>, Vec<OpId>)>,
+    cache: HashMap<State, (Option<f64>, Vec<OpId>)>,
     use_preferred: bool,
 }
 
 impl HeuristicCache<'_> {
     fn evaluate(&mut self, state: &State, stats: &mut Stats) -> Option<f64> {
-        if let Some((h, _)) = self.cache.get(&state.bits) {
+        if let Some((h, _)) = self.cache.get(state) {
             return *h;
         }
         stats.evaluated += 1;
@@ -422,7 +423,7 @@ impl HeuristicCache<'_> {
                 None
             },
         );
-        self.cache.insert(state.bits.clone(), (h, preferred));
+        self.cache.insert(state.clone(), (h, preferred));
         h
     }
 }
@@ -644,7 +645,7 @@ pub fn search(
             }
         }
         preferred_here.clear();
-        if let (true, Some((_, pref))) = (use_preferred, h_cache.cache.get(&parent_state.bits)) {
+        if let (true, Some((_, pref))) = (use_preferred, h_cache.cache.get(&parent_state)) {
             preferred_here.extend_from_slice(pref);
         }
         if let (Some(calls), true) = (&calls, parallel) {

@@ -372,3 +372,23 @@ fn numeric_flags_become_relaxed_facts() {
     assert_eq!(solve(&task, HeuristicKind::LmCut).0, 16.0);
     assert_eq!(solve(&task, HeuristicKind::Blind).0, 16.0);
 }
+
+#[test]
+fn heuristic_values_are_not_shared_between_states_that_differ_in_a_numeric_flag() {
+    // set-flag (1) then finish (1) costs 2; shortcut costs 2.5. After set-flag the facts
+    // are those of the initial state but the flag differs, so the heuristic must be
+    // recomputed (h = 1, not the initial 2): reusing the initial value would make
+    // f(set-flag) = 3 and A* would return the shortcut's 2.5.
+    let d = "(define (domain flag) (:requirements :strips :numeric-fluents :action-costs)
+      (:predicates (g)) (:functions (flag) (total-cost))
+      (:action set-flag :parameters () :precondition (and)
+        :effect (and (assign (flag) 1) (increase (total-cost) 1)))
+      (:action finish :parameters () :precondition (= (flag) 1)
+        :effect (and (g) (increase (total-cost) 1)))
+      (:action shortcut :parameters () :precondition (and)
+        :effect (and (g) (increase (total-cost) 2.5))))";
+    let p = "(define (problem f1) (:domain flag) (:init (= (flag) 0) (= (total-cost) 0))
+      (:goal (g)) (:metric minimize (total-cost)))";
+    let (metric, plan, _) = solve_dump("flag", d, p);
+    assert_eq!(metric, 2.0, "{plan}");
+}

@@ -59,6 +59,9 @@ struct Checker<'a> {
     objects: HashMap<&'a str, (&'a TypedName, bool)>,
     /// First use of each requirement: where and what used it.
     used: Vec<(RequirementKind, Arc<SourceFile>, Span, String)>,
+    /// Each declared type with all its ancestors (itself and `object` included), so that
+    /// argument checks on large problems do not walk the hierarchy again and again.
+    ancestors: HashMap<&'a str, Vec<&'a str>>,
 }
 
 fn edit_distance(a: &str, b: &str) -> usize {
@@ -99,7 +102,29 @@ impl<'a> Checker<'a> {
             functions: HashMap::new(),
             objects: HashMap::new(),
             used: Vec::new(),
+            ancestors: HashMap::new(),
         };
+        for t in domain
+            .types
+            .iter()
+            .map(|t| t.name.as_str())
+            .chain(["object"])
+        {
+            let mut all: Vec<&'a str> = vec![t];
+            let mut i = 0;
+            while i < all.len() {
+                for parent in domain.parents_of(all[i]) {
+                    if !all.contains(&parent) {
+                        all.push(parent);
+                    }
+                }
+                i += 1;
+            }
+            if !all.contains(&"object") {
+                all.push("object");
+            }
+            c.ancestors.insert(t, all);
+        }
         // Tables keep the first declaration; duplicates are reported by `declarations`.
         for t in &domain.types {
             c.types.entry(t.name.as_str()).or_insert(t);
@@ -708,7 +733,7 @@ impl<'a> Checker<'a> {
                 // A variable's type may be wider than the slot (grounding then skips the
                 // objects that do not fit), but never disjoint from it.
                 Term::Variable(_) => self.overlaps(arg_ty, &param.ty),
-                Term::Name(_) => self.domain.type_matches(arg_ty, &param.ty),
+                Term::Name(_) => self.fits(arg_ty, &param.ty),
             };
             if !compatible {
                 let mut d = Diagnostic::error(
@@ -730,17 +755,54 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn overlaps(&self, a: &TypeRef, b: &TypeRef) -> bool {
-        let names = |t: &TypeRef| -> Vec<String> {
-            match t {
-                TypeRef::Implicit => vec!["object".to_owned()],
-                other => other.names().iter().map(|n| n.text.clone()).collect(),
-            }
+    /// `sub` is `sup` or a descendant of it (undeclared types only fit `object`).
+    fn is_subtype(&self, sub: &str, sup: &str) -> bool {
+        sup == "object"
+            || sub == sup
+            || self
+                .ancestors
+                .get(sub)
+                .is_some_and(|all| all.contains(&sup))
+    }
+
+    /// Every type a value may have fits the slot (see [`Domain::type_matches`]).
+    fn fits(&self, value: &TypeRef, slot: &TypeRef) -> bool {
+        let object = [Name::new("object", Span::default())];
+        let values = if matches!(value, TypeRef::Implicit) {
+            &object[..]
+        } else {
+            value.names()
         };
-        let (a, b) = (names(a), names(b));
+        let slots = if matches!(slot, TypeRef::Implicit) {
+            &object[..]
+        } else {
+            slot.names()
+        };
+        values.iter().all(|v| {
+            slots
+                .iter()
+                .any(|s| self.is_subtype(v.as_str(), s.as_str()))
+        })
+    }
+
+    /// Some type of `a` and some type of `b` are related: a variable of type `a` may hold
+    /// a value that fits a slot of type `b`.
+    fn overlaps(&self, a: &TypeRef, b: &TypeRef) -> bool {
+        let object = [Name::new("object", Span::default())];
+        let a = if matches!(a, TypeRef::Implicit) {
+            &object[..]
+        } else {
+            a.names()
+        };
+        let b = if matches!(b, TypeRef::Implicit) {
+            &object[..]
+        } else {
+            b.names()
+        };
         a.iter().any(|x| {
-            b.iter()
-                .any(|y| self.domain.is_subtype(x, y) || self.domain.is_subtype(y, x))
+            b.iter().any(|y| {
+                self.is_subtype(x.as_str(), y.as_str()) || self.is_subtype(y.as_str(), x.as_str())
+            })
         })
     }
 
@@ -904,5 +966,67 @@ impl<'a> Checker<'a> {
                 );
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The checker's precomputed ancestor table agrees with walking the hierarchy
+    /// ([`Domain::is_subtype`]) for every pair of types, `either` and implicit included.
+    #[test]
+    fn ancestor_table_agrees_with_the_hierarchy() {
+        let text = "(define (domain t) (:requirements :typing)
+            (:types truck airplane - vehicle package vehicle - physobj
+                    airport location - place city place physobj - object
+                    amphibian - (either truck airplane) loop1 - loop2 loop2 - loop1))";
+        let domain = crate::parse_domain(text, "t.pddl").unwrap();
+        let checker = Checker::new(&domain, &domain.source, None);
+        let mut names: Vec<&str> = domain.types.iter().map(|t| t.name.as_str()).collect();
+        names.extend(["object", "undeclared"]);
+        let refs: Vec<TypeRef> = names
+            .iter()
+            .map(|n| TypeRef::Named(Name::new(n, Span::default())))
+            .chain([
+                TypeRef::Implicit,
+                TypeRef::Either(
+                    vec![
+                        Name::new("truck", Span::default()),
+                        Name::new("city", Span::default()),
+                    ],
+                    Span::default(),
+                ),
+            ])
+            .collect();
+        for a in &names {
+            for b in &names {
+                assert_eq!(
+                    checker.is_subtype(a, b),
+                    domain.is_subtype(a, b),
+                    "{a} <: {b}"
+                );
+            }
+        }
+        for a in &refs {
+            for b in &refs {
+                assert_eq!(
+                    checker.fits(a, b),
+                    domain.type_matches(a, b),
+                    "{a} fits {b}"
+                );
+            }
+        }
+        assert!(checker.is_subtype("amphibian", "vehicle"));
+        assert!(!checker.is_subtype("vehicle", "amphibian"));
+        assert!(checker.overlaps(
+            &TypeRef::Named(Name::new("vehicle", Span::default())),
+            &TypeRef::Named(Name::new("truck", Span::default()))
+        ));
+        assert!(!checker.overlaps(
+            &TypeRef::Named(Name::new("city", Span::default())),
+            &TypeRef::Named(Name::new("truck", Span::default()))
+        ));
     }
 }

@@ -145,3 +145,38 @@ fn lab_is_traced_from_its_occupancy_map() {
     assert!(s.robot_path_free(&p(5.0, 5.0), &p(7.5, 5.0)));
     assert!(!s.robot_path_free(&p(5.0, 2.0), &p(7.5, 2.0)));
 }
+
+/// The grid estimate of the free area agrees with a Monte Carlo estimate made with the
+/// collision query itself (an independent path: parry distances, not the rasteriser).
+#[test]
+fn free_area_agrees_with_monte_carlo_of_the_collision_query() {
+    for name in ["office.json", "willow.json", "lab.json"] {
+        let s = scenario(name);
+        let b = s.world.bounds();
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 100_000;
+        let free = (0..n)
+            .filter(|_| {
+                let q = p(
+                    b.min.x + uniform() * b.width(),
+                    b.min.y + uniform() * b.height(),
+                );
+                s.robot_free(&q)
+            })
+            .count();
+        let fraction = free as f64 / n as f64;
+        let monte_carlo = fraction * b.area();
+        let sigma = b.area() * (fraction * (1.0 - fraction) / n as f64).sqrt();
+        let grid = s.free_area();
+        assert!(
+            (grid - monte_carlo).abs() < 4.0 * sigma + 0.002 * grid,
+            "{name}: grid {grid:.2} m², Monte Carlo {monte_carlo:.2} ± {sigma:.2} m²"
+        );
+    }
+}

@@ -77,12 +77,16 @@
 //! - It cannot check a C plugin: there is no layout description in a C library. The C
 //!   path is guarded by the version and the sizes alone; the C header is kept identical to
 //!   [`ffi`] by a test that compares every `sizeof` and `offsetof`.
-//! - It does not load libraries for us. abi_stable's `RootModule` loader keeps one module
-//!   per interface per process and never unloads it, and its root-module checks keep
-//!   references into loaded libraries in process-wide tables. The planner loads several
-//!   plugins at once and unloads them again, so the host loads with `libloading` and calls
-//!   abi_stable's layout checker directly on the exported description. No prefix types are
-//!   involved, so the check leaves nothing behind that points into a library.
+//! - It does not load libraries for us. abi_stable's `RootModule::load_from_file` keeps
+//!   one module per interface per process; `lib_header_from_path` serves several
+//!   libraries but leaks each one (`mem::forget` of the handle), so it is never unloaded;
+//!   and the root-module check records the prefix-type layouts of every loaded library in
+//!   process-wide tables, which would point into a library after it is unloaded. The
+//!   planner loads several plugins at once and unloads them again (a test proves both
+//!   through `/proc/self/maps`), so the host loads with `libloading` and calls abi_stable's
+//!   layout checker (`check_layout_compatibility`) directly on the exported description,
+//!   after checking abi_stable's own version header. No prefix types are involved, so the
+//!   check leaves nothing behind that points into a library.
 //! - It does not make a call safe: it only proves that both sides agree on the types.
 //!   Values (null pointers, NaN costs, oversized buffers) are still checked by the host.
 //!

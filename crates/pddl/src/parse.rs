@@ -164,7 +164,7 @@ impl<'f> Parser<'f> {
                 let other = head.atom().unwrap_or("").to_lowercase();
                 self.error(
                     head.span,
-                    format!("this is a {other} file, but a {kind} was expected: expected `({kind} NAME)`"),
+                    format!("this is a {other} file, but a {kind} file was expected here: expected `({kind} NAME)`"),
                 );
                 return None;
             }
@@ -590,7 +590,12 @@ impl<'f> Parser<'f> {
                             && !keys.contains(&h.to_lowercase().as_str())
                     })
                 }) {
-                    let head = key_expr.head().unwrap_or_default();
+                    let mut head = key_expr.head().unwrap_or_default();
+                    if let Some(inner_name) =
+                        key_expr.list().and_then(|l| l.get(1)).and_then(SExpr::atom)
+                    {
+                        head = format!("{head} {inner_name}");
+                    }
                     self.push(
                         self.diag(
                             Span::new(e.span.start, e.span.start + 1),

@@ -1,4 +1,4 @@
-; expect: error 2:10 this is a problem file, but a domain was expected: expected `(domain NAME)`
+; expect: error 2:10 this is a problem file, but a domain file was expected here: expected `(domain NAME)`
 (define (problem p)
   (:domain d)
   (:init)

@@ -1,4 +1,4 @@
-; expect: error 6:3 action `b` is not closed before `(:action` starts: a `)` is probably missing
+; expect: error 6:3 action `b` is not closed before `(:action c` starts: a `)` is probably missing
 ; balanced overall, but action `c` ends up inside `b`
 (define (domain d)
   (:predicates (p) (q))

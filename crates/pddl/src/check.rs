@@ -911,9 +911,33 @@ impl<'a> Checker<'a> {
         };
         let init_ctx = Context { init: true, ..ctx };
         let mut values: HashMap<(String, Vec<String>), (f64, Span)> = HashMap::new();
+        let mut facts: HashMap<(&str, Vec<&str>), Span> = HashMap::new();
         for item in &problem.init {
             match &item.kind {
-                InitKind::Fact(atom) => self.atom(atom, &[], init_ctx),
+                InitKind::Fact(atom) => {
+                    self.atom(atom, &[], init_ctx);
+                    let key = (
+                        atom.predicate.as_str(),
+                        atom.args.iter().map(|a| a.name().as_str()).collect(),
+                    );
+                    if let Some(first) = facts.get(&key) {
+                        let text = self.file.slice(atom.span).to_owned();
+                        self.diags.push(
+                            Diagnostic::warning(
+                                self.file,
+                                atom.span,
+                                format!("`{text}` is listed twice in `:init`"),
+                            )
+                            .with_label(
+                                self.file,
+                                *first,
+                                "first listed here",
+                            ),
+                        );
+                    } else {
+                        facts.insert(key, atom.span);
+                    }
+                }
                 InitKind::Timed { atom, .. } => {
                     self.uses(
                         RequirementKind::TimedInitialLiterals,

@@ -2,35 +2,40 @@
 //!
 //! Successive actions of the sequential schedule start [`crate::task::EPSILON`] after the
 //! previous one ends, which is what VAL accepts with `-t 0.001`. Instantaneous actions are
-//! written without a duration.
+//! written without a duration. The text is produced by the PDDL crate's plan writer.
 
 use crate::search::Plan;
 use crate::task::Task;
-use std::fmt::Write;
+use tmpnav_pddl::{Name, PlanFormat, PlanStep, Span};
 
-/// The plan as IPC temporal plan text, one action per line, ending with a comment that
-/// states the metric and the makespan.
-pub fn format_plan(task: &Task, plan: &Plan) -> String {
-    let mut out = String::new();
-    for step in &plan.steps {
-        let op = &task.operators[step.op];
-        let _ = match op.duration {
-            Some(_) => writeln!(
-                out,
-                "{:.3}: {} [{:.3}]",
-                step.start,
-                op.display_name(),
-                step.duration
-            ),
-            None => writeln!(out, "{:.3}: {}", step.start, op.display_name()),
-        };
+/// The plan as a [`tmpnav_pddl::Plan`] (times, durations, `cost` = the metric).
+pub fn to_pddl_plan(task: &Task, plan: &Plan) -> tmpnav_pddl::Plan {
+    let name = |s: &str| Name::new(s, Span::new(0, 0));
+    tmpnav_pddl::Plan {
+        steps: plan
+            .steps
+            .iter()
+            .map(|step| {
+                let op = &task.operators[step.op];
+                PlanStep {
+                    time: Some(step.start),
+                    action: name(&op.name),
+                    args: op.args.iter().map(|a| name(a)).collect(),
+                    duration: op.duration.as_ref().map(|_| step.duration),
+                    span: Span::new(0, 0),
+                }
+            })
+            .collect(),
+        cost: Some(plan.metric),
+        format: PlanFormat::Temporal,
     }
-    let _ = writeln!(
-        out,
-        "; metric = {} makespan = {:.3}",
-        format_number(plan.metric),
-        plan.makespan
-    );
+}
+
+/// The plan as IPC temporal plan text: a `; cost = N` comment with the metric, one
+/// action per line, and a closing comment with the makespan.
+pub fn format_plan(task: &Task, plan: &Plan) -> String {
+    let mut out = to_pddl_plan(task, plan).to_temporal();
+    out.push_str(&format!("; makespan = {:.3}\n", plan.makespan));
     out
 }
 

@@ -181,11 +181,14 @@ fn filter_is_consistent_over_500_runs() {
     let by_node = &report.summary.nees_mean_by_node;
     assert_eq!(by_node.len(), 5);
     eprintln!("NEES by node {by_node:?}, interval [{lo}, {hi}]");
-    let last = by_node[4];
-    assert!(
-        lo <= last && last <= hi,
-        "final-node mean NEES {last} outside [{lo}, {hi}]"
-    );
+    // Each node's mean over the 500 runs is one chi-square test (the interval is exact for
+    // independent runs); the nodes are checked one by one, the final node included.
+    for (i, &mean) in by_node.iter().enumerate() {
+        assert!(
+            lo <= mean && mean <= hi,
+            "node {i}: mean NEES {mean} outside [{lo}, {hi}]"
+        );
+    }
     let overall = report.summary.nees_mean;
     assert!(
         lo <= overall && overall <= hi,

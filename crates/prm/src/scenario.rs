@@ -1,0 +1,112 @@
+//! The roadmap's view of a [`tmpnav_world::Scenario`]: its geometry as a [`Space`], and its
+//! robot, sensor, start and planner sections as filter models and roadmap parameters.
+
+use nalgebra::Point2;
+use tmpnav_ekf::{Belief, Models, MotionNoise, Observations, SensorNoise, UpdateAt};
+use tmpnav_world::Scenario;
+
+use crate::{
+    roadmap::{Connection, RoadmapConfig},
+    space::Space,
+};
+
+impl Space for Scenario {
+    fn sample_bounds(&self) -> (Point2<f64>, Point2<f64>) {
+        let b = self.world.bounds();
+        (b.min, b.max)
+    }
+
+    fn free_area(&self) -> f64 {
+        Scenario::free_area(self)
+    }
+
+    fn disc_free(&self, p: &Point2<f64>) -> bool {
+        self.robot_free(p)
+    }
+
+    fn path_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
+        self.robot_path_free(a, b)
+    }
+
+    fn visible_landmarks(&self, p: &Point2<f64>, out: &mut Vec<Point2<f64>>) {
+        out.extend(
+            self.landmarks
+                .iter()
+                .filter(|l| self.landmark_visible(p, l))
+                .map(|l| l.position),
+        );
+    }
+
+    fn region_count(&self) -> usize {
+        self.regions.len()
+    }
+
+    fn region_name(&self, i: usize) -> &str {
+        &self.regions[i].name
+    }
+
+    fn region_bounds(&self, i: usize) -> (Point2<f64>, Point2<f64>) {
+        let b = self.regions[i].bounding_box();
+        (b.min, b.max)
+    }
+
+    fn region_contains(&self, i: usize, p: &Point2<f64>) -> bool {
+        self.regions[i].contains(p)
+    }
+}
+
+/// The filter models of the scenario's robot and sensor.
+pub fn models(scenario: &Scenario) -> Models {
+    let [alpha1, alpha2, alpha3, alpha4] = scenario.robot.alpha;
+    Models {
+        motion: MotionNoise {
+            alpha1,
+            alpha2,
+            alpha3,
+            alpha4,
+        },
+        sensor: SensorNoise {
+            sigma_range: scenario.sensor.sigma_range,
+            sigma_bearing: scenario.sensor.sigma_bearing,
+        },
+    }
+}
+
+/// The scenario's observation mode (sampled readings use `planner.seed`).
+pub fn observations(scenario: &Scenario) -> Observations {
+    match scenario.planner.observations {
+        tmpnav_world::Observations::Ml => Observations::MaximumLikelihood,
+        tmpnav_world::Observations::Sampled => Observations::Sampled {
+            seed: scenario.planner.seed,
+        },
+    }
+}
+
+/// The roadmap parameters of the scenario's `planner` section.
+pub fn roadmap_config(scenario: &Scenario) -> RoadmapConfig {
+    let p = &scenario.planner;
+    RoadmapConfig {
+        density: p.density,
+        instantiations: p.instantiations,
+        connection: match p.connection {
+            tmpnav_world::Connection::Nearest(k) => Connection::Nearest(k),
+            tmpnav_world::Connection::Radius(r) => Connection::Radius(r),
+        },
+        step_length: p.step_length,
+        update_at: match p.update_at {
+            tmpnav_world::UpdateAt::Nodes => UpdateAt::Nodes,
+            tmpnav_world::UpdateAt::Steps => UpdateAt::Steps,
+        },
+        seed: p.seed,
+    }
+}
+
+/// The start belief of the scenario.
+pub fn start_belief(scenario: &Scenario) -> Belief {
+    Belief::new(scenario.start.mean, scenario.start.covariance)
+}
+
+/// The start position of the scenario (where the roadmap's start node goes).
+pub fn start_position(scenario: &Scenario) -> Point2<f64> {
+    Point2::new(scenario.start.mean.x, scenario.start.mean.y)
+}

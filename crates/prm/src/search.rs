@@ -1,0 +1,603 @@
+//! Searches from a start belief to every instantiation of every region at once.
+//!
+//! * [`bfs`]: the paper's motion search (Thomas et al. §4, Algorithm 1 lines 8–14), kept
+//!   as the baseline. A first-in first-out breadth-first search from the start node; each
+//!   node keeps the belief (and the path) of the *first* time it is reached, propagated
+//!   along the edge from the node that reached it; nodes are expanded in FIFO order and
+//!   their outgoing edges in order of length. The paper runs one BFS per instantiation;
+//!   a FIFO BFS builds the same tree whatever its goal (the goal only decides when it
+//!   stops), so one BFS over the whole roadmap gives every instantiation the path the
+//!   paper's per-instantiation search would return. Each region then takes its least-cost
+//!   feasible instantiation.
+//! * [`exact`]: label-correcting search over (cost, Σ) labels. The state at a node is its
+//!   covariance *and* its heading (the turn onto the next edge costs noise that depends on
+//!   it), so labels are kept per arrival edge; a label is discarded when another label of
+//!   the same arrival edge dominates it (`cost_a ≤ cost_b` and `Σ_b − Σ_a ⪰ 0`, Bry & Roy's
+//!   RRBT rule, optionally relaxed by a tolerance). Labels are expanded cheapest first and
+//!   the search stops once the cheapest open label costs at least the best feasible answer
+//!   of every target (costs only grow). It explores walks, not only simple paths: a
+//!   detour past a landmark and back can pay for itself. With a zero tolerance and no
+//!   label cap hit, the answer is the least-cost walk on the roadmap for any cost that is
+//!   monotone in Σ.
+//! * [`shortest_length`]: Dijkstra on edge length, for the path-length cost; beliefs are
+//!   then propagated along each instantiation's shortest path.
+
+use std::cmp::{Ordering, Reverse};
+use std::collections::{BinaryHeap, VecDeque};
+use std::time::{Duration, Instant};
+
+use nalgebra::Matrix3;
+use tmpnav_ekf::{Belief, Estimator};
+
+use crate::{NodeId, PrmError, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+
+/// Where a search starts and what it must satisfy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Query {
+    /// Start node.
+    pub start: NodeId,
+    /// Belief at the start node (a posterior: no update is applied there).
+    pub belief: Belief,
+    /// Bound η on trace(Σ) at the goal; `f64::INFINITY` for none.
+    pub eta: f64,
+    /// Regions to answer; `None` for all.
+    pub targets: Option<Vec<usize>>,
+}
+
+/// The chosen motion plan to one region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionAnswer {
+    /// Region index.
+    pub region: usize,
+    /// The chosen instantiation.
+    pub goal: NodeId,
+    /// Motion cost of the plan.
+    pub cost: f64,
+    /// trace(Σ) at the goal (`c_Σg`, the `bound` fluent).
+    pub goal_trace: f64,
+    /// Nodes of the plan, start first (a walk: nodes may repeat).
+    pub path: Vec<NodeId>,
+    /// Belief at each node of `path`.
+    pub beliefs: Vec<Belief>,
+}
+
+/// What a search found for one region.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RegionOutcome {
+    /// The least-cost feasible plan found.
+    Feasible(RegionAnswer),
+    /// Instantiations were reached, but none with trace(Σ) ≤ η.
+    Infeasible {
+        /// The least goal trace seen.
+        best_goal_trace: f64,
+    },
+    /// No instantiation reached (or the region was not a target).
+    Unreached,
+}
+
+impl RegionOutcome {
+    /// The answer when feasible.
+    pub fn answer(&self) -> Option<&RegionAnswer> {
+        match self {
+            RegionOutcome::Feasible(a) => Some(a),
+            _ => None,
+        }
+    }
+}
+
+/// Counters of a search.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SearchStats {
+    /// Labels (or nodes, for bfs/Dijkstra) created.
+    pub labels: usize,
+    /// Labels expanded.
+    pub expansions: usize,
+    /// New labels refused because a kept label dominated them.
+    pub dominated: usize,
+    /// Kept labels removed because a new label dominated them.
+    pub superseded: usize,
+    /// Edge propagations.
+    pub propagations: usize,
+    /// Whether the label cap stopped the search (answers are then the best found, not
+    /// proven optimal).
+    pub cap_reached: bool,
+    /// Wall-clock time.
+    pub elapsed: Duration,
+}
+
+/// Per-region outcomes (indexed by region) and counters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchResult {
+    /// Outcome per region of the roadmap.
+    pub outcomes: Vec<RegionOutcome>,
+    /// Counters.
+    pub stats: SearchStats,
+}
+
+/// Options of [`exact`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExactOptions {
+    /// A kept label also dominates a new one when `Σ_new − Σ_kept + tolerance·I ⪰ 0`
+    /// (m², rad²). Zero is exact; a small positive value bounds the number of labels that
+    /// only differ by ever smaller improvements around a loop.
+    pub tolerance: f64,
+    /// Stop after creating this many labels (reported in [`SearchStats::cap_reached`]).
+    pub label_cap: usize,
+}
+
+/// The default tolerance of [`ExactOptions`] (m², rad²): far below any covariance that
+/// matters, yet it ends the ever smaller improvements of going round a loop once more,
+/// which with a zero tolerance can make a search for an infeasible target run for minutes
+/// on a ten-node roadmap.
+pub const DEFAULT_TOLERANCE: f64 = 1e-9;
+
+impl Default for ExactOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: DEFAULT_TOLERANCE,
+            label_cap: 2_000_000,
+        }
+    }
+}
+
+fn validate<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    query: &Query,
+) -> Result<Vec<bool>, PrmError> {
+    if query.start >= roadmap.nodes.len() {
+        return Err(PrmError::InvalidQuery(format!(
+            "start node {} out of range",
+            query.start
+        )));
+    }
+    if prepared.edges.len() != roadmap.edges.len() {
+        return Err(PrmError::InvalidQuery(format!(
+            "prepared data for {} edges, roadmap has {}",
+            prepared.edges.len(),
+            roadmap.edges.len()
+        )));
+    }
+    if query.eta.is_nan() {
+        return Err(PrmError::InvalidQuery("eta is NaN".into()));
+    }
+    let mut wanted = vec![query.targets.is_none(); roadmap.instances.len()];
+    for &t in query.targets.iter().flatten() {
+        *wanted
+            .get_mut(t)
+            .ok_or_else(|| PrmError::InvalidQuery(format!("no region {t}")))? = true;
+    }
+    Ok(wanted)
+}
+
+/// For each node, the wanted regions it instantiates.
+/// Drops from `wanted` the regions with no instantiation reachable from `start`: nothing
+/// can improve them, so they must not keep the search's bound open.
+fn drop_unreachable(roadmap: &Roadmap, start: NodeId, wanted: &mut [bool]) {
+    let seen = roadmap.reachable_from(start);
+    for (r, list) in roadmap.instances.iter().enumerate() {
+        if !list.iter().any(|&n| seen[n]) {
+            wanted[r] = false;
+        }
+    }
+}
+
+fn regions_of_nodes(roadmap: &Roadmap, wanted: &[bool]) -> Vec<Vec<usize>> {
+    let mut of = vec![Vec::new(); roadmap.nodes.len()];
+    for (r, list) in roadmap.instances.iter().enumerate() {
+        if wanted[r] {
+            for &n in list {
+                of[n].push(r);
+            }
+        }
+    }
+    of
+}
+
+/// Total cost and beliefs of following `walk` (start node first) from `query.belief`:
+/// the independent evaluation the searches' answers can be checked against. `None` when
+/// two consecutive nodes are not connected.
+pub fn evaluate_walk<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    belief: &Belief,
+    walk: &[NodeId],
+) -> Option<(f64, Vec<Belief>)> {
+    let (&first, rest) = walk.split_first()?;
+    let mut beliefs = vec![*belief];
+    let mut total = 0.0;
+    let mut at = first;
+    for &next in rest {
+        let e = roadmap.edge_between(at, next)?;
+        let b = prepared.propagate(roadmap, beliefs.last()?, e);
+        total += cost.arrival(roadmap.edges[e].length(), &b);
+        beliefs.push(b);
+        at = next;
+    }
+    let goal = beliefs.last()?;
+    total += cost.terminal(
+        &roadmap.nodes[first].position,
+        &roadmap.nodes[at].position,
+        goal,
+    );
+    Some((total, beliefs))
+}
+
+/// Best (cost, trace, label) per region while a search runs.
+struct Board {
+    best: Vec<Option<(f64, usize)>>,
+    least_trace: Vec<f64>,
+    wanted: Vec<bool>,
+    /// Per region, a lower bound of the terminal cost at any of its instantiations.
+    terminal_floor: Vec<f64>,
+}
+
+impl Board {
+    fn new(wanted: Vec<bool>) -> Self {
+        let n = wanted.len();
+        Self {
+            best: vec![None; n],
+            least_trace: vec![f64::INFINITY; n],
+            wanted,
+            terminal_floor: vec![0.0; n],
+        }
+    }
+
+    fn with_floors(mut self, roadmap: &Roadmap, start: NodeId, cost: &impl MotionCost) -> Self {
+        let from = roadmap.nodes[start].position;
+        for (r, list) in roadmap.instances.iter().enumerate() {
+            self.terminal_floor[r] = list
+                .iter()
+                .map(|&n| cost.terminal_lower_bound(&from, &roadmap.nodes[n].position))
+                .fold(f64::INFINITY, f64::min)
+                .max(0.0);
+        }
+        self
+    }
+
+    /// Whether a label of cost `g` can still improve some wanted region (costs only grow).
+    fn useful(&self, g: f64) -> bool {
+        (0..self.best.len()).any(|r| {
+            self.wanted[r] && self.best[r].is_none_or(|(c, _)| g + self.terminal_floor[r] < c)
+        })
+    }
+
+    fn offer(&mut self, region: usize, total: f64, trace: f64, eta: f64, label: usize) {
+        self.least_trace[region] = self.least_trace[region].min(trace);
+        if trace <= eta && self.best[region].is_none_or(|(c, _)| total < c) {
+            self.best[region] = Some((total, label));
+        }
+    }
+}
+
+fn outcomes(
+    board: &Board,
+    mut answer: impl FnMut(usize, f64, usize) -> RegionAnswer,
+) -> Vec<RegionOutcome> {
+    (0..board.best.len())
+        .map(|r| match board.best[r] {
+            Some((cost, label)) => RegionOutcome::Feasible(answer(r, cost, label)),
+            None if board.least_trace[r].is_finite() => RegionOutcome::Infeasible {
+                best_goal_trace: board.least_trace[r],
+            },
+            None => RegionOutcome::Unreached,
+        })
+        .collect()
+}
+
+/// The paper's breadth-first search (see the module docs for exactly what it does).
+pub fn bfs<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    query: &Query,
+) -> Result<SearchResult, PrmError> {
+    let clock = Instant::now();
+    let wanted = validate(roadmap, prepared, query)?;
+    let regions_of = regions_of_nodes(roadmap, &wanted);
+    let n = roadmap.nodes.len();
+    let mut belief: Vec<Option<Belief>> = vec![None; n];
+    let mut g = vec![0.0; n];
+    let mut parent = vec![usize::MAX; n];
+    let mut stats = SearchStats::default();
+    let start_pos = roadmap.nodes[query.start].position;
+    let mut board = Board::new(wanted);
+    belief[query.start] = Some(query.belief);
+    let mut queue = VecDeque::from([query.start]);
+    let mut order = Vec::new();
+    while let Some(u) = queue.pop_front() {
+        order.push(u);
+        stats.expansions += 1;
+        let Some(bu) = belief[u] else { continue };
+        for &e in &roadmap.outgoing[u] {
+            let v = roadmap.edges[e].to;
+            if belief[v].is_some() {
+                continue;
+            }
+            let bv = prepared.propagate(roadmap, &bu, e);
+            stats.propagations += 1;
+            g[v] = g[u] + cost.arrival(roadmap.edges[e].length(), &bv);
+            parent[v] = u;
+            belief[v] = Some(bv);
+            queue.push_back(v);
+        }
+    }
+    stats.labels = order.len();
+    for &v in &order {
+        let Some(bv) = belief[v] else { continue };
+        for &r in &regions_of[v] {
+            let total = g[v] + cost.terminal(&start_pos, &roadmap.nodes[v].position, &bv);
+            board.offer(r, total, bv.trace(), query.eta, v);
+        }
+    }
+    let outcomes = outcomes(&board, |region, cost, goal| {
+        let mut path = vec![goal];
+        while let Some(&last) = path.last() {
+            if parent[last] == usize::MAX {
+                break;
+            }
+            path.push(parent[last]);
+        }
+        path.reverse();
+        let beliefs: Vec<Belief> = path.iter().filter_map(|&v| belief[v]).collect();
+        let goal_trace = beliefs.last().map_or(f64::NAN, Belief::trace);
+        RegionAnswer {
+            region,
+            goal,
+            cost,
+            goal_trace,
+            path,
+            beliefs,
+        }
+    });
+    stats.elapsed = clock.elapsed();
+    Ok(SearchResult { outcomes, stats })
+}
+
+/// Whether `d` (symmetric) is positive semidefinite up to `allowance`.
+fn psd_within(d: &Matrix3<f64>, allowance: f64) -> bool {
+    // Cheap necessary conditions first: most non-dominated pairs fail on a diagonal entry.
+    if d[(0, 0)] < -allowance || d[(1, 1)] < -allowance || d[(2, 2)] < -allowance {
+        return false;
+    }
+    // D + aI positive definite ⇔ every eigenvalue of D above −a; Cholesky decides it.
+    let shifted = d + Matrix3::identity() * allowance.max(f64::MIN_POSITIVE);
+    shifted.cholesky().is_some()
+}
+
+/// Whether label `a` (cost, Σ) dominates `b`.
+fn dominates(a: (f64, &Matrix3<f64>), b: (f64, &Matrix3<f64>), tolerance: f64) -> bool {
+    if a.0 > b.0 {
+        return false;
+    }
+    let d = b.1 - a.1;
+    // Rounding leaves ~1e-16 relative noise in Σ; without this floor two labels reached by
+    // different walks with the same covariance would not dominate each other.
+    let floor = 1e-12 * a.1.amax().max(b.1.amax());
+    psd_within(&d, tolerance + floor)
+}
+
+struct Label {
+    node: NodeId,
+    g: f64,
+    belief: Belief,
+    parent: usize,
+    alive: bool,
+}
+
+#[derive(PartialEq)]
+struct Open(f64, usize);
+impl Eq for Open {}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.0.total_cmp(&other.0).then(self.1.cmp(&other.1))
+    }
+}
+
+/// The exact label-correcting search (see the module docs).
+pub fn exact<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    query: &Query,
+    options: &ExactOptions,
+) -> Result<SearchResult, PrmError> {
+    let clock = Instant::now();
+    if options.tolerance.is_nan() || options.tolerance < 0.0 || options.label_cap == 0 {
+        return Err(PrmError::InvalidParameter {
+            name: "tolerance",
+            reason: format!(
+                "tolerance must be >= 0 and the label cap >= 1 (got {}, {})",
+                options.tolerance, options.label_cap
+            ),
+        });
+    }
+    let mut wanted = validate(roadmap, prepared, query)?;
+    drop_unreachable(roadmap, query.start, &mut wanted);
+    let regions_of = regions_of_nodes(roadmap, &wanted);
+    let start_pos = roadmap.nodes[query.start].position;
+    let mut board = Board::new(wanted).with_floors(roadmap, query.start, cost);
+    let mut stats = SearchStats::default();
+    let start_key = roadmap.edges.len();
+    // Kept labels per arrival edge (the start label has its own key).
+    let mut kept: Vec<Vec<usize>> = vec![Vec::new(); roadmap.edges.len() + 1];
+    let mut labels = vec![Label {
+        node: query.start,
+        g: 0.0,
+        belief: query.belief,
+        parent: usize::MAX,
+        alive: true,
+    }];
+    kept[start_key].push(0);
+    for &r in &regions_of[query.start] {
+        let total = cost.terminal(&start_pos, &start_pos, &query.belief);
+        board.offer(r, total, query.belief.trace(), query.eta, 0);
+    }
+    let mut open = BinaryHeap::from([Reverse(Open(0.0, 0))]);
+    'search: while let Some(Reverse(Open(g, id))) = open.pop() {
+        if !labels[id].alive {
+            continue;
+        }
+        if !board.useful(g) {
+            break;
+        }
+        stats.expansions += 1;
+        let (u, bu) = (labels[id].node, labels[id].belief);
+        for &e in &roadmap.outgoing[u] {
+            let edge = &roadmap.edges[e];
+            let bv = prepared.propagate(roadmap, &bu, e);
+            stats.propagations += 1;
+            let gv = g + cost.arrival(edge.length(), &bv);
+            if !board.useful(gv) {
+                continue;
+            }
+            let set = &mut kept[e];
+            if set.iter().any(|&k| {
+                dominates(
+                    (labels[k].g, &labels[k].belief.cov),
+                    (gv, &bv.cov),
+                    options.tolerance,
+                )
+            }) {
+                stats.dominated += 1;
+                continue;
+            }
+            set.retain(|&k| {
+                let beaten = dominates((gv, &bv.cov), (labels[k].g, &labels[k].belief.cov), 0.0);
+                if beaten {
+                    labels[k].alive = false;
+                    stats.superseded += 1;
+                }
+                !beaten
+            });
+            let nid = labels.len();
+            labels.push(Label {
+                node: edge.to,
+                g: gv,
+                belief: bv,
+                parent: id,
+                alive: true,
+            });
+            set.push(nid);
+            for &r in &regions_of[edge.to] {
+                let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
+                board.offer(r, total, bv.trace(), query.eta, nid);
+            }
+            open.push(Reverse(Open(gv, nid)));
+            if labels.len() >= options.label_cap {
+                stats.cap_reached = true;
+                break 'search;
+            }
+        }
+    }
+    stats.labels = labels.len();
+    let outcomes = outcomes(&board, |region, cost, label| {
+        let mut chain = vec![label];
+        while let Some(&last) = chain.last() {
+            let p = labels[last].parent;
+            if p == usize::MAX {
+                break;
+            }
+            chain.push(p);
+        }
+        chain.reverse();
+        let path: Vec<NodeId> = chain.iter().map(|&l| labels[l].node).collect();
+        let beliefs: Vec<Belief> = chain.iter().map(|&l| labels[l].belief).collect();
+        RegionAnswer {
+            region,
+            goal: labels[label].node,
+            cost,
+            goal_trace: labels[label].belief.trace(),
+            path,
+            beliefs,
+        }
+    });
+    stats.elapsed = clock.elapsed();
+    Ok(SearchResult { outcomes, stats })
+}
+
+/// Dijkstra on edge length from the start; each region takes its shortest feasible
+/// instantiation, with beliefs propagated along that path. The cost is the path length.
+pub fn shortest_length<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    query: &Query,
+) -> Result<SearchResult, PrmError> {
+    let clock = Instant::now();
+    let wanted = validate(roadmap, prepared, query)?;
+    let n = roadmap.nodes.len();
+    let mut dist = vec![f64::INFINITY; n];
+    let mut parent = vec![usize::MAX; n];
+    let mut stats = SearchStats::default();
+    dist[query.start] = 0.0;
+    let mut open = BinaryHeap::from([Reverse(Open(0.0, query.start))]);
+    while let Some(Reverse(Open(d, u))) = open.pop() {
+        if d > dist[u] {
+            continue;
+        }
+        stats.expansions += 1;
+        for &e in &roadmap.outgoing[u] {
+            let edge = &roadmap.edges[e];
+            let nd = d + edge.length();
+            if nd < dist[edge.to] {
+                dist[edge.to] = nd;
+                parent[edge.to] = u;
+                open.push(Reverse(Open(nd, edge.to)));
+            }
+        }
+    }
+    stats.labels = dist.iter().filter(|d| d.is_finite()).count();
+    let mut board = Board::new(wanted);
+    let mut plans: Vec<(Vec<NodeId>, Vec<Belief>)> = Vec::new();
+    for (r, list) in roadmap.instances.iter().enumerate() {
+        if !board.wanted[r] {
+            continue;
+        }
+        for &goal in list {
+            if !dist[goal].is_finite() {
+                continue;
+            }
+            let mut path = vec![goal];
+            while let Some(&last) = path.last() {
+                if parent[last] == usize::MAX {
+                    break;
+                }
+                path.push(parent[last]);
+            }
+            path.reverse();
+            let mut beliefs = vec![query.belief];
+            for pair in path.windows(2) {
+                let Some(e) = roadmap.edge_between(pair[0], pair[1]) else {
+                    break;
+                };
+                let Some(last) = beliefs.last() else { break };
+                beliefs.push(prepared.propagate(roadmap, last, e));
+                stats.propagations += 1;
+            }
+            let trace = beliefs.last().map_or(f64::INFINITY, Belief::trace);
+            board.offer(r, dist[goal], trace, query.eta, plans.len());
+            plans.push((path, beliefs));
+        }
+    }
+    let outcomes = outcomes(&board, |region, cost, plan| {
+        let (path, beliefs) = plans[plan].clone();
+        let goal = *path.last().unwrap_or(&query.start);
+        let goal_trace = beliefs.last().map_or(f64::NAN, Belief::trace);
+        RegionAnswer {
+            region,
+            goal,
+            cost,
+            goal_trace,
+            path,
+            beliefs,
+        }
+    });
+    stats.elapsed = clock.elapsed();
+    Ok(SearchResult { outcomes, stats })
+}

@@ -1,0 +1,396 @@
+//! Oracle tests of the searches on small random roadmaps: brute-force enumeration of every
+//! walk up to a bounded number of edges, and of every simple path.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use nalgebra::{Matrix3, Point2, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use tmpnav_ekf::{Belief, Models, MotionNoise, SensorNoise, StepEkf, TransferEstimator, UpdateAt};
+use tmpnav_prm::{
+    ExactOptions, MotionCost, Node, NodeKind, OpenField, PathLength, Prepared, Query,
+    RegionOutcome, Roadmap, Uncertainty, UncertaintyAndDistance, bfs, exact, search::evaluate_walk,
+    shortest_length,
+};
+
+/// Walks longer than this are not enumerated.
+const WALK_EDGES: usize = 6;
+
+/// Returns an error describing the failed condition (and optional message).
+macro_rules! ensure {
+    ($cond:expr) => {
+        if $cond {
+        } else {
+            return Err(format!("failed: {}", stringify!($cond)));
+        }
+    };
+    ($cond:expr, $($fmt:tt)+) => {
+        if $cond {
+        } else {
+            return Err(format!($($fmt)+));
+        }
+    };
+}
+
+struct Case {
+    roadmap: Roadmap,
+    prepared: Prepared<TransferEstimator>,
+    query: Query,
+}
+
+/// A connected random roadmap of 5–12 nodes in a 10 m field with 0–3 landmarks and three
+/// regions of 1–3 instantiations each.
+fn random_case(seed: u64, update_at: UpdateAt) -> Case {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let n = 5 + (rng.random::<u64>() % 8) as usize;
+    let mut nodes = vec![Node {
+        position: Point2::new(5.0, 5.0),
+        kind: NodeKind::Start,
+    }];
+    let mut regions = Vec::new();
+    for r in 0..3 {
+        let c = Point2::new(
+            1.0 + 8.0 * rng.random::<f64>(),
+            1.0 + 8.0 * rng.random::<f64>(),
+        );
+        regions.push((
+            format!("r{r}"),
+            (
+                c - nalgebra::Vector2::new(0.6, 0.6),
+                c + nalgebra::Vector2::new(0.6, 0.6),
+            ),
+        ));
+    }
+    while nodes.len() < n {
+        let pick = rng.random::<u64>() % 4;
+        let (p, kind) = if pick < 3 {
+            let (lo, _) = regions[pick as usize].1;
+            let p = Point2::new(
+                lo.x + 1.2 * rng.random::<f64>(),
+                lo.y + 1.2 * rng.random::<f64>(),
+            );
+            (p, NodeKind::Instance(pick as usize))
+        } else {
+            (
+                Point2::new(10.0 * rng.random::<f64>(), 10.0 * rng.random::<f64>()),
+                NodeKind::Sample,
+            )
+        };
+        if nodes.iter().all(|q| (q.position - p).norm() > 0.05) {
+            nodes.push(Node { position: p, kind });
+        }
+    }
+    let mut pairs = Vec::new();
+    for i in 1..n {
+        pairs.push(((rng.random::<u64>() % i as u64) as usize, i));
+    }
+    for _ in 0..(rng.random::<u64>() % (n as u64 + 1)) {
+        let a = (rng.random::<u64>() % n as u64) as usize;
+        let b = (rng.random::<u64>() % n as u64) as usize;
+        if a != b
+            && !pairs.contains(&(a.min(b), a.max(b)))
+            && !pairs.contains(&(a.max(b), a.min(b)))
+        {
+            pairs.push((a, b));
+        }
+    }
+    let landmarks = (0..rng.random::<u64>() % 4)
+        .map(|_| Point2::new(10.0 * rng.random::<f64>(), 10.0 * rng.random::<f64>()))
+        .collect();
+    let field = OpenField {
+        bounds: (Point2::new(-1.0, -1.0), Point2::new(11.0, 11.0)),
+        obstacles: vec![],
+        radius: 0.1,
+        landmarks,
+        range: 3.0 + 3.0 * rng.random::<f64>(),
+        regions,
+    };
+    let roadmap = Roadmap::from_nodes(&field, nodes, 0, &pairs, 0.5, update_at).unwrap();
+    let models = Models {
+        motion: MotionNoise {
+            alpha1: 0.01,
+            alpha2: 0.002,
+            alpha3: 0.02,
+            alpha4: 0.002,
+        },
+        sensor: SensorNoise {
+            sigma_range: 0.15,
+            sigma_bearing: 0.08,
+        },
+    };
+    let prepared = Prepared::new(TransferEstimator::new(models).unwrap(), &roadmap).unwrap();
+    let belief = Belief::new(
+        Vector3::new(5.0, 5.0, 2.0 * rng.random::<f64>() - 1.0),
+        Matrix3::from_diagonal(&Vector3::new(0.02, 0.02, 0.005)),
+    );
+    let eta = [0.3, 0.6, 1.0, f64::INFINITY][(rng.random::<u64>() % 4) as usize];
+    Case {
+        roadmap,
+        prepared,
+        query: Query {
+            start: 0,
+            belief,
+            eta,
+            targets: None,
+        },
+    }
+}
+
+/// Least cost per region over every walk of at most `max_edges` edges, and over simple
+/// paths only.
+fn brute_force(case: &Case, cost: &impl MotionCost, max_edges: usize) -> (Vec<f64>, Vec<f64>) {
+    let regions = case.roadmap.instances.len();
+    let mut walks = vec![f64::INFINITY; regions];
+    let mut simple = vec![f64::INFINITY; regions];
+    let start_pos = case.roadmap.nodes[case.query.start].position;
+    let mut stack = vec![(
+        case.query.start,
+        case.query.belief,
+        0.0,
+        vec![case.query.start],
+    )];
+    while let Some((u, b, g, walk)) = stack.pop() {
+        let is_simple = {
+            let mut seen = walk.clone();
+            seen.sort_unstable();
+            seen.dedup();
+            seen.len() == walk.len()
+        };
+        for (r, list) in case.roadmap.instances.iter().enumerate() {
+            if list.contains(&u) && b.trace() <= case.query.eta {
+                let total = g + cost.terminal(&start_pos, &case.roadmap.nodes[u].position, &b);
+                walks[r] = walks[r].min(total);
+                if is_simple {
+                    simple[r] = simple[r].min(total);
+                }
+            }
+        }
+        if walk.len() > max_edges {
+            continue;
+        }
+        for &e in &case.roadmap.outgoing[u] {
+            let next = case.prepared.propagate(&case.roadmap, &b, e);
+            let edge = &case.roadmap.edges[e];
+            let mut w = walk.clone();
+            w.push(edge.to);
+            stack.push((edge.to, next, g + cost.arrival(edge.length(), &next), w));
+        }
+    }
+    (walks, simple)
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+}
+
+fn check_case(case: &Case, cost: &impl MotionCost) -> Result<(), String> {
+    let (walks, simple) = brute_force(case, cost, WALK_EDGES);
+    // Tolerance 0 is exact but, when a target is infeasible, loops that shave ever less off
+    // Σ keep producing labels; it is checked to 1e-9 where it finishes within the cap, and
+    // the default tolerance (1e-9) is checked everywhere to a slack it cannot exceed here.
+    let strict = ExactOptions {
+        tolerance: 0.0,
+        label_cap: 2_000,
+    };
+    let ex = exact(&case.roadmap, &case.prepared, cost, &case.query, &strict).unwrap();
+    if ex.stats.cap_reached {
+        let relaxed = ExactOptions {
+            label_cap: 200_000,
+            ..ExactOptions::default()
+        };
+        check_exact(case, cost, &walks, &simple, &relaxed, 1e-7)?;
+    } else {
+        check_exact(case, cost, &walks, &simple, &strict, 1e-9)?;
+    }
+    Ok(())
+}
+
+fn check_exact(
+    case: &Case,
+    cost: &impl MotionCost,
+    walks: &[f64],
+    simple: &[f64],
+    options: &ExactOptions,
+    slack: f64,
+) -> Result<(), String> {
+    let close = |a: f64, b: f64| (a - b).abs() <= slack * (1.0 + a.abs().max(b.abs()));
+    let ex = exact(&case.roadmap, &case.prepared, cost, &case.query, options).unwrap();
+    ensure!(!ex.stats.cap_reached, "label cap reached: {:?}", ex.stats);
+    let breadth = bfs(&case.roadmap, &case.prepared, cost, &case.query).unwrap();
+    for r in 0..walks.len() {
+        match &ex.outcomes[r] {
+            RegionOutcome::Feasible(a) => {
+                let (again, beliefs) = evaluate_walk(
+                    &case.roadmap,
+                    &case.prepared,
+                    cost,
+                    &case.query.belief,
+                    &a.path,
+                )
+                .unwrap();
+                ensure!(
+                    close(again, a.cost),
+                    "reported {} re-evaluated {again}",
+                    a.cost
+                );
+                if beliefs.len() != a.beliefs.len() {
+                    return Err("belief count".into());
+                }
+                ensure!(close(a.goal_trace, beliefs[beliefs.len() - 1].trace()));
+                ensure!(a.goal_trace <= case.query.eta);
+                ensure!(
+                    a.cost <= walks[r] + slack * (1.0 + walks[r].abs()),
+                    "exact {} above walks {}",
+                    a.cost,
+                    walks[r]
+                );
+                ensure!(
+                    a.cost <= simple[r] + slack * (1.0 + simple[r].abs()),
+                    "exact {} above simple {}",
+                    a.cost,
+                    simple[r]
+                );
+                if a.path.len() <= WALK_EDGES + 1 {
+                    ensure!(
+                        close(a.cost, walks[r]),
+                        "region {r}: exact {} brute {}",
+                        a.cost,
+                        walks[r]
+                    );
+                }
+            }
+            _ => ensure!(
+                walks[r].is_infinite(),
+                "exact found nothing, brute force found {}",
+                walks[r]
+            ),
+        }
+        if let RegionOutcome::Feasible(b) = &breadth.outcomes[r] {
+            let e = ex.outcomes[r].answer();
+            ensure!(e.is_some(), "bfs feasible but exact not");
+            ensure!(b.cost >= e.map_or(f64::INFINITY, |a| a.cost) - slack * (1.0 + b.cost.abs()));
+            let (again, _) = evaluate_walk(
+                &case.roadmap,
+                &case.prepared,
+                cost,
+                &case.query.belief,
+                &b.path,
+            )
+            .unwrap();
+            ensure!(close(again, b.cost));
+            ensure!(
+                b.cost >= simple[r] - 1e-9 * (1.0 + b.cost.abs()),
+                "bfs paths are simple"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Seeds of the random cases: fixed, so that the suite's run time is too (a random case
+/// with an infeasible target can need many labels before the search proves it).
+const SEEDS: std::ops::Range<u64> = 0..40;
+
+fn check_all(cost: &impl MotionCost) {
+    for seed in SEEDS {
+        let update_at = if seed % 2 == 0 {
+            UpdateAt::Nodes
+        } else {
+            UpdateAt::Steps
+        };
+        let case = random_case(seed, update_at);
+        if let Err(e) = check_case(&case, cost) {
+            panic!("seed {seed}: {e}");
+        }
+    }
+}
+
+#[test]
+fn exact_matches_brute_force_uncertainty() {
+    check_all(&Uncertainty);
+}
+
+#[test]
+fn exact_matches_brute_force_uncertainty_and_distance() {
+    check_all(&UncertaintyAndDistance);
+}
+
+#[test]
+fn exact_matches_brute_force_length() {
+    check_all(&PathLength);
+    for seed in SEEDS {
+        let case = random_case(seed, UpdateAt::Nodes);
+        // Dijkstra agrees with the exact search on length when η does not bind; under η it
+        // keeps only each node's shortest path and can miss a longer one that arrives
+        // feasible, so it is never cheaper than exact.
+        let ex = exact(
+            &case.roadmap,
+            &case.prepared,
+            &PathLength,
+            &case.query,
+            &ExactOptions::default(),
+        )
+        .unwrap();
+        let dj = shortest_length(&case.roadmap, &case.prepared, &case.query).unwrap();
+        for (a, b) in ex.outcomes.iter().zip(&dj.outcomes) {
+            match (a.answer(), b.answer()) {
+                (Some(a), Some(b)) => {
+                    assert!(a.cost <= b.cost + 1e-9, "seed {seed}");
+                    if case.query.eta.is_infinite() {
+                        assert!(
+                            close(a.cost, b.cost),
+                            "seed {seed}: {} vs {}",
+                            a.cost,
+                            b.cost
+                        );
+                    }
+                }
+                (Some(_), None) => assert!(case.query.eta.is_finite(), "seed {seed}"),
+                (None, Some(_)) => panic!("seed {seed}: dijkstra feasible, exact not"),
+                (None, None) => {}
+            }
+        }
+    }
+}
+
+/// The searches are generic over the estimator: with the step-by-step EKF they give the
+/// same answers as with the transfer.
+#[test]
+fn step_ekf_and_transfer_give_the_same_answers() {
+    for seed in 0..10 {
+        let case = random_case(seed, UpdateAt::Steps);
+        let ekf = Prepared::new(
+            StepEkf::new(
+                case.prepared.estimator.models,
+                tmpnav_ekf::Observations::MaximumLikelihood,
+            )
+            .unwrap(),
+            &case.roadmap,
+        )
+        .unwrap();
+        let a = exact(
+            &case.roadmap,
+            &case.prepared,
+            &Uncertainty,
+            &case.query,
+            &ExactOptions::default(),
+        )
+        .unwrap();
+        let b = exact(
+            &case.roadmap,
+            &ekf,
+            &Uncertainty,
+            &case.query,
+            &ExactOptions::default(),
+        )
+        .unwrap();
+        for (x, y) in a.outcomes.iter().zip(&b.outcomes) {
+            match (x.answer(), y.answer()) {
+                (Some(x), Some(y)) => {
+                    assert!(close(x.cost, y.cost), "{} vs {}", x.cost, y.cost);
+                }
+                (None, None) => {}
+                _ => panic!("seed {seed}: one estimator feasible, the other not"),
+            }
+        }
+    }
+}

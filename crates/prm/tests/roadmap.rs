@@ -1,0 +1,196 @@
+//! Roadmap construction: counts, determinism, collision freedom, clear errors.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use nalgebra::Point2;
+use tmpnav_ekf::UpdateAt;
+use tmpnav_prm::{Connection, NodeKind, OpenField, PrmError, Roadmap, RoadmapConfig, Space};
+
+fn field() -> OpenField {
+    OpenField {
+        bounds: (Point2::new(0.0, 0.0), Point2::new(12.0, 8.0)),
+        obstacles: vec![(Point2::new(5.0, 0.0), Point2::new(5.5, 6.0))],
+        radius: 0.2,
+        landmarks: vec![Point2::new(3.0, 7.0), Point2::new(9.0, 1.0)],
+        range: 4.0,
+        regions: vec![
+            ("a".into(), (Point2::new(1.0, 1.0), Point2::new(2.0, 2.0))),
+            ("b".into(), (Point2::new(10.0, 1.0), Point2::new(11.0, 2.5))),
+        ],
+    }
+}
+
+fn config() -> RoadmapConfig {
+    RoadmapConfig {
+        density: 1.0,
+        instantiations: 3,
+        connection: Connection::Nearest(8),
+        step_length: 0.5,
+        update_at: UpdateAt::Nodes,
+        seed: 7,
+    }
+}
+
+#[test]
+fn counts_follow_density_and_instantiations() {
+    let f = field();
+    let roadmap = Roadmap::build(&f, &config(), Point2::new(2.0, 5.0)).unwrap();
+    let samples = roadmap
+        .nodes
+        .iter()
+        .filter(|n| n.kind == NodeKind::Sample)
+        .count();
+    assert_eq!(samples, f.free_area().round() as usize);
+    assert_eq!(
+        roadmap.instances.iter().map(Vec::len).collect::<Vec<_>>(),
+        vec![3, 3]
+    );
+    for (r, list) in roadmap.instances.iter().enumerate() {
+        for &n in list {
+            assert!(f.region_contains(r, &roadmap.nodes[n].position));
+        }
+    }
+    assert_eq!(roadmap.nodes[roadmap.start].kind, NodeKind::Start);
+    for node in &roadmap.nodes {
+        assert!(f.disc_free(&node.position));
+    }
+    for e in &roadmap.edges {
+        assert!(f.path_free(
+            &roadmap.nodes[e.from].position,
+            &roadmap.nodes[e.to].position
+        ));
+        // Both directions exist, with the same length and reversed headings.
+        let back = roadmap.edge_between(e.to, e.from).unwrap();
+        assert_eq!(roadmap.edges[back].length(), e.length());
+        assert_eq!(
+            e.drive.steps(),
+            (e.length() / 0.5 - 1e-9).ceil().max(1.0) as usize
+        );
+        // Nodes update: observations only at the end node, exactly the visible landmarks.
+        let mut seen = Vec::new();
+        f.visible_landmarks(&roadmap.nodes[e.to].position, &mut seen);
+        assert_eq!(e.drive.observed.last().unwrap(), &seen);
+    }
+    // The wall between x = 5 and 5.5 (up to y = 6) is never crossed below its top.
+    for e in &roadmap.edges {
+        let (a, b) = (roadmap.nodes[e.from].position, roadmap.nodes[e.to].position);
+        if (a.x < 5.0 && b.x > 5.5) || (b.x < 5.0 && a.x > 5.5) {
+            let t = (5.25 - a.x) / (b.x - a.x);
+            assert!(a.y + t * (b.y - a.y) > 6.0);
+        }
+    }
+    // Every node has at least one edge (k = 8 and a connected field).
+    assert!(roadmap.outgoing.iter().all(|o| !o.is_empty()));
+    roadmap.check_reachable().unwrap();
+}
+
+#[test]
+fn sampling_is_deterministic_per_seed() {
+    let f = field();
+    let a = Roadmap::build(&f, &config(), Point2::new(2.0, 5.0)).unwrap();
+    let b = Roadmap::build(&f, &config(), Point2::new(2.0, 5.0)).unwrap();
+    assert_eq!(a.nodes, b.nodes);
+    assert_eq!(a.edges, b.edges);
+    let c = Roadmap::build(
+        &f,
+        &RoadmapConfig {
+            seed: 8,
+            ..config()
+        },
+        Point2::new(2.0, 5.0),
+    )
+    .unwrap();
+    assert_ne!(a.nodes, c.nodes);
+}
+
+#[test]
+fn radius_connection_links_exactly_the_close_free_pairs() {
+    let f = field();
+    let cfg = RoadmapConfig {
+        connection: Connection::Radius(1.5),
+        ..config()
+    };
+    let roadmap = Roadmap::build(&f, &cfg, Point2::new(2.0, 5.0)).unwrap();
+    for (i, a) in roadmap.nodes.iter().enumerate() {
+        for (j, b) in roadmap.nodes.iter().enumerate().skip(i + 1) {
+            let expected =
+                (a.position - b.position).norm() <= 1.5 && f.path_free(&a.position, &b.position);
+            assert_eq!(
+                roadmap.edge_between(i, j).is_some(),
+                expected,
+                "pair {i} {j}"
+            );
+        }
+    }
+}
+
+#[test]
+fn steps_update_sees_landmarks_along_the_edge() {
+    let f = field();
+    let cfg = RoadmapConfig {
+        update_at: UpdateAt::Steps,
+        ..config()
+    };
+    let roadmap = Roadmap::build(&f, &cfg, Point2::new(2.0, 5.0)).unwrap();
+    for e in &roadmap.edges {
+        for (i, seen) in e.drive.observed.iter().enumerate() {
+            let mut expected = Vec::new();
+            f.visible_landmarks(&e.drive.step_position(i), &mut expected);
+            assert_eq!(seen, &expected);
+        }
+    }
+}
+
+#[test]
+fn enclosed_region_is_reported_unreachable() {
+    let mut f = field();
+    // A box around region b: walls on all four sides.
+    f.obstacles.extend([
+        (Point2::new(9.5, 0.3), Point2::new(11.7, 0.5)),
+        (Point2::new(9.5, 3.0), Point2::new(11.7, 3.2)),
+        (Point2::new(9.3, 0.3), Point2::new(9.5, 3.2)),
+        (Point2::new(11.5, 0.3), Point2::new(11.7, 3.2)),
+    ]);
+    f.regions[1].1 = (Point2::new(10.0, 1.0), Point2::new(11.0, 2.5));
+    let err = Roadmap::build(&f, &config(), Point2::new(2.0, 5.0)).unwrap_err();
+    assert_eq!(
+        err,
+        PrmError::Unreachable {
+            regions: vec!["b".into()]
+        }
+    );
+    assert!(err.to_string().contains("not reachable from the start"));
+}
+
+#[test]
+fn bad_inputs_get_clear_errors() {
+    let f = field();
+    let inside_wall = Roadmap::build(&f, &config(), Point2::new(5.2, 3.0)).unwrap_err();
+    assert!(
+        inside_wall.to_string().contains("not collision free"),
+        "{inside_wall}"
+    );
+    let mut tiny = field();
+    tiny.regions[0].1 = (Point2::new(5.1, 1.0), Point2::new(5.4, 1.2));
+    let err = Roadmap::build(&tiny, &config(), Point2::new(2.0, 5.0)).unwrap_err();
+    assert!(err.to_string().contains("region `a`"), "{err}");
+    let err = Roadmap::build(
+        &f,
+        &RoadmapConfig {
+            connection: Connection::Nearest(0),
+            ..config()
+        },
+        Point2::new(2.0, 5.0),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("`k`"), "{err}");
+    let err = Roadmap::build(
+        &f,
+        &RoadmapConfig {
+            step_length: 0.0,
+            ..config()
+        },
+        Point2::new(2.0, 5.0),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("step_length"), "{err}");
+}

@@ -130,6 +130,25 @@ pub struct PlanFile {
 }
 
 impl PlanFile {
+    /// A plan given as a JSON value (e.g. `tmpnav_plan::plan_json` in process); `name`
+    /// stands for the file in error messages, and a relative scenario path is taken
+    /// relative to the current directory.
+    pub fn from_value(value: &serde_json::Value, name: &str) -> Result<PlanFile, PlanFileError> {
+        parse_plan_json(&value.to_string(), Path::new(name), Path::new("."))
+    }
+
+    /// Executes the plan in `scenario` (the one [`PlanFile::scenario`] names, loaded by the
+    /// caller) with the plan's step length and update policy.
+    pub fn execute(
+        &self,
+        scenario: &tmpnav_world::Scenario,
+        monte_carlo: &crate::MonteCarlo,
+    ) -> Result<crate::Report, crate::SimError> {
+        let simulator =
+            crate::Simulator::new(scenario, self.mission.clone(), self.sim_options(scenario))?;
+        monte_carlo.execute(&simulator)
+    }
+
     /// Execution options for this plan in `scenario`: the scenario's, with the step
     /// length and update policy the plan was made with.
     pub fn sim_options(&self, scenario: &tmpnav_world::Scenario) -> crate::SimOptions {
@@ -318,6 +337,14 @@ mod tests {
         assert_eq!(leg.nodes[1].position, Point2::new(4.0, 6.0));
         assert_eq!(leg.nodes[1].covariance.unwrap()[(1, 1)], 0.03);
         assert_eq!(plan.mission.start.mean, Vector3::new(1.0, 2.0, 0.5));
+    }
+
+    #[test]
+    fn a_json_value_reads_like_the_file() {
+        let value: serde_json::Value = serde_json::from_str(PLAN).unwrap();
+        let from_value = PlanFile::from_value(&value, "config4 plan").unwrap();
+        let from_text = parse_plan_json(PLAN, Path::new("p.json"), Path::new(".")).unwrap();
+        assert_eq!(from_value, from_text);
     }
 
     #[test]

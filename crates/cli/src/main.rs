@@ -25,6 +25,8 @@ enum Command {
     Solve(commands::solve::Args),
     /// Validate a plan against a domain and problem and print its metric value.
     Validate(commands::validate::Args),
+    /// Task-motion planning with a motion-cost plugin: plan on stdout, costs on stderr.
+    Plan(commands::plan::Args),
     /// List the motion-cost plugins found (or check the given ones).
     Plugins(commands::plugins::Args),
     /// Execute a plan.json many times with a simulated robot and an EKF (Monte Carlo).
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Check(args) => commands::check::run(args),
         Command::Solve(args) => commands::solve::run(args),
         Command::Validate(args) => commands::validate::run(args),
+        Command::Plan(args) => commands::plan::run(args),
         Command::Plugins(args) => commands::plugins::run(args),
         Command::Simulate(args) => commands::simulate::run(args),
     };

@@ -1,6 +1,7 @@
 //! One module per `tmpnav` subcommand.
 
 pub mod check;
+pub mod plan;
 pub mod plugins;
 pub mod simulate;
 pub mod solve;

@@ -1,0 +1,156 @@
+//! `plan.json`: everything needed to reproduce and to check a run (docs/plan-json.md).
+
+use std::path::Path;
+
+use serde_json::{Value, json};
+use tmpnav_task::search::Options;
+use tmpnav_world::{Connection, Observations, UpdateAt};
+
+use crate::run::{PlanRun, Session};
+
+/// The `format` field of every plan.json this version writes.
+pub const PLAN_FORMAT: &str = "tmpnav-plan/1";
+
+fn matrix(c: &[f64; 9]) -> Value {
+    json!([[c[0], c[1], c[2]], [c[3], c[4], c[5]], [c[6], c[7], c[8]]])
+}
+
+/// The effective planner parameters: the scenario's, overridden by the plugin
+/// parameters that name them.
+fn parameters(session: &Session) -> Value {
+    let p = &session.scenario.planner;
+    let (k, radius) = match p.connection {
+        Connection::Nearest(k) => (Some(k), None),
+        Connection::Radius(r) => (None, Some(r)),
+    };
+    let mut value = json!({
+        "density": p.density,
+        "instantiations": p.instantiations,
+        "k": k,
+        "radius": radius,
+        "step_length": p.step_length,
+        "eta": p.eta,
+        "search": "exact",
+        "update_at": match p.update_at { UpdateAt::Nodes => "nodes", UpdateAt::Steps => "steps" },
+        "observations": match p.observations { Observations::Ml => "ml", Observations::Sampled => "sampled" },
+        "seed": p.seed,
+    });
+    if let Some(map) = value.as_object_mut() {
+        for (key, v) in &session.params {
+            if key == "scenario_dir" || key == "log" {
+                continue;
+            }
+            let parsed = v
+                .parse::<u64>()
+                .map(Value::from)
+                .or_else(|_| v.parse::<f64>().map(Value::from))
+                .unwrap_or_else(|_| Value::from(v.as_str()));
+            if key == "k" {
+                map.insert("radius".to_owned(), Value::Null);
+            }
+            if key == "radius" {
+                map.insert("k".to_owned(), Value::Null);
+            }
+            map.insert(key.clone(), parsed);
+        }
+    }
+    value
+}
+
+/// The run as plan.json.
+pub fn plan_json(
+    session: &Session,
+    run: &PlanRun,
+    domain: &Path,
+    problem: &Path,
+    options: &Options,
+) -> Value {
+    let actions: Vec<Value> = run
+        .plan
+        .steps
+        .iter()
+        .zip(&run.nav)
+        .map(|(step, nav)| {
+            let op = &run.task.operators[step.op];
+            let navigation = nav.as_ref().map(|n| {
+                json!({
+                    "from": n.from,
+                    "to": n.to,
+                    "instantiation": n.instantiation,
+                    "external": n.external,
+                    "bound": n.bound,
+                    "values": n.values.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                    "goal_trace": n.goal_trace(),
+                    "path_length": n.path_length,
+                    "waypoints": n.waypoints.iter().map(|w| json!({
+                        "node": w.node,
+                        "pose": w.pose,
+                        "covariance": matrix(&w.covariance),
+                    })).collect::<Vec<_>>(),
+                    "controls": n.segments.iter().map(|s| json!({
+                        "turn": s.turn,
+                        "heading": s.heading,
+                        "length": s.length,
+                        "steps": s.steps,
+                        "step": s.step,
+                    })).collect::<Vec<_>>(),
+                })
+            });
+            json!({
+                "start": step.start,
+                "duration": step.duration,
+                "action": op.name,
+                "args": op.args,
+                "text": op.display_name(),
+                "navigation": navigation,
+            })
+        })
+        .collect();
+    let s = &run.result.stats;
+    let secs = |d: std::time::Duration| d.as_secs_f64();
+    json!({
+        "format": PLAN_FORMAT,
+        "tmpnav_version": env!("CARGO_PKG_VERSION"),
+        "domain": domain.display().to_string(),
+        "problem": problem.display().to_string(),
+        "scenario": session.scenario_path.display().to_string(),
+        "scenario_name": session.scenario.name,
+        "plugin": {
+            "name": session.info.name,
+            "version": session.info.version,
+            "path": session.info.path.display().to_string(),
+            "params": session.params.iter().map(|(k, v)| json!([k, v])).collect::<Vec<_>>(),
+        },
+        "parameters": parameters(session),
+        "seed": parameters(session).get("seed").cloned(),
+        "task_search": {
+            "search": format!("{:?}", options.search),
+            "heuristic": run.result.heuristic,
+            "weight": options.weight,
+        },
+        "status": run.status.as_str(),
+        "metric": run.plan.metric,
+        "makespan": run.plan.makespan,
+        "path_length": run.path_length(),
+        "final_goal_trace": run.final_trace(),
+        "start": {
+            "mean": [session.scenario.start.mean.x, session.scenario.start.mean.y, session.scenario.start.mean.z],
+            "covariance": matrix(&std::array::from_fn(|i| session.scenario.start.covariance[(i / 3, i % 3)])),
+        },
+        "stats": {
+            "expanded": s.expanded,
+            "generated": s.generated,
+            "plugin_calls": run.calls,
+            "cache_hits": s.cache_hits,
+            "pruned_infeasible": s.pruned_infeasible,
+            "pruned_dominated": s.pruned_dominated,
+        },
+        "timings_s": {
+            "plugin_create": secs(run.timings.create),
+            "task_search": secs(run.timings.task_search),
+            "motion_search": secs(run.timings.motion_search),
+            "total": secs(run.timings.total),
+        },
+        "actions": actions,
+    })
+}

@@ -1,0 +1,606 @@
+//! A planning session: a started plugin on a scenario, and plans made with it.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use tmpnav_host::{Plugin, PluginAttachment, PluginInfo};
+use tmpnav_task::attachment::{
+    Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Waypoint,
+};
+use tmpnav_task::search::{Options, Outcome, Plan, SearchResult};
+use tmpnav_task::task::Task;
+use tmpnav_world::Scenario;
+
+/// Why a run produced no plan, with the exit code `tmpnav` uses for it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// Bad input: a file, a parameter, a PDDL error, a plugin refused at load.
+    #[error("{0}")]
+    Input(String),
+    /// The plugin failed during planning (a fault, not an infeasible answer).
+    #[error("{0}")]
+    Plugin(String),
+    /// Proven: no plan exists (the message names the action and the reason).
+    #[error("{0}")]
+    Unsolvable(String),
+    /// A search limit stopped the planner before a plan was found.
+    #[error("{0}")]
+    Limit(String),
+}
+
+impl PlanError {
+    /// The `tmpnav` exit code (crates/cli/src/exit.rs).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            PlanError::Input(_) | PlanError::Plugin(_) => 1,
+            PlanError::Unsolvable(_) => 3,
+            PlanError::Limit(_) => 4,
+        }
+    }
+}
+
+/// Reads, parses and checks a domain and a problem.
+pub fn load_problem(
+    domain: &Path,
+    problem: &Path,
+) -> Result<(tmpnav_pddl::Domain, tmpnav_pddl::Problem), PlanError> {
+    let read = |p: &Path| {
+        std::fs::read_to_string(p)
+            .map_err(|e| PlanError::Input(format!("cannot read {}: {e}", p.display())))
+    };
+    let dfile = tmpnav_pddl::SourceFile::new(domain.display().to_string(), read(domain)?);
+    let pfile = tmpnav_pddl::SourceFile::new(problem.display().to_string(), read(problem)?);
+    let d = tmpnav_pddl::parse_domain_file(&dfile).map_err(|d| PlanError::Input(d.render()))?;
+    let diags = tmpnav_pddl::check_domain(&d);
+    if diags.has_errors() {
+        return Err(PlanError::Input(diags.render()));
+    }
+    let p = tmpnav_pddl::parse_problem_file(&pfile).map_err(|d| PlanError::Input(d.render()))?;
+    let diags = tmpnav_pddl::check_problem(&d, &p);
+    if diags.has_errors() {
+        return Err(PlanError::Input(diags.render()));
+    }
+    Ok((d, p))
+}
+
+/// An attachment that counts the calls and the time spent in `evaluate` (the motion
+/// searches) of the attachment it wraps.
+pub struct Metered<'a> {
+    inner: &'a dyn Attachment,
+    calls: AtomicU64,
+    nanos: AtomicU64,
+}
+
+impl<'a> Metered<'a> {
+    /// Wraps `inner`.
+    pub fn new(inner: &'a dyn Attachment) -> Self {
+        Metered {
+            inner,
+            calls: AtomicU64::new(0),
+            nanos: AtomicU64::new(0),
+        }
+    }
+    /// `evaluate` calls so far.
+    pub fn calls(&self) -> u64 {
+        self.calls.load(Ordering::Relaxed)
+    }
+    /// Time inside `evaluate`, summed over threads.
+    pub fn time(&self) -> Duration {
+        Duration::from_nanos(self.nanos.load(Ordering::Relaxed))
+    }
+}
+
+impl Attachment for Metered<'_> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn indirect_fluents(&self) -> &[String] {
+        self.inner.indirect_fluents()
+    }
+    fn trigger_fluent(&self) -> &str {
+        self.inner.trigger_fluent()
+    }
+    fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+        self.inner.initial_state()
+    }
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+        let clock = Instant::now();
+        let answer = self.inner.evaluate(call);
+        let nanos = u64::try_from(clock.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.nanos.fetch_add(nanos, Ordering::Relaxed);
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        answer
+    }
+    fn lower_bound(
+        &self,
+        action: &str,
+        args: &[&str],
+        trigger_args: &[&str],
+    ) -> Result<Option<Vec<f64>>, AttachmentError> {
+        self.inner.lower_bound(action, args, trigger_args)
+    }
+    fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, AttachmentError> {
+        self.inner.dominates(a, b)
+    }
+    fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        self.inner.state_key(state)
+    }
+    fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
+        self.inner.motion_plan(call)
+    }
+    fn thread_safe(&self) -> bool {
+        self.inner.thread_safe()
+    }
+}
+
+/// An attachment that answers every infeasible call as feasible (with the values the
+/// wrapped attachment gave), used only to explain why a problem has no plan: the plan it
+/// allows shows which motion the real attachment refuses.
+struct Optimistic<'a>(&'a dyn Attachment);
+
+impl Attachment for Optimistic<'_> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn indirect_fluents(&self) -> &[String] {
+        self.0.indirect_fluents()
+    }
+    fn trigger_fluent(&self) -> &str {
+        self.0.trigger_fluent()
+    }
+    fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+        self.0.initial_state()
+    }
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+        let mut answer = self.0.evaluate(call)?;
+        if !answer.feasible {
+            answer.feasible = true;
+            answer.values = vec![0.0; answer.values.len()];
+        }
+        Ok(answer)
+    }
+    fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        self.0.state_key(state)
+    }
+    fn thread_safe(&self) -> bool {
+        self.0.thread_safe()
+    }
+}
+
+/// A plugin started on a scenario.
+pub struct Session {
+    /// What the plugin says about itself.
+    pub info: PluginInfo,
+    /// The started plugin.
+    pub attachment: PluginAttachment,
+    /// The scenario file.
+    pub scenario_path: PathBuf,
+    /// The scenario, parsed here too (for pictures, step length and reports).
+    pub scenario: Scenario,
+    /// The parameters passed to `create`.
+    pub params: Vec<(String, String)>,
+    /// Time of `create` (for the roadmap plugins: building the roadmap).
+    pub create_time: Duration,
+}
+
+/// Plugins that accept `scenario_dir` (ours); another plugin might refuse an unknown key.
+const OUR_PLUGINS: [&str; 4] = ["config1", "config2", "config3", "config4"];
+
+impl Session {
+    /// Loads the plugin (a name or a path), reads the scenario and starts the plugin on
+    /// it with `params`. With `verbose`, our roadmap plugins print their roadmap's size
+    /// and build time on stderr (parameter `log=1`).
+    pub fn start(
+        plugin: &str,
+        scenario_path: &Path,
+        params: &[(String, String)],
+        verbose: bool,
+    ) -> Result<Session, PlanError> {
+        let scenario =
+            Scenario::load(scenario_path).map_err(|e| PlanError::Input(e.to_string()))?;
+        let text = std::fs::read_to_string(scenario_path).map_err(|e| {
+            PlanError::Input(format!("cannot read {}: {e}", scenario_path.display()))
+        })?;
+        let loaded = Plugin::load(plugin).map_err(|e| PlanError::Input(e.to_string()))?;
+        let info = loaded.info().clone();
+        let mut params = params.to_vec();
+        if OUR_PLUGINS.contains(&info.name.as_str())
+            && !params.iter().any(|(k, _)| k == "scenario_dir")
+        {
+            let dir = scenario_path
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            params.push(("scenario_dir".to_owned(), dir.display().to_string()));
+        }
+        if verbose
+            && OUR_PLUGINS.contains(&info.name.as_str())
+            && !params.iter().any(|(k, _)| k == "log")
+        {
+            params.push(("log".to_owned(), "1".to_owned()));
+        }
+        let clock = Instant::now();
+        let attachment = loaded.create(&params, &text).map_err(|e| {
+            let message = e.to_string();
+            if message.contains("not reachable from the start") {
+                PlanError::Unsolvable(format!(
+                    "no plan: every navigation action to these regions is infeasible: {message}"
+                ))
+            } else {
+                PlanError::Input(message)
+            }
+        })?;
+        Ok(Session {
+            info,
+            attachment,
+            scenario_path: scenario_path.to_owned(),
+            scenario,
+            params,
+            create_time: clock.elapsed(),
+        })
+    }
+
+    /// The value of parameter `key` as passed, if it was.
+    pub fn param(&self, key: &str) -> Option<&str> {
+        self.params
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// The step length the motion plans were driven with.
+    pub fn step_length(&self) -> f64 {
+        self.param("step_length")
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(self.scenario.planner.step_length)
+    }
+
+    /// Plans `problem` with this session's plugin as the attachment.
+    pub fn plan(
+        &self,
+        domain: &tmpnav_pddl::Domain,
+        problem: &tmpnav_pddl::Problem,
+        options: &Options,
+    ) -> Result<PlanRun, PlanError> {
+        let clock = Instant::now();
+        let metered = Metered::new(&self.attachment);
+        let solved = tmpnav_task::solve(domain, problem, Some(&metered), options);
+        let (task, result) = solved.map_err(|e| match e {
+            tmpnav_task::SolveError::Ground(g) => PlanError::Input(g.to_string()),
+            tmpnav_task::SolveError::Search(s) => PlanError::Plugin(s.to_string()),
+        })?;
+        let (plan, status) = match &result.outcome {
+            Outcome::Solved { plan, optimal } => (
+                plan.clone(),
+                if *optimal {
+                    Status::Optimal
+                } else {
+                    Status::Solved
+                },
+            ),
+            Outcome::Unsolvable => {
+                return Err(PlanError::Unsolvable(
+                    self.explain(domain, problem, options),
+                ));
+            }
+            Outcome::LimitReached { limit, .. } => {
+                return Err(PlanError::Limit(format!(
+                    "the task search stopped ({limit}) after expanding {} nodes, before a plan was found",
+                    result.stats.expanded
+                )));
+            }
+        };
+        let mut nav = Vec::with_capacity(plan.steps.len());
+        for step in &plan.steps {
+            nav.push(self.nav_step(&task, step)?);
+        }
+        let total = clock.elapsed();
+        let motion = metered.time();
+        let task_time = result
+            .stats
+            .time
+            .saturating_sub(motion.min(result.stats.time));
+        Ok(PlanRun {
+            calls: metered.calls(),
+            timings: Timings {
+                create: self.create_time,
+                task_search: task_time,
+                motion_search: motion,
+                total,
+            },
+            task,
+            result,
+            plan,
+            status,
+            nav,
+        })
+    }
+
+    fn nav_step(
+        &self,
+        task: &Task,
+        step: &tmpnav_task::search::PlanStep,
+    ) -> Result<Option<NavStep>, PlanError> {
+        let op = &task.operators[step.op];
+        let (Some(trigger), Some(state)) = (op.attachment_trigger, &step.attachment_state) else {
+            return Ok(None);
+        };
+        if !op.calls_attachment {
+            return Ok(None);
+        }
+        let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
+        let trigger_args: Vec<&str> = task.fluents[trigger]
+            .args
+            .iter()
+            .map(String::as_str)
+            .collect();
+        let call = Call {
+            action: &op.name,
+            args: &args,
+            trigger_args: &trigger_args,
+            state,
+            is_heuristic: false,
+        };
+        let plan = self
+            .attachment
+            .motion_plan(&call)
+            .map_err(|e| PlanError::Plugin(e.to_string()))?;
+        let names = self.attachment.indirect_fluents();
+        let values = step.indirect_values.clone().unwrap_or_default();
+        let value_of = |name: &str| {
+            names
+                .iter()
+                .position(|n| n == name)
+                .and_then(|i| values.get(i).copied())
+        };
+        let (instantiation, waypoints) = match plan {
+            Some(p) => (Some(p.instantiation), p.waypoints),
+            None => (None, Vec::new()),
+        };
+        let segments = segments(&waypoints, self.step_length());
+        Ok(Some(NavStep {
+            from: trigger_args
+                .first()
+                .map_or(String::new(), |s| (*s).to_owned()),
+            to: trigger_args
+                .get(1)
+                .map_or(String::new(), |s| (*s).to_owned()),
+            instantiation,
+            external: value_of("external"),
+            bound: value_of("bound"),
+            values: names.iter().cloned().zip(values.iter().copied()).collect(),
+            path_length: segments.iter().fold(0.0, |acc, s| acc + s.length),
+            waypoints,
+            segments,
+        }))
+    }
+
+    /// Why no plan exists: plan again with every infeasible answer accepted, then name
+    /// the first action of that plan the plugin refuses and its reason.
+    fn explain(
+        &self,
+        domain: &tmpnav_pddl::Domain,
+        problem: &tmpnav_pddl::Problem,
+        options: &Options,
+    ) -> String {
+        let optimistic = Optimistic(&self.attachment);
+        let Ok((task, result)) = tmpnav_task::solve(domain, problem, Some(&optimistic), options)
+        else {
+            return "no plan: the task search proved the problem unsolvable".to_owned();
+        };
+        let Outcome::Solved { plan, .. } = result.outcome else {
+            return "no plan: the problem has no plan even if every motion were feasible"
+                .to_owned();
+        };
+        let eta = self
+            .param("eta")
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(self.scenario.planner.eta);
+        for step in &plan.steps {
+            let op = &task.operators[step.op];
+            let (Some(trigger), Some(state)) = (op.attachment_trigger, &step.attachment_state)
+            else {
+                continue;
+            };
+            let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
+            let trigger_args: Vec<&str> = task.fluents[trigger]
+                .args
+                .iter()
+                .map(String::as_str)
+                .collect();
+            let call = Call {
+                action: &op.name,
+                args: &args,
+                trigger_args: &trigger_args,
+                state,
+                is_heuristic: false,
+            };
+            let Ok(answer) = self.attachment.evaluate(&call) else {
+                continue;
+            };
+            if answer.feasible {
+                continue;
+            }
+            let to = trigger_args.get(1).copied().unwrap_or("?");
+            let bound = self
+                .attachment
+                .indirect_fluents()
+                .iter()
+                .position(|n| n == "bound")
+                .and_then(|i| answer.values.get(i).copied());
+            let reason = match bound {
+                Some(b) if b.is_finite() => format!(
+                    "η = {eta} cannot be met: the least goal-covariance trace reachable at any instantiation of `{to}` is {b:.4}"
+                ),
+                Some(_) => format!("region `{to}` cannot be reached on the roadmap"),
+                None => format!("the plugin `{}` answers infeasible", self.info.name),
+            };
+            return format!(
+                "no plan: {} is infeasible from every belief the planner reached there: {reason}",
+                op.display_name()
+            );
+        }
+        "no plan: the motion constraints rule out every task plan (no single action is to blame)"
+            .to_owned()
+    }
+}
+
+/// Whether the plan was proven optimal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// A* with an admissible heuristic.
+    Optimal,
+    /// A plan, optimality not proven.
+    Solved,
+}
+
+impl Status {
+    /// `optimal` or `solved`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Optimal => "optimal",
+            Status::Solved => "solved",
+        }
+    }
+}
+
+/// Where the time of a run went.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// The plugin's `create` (for roadmap plugins: sampling, connection, edge transfers).
+    pub create: Duration,
+    /// Task search, excluding the time inside the plugin.
+    pub task_search: Duration,
+    /// Inside the plugin's `evaluate` (motion searches), summed over threads.
+    pub motion_search: Duration,
+    /// Planning and collecting the motion plans (excluding `create`).
+    pub total: Duration,
+}
+
+/// One straight piece of a motion plan as the robot drives it (DESIGN.md §4): a turn in
+/// place, then `steps` equal straight steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// The turn in place onto the segment's heading (rad).
+    pub turn: f64,
+    /// The heading of the segment (rad).
+    pub heading: f64,
+    /// Length (m).
+    pub length: f64,
+    /// Number of straight steps.
+    pub steps: usize,
+    /// Length of each step (m).
+    pub step: f64,
+}
+
+fn wrap(a: f64) -> f64 {
+    tmpnav_world::wrap_angle(a)
+}
+
+/// The nominal controls between consecutive waypoints.
+fn segments(waypoints: &[Waypoint], step_length: f64) -> Vec<Segment> {
+    let mut heading = waypoints.first().map_or(0.0, |w| w.pose[2]);
+    let mut out = Vec::new();
+    for pair in waypoints.windows(2) {
+        let (a, b) = (pair[0].pose, pair[1].pose);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let length = dx.hypot(dy);
+        if length <= 0.0 {
+            continue;
+        }
+        let edge_heading = dy.atan2(dx);
+        let steps = ((length / step_length - 1e-9).ceil() as usize).max(1);
+        out.push(Segment {
+            turn: wrap(edge_heading - heading),
+            heading: edge_heading,
+            length,
+            steps,
+            step: length / steps as f64,
+        });
+        heading = edge_heading;
+    }
+    out
+}
+
+/// The motion behind one navigation action of the plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NavStep {
+    /// First trigger argument.
+    pub from: String,
+    /// Second trigger argument.
+    pub to: String,
+    /// The instantiation the plugin chose, when it gave a motion plan.
+    pub instantiation: Option<String>,
+    /// `external`, when the plugin writes it.
+    pub external: Option<f64>,
+    /// `bound`, when the plugin writes it.
+    pub bound: Option<f64>,
+    /// Every indirect value, by fluent name.
+    pub values: Vec<(String, f64)>,
+    /// Poses and covariances at every node, start and goal included.
+    pub waypoints: Vec<Waypoint>,
+    /// Nominal controls between the waypoints.
+    pub segments: Vec<Segment>,
+    /// Driven length (m).
+    pub path_length: f64,
+}
+
+impl NavStep {
+    /// trace(Σ) at the goal waypoint.
+    pub fn goal_trace(&self) -> Option<f64> {
+        self.waypoints
+            .last()
+            .map(|w| w.covariance[0] + w.covariance[4] + w.covariance[8])
+    }
+}
+
+/// A solved run.
+pub struct PlanRun {
+    /// The grounded task.
+    pub task: Task,
+    /// The search result (counters, bound).
+    pub result: SearchResult,
+    /// The plan.
+    pub plan: Plan,
+    /// Proven optimal or not.
+    pub status: Status,
+    /// Per plan step, the motion behind it (`None` for actions without one).
+    pub nav: Vec<Option<NavStep>>,
+    /// Times.
+    pub timings: Timings,
+    /// Plugin `evaluate` calls (cache misses of the task search).
+    pub calls: u64,
+}
+
+impl PlanRun {
+    /// The plan in IPC format.
+    pub fn ipc(&self) -> String {
+        tmpnav_task::plan_output::format_plan(&self.task, &self.plan)
+    }
+
+    /// The navigation steps with their action text.
+    pub fn navigation(&self) -> impl Iterator<Item = (String, &NavStep)> {
+        self.plan.steps.iter().zip(&self.nav).filter_map(|(s, n)| {
+            n.as_ref()
+                .map(|n| (self.task.operators[s.op].display_name(), n))
+        })
+    }
+
+    /// Sum of the driven lengths of every navigation action (m).
+    pub fn path_length(&self) -> f64 {
+        self.nav
+            .iter()
+            .flatten()
+            .fold(0.0, |acc, n| acc + n.path_length)
+    }
+
+    /// trace(Σ) at the end of the last navigation action.
+    pub fn final_trace(&self) -> Option<f64> {
+        self.nav
+            .iter()
+            .flatten()
+            .last()
+            .and_then(NavStep::goal_trace)
+    }
+}

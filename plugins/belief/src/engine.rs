@@ -1,0 +1,494 @@
+//! The motion planner behind every configuration: one roadmap, one prepared estimator,
+//! and a cache of searches keyed by the start belief.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::{Duration, Instant};
+
+use nalgebra::Point2;
+use tmpnav_ekf::{
+    Belief, EdgeDrive, Estimator, LandmarkVisibility, Observations, StepEkf, TransferEstimator,
+};
+use tmpnav_prm::{
+    ExactOptions, MotionCost, NodeId, NodeKind, PathLength, Prepared, Query, RegionOutcome,
+    Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance, scenario as prm_scenario,
+};
+use tmpnav_world::{RegionKind, Scenario};
+
+use crate::CostKind;
+use crate::params::{Params, SearchMode};
+use crate::state::BeliefState;
+
+/// The estimator the searches propagate beliefs with: the Belief Roadmap's edge transfer
+/// for maximum-likelihood observations (one product per edge), the step-by-step EKF for
+/// sampled ones (the transfer cannot carry a noisy mean).
+pub enum Propagator {
+    /// Edge transfer matrices.
+    Transfer(Prepared<TransferEstimator>),
+    /// Step-by-step EKF.
+    Step(Prepared<StepEkf>),
+}
+
+/// One motion plan: what a call answers and what `motion_plan` shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motion {
+    /// Region reached.
+    pub region: usize,
+    /// Chosen instantiation (a roadmap node).
+    pub goal: NodeId,
+    /// The value of `external`.
+    pub cost: f64,
+    /// `c_Σg`, the value of `bound`.
+    pub goal_trace: f64,
+    /// Nodes driven through, start first.
+    pub path: Vec<NodeId>,
+    /// Belief at each node of `path`.
+    pub beliefs: Vec<Belief>,
+}
+
+/// Why a region has no motion plan from a state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NoMotion {
+    /// Instantiations were reached but none with `c_Σg ≤ η`.
+    Eta {
+        /// The least `c_Σg` any reached instantiation had.
+        best_goal_trace: f64,
+    },
+    /// No instantiation can be reached.
+    Unreachable,
+}
+
+/// The answers of one search from a start belief, per region.
+pub type Answers = Vec<Result<Motion, NoMotion>>;
+
+type Slot = Arc<OnceLock<Result<Arc<Answers>, String>>>;
+
+/// Counters the engine keeps, for reports and tests.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EngineStats {
+    /// Searches run (cache misses).
+    pub searches: u64,
+    /// Requests answered from the cache.
+    pub cache_hits: u64,
+    /// Total wall-clock time inside searches.
+    pub search_time: Duration,
+}
+
+/// Landmark visibility of the scenario (range and line of sight), for straight drives
+/// that are not roadmap edges (configuration 2).
+struct ScenarioVisibility<'a>(&'a Scenario);
+
+impl LandmarkVisibility for ScenarioVisibility<'_> {
+    fn visible_from(&self, position: &Point2<f64>, out: &mut Vec<Point2<f64>>) {
+        Space::visible_landmarks(self.0, position, out);
+    }
+}
+
+/// The roadmap, the estimator, the lower bounds and the search cache of one plugin
+/// instance. Shared by every call; safe to call from several threads.
+pub struct Engine {
+    /// The scenario with the parameters applied to its planner section.
+    pub scenario: Scenario,
+    /// The parameters.
+    pub params: Params,
+    /// Which configuration.
+    pub kind: CostKind,
+    /// The roadmap, built once.
+    pub roadmap: Roadmap,
+    propagator: Propagator,
+    /// Time to build the roadmap and prepare its edges.
+    pub build_time: Duration,
+    /// `lower[from][to]`: a lower bound of `external` for a motion between the regions.
+    lower: Vec<Vec<f64>>,
+    cache: Mutex<HashMap<Vec<u8>, Slot>>,
+    stats: Mutex<EngineStats>,
+}
+
+impl Engine {
+    /// Parses the scenario, applies the parameters, builds the roadmap and its estimator
+    /// data and the lower bounds.
+    pub fn new(
+        kind: CostKind,
+        pairs: &[(&str, &str)],
+        scenario_text: &str,
+    ) -> Result<Self, String> {
+        let dir = pairs
+            .iter()
+            .find(|(k, _)| *k == "scenario_dir")
+            .map_or(".", |(_, v)| *v);
+        let mut scenario = Scenario::from_json_str(scenario_text, Path::new(dir), "scenario")
+            .map_err(|e| format!("scenario: {e}"))?;
+        let params = Params::parse(pairs, &scenario.planner)?;
+        scenario.planner = params.planner;
+        let clock = Instant::now();
+        let roadmap = Roadmap::build(
+            &scenario,
+            &prm_scenario::roadmap_config(&scenario),
+            prm_scenario::start_position(&scenario),
+        )
+        .map_err(|e| format!("roadmap: {e}"))?;
+        let models = prm_scenario::models(&scenario);
+        let propagator = match prm_scenario::observations(&scenario) {
+            Observations::MaximumLikelihood => Propagator::Transfer(
+                Prepared::new(
+                    TransferEstimator::new(models).map_err(|e| e.to_string())?,
+                    &roadmap,
+                )
+                .map_err(|e| e.to_string())?,
+            ),
+            sampled @ Observations::Sampled { .. } => Propagator::Step(
+                Prepared::new(
+                    StepEkf::new(models, sampled).map_err(|e| e.to_string())?,
+                    &roadmap,
+                )
+                .map_err(|e| e.to_string())?,
+            ),
+        };
+        let build_time = clock.elapsed();
+        let mut engine = Engine {
+            scenario,
+            params,
+            kind,
+            roadmap,
+            propagator,
+            build_time,
+            lower: Vec::new(),
+            cache: Mutex::new(HashMap::new()),
+            stats: Mutex::new(EngineStats::default()),
+        };
+        engine.lower = engine.lower_bounds();
+        if engine.params.log {
+            eprintln!(
+                "{}: roadmap {} nodes, {} directed edges ({} connections), free area {:.1} m², built in {:.3} s",
+                kind.name(),
+                engine.roadmap.nodes.len(),
+                engine.roadmap.edges.len(),
+                engine.roadmap.connection_count(),
+                engine.roadmap.free_area,
+                build_time.as_secs_f64()
+            );
+        }
+        Ok(engine)
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> EngineStats {
+        self.stats.lock().map(|s| *s).unwrap_or_default()
+    }
+
+    /// The belief of the initial search node: the scenario's start, at the start node.
+    pub fn initial_state(&self) -> BeliefState {
+        BeliefState {
+            node: self.roadmap.start,
+            belief: prm_scenario::start_belief(&self.scenario),
+        }
+    }
+
+    /// Index of the region called `name`, or an error naming it.
+    pub fn region(&self, name: &str) -> Result<usize, String> {
+        self.roadmap.region_index(name).ok_or_else(|| {
+            format!(
+                "region `{name}` is not in the scenario (regions: {})",
+                self.roadmap.region_names.join(", ")
+            )
+        })
+    }
+
+    /// Nodes a motion from region `r` can start at: its instantiations, and the start
+    /// node when `r` is a start region or contains the start pose (the initial
+    /// `robot_in` of a problem names such a region).
+    fn sources(&self, r: usize) -> Vec<NodeId> {
+        let mut nodes = self.roadmap.instances[r].clone();
+        let start = self.roadmap.start;
+        let is_start_region = self
+            .scenario
+            .regions
+            .get(r)
+            .is_some_and(|region| region.kind == RegionKind::Start);
+        if is_start_region && !nodes.contains(&start) {
+            nodes.push(start);
+        }
+        nodes
+    }
+
+    fn lower_bounds(&self) -> Vec<Vec<f64>> {
+        let regions = self.roadmap.instances.len();
+        let nodes = &self.roadmap.nodes;
+        (0..regions)
+            .map(|from| {
+                let sources = self.sources(from);
+                match self.kind {
+                    CostKind::PathLength => {
+                        let dist = self.multi_source_lengths(&sources);
+                        (0..regions)
+                            .map(|to| {
+                                self.roadmap.instances[to]
+                                    .iter()
+                                    .map(|&g| dist[g])
+                                    .fold(f64::INFINITY, f64::min)
+                            })
+                            .collect()
+                    }
+                    CostKind::StraightLine | CostKind::DistanceAndUncertainty => (0..regions)
+                        .map(|to| {
+                            let mut best = f64::INFINITY;
+                            for &s in &sources {
+                                for &g in &self.roadmap.instances[to] {
+                                    best = best.min((nodes[g].position - nodes[s].position).norm());
+                                }
+                            }
+                            best
+                        })
+                        .collect(),
+                    CostKind::Uncertainty => vec![0.0; regions],
+                }
+            })
+            .collect()
+    }
+
+    /// Dijkstra on edge length from several sources at once.
+    fn multi_source_lengths(&self, sources: &[NodeId]) -> Vec<f64> {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        #[derive(PartialEq)]
+        struct Key(f64, NodeId);
+        impl Eq for Key {}
+        impl PartialOrd for Key {
+            fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+        impl Ord for Key {
+            fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+                self.0.total_cmp(&other.0).then(self.1.cmp(&other.1))
+            }
+        }
+        let mut dist = vec![f64::INFINITY; self.roadmap.nodes.len()];
+        let mut open = BinaryHeap::new();
+        for &s in sources {
+            dist[s] = 0.0;
+            open.push(Reverse(Key(0.0, s)));
+        }
+        while let Some(Reverse(Key(d, u))) = open.pop() {
+            if d > dist[u] {
+                continue;
+            }
+            for &e in &self.roadmap.outgoing[u] {
+                let edge = &self.roadmap.edges[e];
+                let nd = d + edge.length();
+                if nd < dist[edge.to] {
+                    dist[edge.to] = nd;
+                    open.push(Reverse(Key(nd, edge.to)));
+                }
+            }
+        }
+        dist
+    }
+
+    /// A lower bound of `external` for any motion from region `from` to region `to`
+    /// (see the crate documentation for why each is sound). Non-negative; infinite when
+    /// no instantiation of `to` can be reached at all.
+    pub fn lower_bound(&self, from: usize, to: usize) -> f64 {
+        self.lower
+            .get(from)
+            .and_then(|row| row.get(to))
+            .copied()
+            .unwrap_or(0.0)
+    }
+
+    /// The answers of every region from `start`, searched once and cached.
+    pub fn answers(&self, start: &BeliefState) -> Result<Arc<Answers>, String> {
+        let key = start.encode();
+        let slot: Slot = {
+            let mut cache = self
+                .cache
+                .lock()
+                .map_err(|_| "search cache poisoned".to_owned())?;
+            match cache.get(&key) {
+                Some(slot) => {
+                    if let Ok(mut stats) = self.stats.lock() {
+                        stats.cache_hits += 1;
+                    }
+                    Arc::clone(slot)
+                }
+                None => {
+                    let slot = Slot::default();
+                    cache.insert(key, Arc::clone(&slot));
+                    slot
+                }
+            }
+        };
+        // Searching outside the lock lets other start beliefs search concurrently; a
+        // second caller of the same belief waits on the slot instead of searching again.
+        slot.get_or_init(|| {
+            let clock = Instant::now();
+            let result = self.search(start).map(Arc::new);
+            if let Ok(mut stats) = self.stats.lock() {
+                stats.searches += 1;
+                stats.search_time += clock.elapsed();
+            }
+            result
+        })
+        .clone()
+    }
+
+    fn search(&self, start: &BeliefState) -> Result<Answers, String> {
+        if self.kind == CostKind::StraightLine {
+            return (0..self.roadmap.instances.len())
+                .map(|r| self.straight_line(start, r))
+                .collect();
+        }
+        let eta = match self.kind {
+            CostKind::PathLength => f64::INFINITY,
+            _ => self.params.planner.eta,
+        };
+        let query = Query {
+            start: start.node,
+            belief: start.belief,
+            eta,
+            targets: None,
+        };
+        let result = match &self.propagator {
+            Propagator::Transfer(p) => self.run(p, &query),
+            Propagator::Step(p) => self.run(p, &query),
+        }
+        .map_err(|e| format!("motion search: {e}"))?;
+        Ok(result
+            .outcomes
+            .into_iter()
+            .map(|outcome| match outcome {
+                RegionOutcome::Feasible(a) => Ok(Motion {
+                    region: a.region,
+                    goal: a.goal,
+                    cost: a.cost,
+                    goal_trace: a.goal_trace,
+                    path: a.path,
+                    beliefs: a.beliefs,
+                }),
+                RegionOutcome::Infeasible { best_goal_trace } => {
+                    Err(NoMotion::Eta { best_goal_trace })
+                }
+                RegionOutcome::Unreached => Err(NoMotion::Unreachable),
+            })
+            .collect())
+    }
+
+    fn run<E: Estimator>(
+        &self,
+        prepared: &Prepared<E>,
+        query: &Query,
+    ) -> Result<SearchResult, tmpnav_prm::PrmError> {
+        let road = &self.roadmap;
+        let options = ExactOptions {
+            tolerance: self.params.tolerance,
+            label_cap: self.params.label_cap,
+        };
+        match (self.kind, self.params.search) {
+            (CostKind::PathLength, SearchMode::Exact) => {
+                tmpnav_prm::shortest_length(road, prepared, query)
+            }
+            (CostKind::PathLength, SearchMode::Bfs) => {
+                tmpnav_prm::bfs(road, prepared, &PathLength, query)
+            }
+            (CostKind::DistanceAndUncertainty, mode) => search_with(
+                road,
+                prepared,
+                &UncertaintyAndDistance,
+                query,
+                mode,
+                &options,
+            ),
+            (CostKind::Uncertainty, mode) => {
+                search_with(road, prepared, &Uncertainty, query, mode, &options)
+            }
+            (CostKind::StraightLine, _) => Err(tmpnav_prm::PrmError::InvalidQuery(
+                "configuration 2 does not search the roadmap".to_owned(),
+            )),
+        }
+    }
+
+    /// Configuration 2: no motion planning. The robot is taken straight (walls ignored,
+    /// as the paper's config 2 ignores them) to the instantiation nearest its mean; the
+    /// covariance is propagated along that straight line by the step-by-step EKF with the
+    /// scenario's sensor (range and line of sight), so `bound` is an honest `c_Σg` of
+    /// that straight drive.
+    fn straight_line(
+        &self,
+        start: &BeliefState,
+        r: usize,
+    ) -> Result<Result<Motion, NoMotion>, String> {
+        let from = start.belief.position();
+        let Some(&goal) = self.roadmap.instances[r].iter().min_by(|&&a, &&b| {
+            let da = (self.roadmap.nodes[a].position - from).norm();
+            let db = (self.roadmap.nodes[b].position - from).norm();
+            da.total_cmp(&db)
+        }) else {
+            return Ok(Err(NoMotion::Unreachable));
+        };
+        let to = self.roadmap.nodes[goal].position;
+        let distance = (to - from).norm();
+        let mut beliefs = vec![start.belief];
+        if distance > 0.0 {
+            let drive = EdgeDrive::new(
+                from,
+                to,
+                self.params.planner.step_length,
+                prm_scenario::roadmap_config(&self.scenario).update_at,
+                &ScenarioVisibility(&self.scenario),
+                u64::MAX - goal as u64,
+            )
+            .map_err(|e| e.to_string())?;
+            let ekf = StepEkf::new(
+                prm_scenario::models(&self.scenario),
+                prm_scenario::observations(&self.scenario),
+            )
+            .map_err(|e| e.to_string())?;
+            beliefs.push(ekf.propagate(&start.belief, &drive, &()));
+        }
+        let goal_trace = beliefs.last().map_or(start.belief.trace(), Belief::trace);
+        let mut path = vec![start.node];
+        if distance > 0.0 {
+            path.push(goal);
+        }
+        Ok(Ok(Motion {
+            region: r,
+            goal,
+            cost: distance,
+            goal_trace,
+            path,
+            beliefs,
+        }))
+    }
+
+    /// A label for a node: `c4#2` for the second instantiation of `c4`.
+    pub fn node_label(&self, node: NodeId) -> String {
+        match self.roadmap.nodes.get(node).map(|n| &n.kind) {
+            Some(NodeKind::Instance(r)) => {
+                let r = *r;
+                let index = self.roadmap.instances[r]
+                    .iter()
+                    .position(|&n| n == node)
+                    .map_or(0, |i| i + 1);
+                format!("{}#{index}", self.roadmap.region_names[r])
+            }
+            Some(NodeKind::Start) => "start".to_owned(),
+            Some(NodeKind::Sample) => format!("node{node}"),
+            None => format!("node{node}?"),
+        }
+    }
+}
+
+fn search_with<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    query: &Query,
+    mode: SearchMode,
+    options: &ExactOptions,
+) -> Result<SearchResult, tmpnav_prm::PrmError> {
+    match mode {
+        SearchMode::Bfs => tmpnav_prm::bfs(roadmap, prepared, cost, query),
+        SearchMode::Exact => tmpnav_prm::exact(roadmap, prepared, cost, query, options),
+    }
+}

@@ -1,0 +1,294 @@
+//! The paper's four motion-cost configurations (DESIGN.md §4) as one motion-cost plugin,
+//! generic over the configuration; `plugins/config1` … `plugins/config4` each export one.
+//!
+//! Owns: the plugin parameters over the scenario ([`params`]), the attachment state, i.e.
+//! the belief at a roadmap node as bytes ([`state`]), and the motion planner behind every
+//! call ([`engine`]): one roadmap per plugin instance, built at `create` and shared by every
+//! call, and a thread-safe cache of searches keyed by the start belief. The searches, the
+//! costs and the filters are `tmpnav-prm`'s and `tmpnav-ekf`'s; this crate only chooses
+//! them and answers the ABI.
+//!
+//! | plugin | motion planner | `external` | feasible |
+//! |---|---|---|---|
+//! | config1 | roadmap search (`exact`: Dijkstra on length; `bfs`: the paper's BFS) | path length (m) | always |
+//! | config2 | none | Euclidean distance, start mean to the nearest instantiation | always |
+//! | config3 | roadmap search | Euclidean distance + `c_Σ` + `c_Σg` | `c_Σg ≤ η` |
+//! | config4 | roadmap search | `c_Σ` + `c_Σg` | `c_Σg ≤ η` |
+//!
+//! `bound` is `c_Σg` (trace of Σ at the goal) of the chosen motion plan, for every
+//! configuration. For config2 the plan is the straight line from the start mean to the
+//! instantiation, walls ignored (config2 calls no motion planner); its covariance is the
+//! step-by-step EKF along that line with the scenario's sensor, so `bound` is the honest
+//! `c_Σg` of that straight drive. On an infeasible answer, `external` is 0 and `bound` holds
+//! the least `c_Σg` any instantiation reached (∞ when none was reached), so a host can
+//! say why.
+//!
+//! # Calls
+//!
+//! The trigger fluent is `triggered`, its two arguments `(from, to)` are region names;
+//! the indirect fluents are `external` and `bound`. One search from a start belief answers
+//! every region at once; `evaluate` and `motion_plan` read the cached answer for `to`.
+//!
+//! # Lower bounds (`lower_bound`), and why each is sound
+//!
+//! A call's start node is an instantiation of `from`, or the start node when `from` is a
+//! region of kind `start` (the problem's initial `robot_in`; a start node inside any
+//! region is one of its instantiations by construction of the roadmap). Call these the
+//! sources of `from`.
+//! - config1: the least roadmap path length (multi-source Dijkstra) from any source of
+//!   `from` to any instantiation of `to`. Every plan either search returns is a walk on
+//!   the roadmap from one source to one instantiation, whose length is at least that.
+//! - config2: the least Euclidean distance between a source of `from` and an
+//!   instantiation of `to`. The start mean of a config2 call is a source's position
+//!   (means follow the nominal path) and its cost is exactly such a distance.
+//! - config3: the same Euclidean minimum: the cost is that distance plus `c_Σ + c_Σg`,
+//!   which are traces of covariances and so non-negative.
+//! - config4: 0, since `c_Σ + c_Σg ≥ 0`.
+//! - `bound`: 0 for all (a trace is non-negative).
+//!
+//! # Dominance (`dominates`), and why it is sound where it is given
+//!
+//! `a` dominates `b` means every continuation from `a` is feasible when it is from `b`
+//! and costs no more.
+//! - config1 and config2: `a` and `b` at the same node with the same mean. Neither the
+//!   cost (a length, or a distance from the mean) nor feasibility (always) depends on Σ,
+//!   and the searches choose the same plans from the same node.
+//! - config3 and config4, with maximum-likelihood observations and `dominance=1` (the
+//!   default): same node, same mean (so the same heading, the same linearisation points
+//!   and the same turns) and `Σ_b − Σ_a ⪰ 0`. What is proven: for the *next* action, an
+//!   answer from `a` is feasible whenever the one from `b` is, and costs no more. The EKF's
+//!   prediction `Σ ↦ FΣFᵀ + R` and update `Σ ↦ (Σ⁻¹ + HᵀQ⁻¹H)⁻¹` are monotone in the
+//!   Loewner order for fixed Jacobians, so along any fixed walk every posterior from `a` is
+//!   ⪯ the one from `b`, its traces (the costs) are no larger and `c_Σg ≤ η` still holds.
+//!   `exact` returns the least-cost feasible walk, which from `a` costs no more than `b`'s
+//!   walk evaluated from `a`; `bfs` builds the same FIFO tree from a node whatever the
+//!   belief, so it evaluates the same walks from `a` and `b`. What is *not* proven: later
+//!   actions. From `a` the action may choose another instantiation than from `b`, and the
+//!   two successors are then incomparable, so A* with this pruning is optimal only up to
+//!   that per-action choice (the paper's own algorithm chooses per action too). Without
+//!   it (`dominance=0`) the task search keeps every distinct belief and is exact but
+//!   explodes on the office problems; with sampled observations the mean depends on Σ
+//!   through the Kalman gain, so no dominance is claimed.
+
+pub mod engine;
+pub mod params;
+pub mod state;
+
+use std::ffi::CStr;
+use std::marker::PhantomData;
+
+use tmpnav_abi::{Answer, Call, MotionCostPlugin, MotionPlan, Waypoint};
+use tmpnav_world::Observations;
+
+pub use engine::{Engine, EngineStats, Motion, NoMotion};
+pub use params::{Params, SearchMode};
+pub use state::BeliefState;
+
+/// Which of the paper's four cost configurations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CostKind {
+    /// config1: path length on the roadmap.
+    PathLength,
+    /// config2: Euclidean distance, no motion planning.
+    StraightLine,
+    /// config3: Euclidean distance + `c_Σ` + `c_Σg`, feasible iff `c_Σg ≤ η`.
+    DistanceAndUncertainty,
+    /// config4: `c_Σ` + `c_Σg`, feasible iff `c_Σg ≤ η`.
+    Uncertainty,
+}
+
+impl CostKind {
+    /// The plugin name of the configuration.
+    pub fn name(self) -> &'static str {
+        match self {
+            CostKind::PathLength => "config1",
+            CostKind::StraightLine => "config2",
+            CostKind::DistanceAndUncertainty => "config3",
+            CostKind::Uncertainty => "config4",
+        }
+    }
+}
+
+/// A configuration as a type, so that each cdylib exports its own plugin table.
+pub trait Configuration: 'static {
+    /// Plugin name.
+    const NAME: &'static CStr;
+    /// Plugin version.
+    const VERSION: &'static CStr;
+    /// One-line description.
+    const DESCRIPTION: &'static CStr;
+    /// The configuration.
+    const KIND: CostKind;
+}
+
+/// The indirect fluents every configuration writes.
+pub const INDIRECT_FLUENTS: [&str; 2] = ["external", "bound"];
+/// The trigger fluent.
+pub const TRIGGER_FLUENT: &str = "triggered";
+
+/// The plugin for configuration `C`.
+pub struct BeliefPlugin<C> {
+    /// The motion planner (public so that tests and benchmarks can read its counters).
+    pub engine: Engine,
+    configuration: PhantomData<fn() -> C>,
+}
+
+impl<C: Configuration> BeliefPlugin<C> {
+    /// Builds the plugin as `create` would.
+    pub fn new(params: &[(&str, &str)], scenario: &str) -> Result<Self, String> {
+        Ok(BeliefPlugin {
+            engine: Engine::new(C::KIND, params, scenario)?,
+            configuration: PhantomData,
+        })
+    }
+
+    fn motion(&self, call: &Call<'_>) -> Result<(BeliefState, Result<Motion, NoMotion>), String> {
+        let [_, to] = call.trigger_args else {
+            return Err(format!(
+                "`{}`: the trigger fluent must have two arguments (from, to), got {}",
+                call.action,
+                call.trigger_args.len()
+            ));
+        };
+        let to = self.engine.region(to)?;
+        let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
+        let answers = self.engine.answers(&start)?;
+        let motion = answers
+            .get(to)
+            .cloned()
+            .ok_or_else(|| format!("no answer for region {to}"))?;
+        Ok((start, motion))
+    }
+}
+
+impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
+    const NAME: &'static CStr = C::NAME;
+    const VERSION: &'static CStr = C::VERSION;
+    const DESCRIPTION: &'static CStr = C::DESCRIPTION;
+
+    fn create(params: &[(&str, &str)], scenario: &str) -> Result<Self, String> {
+        Self::new(params, scenario)
+    }
+
+    fn indirect_fluents(&self) -> Vec<String> {
+        INDIRECT_FLUENTS.iter().map(|s| (*s).to_owned()).collect()
+    }
+
+    fn trigger_fluent(&self) -> String {
+        TRIGGER_FLUENT.to_owned()
+    }
+
+    fn initial_state(&self) -> Result<Vec<u8>, String> {
+        Ok(self.engine.initial_state().encode())
+    }
+
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, String> {
+        let (_, motion) = self.motion(call)?;
+        Ok(match motion {
+            Ok(m) => {
+                let belief = *m.beliefs.last().ok_or("a motion plan without beliefs")?;
+                Answer {
+                    feasible: true,
+                    values: vec![m.cost, m.goal_trace],
+                    state: BeliefState {
+                        node: m.goal,
+                        belief,
+                    }
+                    .encode(),
+                }
+            }
+            Err(why) => Answer {
+                feasible: false,
+                values: vec![
+                    0.0,
+                    match why {
+                        NoMotion::Eta { best_goal_trace } => best_goal_trace,
+                        NoMotion::Unreachable => f64::INFINITY,
+                    },
+                ],
+                state: call.state.to_vec(),
+            },
+        })
+    }
+
+    fn lower_bound(&self, call: &Call<'_>) -> Result<Option<Vec<f64>>, String> {
+        let [from, to] = call.trigger_args else {
+            return Ok(None);
+        };
+        let (from, to) = (self.engine.region(from)?, self.engine.region(to)?);
+        let external = self.engine.lower_bound(from, to);
+        // An unreachable pair is refused by the search anyway; report no bound rather
+        // than an infinite value the host would reject.
+        Ok(external.is_finite().then(|| vec![external, 0.0]))
+    }
+
+    fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, String> {
+        let n = self.engine.roadmap.nodes.len();
+        let (a, b) = (BeliefState::decode(a, n)?, BeliefState::decode(b, n)?);
+        let same_place = a.node == b.node && a.belief.mean == b.belief.mean;
+        Ok(match C::KIND {
+            CostKind::PathLength | CostKind::StraightLine => Some(same_place),
+            CostKind::DistanceAndUncertainty | CostKind::Uncertainty => {
+                let applies = self.engine.params.dominance
+                    && self.engine.params.planner.observations == Observations::Ml;
+                if !applies {
+                    None
+                } else if !same_place {
+                    Some(false)
+                } else {
+                    let d = b.belief.cov - a.belief.cov;
+                    let d = (d + d.transpose()) * 0.5;
+                    let floor = 1e-12 * a.belief.cov.amax().max(b.belief.cov.amax());
+                    Some(d.symmetric_eigenvalues().min() >= -floor)
+                }
+            }
+        })
+    }
+
+    fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, String> {
+        let (_, motion) = self.motion(call)?;
+        let Ok(m) = motion else {
+            return Ok(None);
+        };
+        let waypoints = m
+            .path
+            .iter()
+            .zip(&m.beliefs)
+            .map(|(&node, b)| Waypoint {
+                pose: [b.mean.x, b.mean.y, b.mean.z],
+                covariance: std::array::from_fn(|i| b.cov[(i / 3, i % 3)]),
+                node: Some(node as u64),
+            })
+            .collect();
+        Ok(Some(MotionPlan {
+            instantiation: self.engine.node_label(m.goal),
+            waypoints,
+        }))
+    }
+}
+
+/// Declares a configuration type and exports its plugin from a cdylib:
+/// `tmpnav_belief_plugin::configuration!(Config1, c"config1", PathLength, "…");`.
+#[macro_export]
+macro_rules! configuration {
+    ($ty:ident, $name:literal, $kind:ident, $description:literal) => {
+        /// The configuration this library exports.
+        pub struct $ty;
+
+        impl $crate::Configuration for $ty {
+            const NAME: &'static ::std::ffi::CStr = $name;
+            const VERSION: &'static ::std::ffi::CStr = $crate::VERSION;
+            const DESCRIPTION: &'static ::std::ffi::CStr = $description;
+            const KIND: $crate::CostKind = $crate::CostKind::$kind;
+        }
+
+        tmpnav_abi::export_plugin!($crate::BeliefPlugin<$ty>);
+    };
+}
+
+/// The version every configuration reports (the workspace's).
+pub const VERSION: &CStr =
+    match CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
+        Ok(v) => v,
+        Err(_) => c"0.0.0",
+    };

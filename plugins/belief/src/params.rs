@@ -1,0 +1,270 @@
+//! The plugin's `key=value` parameters, over the scenario's `planner` section.
+//!
+//! Every key is optional: a missing key keeps the scenario's value, so a scenario file
+//! alone reproduces a run. An unknown key is an error that names it (a typo must not be
+//! silently ignored and leave the default in force).
+
+use tmpnav_world::{Connection, Observations, Planner, UpdateAt};
+
+/// Which roadmap search answers the motion requests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchMode {
+    /// The paper's breadth-first search (the baseline).
+    Bfs,
+    /// The exact label-correcting search over non-dominated (cost, Σ) labels.
+    Exact,
+}
+
+impl SearchMode {
+    /// The name used in parameters and reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SearchMode::Bfs => "bfs",
+            SearchMode::Exact => "exact",
+        }
+    }
+}
+
+/// The parameters a plugin instance runs with, after defaults were applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// The scenario's planner section, with the overrides applied.
+    pub planner: Planner,
+    /// The motion search.
+    pub search: SearchMode,
+    /// Directory that relative paths inside the scenario (an occupancy map) resolve
+    /// against; the host passes the scenario's text, not its file.
+    pub scenario_dir: String,
+    /// Print a one-line roadmap summary on stderr at create time.
+    pub log: bool,
+    /// Offer belief dominance to the task search (config3/config4; see the crate docs).
+    pub dominance: bool,
+    /// `exact`: a kept label also dominates a new one within this tolerance (m², rad²).
+    pub tolerance: f64,
+    /// `exact`: stop a search after this many labels (answers are then not proven optimal).
+    pub label_cap: usize,
+}
+
+/// Default `search`: the paper's BFS. The exact search is opt-in (`search=exact`) while
+/// it costs seconds per search on the office roadmap (a task plan makes ~100 searches).
+pub const DEFAULT_SEARCH: SearchMode = SearchMode::Bfs;
+/// Default `tolerance` of the exact search.
+pub const DEFAULT_TOLERANCE: f64 = 0.0;
+/// Default `label_cap` of the exact search.
+pub const DEFAULT_LABEL_CAP: usize = 2_000_000;
+
+/// The keys [`Params::parse`] accepts, for messages and documentation.
+pub const KEYS: &[&str] = &[
+    "density",
+    "instantiations",
+    "k",
+    "radius",
+    "step_length",
+    "eta",
+    "search",
+    "update_at",
+    "observations",
+    "seed",
+    "tolerance",
+    "label_cap",
+    "dominance",
+    "scenario_dir",
+    "log",
+];
+
+fn number<T: std::str::FromStr>(key: &str, value: &str, what: &str) -> Result<T, String> {
+    value
+        .trim()
+        .parse()
+        .map_err(|_| format!("parameter `{key}`: expected {what}, got `{value}`"))
+}
+
+fn flag(key: &str, value: &str) -> Result<bool, String> {
+    match value {
+        "1" | "true" => Ok(true),
+        "0" | "false" => Ok(false),
+        other => Err(format!("parameter `{key}`: expected 0 or 1, got `{other}`")),
+    }
+}
+
+fn positive(key: &str, value: &str) -> Result<f64, String> {
+    let v: f64 = number(key, value, "a number")?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "parameter `{key}`: must be finite and > 0, got `{value}`"
+        ))
+    }
+}
+
+impl Params {
+    /// Applies `pairs` over the scenario's `planner` section.
+    pub fn parse(pairs: &[(&str, &str)], scenario: &Planner) -> Result<Params, String> {
+        let mut planner = *scenario;
+        let mut search = DEFAULT_SEARCH;
+        let mut scenario_dir = ".".to_owned();
+        let mut log = false;
+        let mut dominance = true;
+        let mut tolerance = DEFAULT_TOLERANCE;
+        let mut label_cap = DEFAULT_LABEL_CAP;
+        let mut seen: Vec<&str> = Vec::new();
+        for &(key, value) in pairs {
+            if seen.contains(&key) {
+                return Err(format!("parameter `{key}` given twice"));
+            }
+            seen.push(key);
+            match key {
+                "density" => planner.density = positive(key, value)?,
+                "instantiations" => {
+                    let n: usize = number(key, value, "a whole number")?;
+                    if n == 0 {
+                        return Err("parameter `instantiations`: must be at least 1".to_owned());
+                    }
+                    planner.instantiations = n;
+                }
+                "k" => {
+                    let k: usize = number(key, value, "a whole number")?;
+                    if k == 0 {
+                        return Err("parameter `k`: must be at least 1".to_owned());
+                    }
+                    planner.connection = Connection::Nearest(k);
+                }
+                "radius" => planner.connection = Connection::Radius(positive(key, value)?),
+                "step_length" => planner.step_length = positive(key, value)?,
+                "eta" => planner.eta = positive(key, value)?,
+                "search" => {
+                    search = match value {
+                        "bfs" => SearchMode::Bfs,
+                        "exact" => SearchMode::Exact,
+                        other => {
+                            return Err(format!(
+                                "parameter `search`: expected `bfs` or `exact`, got `{other}`"
+                            ));
+                        }
+                    }
+                }
+                "update_at" => {
+                    planner.update_at = match value {
+                        "nodes" => UpdateAt::Nodes,
+                        "steps" => UpdateAt::Steps,
+                        other => {
+                            return Err(format!(
+                                "parameter `update_at`: expected `nodes` or `steps`, got `{other}`"
+                            ));
+                        }
+                    }
+                }
+                "observations" => {
+                    planner.observations = match value {
+                        "ml" => Observations::Ml,
+                        "sampled" => Observations::Sampled,
+                        other => {
+                            return Err(format!(
+                                "parameter `observations`: expected `ml` or `sampled`, got `{other}`"
+                            ));
+                        }
+                    }
+                }
+                "seed" => planner.seed = number(key, value, "a whole number")?,
+                "tolerance" => {
+                    let t: f64 = number(key, value, "a number")?;
+                    if !(t.is_finite() && t >= 0.0) {
+                        return Err(format!(
+                            "parameter `tolerance`: must be >= 0, got `{value}`"
+                        ));
+                    }
+                    tolerance = t;
+                }
+                "label_cap" => {
+                    label_cap = number(key, value, "a whole number")?;
+                    if label_cap == 0 {
+                        return Err("parameter `label_cap`: must be at least 1".to_owned());
+                    }
+                }
+                "scenario_dir" => scenario_dir = value.to_owned(),
+                "log" => log = flag(key, value)?,
+                "dominance" => dominance = flag(key, value)?,
+                other => {
+                    return Err(format!(
+                        "unknown parameter `{other}` (known: {})",
+                        KEYS.join(", ")
+                    ));
+                }
+            }
+        }
+        if seen.contains(&"k") && seen.contains(&"radius") {
+            return Err("parameters `k` and `radius` exclude each other".to_owned());
+        }
+        Ok(Params {
+            planner,
+            search,
+            scenario_dir,
+            log,
+            dominance,
+            tolerance,
+            label_cap,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn planner() -> Planner {
+        Planner {
+            density: 1.0,
+            instantiations: 3,
+            connection: Connection::Nearest(8),
+            step_length: 0.5,
+            eta: 1.0,
+            update_at: UpdateAt::Nodes,
+            observations: Observations::Ml,
+            seed: 7,
+        }
+    }
+
+    #[test]
+    fn missing_keys_keep_the_scenario_values() {
+        let p = Params::parse(&[], &planner()).unwrap();
+        assert_eq!(p.planner, planner());
+        assert_eq!(p.search, DEFAULT_SEARCH);
+    }
+
+    #[test]
+    fn overrides_apply() {
+        let p = Params::parse(
+            &[
+                ("density", "1.5"),
+                ("eta", "0.4"),
+                ("search", "bfs"),
+                ("k", "12"),
+                ("seed", "3"),
+                ("update_at", "steps"),
+                ("observations", "sampled"),
+            ],
+            &planner(),
+        )
+        .unwrap();
+        assert_eq!(p.planner.density, 1.5);
+        assert_eq!(p.planner.eta, 0.4);
+        assert_eq!(p.planner.connection, Connection::Nearest(12));
+        assert_eq!(p.planner.seed, 3);
+        assert_eq!(p.planner.update_at, UpdateAt::Steps);
+        assert_eq!(p.planner.observations, Observations::Sampled);
+        assert_eq!(p.search, SearchMode::Bfs);
+    }
+
+    #[test]
+    fn unknown_and_bad_keys_are_named() {
+        let e = Params::parse(&[("densty", "1")], &planner()).unwrap_err();
+        assert!(e.contains("unknown parameter `densty`"), "{e}");
+        let e = Params::parse(&[("eta", "-1")], &planner()).unwrap_err();
+        assert!(e.contains("`eta`"), "{e}");
+        let e = Params::parse(&[("search", "dfs")], &planner()).unwrap_err();
+        assert!(e.contains("`search`"), "{e}");
+        let e = Params::parse(&[("k", "4"), ("radius", "2")], &planner()).unwrap_err();
+        assert!(e.contains("exclude"), "{e}");
+    }
+}

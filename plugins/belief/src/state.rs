@@ -1,0 +1,90 @@
+//! The attachment state: the robot's belief at a roadmap node, as bytes.
+//!
+//! Layout (little endian, 104 bytes): the node id as `u64`, the mean `(x, y, θ)` as three
+//! `f64`, the covariance row by row as nine `f64`. The planner never looks inside; two
+//! states are equal for duplicate detection exactly when their bytes are.
+
+use nalgebra::{Matrix3, Vector3};
+use tmpnav_ekf::Belief;
+
+/// Bytes of an encoded state.
+pub const STATE_LEN: usize = 8 + 12 * 8;
+
+/// The belief at a roadmap node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeliefState {
+    /// The roadmap node the robot is at.
+    pub node: usize,
+    /// Mean and covariance there.
+    pub belief: Belief,
+}
+
+impl BeliefState {
+    /// The bytes the planner stores.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(STATE_LEN);
+        out.extend_from_slice(&(self.node as u64).to_le_bytes());
+        for v in self.belief.mean.iter() {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for r in 0..3 {
+            for c in 0..3 {
+                out.extend_from_slice(&self.belief.cov[(r, c)].to_le_bytes());
+            }
+        }
+        out
+    }
+
+    /// Reads bytes written by [`BeliefState::encode`]; `nodes` is the roadmap's size.
+    pub fn decode(bytes: &[u8], nodes: usize) -> Result<BeliefState, String> {
+        if bytes.len() != STATE_LEN {
+            return Err(format!(
+                "attachment state of {} bytes, expected {STATE_LEN} (not a state of this plugin)",
+                bytes.len()
+            ));
+        }
+        let word = |i: usize| {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&bytes[8 * i..8 * i + 8]);
+            b
+        };
+        let node = u64::from_le_bytes(word(0));
+        let node = usize::try_from(node)
+            .ok()
+            .filter(|&n| n < nodes)
+            .ok_or_else(|| {
+                format!("attachment state names node {node}, the roadmap has {nodes}")
+            })?;
+        let f = |i: usize| f64::from_le_bytes(word(i));
+        let mean = Vector3::new(f(1), f(2), f(3));
+        let cov = Matrix3::from_fn(|r, c| f(4 + 3 * r + c));
+        if mean.iter().chain(cov.iter()).any(|v| !v.is_finite()) {
+            return Err("attachment state holds a non-finite number".to_owned());
+        }
+        Ok(BeliefState {
+            node,
+            belief: Belief { mean, cov },
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_is_exact() {
+        let state = BeliefState {
+            node: 42,
+            belief: Belief {
+                mean: Vector3::new(1.5, -2.25, 0.3),
+                cov: Matrix3::new(0.1, 0.01, 0.0, 0.01, 0.2, 0.003, 0.0, 0.003, 0.05),
+            },
+        };
+        let bytes = state.encode();
+        assert_eq!(bytes.len(), STATE_LEN);
+        assert_eq!(BeliefState::decode(&bytes, 43).unwrap(), state);
+        assert!(BeliefState::decode(&bytes, 42).is_err());
+        assert!(BeliefState::decode(&bytes[1..], 43).is_err());
+    }
+}

@@ -4,6 +4,7 @@
 //! lives in its own module and is listed in [`USAGE`].
 
 mod bench_task;
+mod demo;
 mod pddl;
 mod tasks;
 
@@ -13,7 +14,7 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  demo     build everything in release and run the main job on the office scenario
+  demo     release build, then plan office c=4 with config4 at d=1.5 (target/demo/plan.json, plan.svg)
   test     every check: rustfmt, clippy (-D warnings), build all plugins, all tests
   gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
@@ -36,7 +37,7 @@ fn run() -> Result<()> {
     let command = args.next().unwrap_or_else(|| "help".to_owned());
     let rest: Vec<String> = args.collect();
     match command.as_str() {
-        "demo" => tasks::demo(&rest),
+        "demo" => demo::demo(&rest),
         "test" => tasks::test(&rest),
         "gen-office" => pddl::gen_office(&rest),
         "bench-pddl" => pddl::bench_pddl(&rest),

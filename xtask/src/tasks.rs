@@ -62,25 +62,3 @@ pub fn test(args: &[String]) -> Result<()> {
     tests.args(["test", "--workspace"]);
     run_step("cargo test --workspace", tests)
 }
-
-/// `cargo xtask demo`: the main job on the built-in office scenario.
-pub fn demo(args: &[String]) -> Result<()> {
-    if let Some(extra) = args.first() {
-        bail!("`cargo xtask demo` takes no arguments (got `{extra}`)");
-    }
-    let mut check = cargo();
-    check.args([
-        "run",
-        "--quiet",
-        "--release",
-        "--package",
-        "tmpnav-cli",
-        "--",
-        "check",
-        "--domain",
-        "domains/office.pddl",
-        "--problem",
-        "domains/office/c4.pddl",
-    ]);
-    run_step("tmpnav check (office domain, c4 problem)", check)
-}

@@ -232,6 +232,18 @@ pub enum SearchError {
     /// The metric is undefined in the initial state.
     #[error("the metric is undefined in the initial state (a fluent it reads has no value)")]
     UndefinedMetric,
+    /// The attachment answered NaN or an infinity for a feasible motion.
+    #[error(
+        "attachment `{attachment}` answered non-finite values {values:?} for `{action}` (an infeasible motion must be answered as infeasible)"
+    )]
+    NonFiniteAnswer {
+        /// Attachment name.
+        attachment: String,
+        /// The action.
+        action: String,
+        /// The values received.
+        values: Vec<f64>,
+    },
     /// The attachment answered with the wrong number of values.
     #[error(
         "attachment `{attachment}` answered {got} values for `{action}`, expected {expected} (one per indirect fluent)"
@@ -333,6 +345,13 @@ impl AttachmentCalls<'_> {
             state,
             is_heuristic: false,
         })?;
+        if answer.feasible && answer.values.iter().any(|v| !v.is_finite()) {
+            return Err(SearchError::NonFiniteAnswer {
+                attachment: self.attachment.name().to_owned(),
+                action: op.display_name(),
+                values: answer.values.clone(),
+            });
+        }
         if answer.feasible && answer.values.len() != self.arity {
             return Err(SearchError::BadAnswer {
                 attachment: self.attachment.name().to_owned(),

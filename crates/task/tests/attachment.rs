@@ -262,3 +262,35 @@ fn greedy_with_attachment_finds_a_plan_no_cheaper_than_optimal() {
     let (got, _) = solve(&att, HeuristicKind::Ff, SearchKind::Greedy);
     assert!(got >= expected - 1e-6);
 }
+
+#[test]
+fn a_non_finite_answer_is_a_fault_not_a_free_move() {
+    struct Broken(Vec<String>);
+    impl Attachment for Broken {
+        fn name(&self) -> &str {
+            "broken"
+        }
+        fn indirect_fluents(&self) -> &[String] {
+            &self.0
+        }
+        fn trigger_fluent(&self) -> &str {
+            "triggered"
+        }
+        fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+            Ok(Arc::from(Vec::new()))
+        }
+        fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+            Ok(Answer {
+                feasible: true,
+                values: vec![f64::NAN, 0.0],
+                state: Arc::from(call.state.to_vec()),
+            })
+        }
+    }
+    let att = Broken(vec!["external".to_owned(), "bound".to_owned()]);
+    let office = Office::random(1, 2);
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let (domain, problem) = common::parse_checked(&domain_text, &office.problem(false));
+    let err = tmpnav_task::solve(&domain, &problem, Some(&att), &Options::default()).unwrap_err();
+    assert!(err.to_string().contains("non-finite"), "{err}");
+}

@@ -23,6 +23,9 @@
 
 ;; --- Fig. 2 begins: the three actions exactly as printed, with the two closing
 ;; --- parentheses the figure lacks restored (after goto_region and after goto_lift).
+;; As printed, goto_region does not forbid ?from = ?to: a self-move is a legal action whose
+;; motion cost the attachment decides (zero for a zero-length move). It is left as is,
+;; since the figure must stay unchanged; search must not treat it as progress.
 
 (:durative-action goto_region
  :parameters (?v - robot ?from ?to - region)

@@ -23,12 +23,12 @@ pub const PLAN_FORMAT: &str = "tmpnav-plan/1";
 #[derive(Debug, thiserror::Error)]
 pub enum PlanFileError {
     /// The file cannot be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {cause}")]
     Io {
         /// The plan file.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also a `source`).
+        cause: std::io::Error,
     },
     /// The JSON is malformed or a field has the wrong shape.
     #[error("{path}:{line}:{column}: field `{field}`: {message}")]
@@ -167,9 +167,9 @@ fn matrix(rows: &[[f64; 3]; 3]) -> Matrix3<f64> {
 /// that file exists (plan.json records the path as `tmpnav plan` was given it), otherwise
 /// relative to the plan file's directory.
 pub fn read_plan_file(path: &Path) -> Result<PlanFile, PlanFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| PlanFileError::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| PlanFileError::Io {
         path: path.to_owned(),
-        source,
+        cause,
     })?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     parse_plan_json(&text, path, base)

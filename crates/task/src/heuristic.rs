@@ -52,6 +52,7 @@ pub struct RelaxedTask {
     /// (see [`RelaxedTask::new`]); their ids follow the task's facts.
     value_facts: Vec<(FluentId, f64)>,
     num_task_facts: usize,
+    achievers: Vec<Vec<usize>>,
 }
 
 fn dedup(mut v: Vec<FactId>) -> Vec<FactId> {
@@ -247,7 +248,14 @@ impl RelaxedTask {
                 precondition_of[p].push(i);
             }
         }
+        let mut achievers: Vec<Vec<usize>> = vec![Vec::new(); num_facts];
+        for (i, o) in ops.iter().enumerate() {
+            for &a in &o.add {
+                achievers[a].push(i);
+            }
+        }
         RelaxedTask {
+            achievers,
             num_facts,
             ops,
             goal: dedup(goal),
@@ -496,12 +504,7 @@ impl Heuristic for LmCut {
         let rt = &self.relaxed;
         let n_ops = rt.ops.len();
         let mut costs: Vec<f64> = rt.ops.iter().map(|o| o.cost).collect();
-        let mut achievers: Vec<Vec<usize>> = vec![Vec::new(); rt.num_facts];
-        for (i, o) in rt.ops.iter().enumerate() {
-            for &a in &o.add {
-                achievers[a].push(i);
-            }
-        }
+        let achievers = &rt.achievers;
         let mut h = 0.0;
         let mut pcf = vec![NONE; n_ops];
         let mut in_goal_zone = vec![false; rt.num_facts];

@@ -46,7 +46,8 @@ fn load(args: &Args) -> Result<Loaded> {
     let plan = read_plan_file(&args.plan)?;
     let scenario = Scenario::load(&plan.scenario).with_context(|| {
         format!(
-            "{}: the plan's scenario {}",
+            "{}: the plan's scenario `{}` (a relative path is looked for from the current \
+             directory, then from the plan's directory)",
             args.plan.display(),
             plan.scenario.display()
         )
@@ -54,19 +55,30 @@ fn load(args: &Args) -> Result<Loaded> {
     Ok(Loaded { plan, scenario })
 }
 
+/// The error and its causes on one line, leaving out a cause whose text the line already
+/// holds (library errors often print their source themselves).
+fn message(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
 /// Run `tmpnav simulate`.
 pub fn run(args: Args) -> Outcome {
-    let loaded = match load(&args) {
-        Ok(loaded) => loaded,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            return Outcome::InvalidInput;
-        }
-    };
-    match simulate(&args, &loaded) {
+    let result = load(&args).and_then(|loaded| simulate(&args, &loaded));
+    match result {
         Ok(outcome) => outcome,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", message(&e));
             Outcome::InvalidInput
         }
     }

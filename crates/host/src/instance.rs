@@ -3,8 +3,11 @@
 
 use crate::limits;
 use crate::plugin::{Plugin, bounded_c_str};
+use crate::watchdog::{Late, run_limited};
 use std::ffi::{CString, c_char, c_void};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Duration;
 use tmpnav_abi::ffi;
 use tmpnav_task::attachment::{
     Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Waypoint,
@@ -19,6 +22,12 @@ pub struct PluginAttachment {
     trigger: String,
     /// Held around every call when the plugin is not thread-safe.
     serial: Mutex<()>,
+    /// Longest a call may take ([`crate::PluginOptions::call_timeout`]).
+    call_timeout: Option<Duration>,
+    /// Set when a call ran past `call_timeout` and was abandoned while still running:
+    /// from then on nothing is called, the context is never destroyed and the library
+    /// never unloaded (the abandoned call may still be using both).
+    abandoned: AtomicBool,
 }
 
 // SAFETY: the context is only touched through the plugin's entry points, which are
@@ -101,13 +110,19 @@ fn describe(call: &Call<'_>) -> String {
 }
 
 impl PluginAttachment {
-    pub(crate) fn new(plugin: Plugin, ctx: *mut c_void) -> Result<PluginAttachment, String> {
+    pub(crate) fn new(
+        plugin: Plugin,
+        ctx: *mut c_void,
+        call_timeout: Option<Duration>,
+    ) -> Result<PluginAttachment, String> {
         let mut attachment = PluginAttachment {
             plugin,
             ctx,
             indirect: Vec::new(),
             trigger: String::new(),
             serial: Mutex::new(()),
+            call_timeout,
+            abandoned: AtomicBool::new(false),
         };
         // From here on a failure drops `attachment`, which destroys the context.
         let (indirect, trigger) = attachment.read_fluents()?;
@@ -140,6 +155,62 @@ impl PluginAttachment {
             attachment: self.plugin.info().name.clone(),
             call: call.to_owned(),
             message: message.into(),
+        }
+    }
+
+    /// The per-call time limit this context was started with.
+    pub fn call_timeout(&self) -> Option<Duration> {
+        self.call_timeout
+    }
+
+    /// Refuse to call into a plugin one of whose calls was abandoned.
+    fn usable(&self, call: &str) -> Result<(), AttachmentError> {
+        if self.abandoned.load(Ordering::SeqCst) {
+            return Err(self.error(
+                call,
+                "not called: an earlier call exceeded the time limit and may still be running",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Run one call into the plugin under the per-call time limit (inline without one).
+    /// `context` prefixes the time-out message (the action, for calls that have one).
+    ///
+    /// # Safety
+    /// `body` captures only the context pointer, entry points of this plugin, and host
+    /// data it owns (moved in), so that it stays valid if the call is abandoned: an
+    /// abandoned call sets `abandoned`, after which the context is never destroyed and the
+    /// library never unloaded (see `Drop`).
+    unsafe fn limited<T: 'static>(
+        &self,
+        call: &str,
+        context: &str,
+        body: impl FnOnce() -> T + 'static,
+    ) -> Result<T, AttachmentError> {
+        let prefix = if context.is_empty() {
+            String::new()
+        } else {
+            format!("{context}: ")
+        };
+        // SAFETY: by this function's contract.
+        match unsafe { run_limited(self.call_timeout, body) } {
+            Ok(value) => Ok(value),
+            Err(Late::TimedOut) => {
+                self.abandoned.store(true, Ordering::SeqCst);
+                Err(self.error(
+                    call,
+                    format!(
+                        "{prefix}did not return within the time limit of {} s; the call was \
+                         abandoned (it may still be running) and the plugin is not called again",
+                        seconds(self.call_timeout.unwrap_or_default())
+                    ),
+                ))
+            }
+            Err(Late::Lost) => Err(self.error(
+                call,
+                format!("{prefix}the thread running the call could not be started or died"),
+            )),
         }
     }
 
@@ -354,8 +425,34 @@ fn fluent_name(ptr: *const c_char) -> Result<String, String> {
     Ok(name.to_lowercase())
 }
 
+/// The plugin's context pointer, carried into a limited call. A method reads it so that
+/// closures capture the wrapper, not the bare pointer.
+#[derive(Clone, Copy)]
+struct Ctx(*mut c_void);
+
+impl Ctx {
+    fn get(self) -> *mut c_void {
+        self.0
+    }
+}
+
+/// An error message pointer handed out by the plugin, carried back from a limited call.
+struct Message(*mut c_char);
+
+/// `1.5` for 1.5 s, as the command line takes it.
+fn seconds(duration: Duration) -> String {
+    format!("{}", duration.as_secs_f64())
+}
+
 impl Drop for PluginAttachment {
     fn drop(&mut self) {
+        if self.abandoned.load(Ordering::SeqCst) {
+            // An abandoned call may still be running in the context and the library's
+            // code: destroying or unloading either under it would be undefined
+            // behaviour, so both are leaked until the process exits.
+            std::mem::forget(self.plugin.clone());
+            return;
+        }
         if let Some(destroy) = self.table().destroy {
             let _guard = self.lock();
             // SAFETY: the context came from `create` and is destroyed exactly once,
@@ -382,18 +479,27 @@ impl Attachment for PluginAttachment {
         // Held for the call and for freeing what it returned: the free functions belong
         // to the plugin too, and are serialised with it when it is not thread-safe.
         let _guard = self.lock();
+        self.usable("initial_state")?;
         let Some(initial_state) = self.table().initial_state else {
             return Err(self.error("initial_state", "no initial_state entry point"));
         };
-        let mut state = ffi::Buffer {
-            data: std::ptr::null_mut(),
-            len: 0,
+        let ctx = Ctx(self.ctx);
+        // SAFETY: the body owns its out-pointers and captures only the context.
+        let (status, state, error) = {
+            let body = move || {
+                let mut state = ffi::Buffer {
+                    data: std::ptr::null_mut(),
+                    len: 0,
+                };
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context and out-pointers owned by this closure.
+                let status = unsafe { initial_state(ctx.get(), &mut state, &mut error) };
+                (status, state, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("initial_state", "", body) }?
         };
-        let mut error: *mut c_char = std::ptr::null_mut();
-        let status = {
-            // SAFETY: a live context and host-owned out-pointers.
-            unsafe { initial_state(self.ctx, &mut state, &mut error) }
-        };
+        let error = error.0;
         self.status("initial_state", status, error)?;
         Ok(Arc::from(self.take_buffer(
             "initial_state",
@@ -406,27 +512,38 @@ impl Attachment for PluginAttachment {
         // Held for the call and for freeing what it returned: the free functions belong
         // to the plugin too, and are serialised with it when it is not thread-safe.
         let _guard = self.lock();
+        self.usable("evaluate")?;
         let Some(evaluate) = self.table().evaluate else {
             return Err(self.error("evaluate", "no evaluate entry point"));
         };
         let raw = self.raw_call("evaluate", call, call.state)?;
-        let mut values = vec![f64::NAN; self.indirect.len()];
-        let mut answer = ffi::Answer {
-            values: values.as_mut_ptr(),
-            n_values: values.len(),
-            state: ffi::Buffer {
-                data: std::ptr::null_mut(),
-                len: 0,
-            },
-            feasible: 0,
-        };
-        let mut error: *mut c_char = std::ptr::null_mut();
-        let status = {
-            // SAFETY: a live context; the call and the answer are host-owned and valid
-            // for the duration of the call.
-            unsafe { evaluate(self.ctx, &raw.call, &mut answer, &mut error) }
-        };
+        let n_values = self.indirect.len();
+        let ctx = Ctx(self.ctx);
         let context = describe(call);
+        // SAFETY: the body owns the call, the values and the out-pointers, and captures
+        // only the context besides.
+        let (status, values, answer, error) = {
+            let body = move || {
+                let mut values = vec![f64::NAN; n_values];
+                let mut answer = ffi::Answer {
+                    values: values.as_mut_ptr(),
+                    n_values: values.len(),
+                    state: ffi::Buffer {
+                        data: std::ptr::null_mut(),
+                        len: 0,
+                    },
+                    feasible: 0,
+                };
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the call and the answer are owned by this
+                // closure and valid for the duration of the call.
+                let status = unsafe { evaluate(ctx.get(), &raw.call, &mut answer, &mut error) };
+                (status, values, answer, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("evaluate", &context, body) }?
+        };
+        let error = error.0;
         self.status("evaluate", status, error)
             .map_err(|e| AttachmentError {
                 message: format!("{context}: {}", e.message),
@@ -467,24 +584,34 @@ impl Attachment for PluginAttachment {
             state: &[],
             is_heuristic: true,
         };
+        self.usable("lower_bound")?;
         let raw = self.raw_call("lower_bound", &call, &[])?;
-        let mut values = vec![f64::NAN; self.indirect.len()];
-        let mut known = 0u8;
-        let mut error: *mut c_char = std::ptr::null_mut();
-        let status = {
-            // SAFETY: a live context; every pointer is host-owned and valid for the call.
-            unsafe {
-                lower_bound(
-                    self.ctx,
-                    &raw.call,
-                    values.as_mut_ptr(),
-                    values.len(),
-                    &mut known,
-                    &mut error,
-                )
-            }
-        };
+        let n_values = self.indirect.len();
+        let ctx = Ctx(self.ctx);
         let context = describe(&call);
+        // SAFETY: the body owns the call, the values and the out-pointers.
+        let (status, values, known, error) = {
+            let body = move || {
+                let mut values = vec![f64::NAN; n_values];
+                let mut known = 0u8;
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; every pointer is owned by this closure.
+                let status = unsafe {
+                    lower_bound(
+                        ctx.get(),
+                        &raw.call,
+                        values.as_mut_ptr(),
+                        values.len(),
+                        &mut known,
+                        &mut error,
+                    )
+                };
+                (status, values, known, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("lower_bound", &context, body) }?
+        };
+        let error = error.0;
         self.status("lower_bound", status, error)
             .map_err(|e| AttachmentError {
                 message: format!("{context}: {}", e.message),
@@ -504,22 +631,33 @@ impl Attachment for PluginAttachment {
         let Some(dominates) = self.table().dominates else {
             return Ok(None);
         };
-        let mut verdict = ffi::VERDICT_UNKNOWN;
-        let mut error: *mut c_char = std::ptr::null_mut();
-        let status = {
-            // SAFETY: a live context; both states and the out-pointers are host-owned.
-            unsafe {
-                dominates(
-                    self.ctx,
-                    a.as_ptr(),
-                    a.len(),
-                    b.as_ptr(),
-                    b.len(),
-                    &mut verdict,
-                    &mut error,
-                )
-            }
+        self.usable("dominates")?;
+        let (a, b) = (a.to_vec(), b.to_vec());
+        let ctx = Ctx(self.ctx);
+        // SAFETY: the body owns copies of both states and its out-pointers.
+        let (status, verdict, error) = {
+            let body = move || {
+                let mut verdict = ffi::VERDICT_UNKNOWN;
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; both states and the out-pointers are owned by
+                // this closure.
+                let status = unsafe {
+                    dominates(
+                        ctx.get(),
+                        a.as_ptr(),
+                        a.len(),
+                        b.as_ptr(),
+                        b.len(),
+                        &mut verdict,
+                        &mut error,
+                    )
+                };
+                (status, verdict, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("dominates", "", body) }?
         };
+        let error = error.0;
         self.status("dominates", status, error)?;
         match verdict {
             ffi::VERDICT_YES => Ok(Some(true)),
@@ -536,15 +674,28 @@ impl Attachment for PluginAttachment {
         let Some(state_key) = self.table().state_key else {
             return Ok(state.to_vec());
         };
-        let mut key = ffi::Buffer {
-            data: std::ptr::null_mut(),
-            len: 0,
+        self.usable("state_key")?;
+        let state = state.to_vec();
+        let ctx = Ctx(self.ctx);
+        // SAFETY: the body owns a copy of the state and its out-pointers.
+        let (status, key, error) = {
+            let body = move || {
+                let mut key = ffi::Buffer {
+                    data: std::ptr::null_mut(),
+                    len: 0,
+                };
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the state and out-pointers are owned by this
+                // closure.
+                let status = unsafe {
+                    state_key(ctx.get(), state.as_ptr(), state.len(), &mut key, &mut error)
+                };
+                (status, key, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("state_key", "", body) }?
         };
-        let mut error: *mut c_char = std::ptr::null_mut();
-        let status = {
-            // SAFETY: a live context; the state and out-pointers are host-owned.
-            unsafe { state_key(self.ctx, state.as_ptr(), state.len(), &mut key, &mut error) }
-        };
+        let error = error.0;
         self.status("state_key", status, error)?;
         self.take_buffer("state_key", "key", key)
     }
@@ -556,19 +707,31 @@ impl Attachment for PluginAttachment {
         let Some(motion_plan) = self.table().motion_plan else {
             return Ok(None);
         };
+        self.usable("motion_plan")?;
         let raw = self.raw_call("motion_plan", call, call.state)?;
-        let mut plan = ffi::MotionPlan {
-            instantiation: std::ptr::null_mut(),
-            waypoints: std::ptr::null_mut(),
-            n_waypoints: 0,
-        };
-        let mut has_plan = 0u8;
-        let mut error: *mut c_char = std::ptr::null_mut();
-        let status = {
-            // SAFETY: a live context; the call and out-pointers are host-owned.
-            unsafe { motion_plan(self.ctx, &raw.call, &mut plan, &mut has_plan, &mut error) }
-        };
+        let ctx = Ctx(self.ctx);
         let context = describe(call);
+        // SAFETY: the body owns the call and its out-pointers.
+        let (status, mut plan, has_plan, error) = {
+            let body = move || {
+                let mut plan = ffi::MotionPlan {
+                    instantiation: std::ptr::null_mut(),
+                    waypoints: std::ptr::null_mut(),
+                    n_waypoints: 0,
+                };
+                let mut has_plan = 0u8;
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the call and out-pointers are owned by this
+                // closure.
+                let status = unsafe {
+                    motion_plan(ctx.get(), &raw.call, &mut plan, &mut has_plan, &mut error)
+                };
+                (status, plan, has_plan, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("motion_plan", &context, body) }?
+        };
+        let error = error.0;
         self.status("motion_plan", status, error)
             .map_err(|e| AttachmentError {
                 message: format!("{context}: {}", e.message),

@@ -21,7 +21,10 @@
 //! message), NaN, infinite or negative values of indirect fluents, null pointers where
 //! data is promised, buffers beyond the caps in [`limits`], unknown status or verdict
 //! codes, and panics inside Rust plugins (the SDK catches them at the boundary and
-//! returns them as errors). A C plugin that corrupts memory or crashes cannot be
+//! returns them as errors). With [`PluginOptions::call_timeout`], a call that runs
+//! past the limit fails too; it cannot be stopped, only abandoned (it keeps running on
+//! its worker thread, and that plugin's context and library are leaked), so the planner
+//! reports the fault instead of hanging. A C plugin that corrupts memory or crashes cannot be
 //! contained in-process; that would need a separate process per plugin, which tmpnav
 //! does not do.
 //!
@@ -37,10 +40,11 @@ mod instance;
 pub mod limits;
 mod plugin;
 mod search;
+mod watchdog;
 
 pub use error::LoadError;
 pub use instance::PluginAttachment;
-pub use plugin::{Plugin, PluginInfo};
+pub use plugin::{Plugin, PluginInfo, PluginOptions};
 pub use search::{
     Listing, PLUGIN_PATH_VAR, file_names, find_plugin, find_plugin_in, is_path, list_plugins,
     list_plugins_in, resolve, search_dirs,
@@ -53,6 +57,16 @@ pub fn start(
     scenario_text: &str,
 ) -> Result<PluginAttachment, LoadError> {
     Plugin::load(name_or_path)?.create(params, scenario_text)
+}
+
+/// [`start`] with options (a per-call time limit).
+pub fn start_with(
+    name_or_path: &str,
+    params: &[(String, String)],
+    scenario_text: &str,
+    options: &PluginOptions,
+) -> Result<PluginAttachment, LoadError> {
+    Plugin::load(name_or_path)?.create_with(params, scenario_text, options)
 }
 
 /// Parse a `key=value` command-line parameter.

@@ -4,6 +4,7 @@
 use crate::error::LoadError;
 use crate::instance::PluginAttachment;
 use crate::limits;
+use crate::watchdog::{Late, run_limited};
 use abi_stable::StableAbi;
 use abi_stable::abi_stability::abi_checking::check_layout_compatibility;
 use abi_stable::library::AbiHeader;
@@ -12,6 +13,7 @@ use std::ffi::{CString, c_char, c_void};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::Duration;
 use tmpnav_abi::ffi;
 
 /// What a plugin says about itself, plus where it was found.
@@ -32,6 +34,18 @@ pub struct PluginInfo {
     /// True for a Rust SDK plugin whose type layouts abi_stable checked; false for a
     /// plugin guarded by version and sizes only (C).
     pub layout_checked: bool,
+}
+
+/// How a started plugin is called.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PluginOptions {
+    /// Longest one call into the plugin may take (`create`, `initial_state`, `evaluate`,
+    /// `lower_bound`, `dominates`, `state_key`, `motion_plan`); `None` waits forever.
+    /// A call that exceeds it fails with an error naming the plugin and the call. The
+    /// call cannot be stopped, only abandoned: it keeps running on its worker thread, the
+    /// plugin is not called again, and its context and library are leaked until the
+    /// process exits. With a limit, each call costs a thread start (tens of µs).
+    pub call_timeout: Option<Duration>,
 }
 
 /// A loaded, checked plugin library. Cheap to clone; the library stays loaded while a
@@ -115,6 +129,17 @@ impl Plugin {
         params: &[(String, String)],
         scenario_text: &str,
     ) -> Result<PluginAttachment, LoadError> {
+        self.create_with(params, scenario_text, &PluginOptions::default())
+    }
+
+    /// [`Plugin::create`] with options: `create` and every later call on the context
+    /// (except `fluents` and `destroy`) run under `options.call_timeout`.
+    pub fn create_with(
+        &self,
+        params: &[(String, String)],
+        scenario_text: &str,
+        options: &PluginOptions,
+    ) -> Result<PluginAttachment, LoadError> {
         let path = &self.loaded.info.path;
         let unpassable = |what: String| LoadError::Unpassable {
             path: path.clone(),
@@ -146,19 +171,52 @@ impl Plugin {
         let Some(create) = self.loaded.table.create else {
             return Err(create_failed("create", "no create entry point".to_owned()));
         };
-        let mut ctx: *mut c_void = std::ptr::null_mut();
-        let mut error: *mut c_char = std::ptr::null_mut();
-        // SAFETY: every pointer is valid for the call; the entry point was checked
-        // non-null and comes from a table whose version and sizes match ours.
-        let status = unsafe {
-            create(
-                raw_params.as_ptr(),
-                raw_params.len(),
-                scenario.as_ptr(),
-                scenario_text.len(),
-                &mut ctx,
-                &mut error,
-            )
+        let scenario_len = scenario_text.len();
+        // SAFETY: the body owns the parameters, the scenario and its out-pointers; on
+        // time-out the library is leaked below, so its code outlives the call.
+        let outcome = {
+            let body = move || {
+                let _keep = owned;
+                let mut ctx: *mut c_void = std::ptr::null_mut();
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: every pointer is valid for the call; the entry point was checked
+                // non-null and comes from a table whose version and sizes match ours.
+                let status = unsafe {
+                    create(
+                        raw_params.as_ptr(),
+                        raw_params.len(),
+                        scenario.as_ptr(),
+                        scenario_len,
+                        &mut ctx,
+                        &mut error,
+                    )
+                };
+                (status, ctx as usize, error as usize)
+            };
+            // SAFETY: see the comment above.
+            unsafe { run_limited(options.call_timeout, body) }
+        };
+        let (status, ctx, error) = match outcome {
+            Ok((status, ctx, error)) => (status, ctx as *mut c_void, error as *mut c_char),
+            Err(Late::TimedOut) => {
+                // The abandoned `create` may still be running the library's code, and
+                // the context it may yet return can never be destroyed safely.
+                std::mem::forget(self.clone());
+                return Err(create_failed(
+                    "create",
+                    format!(
+                        "did not return within the time limit of {} s; the call was \
+                         abandoned (it may still be running)",
+                        options.call_timeout.unwrap_or_default().as_secs_f64()
+                    ),
+                ));
+            }
+            Err(Late::Lost) => {
+                return Err(create_failed(
+                    "create",
+                    "the thread running the call could not be started or died".to_owned(),
+                ));
+            }
         };
         if status != ffi::STATUS_OK {
             let message = self.take_error(error, status);
@@ -174,7 +232,7 @@ impl Plugin {
                 "returned success but a null context".to_owned(),
             ));
         }
-        PluginAttachment::new(self.clone(), ctx)
+        PluginAttachment::new(self.clone(), ctx, options.call_timeout)
             .map_err(|message| create_failed("fluents", message))
     }
 

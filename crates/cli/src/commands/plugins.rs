@@ -6,10 +6,12 @@ use tmpnav_host::{LoadError, PluginAttachment, PluginInfo};
 
 /// Start the plugin `--plugin`, `--param` and `--scenario` ask for (none without
 /// `--plugin`), printing the reason and giving the exit outcome when it cannot be started.
+/// `options` sets the per-call time limit.
 pub fn attachment_from_args(
     plugin: Option<&str>,
     params: &[(String, String)],
     scenario: Option<&Path>,
+    options: &tmpnav_host::PluginOptions,
 ) -> Result<Option<PluginAttachment>, Outcome> {
     let Some(plugin) = plugin else {
         if scenario.is_some() || !params.is_empty() {
@@ -25,7 +27,7 @@ pub fn attachment_from_args(
         })?,
         None => String::new(),
     };
-    tmpnav_host::start(plugin, params, &scenario_text)
+    tmpnav_host::start_with(plugin, params, &scenario_text, options)
         .map(Some)
         .map_err(|e| {
             eprintln!("error: {e}");

@@ -52,6 +52,10 @@ pub struct Args {
     /// Scenario file whose text is handed to the plugin.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
+    /// Longest one plugin call may take, in seconds; a slower call is reported as an
+    /// error naming the plugin and the call (exit 1).
+    #[arg(long, value_name = "SECS")]
+    pub plugin_timeout: Option<f64>,
 }
 
 /// Parse and check a domain and a problem, printing diagnostics on failure.
@@ -79,10 +83,20 @@ pub fn load(
 
 /// Run `tmpnav solve`.
 pub fn run(args: Args) -> Outcome {
+    let call_timeout = match args.plugin_timeout {
+        None => None,
+        Some(t) if t.is_finite() && t > 0.0 => Some(Duration::from_secs_f64(t)),
+        Some(t) => {
+            eprintln!("error: --plugin-timeout must be a positive number of seconds (got {t})");
+            return Outcome::Usage;
+        }
+    };
+    let options = tmpnav_host::PluginOptions { call_timeout };
     match super::plugins::attachment_from_args(
         args.plugin.as_deref(),
         &args.params,
         args.scenario.as_deref(),
+        &options,
     ) {
         Ok(attachment) => run_with_attachment(&args, attachment.as_ref().map(|a| a as _)),
         Err(outcome) => outcome,
@@ -113,6 +127,10 @@ pub fn run_with_attachment(args: &Args, attachment: Option<&dyn Attachment>) -> 
         t => t.map(Duration::from_secs_f64),
     };
     let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    // Ctrl-C stops the search at its next expansion, which then reports the best plan
+    // found so far (exit 130). Failing to install the handler only loses that nicety.
+    let flag = Arc::clone(&stop);
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
     let options = Options {
         search: args.search,
         heuristic: args.heuristic,
@@ -143,6 +161,10 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             Outcome::Success,
         ),
         search::Outcome::Unsolvable => ("unsolvable", None, Outcome::Unsolvable),
+        search::Outcome::LimitReached {
+            best,
+            limit: search::Limit::Interrupted,
+        } => ("interrupted", best.as_ref(), Outcome::Interrupted),
         search::Outcome::LimitReached { best, .. } => {
             ("limit-reached", best.as_ref(), Outcome::LimitReached)
         }
@@ -194,8 +216,10 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             print!("{}", format_plan(task, p));
         }
         let mut line = format!("{status}:");
-        if let Some(l) = &limit {
-            line.push_str(&format!(" {l} reached;"));
+        match &limit {
+            Some(_) if outcome == Outcome::Interrupted => line.push_str(" stopped by Ctrl-C;"),
+            Some(l) => line.push_str(&format!(" {l} reached;")),
+            None => {}
         }
         match plan {
             Some(p) => line.push_str(&format!(
@@ -204,7 +228,9 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
                 p.makespan,
                 p.steps.len()
             )),
-            None if outcome == Outcome::LimitReached => line.push_str(" no plan yet;"),
+            None if matches!(outcome, Outcome::LimitReached | Outcome::Interrupted) => {
+                line.push_str(" no plan yet;")
+            }
             None => line.push_str(" no plan exists;"),
         }
         if let Some(b) = result.bound {

@@ -1,0 +1,256 @@
+//! A motion-cost plugin that misbehaves on demand, so that the host's containment can be
+//! tested end to end through `tmpnav solve --plugin faults --param ...`.
+//!
+//! Without parameters it is a valid plugin: every motion costs 1 (`external = bound = 1`),
+//! the attachment state is a counter of motions. Parameters choose one fault:
+//!
+//! | parameter | effect |
+//! |---|---|
+//! | `panic=create\|initial_state\|evaluate` | panics in that entry point |
+//! | `fail=create\|initial_state\|evaluate` | returns an error (text from `message=...`) |
+//! | `cost=nan\|inf\|-inf\|negative` | `evaluate` answers that value of `external` |
+//! | `state=null\|oversized` | `evaluate` hands out a null state pointer with a non-zero length, or a state of 2 MiB |
+//! | `sleep_ms=N` (with `sleep_in=create\|initial_state\|evaluate`, default `evaluate`) | sleeps N ms in that entry point |
+//! | `after=N` | `evaluate` faults only from its (N+1)-th call on (state-based: the fault hits at depth N) |
+//!
+//! An unknown parameter or value fails `create`, like any plugin should.
+
+use std::ffi::{CStr, c_char, c_void};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+use tmpnav_abi::{Answer, Call, MotionCostPlugin, ffi};
+
+/// Entry points a fault can be placed in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Entry {
+    Create,
+    InitialState,
+    Evaluate,
+}
+
+impl Entry {
+    fn parse(key: &str, value: &str) -> Result<Entry, String> {
+        match value {
+            "create" => Ok(Entry::Create),
+            "initial_state" => Ok(Entry::InitialState),
+            "evaluate" => Ok(Entry::Evaluate),
+            other => Err(format!(
+                "{key}={other}: expected create, initial_state or evaluate"
+            )),
+        }
+    }
+}
+
+/// One fault and where it strikes.
+#[derive(Debug, Clone, PartialEq)]
+enum Fault {
+    None,
+    Panic(Entry),
+    Fail(Entry, String),
+    Cost(f64),
+    NullState,
+    OversizedState,
+    Sleep(Entry, Duration),
+}
+
+/// Size of the oversized state: twice the host's 1 MiB cap.
+const OVERSIZED: usize = 2 << 20;
+
+/// Set by `create` when `state=null` is asked for; read by the `evaluate` wrapper below,
+/// which is the only way to hand out a null pointer through the SDK. Process-wide (per
+/// loaded copy of the library), which is fine for a test plugin.
+static NULL_STATE: AtomicBool = AtomicBool::new(false);
+
+/// The fault-injection plugin.
+pub struct Faults {
+    fault: Fault,
+    after: u64,
+}
+
+impl Faults {
+    fn strike(&self, here: Entry) -> Result<(), String> {
+        match &self.fault {
+            Fault::Panic(entry) if *entry == here => {
+                panic!("injected panic in {}", entry_name(here))
+            }
+            Fault::Fail(entry, message) if *entry == here => Err(message.clone()),
+            Fault::Sleep(entry, duration) if *entry == here => {
+                std::thread::sleep(*duration);
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+fn entry_name(entry: Entry) -> &'static str {
+    match entry {
+        Entry::Create => "create",
+        Entry::InitialState => "initial_state",
+        Entry::Evaluate => "evaluate",
+    }
+}
+
+fn parse_fault(params: &[(&str, &str)]) -> Result<(Fault, u64), String> {
+    let mut fault = Fault::None;
+    let mut message = "injected failure".to_owned();
+    let mut sleep_ms = None;
+    let mut sleep_in = Entry::Evaluate;
+    let mut after = 0;
+    let set = |new: Fault, fault: &mut Fault| -> Result<(), String> {
+        if *fault != Fault::None {
+            return Err("give one fault at a time".to_owned());
+        }
+        *fault = new;
+        Ok(())
+    };
+    for &(key, value) in params {
+        match key {
+            "panic" => set(Fault::Panic(Entry::parse(key, value)?), &mut fault)?,
+            "fail" => set(
+                Fault::Fail(Entry::parse(key, value)?, String::new()),
+                &mut fault,
+            )?,
+            "message" => message = value.to_owned(),
+            "cost" => {
+                let cost = match value {
+                    "nan" => f64::NAN,
+                    "inf" => f64::INFINITY,
+                    "-inf" => f64::NEG_INFINITY,
+                    "negative" => -1.0,
+                    other => {
+                        return Err(format!("cost={other}: expected nan, inf, -inf or negative"));
+                    }
+                };
+                set(Fault::Cost(cost), &mut fault)?;
+            }
+            "state" => match value {
+                "null" => set(Fault::NullState, &mut fault)?,
+                "oversized" => set(Fault::OversizedState, &mut fault)?,
+                other => return Err(format!("state={other}: expected null or oversized")),
+            },
+            "sleep_ms" => {
+                sleep_ms = Some(
+                    value
+                        .parse::<u64>()
+                        .map_err(|e| format!("sleep_ms={value}: {e}"))?,
+                );
+            }
+            "sleep_in" => sleep_in = Entry::parse(key, value)?,
+            "after" => {
+                after = value
+                    .parse::<u64>()
+                    .map_err(|e| format!("after={value}: {e}"))?;
+            }
+            other => return Err(format!("unknown parameter `{other}`")),
+        }
+    }
+    if let Some(ms) = sleep_ms {
+        set(
+            Fault::Sleep(sleep_in, Duration::from_millis(ms)),
+            &mut fault,
+        )?;
+    }
+    if let Fault::Fail(_, text) = &mut fault {
+        *text = message;
+    }
+    Ok((fault, after))
+}
+
+fn depth(state: &[u8]) -> u64 {
+    state.try_into().map(u64::from_le_bytes).unwrap_or_default()
+}
+
+impl MotionCostPlugin for Faults {
+    const NAME: &'static CStr = c"faults";
+    const VERSION: &'static CStr = c"0.1.0";
+    const DESCRIPTION: &'static CStr =
+        c"misbehaves on demand (panics, bad costs and states, sleeps, failures) to test the host";
+
+    fn create(params: &[(&str, &str)], _scenario: &str) -> Result<Self, String> {
+        let (fault, after) = parse_fault(params)?;
+        let plugin = Faults { fault, after };
+        plugin.strike(Entry::Create)?;
+        NULL_STATE.store(plugin.fault == Fault::NullState, Ordering::SeqCst);
+        Ok(plugin)
+    }
+
+    fn indirect_fluents(&self) -> Vec<String> {
+        vec!["external".to_owned(), "bound".to_owned()]
+    }
+
+    fn trigger_fluent(&self) -> String {
+        "triggered".to_owned()
+    }
+
+    fn initial_state(&self) -> Result<Vec<u8>, String> {
+        self.strike(Entry::InitialState)?;
+        Ok(0u64.to_le_bytes().to_vec())
+    }
+
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, String> {
+        let depth = depth(call.state);
+        let next = (depth + 1).to_le_bytes().to_vec();
+        if depth < self.after {
+            return Ok(Answer {
+                feasible: true,
+                values: vec![1.0, 1.0],
+                state: next,
+            });
+        }
+        self.strike(Entry::Evaluate)?;
+        let (values, state) = match self.fault {
+            Fault::Cost(cost) => (vec![cost, 1.0], next),
+            Fault::OversizedState => (vec![1.0, 1.0], vec![0; OVERSIZED]),
+            _ => (vec![1.0, 1.0], next),
+        };
+        Ok(Answer {
+            feasible: true,
+            values,
+            state,
+        })
+    }
+}
+
+/// The SDK's table, with `evaluate` wrapped for the one fault the SDK cannot express.
+const SDK_TABLE: ffi::PluginTable = tmpnav_abi::sdk::table::<Faults>();
+
+static TABLE: ffi::PluginTable = ffi::PluginTable {
+    evaluate: Some(evaluate_with_null_state),
+    ..SDK_TABLE
+};
+
+/// The SDK's `evaluate`; with `state=null`, the state it handed out is released and
+/// replaced by a null pointer that claims 16 bytes.
+unsafe extern "C" fn evaluate_with_null_state(
+    ctx: *mut c_void,
+    call: *const ffi::Call,
+    answer: *mut ffi::Answer,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    let (Some(evaluate), Some(free_buffer)) = (SDK_TABLE.evaluate, SDK_TABLE.free_buffer) else {
+        return ffi::STATUS_ERROR;
+    };
+    // SAFETY: the host's arguments, passed on unchanged.
+    let status = unsafe { evaluate(ctx, call, answer, error_out) };
+    if status == ffi::STATUS_OK && NULL_STATE.load(Ordering::SeqCst) && !answer.is_null() {
+        // SAFETY: the SDK filled the host's answer; its state is ours to release.
+        unsafe {
+            let state = &mut (*answer).state;
+            free_buffer(state.data, state.len);
+            state.data = std::ptr::null_mut();
+            state.len = 16;
+        }
+    }
+    status
+}
+
+/// The plugin's entry point (ABI 1).
+#[unsafe(no_mangle)]
+pub extern "C" fn tmpnav_plugin_v1() -> *const ffi::PluginTable {
+    &TABLE
+}
+
+/// abi_stable's description of this plugin's view of the ABI types.
+#[unsafe(no_mangle)]
+pub static tmpnav_plugin_v1_rust_layout: ffi::RustLayout = ffi::RustLayout::CURRENT;

@@ -23,7 +23,9 @@ pub mod stats;
 pub use controller::WaypointController;
 pub use mission::{Leg, Mission, PlannedNode};
 pub use plan_file::{PlanFile, PlanFileError, parse_plan_json, read_plan_file};
-pub use report::{ComparisonRow, MonteCarlo, RegionRate, Report, Summary, compare_plans};
+pub use report::{
+    ComparisonRow, MonteCarlo, RegionRate, Report, Summary, compare_plans, comparison_line,
+};
 pub use run::{
     CollisionEvent, LegRecord, NodeRecord, RunRecord, SimOptions, Simulator, TrueNoise,
     scenario_models,

@@ -199,3 +199,64 @@ pub fn compare_plans(
         })
         .collect()
 }
+
+/// One line for a benchmark table: success and collision rates of each row side by side,
+/// e.g. `success config1 0.145 | config4 0.075; collision config1 0.855 | config4 0.925
+/// (200 runs each, seed 1)`.
+pub fn comparison_line(rows: &[ComparisonRow]) -> String {
+    let side_by_side = |value: fn(&Summary) -> f64| {
+        rows.iter()
+            .map(|r| format!("{} {:.3}", r.config, value(&r.summary)))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
+    let (runs, seed) = rows
+        .first()
+        .map_or((0, 0), |r| (r.summary.runs, r.summary.seed));
+    format!(
+        "success {}; collision {} ({runs} runs each, seed {seed})",
+        side_by_side(|s| s.success_rate),
+        side_by_side(|s| s.collision_rate)
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(success_rate: f64, collision_rate: f64) -> Summary {
+        Summary {
+            runs: 200,
+            seed: 1,
+            success_rate,
+            collision_rate,
+            door_rate: None,
+            final_error_mean: 0.0,
+            final_error_p95: 0.0,
+            final_estimation_error_mean: 0.0,
+            nees_mean: 3.0,
+            nees_interval_95: [2.7, 3.3],
+            nees_mean_by_node: Vec::new(),
+            regions: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn comparison_line_puts_rates_side_by_side() {
+        let rows = [
+            ComparisonRow {
+                config: "config1".into(),
+                summary: summary(0.145, 0.855),
+            },
+            ComparisonRow {
+                config: "config4".into(),
+                summary: summary(0.5, 0.25),
+            },
+        ];
+        assert_eq!(
+            comparison_line(&rows),
+            "success config1 0.145 | config4 0.500; collision config1 0.855 | config4 0.250 \
+             (200 runs each, seed 1)"
+        );
+    }
+}

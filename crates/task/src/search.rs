@@ -419,6 +419,41 @@ impl AttachmentCalls<'_> {
     }
 }
 
+/// Finds the operators whose start conditions hold without testing every operator: each
+/// operator is filed under one fact its start condition needs (a conjunct), and only the
+/// operators filed under facts of the state, and those needing no fact, are tested.
+struct SuccessorGenerator {
+    by_fact: Vec<Vec<OpId>>,
+    always: Vec<OpId>,
+}
+
+impl SuccessorGenerator {
+    fn new(task: &Task) -> Self {
+        let mut by_fact = vec![Vec::new(); task.facts.len()];
+        let mut always = Vec::new();
+        for (id, op) in task.operators.iter().enumerate() {
+            let mut needed = Vec::new();
+            op.pre_start.relaxed_facts(&mut needed);
+            match needed.first() {
+                Some(&f) => by_fact[f].push(id),
+                None => always.push(id),
+            }
+        }
+        SuccessorGenerator { by_fact, always }
+    }
+
+    fn applicable(&self, task: &Task, state: &State, out: &mut Vec<OpId>) {
+        out.clear();
+        out.extend_from_slice(&self.always);
+        for f in state.facts() {
+            out.extend_from_slice(&self.by_fact[f]);
+        }
+        // Operator order decides ties between equal successors: keep it the task's order.
+        out.sort_unstable();
+        out.retain(|&o| task.operators[o].pre_start.holds(state, 0.0));
+    }
+}
+
 /// Heuristic values (and preferred operators) by state (facts and fluents; numeric flags
 /// enter the relaxation), shared by nodes that differ only in their attachment state.
 struct HeuristicCache<'h> {
@@ -560,6 +595,7 @@ pub fn search(
         incumbent = Some(0);
     }
 
+    let successors = SuccessorGenerator::new(task);
     let mut pick_preferred = false;
     let mut applicable: Vec<OpId> = Vec::new();
     let mut preferred_here: Vec<OpId> = Vec::new();
@@ -657,12 +693,7 @@ pub fn search(
                 n.length,
             )
         };
-        applicable.clear();
-        for (op_id, op) in task.operators.iter().enumerate() {
-            if op.pre_start.holds(&parent_state, 0.0) {
-                applicable.push(op_id);
-            }
-        }
+        successors.applicable(task, &parent_state, &mut applicable);
         preferred_here.clear();
         if let (true, Some((_, pref))) = (use_preferred, h_cache.cache.get(&parent_state)) {
             preferred_here.extend_from_slice(pref);

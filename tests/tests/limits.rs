@@ -1,0 +1,161 @@
+//! Search limits end to end: a problem far too big for blind A* stops at the node, time or
+//! memory limit, or at Ctrl-C, and still prints the best plan found so far.
+//!
+//! The problem: visit n cells one by one (cost 1 each, then `finish`, cost 1), or `give-up`
+//! at once for 1000. Blind A* expands states in order of cost, so it generates the
+//! `give-up` goal at the root (the incumbent) and then wades through the 2^n subsets of
+//! visited cells, far more than any limit here allows; the best plan at any stop is
+//! therefore exactly `(give-up)` at cost 1000, while the optimum (n + 1) is proven only
+//! by a search that finishes (checked with LM-cut on the same problem).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+use tmpnav_tests::tmpnav_binary;
+
+const DOMAIN: &str = "(define (domain sweep)
+  (:requirements :strips :typing :action-costs)
+  (:types cell)
+  (:predicates (visited ?c - cell) (done))
+  (:functions (total-cost) - number)
+  (:action visit
+    :parameters (?c - cell)
+    :precondition (not (visited ?c))
+    :effect (and (visited ?c) (increase (total-cost) 1)))
+  (:action finish
+    :parameters ()
+    :precondition (forall (?c - cell) (visited ?c))
+    :effect (and (done) (increase (total-cost) 1)))
+  (:action give-up
+    :parameters ()
+    :precondition ()
+    :effect (and (done) (increase (total-cost) 1000))))
+";
+
+/// A directory with the domain and an `n`-cell problem.
+fn sweep(name: &str, cells: usize) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("tmpnav-limits-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let objects: Vec<String> = (0..cells).map(|i| format!("c{i}")).collect();
+    let problem = format!(
+        "(define (problem sweep-{cells}) (:domain sweep)\n  (:objects {} - cell)\n  \
+         (:init (= (total-cost) 0))\n  (:goal (done))\n  (:metric minimize (total-cost)))\n",
+        objects.join(" ")
+    );
+    let (d, p) = (dir.join("domain.pddl"), dir.join("problem.pddl"));
+    std::fs::write(&d, DOMAIN).unwrap();
+    std::fs::write(&p, problem).unwrap();
+    (d, p)
+}
+
+fn solve_command(domain: &Path, problem: &Path, extra: &[&str]) -> Command {
+    let binary = tmpnav_binary();
+    assert!(
+        binary.is_file(),
+        "{} is missing: run `cargo build --workspace` first (`cargo xtask test` does)",
+        binary.display()
+    );
+    let mut command = Command::new(binary);
+    command
+        .arg("solve")
+        .arg("--domain")
+        .arg(domain)
+        .arg("--problem")
+        .arg(problem)
+        .args(extra);
+    command
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// The run stopped with `code`, printed the give-up plan and said why on stderr.
+fn assert_best_plan(output: &Output, code: i32, why: &str) {
+    let (stdout, stderr) = (text(&output.stdout), text(&output.stderr));
+    assert_eq!(output.status.code(), Some(code), "stderr:\n{stderr}");
+    assert_eq!(
+        stdout, "; cost = 1000\n0.000: (give-up)\n; makespan = 0.000\n",
+        "the best plan so far"
+    );
+    assert!(stderr.contains(why), "stderr says `{why}`:\n{stderr}");
+    assert!(stderr.contains("cost 1000"), "{stderr}");
+}
+
+#[test]
+fn the_problem_is_solvable_at_n_plus_one() {
+    // The oracle for the claim above: with a real heuristic the same problem is solved
+    // optimally at 41, so the limited runs below really stop short of the optimum.
+    let (d, p) = sweep("solvable", 40);
+    let output = solve_command(&d, &p, &[]).output().unwrap();
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    assert!(text(&output.stdout).starts_with("; cost = 41\n"));
+}
+
+#[test]
+fn the_node_limit_stops_with_the_best_plan_and_exit_4() {
+    let (d, p) = sweep("nodes", 40);
+    let output = solve_command(&d, &p, &["--heuristic", "blind", "--max-nodes", "2000"])
+        .output()
+        .unwrap();
+    assert_best_plan(&output, 4, "limit-reached: node limit reached");
+    assert!(text(&output.stderr).contains("expanded 2000 "));
+}
+
+#[test]
+fn the_time_limit_stops_with_the_best_plan_and_exit_4() {
+    let (d, p) = sweep("time", 40);
+    let output = solve_command(&d, &p, &["--heuristic", "blind", "--time-limit", "0.3"])
+        .output()
+        .unwrap();
+    assert_best_plan(&output, 4, "limit-reached: time limit reached");
+}
+
+#[test]
+fn the_memory_limit_stops_with_the_best_plan_and_exit_4() {
+    let (d, p) = sweep("memory", 40);
+    let output = solve_command(&d, &p, &["--heuristic", "blind", "--max-memory", "1"])
+        .output()
+        .unwrap();
+    assert_best_plan(&output, 4, "limit-reached: memory limit reached");
+}
+
+#[test]
+fn the_json_report_names_the_limit() {
+    let (d, p) = sweep("json", 40);
+    let output = solve_command(
+        &d,
+        &p,
+        &["--heuristic", "blind", "--max-nodes", "100", "--json"],
+    )
+    .output()
+    .unwrap();
+    assert_eq!(output.status.code(), Some(4));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(json["status"], "limit-reached");
+    assert_eq!(json["limit"], "node limit");
+    assert_eq!(json["metric"], 1000.0);
+    assert_eq!(json["plan"][0]["action"], "give-up");
+}
+
+#[test]
+fn ctrl_c_prints_the_best_plan_and_exits_130() {
+    let (d, p) = sweep("sigint", 40);
+    // The time limit only keeps a broken signal path from running forever; Ctrl-C comes
+    // long before it.
+    let child = solve_command(&d, &p, &["--heuristic", "blind", "--time-limit", "120"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough for the handler to be installed (before the search starts).
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success(), "kill -INT");
+    let output = child.wait_with_output().unwrap();
+    assert_best_plan(&output, 130, "interrupted: stopped by Ctrl-C");
+}

@@ -241,6 +241,66 @@ mod tests {
         }
     }
 
+    fn record(
+        run: usize,
+        collided: bool,
+        reached: bool,
+        door: Option<bool>,
+        error: f64,
+    ) -> RunRecord {
+        use crate::run::{CollisionEvent, LegRecord, NodeRecord};
+        RunRecord {
+            run,
+            success: reached && !collided,
+            collided,
+            collision: collided.then_some(CollisionEvent {
+                leg: 0,
+                position: [0.0, 0.0],
+            }),
+            legs: vec![LegRecord {
+                action: "(goto_region r s c1)".into(),
+                region: "c1".into(),
+                reached,
+                entered_through_door: door,
+                truth: [0.0; 3],
+                estimate: [0.0; 3],
+                goal_error: error,
+            }],
+            final_error: error,
+            final_estimation_error: error / 2.0,
+            nodes: vec![NodeRecord {
+                leg: 0,
+                truth: [0.0; 3],
+                estimate: [0.0; 3],
+                covariance: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                nees: Some(run as f64),
+            }],
+            trace: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn summary_counts_by_hand() {
+        // 20 runs: errors 1..=20 m; runs 0..4 collide; runs 0..6 miss the goal; the door
+        // is used by every run that entered cleanly (runs 6..20), none for runs 0..6.
+        let records: Vec<RunRecord> = (0..20)
+            .map(|i| record(i, i < 4, i >= 6, Some(i >= 6), (i + 1) as f64))
+            .collect();
+        let s = Summary::of(&records, 7);
+        assert_eq!(s.runs, 20);
+        assert_eq!(s.seed, 7);
+        assert_eq!(s.success_rate, 14.0 / 20.0);
+        assert_eq!(s.collision_rate, 4.0 / 20.0);
+        assert_eq!(s.door_rate, Some(14.0 / 20.0));
+        assert_eq!(s.final_error_mean, 10.5);
+        assert_eq!(s.final_error_p95, 19.0); // nearest rank: the 19th of 20
+        assert_eq!(s.final_estimation_error_mean, 5.25);
+        assert_eq!(s.nees_mean, 9.5); // mean of 0..19
+        assert_eq!(s.nees_mean_by_node, vec![9.5]);
+        assert_eq!(s.regions[0].reached_rate, 14.0 / 20.0);
+        assert_eq!(s.regions[0].door_rate, Some(14.0 / 20.0));
+    }
+
     #[test]
     fn comparison_line_puts_rates_side_by_side() {
         let rows = [

@@ -25,6 +25,8 @@ enum Command {
     Solve(commands::solve::Args),
     /// Validate a plan against a domain and problem and print its metric value.
     Validate(commands::validate::Args),
+    /// Build a scenario's belief roadmap; print its size, free area and build times.
+    Roadmap(commands::roadmap::Args),
     /// Task-motion planning with a motion-cost plugin: plan on stdout, costs on stderr.
     Plan(commands::plan::Args),
     /// List the motion-cost plugins found (or check the given ones).
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Command::Check(args) => commands::check::run(args),
         Command::Solve(args) => commands::solve::run(args),
         Command::Validate(args) => commands::validate::run(args),
+        Command::Roadmap(args) => commands::roadmap::run(args),
         Command::Plan(args) => commands::plan::run(args),
         Command::Plugins(args) => commands::plugins::run(args),
         Command::Simulate(args) => commands::simulate::run(args),

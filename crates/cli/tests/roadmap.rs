@@ -1,0 +1,210 @@
+//! End-to-end tests of `tmpnav roadmap`: summary numbers, JSON, the picture, and the exit
+//! codes of bad scenarios and bad flags.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmpnav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tmpnav"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tmpnav-roadmap-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn json_summary(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["roadmap", "--json"];
+    all.extend_from_slice(args);
+    let out = tmpnav(&all);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn office_roadmap_summary_and_picture() {
+    let dir = temp_dir("office");
+    let svg = dir.join("office.svg");
+    let out = tmpnav(&[
+        "roadmap",
+        "--scenario",
+        "scenarios/office.json",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    for key in ["free area", "nodes", "edges", "build time", "picture"] {
+        assert!(
+            stdout.lines().any(|l| l.starts_with(key)),
+            "no `{key}` line in\n{stdout}"
+        );
+    }
+    let picture = std::fs::read_to_string(&svg).unwrap();
+    assert!(picture.starts_with("<svg "));
+    for name in ["s", "c1", "c5", "c9", "l"] {
+        assert!(
+            picture.contains(&format!(">{name}</text>")),
+            "region {name} not drawn"
+        );
+    }
+    assert!(picture.contains("roadmap ("), "roadmap legend entry");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn counts_are_consistent_and_the_density_is_honoured() {
+    let v = json_summary(&[
+        "--scenario",
+        "scenarios/lab.json",
+        "--density",
+        "3",
+        "--seed",
+        "4",
+    ]);
+    let nodes = v["nodes"].as_u64().unwrap();
+    let samples = v["samples"].as_u64().unwrap();
+    let instantiations = v["instantiations"].as_u64().unwrap();
+    assert_eq!(1 + samples + instantiations, nodes);
+    assert_eq!(
+        v["directed_edges"].as_u64().unwrap(),
+        2 * v["connections"].as_u64().unwrap()
+    );
+    // Four regions, five instantiations each (the lab's planner section).
+    assert_eq!(instantiations, 20);
+    // d samples per m² of the free area the world crate computes.
+    let scenario = tmpnav_world::Scenario::load(&root().join("scenarios/lab.json")).unwrap();
+    let area = v["free_area_m2"].as_f64().unwrap();
+    assert!((area - scenario.free_area()).abs() < 1e-9);
+    assert!(
+        (samples as f64 - 3.0 * area).abs() <= 1.0,
+        "{samples} samples for {area} m²"
+    );
+    assert_eq!(v["density"].as_f64(), Some(3.0));
+    assert_eq!(v["seed"].as_u64(), Some(4));
+    // Same seed, same roadmap; the build times are reported for each phase.
+    let again = json_summary(&[
+        "--scenario",
+        "scenarios/lab.json",
+        "--density",
+        "3",
+        "--seed",
+        "4",
+    ]);
+    assert_eq!(again["connections"], v["connections"]);
+    for phase in [
+        "total",
+        "sampling",
+        "connection",
+        "observations",
+        "transfer_matrices",
+    ] {
+        assert!(v["build_seconds"][phase].as_f64().unwrap() >= 0.0);
+    }
+}
+
+#[test]
+fn scenario_errors_exit_1_with_the_field_path() {
+    let dir = temp_dir("bad");
+    let file = dir.join("bad.json");
+    std::fs::write(
+        &file,
+        r#"{
+  "bounds": { "min": [0, 0], "max": [10, 10] },
+  "regions": [ { "name": "s", "kind": "start", "polygon": [[1, 1], [3, 1]] } ],
+  "start": { "mean": [2, 2, 0] }
+}"#,
+    )
+    .unwrap();
+    let out = tmpnav(&["roadmap", "--scenario", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("bad.json: regions[0].polygon: fewer than 3 points"),
+        "{stderr}"
+    );
+    std::fs::write(
+        &file,
+        r#"{ "bounds": { "min": [0, 0], "max": [10, 10] }, "robots": 1 }"#,
+    )
+    .unwrap();
+    let out = tmpnav(&["roadmap", "--scenario", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("robots: unknown field `robots`"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = tmpnav(&["roadmap", "--scenario", "scenarios/no-such-file.json"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("no-such-file.json: cannot read"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_region_behind_closed_walls_is_reported() {
+    let dir = temp_dir("closed");
+    let file = dir.join("closed.json");
+    // Region c1 sits in a room with no door.
+    std::fs::write(
+        &file,
+        r#"{
+  "bounds": { "min": [0, 0], "max": [10, 10] },
+  "walls": [ [[6, 6], [9, 6], [9, 9], [6, 9], [6, 6]] ],
+  "regions": [
+    { "name": "s", "kind": "start", "polygon": [[1, 1], [3, 1], [3, 3], [1, 3]] },
+    { "name": "c1", "kind": "cubicle", "polygon": [[6.5, 6.5], [8.5, 6.5], [8.5, 8.5], [6.5, 8.5]] }
+  ],
+  "start": { "mean": [2, 2, 0] },
+  "planner": { "density": 2 }
+}"#,
+    )
+    .unwrap();
+    let out = tmpnav(&["roadmap", "--scenario", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("not reachable") && stderr.contains("c1"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_flags_are_usage_errors() {
+    let out = tmpnav(&[
+        "roadmap",
+        "--scenario",
+        "scenarios/lab.json",
+        "--density",
+        "0",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("--density: must be positive (got 0)"));
+    let out = tmpnav(&[
+        "roadmap",
+        "--scenario",
+        "scenarios/lab.json",
+        "--density",
+        "-2",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = tmpnav(&["roadmap", "--scenario", "scenarios/lab.json", "--seed", "x"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = tmpnav(&["roadmap"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -48,7 +48,14 @@ fn office_roadmap_summary_and_picture() {
     ]);
     let stdout = text(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    for key in ["free area", "nodes", "edges", "build time", "picture"] {
+    for key in [
+        "free area",
+        "nodes",
+        "reachable",
+        "edges",
+        "build time",
+        "picture",
+    ] {
         assert!(
             stdout.lines().any(|l| l.starts_with(key)),
             "no `{key}` line in\n{stdout}"
@@ -80,6 +87,8 @@ fn counts_are_consistent_and_the_density_is_honoured() {
     let samples = v["samples"].as_u64().unwrap();
     let instantiations = v["instantiations"].as_u64().unwrap();
     assert_eq!(1 + samples + instantiations, nodes);
+    // The lab has no closed-off pocket, so every node is reachable from the start.
+    assert_eq!(v["reachable_nodes"].as_u64(), Some(nodes));
     assert_eq!(
         v["directed_edges"].as_u64().unwrap(),
         2 * v["connections"].as_u64().unwrap()

@@ -81,6 +81,13 @@ pub fn run(args: Args) -> Outcome {
         .iter()
         .filter(|n| matches!(n.kind, NodeKind::Instance(_)))
         .count();
+    // Samples in closed-off pockets (a room without a door) cost time and area but can never
+    // be used; say how many there are.
+    let reachable = roadmap
+        .reachable_from(roadmap.start)
+        .iter()
+        .filter(|&&r| r)
+        .count();
     let t = roadmap.timings;
     let connection = match scenario.planner.connection {
         Connection::Nearest(k) => format!("k = {k}"),
@@ -106,6 +113,7 @@ pub fn run(args: Args) -> Outcome {
             "samples": samples,
             "instantiations": instantiations,
             "regions": roadmap.region_names.len(),
+            "reachable_nodes": reachable,
             "directed_edges": roadmap.edges.len(),
             "connections": roadmap.connection_count(),
             "build_seconds": {
@@ -133,6 +141,10 @@ pub fn run(args: Args) -> Outcome {
             "nodes       {}: 1 start, {samples} samples, {instantiations} instantiations of {} regions",
             roadmap.nodes.len(),
             roadmap.region_names.len()
+        );
+        println!(
+            "reachable   {reachable} of {} nodes from the start",
+            roadmap.nodes.len()
         );
         println!(
             "edges       {} directed ({} connections, {connection})",

@@ -217,3 +217,66 @@ fn bad_flags_are_usage_errors() {
     let out = tmpnav(&["roadmap"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// The office promises (scenarios/README.md): at the default d = 1.5, config-4 finds a
+/// motion plan within η for most cubicles, and the short route through the landmark-poor
+/// south corridor is far worse in c_Σ + c_Σg than the informed route.
+#[test]
+fn office_has_information_rich_and_poor_routes() {
+    use tmpnav_prm::{
+        ExactOptions, Prepared, Query, RegionOutcome, Roadmap, Uncertainty, exact, scenario,
+        shortest_length,
+    };
+    let office = tmpnav_world::Scenario::load(&root().join("scenarios/office.json")).unwrap();
+    let roadmap = Roadmap::build(
+        &office,
+        &scenario::roadmap_config(&office),
+        scenario::start_position(&office),
+    )
+    .unwrap();
+    let estimator = tmpnav_ekf::TransferEstimator::new(scenario::models(&office)).unwrap();
+    let prepared = Prepared::new(estimator, &roadmap).unwrap();
+    let query = Query {
+        start: roadmap.start,
+        belief: scenario::start_belief(&office),
+        eta: office.planner.eta,
+        targets: None,
+    };
+    let options = ExactOptions {
+        tolerance: 0.02,
+        ..ExactOptions::default()
+    };
+    let informed = exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap();
+    let unbounded = Query {
+        eta: f64::INFINITY,
+        ..query.clone()
+    };
+    let shortest = shortest_length(&roadmap, &prepared, &unbounded).unwrap();
+    let goals: Vec<usize> = (0..roadmap.region_names.len())
+        .filter(|&i| roadmap.region_names[i] != "s")
+        .collect();
+    let feasible = goals
+        .iter()
+        .filter(|&&i| matches!(informed.outcomes[i], RegionOutcome::Feasible(_)))
+        .count();
+    assert!(
+        feasible >= 8,
+        "config 4 feasible for only {feasible} of 10 goals"
+    );
+    // c_Σ + c_Σg of a plan: trace(Σ) summed over its nodes after the start, plus the goal's.
+    let uncertainty = |outcome: &RegionOutcome| match outcome {
+        RegionOutcome::Feasible(a) => {
+            a.beliefs[1..].iter().map(|b| b.cov.trace()).sum::<f64>() + a.goal_trace
+        }
+        other => panic!("no plan: {other:?}"),
+    };
+    for name in ["c5", "l"] {
+        let i = roadmap.region_index(name).unwrap();
+        let poor = uncertainty(&shortest.outcomes[i]);
+        let rich = uncertainty(&informed.outcomes[i]);
+        assert!(
+            poor > 3.0 * rich,
+            "{name}: shortest route costs {poor:.2}, informed {rich:.2}"
+        );
+    }
+}

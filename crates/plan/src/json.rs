@@ -30,7 +30,7 @@ fn parameters(session: &Session) -> Value {
         "radius": radius,
         "step_length": p.step_length,
         "eta": p.eta,
-        "search": "exact",
+        "search": "bfs",
         "update_at": match p.update_at { UpdateAt::Nodes => "nodes", UpdateAt::Steps => "steps" },
         "observations": match p.observations { Observations::Ml => "ml", Observations::Sampled => "sampled" },
         "seed": p.seed,

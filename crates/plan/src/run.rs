@@ -436,10 +436,7 @@ impl Session {
                 Some(_) => format!("region `{to}` cannot be reached on the roadmap"),
                 None => format!("the plugin `{}` answers infeasible", self.info.name),
             };
-            return format!(
-                "no plan: {} is infeasible from every belief the planner reached there: {reason}",
-                op.display_name()
-            );
+            return format!("no plan: {} is infeasible: {reason}", op.display_name());
         }
         "no plan: the motion constraints rule out every task plan (no single action is to blame)"
             .to_owned()

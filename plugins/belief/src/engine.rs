@@ -444,7 +444,15 @@ impl Engine {
                 prm_scenario::observations(&self.scenario),
             )
             .map_err(|e| e.to_string())?;
-            beliefs.push(ekf.propagate(&start.belief, &drive, &()));
+            let mut end = ekf.propagate(&start.belief, &drive, &());
+            if self.scenario.planner.observations == tmpnav_world::Observations::Ml {
+                // With maximum-likelihood readings the mean is the nominal end point; the
+                // filter's arithmetic leaves ~1e-15 of drift, which would make the next
+                // call's distance from this node not exactly 0.
+                end.mean.x = to.x;
+                end.mean.y = to.y;
+            }
+            beliefs.push(end);
         }
         let goal_trace = beliefs.last().map_or(start.belief.trace(), Belief::trace);
         let mut path = vec![start.node];

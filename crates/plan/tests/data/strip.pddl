@@ -1,0 +1,12 @@
+;; Test problem on the strip scenario: collect the document in a, then take the lift l.
+(define (problem strip-a)
+ (:domain office)
+ (:objects r - robot s a l - region)
+ (:init (robot_in r s)
+        (= (get s) 0) (= (get a) 1) (= (get l) 0)
+        (= (act-cost) 0) (= (goal-trace) 0) (= (external) 0) (= (bound) 0) (= (prepared) 0)
+        (= (triggered s s) 0) (= (triggered s a) 0) (= (triggered s l) 0)
+        (= (triggered a s) 0) (= (triggered a a) 0) (= (triggered a l) 0)
+        (= (triggered l s) 0) (= (triggered l a) 0) (= (triggered l l) 0))
+ (:goal (reached l))
+ (:metric minimize (act-cost)))

@@ -161,7 +161,7 @@ fn covariance_stays_spd_over_ten_thousand_random_steps() {
 }
 
 #[test]
-#[ignore = "10^6 steps, about a minute: run by hand"]
+#[ignore = "10^6 steps (5 s here, 30 s on a slow machine): run by hand"]
 fn covariance_stays_spd_over_a_million_random_steps() {
     let (max, min) = random_walk(7, 1_000_000);
     eprintln!("trace in [{min:e}, {max:e}]");

@@ -144,10 +144,14 @@ fn print_summary(plan: &PlanFile, scenario: &Scenario, report: &Report) {
         "estimation error mean {:.3} m at the end (true position to the estimate)",
         s.final_estimation_error_mean
     );
-    println!(
-        "NEES             mean {:.3} (3 if consistent; 95% interval per node over {} runs [{:.3}, {:.3}])",
-        s.nees_mean, s.runs, s.nees_interval_95[0], s.nees_interval_95[1]
-    );
+    if s.nees_mean.is_finite() {
+        println!(
+            "NEES             mean {:.3} (3 if consistent; 95% interval per node over {} runs [{:.3}, {:.3}])",
+            s.nees_mean, s.runs, s.nees_interval_95[0], s.nees_interval_95[1]
+        );
+    } else {
+        println!("NEES             n/a (no run reached a node of the plan)");
+    }
     for r in &s.regions {
         let door = r
             .door_rate

@@ -34,6 +34,10 @@ pub struct Args {
     /// Write the summary and the per-run records as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Do not end a run at its first collision: drive on (through the wall) to see where
+    /// the traces would have gone. Collisions still count as failures.
+    #[arg(long)]
+    pub keep_going: bool,
 }
 
 /// Invalid input (exit 1) as opposed to a failure to write the outputs.
@@ -86,7 +90,9 @@ pub fn run(args: Args) -> Outcome {
 
 fn simulate(args: &Args, loaded: &Loaded) -> Result<Outcome> {
     let Loaded { plan, scenario } = loaded;
-    let simulator = Simulator::new(scenario, plan.mission.clone(), plan.sim_options(scenario))
+    let mut options = plan.sim_options(scenario);
+    options.stop_on_collision = !args.keep_going;
+    let simulator = Simulator::new(scenario, plan.mission.clone(), options)
         .with_context(|| format!("{}", args.plan.display()))?;
     let Ok(runs) = usize::try_from(args.runs) else {
         bail!("--runs {} is too large for this machine", args.runs);

@@ -6,7 +6,7 @@
 mod common;
 
 use common::{is_mapped, rust_fixture, scratch};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 use tmpnav_host::{Plugin, PluginAttachment, PluginOptions};
 use tmpnav_task::attachment::{Attachment, Call};
@@ -19,7 +19,7 @@ fn private_copy(name: &str) -> PathBuf {
     path
 }
 
-fn start(path: &PathBuf, params: &[(&str, &str)], limit: f64) -> PluginAttachment {
+fn start(path: &Path, params: &[(&str, &str)], limit: f64) -> PluginAttachment {
     let params: Vec<(String, String)> = params
         .iter()
         .map(|(k, v)| ((*k).to_owned(), (*v).to_owned()))

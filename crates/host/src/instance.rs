@@ -516,7 +516,10 @@ impl Attachment for PluginAttachment {
         let Some(evaluate) = self.table().evaluate else {
             return Err(self.error("evaluate", "no evaluate entry point"));
         };
-        let raw = self.raw_call("evaluate", call, call.state)?;
+        // The call points into a copy of the state that the body owns: the planner's
+        // buffer may be freed while an abandoned call still reads it.
+        let state = call.state.to_vec();
+        let raw = self.raw_call("evaluate", call, &state)?;
         let n_values = self.indirect.len();
         let ctx = Ctx(self.ctx);
         let context = describe(call);
@@ -524,6 +527,7 @@ impl Attachment for PluginAttachment {
         // only the context besides.
         let (status, values, answer, error) = {
             let body = move || {
+                let _state = state;
                 let mut values = vec![f64::NAN; n_values];
                 let mut answer = ffi::Answer {
                     values: values.as_mut_ptr(),
@@ -708,12 +712,16 @@ impl Attachment for PluginAttachment {
             return Ok(None);
         };
         self.usable("motion_plan")?;
-        let raw = self.raw_call("motion_plan", call, call.state)?;
+        // The call points into a copy of the state that the body owns: the planner's
+        // buffer may be freed while an abandoned call still reads it.
+        let state = call.state.to_vec();
+        let raw = self.raw_call("motion_plan", call, &state)?;
         let ctx = Ctx(self.ctx);
         let context = describe(call);
         // SAFETY: the body owns the call and its out-pointers.
         let (status, mut plan, has_plan, error) = {
             let body = move || {
+                let _state = state;
                 let mut plan = ffi::MotionPlan {
                     instantiation: std::ptr::null_mut(),
                     waypoints: std::ptr::null_mut(),

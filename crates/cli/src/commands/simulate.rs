@@ -105,9 +105,8 @@ fn simulate(args: &Args, loaded: &Loaded) -> Result<Outcome> {
     .execute(&simulator)?;
     print_summary(plan, scenario, &report);
     if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&report).context("serialising the report")?;
-        std::fs::write(path, text + "\n")
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        let text = report_json(&report).context("serialising the report")?;
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     if let Some(path) = &args.svg {
@@ -118,6 +117,23 @@ fn simulate(args: &Args, loaded: &Loaded) -> Result<Outcome> {
         eprintln!("wrote {}", path.display());
     }
     Ok(Outcome::Success)
+}
+
+/// The report as JSON: the summary pretty-printed in its field order, then `records`
+/// with one run per line (a run holds its whole trace; pretty-printing those would put
+/// every coordinate on a line of its own and make the file several times larger).
+fn report_json(report: &Report) -> Result<String> {
+    let summary = serde_json::to_string_pretty(&report.summary)?;
+    let Some(open) = summary.strip_suffix("\n}") else {
+        bail!("the summary is not a JSON object");
+    };
+    let mut out = format!("{open},\n  \"records\": [");
+    for (i, record) in report.records.iter().enumerate() {
+        out.push_str(if i == 0 { "\n    " } else { ",\n    " });
+        out.push_str(&serde_json::to_string(record)?);
+    }
+    out.push_str("\n  ]\n}\n");
+    Ok(out)
 }
 
 fn rate(value: f64, runs: usize) -> String {

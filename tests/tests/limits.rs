@@ -159,3 +159,52 @@ fn ctrl_c_prints_the_best_plan_and_exits_130() {
     let output = child.wait_with_output().unwrap();
     assert_best_plan(&output, 130, "interrupted: stopped by Ctrl-C");
 }
+
+#[test]
+fn a_second_ctrl_c_exits_even_while_a_plugin_call_hangs() {
+    // The faults plugin sleeps 60 s in its first evaluate and no --plugin-timeout is set:
+    // the first SIGINT only asks the search to stop, the second must end the process.
+    let plugin = tmpnav_tests::target_dir()
+        .join("debug")
+        .join("libfaults.so");
+    assert!(
+        plugin.is_file(),
+        "{} is missing: run `cargo build --workspace`",
+        plugin.display()
+    );
+    let root = tmpnav_tests::workspace_root();
+    let mut child = solve_command(
+        &root.join("domains/office.pddl"),
+        &root.join("domains/office/c2.pddl"),
+        &[
+            "--plugin",
+            plugin.to_str().unwrap(),
+            "--param",
+            "sleep_ms=60000",
+        ],
+    )
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    let started = std::time::Instant::now();
+    for _ in 0..2 {
+        std::thread::sleep(Duration::from_millis(1500));
+        let sent = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success(), "kill -INT");
+    }
+    // Wait at most 30 s (half the sleep) for the exit, so a hang fails instead of passing.
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > Duration::from_secs(30) {
+            child.kill().unwrap();
+            panic!("a second Ctrl-C did not end tmpnav");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(130));
+    assert!(text(&output.stderr).contains("interrupted again"));
+}

@@ -35,6 +35,8 @@ pub const STEP_LENGTH: f64 = 0.5;
 pub const ETA: f64 = 1.0;
 /// Seed of roadmap sampling and of sampled observations.
 pub const SEED: u64 = 1;
+/// Extra margin (m) that planning keeps from walls beyond the robot radius.
+pub const CLEARANCE: f64 = 0.0;
 /// Map `mode` of a ROS map_server YAML when absent.
 pub const MAP_MODE: &str = "trinary";
 /// Map `negate` when absent.

@@ -178,7 +178,12 @@ pub struct Scenario {
     pub start: Start,
     /// Planner parameters.
     pub planner: Planner,
+    /// `planner.clearance` of the file: the margin (m) beyond the robot radius that roadmap
+    /// nodes and edges keep from walls (kept here, not in [`Planner`], so that code building
+    /// a `Planner` by hand keeps compiling).
+    pub clearance: f64,
     free_area: OnceLock<f64>,
+    planning_free_area: OnceLock<f64>,
 }
 
 /// Wraps an angle to (-π, π].
@@ -537,6 +542,13 @@ impl Scenario {
             ));
         }
         check_positive("planner.eta", ps.eta)?;
+        check_non_negative("planner.clearance", ps.clearance)?;
+        if (robot.radius + ps.clearance) * 2.0 >= bounds.width().min(bounds.height()) {
+            return Err(ScenarioError::invalid(
+                "planner.clearance",
+                "the robot with this clearance does not fit in the bounds",
+            ));
+        }
         let planner = Planner {
             density: ps.density,
             instantiations: ps.instantiations,
@@ -560,7 +572,9 @@ impl Scenario {
             sensor,
             start,
             planner,
+            clearance: ps.clearance,
             free_area: OnceLock::new(),
+            planning_free_area: OnceLock::new(),
         })
     }
 
@@ -579,6 +593,36 @@ impl Scenario {
     /// Whether the robot can drive straight from `a` to `b` without touching a wall.
     pub fn robot_path_free(&self, a: &Point, b: &Point) -> bool {
         self.world.swept_disc_free(a, b, self.robot.radius)
+    }
+
+    /// The radius planning checks against: robot radius plus `planner.clearance`.
+    pub fn planning_radius(&self) -> f64 {
+        self.robot.radius + self.clearance
+    }
+
+    /// Whether a roadmap node may sit at `p`: the disc of [`Scenario::planning_radius`] is
+    /// free. With zero clearance this is [`Scenario::robot_free`].
+    pub fn planning_free(&self, p: &Point) -> bool {
+        self.world.disc_free(p, self.planning_radius())
+    }
+
+    /// Whether a roadmap edge may run from `a` to `b`: the disc of
+    /// [`Scenario::planning_radius`] swept along it touches no wall. Execution (the robot
+    /// really hitting a wall) is [`Scenario::robot_path_free`].
+    pub fn planning_path_free(&self, a: &Point, b: &Point) -> bool {
+        self.world.swept_disc_free(a, b, self.planning_radius())
+    }
+
+    /// Free area (m²) for the planning disc, the area the density applies to when nodes are
+    /// placed with [`Scenario::planning_free`]; equals [`Scenario::free_area`] without
+    /// clearance.
+    pub fn planning_free_area(&self) -> f64 {
+        if self.clearance == 0.0 {
+            return self.free_area();
+        }
+        *self
+            .planning_free_area
+            .get_or_init(|| self.world.free_area(self.planning_radius()))
     }
 
     /// Whether the sensor at `p` sees `landmark`: within range and, when the sensor needs a

@@ -234,6 +234,9 @@ pub struct PlannerSpec {
     /// Seed of sampling and of sampled observations.
     #[serde(default = "seed")]
     pub seed: u64,
+    /// Margin (m) beyond the robot radius that roadmap nodes and edges keep from walls.
+    #[serde(default = "clearance")]
+    pub clearance: f64,
 }
 
 impl Default for PlannerSpec {
@@ -248,6 +251,7 @@ impl Default for PlannerSpec {
             update_at: UpdateAt::default(),
             observations: Observations::default(),
             seed: d::SEED,
+            clearance: d::CLEARANCE,
         }
     }
 }
@@ -298,4 +302,7 @@ fn eta() -> f64 {
 }
 fn seed() -> u64 {
     d::SEED
+}
+fn clearance() -> f64 {
+    d::CLEARANCE
 }

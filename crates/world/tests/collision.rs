@@ -219,3 +219,39 @@ fn solid_obstacles_are_not_free_inside() {
     let e = Scenario::from_json_str(&bad.to_string(), Path::new("."), "obs").unwrap_err();
     assert_eq!(e.to_string(), "obstacles[0]: fewer than 3 points");
 }
+
+#[test]
+fn planning_clearance_narrows_doors_but_not_execution() {
+    let v = json!({
+        "bounds": { "min": [0, 0], "max": [20, 20] },
+        "walls": [ [[10, 0], [10, 9]], [[10, 11], [10, 20]] ],
+        "regions": [ { "name": "s", "kind": "start", "polygon": [[1,1],[4,1],[4,4],[1,4]] } ],
+        "robot": { "radius": 0.2 },
+        "start": { "mean": [2, 2, 0] },
+        "planner": { "clearance": 0.3 }
+    });
+    let s = Scenario::from_json_str(&v.to_string(), Path::new("."), "gap").unwrap();
+    assert_eq!(s.planning_radius(), 0.5);
+    // 0.6 m from the jamb end (10, 9): free for the robot and for planning.
+    let (a, b) = (p(5.0, 9.6), p(15.0, 9.6));
+    assert!(s.robot_path_free(&a, &b) && s.planning_path_free(&a, &b));
+    // 0.4 m from it: the robot passes, planning keeps away.
+    let (a, b) = (p(5.0, 9.4), p(15.0, 9.4));
+    assert!(s.robot_path_free(&a, &b));
+    assert!(!s.planning_path_free(&a, &b));
+    assert!(s.robot_free(&p(10.0, 9.4)) && !s.planning_free(&p(10.0, 9.4)));
+    // The planning free area is that of a 0.5 m disc.
+    assert!((s.planning_free_area() - s.world.free_area(0.5)).abs() < 1e-12);
+    assert!(s.planning_free_area() < s.free_area());
+    let bad = json!({
+        "bounds": { "min": [0, 0], "max": [20, 20] },
+        "regions": [ { "name": "s", "kind": "start", "polygon": [[1,1],[4,1],[4,4],[1,4]] } ],
+        "start": { "mean": [2, 2, 0] },
+        "planner": { "clearance": -0.1 }
+    });
+    let e = Scenario::from_json_str(&bad.to_string(), Path::new("."), "gap").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "planner.clearance: must not be negative (got -0.1)"
+    );
+}

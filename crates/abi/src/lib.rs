@@ -50,7 +50,11 @@
 //! What the host checks, so that a broken plugin is refused or contained, never called
 //! into undefined behaviour: at load, the entry symbol, the major/minor version and every
 //! size, and (Rust plugins) the layout; at call time, status codes, null pointers where
-//! data is promised, buffer sizes (capped), values that are NaN, infinite or negative.
+//! data is promised, buffer sizes (capped), values that are NaN, infinite or negative;
+//! and, when the user sets a per-call time limit, calls that do not return in time. Such
+//! a call cannot be interrupted, only abandoned: the host stops calling the plugin and
+//! never destroys that context or unloads the library, so a plugin need not (and cannot)
+//! react to a time-out.
 //!
 //! # Versioning
 //!

@@ -3,6 +3,7 @@
 //! Subcommands: `demo`, `test`, `help`. Later issues add benchmarks and generators; each
 //! lives in its own module and is listed in [`USAGE`].
 
+mod bench_configs;
 mod bench_task;
 mod demo;
 mod pddl;
@@ -19,6 +20,7 @@ commands:
   gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
   bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle static office problem vs brute force
+  bench-configs  the paper's section 5 experiments with the four plugins (--quick: under 2 min)
   help     this text
 ";
 
@@ -42,6 +44,7 @@ fn run() -> Result<()> {
         "gen-office" => pddl::gen_office(&rest),
         "bench-pddl" => pddl::bench_pddl(&rest),
         "bench-task" => bench_task::bench_task(&rest),
+        "bench-configs" => bench_configs::bench_configs(&rest),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())

@@ -1,0 +1,693 @@
+//! `bench-configs`: the experiments of the paper's §5 on our scenarios, in one process
+//! (the four plugins are loaded one after another through `tmpnav-host`: the runtime swap).
+//! Run by `cargo xtask bench-configs [--quick]`; writes `target/bench/configs.json`,
+//! `target/bench/*.svg` and a markdown report on stdout.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{Value, json};
+use tmpnav_plan::{PlanError, PlanRun, Session, draw_routes, load_problem};
+use tmpnav_task::attachment::{Attachment, Call};
+use tmpnav_task::search::Options;
+
+/// (config, d, c, Some((time s, cost)) or None = infeasible).
+type PaperRow = (&'static str, f64, usize, Option<(f64, f64)>);
+
+/// The paper's Table 1.
+const PAPER_TABLE1: &[PaperRow] = &[
+    ("config1", 1.0, 2, Some((0.47, 47.80))),
+    ("config1", 1.0, 4, Some((0.77, 84.88))),
+    ("config1", 1.0, 6, Some((1.77, 161.47))),
+    ("config1", 1.5, 2, Some((3.17, 55.77))),
+    ("config1", 1.5, 4, Some((4.91, 95.74))),
+    ("config1", 1.5, 6, Some((7.10, 174.90))),
+    ("config1", 2.0, 2, Some((6.08, 56.19))),
+    ("config1", 2.0, 4, Some((9.86, 95.77))),
+    ("config1", 2.0, 6, Some((15.14, 181.06))),
+    ("config4", 1.0, 2, Some((1.34, 13.84))),
+    ("config4", 1.0, 4, Some((2.24, 90.27))),
+    ("config4", 1.0, 6, None),
+    ("config4", 1.5, 2, Some((3.41, 20.18))),
+    ("config4", 1.5, 4, Some((7.16, 57.01))),
+    ("config4", 1.5, 6, Some((14.04, 79.86))),
+    ("config4", 2.0, 2, Some((9.11, 16.32))),
+    ("config4", 2.0, 4, Some((28.48, 54.96))),
+    ("config4", 2.0, 6, Some((46.15, 82.02))),
+];
+
+/// Dominance tolerance of the exact search in this benchmark (m², rad²).
+const EXACT_TOLERANCE: f64 = 1e-3;
+/// Label cap of the exact search in this benchmark.
+const EXACT_LABEL_CAP: usize = 50_000;
+
+struct Settings {
+    quick: bool,
+    seeds: Vec<u64>,
+    densities: Vec<f64>,
+    cubicles: Vec<usize>,
+    limit: Duration,
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// One planning run's measurements.
+#[derive(Clone)]
+struct Measure {
+    ok: bool,
+    note: String,
+    time: f64,
+    cost: f64,
+    length: f64,
+    trace: f64,
+}
+
+fn plan_once(
+    plugin: &str,
+    scenario: &Path,
+    problem: &Path,
+    params: &[(&str, String)],
+    limit: Duration,
+) -> Result<(Measure, Option<(Session, PlanRun)>)> {
+    let (domain, problem) = load_problem(&root().join("domains/office.pddl"), problem)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let params: Vec<(String, String)> = params
+        .iter()
+        .map(|(k, v)| ((*k).to_owned(), v.clone()))
+        .collect();
+    let clock = Instant::now();
+    let failed = |note: String, clock: Instant| Measure {
+        ok: false,
+        note,
+        time: clock.elapsed().as_secs_f64(),
+        cost: f64::NAN,
+        length: f64::NAN,
+        trace: f64::NAN,
+    };
+    let session = match Session::start(plugin, scenario, &params, false) {
+        Ok(s) => s,
+        Err(PlanError::Unsolvable(m)) => return Ok((failed(short(&m), clock), None)),
+        Err(e) => bail!("{plugin}: {e}"),
+    };
+    let mut options = Options::default();
+    options.limits.time_limit = Some(limit);
+    match session.plan(&domain, &problem, &options) {
+        Ok(run) => {
+            let m = Measure {
+                ok: true,
+                note: run.status.as_str().to_owned(),
+                time: (run.timings.create + run.timings.total).as_secs_f64(),
+                cost: run.plan.metric,
+                length: run.path_length(),
+                trace: run.final_trace().unwrap_or(f64::NAN),
+            };
+            Ok((m, Some((session, run))))
+        }
+        Err(PlanError::Limit(_)) => {
+            Ok((failed(format!("limit {} s", limit.as_secs()), clock), None))
+        }
+        Err(PlanError::Unsolvable(m)) => Ok((failed(short(&m), clock), None)),
+        Err(e) => bail!("{plugin}: {e}"),
+    }
+}
+
+fn short(message: &str) -> String {
+    if message.contains("cannot be met") {
+        "infeasible (η)".to_owned()
+    } else if message.contains("reach") {
+        "unreachable".to_owned()
+    } else {
+        "no plan".to_owned()
+    }
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Median and (min, max) of the successful runs; the note of the first failure otherwise.
+fn summary(runs: &[Measure], field: fn(&Measure) -> f64) -> (f64, f64, f64) {
+    let mut v: Vec<f64> = runs.iter().filter(|m| m.ok).map(field).collect();
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (median(&mut v), lo, hi)
+}
+
+fn fmt_cell(runs: &[Measure], field: fn(&Measure) -> f64, digits: usize) -> String {
+    let ok = runs.iter().filter(|m| m.ok).count();
+    if ok == 0 {
+        return runs.first().map_or("-".to_owned(), |m| m.note.clone());
+    }
+    let (med, lo, hi) = summary(runs, field);
+    let mut s = format!("{med:.digits$} [{lo:.digits$}–{hi:.digits$}]");
+    if ok < runs.len() {
+        let _ = write!(s, " ({}/{} ok)", ok, runs.len());
+    }
+    s
+}
+
+fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    if let Some(bad) = args.iter().find(|a| *a != "--quick") {
+        bail!("unknown argument `{bad}` (usage: bench-configs [--quick])");
+    }
+    let settings = if quick {
+        Settings {
+            quick,
+            seeds: vec![1],
+            densities: vec![1.0, 1.5],
+            cubicles: vec![2],
+            limit: Duration::from_secs(8),
+        }
+    } else {
+        Settings {
+            quick,
+            seeds: vec![1, 2, 3],
+            densities: vec![1.0, 1.5, 2.0],
+            cubicles: vec![2, 4, 6],
+            limit: Duration::from_secs(120),
+        }
+    };
+    let out_dir = root().join("target/bench");
+    std::fs::create_dir_all(&out_dir).context("creating target/bench")?;
+    let office = root().join("scenarios/office.json");
+    let willow = root().join("scenarios/willow.json");
+
+    let table_cells =
+        2 * settings.densities.len() * settings.cubicles.len() * settings.seeds.len() * 2;
+    let bar = ProgressBar::new((table_cells + 2 + 2 + 4) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} ({elapsed})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut report = String::new();
+    let mut json_rows = Vec::new();
+    let mut peak_cell = (0.0f64, String::new());
+
+    // --- Table 1 ---
+    let _ = writeln!(
+        report,
+        "## Table 1: office, planning time (s) and cost; median [min–max] over seeds {:?}; task search A* (LM-cut), time limit {} s per run; exact with tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
+        settings.seeds,
+        settings.limit.as_secs()
+    );
+    let _ = writeln!(
+        report,
+        "| config | d | c | paper t | paper cost | bfs t | bfs cost | exact t | exact cost | paper t / bfs t | bfs t / exact t |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut exact_above_bfs = Vec::new();
+    let mut time_points: Vec<(String, f64, usize, f64)> = Vec::new();
+    for plugin in ["config1", "config4"] {
+        for &d in &settings.densities {
+            for &c in &settings.cubicles {
+                let problem = root().join(format!("domains/office/c{c}.pddl"));
+                let mut per_search: Vec<Vec<Measure>> = Vec::new();
+                for search in ["bfs", "exact"] {
+                    let mut runs = Vec::new();
+                    for &seed in &settings.seeds {
+                        bar.set_message(format!("{plugin} d={d} c={c} {search} seed {seed}"));
+                        let mut params = vec![
+                            ("density", d.to_string()),
+                            ("seed", seed.to_string()),
+                            ("search", search.to_owned()),
+                        ];
+                        if search == "exact" && plugin != "config1" {
+                            // One untoleranced exact search on the office roadmap takes
+                            // minutes (see /work/notes/requests-prm.md); these keep a cell
+                            // within its time limit and are stated in the report.
+                            params.push(("tolerance", EXACT_TOLERANCE.to_string()));
+                            params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
+                        }
+                        let (m, _) = plan_once(plugin, &office, &problem, &params, settings.limit)?;
+                        eprintln!(
+                            "{plugin} d={d} c={c} {search} seed {seed}: {} {:.3} s cost {:.3}",
+                            m.note, m.time, m.cost
+                        );
+                        if let Some(rss) = peak_rss_mib().filter(|r| *r > peak_cell.0) {
+                            peak_cell = (rss, format!("{plugin} d={d} c={c} {search} seed {seed}"));
+                        }
+                        runs.push(m);
+                        bar.inc(1);
+                    }
+                    per_search.push(runs);
+                }
+                let (bfs, exact) = (&per_search[0], &per_search[1]);
+                for (b, e) in bfs.iter().zip(exact) {
+                    if b.ok && e.ok && e.cost > b.cost + 1e-9 {
+                        exact_above_bfs.push(format!(
+                            "{plugin} d={d} c={c}: exact {} > bfs {}",
+                            e.cost, b.cost
+                        ));
+                    }
+                }
+                let paper = PAPER_TABLE1
+                    .iter()
+                    .find(|(p, pd, pc, _)| *p == plugin && (*pd - d).abs() < 1e-9 && *pc == c)
+                    .and_then(|row| row.3);
+                let (bt, _, _) = summary(bfs, |m| m.time);
+                let (et, _, _) = summary(exact, |m| m.time);
+                time_points.push((format!("{plugin} d={d}"), d, c, bt));
+                let _ = writeln!(
+                    report,
+                    "| {plugin} | {d} | {c} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    paper.map_or("infeasible".to_owned(), |p| format!("{:.2}", p.0)),
+                    paper.map_or("–".to_owned(), |p| format!("{:.2}", p.1)),
+                    fmt_cell(bfs, |m| m.time, 3),
+                    fmt_cell(bfs, |m| m.cost, 2),
+                    fmt_cell(exact, |m| m.time, 3),
+                    fmt_cell(exact, |m| m.cost, 2),
+                    paper
+                        .filter(|_| bt.is_finite())
+                        .map_or("–".to_owned(), |p| format!("{:.0}×", p.0 / bt)),
+                    if bt.is_finite() && et.is_finite() {
+                        format!("{:.2}", bt / et)
+                    } else {
+                        "–".to_owned()
+                    },
+                );
+                json_rows.push(json!({
+                    "experiment": "table1", "config": plugin, "density": d, "cubicles": c,
+                    "paper": paper.map(|p| json!({"time_s": p.0, "cost": p.1})),
+                    "bfs": runs_json(bfs), "exact": runs_json(exact),
+                }));
+            }
+        }
+    }
+    let _ = writeln!(
+        report,
+        "\nexact cost above bfs cost in the same (seed, cell): {}\n",
+        if exact_above_bfs.is_empty() {
+            "never".to_owned()
+        } else {
+            exact_above_bfs.join("; ")
+        }
+    );
+    write_time_plot(&out_dir.join("table1-time.svg"), &time_points)?;
+
+    // --- Separate versus combined ---
+    let c4 = root().join("domains/office/c4.pddl");
+    bar.set_message("separate vs combined");
+    let d = if settings.quick { 1.0 } else { 1.5 };
+    let params = [("density", d.to_string())];
+    let (m2, run2) = plan_once("config2", &office, &c4, &params, settings.limit)?;
+    bar.inc(1);
+    let (m3, run3) = plan_once("config3", &office, &c4, &params, settings.limit)?;
+    bar.inc(1);
+    let _ = writeln!(
+        report,
+        "## Separate vs combined: office c3 c4 c6 c9 then L, d = {d}\n"
+    );
+    match (run2, &run3) {
+        (Some((_, run2)), Some((session3, _))) => {
+            let separate = cost_afterwards(&run2, &session3.attachment);
+            let order2 = order(&run2);
+            let order3 = run3.as_ref().map(|(_, r)| order(r)).unwrap_or_default();
+            let _ = writeln!(
+                report,
+                "| planner | order | total | time s | paper total | paper time s |\n|---|---|---|---|---|---|"
+            );
+            let _ = writeln!(
+                report,
+                "| separate (config2 plan, costed by config3) | {order2} | {} | {:.3} | 298.84 | 0.94 |",
+                fmt_total(&separate),
+                m2.time
+            );
+            let _ = writeln!(
+                report,
+                "| combined (config3) | {order3} | {:.2} | {:.3} | 90.89 | 1.28 |",
+                m3.cost, m3.time
+            );
+            if let Ok(sep) = &separate {
+                let _ = writeln!(
+                    report,
+                    "\nratio separate / combined: {:.2} (paper 3.3)\n",
+                    sep / m3.cost
+                );
+            }
+            json_rows.push(json!({"experiment": "separate_vs_combined", "density": d,
+                "separate_total": separate.as_ref().ok(), "separate_order": order2, "separate_time_s": m2.time,
+                "combined_total": m3.cost, "combined_order": order3, "combined_time_s": m3.time}));
+        }
+        _ => {
+            let _ = writeln!(
+                report,
+                "no plan: config2 {}, config3 {}\n",
+                m2.note, m3.note
+            );
+        }
+    }
+
+    // --- config1 against config4 on one cubicle ---
+    bar.set_message("config1 vs config4, one cubicle");
+    let single = out_dir.join("office-single-c5.pddl");
+    std::fs::write(&single, single_cubicle_problem("c5"))?;
+    let mut routes = Vec::new();
+    let _ = writeln!(
+        report,
+        "## config1 vs config4: office, collect c5 then L, d = {d}\n"
+    );
+    let _ = writeln!(
+        report,
+        "| config | trace at c5 | path length s→c5 (m) | share near a landmark | total cost |\n|---|---|---|---|---|"
+    );
+    for plugin in ["config1", "config4"] {
+        let (m, run) = plan_once(plugin, &office, &single, &params, settings.limit)?;
+        bar.inc(1);
+        if let Some((session, run)) = run {
+            let first = run.navigation().next().map(|(_, n)| n.clone());
+            let (trace, length, share) = match &first {
+                Some(n) => (
+                    n.goal_trace().unwrap_or(f64::NAN),
+                    n.path_length,
+                    near_landmark_share(&session, n),
+                ),
+                None => (f64::NAN, f64::NAN, f64::NAN),
+            };
+            let _ = writeln!(
+                report,
+                "| {plugin} | {trace:.4} | {length:.2} | {:.0}% | {:.3} |",
+                share * 100.0,
+                m.cost
+            );
+            json_rows.push(
+                json!({"experiment": "single_cubicle", "config": plugin, "goal_trace": trace,
+                "path_length": length, "share_near_landmark": share, "cost": m.cost}),
+            );
+            routes.push((plugin, session, run));
+        } else {
+            let _ = writeln!(report, "| {plugin} | {} | | | |", m.note);
+        }
+    }
+    if routes.len() == 2 {
+        let refs: Vec<(&str, &PlanRun)> = routes.iter().map(|(p, _, r)| (*p, r)).collect();
+        let picture = draw_routes(
+            &routes[0].1.scenario,
+            &refs,
+            "office: collect c5, config1 vs config4",
+        );
+        std::fs::write(out_dir.join("config1-vs-config4.svg"), picture.to_svg())?;
+    }
+
+    // --- Willow ---
+    let _ = writeln!(
+        report,
+        "\n## Willow Garage, config1, d = scenario default\n"
+    );
+    let _ = writeln!(
+        report,
+        "| objects | time s | plan length (m) | cost | paper |\n|---|---|---|---|---|"
+    );
+    let mut willow_points = Vec::new();
+    for n in 1..=4 {
+        bar.set_message(format!("willow {n} objects"));
+        let problem = root().join(format!("domains/willow/objects{n}.pddl"));
+        let (m, _) = plan_once("config1", &willow, &problem, &[], settings.limit)?;
+        bar.inc(1);
+        let paper = match n {
+            2 => "53.94 m in 3.69 s",
+            4 => "about 25 s",
+            _ => "–",
+        };
+        let _ = writeln!(
+            report,
+            "| {n} | {:.3} | {:.2} | {:.2} | {paper} |",
+            m.time, m.length, m.cost
+        );
+        willow_points.push((format!("{n}"), m.time, m.length));
+        json_rows.push(json!({"experiment": "willow", "objects": n, "time_s": m.time, "plan_length": m.length, "cost": m.cost, "ok": m.ok}));
+    }
+    write_scatter(&out_dir.join("willow-length-vs-time.svg"), &willow_points)?;
+    bar.finish_and_clear();
+
+    let rss = peak_rss_mib().unwrap_or(f64::NAN);
+    let _ = writeln!(
+        report,
+        "\npeak resident memory of the process: {rss:.0} MiB (first reached during {}: {:.0} MiB)",
+        peak_cell.1, peak_cell.0
+    );
+    print!("{report}");
+    let json = json!({"quick": settings.quick, "seeds": settings.seeds, "time_limit_s": settings.limit.as_secs(),
+        "peak_rss_mib": rss, "rows": json_rows});
+    let path = out_dir.join(if settings.quick {
+        "configs-quick.json"
+    } else {
+        "configs.json"
+    });
+    std::fs::write(&path, serde_json::to_string_pretty(&json)?)?;
+    eprintln!("wrote {} and SVGs in {}", path.display(), out_dir.display());
+    Ok(())
+}
+
+fn runs_json(runs: &[Measure]) -> Value {
+    Value::Array(
+        runs.iter()
+            .map(|m| json!({"ok": m.ok, "note": m.note, "time_s": m.time, "cost": m.cost, "path_length": m.length, "final_trace": m.trace}))
+            .collect(),
+    )
+}
+
+fn fmt_total(total: &Result<f64, String>) -> String {
+    match total {
+        Ok(t) => format!("{t:.2}"),
+        Err(e) => e.clone(),
+    }
+}
+
+fn order(run: &PlanRun) -> String {
+    let mut s = String::from("s");
+    for (_, n) in run.navigation() {
+        if n.to != n.from {
+            let _ = write!(s, "→{}", n.to);
+        }
+    }
+    s
+}
+
+/// The paper's separate planning: the task plan of config2, each navigation action then
+/// given to config3's motion planner in order, from config3's own initial belief. The total
+/// is the plan's act-cost under config3: its motion costs plus 4 per collect action.
+fn cost_afterwards(run: &PlanRun, motion: &dyn Attachment) -> Result<f64, String> {
+    let mut state = motion.initial_state().map_err(|e| e.to_string())?;
+    let mut total = 0.0;
+    for step in &run.plan.steps {
+        let op = &run.task.operators[step.op];
+        if op.name == "collect_document" {
+            total += 4.0;
+        }
+        let Some(trigger) = op.attachment_trigger.filter(|_| op.calls_attachment) else {
+            continue;
+        };
+        let trigger_args: Vec<&str> = run.task.fluents[trigger]
+            .args
+            .iter()
+            .map(String::as_str)
+            .collect();
+        let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
+        let answer = motion
+            .evaluate(&Call {
+                action: &op.name,
+                args: &args,
+                trigger_args: &trigger_args,
+                state: &state,
+                is_heuristic: false,
+            })
+            .map_err(|e| e.to_string())?;
+        if !answer.feasible {
+            return Err(format!("{} infeasible under config3", op.display_name()));
+        }
+        total += answer.values[0];
+        state = answer.state;
+    }
+    Ok(total)
+}
+
+/// Share of the driven length (sampled every 0.1 m) within sensor range of a landmark
+/// that is also in line of sight when the scenario asks for it.
+fn near_landmark_share(session: &Session, nav: &tmpnav_plan::NavStep) -> f64 {
+    let scenario = &session.scenario;
+    let (mut near, mut all) = (0usize, 0usize);
+    for pair in nav.waypoints.windows(2) {
+        let (a, b) = (pair[0].pose, pair[1].pose);
+        let length = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let n = ((length / 0.1).ceil() as usize).max(1);
+        for i in 0..n {
+            let t = (i as f64 + 0.5) / n as f64;
+            let p = nalgebra::Point2::new(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            all += 1;
+            if !scenario.visible_landmarks(&p).is_empty() {
+                near += 1;
+            }
+        }
+    }
+    if all == 0 {
+        0.0
+    } else {
+        near as f64 / all as f64
+    }
+}
+
+fn single_cubicle_problem(cubicle: &str) -> String {
+    let regions = [
+        "s", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8", "c9", "l",
+    ];
+    let mut text = format!(
+        ";; Written by bench-configs: collect the document of {cubicle}, then go to the lift.\n(define (problem office-single-{cubicle})\n (:domain office)\n (:objects r - robot {} - region)\n (:init (robot_in r s)\n",
+        regions.join(" ")
+    );
+    for r in regions {
+        let _ = writeln!(text, "        (= (get {r}) {})", u8::from(r == cubicle));
+    }
+    text.push_str("        (= (act-cost) 0) (= (goal-trace) 0) (= (external) 0) (= (bound) 0) (= (prepared) 0)\n");
+    for a in regions {
+        for b in regions {
+            let _ = write!(text, " (= (triggered {a} {b}) 0)");
+        }
+        text.push('\n');
+    }
+    text.push_str(" )\n (:goal (reached l))\n (:metric minimize (act-cost)))\n");
+    text
+}
+
+/// A line plot of planning time against c, one line per (config, d).
+fn write_time_plot(path: &Path, points: &[(String, f64, usize, f64)]) -> Result<()> {
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for (label, _, c, t) in points {
+        if !t.is_finite() {
+            continue;
+        }
+        match series.iter_mut().find(|(l, _)| l == label) {
+            Some((_, v)) => v.push((*c as f64, *t)),
+            None => series.push((label.clone(), vec![(*c as f64, *t)])),
+        }
+    }
+    std::fs::write(
+        path,
+        line_plot(
+            "planning time (bfs, median) against c",
+            "cubicles c",
+            "time (s)",
+            &series,
+        ),
+    )?;
+    Ok(())
+}
+
+fn write_scatter(path: &Path, points: &[(String, f64, f64)]) -> Result<()> {
+    let series = vec![(
+        "willow config1".to_owned(),
+        points
+            .iter()
+            .filter(|p| p.1.is_finite() && p.2.is_finite())
+            .map(|p| (p.1, p.2))
+            .collect(),
+    )];
+    std::fs::write(
+        path,
+        line_plot(
+            "Willow: plan length against planning time",
+            "time (s)",
+            "plan length (m)",
+            &series,
+        ),
+    )?;
+    Ok(())
+}
+
+fn line_plot(
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> String {
+    const COLOURS: [&str; 6] = [
+        "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
+    ];
+    let (w, h, m) = (640.0, 400.0, 60.0);
+    let all: Vec<(f64, f64)> = series.iter().flat_map(|(_, v)| v.iter().copied()).collect();
+    let xmax = all.iter().map(|p| p.0).fold(0.0f64, f64::max).max(1e-9) * 1.05;
+    let ymax = all.iter().map(|p| p.1).fold(0.0f64, f64::max).max(1e-9) * 1.1;
+    let px = |x: f64| m + x / xmax * (w - 2.0 * m);
+    let py = |y: f64| h - m - y / ymax * (h - 2.0 * m);
+    let mut s = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/><text x="{}" y="20" text-anchor="middle" font-size="14">{title}</text>"#,
+        w / 2.0
+    );
+    let _ = write!(
+        s,
+        r#"<line x1="{m}" y1="{}" x2="{}" y2="{}" stroke="black"/><line x1="{m}" y1="{m}" x2="{m}" y2="{}" stroke="black"/>"#,
+        h - m,
+        w - m,
+        h - m,
+        h - m
+    );
+    for i in 0..=4 {
+        let (xv, yv) = (xmax * i as f64 / 4.0, ymax * i as f64 / 4.0);
+        let _ = write!(
+            s,
+            r#"<text x="{:.1}" y="{}" text-anchor="middle">{xv:.2}</text><text x="{}" y="{:.1}" text-anchor="end">{yv:.2}</text>"#,
+            px(xv),
+            h - m + 16.0,
+            m - 6.0,
+            py(yv) + 4.0
+        );
+    }
+    let _ = write!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">{xlabel}</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">{ylabel}</text>"#,
+        w / 2.0,
+        h - 16.0,
+        h / 2.0,
+        h / 2.0
+    );
+    for (i, (label, points)) in series.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        let d: Vec<String> = points
+            .iter()
+            .map(|(x, y)| format!("{:.1},{:.1}", px(*x), py(*y)))
+            .collect();
+        let _ = write!(
+            s,
+            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"/>"#,
+            d.join(" ")
+        );
+        for (x, y) in points {
+            let _ = write!(
+                s,
+                r#"<circle cx="{:.1}" cy="{:.1}" r="3" fill="{colour}"/>"#,
+                px(*x),
+                py(*y)
+            );
+        }
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="{}" fill="{colour}">{label}</text>"#,
+            w - m - 120.0,
+            m + 16.0 * i as f64
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}

@@ -367,14 +367,23 @@ fn main() -> Result<()> {
     let mut routes = Vec::new();
     let _ = writeln!(
         report,
-        "## config1 vs config4: office, collect c5 then L, d = {d}\n"
+        "## config1 vs config4: office, collect c5 then L, d = {d}, search exact (config4: tolerance 0.01)\n"
     );
     let _ = writeln!(
         report,
         "| config | trace at c5 | path length s→c5 (m) | share near a landmark | total cost |\n|---|---|---|---|---|"
     );
+    // The paper's BFS builds one path tree whatever the cost, so under `bfs` both
+    // configurations choose among the same routes; `exact` lets each find its own.
     for plugin in ["config1", "config4"] {
-        let (m, run) = plan_once(plugin, &office, &single, &params, settings.limit)?;
+        let mut params = vec![("density", d.to_string()), ("search", "exact".to_owned())];
+        if plugin == "config4" {
+            // A coarser tolerance than Table 1's: this task must finish even in --quick.
+            params.push(("tolerance", "0.01".to_owned()));
+            params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
+        }
+        let limit = settings.limit.max(Duration::from_secs(60));
+        let (m, run) = plan_once(plugin, &office, &single, &params, limit)?;
         bar.inc(1);
         if let Some((session, run)) = run {
             let first = run.navigation().next().map(|(_, n)| n.clone());

@@ -4,6 +4,7 @@
 //! lives in its own module and is listed in [`USAGE`].
 
 mod bench_configs;
+mod bench_prm;
 mod bench_task;
 mod demo;
 mod pddl;
@@ -20,6 +21,7 @@ commands:
   gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
   bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle static office problem vs brute force
+  bench-prm   office roadmap at d=2: build phases, exact vs BFS search, transfer vs EKF (release)
   bench-configs  the paper's section 5 experiments with the four plugins (--quick: under 2 min)
   help     this text
 ";
@@ -45,6 +47,7 @@ fn run() -> Result<()> {
         "bench-pddl" => pddl::bench_pddl(&rest),
         "bench-task" => bench_task::bench_task(&rest),
         "bench-configs" => bench_configs::bench_configs(&rest),
+        "bench-prm" => bench_prm::bench_prm(&rest),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())

@@ -231,6 +231,12 @@ struct Board {
     wanted: Vec<bool>,
     /// Per region, a lower bound of the terminal cost at any of its instantiations.
     terminal_floor: Vec<f64>,
+    /// Per region, a cost known to be achievable (from the breadth-first search), slightly
+    /// raised so the exact search still finds a walk of that cost itself.
+    ceiling: Vec<f64>,
+    /// `to_go[r][v]`: a lower bound of the cost of continuing from node `v` to an
+    /// instantiation of region `r` (empty when not computed).
+    to_go: Vec<Vec<f64>>,
 }
 
 impl Board {
@@ -241,6 +247,8 @@ impl Board {
             least_trace: vec![f64::INFINITY; n],
             wanted,
             terminal_floor: vec![0.0; n],
+            ceiling: vec![f64::INFINITY; n],
+            to_go: Vec::new(),
         }
     }
 
@@ -256,11 +264,22 @@ impl Board {
         self
     }
 
+    fn limit(&self, r: usize) -> f64 {
+        self.best[r].map_or(self.ceiling[r], |(c, _)| c.min(self.ceiling[r]))
+    }
+
     /// Whether a label of cost `g` can still improve some wanted region (costs only grow).
     fn useful(&self, g: f64) -> bool {
-        (0..self.best.len()).any(|r| {
-            self.wanted[r] && self.best[r].is_none_or(|(c, _)| g + self.terminal_floor[r] < c)
-        })
+        (0..self.best.len()).any(|r| self.wanted[r] && g + self.terminal_floor[r] < self.limit(r))
+    }
+
+    /// Whether a label of cost `g` at node `v` can still improve some wanted region by
+    /// continuing along at least one edge.
+    fn useful_at(&self, g: f64, v: NodeId) -> bool {
+        if self.to_go.is_empty() {
+            return self.useful(g);
+        }
+        (0..self.best.len()).any(|r| self.wanted[r] && g + self.to_go[r][v] < self.limit(r))
     }
 
     fn offer(&mut self, region: usize, total: f64, trace: f64, eta: f64, label: usize) {
@@ -400,6 +419,77 @@ impl Ord for Open {
     }
 }
 
+/// Lower bounds of the cost to go, per wanted region and node, for a monotone estimator
+/// and cost: the covariance on arrival over an edge is at least what the edge gives from
+/// Σ = 0 (the Riccati map is monotone and a turn only adds noise), so each edge costs at
+/// least `arrival(length, that belief)` and ending there at least `terminal` of it. One
+/// multi-source Dijkstra per region over the reversed roadmap.
+fn costs_to_go<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    start: NodeId,
+    wanted: &[bool],
+) -> Vec<Vec<f64>> {
+    let from = roadmap.nodes[start].position;
+    let floor: Vec<Belief> = roadmap
+        .edges
+        .iter()
+        .enumerate()
+        .map(|(id, e)| {
+            let at = nalgebra::Vector3::new(e.drive.from.x, e.drive.from.y, e.drive.heading);
+            prepared.propagate(roadmap, &Belief::new(at, Matrix3::zeros()), id)
+        })
+        .collect();
+    let weight: Vec<f64> = roadmap
+        .edges
+        .iter()
+        .zip(&floor)
+        .map(|(e, b)| cost.arrival(e.length(), b).max(0.0))
+        .collect();
+    let mut incoming = vec![Vec::new(); roadmap.nodes.len()];
+    for (id, e) in roadmap.edges.iter().enumerate() {
+        incoming[e.to].push(id);
+    }
+    let mut all = Vec::with_capacity(wanted.len());
+    for (r, list) in roadmap.instances.iter().enumerate() {
+        let mut to_go = vec![f64::INFINITY; roadmap.nodes.len()];
+        if wanted[r] {
+            for &goal in list {
+                for &e in &incoming[goal] {
+                    let edge = &roadmap.edges[e];
+                    let end = weight[e]
+                        + cost
+                            .terminal(&from, &roadmap.nodes[goal].position, &floor[e])
+                            .max(0.0);
+                    to_go[edge.from] = to_go[edge.from].min(end);
+                }
+            }
+            let mut open: BinaryHeap<Reverse<Open>> = to_go
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| d.is_finite())
+                .map(|(v, d)| Reverse(Open(*d, v)))
+                .collect();
+            while let Some(Reverse(Open(d, v))) = open.pop() {
+                if d > to_go[v] {
+                    continue;
+                }
+                for &e in &incoming[v] {
+                    let u = roadmap.edges[e].from;
+                    let nd = d + weight[e];
+                    if nd < to_go[u] {
+                        to_go[u] = nd;
+                        open.push(Reverse(Open(nd, u)));
+                    }
+                }
+            }
+        }
+        all.push(to_go);
+    }
+    all
+}
+
 /// The exact label-correcting search (see the module docs).
 pub fn exact<E: Estimator>(
     roadmap: &Roadmap,
@@ -422,8 +512,20 @@ pub fn exact<E: Estimator>(
     drop_unreachable(roadmap, query.start, &mut wanted);
     let regions_of = regions_of_nodes(roadmap, &wanted);
     let start_pos = roadmap.nodes[query.start].position;
-    let mut board = Board::new(wanted).with_floors(roadmap, query.start, cost);
-    let mut stats = SearchStats::default();
+    let mut board = Board::new(wanted.clone()).with_floors(roadmap, query.start, cost);
+    // The paper's search gives an achievable cost per region at the price of one
+    // propagation per node; with it, and with costs to go, most labels are never created.
+    let seed = bfs(roadmap, prepared, cost, query)?;
+    for (r, outcome) in seed.outcomes.iter().enumerate() {
+        if let Some(a) = outcome.answer() {
+            board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
+        }
+    }
+    board.to_go = costs_to_go(roadmap, prepared, cost, query.start, &wanted);
+    let mut stats = SearchStats {
+        propagations: seed.stats.propagations,
+        ..SearchStats::default()
+    };
     let start_key = roadmap.edges.len();
     // Kept labels per arrival edge (the start label has its own key).
     let mut kept: Vec<Vec<usize>> = vec![Vec::new(); roadmap.edges.len() + 1];
@@ -447,6 +549,9 @@ pub fn exact<E: Estimator>(
         if !board.useful(g) {
             break;
         }
+        if !board.useful_at(g, labels[id].node) {
+            continue;
+        }
         stats.expansions += 1;
         let (u, bu) = (labels[id].node, labels[id].belief);
         for &e in &roadmap.outgoing[u] {
@@ -454,7 +559,11 @@ pub fn exact<E: Estimator>(
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             let gv = g + cost.arrival(edge.length(), &bv);
-            if !board.useful(gv) {
+            let improves_here = regions_of[edge.to].iter().any(|&r| {
+                gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv)
+                    < board.limit(r)
+            });
+            if !improves_here && !board.useful_at(gv, edge.to) {
                 continue;
             }
             let set = &mut kept[e];

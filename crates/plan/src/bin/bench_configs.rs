@@ -179,7 +179,7 @@ fn main() -> Result<()> {
             seeds: vec![1],
             densities: vec![1.0, 1.5],
             cubicles: vec![2],
-            limit: Duration::from_secs(8),
+            limit: Duration::from_secs(15),
         }
     } else {
         Settings {

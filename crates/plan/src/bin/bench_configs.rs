@@ -418,6 +418,39 @@ fn main() -> Result<()> {
             "office: collect c5, config1 vs config4",
         );
         std::fs::write(out_dir.join("config1-vs-config4.svg"), picture.to_svg())?;
+        // Execution (issue 7): each plan driven 200 times by the simulated robot and EKF.
+        bar.set_message("config1 vs config4, executed 200 times each");
+        let monte_carlo = tmpnav_sim::MonteCarlo {
+            runs: 200,
+            seed: 1,
+            threads: None,
+        };
+        let mut executed = Vec::new();
+        for (plugin, session, run) in &routes {
+            let value = tmpnav_plan::plan_json(
+                session,
+                run,
+                &root().join("domains/office.pddl"),
+                &single,
+                &Options::default(),
+            );
+            let plan = tmpnav_sim::PlanFile::from_value(&value, &format!("{plugin} plan"))?;
+            let summary = plan.execute(&session.scenario, &monte_carlo)?.summary;
+            json_rows.push(
+                json!({"experiment": "single_cubicle_execution", "config": plugin,
+                "runs": summary.runs, "seed": summary.seed, "success_rate": summary.success_rate,
+                "collision_rate": summary.collision_rate, "nees_mean": summary.nees_mean}),
+            );
+            executed.push(tmpnav_sim::ComparisonRow {
+                config: (*plugin).to_owned(),
+                summary,
+            });
+        }
+        let _ = writeln!(
+            report,
+            "\nExecuted (tmpnav-sim, a collision ends a run): {}",
+            tmpnav_sim::comparison_line(&executed)
+        );
     }
 
     // --- Willow ---

@@ -3,7 +3,9 @@
 //! separately; one exact search (config-4 costs) from the start to every region, next to
 //! the paper's BFS; and transfer propagation against the step-by-step EKF over every edge.
 //!
-//! Usage: `bench_office [SCENARIO] [DENSITY]` (defaults: scenarios/office.json, 2).
+//! Usage: `bench_office [SCENARIO] [DENSITY]` (defaults: scenarios/office.json, 2);
+//! `BENCH_TOLERANCE` (default 1e-2) and `BENCH_LABEL_CAP` (default 300000) set the exact
+//! search's dominance tolerance and label cap.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -122,10 +124,19 @@ fn run() -> Result<(), String> {
             .map_err(|e| format!("BENCH_LABEL_CAP `{v}`: {e}"))?,
         Err(_) => 300_000,
     };
+    let tolerance: f64 = match std::env::var("BENCH_TOLERANCE") {
+        Ok(v) => v
+            .parse()
+            .map_err(|e| format!("BENCH_TOLERANCE `{v}`: {e}"))?,
+        // With the library's near-exact 1e-9 the office search at d = 2 runs into any
+        // reasonable label cap (loops that shave ever less off Σ); 1e-2 m² finishes.
+        Err(_) => 1e-2,
+    };
     let options = ExactOptions {
         label_cap,
-        ..ExactOptions::default()
+        tolerance,
     };
+    println!("exact search: tolerance {tolerance:e}, label cap {label_cap}");
     let result =
         exact(&roadmap, &prepared, &Uncertainty, &query, &options).map_err(|e| e.to_string())?;
     print_result("exact (config 4: c_Σ + c_Σg)", &roadmap, &result);

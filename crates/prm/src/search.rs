@@ -13,12 +13,17 @@
 //!   covariance *and* its heading (the turn onto the next edge costs noise that depends on
 //!   it), so labels are kept per arrival edge; a label is discarded when another label of
 //!   the same arrival edge dominates it (`cost_a ≤ cost_b` and `Σ_b − Σ_a ⪰ 0`, Bry & Roy's
-//!   RRBT rule, optionally relaxed by a tolerance). Labels are expanded cheapest first and
-//!   the search stops once the cheapest open label costs at least the best feasible answer
-//!   of every target (costs only grow). It explores walks, not only simple paths: a
-//!   detour past a landmark and back can pay for itself. With a zero tolerance and no
-//!   label cap hit, the answer is the least-cost walk on the roadmap for any cost that is
-//!   monotone in Σ.
+//!   RRBT rule, optionally relaxed by a tolerance). Pruning: the BFS answer of each region
+//!   is an achievable ceiling; a lower bound of the cost to go per (region, node) comes
+//!   from propagating Σ = 0 over each edge (monotone Riccati map) and a Dijkstra on the
+//!   reversed roadmap; a label that cannot beat any region's limit is dropped. Labels are
+//!   expanded in order of g + least cost to go (A* fashion) and the search stops when that
+//!   key reaches the largest limit. It explores walks, not only simple paths: a detour
+//!   past a landmark and back can pay for itself. With a zero tolerance and no label cap
+//!   hit, the answer is the least-cost walk on the roadmap for any cost that is monotone
+//!   in Σ. While a region has no feasible answer nothing bounds the search for it, so an
+//!   infeasible region runs the search into its label cap unless the tolerance is coarse
+//!   enough (1e-2 m² finishes the office at d = 2 in about a second).
 //! * [`shortest_length`]: Dijkstra on edge length, for the path-length cost; beliefs are
 //!   then propagated along each instantiation's shortest path.
 
@@ -541,12 +546,35 @@ pub fn exact<E: Estimator>(
         let total = cost.terminal(&start_pos, &start_pos, &query.belief);
         board.offer(r, total, query.belief.trace(), query.eta, 0);
     }
-    let mut open = BinaryHeap::from([Reverse(Open(0.0, 0))]);
-    'search: while let Some(Reverse(Open(g, id))) = open.pop() {
+    // Labels are expanded in order of g + (least cost to go to any wanted region), A*
+    // fashion, so that every region gets an answer (and a tighter limit) early. Once the
+    // least such key reaches the largest limit, no open label can improve any region.
+    let least_to_go: Vec<f64> = (0..roadmap.nodes.len())
+        .map(|v| {
+            (0..board.best.len())
+                .filter(|&r| board.wanted[r])
+                .map(|r| board.to_go[r][v])
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    let key = |g: f64, v: NodeId| {
+        if least_to_go[v].is_finite() {
+            g + least_to_go[v]
+        } else {
+            g
+        }
+    };
+    let mut open = BinaryHeap::from([Reverse(Open(key(0.0, query.start), 0))]);
+    'search: while let Some(Reverse(Open(f, id))) = open.pop() {
         if !labels[id].alive {
             continue;
         }
-        if !board.useful(g) {
+        let g = labels[id].g;
+        let largest_limit = (0..board.best.len())
+            .filter(|&r| board.wanted[r])
+            .map(|r| board.limit(r))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if f >= largest_limit || !board.useful(g) {
             break;
         }
         if !board.useful_at(g, labels[id].node) {
@@ -598,7 +626,7 @@ pub fn exact<E: Estimator>(
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
                 board.offer(r, total, bv.trace(), query.eta, nid);
             }
-            open.push(Reverse(Open(gv, nid)));
+            open.push(Reverse(Open(key(gv, edge.to), nid)));
             if labels.len() >= options.label_cap {
                 stats.cap_reached = true;
                 break 'search;

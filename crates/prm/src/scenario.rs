@@ -10,6 +10,10 @@ use crate::{
     space::Space,
 };
 
+/// The roadmap plans for the robot disc grown by the scenario's `planner.clearance`
+/// ([`Scenario::planning_radius`]): edges that only just clear a wall by the bare radius are
+/// grazed in execution once the pose is uncertain. The simulator keeps the bare radius for
+/// real collisions.
 impl Space for Scenario {
     fn sample_bounds(&self) -> (Point2<f64>, Point2<f64>) {
         let b = self.world.bounds();
@@ -17,15 +21,15 @@ impl Space for Scenario {
     }
 
     fn free_area(&self) -> f64 {
-        Scenario::free_area(self)
+        self.planning_free_area()
     }
 
     fn disc_free(&self, p: &Point2<f64>) -> bool {
-        self.robot_free(p)
+        self.planning_free(p)
     }
 
     fn path_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
-        self.robot_path_free(a, b)
+        self.planning_path_free(a, b)
     }
 
     fn visible_landmarks(&self, p: &Point2<f64>, out: &mut Vec<Point2<f64>>) {

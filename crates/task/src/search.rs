@@ -295,10 +295,20 @@ const NO_PARENT: usize = usize::MAX;
 const NODE_OVERHEAD: u64 = 160;
 
 /// Attachment calls of one search, cached by (operator, state key).
+///
+/// An answer computed ahead by [`AttachmentCalls::prefetch`] is marked until its first
+/// lookup, which is then not counted as a cache hit: the statistics (and so plan.json)
+/// must not depend on the thread count.
 struct AttachmentCalls<'a> {
     attachment: &'a dyn Attachment,
-    cache: Mutex<HashMap<(OpId, Vec<u8>), Answer>>,
+    cache: Mutex<HashMap<(OpId, Vec<u8>), CachedAnswer>>,
     arity: usize,
+}
+
+/// A cached answer, and whether it was prefetched and not yet looked up.
+struct CachedAnswer {
+    answer: Answer,
+    prefetched: bool,
 }
 
 impl AttachmentCalls<'_> {
@@ -311,17 +321,27 @@ impl AttachmentCalls<'_> {
         stats: &mut Stats,
     ) -> Result<Answer, SearchError> {
         let cache_key = (op, key.to_vec());
-        if let Some(answer) = self.lock().get(&cache_key) {
-            stats.cache_hits += 1;
-            return Ok(answer.clone());
+        if let Some(cached) = self.lock().get_mut(&cache_key) {
+            if cached.prefetched {
+                cached.prefetched = false;
+            } else {
+                stats.cache_hits += 1;
+            }
+            return Ok(cached.answer.clone());
         }
         let answer = self.evaluate(task, op, state)?;
         stats.attachment_calls += 1;
-        self.lock().insert(cache_key, answer.clone());
+        self.lock().insert(
+            cache_key,
+            CachedAnswer {
+                answer: answer.clone(),
+                prefetched: false,
+            },
+        );
         Ok(answer)
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<(OpId, Vec<u8>), Answer>> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<(OpId, Vec<u8>), CachedAnswer>> {
         // A poisoned lock only means another thread panicked; the map itself is intact.
         self.cache.lock().unwrap_or_else(|e| e.into_inner())
     }
@@ -412,7 +432,13 @@ impl AttachmentCalls<'_> {
         for r in results {
             for (op, answer) in r? {
                 stats.attachment_calls += 1;
-                cache.insert((op, key.to_vec()), answer);
+                cache.insert(
+                    (op, key.to_vec()),
+                    CachedAnswer {
+                        answer,
+                        prefetched: true,
+                    },
+                );
             }
         }
         Ok(())

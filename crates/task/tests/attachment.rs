@@ -294,3 +294,29 @@ fn a_non_finite_answer_is_a_fault_not_a_free_move() {
     let err = tmpnav_task::solve(&domain, &problem, Some(&att), &Options::default()).unwrap_err();
     assert!(err.to_string().contains("non-finite"), "{err}");
 }
+
+#[test]
+fn statistics_do_not_depend_on_the_thread_count() {
+    // Prefetched answers must not count as cache hits, or plan.json differs by machine.
+    for seed in 40..43u64 {
+        let mut att = Fatigue::new(Office::random(seed, 4));
+        att.threads_ok = true;
+        let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+        let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
+        let stats_with = |threads: usize| {
+            let options = Options {
+                threads,
+                ..Options::default()
+            };
+            let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+            let s = result.stats;
+            (s.expanded, s.generated, s.attachment_calls, s.cache_hits)
+        };
+        let one = stats_with(1);
+        assert!(
+            one.3 > 0,
+            "seed {seed}: the test needs cache hits to mean anything"
+        );
+        assert_eq!(one, stats_with(4), "seed {seed}");
+    }
+}

@@ -3,10 +3,8 @@
 //! `available_parallelism()` threads; `taskset -c 0` makes that 1).
 //!
 //! The one part of plan.json that cannot repeat is `timings_s` (wall-clock seconds);
-//! it is cut out, as text, before the bytes are compared. Across thread counts the
-//! `cache_hits` line is cut too: the task search's parallel prefetch counts each answer it
-//! prefetched as a cache hit (filed in notes/requests-task.md); the plan and every other
-//! statistic are compared byte for byte.
+//! it is cut out, as text, before the bytes are compared; everything else, the plan and
+//! every statistic, is compared byte for byte.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
@@ -48,7 +46,9 @@ fn plan_json(config: &str, problem: &str, seed: &str, one_cpu: bool, out: &Path)
             "--plugin",
             plugin.to_str().unwrap(),
             "--density",
-            "0.5",
+            // Density 1: with the office's 0.15 m clearance, sparser roadmaps can leave a
+            // door unconnected for some seeds, and this test is about repeatability.
+            "1.0",
             "--seed",
             seed,
             "--out",
@@ -73,14 +73,6 @@ fn without_timings(text: &str) -> String {
     let end = start + text[start..].find('}').unwrap() + 1;
     let rest = text[end..].strip_prefix(',').unwrap_or(&text[end..]);
     format!("{}{}", &text[..start], rest)
-}
-
-/// Without the `cache_hits` statistic (see the module docs).
-fn without_cache_hits(text: &str) -> String {
-    text.lines()
-        .filter(|line| !line.trim_start().starts_with("\"cache_hits\":"))
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 fn taskset_works() -> bool {
@@ -117,10 +109,7 @@ fn plan_json_repeats_byte_for_byte_across_runs_and_thread_counts() {
         if taskset_works() {
             let serial =
                 without_timings(&plan_json(config, problem, seed, true, &dir.join("c.json")));
-            assert!(
-                without_cache_hits(&first) == without_cache_hits(&serial),
-                "{config}: one CPU differs from all CPUs"
-            );
+            assert!(first == serial, "{config}: one CPU differs from all CPUs");
         }
     }
 }

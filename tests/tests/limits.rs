@@ -208,3 +208,46 @@ fn a_second_ctrl_c_exits_even_while_a_plugin_call_hangs() {
     assert_eq!(output.status.code(), Some(130));
     assert!(text(&output.stderr).contains("interrupted again"));
 }
+
+#[test]
+fn ctrl_c_stops_tmpnav_plan_with_exit_130() {
+    // Office, all nine cubicles, config4: far longer than the 2 s before the signal.
+    let root = tmpnav_tests::workspace_root();
+    let plugin = tmpnav_tests::target_dir()
+        .join("debug")
+        .join("libconfig4.so");
+    assert!(
+        plugin.is_file(),
+        "{} missing: run `cargo build --workspace`",
+        plugin.display()
+    );
+    let child = Command::new(tmpnav_binary())
+        .current_dir(&root)
+        .args([
+            "plan",
+            "--domain",
+            "domains/office.pddl",
+            "--problem",
+            "domains/office/c9.pddl",
+            "--scenario",
+            "scenarios/office.json",
+            "--plugin",
+            plugin.to_str().unwrap(),
+            "--time-limit",
+            "120",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2000));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success(), "kill -INT");
+    let output = child.wait_with_output().unwrap();
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+}

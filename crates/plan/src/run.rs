@@ -27,6 +27,9 @@ pub enum PlanError {
     /// A search limit stopped the planner before a plan was found.
     #[error("{0}")]
     Limit(String),
+    /// Ctrl-C stopped the planner before a plan was found.
+    #[error("{0}")]
+    Interrupted(String),
 }
 
 impl PlanError {
@@ -36,6 +39,7 @@ impl PlanError {
             PlanError::Input(_) | PlanError::Plugin(_) => 1,
             PlanError::Unsolvable(_) => 3,
             PlanError::Limit(_) => 4,
+            PlanError::Interrupted(_) => 130,
         }
     }
 }
@@ -284,7 +288,24 @@ impl Session {
                     self.explain(domain, problem, options),
                 ));
             }
-            Outcome::LimitReached { limit, .. } => {
+            Outcome::LimitReached {
+                limit,
+                best: Some(best),
+            } => (
+                best.clone(),
+                if *limit == tmpnav_task::search::Limit::Interrupted {
+                    Status::Interrupted
+                } else {
+                    Status::LimitReached
+                },
+            ),
+            Outcome::LimitReached { limit, best: None } => {
+                if *limit == tmpnav_task::search::Limit::Interrupted {
+                    return Err(PlanError::Interrupted(format!(
+                        "the task search was interrupted after expanding {} nodes, before a plan was found",
+                        result.stats.expanded
+                    )));
+                }
                 return Err(PlanError::Limit(format!(
                     "the task search stopped ({limit}) after expanding {} nodes, before a plan was found",
                     result.stats.expanded
@@ -450,6 +471,10 @@ pub enum Status {
     Optimal,
     /// A plan, optimality not proven.
     Solved,
+    /// A search limit stopped the search: the best plan found so far.
+    LimitReached,
+    /// Ctrl-C stopped the search: the best plan found so far.
+    Interrupted,
 }
 
 impl Status {
@@ -458,7 +483,14 @@ impl Status {
         match self {
             Status::Optimal => "optimal",
             Status::Solved => "solved",
+            Status::LimitReached => "limit reached",
+            Status::Interrupted => "interrupted",
         }
+    }
+
+    /// Whether the search stopped before it finished (the plan is only the best so far).
+    pub fn stopped_early(self) -> bool {
+        matches!(self, Status::LimitReached | Status::Interrupted)
     }
 }
 

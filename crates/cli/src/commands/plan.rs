@@ -7,7 +7,9 @@
 
 use crate::exit::Outcome;
 use std::path::PathBuf;
-use tmpnav_plan::{PlanError, Session, draw_plan, load_problem, plan_json};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use tmpnav_plan::{PlanError, Session, Status, draw_plan, load_problem, plan_json};
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::format_number;
 use tmpnav_task::search::{Options, SearchKind};
@@ -100,12 +102,15 @@ pub fn run(args: Args) -> Outcome {
         t => t.map(std::time::Duration::from_secs_f64),
     };
     match plan(&args, &params, time_limit) {
-        Ok(()) => Outcome::Success,
+        Ok(Status::LimitReached) => Outcome::LimitReached,
+        Ok(Status::Interrupted) => Outcome::Interrupted,
+        Ok(Status::Optimal | Status::Solved) => Outcome::Success,
         Err(e) => {
             eprintln!("error: {e}");
             match e.exit_code() {
                 3 => Outcome::Unsolvable,
                 4 => Outcome::LimitReached,
+                130 => Outcome::Interrupted,
                 _ => Outcome::InvalidInput,
             }
         }
@@ -116,7 +121,7 @@ fn plan(
     args: &Args,
     params: &[(String, String)],
     time_limit: Option<std::time::Duration>,
-) -> Result<(), PlanError> {
+) -> Result<Status, PlanError> {
     let (domain, problem) = load_problem(&args.domain, &args.problem)?;
     let session = Session::start(&args.plugin, &args.scenario, params, true)?;
     let mut options = Options {
@@ -125,6 +130,18 @@ fn plan(
         ..Options::default()
     };
     options.limits.time_limit = time_limit;
+    // Ctrl-C stops the search at its next expansion; the best plan found so far is then
+    // printed and written (exit 130). A second Ctrl-C exits at once, since the search may
+    // be inside a plugin call. Failing to install the handler only loses this.
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            eprintln!("interrupted again: exiting without waiting for the search");
+            std::process::exit(i32::from(Outcome::Interrupted.code()));
+        }
+    });
+    options.limits.stop = Some(stop);
     let run = session.plan(&domain, &problem, &options)?;
     print!("{}", run.ipc());
 
@@ -180,7 +197,13 @@ fn plan(
         write(svg, picture.to_svg().as_bytes())?;
         eprintln!("wrote {}", svg.display());
     }
-    Ok(())
+    if run.status.stopped_early() {
+        eprintln!(
+            "the search stopped early ({}): the plan above is the best found so far",
+            run.status.as_str()
+        );
+    }
+    Ok(run.status)
 }
 
 /// " (roadmap build)" for the roadmap plugins, whose `create` builds the roadmap.

@@ -97,6 +97,9 @@ fn plan_once(
     let mut options = Options::default();
     options.limits.time_limit = Some(limit);
     match session.plan(&domain, &problem, &options) {
+        Ok(run) if run.status.stopped_early() => {
+            Ok((failed(format!("limit {} s", limit.as_secs()), clock), None))
+        }
         Ok(run) => {
             let m = Measure {
                 ok: true,

@@ -183,3 +183,34 @@ fn a_bad_time_limit_is_a_usage_error() {
         assert!(String::from_utf8_lossy(&output.stderr).contains("--plugin-timeout"));
     }
 }
+
+#[test]
+fn tmpnav_plan_honours_the_plugin_time_limit_too() {
+    let plugin = faults_plugin();
+    let output = Command::new(tmpnav_binary())
+        .current_dir(workspace_root())
+        .args([
+            "plan",
+            "--domain",
+            "domains/office.pddl",
+            "--problem",
+            "domains/office/c2.pddl",
+            "--scenario",
+            "scenarios/office.json",
+            "--plugin",
+            plugin.to_str().unwrap(),
+            "--param",
+            "sleep_ms=30000",
+            "--param",
+            "sleep_in=evaluate",
+            "--plugin-timeout",
+            "0.5",
+        ])
+        .output()
+        .unwrap();
+    assert_fault(
+        &output,
+        "evaluate",
+        "did not return within the time limit of 0.5 s",
+    );
+}

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use tmpnav_host::{Plugin, PluginAttachment, PluginInfo};
+use tmpnav_host::{Plugin, PluginAttachment, PluginInfo, PluginOptions};
 use tmpnav_task::attachment::{
     Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Waypoint,
 };
@@ -201,6 +201,23 @@ impl Session {
         params: &[(String, String)],
         verbose: bool,
     ) -> Result<Session, PlanError> {
+        Self::start_with(
+            plugin,
+            scenario_path,
+            params,
+            verbose,
+            &PluginOptions::default(),
+        )
+    }
+
+    /// [`Session::start`] with host options (e.g. a per-call time limit).
+    pub fn start_with(
+        plugin: &str,
+        scenario_path: &Path,
+        params: &[(String, String)],
+        verbose: bool,
+        options: &PluginOptions,
+    ) -> Result<Session, PlanError> {
         let scenario =
             Scenario::load(scenario_path).map_err(|e| PlanError::Input(e.to_string()))?;
         let text = std::fs::read_to_string(scenario_path).map_err(|e| {
@@ -225,7 +242,7 @@ impl Session {
             params.push(("log".to_owned(), "1".to_owned()));
         }
         let clock = Instant::now();
-        let attachment = loaded.create(&params, &text).map_err(|e| {
+        let attachment = loaded.create_with(&params, &text, options).map_err(|e| {
             let message = e.to_string();
             if message.contains("not reachable from the start") {
                 PlanError::Unsolvable(format!(

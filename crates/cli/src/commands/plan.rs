@@ -53,6 +53,10 @@ pub struct Args {
     /// Stop the task search after this many seconds.
     #[arg(long)]
     pub time_limit: Option<f64>,
+    /// Longest one plugin call may take, in seconds; a slower call is reported as an
+    /// error naming the plugin and the call (exit 1).
+    #[arg(long, value_name = "SECS")]
+    pub plugin_timeout: Option<f64>,
     /// Write plan.json here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -101,7 +105,10 @@ pub fn run(args: Args) -> Outcome {
         }
         t => t.map(std::time::Duration::from_secs_f64),
     };
-    match plan(&args, &params, time_limit) {
+    let Some(plugin_options) = super::solve::plugin_options(args.plugin_timeout) else {
+        return Outcome::Usage;
+    };
+    match plan(&args, &params, time_limit, &plugin_options) {
         Ok(Status::LimitReached) => Outcome::LimitReached,
         Ok(Status::Interrupted) => Outcome::Interrupted,
         Ok(Status::Optimal | Status::Solved) => Outcome::Success,
@@ -121,9 +128,10 @@ fn plan(
     args: &Args,
     params: &[(String, String)],
     time_limit: Option<std::time::Duration>,
+    plugin_options: &tmpnav_host::PluginOptions,
 ) -> Result<Status, PlanError> {
     let (domain, problem) = load_problem(&args.domain, &args.problem)?;
-    let session = Session::start(&args.plugin, &args.scenario, params, true)?;
+    let session = Session::start_with(&args.plugin, &args.scenario, params, true, plugin_options)?;
     let mut options = Options {
         search: args.task_search,
         heuristic: args.heuristic,

@@ -81,17 +81,25 @@ pub fn load(
     Ok((d, p))
 }
 
-/// Run `tmpnav solve`.
-pub fn run(args: Args) -> Outcome {
-    let call_timeout = match args.plugin_timeout {
+/// Host options from `--plugin-timeout`; `None` (after printing why) when the value is not
+/// a positive number of seconds.
+pub fn plugin_options(timeout: Option<f64>) -> Option<tmpnav_host::PluginOptions> {
+    let call_timeout = match timeout {
         None => None,
         Some(t) if t.is_finite() && t > 0.0 => Some(Duration::from_secs_f64(t)),
         Some(t) => {
             eprintln!("error: --plugin-timeout must be a positive number of seconds (got {t})");
-            return Outcome::Usage;
+            return None;
         }
     };
-    let options = tmpnav_host::PluginOptions { call_timeout };
+    Some(tmpnav_host::PluginOptions { call_timeout })
+}
+
+/// Run `tmpnav solve`.
+pub fn run(args: Args) -> Outcome {
+    let Some(options) = plugin_options(args.plugin_timeout) else {
+        return Outcome::Usage;
+    };
     match super::plugins::attachment_from_args(
         args.plugin.as_deref(),
         &args.params,

@@ -146,6 +146,28 @@ impl<'a> Checker<'a> {
         c
     }
 
+    /// Records `name` in `seen`; a name seen before gets the error `message` at this
+    /// spelling, with `first_label` at the first one.
+    fn declared_once<'n>(
+        &mut self,
+        seen: &mut HashMap<&'n str, Span>,
+        name: &'n Name,
+        first_label: &str,
+        message: impl FnOnce() -> String,
+    ) {
+        if let Some(&first) = seen.get(name.as_str()) {
+            self.diags.push(
+                Diagnostic::error(self.file, name.span, message()).with_label(
+                    self.file,
+                    first,
+                    first_label,
+                ),
+            );
+        } else {
+            seen.insert(name.as_str(), name.span);
+        }
+    }
+
     fn error(&mut self, span: Span, message: impl Into<String>) -> &mut Diagnostic {
         self.diags
             .push_mut(Diagnostic::error(self.file, span, message))
@@ -207,19 +229,9 @@ impl<'a> Checker<'a> {
         let d = self.domain;
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for t in &d.types {
-            if let Some(first) = seen.get(t.name.as_str()) {
-                let first = *first;
-                self.diags.push(
-                    Diagnostic::error(
-                        self.file,
-                        t.name.span,
-                        format!("type `{}` is declared twice", t.name),
-                    )
-                    .with_label(self.file, first, "first declared here"),
-                );
-            } else {
-                seen.insert(t.name.as_str(), t.name.span);
-            }
+            self.declared_once(&mut seen, &t.name, "first declared here", || {
+                format!("type `{}` is declared twice", t.name)
+            });
             self.type_ref(&t.ty);
             self.uses(RequirementKind::Typing, t.name.span, "declaring types");
         }
@@ -240,53 +252,23 @@ impl<'a> Checker<'a> {
         }
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for k in &d.constants {
-            if let Some(first) = seen.get(k.name.as_str()) {
-                let first = *first;
-                self.diags.push(
-                    Diagnostic::error(
-                        self.file,
-                        k.name.span,
-                        format!("constant `{}` is declared twice", k.name),
-                    )
-                    .with_label(self.file, first, "first declared here"),
-                );
-            } else {
-                seen.insert(k.name.as_str(), k.name.span);
-            }
+            self.declared_once(&mut seen, &k.name, "first declared here", || {
+                format!("constant `{}` is declared twice", k.name)
+            });
             self.type_ref(&k.ty);
         }
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for p in &d.predicates {
-            if let Some(first) = seen.get(p.name.as_str()) {
-                let first = *first;
-                self.diags.push(
-                    Diagnostic::error(
-                        self.file,
-                        p.name.span,
-                        format!("predicate `{}` is declared twice", p.name),
-                    )
-                    .with_label(self.file, first, "first declared here"),
-                );
-            } else {
-                seen.insert(p.name.as_str(), p.name.span);
-            }
+            self.declared_once(&mut seen, &p.name, "first declared here", || {
+                format!("predicate `{}` is declared twice", p.name)
+            });
             self.parameters(&p.parameters, &format!("predicate `{}`", p.name));
         }
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for f in &d.functions {
-            if let Some(first) = seen.get(f.name.as_str()) {
-                let first = *first;
-                self.diags.push(
-                    Diagnostic::error(
-                        self.file,
-                        f.name.span,
-                        format!("function `{}` is declared twice", f.name),
-                    )
-                    .with_label(self.file, first, "first declared here"),
-                );
-            } else {
-                seen.insert(f.name.as_str(), f.name.span);
-            }
+            self.declared_once(&mut seen, &f.name, "first declared here", || {
+                format!("function `{}` is declared twice", f.name)
+            });
             if let Some(p) = self.predicates.get(f.name.as_str()) {
                 let span = p.name.span;
                 self.diags.push(
@@ -320,19 +302,9 @@ impl<'a> Checker<'a> {
         }
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for a in &d.actions {
-            if let Some(first) = seen.get(a.name.as_str()) {
-                let first = *first;
-                self.diags.push(
-                    Diagnostic::error(
-                        self.file,
-                        a.name.span,
-                        format!("action `{}` is defined twice", a.name),
-                    )
-                    .with_label(self.file, first, "first defined here"),
-                );
-            } else {
-                seen.insert(a.name.as_str(), a.name.span);
-            }
+            self.declared_once(&mut seen, &a.name, "first defined here", || {
+                format!("action `{}` is defined twice", a.name)
+            });
         }
     }
 
@@ -357,19 +329,9 @@ impl<'a> Checker<'a> {
     fn parameters(&mut self, params: &[TypedName], owner: &str) {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for p in params {
-            if let Some(first) = seen.get(p.name.as_str()) {
-                let first = *first;
-                self.diags.push(
-                    Diagnostic::error(
-                        self.file,
-                        p.name.span,
-                        format!("parameter `{}` is declared twice in {owner}", p.name),
-                    )
-                    .with_label(self.file, first, "first declared here"),
-                );
-            } else {
-                seen.insert(p.name.as_str(), p.name.span);
-            }
+            self.declared_once(&mut seen, &p.name, "first declared here", || {
+                format!("parameter `{}` is declared twice in {owner}", p.name)
+            });
             if p.name.as_str() == "?duration" {
                 self.error(
                     p.name.span,
@@ -874,19 +836,9 @@ impl<'a> Checker<'a> {
         }
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for o in &problem.objects {
-            if let Some(first) = seen.get(o.name.as_str()) {
-                let first = *first;
-                self.diags.push(
-                    Diagnostic::error(
-                        self.file,
-                        o.name.span,
-                        format!("object `{}` is declared twice", o.name),
-                    )
-                    .with_label(self.file, first, "first declared here"),
-                );
-            } else {
-                seen.insert(o.name.as_str(), o.name.span);
-            }
+            self.declared_once(&mut seen, &o.name, "first declared here", || {
+                format!("object `{}` is declared twice", o.name)
+            });
             if let Some(k) = self.domain.constants.iter().find(|k| k.name == o.name) {
                 let mut d = Diagnostic::warning(
                     self.file,

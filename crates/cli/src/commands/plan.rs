@@ -7,8 +7,6 @@
 
 use crate::exit::Outcome;
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use tmpnav_plan::{PlanError, Session, Status, draw_plan, load_problem, plan_json};
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::format_number;
@@ -138,18 +136,7 @@ fn plan(
         ..Options::default()
     };
     options.limits.time_limit = time_limit;
-    // Ctrl-C stops the search at its next expansion; the best plan found so far is then
-    // printed and written (exit 130). A second Ctrl-C exits at once, since the search may
-    // be inside a plugin call. Failing to install the handler only loses this.
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&stop);
-    let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            eprintln!("interrupted again: exiting without waiting for the search");
-            std::process::exit(i32::from(Outcome::Interrupted.code()));
-        }
-    });
-    options.limits.stop = Some(stop);
+    options.limits.stop = Some(super::ctrl_c_stop_flag());
     let run = session.plan(&domain, &problem, &options)?;
     print!("{}", run.ipc());
 

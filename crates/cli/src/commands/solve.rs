@@ -6,7 +6,6 @@
 
 use crate::exit::Outcome;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Duration;
 use tmpnav_task::attachment::Attachment;
 use tmpnav_task::heuristic::HeuristicKind;
@@ -134,17 +133,7 @@ pub fn run_with_attachment(args: &Args, attachment: Option<&dyn Attachment>) -> 
         }
         t => t.map(Duration::from_secs_f64),
     };
-    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    // Ctrl-C stops the search at its next expansion, which then reports the best plan
-    // found so far (exit 130). A second Ctrl-C exits at once: the search may be stuck in a
-    // plugin call that never returns. Failing to install the handler only loses this.
-    let flag = Arc::clone(&stop);
-    let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, std::sync::atomic::Ordering::SeqCst) {
-            eprintln!("interrupted again: exiting without waiting for the search");
-            std::process::exit(i32::from(Outcome::Interrupted.code()));
-        }
-    });
+    let stop = super::ctrl_c_stop_flag();
     let options = Options {
         search: args.search,
         heuristic: args.heuristic,

@@ -58,6 +58,10 @@ fn parameters(session: &Session) -> Value {
 }
 
 /// The run as plan.json.
+///
+/// A function of the inputs and the seed only: nothing measured on the clock (timings go
+/// to stderr, or to `tmpnav plan --timings-json`) and nothing that depends on the thread
+/// count, so the same run writes the same bytes (tests/tests/determinism.rs).
 pub fn plan_json(
     session: &Session,
     run: &PlanRun,
@@ -107,7 +111,6 @@ pub fn plan_json(
         })
         .collect();
     let s = &run.result.stats;
-    let secs = |d: std::time::Duration| d.as_secs_f64();
     json!({
         "format": PLAN_FORMAT,
         "tmpnav_version": env!("CARGO_PKG_VERSION"),
@@ -144,12 +147,6 @@ pub fn plan_json(
             "cache_hits": s.cache_hits,
             "pruned_infeasible": s.pruned_infeasible,
             "pruned_dominated": s.pruned_dominated,
-        },
-        "timings_s": {
-            "plugin_create": secs(run.timings.create),
-            "task_search": secs(run.timings.task_search),
-            "motion_search": secs(run.timings.motion_search),
-            "total": secs(run.timings.total),
         },
         "actions": actions,
     })

@@ -3,7 +3,9 @@
 //! stdout: the plan in IPC format. stderr: the total cost; per navigation action its motion
 //! cost, goal-covariance trace and chosen instantiation; plugin calls and cache hits; and
 //! where the time went (plugin create = roadmap build, task search, motion search).
-//! `--out` writes plan.json (docs/plan-json.md), `--svg` the picture of the routes.
+//! `--out` writes plan.json (docs/plan-json.md), `--svg` the picture of the routes,
+//! `--timings-json` the wall-clock timings (kept out of plan.json so that plan.json repeats
+//! byte for byte).
 
 use crate::exit::Outcome;
 use std::path::PathBuf;
@@ -55,9 +57,16 @@ pub struct Args {
     /// error naming the plugin and the call (exit 1).
     #[arg(long, value_name = "SECS")]
     pub plugin_timeout: Option<f64>,
-    /// Write plan.json here.
+    /// Threads for the plugin calls of one task-search expansion (thread-safe plugins
+    /// only; default: one per core). The plan and plan.json do not depend on it.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// Write plan.json here (deterministic: the same inputs and seed give the same bytes).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the wall-clock timings of the run (the `time:` line on stderr) as JSON here.
+    #[arg(long, value_name = "FILE")]
+    pub timings_json: Option<PathBuf>,
     /// Write an SVG of the routes with 2σ ellipses here.
     #[arg(long)]
     pub svg: Option<PathBuf>,
@@ -135,6 +144,9 @@ fn plan(
         heuristic: args.heuristic,
         ..Options::default()
     };
+    if let Some(threads) = args.threads {
+        options.threads = usize::from(threads);
+    }
     options.limits.time_limit = time_limit;
     options.limits.stop = Some(super::ctrl_c_stop_flag());
     let run = session.plan(&domain, &problem, &options)?;
@@ -181,6 +193,10 @@ fn plan(
         write(out, text.as_bytes())?;
         eprintln!("wrote {}", out.display());
     }
+    if let Some(path) = &args.timings_json {
+        write(path, timings_json(&run.timings).as_bytes())?;
+        eprintln!("wrote {}", path.display());
+    }
     if let Some(svg) = &args.svg {
         let title = format!(
             "{} — {} with {}",
@@ -199,6 +215,17 @@ fn plan(
         );
     }
     Ok(run.status)
+}
+
+/// The `time:` line of stderr as JSON: seconds, `total` including `plugin_create`.
+fn timings_json(t: &tmpnav_plan::Timings) -> String {
+    let value = serde_json::json!({
+        "plugin_create": t.create.as_secs_f64(),
+        "task_search": t.task_search.as_secs_f64(),
+        "motion_search": t.motion_search.as_secs_f64(),
+        "total": (t.create + t.total).as_secs_f64(),
+    });
+    format!("{value:#}\n")
 }
 
 /// " (roadmap build)" for the roadmap plugins, whose `create` builds the roadmap.

@@ -1,5 +1,6 @@
 //! Search limits end to end: a problem far too big for blind A* stops at the node, time or
-//! memory limit, or at Ctrl-C, and still prints the best plan found so far.
+//! memory limit, or at Ctrl-C, and still prints the best plan found so far; and an anytime
+//! `tmpnav plan` interrupted after its first plans prints the best of them.
 //!
 //! The problem: visit n cells one by one (cost 1 each, then `finish`, cost 1), or `give-up`
 //! at once for 1000. Blind A* expands states in order of cost, so it generates the
@@ -250,4 +251,140 @@ fn ctrl_c_stops_tmpnav_plan_with_exit_130() {
     let stderr = text(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");
+}
+
+/// The costs of the `plan found: cost X, ...` lines of stderr, in order.
+fn reported_costs(stderr: &str) -> Vec<f64> {
+    stderr
+        .lines()
+        .filter_map(|l| l.strip_prefix("plan found: cost "))
+        .map(|rest| rest.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn ctrl_c_after_a_plan_prints_the_best_plan_of_an_anytime_tmpnav_plan() {
+    // Office, all nine cubicles, config2 (straight-line motions, no roadmap), greedy FF in
+    // anytime mode: the first plan comes after some 100 expansions, proving the optimum
+    // takes minutes (measured: still improving after 60 s). Ctrl-C as soon as stderr
+    // reports the first plan must print the best plan reported so far, exit 130, and
+    // write plan.json with status `interrupted`.
+    use std::io::{BufRead, BufReader, Read};
+    let root = tmpnav_tests::workspace_root();
+    let plugin = tmpnav_tests::target_dir()
+        .join("debug")
+        .join("libconfig2.so");
+    assert!(
+        plugin.is_file(),
+        "{} missing: run `cargo build --workspace`",
+        plugin.display()
+    );
+    let dir = std::env::temp_dir().join(format!("tmpnav-limits-{}-anytime", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan_json = dir.join("plan.json");
+    let mut child = Command::new(tmpnav_binary())
+        .current_dir(&root)
+        .args([
+            "plan",
+            "--domain",
+            "domains/office.pddl",
+            "--problem",
+            "domains/office/c9.pddl",
+            "--scenario",
+            "scenarios/office.json",
+            "--plugin",
+            plugin.to_str().unwrap(),
+            "--task-search",
+            "gbfs",
+            "--heuristic",
+            "ff",
+            "--anytime",
+            // Only keeps a broken signal path from running forever.
+            "--time-limit",
+            "300",
+            "--out",
+            plan_json.to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let reading = std::thread::spawn(move || {
+        let mut text = String::new();
+        stdout.read_to_string(&mut text).unwrap();
+        text
+    });
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut before = String::new();
+    loop {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            panic!("tmpnav plan ended before reporting a plan:\n{before}");
+        }
+        before.push_str(&line);
+        if line.starts_with("plan found: ") {
+            break;
+        }
+    }
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success(), "kill -INT");
+    let mut after = String::new();
+    stderr.read_to_string(&mut after).unwrap();
+    let status = child.wait().unwrap();
+    let stdout = reading.join().unwrap();
+    let all = format!("{before}{after}");
+    assert_eq!(status.code(), Some(130), "{all}");
+    assert!(
+        all.contains("the search stopped early (interrupted)"),
+        "{all}"
+    );
+
+    // The plan printed is the last one reported, and a valid plan of the problem.
+    let costs = reported_costs(&all);
+    assert!(costs.windows(2).all(|w| w[1] < w[0]), "{costs:?}");
+    let printed: f64 = stdout
+        .lines()
+        .next()
+        .and_then(|l| l.strip_prefix("; cost = "))
+        .unwrap_or_else(|| panic!("no plan on stdout:\n{stdout}\n{all}"))
+        .parse()
+        .unwrap();
+    let last = *costs.last().unwrap();
+    assert!(
+        (printed - last).abs() <= 1e-6 * last.abs().max(1.0),
+        "printed {printed}, last reported {last}"
+    );
+    let plan_file = dir.join("plan.txt");
+    std::fs::write(&plan_file, &stdout).unwrap();
+    let validated = Command::new(tmpnav_binary())
+        .current_dir(&root)
+        .args([
+            "validate",
+            "--domain",
+            "domains/office.pddl",
+            "--problem",
+            "domains/office/c9.pddl",
+            "--plan",
+        ])
+        .arg(&plan_file)
+        .output()
+        .unwrap();
+    assert_eq!(
+        validated.status.code(),
+        Some(0),
+        "{}\n{stdout}",
+        text(&validated.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&plan_json).unwrap()).unwrap();
+    assert_eq!(json["status"], "interrupted");
+    assert_eq!(json["task_search"]["anytime"], true);
+    let metric = json["metric"].as_f64().unwrap();
+    assert!((metric - printed).abs() <= 1e-9 * printed.abs().max(1.0));
+    let steps = stdout.lines().filter(|l| !l.starts_with(';')).count();
+    assert_eq!(json["actions"].as_array().unwrap().len(), steps);
 }

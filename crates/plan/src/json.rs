@@ -130,6 +130,7 @@ pub fn plan_json(
             "search": format!("{:?}", options.search),
             "heuristic": run.result.heuristic,
             "weight": options.weight,
+            "anytime": options.anytime,
         },
         "status": run.status.as_str(),
         "metric": run.plan.metric,

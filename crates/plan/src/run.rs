@@ -423,6 +423,13 @@ impl Session {
         options: &Options,
     ) -> String {
         let optimistic = Optimistic(&self.attachment);
+        // Any plan names the refused action: no anytime phase, and no progress reports
+        // (they would read as plans of the real problem).
+        let options = &Options {
+            anytime: false,
+            on_plan: None,
+            ..options.clone()
+        };
         let Ok((task, result)) = tmpnav_task::solve(domain, problem, Some(&optimistic), options)
         else {
             return "no plan: the task search proved the problem unsolvable".to_owned();

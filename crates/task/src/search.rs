@@ -1,4 +1,4 @@
-//! Forward state-space search: A*, weighted A*, greedy best-first.
+//! Forward state-space search: A*, weighted A*, greedy best-first, each optionally anytime.
 //!
 //! A search node holds a [`State`] (facts and numeric fluents) and the attachment state;
 //! duplicates are detected on all three (the attachment state through
@@ -21,6 +21,15 @@
 //! after `m` (the attachment promises that a continuation feasible from the dominated state
 //! is feasible from the dominating one, at no greater cost), so the best solution through
 //! `m` costs no more than the best through the new node, and `m` is never dropped itself.
+//!
+//! **Anytime.** With [`Options::anytime`] a search does not stop at its first plan: goal
+//! nodes are kept as the incumbent and not expanded, and every node popped whose
+//! `g + h_admissible` is not below the incumbent's g is dropped (action costs are
+//! non-negative, so nothing beyond it can be cheaper). Each better plan is reported to
+//! [`Options::on_plan`] as soon as it is generated. When the open list runs dry the
+//! incumbent is optimal: every dropped node was bounded by it, was a dead end, or was
+//! dominated. A limit or Ctrl-C returns the incumbent as the best plan so far. A* with an
+//! admissible heuristic is optimal at its first plan, so there it changes nothing.
 
 use crate::attachment::{Answer, Attachment, AttachmentError, AttachmentState, Call};
 use crate::costs;
@@ -86,6 +95,25 @@ pub struct Options {
     /// Threads for attachment calls (1 = serial); used only when the attachment is
     /// thread-safe.
     pub threads: usize,
+    /// Keep searching after the first plan, for better ones, until the incumbent is proven
+    /// optimal or a limit stops the search (see the module docs).
+    pub anytime: bool,
+    /// Called whenever the best plan in hand improves (in every mode; with
+    /// [`Options::anytime`] once per improvement until the search ends).
+    pub on_plan: Option<PlanHook>,
+}
+
+/// The function behind a [`PlanHook`].
+pub type PlanCallback = dyn Fn(&Plan, &Stats) + Send + Sync;
+
+/// A callback for [`Options::on_plan`]: the new best plan and the counters so far.
+#[derive(Clone)]
+pub struct PlanHook(pub Arc<PlanCallback>);
+
+impl std::fmt::Debug for PlanHook {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PlanHook")
+    }
 }
 
 impl Default for Options {
@@ -96,6 +124,8 @@ impl Default for Options {
             weight: 2.0,
             limits: Limits::default(),
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            anytime: false,
+            on_plan: None,
         }
     }
 }
@@ -617,8 +647,19 @@ pub fn search(
         .push(0);
     let (p0, s0) = priority(0.0, h0);
     open.push(Reverse((p0, s0, 0, 0)));
+    let proven_at_first_plan = admissible && options.search == SearchKind::AStar;
+    let anytime = options.anytime && !proven_at_first_plan;
+    // Report a new incumbent to the hook (the replay is only paid for when one listens).
+    let report = |nodes: &[Node], id: usize, stats: &Stats| -> Result<(), SearchError> {
+        if let Some(hook) = &options.on_plan {
+            let plan = extract_plan(task, nodes, id)?;
+            (hook.0)(&plan, stats);
+        }
+        Ok(())
+    };
     if task.is_goal(&task.init) {
         incumbent = Some(0);
+        report(&nodes, 0, &stats)?;
     }
 
     let successors = SuccessorGenerator::new(task);
@@ -673,14 +714,15 @@ pub fn search(
             stats.memory_bytes = memory;
             return Ok(match incumbent {
                 Some(i) => {
-                    // Only reachable when a generated goal was never expanded because the
-                    // open list ran dry first, which cannot happen (it would be on open).
+                    // An anytime search ends here: every node left was bounded by the
+                    // incumbent, so it is optimal. (Without anytime a generated goal is on
+                    // open until it is expanded, so this is not reached.)
                     let plan = extract_plan(task, &nodes, i)?;
                     let bound = plan_minimised(task, &plan);
                     finish(
                         Outcome::Solved {
                             plan,
-                            optimal: admissible && options.search == SearchKind::AStar,
+                            optimal: anytime || proven_at_first_plan,
                         },
                         Some(bound),
                         stats,
@@ -693,10 +735,21 @@ pub fn search(
             continue;
         }
         nodes[id].open = false;
+        if let (true, Some(best)) = (anytime, incumbent) {
+            let n = &nodes[id];
+            let h_admissible = if admissible { n.h } else { 0.0 };
+            if n.g + h_admissible >= nodes[best].g - 1e-9 {
+                continue;
+            }
+        }
         if task.is_goal(&nodes[id].state) {
+            if anytime {
+                // The incumbent (generated no later than now) is at least as cheap.
+                continue;
+            }
             stats.memory_bytes = memory;
             let plan = extract_plan(task, &nodes, id)?;
-            let optimal = admissible && options.search == SearchKind::AStar;
+            let optimal = proven_at_first_plan;
             let bound = if optimal {
                 Some(plan_minimised(task, &plan))
             } else {
@@ -866,8 +919,11 @@ pub fn search(
                 }
             };
             let n = &nodes[child_id];
-            if task.is_goal(&n.state) && incumbent.is_none_or(|b| nodes[b].g > n.g) {
+            // The incumbent itself reaches here only when it was reopened more cheaply.
+            if task.is_goal(&n.state) && incumbent.is_none_or(|b| b == child_id || nodes[b].g > n.g)
+            {
                 incumbent = Some(child_id);
+                report(&nodes, child_id, &stats)?;
             }
             counter += 1;
             let (p, s) = priority(n.g, n.h);

@@ -179,6 +179,36 @@ fn dominance_and_threads_keep_the_optimum() {
 }
 
 #[test]
+fn anytime_greedy_with_dominance_reaches_the_optimum() {
+    // The anytime bound next to attachment dominance and the threaded cache: the first
+    // greedy plan may be poor, the search must still end at the brute-force optimum.
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    for seed in 20..26u64 {
+        let mut att = Fatigue::new(Office::random(seed, 5));
+        att.use_dominance = true;
+        att.threads_ok = true;
+        let expected = att.office.brute_force(&fatigue_trip);
+        let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
+        let options = Options {
+            search: SearchKind::Greedy,
+            heuristic: HeuristicKind::Ff,
+            anytime: true,
+            ..Options::default()
+        };
+        let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+        let Outcome::Solved { plan, optimal } = result.outcome else {
+            panic!("seed {seed}: {:?}", result.outcome);
+        };
+        assert!(optimal);
+        assert!(
+            (plan.metric - expected).abs() < 1e-6,
+            "seed {seed}: {} vs {expected}",
+            plan.metric
+        );
+    }
+}
+
+#[test]
 fn infeasible_answers_prune_only_that_successor() {
     // Refuse the first trip s -> c_first of the optimal order while no trip was made: the
     // planner must find the best plan that does not start with that trip (it may still

@@ -50,6 +50,11 @@ pub struct Args {
     /// Task heuristic: lmcut, hmax, blind (admissible) or ff.
     #[arg(long, default_value = "lmcut")]
     pub heuristic: HeuristicKind,
+    /// Keep the task search going after the first plan for cheaper ones (with
+    /// `--task-search wastar` or `gbfs`), until the best is proven optimal or the time
+    /// limit or Ctrl-C stops it; each improvement is reported on stderr.
+    #[arg(long)]
+    pub anytime: bool,
     /// Stop the task search after this many seconds.
     #[arg(long)]
     pub time_limit: Option<f64>,
@@ -142,6 +147,8 @@ fn plan(
     let mut options = Options {
         search: args.task_search,
         heuristic: args.heuristic,
+        anytime: args.anytime,
+        on_plan: Some(super::solve::plan_progress()),
         ..Options::default()
     };
     if let Some(threads) = args.threads {

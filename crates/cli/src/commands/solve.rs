@@ -6,11 +6,12 @@
 
 use crate::exit::Outcome;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 use tmpnav_task::attachment::Attachment;
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::{format_number, format_plan};
-use tmpnav_task::search::{self, Limits, Options, SearchKind, SearchResult};
+use tmpnav_task::search::{self, Limits, Options, PlanHook, SearchKind, SearchResult};
 
 /// Arguments of `tmpnav solve`.
 #[derive(Debug, clap::Args)]
@@ -39,6 +40,11 @@ pub struct Args {
     /// Stop when the search space exceeds this many MiB (estimated).
     #[arg(long)]
     pub max_memory: Option<u64>,
+    /// Keep searching after the first plan for cheaper ones, until the best is proven
+    /// optimal (status `optimal`) or a limit or Ctrl-C stops the search with the best so
+    /// far; each improvement is reported on stderr.
+    #[arg(long)]
+    pub anytime: bool,
     /// Print the result as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -94,6 +100,19 @@ pub fn plugin_options(timeout: Option<f64>) -> Option<tmpnav_host::PluginOptions
     Some(tmpnav_host::PluginOptions { call_timeout })
 }
 
+/// Reports each new best plan of the task search on stderr, as it is found: with a limit
+/// or Ctrl-C after it, that plan is what is printed.
+pub fn plan_progress() -> PlanHook {
+    PlanHook(Arc::new(|plan, stats| {
+        eprintln!(
+            "plan found: cost {}, {} actions ({} nodes expanded)",
+            format_number(plan.metric),
+            plan.steps.len(),
+            stats.expanded
+        );
+    }))
+}
+
 /// Run `tmpnav solve`.
 pub fn run(args: Args) -> Outcome {
     let Some(options) = plugin_options(args.plugin_timeout) else {
@@ -144,6 +163,8 @@ pub fn run_with_attachment(args: &Args, attachment: Option<&dyn Attachment>) -> 
             max_memory: args.max_memory.map(|m| m.saturating_mul(1 << 20)),
             stop: Some(stop),
         },
+        anytime: args.anytime,
+        on_plan: Some(plan_progress()),
         ..Options::default()
     };
     let (task, result) = match tmpnav_task::solve(&domain, &problem, attachment, &options) {

@@ -19,6 +19,18 @@
 //!
 //! Errors of the estimate therefore become errors of the true path: the true robot ends
 //! each edge where the *estimate* thinks b is, offset by the estimation error.
+//!
+//! **Re-acquiring a waypoint.** The readings at b move the estimate (by the innovation),
+//! so after the update the robot usually finds itself some way from b. Driving the next
+//! edge straight from there would execute a different edge than the planner checked for
+//! collisions (it cuts the corner the plan went around, typically at a door jamb), and at
+//! the goal node it would leave the robot where the *prior* put it, not where the
+//! planned *posterior* says. So when the updated estimate is more than
+//! [`WaypointController::arrival_tolerance`] from b, the controller first drives back to b
+//! (a turn, then ⌈d / step_length⌉ straight steps of the same law). Then the estimate sits
+//! on the planned node at every node, and the true pose deviates from the plan by the
+//! estimation error alone, which is what the planner's covariance at the node describes.
+//! A noise-free run never triggers it, so it still reproduces the plan exactly.
 
 use nalgebra::Point2;
 use tmpnav_ekf::{Belief, Control, drive::TURN_EPSILON, wrap_angle};
@@ -28,12 +40,21 @@ use tmpnav_ekf::{Belief, Control, drive::TURN_EPSILON, wrap_angle};
 pub struct WaypointController {
     /// Largest heading correction applied within one straight step (rad).
     pub max_steer: f64,
+    /// Distance (m) between the updated estimate and a node beyond which the controller
+    /// drives back to the node before going on (see the module documentation);
+    /// `f64::INFINITY` never re-acquires.
+    pub arrival_tolerance: f64,
 }
+
+/// The default [`WaypointController::arrival_tolerance`] (m): well below the robot's
+/// radius and the scenarios' sensor noise, well above rounding.
+pub const DEFAULT_ARRIVAL_TOLERANCE: f64 = 0.05;
 
 impl Default for WaypointController {
     fn default() -> Self {
         Self {
             max_steer: std::f64::consts::FRAC_PI_4,
+            arrival_tolerance: DEFAULT_ARRIVAL_TOLERANCE,
         }
     }
 }
@@ -50,12 +71,31 @@ fn bearing_error(estimate: &Belief, target: &Point2<f64>) -> Option<(f64, f64)> 
     ))
 }
 
+/// How the controller drives back to a node after the node's update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reacquire {
+    /// Number of straight steps (each at most the step length).
+    pub steps: usize,
+    /// Whether the node lies behind the robot (more than 90° off its heading), so the
+    /// robot backs up to it instead of turning round, driving there and turning back.
+    pub reverse: bool,
+}
+
+/// The heading error the robot corrects when it drives forwards, or backwards (then the
+/// rear must face the target).
+fn facing(error: f64, reverse: bool) -> f64 {
+    if reverse {
+        wrap_angle(error - std::f64::consts::PI)
+    } else {
+        error
+    }
+}
+
 impl WaypointController {
     /// The turn in place that starts an edge towards `target`, or `None` when already
     /// aligned (or on the target).
     pub fn turn(&self, estimate: &Belief, target: &Point2<f64>) -> Option<Control> {
-        let (error, _) = bearing_error(estimate, target)?;
-        (error.abs() > TURN_EPSILON).then(|| Control::turn(error))
+        self.turn_facing(estimate, target, false)
     }
 
     /// The control of one straight step towards `target` with `remaining` steps (≥ 1) of
@@ -66,7 +106,73 @@ impl WaypointController {
         target: &Point2<f64>,
         remaining: usize,
     ) -> Option<Control> {
+        self.step_facing(estimate, target, remaining, false)
+    }
+
+    /// Whether and how to drive back to the node `target` after its update: `None` when
+    /// the estimate is within [`WaypointController::arrival_tolerance`] of it (or the
+    /// distance is not finite); otherwise ⌈d / step_length⌉ steps, backwards when the node
+    /// is behind.
+    pub fn reacquire(
+        &self,
+        estimate: &Belief,
+        target: &Point2<f64>,
+        step_length: f64,
+    ) -> Option<Reacquire> {
         let (error, distance) = bearing_error(estimate, target)?;
+        if distance <= self.arrival_tolerance {
+            return None;
+        }
+        let steps = (distance / step_length).ceil();
+        (steps.is_finite() && steps >= 1.0).then(|| Reacquire {
+            steps: steps as usize,
+            reverse: error.abs() > std::f64::consts::FRAC_PI_2,
+        })
+    }
+
+    /// The turn in place before driving back to `target` (its rear towards it when
+    /// `reverse`), or `None` when already aligned.
+    pub fn reacquire_turn(
+        &self,
+        estimate: &Belief,
+        target: &Point2<f64>,
+        reverse: bool,
+    ) -> Option<Control> {
+        self.turn_facing(estimate, target, reverse)
+    }
+
+    /// One step of the drive back to `target` (backwards when `reverse`: a negative
+    /// translation) with `remaining` steps left.
+    pub fn reacquire_step(
+        &self,
+        estimate: &Belief,
+        target: &Point2<f64>,
+        remaining: usize,
+        reverse: bool,
+    ) -> Option<Control> {
+        self.step_facing(estimate, target, remaining, reverse)
+    }
+
+    fn turn_facing(
+        &self,
+        estimate: &Belief,
+        target: &Point2<f64>,
+        reverse: bool,
+    ) -> Option<Control> {
+        let (error, _) = bearing_error(estimate, target)?;
+        let error = facing(error, reverse);
+        (error.abs() > TURN_EPSILON).then(|| Control::turn(error))
+    }
+
+    fn step_facing(
+        &self,
+        estimate: &Belief,
+        target: &Point2<f64>,
+        remaining: usize,
+        reverse: bool,
+    ) -> Option<Control> {
+        let (error, distance) = bearing_error(estimate, target)?;
+        let error = facing(error, reverse);
         if error.abs() > std::f64::consts::FRAC_PI_2 {
             return None; // passed the waypoint
         }
@@ -75,9 +181,10 @@ impl WaypointController {
         } else {
             0.0
         };
+        let trans = distance / remaining.max(1) as f64;
         Some(Control {
             rot1: steer,
-            trans: distance / remaining.max(1) as f64,
+            trans: if reverse { -trans } else { trans },
             rot2: 0.0,
         })
     }
@@ -110,7 +217,10 @@ mod tests {
 
     #[test]
     fn corrects_heading_within_limits_and_stops_past_the_waypoint() {
-        let c = WaypointController { max_steer: 0.1 };
+        let c = WaypointController {
+            max_steer: 0.1,
+            ..WaypointController::default()
+        };
         // Estimate 1 m to the right of the line to (4, 0), heading along x: steer left.
         let step = c
             .step(&at(0.0, -1.0, 0.0), &Point2::new(4.0, 0.0), 2)
@@ -125,5 +235,43 @@ mod tests {
             c.step(&at(4.0, 0.0, 0.0), &Point2::new(4.0, 0.0), 1)
                 .is_none()
         );
+    }
+
+    #[test]
+    fn reacquires_a_node_only_beyond_the_tolerance_and_backs_up_to_one_behind() {
+        let c = WaypointController::default();
+        let node = Point2::new(2.0, 1.0);
+        assert_eq!(c.reacquire(&at(2.0, 1.04, 0.0), &node, 0.5), None);
+        // 1.2 m away, ahead and to the left of the heading: three steps forwards.
+        let ahead = at(2.0, -0.2, 0.0);
+        assert_eq!(
+            c.reacquire(&ahead, &node, 0.5),
+            Some(Reacquire {
+                steps: 3,
+                reverse: false
+            })
+        );
+        // The node 0.3 m straight behind: one step backwards, no turn.
+        let behind = at(2.3, 1.0, 0.0);
+        assert_eq!(
+            c.reacquire(&behind, &node, 0.5),
+            Some(Reacquire {
+                steps: 1,
+                reverse: true
+            })
+        );
+        assert_eq!(c.reacquire_turn(&behind, &node, true), None);
+        let back = c.reacquire_step(&behind, &node, 1, true).unwrap();
+        assert!(back.rot1.abs() < 1e-12 && (back.trans + 0.3).abs() < 1e-12);
+        let moved = tmpnav_ekf::models::motion(&behind.mean, &back);
+        assert!((moved.x - 2.0).abs() < 1e-12 && (moved.y - 1.0).abs() < 1e-12);
+        // Behind and to the side: the rear is turned towards the node (here by +45°).
+        let turn = c.reacquire_turn(&at(3.0, 2.0, 0.0), &node, true).unwrap();
+        assert!((turn.rot1 - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        let never = WaypointController {
+            arrival_tolerance: f64::INFINITY,
+            ..WaypointController::default()
+        };
+        assert_eq!(never.reacquire(&at(9.0, 9.0, 0.0), &node, 0.5), None);
     }
 }

@@ -20,7 +20,7 @@ pub mod report;
 pub mod run;
 pub mod stats;
 
-pub use controller::WaypointController;
+pub use controller::{DEFAULT_ARRIVAL_TOLERANCE, Reacquire, WaypointController};
 pub use mission::{Leg, Mission, PlannedNode};
 pub use plan_file::{PlanFile, PlanFileError, parse_plan_json, read_plan_file};
 pub use report::{

@@ -195,7 +195,10 @@ struct PreparedLeg {
 /// control; at the end of each edge (or after every step, per [`SimOptions::update_at`])
 /// every landmark within sensor range, and in line of sight when the scenario's sensor
 /// needs it, seen from the *true* position, gives a range-bearing reading with noise Q,
-/// and the EKF updates with all of them stacked (known data association).
+/// and the EKF updates with all of them stacked (known data association). After a node's
+/// update the controller re-acquires the node when the estimate has moved off it
+/// ([`WaypointController::arrival_tolerance`]); the node's [`NodeRecord`] is taken
+/// before that, right after the update the plan predicted, and a leg's outcome after it.
 ///
 /// **Collision**: after every control the disc swept between the previous and the new
 /// true position is checked against the walls and bounds (`Scenario::robot_path_free`).
@@ -367,7 +370,7 @@ impl<'a> Simulator<'a> {
             let region = &self.scenario.regions[leg.region];
             let needs_door = leg.cubicle && !region.contains(&xy(&state.truth));
             let mut door: Option<bool> = None;
-            'edges: for edge in &leg.edges {
+            'edges: for (e, edge) in leg.edges.iter().enumerate() {
                 if stopped(&state) {
                     break;
                 }
@@ -397,6 +400,9 @@ impl<'a> Simulator<'a> {
                     covariance: state.estimate.cov.transpose().into(),
                     nees: nees(&state.truth, &state.estimate.mean, &state.estimate.cov),
                 });
+                if e + 1 == leg.edges.len() {
+                    self.reacquire(&mut state, &edge.to, index, leg, &mut door);
+                }
             }
             let position = xy(&state.truth);
             legs.push(LegRecord {
@@ -424,6 +430,46 @@ impl<'a> Simulator<'a> {
             final_estimation_error: (position - state.estimate.position()).norm(),
             nodes,
             trace: state.trace,
+        }
+    }
+
+    /// After the update at node `target`: when the estimate has moved away from it, drive
+    /// back to it (see [`WaypointController`]). With `update_at: steps` every step of the
+    /// way observes, as every planned step does; with `nodes` the robot does not observe
+    /// again until the next node, as the plan assumes.
+    fn reacquire(
+        &self,
+        state: &mut RunState<'_>,
+        target: &Point2<f64>,
+        leg_index: usize,
+        leg: &PreparedLeg,
+        door: &mut Option<bool>,
+    ) {
+        let controller = &self.options.controller;
+        let Some(plan) = controller.reacquire(&state.estimate, target, self.options.step_length)
+        else {
+            return;
+        };
+        let stopped = |s: &RunState<'_>| self.options.stop_on_collision && s.collision.is_some();
+        if stopped(state) {
+            return;
+        }
+        if let Some(turn) = controller.reacquire_turn(&state.estimate, target, plan.reverse) {
+            self.apply(state, &turn, leg_index, leg, door);
+        }
+        for k in 0..plan.steps {
+            if stopped(state) {
+                return;
+            }
+            let remaining = plan.steps - k;
+            if let Some(u) =
+                controller.reacquire_step(&state.estimate, target, remaining, plan.reverse)
+            {
+                self.apply(state, &u, leg_index, leg, door);
+            }
+            if self.options.update_at == UpdateAt::Steps {
+                self.observe(state);
+            }
         }
     }
 

@@ -225,3 +225,58 @@ fn same_seed_same_records_at_any_thread_count() {
     assert_eq!(one.records[17], sim.run(9, 17));
     assert_ne!(one.records, at(2, 10).records);
 }
+
+#[test]
+fn each_leg_ends_with_the_estimate_on_its_goal_node() {
+    let scenario = corridor("nodes");
+    let mission = corridor_mission(&scenario);
+    let ends: Vec<Point2<f64>> = mission
+        .legs
+        .iter()
+        .map(|l| l.nodes.last().unwrap().position)
+        .collect();
+    let run = |tolerance: f64| {
+        let mut options = SimOptions::from_scenario(&scenario);
+        options.controller.arrival_tolerance = tolerance;
+        let sim = Simulator::new(&scenario, mission.clone(), options).unwrap();
+        MonteCarlo {
+            runs: 100,
+            seed: 5,
+            threads: None,
+        }
+        .execute(&sim)
+        .unwrap()
+    };
+    let offset = |report: &tmpnav_sim::Report, tolerance: f64| {
+        let mut beyond = 0;
+        for record in &report.records {
+            assert!(
+                !record.collided,
+                "run {} tol {tolerance}: {:?} nodes {:?} trace {:?}",
+                record.run, record.collision, record.nodes, record.trace
+            );
+            for (leg, end) in record.legs.iter().zip(&ends) {
+                let estimate = Point2::new(leg.estimate[0], leg.estimate[1]);
+                // With updates at nodes nothing moves the estimate after the drive back,
+                // and the last step of the drive lands the estimate on the node.
+                let d = (estimate - end).norm();
+                assert!(d <= tolerance + 1e-9, "{d} m from the goal node");
+                beyond += usize::from(d > 0.05);
+            }
+        }
+        beyond
+    };
+    let reacquired = run(tmpnav_sim::DEFAULT_ARRIVAL_TOLERANCE);
+    assert_eq!(
+        offset(&reacquired, tmpnav_sim::DEFAULT_ARRIVAL_TOLERANCE),
+        0
+    );
+    // Without re-acquiring, the update at the goal node leaves the estimate off it.
+    let left = run(f64::INFINITY);
+    assert!(offset(&left, f64::INFINITY) > 50);
+    // The node records (taken right after each update) are the same either way up to the
+    // first goal node; the drive back changes only what follows it.
+    for (a, b) in reacquired.records.iter().zip(&left.records) {
+        assert_eq!(a.nodes[..2], b.nodes[..2]);
+    }
+}

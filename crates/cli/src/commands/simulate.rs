@@ -38,6 +38,21 @@ pub struct Args {
     /// the traces would have gone. Collisions still count as failures.
     #[arg(long)]
     pub keep_going: bool,
+    /// After a node's update, drive back to the node when the estimate is more than this
+    /// far from it (m) before going on; `inf` never does (the robot then drives the next
+    /// edge from wherever the update put it).
+    #[arg(long, default_value_t = tmpnav_sim::DEFAULT_ARRIVAL_TOLERANCE, value_parser = parse_tolerance)]
+    pub arrival_tolerance: f64,
+}
+
+fn parse_tolerance(text: &str) -> std::result::Result<f64, String> {
+    let value: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number"))?;
+    if value.is_nan() || value < 0.0 {
+        return Err(format!("must be >= 0 (or inf), got {text}"));
+    }
+    Ok(value)
 }
 
 /// Invalid input (exit 1) as opposed to a failure to write the outputs.
@@ -92,6 +107,7 @@ fn simulate(args: &Args, loaded: &Loaded) -> Result<Outcome> {
     let Loaded { plan, scenario } = loaded;
     let mut options = plan.sim_options(scenario);
     options.stop_on_collision = !args.keep_going;
+    options.controller.arrival_tolerance = args.arrival_tolerance;
     let simulator = Simulator::new(scenario, plan.mission.clone(), options)
         .with_context(|| format!("{}", args.plan.display()))?;
     let Ok(runs) = usize::try_from(args.runs) else {

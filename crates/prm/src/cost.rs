@@ -18,6 +18,14 @@ pub trait MotionCost {
     fn terminal_lower_bound(&self, _start: &Point2<f64>, _goal: &Point2<f64>) -> f64 {
         0.0
     }
+    /// The part of [`MotionCost::terminal`] that depends on the belief alone, as a lower
+    /// bound: for every start, goal and belief,
+    /// `terminal(start, goal, b) ≥ terminal_lower_bound(start, goal) + terminal_belief_floor(b)`.
+    /// The searches' costs to go are built from it once per roadmap, independently of
+    /// the start; zero is always valid.
+    fn terminal_belief_floor(&self, _belief: &Belief) -> f64 {
+        0.0
+    }
     /// Whether the cost depends on the covariance at all (if not, Dijkstra on the
     /// arrival costs alone is exact).
     fn depends_on_covariance(&self) -> bool;
@@ -59,6 +67,9 @@ impl MotionCost for UncertaintyAndDistance {
     fn terminal_lower_bound(&self, start: &Point2<f64>, goal: &Point2<f64>) -> f64 {
         (goal - start).norm()
     }
+    fn terminal_belief_floor(&self, belief: &Belief) -> f64 {
+        belief.trace()
+    }
     fn depends_on_covariance(&self) -> bool {
         true
     }
@@ -76,6 +87,9 @@ impl MotionCost for Uncertainty {
         belief.trace()
     }
     fn terminal(&self, _start: &Point2<f64>, _goal: &Point2<f64>, belief: &Belief) -> f64 {
+        belief.trace()
+    }
+    fn terminal_belief_floor(&self, belief: &Belief) -> f64 {
         belief.trace()
     }
     fn depends_on_covariance(&self) -> bool {

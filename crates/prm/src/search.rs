@@ -8,7 +8,9 @@
 //!   a FIFO BFS builds the same tree whatever its goal (the goal only decides when it
 //!   stops), so one BFS over the whole roadmap gives every instantiation the path the
 //!   paper's per-instantiation search would return. Each region then takes its least-cost
-//!   feasible instantiation.
+//!   feasible instantiation. The tree depends on the roadmap alone ([`BfsTree`]), so a
+//!   caller searching from one node with many beliefs builds it once, and beliefs are
+//!   propagated only along its paths to the instantiations.
 //! * [`exact`]: label-correcting search over (cost, Σ) labels. The state at a node is its
 //!   covariance *and* its heading (the turn onto the next edge costs noise that depends on
 //!   it), so labels are kept per arrival edge; a label is discarded when another label of
@@ -16,7 +18,8 @@
 //!   RRBT rule, optionally relaxed by a tolerance). Pruning: the BFS answer of each region
 //!   is an achievable ceiling; a lower bound of the cost to go per (region, node) comes
 //!   from propagating Σ = 0 over each edge (monotone Riccati map) and a Dijkstra on the
-//!   reversed roadmap; a label that cannot beat any region's limit is dropped. Labels are
+//!   reversed roadmap ([`CostFloors`], independent of the start, so computed once per
+//!   roadmap and cost by callers of [`exact_with`]); a label that cannot beat any region's limit is dropped. Labels are
 //!   expanded in order of g + least cost to go (A* fashion) and the search stops when that
 //!   key reaches the largest limit. It explores walks, not only simple paths: a detour
 //!   past a landmark and back can pay for itself. With a zero tolerance and no label cap
@@ -230,7 +233,7 @@ pub fn evaluate_walk<E: Estimator>(
 }
 
 /// Best (cost, trace, label) per region while a search runs.
-struct Board {
+struct Board<'f> {
     best: Vec<Option<(f64, usize)>>,
     least_trace: Vec<f64>,
     wanted: Vec<bool>,
@@ -239,12 +242,12 @@ struct Board {
     /// Per region, a cost known to be achievable (from the breadth-first search), slightly
     /// raised so the exact search still finds a walk of that cost itself.
     ceiling: Vec<f64>,
-    /// `to_go[r][v]`: a lower bound of the cost of continuing from node `v` to an
-    /// instantiation of region `r` (empty when not computed).
-    to_go: Vec<Vec<f64>>,
+    /// Start-independent lower bounds of the cost to go (absent for the searches that do
+    /// not prune with them).
+    floors: Option<&'f CostFloors>,
 }
 
-impl Board {
+impl<'f> Board<'f> {
     fn new(wanted: Vec<bool>) -> Self {
         let n = wanted.len();
         Self {
@@ -253,7 +256,7 @@ impl Board {
             wanted,
             terminal_floor: vec![0.0; n],
             ceiling: vec![f64::INFINITY; n],
-            to_go: Vec::new(),
+            floors: None,
         }
     }
 
@@ -281,10 +284,16 @@ impl Board {
     /// Whether a label of cost `g` at node `v` can still improve some wanted region by
     /// continuing along at least one edge.
     fn useful_at(&self, g: f64, v: NodeId) -> bool {
-        if self.to_go.is_empty() {
+        let Some(floors) = self.floors else {
             return self.useful(g);
-        }
-        (0..self.best.len()).any(|r| self.wanted[r] && g + self.to_go[r][v] < self.limit(r))
+        };
+        (0..self.best.len()).any(|r| self.wanted[r] && g + self.to_go(floors, r, v) < self.limit(r))
+    }
+
+    /// A lower bound of the cost of continuing from `v` along at least one edge to region
+    /// `r`: the belief part from the floors plus the start-dependent terminal part.
+    fn to_go(&self, floors: &CostFloors, r: usize, v: NodeId) -> f64 {
+        floors.to_go[r][v] + self.terminal_floor[r]
     }
 
     fn offer(&mut self, region: usize, total: f64, trace: f64, eta: f64, label: usize) {
@@ -311,44 +320,132 @@ fn outcomes(
 }
 
 /// The paper's breadth-first search (see the module docs for exactly what it does).
+/// Builds the tree first; callers that search from one node many times (with other
+/// beliefs) build it once with [`BfsTree::new`] and call [`bfs_on_tree`].
 pub fn bfs<E: Estimator>(
     roadmap: &Roadmap,
     prepared: &Prepared<E>,
     cost: &impl MotionCost,
     query: &Query,
 ) -> Result<SearchResult, PrmError> {
+    if query.start >= roadmap.nodes.len() {
+        return Err(PrmError::InvalidQuery(format!(
+            "start node {} out of range",
+            query.start
+        )));
+    }
+    let tree = BfsTree::new(roadmap, query.start);
+    bfs_on_tree(roadmap, prepared, cost, &tree, query)
+}
+
+/// The tree the paper's FIFO breadth-first search builds from a start node. Which node
+/// is reached first, and from where, depends on the roadmap alone (nodes in FIFO order,
+/// their outgoing edges nearest first), not on the belief or the cost, so one tree serves
+/// every search from that node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BfsTree {
+    start: NodeId,
+    /// Nodes in the order the search reaches them, the start first.
+    order: Vec<NodeId>,
+    /// `parent_edge[v]`: the edge that first reached `v` (`usize::MAX` for the start and
+    /// for nodes never reached).
+    parent_edge: Vec<usize>,
+}
+
+impl BfsTree {
+    /// The tree from `start` (which must be a node of `roadmap`).
+    pub fn new(roadmap: &Roadmap, start: NodeId) -> Self {
+        let n = roadmap.nodes.len();
+        let mut seen = vec![false; n];
+        let mut parent_edge = vec![usize::MAX; n];
+        let mut order = Vec::with_capacity(n);
+        if start < n {
+            seen[start] = true;
+            let mut queue = VecDeque::from([start]);
+            while let Some(u) = queue.pop_front() {
+                order.push(u);
+                for &e in &roadmap.outgoing[u] {
+                    let v = roadmap.edges[e].to;
+                    if !seen[v] {
+                        seen[v] = true;
+                        parent_edge[v] = e;
+                        queue.push_back(v);
+                    }
+                }
+            }
+        }
+        Self {
+            start,
+            order,
+            parent_edge,
+        }
+    }
+
+    /// The start node.
+    pub fn start(&self) -> NodeId {
+        self.start
+    }
+}
+
+/// The paper's breadth-first search on a tree built beforehand for `query.start`:
+/// beliefs are propagated only along the tree paths to the wanted regions'
+/// instantiations (the other branches cannot change any answer).
+pub fn bfs_on_tree<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    tree: &BfsTree,
+    query: &Query,
+) -> Result<SearchResult, PrmError> {
     let clock = Instant::now();
     let wanted = validate(roadmap, prepared, query)?;
+    if tree.start != query.start || tree.parent_edge.len() != roadmap.nodes.len() {
+        return Err(PrmError::InvalidQuery(format!(
+            "breadth-first tree of node {} used for a search from node {}",
+            tree.start, query.start
+        )));
+    }
     let regions_of = regions_of_nodes(roadmap, &wanted);
     let n = roadmap.nodes.len();
+    // Mark the nodes on the tree paths to wanted instantiations.
+    let mut needed = vec![false; n];
+    for &v in &tree.order {
+        if regions_of[v].is_empty() {
+            continue;
+        }
+        let mut at = v;
+        while !needed[at] {
+            needed[at] = true;
+            let e = tree.parent_edge[at];
+            if e == usize::MAX {
+                break;
+            }
+            at = roadmap.edges[e].from;
+        }
+    }
     let mut belief: Vec<Option<Belief>> = vec![None; n];
     let mut g = vec![0.0; n];
-    let mut parent = vec![usize::MAX; n];
-    let mut stats = SearchStats::default();
+    let mut stats = SearchStats {
+        labels: tree.order.len(),
+        expansions: tree.order.len(),
+        ..SearchStats::default()
+    };
     let start_pos = roadmap.nodes[query.start].position;
     let mut board = Board::new(wanted);
     belief[query.start] = Some(query.belief);
-    let mut queue = VecDeque::from([query.start]);
-    let mut order = Vec::new();
-    while let Some(u) = queue.pop_front() {
-        order.push(u);
-        stats.expansions += 1;
-        let Some(bu) = belief[u] else { continue };
-        for &e in &roadmap.outgoing[u] {
-            let v = roadmap.edges[e].to;
-            if belief[v].is_some() {
-                continue;
-            }
+    for &v in &tree.order {
+        if !needed[v] {
+            continue;
+        }
+        let e = tree.parent_edge[v];
+        if e != usize::MAX {
+            let u = roadmap.edges[e].from;
+            let Some(bu) = belief[u] else { continue };
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             g[v] = g[u] + cost.arrival(roadmap.edges[e].length(), &bv);
-            parent[v] = u;
             belief[v] = Some(bv);
-            queue.push_back(v);
         }
-    }
-    stats.labels = order.len();
-    for &v in &order {
         let Some(bv) = belief[v] else { continue };
         for &r in &regions_of[v] {
             let total = g[v] + cost.terminal(&start_pos, &roadmap.nodes[v].position, &bv);
@@ -358,10 +455,11 @@ pub fn bfs<E: Estimator>(
     let outcomes = outcomes(&board, |region, cost, goal| {
         let mut path = vec![goal];
         while let Some(&last) = path.last() {
-            if parent[last] == usize::MAX {
+            let e = tree.parent_edge[last];
+            if e == usize::MAX {
                 break;
             }
-            path.push(parent[last]);
+            path.push(roadmap.edges[e].from);
         }
         path.reverse();
         let beliefs: Vec<Belief> = path.iter().filter_map(|&v| belief[v]).collect();
@@ -390,16 +488,20 @@ fn psd_within(d: &Matrix3<f64>, allowance: f64) -> bool {
     shifted.cholesky().is_some()
 }
 
+/// Whether `a ⪯ b + tolerance·I` in the Loewner order (`b − a` positive semidefinite up
+/// to the tolerance), for symmetric covariances. A relative floor of 1e-12 absorbs the
+/// rounding noise of covariances reached by different walks, which would otherwise keep
+/// two equal covariances from comparing.
+pub fn loewner_le(a: &Matrix3<f64>, b: &Matrix3<f64>, tolerance: f64) -> bool {
+    let d = b - a;
+    let d = (d + d.transpose()) * 0.5;
+    let floor = 1e-12 * a.amax().max(b.amax());
+    psd_within(&d, tolerance + floor)
+}
+
 /// Whether label `a` (cost, Σ) dominates `b`.
 fn dominates(a: (f64, &Matrix3<f64>), b: (f64, &Matrix3<f64>), tolerance: f64) -> bool {
-    if a.0 > b.0 {
-        return false;
-    }
-    let d = b.1 - a.1;
-    // Rounding leaves ~1e-16 relative noise in Σ; without this floor two labels reached by
-    // different walks with the same covariance would not dominate each other.
-    let floor = 1e-12 * a.1.amax().max(b.1.amax());
-    psd_within(&d, tolerance + floor)
+    a.0 <= b.0 && loewner_le(a.1, b.1, tolerance)
 }
 
 struct Label {
@@ -424,78 +526,143 @@ impl Ord for Open {
     }
 }
 
-/// Lower bounds of the cost to go, per wanted region and node, for a monotone estimator
-/// and cost: the covariance on arrival over an edge is at least what the edge gives from
-/// Σ = 0 (the Riccati map is monotone and a turn only adds noise), so each edge costs at
-/// least `arrival(length, that belief)` and ending there at least `terminal` of it. One
-/// multi-source Dijkstra per region over the reversed roadmap.
-fn costs_to_go<E: Estimator>(
-    roadmap: &Roadmap,
-    prepared: &Prepared<E>,
-    cost: &impl MotionCost,
-    start: NodeId,
-    wanted: &[bool],
-) -> Vec<Vec<f64>> {
-    let from = roadmap.nodes[start].position;
-    let floor: Vec<Belief> = roadmap
-        .edges
-        .iter()
-        .enumerate()
-        .map(|(id, e)| {
-            let at = nalgebra::Vector3::new(e.drive.from.x, e.drive.from.y, e.drive.heading);
-            prepared.propagate(roadmap, &Belief::new(at, Matrix3::zeros()), id)
-        })
-        .collect();
-    let weight: Vec<f64> = roadmap
-        .edges
-        .iter()
-        .zip(&floor)
-        .map(|(e, b)| cost.arrival(e.length(), b).max(0.0))
-        .collect();
-    let mut incoming = vec![Vec::new(); roadmap.nodes.len()];
-    for (id, e) in roadmap.edges.iter().enumerate() {
-        incoming[e.to].push(id);
-    }
-    let mut all = Vec::with_capacity(wanted.len());
-    for (r, list) in roadmap.instances.iter().enumerate() {
-        let mut to_go = vec![f64::INFINITY; roadmap.nodes.len()];
-        if wanted[r] {
-            for &goal in list {
-                for &e in &incoming[goal] {
-                    let edge = &roadmap.edges[e];
-                    let end = weight[e]
-                        + cost
-                            .terminal(&from, &roadmap.nodes[goal].position, &floor[e])
-                            .max(0.0);
-                    to_go[edge.from] = to_go[edge.from].min(end);
-                }
-            }
-            let mut open: BinaryHeap<Reverse<Open>> = to_go
-                .iter()
-                .enumerate()
-                .filter(|(_, d)| d.is_finite())
-                .map(|(v, d)| Reverse(Open(*d, v)))
-                .collect();
-            while let Some(Reverse(Open(d, v))) = open.pop() {
-                if d > to_go[v] {
-                    continue;
-                }
-                for &e in &incoming[v] {
-                    let u = roadmap.edges[e].from;
-                    let nd = d + weight[e];
-                    if nd < to_go[u] {
-                        to_go[u] = nd;
-                        open.push(Reverse(Open(nd, u)));
-                    }
-                }
-            }
-        }
-        all.push(to_go);
-    }
-    all
+/// Lower bounds of the cost to go that hold from *any* start belief, per region and node,
+/// for a monotone estimator and cost; built once per roadmap and cost and shared by every
+/// search on them (and by task-level lower bounds).
+///
+/// Why they are sound: the covariance on arrival over an edge is at least what the edge
+/// gives from Σ = 0 (the EKF's prediction and update are monotone in the Loewner order for
+/// fixed linearisation points, and a turn only adds noise), so each edge costs at least
+/// `arrival(length, that floor belief)` and ending over it at least
+/// `terminal_belief_floor` of it; what a terminal cost adds on top depends only on the
+/// start and goal positions ([`MotionCost::terminal_lower_bound`]) and is left to the
+/// caller. One multi-source Dijkstra per region over the reversed roadmap.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CostFloors {
+    /// `to_go[r][v]`: the least floor cost of a walk of at least one edge from node `v` to
+    /// an instantiation of region `r` (∞ when none exists).
+    to_go: Vec<Vec<f64>>,
 }
 
-/// The exact label-correcting search (see the module docs).
+impl CostFloors {
+    /// Computes the floors of `cost` on `roadmap` that hold from any start belief: each
+    /// edge's floor is its arrival covariance from Σ = 0.
+    pub fn new<E: Estimator>(
+        roadmap: &Roadmap,
+        prepared: &Prepared<E>,
+        cost: &impl MotionCost,
+    ) -> Self {
+        let zero = vec![Matrix3::zeros(); roadmap.nodes.len()];
+        Self::from_node_floors(roadmap, prepared, cost, &zero)
+    }
+
+    fn from_node_floors<E: Estimator>(
+        roadmap: &Roadmap,
+        prepared: &Prepared<E>,
+        cost: &impl MotionCost,
+        node_floor: &[Matrix3<f64>],
+    ) -> Self {
+        let floor: Vec<Belief> = (0..roadmap.edges.len())
+            .map(|id| {
+                let cov = edge_floor(roadmap, prepared, id, &node_floor[roadmap.edges[id].from]);
+                Belief::new(nalgebra::Vector3::zeros(), cov)
+            })
+            .collect();
+        let weight: Vec<f64> = roadmap
+            .edges
+            .iter()
+            .zip(&floor)
+            .map(|(e, b)| cost.arrival(e.length(), b).max(0.0))
+            .collect();
+        let mut incoming = vec![Vec::new(); roadmap.nodes.len()];
+        for (id, e) in roadmap.edges.iter().enumerate() {
+            incoming[e.to].push(id);
+        }
+        let to_go = roadmap
+            .instances
+            .iter()
+            .map(|list| {
+                let mut to_go = vec![f64::INFINITY; roadmap.nodes.len()];
+                for &goal in list {
+                    for &e in &incoming[goal] {
+                        let end = weight[e] + cost.terminal_belief_floor(&floor[e]).max(0.0);
+                        let from = roadmap.edges[e].from;
+                        to_go[from] = to_go[from].min(end);
+                    }
+                }
+                let mut open: BinaryHeap<Reverse<Open>> = to_go
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, d)| d.is_finite())
+                    .map(|(v, d)| Reverse(Open(*d, v)))
+                    .collect();
+                while let Some(Reverse(Open(d, v))) = open.pop() {
+                    if d > to_go[v] {
+                        continue;
+                    }
+                    for &e in &incoming[v] {
+                        let u = roadmap.edges[e].from;
+                        let nd = d + weight[e];
+                        if nd < to_go[u] {
+                            to_go[u] = nd;
+                            open.push(Reverse(Open(nd, u)));
+                        }
+                    }
+                }
+                to_go
+            })
+            .collect();
+        Self { to_go }
+    }
+
+    /// A lower bound of the belief-dependent cost of continuing from `node` along at least
+    /// one edge to an instantiation of `region` (∞ when no such walk exists).
+    pub fn to_go(&self, region: usize, node: NodeId) -> f64 {
+        self.to_go
+            .get(region)
+            .and_then(|row| row.get(node))
+            .copied()
+            .unwrap_or(f64::INFINITY)
+    }
+
+    /// A lower bound of the belief-dependent cost of any motion from one of `sources` to
+    /// `region` (zero when a source is an instantiation of it: the motion may be empty),
+    /// from any start belief.
+    pub fn from_sources(&self, roadmap: &Roadmap, sources: &[NodeId], region: usize) -> f64 {
+        sources
+            .iter()
+            .map(|&s| {
+                if roadmap
+                    .instances
+                    .get(region)
+                    .is_some_and(|l| l.contains(&s))
+                {
+                    0.0
+                } else {
+                    self.to_go(region, s)
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The covariance on arrival over edge `id` when leaving with `cov` on the edge's own
+/// heading (no turn: a turn only adds noise, so this is a lower bound for any arrival
+/// heading).
+fn edge_floor<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    id: usize,
+    cov: &Matrix3<f64>,
+) -> Matrix3<f64> {
+    let e = &roadmap.edges[id];
+    let at = nalgebra::Vector3::new(e.drive.from.x, e.drive.from.y, e.drive.heading);
+    prepared.propagate(roadmap, &Belief::new(at, *cov), id).cov
+}
+
+/// The exact label-correcting search (see the module docs). Computes the cost floors
+/// first; callers that search one roadmap many times compute them once and call
+/// [`exact_with`].
 pub fn exact<E: Estimator>(
     roadmap: &Roadmap,
     prepared: &Prepared<E>,
@@ -503,7 +670,31 @@ pub fn exact<E: Estimator>(
     query: &Query,
     options: &ExactOptions,
 ) -> Result<SearchResult, PrmError> {
+    let floors = CostFloors::new(roadmap, prepared, cost);
+    exact_with(roadmap, prepared, cost, &floors, query, options)
+}
+
+/// [`exact`] with cost floors computed beforehand by [`CostFloors::new`] for the same
+/// roadmap, estimator and cost.
+pub fn exact_with<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    floors: &CostFloors,
+    query: &Query,
+    options: &ExactOptions,
+) -> Result<SearchResult, PrmError> {
     let clock = Instant::now();
+    if floors.to_go.len() != roadmap.instances.len()
+        || floors
+            .to_go
+            .first()
+            .is_some_and(|row| row.len() != roadmap.nodes.len())
+    {
+        return Err(PrmError::InvalidQuery(
+            "cost floors were computed for another roadmap".to_owned(),
+        ));
+    }
     if options.tolerance.is_nan() || options.tolerance < 0.0 || options.label_cap == 0 {
         return Err(PrmError::InvalidParameter {
             name: "tolerance",
@@ -526,7 +717,7 @@ pub fn exact<E: Estimator>(
             board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
         }
     }
-    board.to_go = costs_to_go(roadmap, prepared, cost, query.start, &wanted);
+    board.floors = Some(floors);
     let mut stats = SearchStats {
         propagations: seed.stats.propagations,
         ..SearchStats::default()
@@ -553,7 +744,7 @@ pub fn exact<E: Estimator>(
         .map(|v| {
             (0..board.best.len())
                 .filter(|&r| board.wanted[r])
-                .map(|r| board.to_go[r][v])
+                .map(|r| board.to_go(floors, r, v))
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();

@@ -7,9 +7,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tmpnav_ekf::{Belief, Models, MotionNoise, SensorNoise, StepEkf, TransferEstimator, UpdateAt};
 use tmpnav_prm::{
-    ExactOptions, MotionCost, Node, NodeKind, OpenField, PathLength, Prepared, Query,
-    RegionOutcome, Roadmap, Uncertainty, UncertaintyAndDistance, bfs, exact, search::evaluate_walk,
-    shortest_length,
+    BfsTree, CostFloors, ExactOptions, MotionCost, Node, NodeKind, OpenField, PathLength, Prepared,
+    Query, RegionOutcome, Roadmap, Uncertainty, UncertaintyAndDistance, bfs, bfs_on_tree, exact,
+    search::evaluate_walk, shortest_length,
 };
 
 /// Walks longer than this are not enumerated.
@@ -393,4 +393,119 @@ fn step_ekf_and_transfer_give_the_same_answers() {
             }
         }
     }
+}
+
+/// The paper's search written out the plain way: a FIFO queue, every node's belief
+/// propagated when it is first reached, every instantiation offered in FIFO order. Returns
+/// per region (cost, goal, path) of the least-cost feasible instantiation.
+fn reference_bfs(
+    case: &Case,
+    cost: &impl MotionCost,
+    belief: &Belief,
+) -> Vec<Option<(f64, usize, Vec<usize>)>> {
+    let road = &case.roadmap;
+    let n = road.nodes.len();
+    let mut state: Vec<Option<(Belief, f64, usize)>> = vec![None; n];
+    state[case.query.start] = Some((*belief, 0.0, usize::MAX));
+    let mut queue = std::collections::VecDeque::from([case.query.start]);
+    let mut order = Vec::new();
+    while let Some(u) = queue.pop_front() {
+        order.push(u);
+        let (bu, gu, _) = state[u].unwrap();
+        for &e in &road.outgoing[u] {
+            let v = road.edges[e].to;
+            if state[v].is_none() {
+                let bv = case.prepared.propagate(road, &bu, e);
+                state[v] = Some((bv, gu + cost.arrival(road.edges[e].length(), &bv), u));
+                queue.push_back(v);
+            }
+        }
+    }
+    let start_pos = road.nodes[case.query.start].position;
+    let mut best: Vec<Option<(f64, usize, Vec<usize>)>> = vec![None; road.instances.len()];
+    for &v in &order {
+        let (bv, gv, _) = state[v].unwrap();
+        for (r, list) in road.instances.iter().enumerate() {
+            if !list.contains(&v) || bv.trace() > case.query.eta {
+                continue;
+            }
+            let total = gv + cost.terminal(&start_pos, &road.nodes[v].position, &bv);
+            if best[r].as_ref().is_none_or(|(c, _, _)| total < *c) {
+                let mut path = vec![v];
+                while let Some((_, _, p)) = state[*path.last().unwrap()] {
+                    if p == usize::MAX {
+                        break;
+                    }
+                    path.push(p);
+                }
+                path.reverse();
+                best[r] = Some((total, v, path));
+            }
+        }
+    }
+    best
+}
+
+/// One breadth-first tree serves every belief from its start node: the answers equal the
+/// plain search's for each of several start covariances.
+#[test]
+fn bfs_on_a_shared_tree_equals_the_plain_search() {
+    for seed in SEEDS {
+        let case = random_case(seed, UpdateAt::Nodes);
+        let tree = BfsTree::new(&case.roadmap, case.query.start);
+        for scale in [0.0, 0.5, 1.0, 4.0] {
+            let belief = Belief::new(case.query.belief.mean, case.query.belief.cov * scale);
+            let query = Query {
+                belief,
+                ..case.query.clone()
+            };
+            let got =
+                bfs_on_tree(&case.roadmap, &case.prepared, &Uncertainty, &tree, &query).unwrap();
+            let want = reference_bfs(&case, &Uncertainty, &belief);
+            for (r, (g, w)) in got.outcomes.iter().zip(&want).enumerate() {
+                match (g.answer(), w) {
+                    (Some(a), Some((c, goal, path))) => {
+                        assert_eq!(a.cost.to_bits(), c.to_bits(), "seed {seed} region {r}");
+                        assert_eq!(a.goal, *goal, "seed {seed} region {r}");
+                        assert_eq!(&a.path, path, "seed {seed} region {r}");
+                    }
+                    (None, None) => {}
+                    _ => panic!("seed {seed} region {r}: {g:?} vs {w:?}"),
+                }
+            }
+        }
+    }
+}
+
+/// The cost floors are lower bounds from any start belief: never above the least walk
+/// cost (brute force, η ignored) from the start with Σ = 0, the most demanding start.
+#[test]
+fn cost_floors_never_exceed_any_walk() {
+    fn check(cost: &impl MotionCost) {
+        for seed in SEEDS {
+            let mut case = random_case(seed, UpdateAt::Nodes);
+            case.query.eta = f64::INFINITY;
+            let floors = CostFloors::new(&case.roadmap, &case.prepared, cost);
+            for scale in [0.0, 1.0] {
+                case.query.belief.cov *= scale;
+                let (walks, _) = brute_force(&case, cost, 5);
+                let start = case.query.start;
+                let from = case.roadmap.nodes[start].position;
+                for (r, list) in case.roadmap.instances.iter().enumerate() {
+                    let terminal = list
+                        .iter()
+                        .map(|&g| cost.terminal_lower_bound(&from, &case.roadmap.nodes[g].position))
+                        .fold(f64::INFINITY, f64::min);
+                    let bound = floors.from_sources(&case.roadmap, &[start], r) + terminal;
+                    assert!(
+                        bound <= walks[r] + 1e-12,
+                        "seed {seed} region {r}: floor {bound} above walk {}",
+                        walks[r]
+                    );
+                }
+            }
+        }
+    }
+    check(&Uncertainty);
+    check(&UncertaintyAndDistance);
 }

@@ -11,8 +11,9 @@ use tmpnav_ekf::{
     Belief, EdgeDrive, Estimator, LandmarkVisibility, Observations, StepEkf, TransferEstimator,
 };
 use tmpnav_prm::{
-    ExactOptions, MotionCost, NodeId, NodeKind, PathLength, Prepared, Query, RegionOutcome,
-    Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance, scenario as prm_scenario,
+    BfsTree, CostFloors, ExactOptions, MotionCost, NodeId, NodeKind, PathLength, Prepared, Query,
+    RegionOutcome, Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance,
+    scenario as prm_scenario,
 };
 use tmpnav_world::{RegionKind, Scenario};
 
@@ -101,6 +102,12 @@ pub struct Engine {
     pub build_time: Duration,
     /// `lower[from][to]`: a lower bound of `external` for a motion between the regions.
     lower: Vec<Vec<f64>>,
+    /// Start-independent lower bounds of the cost to go of configurations 3 and 4 with
+    /// maximum-likelihood observations, shared by every exact search and by `lower`.
+    floors: Option<CostFloors>,
+    /// The paper's breadth-first tree per start node: it depends on the roadmap alone,
+    /// so every `bfs` search from a node (whatever the belief) reuses it.
+    trees: Mutex<HashMap<NodeId, Arc<BfsTree>>>,
     cache: Mutex<HashMap<Vec<u8>, Slot>>,
     stats: Mutex<EngineStats>,
 }
@@ -154,9 +161,12 @@ impl Engine {
             propagator,
             build_time,
             lower: Vec::new(),
+            floors: None,
+            trees: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
             stats: Mutex::new(EngineStats::default()),
         };
+        engine.floors = engine.cost_floors();
         engine.lower = engine.lower_bounds();
         if engine.params.log {
             eprintln!(
@@ -238,13 +248,45 @@ impl Engine {
                                     best = best.min((nodes[g].position - nodes[s].position).norm());
                                 }
                             }
-                            best
+                            best + self.floor_from(&sources, to)
                         })
                         .collect(),
-                    CostKind::Uncertainty => vec![0.0; regions],
+                    CostKind::Uncertainty => (0..regions)
+                        .map(|to| self.floor_from(&sources, to))
+                        .collect(),
                 }
             })
             .collect()
+    }
+
+    /// The cost floors of configurations 3 and 4 when they are sound: with
+    /// maximum-likelihood observations (the transfer estimator), whose covariances do not
+    /// depend on sampled readings.
+    fn cost_floors(&self) -> Option<CostFloors> {
+        let Propagator::Transfer(prepared) = &self.propagator else {
+            return None;
+        };
+        match self.kind {
+            CostKind::DistanceAndUncertainty => Some(CostFloors::new(
+                &self.roadmap,
+                prepared,
+                &UncertaintyAndDistance,
+            )),
+            CostKind::Uncertainty => Some(CostFloors::new(&self.roadmap, prepared, &Uncertainty)),
+            CostKind::PathLength | CostKind::StraightLine => None,
+        }
+    }
+
+    /// The uncertainty part of a lower bound from `sources` to region `to`: the floors'
+    /// bound when there are floors, else 0 (a trace is non-negative). Infinite values
+    /// (no walk) are kept: the region cannot be reached at all.
+    fn floor_from(&self, sources: &[NodeId], to: usize) -> f64 {
+        match (&self.floors, self.kind) {
+            (Some(floors), CostKind::DistanceAndUncertainty | CostKind::Uncertainty) => {
+                floors.from_sources(&self.roadmap, sources, to)
+            }
+            _ => 0.0,
+        }
     }
 
     /// Dijkstra on edge length from several sources at once.
@@ -374,6 +416,16 @@ impl Engine {
             .collect())
     }
 
+    /// The breadth-first tree from `start`, built on first use.
+    fn tree(&self, start: NodeId) -> Arc<BfsTree> {
+        let build = || Arc::new(BfsTree::new(&self.roadmap, start));
+        match self.trees.lock() {
+            Ok(mut trees) => Arc::clone(trees.entry(start).or_insert_with(build)),
+            // A poisoned map only loses the sharing, not the answer.
+            Err(_) => build(),
+        }
+    }
+
     fn run<E: Estimator>(
         &self,
         prepared: &Prepared<E>,
@@ -389,22 +441,36 @@ impl Engine {
                 tmpnav_prm::shortest_length(road, prepared, query)
             }
             (CostKind::PathLength, SearchMode::Bfs) => {
-                tmpnav_prm::bfs(road, prepared, &PathLength, query)
+                tmpnav_prm::bfs_on_tree(road, prepared, &PathLength, &self.tree(query.start), query)
             }
-            (CostKind::DistanceAndUncertainty, mode) => search_with(
-                road,
-                prepared,
-                &UncertaintyAndDistance,
-                query,
-                mode,
-                &options,
-            ),
-            (CostKind::Uncertainty, mode) => {
-                search_with(road, prepared, &Uncertainty, query, mode, &options)
+            (CostKind::DistanceAndUncertainty, _) => {
+                self.search_with(prepared, &UncertaintyAndDistance, query, &options)
             }
+            (CostKind::Uncertainty, _) => self.search_with(prepared, &Uncertainty, query, &options),
             (CostKind::StraightLine, _) => Err(tmpnav_prm::PrmError::InvalidQuery(
                 "configuration 2 does not search the roadmap".to_owned(),
             )),
+        }
+    }
+
+    /// A roadmap search of a covariance-dependent cost in the configured mode, with the
+    /// shared breadth-first trees and cost floors.
+    fn search_with<E: Estimator>(
+        &self,
+        prepared: &Prepared<E>,
+        cost: &impl MotionCost,
+        query: &Query,
+        options: &ExactOptions,
+    ) -> Result<SearchResult, tmpnav_prm::PrmError> {
+        let road = &self.roadmap;
+        match (self.params.search, &self.floors) {
+            (SearchMode::Bfs, _) => {
+                tmpnav_prm::bfs_on_tree(road, prepared, cost, &self.tree(query.start), query)
+            }
+            (SearchMode::Exact, Some(floors)) => {
+                tmpnav_prm::exact_with(road, prepared, cost, floors, query, options)
+            }
+            (SearchMode::Exact, None) => tmpnav_prm::exact(road, prepared, cost, query, options),
         }
     }
 
@@ -484,19 +550,5 @@ impl Engine {
             Some(NodeKind::Sample) => format!("node{node}"),
             None => format!("node{node}?"),
         }
-    }
-}
-
-fn search_with<E: Estimator>(
-    roadmap: &Roadmap,
-    prepared: &Prepared<E>,
-    cost: &impl MotionCost,
-    query: &Query,
-    mode: SearchMode,
-    options: &ExactOptions,
-) -> Result<SearchResult, tmpnav_prm::PrmError> {
-    match mode {
-        SearchMode::Bfs => tmpnav_prm::bfs(roadmap, prepared, cost, query),
-        SearchMode::Exact => tmpnav_prm::exact(roadmap, prepared, cost, query, options),
     }
 }

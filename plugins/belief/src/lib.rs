@@ -41,9 +41,18 @@
 //! - config2: the least Euclidean distance between a source of `from` and an
 //!   instantiation of `to`. The start mean of a config2 call is a source's position
 //!   (means follow the nominal path) and its cost is exactly such a distance.
-//! - config3: the same Euclidean minimum: the cost is that distance plus `c_Σ + c_Σg`,
-//!   which are traces of covariances and so non-negative.
-//! - config4: 0, since `c_Σ + c_Σg ≥ 0`.
+//! - config4, with maximum-likelihood observations: the cost floors of
+//!   [`tmpnav_prm::CostFloors`]. Each edge's arrival covariance is at least what the edge
+//!   gives from Σ = 0 on its own heading (the EKF's prediction and update are monotone in
+//!   the Loewner order for the fixed linearisation points of maximum-likelihood readings,
+//!   and the turn onto the edge only adds noise), so `c_Σ + c_Σg` of any walk is at least
+//!   the sum of those floors' traces; the bound is the least such sum over walks from a
+//!   source to an instantiation (a multi-source Dijkstra on the reversed roadmap), and 0
+//!   when a source is itself an instantiation of `to`. With sampled readings: 0, since
+//!   `c_Σ + c_Σg ≥ 0`.
+//! - config3: the Euclidean minimum above plus config4's bound: the cost is the distance
+//!   plus `c_Σ + c_Σg`, and a sum of two terms is at least the sum of their separate
+//!   minima.
 //! - `bound`: 0 for all (a trace is non-negative).
 //!
 //! # Dominance (`dominates`), and why it is sound where it is given
@@ -236,10 +245,7 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
                 } else if !same_place {
                     Some(false)
                 } else {
-                    let d = b.belief.cov - a.belief.cov;
-                    let d = (d + d.transpose()) * 0.5;
-                    let floor = 1e-12 * a.belief.cov.amax().max(b.belief.cov.amax());
-                    Some(d.symmetric_eigenvalues().min() >= -floor)
+                    Some(tmpnav_prm::loewner_le(&a.belief.cov, &b.belief.cov, 0.0))
                 }
             }
         })

@@ -13,9 +13,11 @@ use crate::{
 
 /// Propagates a belief along a roadmap edge.
 ///
-/// `prepare` runs once per edge when the roadmap is built and may precompute anything that
-/// does not depend on the incoming belief (the Belief Roadmap's transfer matrix);
-/// `propagate` runs once per (belief, edge) during a search.
+/// `prepare` runs at most once per edge (the roadmap prepares edges lazily, when a search
+/// first propagates along them) and may precompute anything that does not depend on the
+/// incoming belief (the Belief Roadmap's transfer matrix); `propagate` runs once per
+/// (belief, edge) during a search. An edge whose `prepare` failed is propagated with
+/// `propagate_unprepared`, which must give the same belief the slow way.
 pub trait Estimator {
     /// What is precomputed per edge.
     type Edge: Send + Sync;
@@ -25,6 +27,9 @@ pub trait Estimator {
 
     /// The belief on arrival at `drive.to` when leaving `drive.from` with `belief`.
     fn propagate(&self, belief: &Belief, drive: &EdgeDrive, edge: &Self::Edge) -> Belief;
+
+    /// [`Estimator::propagate`] without the prepared data, for an edge `prepare` refused.
+    fn propagate_unprepared(&self, belief: &Belief, drive: &EdgeDrive) -> Belief;
 
     /// A short name for reports (`ekf`, `transfer`).
     fn name(&self) -> &'static str;
@@ -98,6 +103,10 @@ impl Estimator for StepEkf {
             b = update_stacked(&b, &readings, &self.models.sensor);
         }
         b
+    }
+
+    fn propagate_unprepared(&self, belief: &Belief, drive: &EdgeDrive) -> Belief {
+        self.propagate(belief, drive, &())
     }
 
     fn name(&self) -> &'static str {

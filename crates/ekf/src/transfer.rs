@@ -196,12 +196,18 @@ impl Estimator for TransferEstimator {
             Some(cov) => Belief::new(drive.end_pose(), cov),
             // (I + Σ₀ J) is singular only for an indefinite Σ₀; the step-by-step filter
             // then gives the answer the slow way rather than a wrong one.
-            None => StepEkf {
-                models: self.models,
-                observations: crate::Observations::MaximumLikelihood,
-            }
-            .propagate(belief, drive, &()),
+            None => self.propagate_unprepared(belief, drive),
         }
+    }
+
+    /// The step-by-step EKF under maximum-likelihood readings: the same map the transfer
+    /// composes, one step at a time.
+    fn propagate_unprepared(&self, belief: &Belief, drive: &EdgeDrive) -> Belief {
+        StepEkf {
+            models: self.models,
+            observations: crate::Observations::MaximumLikelihood,
+        }
+        .propagate(belief, drive, &())
     }
 
     fn name(&self) -> &'static str {

@@ -1,20 +1,23 @@
 //! The roadmap benchmark behind `cargo xtask bench-prm` (run it in release): the office
-//! scenario at density 2 — sampling, connection, edge drives and transfer matrices timed
-//! separately; one exact search (config-4 costs) from the start to every region, next to
-//! the paper's BFS; and transfer propagation against the step-by-step EKF over every edge.
+//! scenario's roadmap build at densities 1, 1.5 and 2 — free area, sampling, connection,
+//! edge drives and transfer matrices timed separately, the best and the median of several
+//! fresh builds, on every core and on one; then, at the last density, one exact search
+//! (config-4 costs) from the start to every region next to the paper's BFS, and transfer
+//! propagation against the step-by-step EKF over every edge.
 //!
-//! Usage: `bench_office [SCENARIO] [DENSITY]` (defaults: scenarios/office.json, 2);
-//! `BENCH_TOLERANCE` (default 1e-2) and `BENCH_LABEL_CAP` (default 300000) set the exact
-//! search's dominance tolerance and label cap.
+//! Usage: `bench_office [SCENARIO] [DENSITY ...]` (defaults: scenarios/office.json, 1 1.5 2);
+//! `BENCH_ROUNDS` (default 9) sets the builds per density, `BENCH_TOLERANCE` (default 1e-2)
+//! and `BENCH_LABEL_CAP` (default 300000) the exact search's dominance tolerance and label
+//! cap.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use tmpnav_ekf::{Belief, Estimator, Observations, StepEkf, TransferEstimator};
 use tmpnav_prm::{
     ExactOptions, Prepared, Query, RegionOutcome, Roadmap, SearchResult, Uncertainty, bfs, exact,
-    scenario,
+    roadmap::default_threads, scenario,
 };
 use tmpnav_world::Scenario;
 
@@ -54,63 +57,165 @@ fn print_result(name: &str, roadmap: &Roadmap, result: &SearchResult) {
     }
 }
 
+fn env_number<T: std::str::FromStr>(name: &str, default: T) -> Result<T, String>
+where
+    T::Err: std::fmt::Display,
+{
+    match std::env::var(name) {
+        Ok(v) => v.parse().map_err(|e| format!("{name} `{v}`: {e}")),
+        Err(_) => Ok(default),
+    }
+}
+
+fn load(path: &Path, density: f64) -> Result<Scenario, String> {
+    let mut scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+    scenario
+        .planner
+        .set_density(density)
+        .map_err(|e| e.to_string())?;
+    Ok(scenario)
+}
+
+/// One fresh build's phase times (the scenario is reloaded so its cached free area is not).
+#[derive(Clone, Copy)]
+struct Phases {
+    free_area: Duration,
+    sampling: Duration,
+    connection: Duration,
+    drives: Duration,
+    /// What a plugin's `create` pays: the build and the (lazy) estimator data.
+    create: Duration,
+    /// Preparing every edge's transfer afterwards.
+    transfers: Duration,
+}
+
+fn one_build(path: &Path, density: f64, threads: usize) -> Result<(Phases, Roadmap), String> {
+    let scenario = load(path, density)?;
+    let clock = Instant::now();
+    let _ = scenario.world.free_area(scenario.planning_radius());
+    let free_area = clock.elapsed();
+    let config = scenario::roadmap_config(&scenario);
+    let clock = Instant::now();
+    let roadmap = Roadmap::build_with_threads(
+        &scenario,
+        &config,
+        scenario::start_position(&scenario),
+        threads,
+    )
+    .map_err(|e| e.to_string())?;
+    let transfer =
+        TransferEstimator::new(scenario::models(&scenario)).map_err(|e| e.to_string())?;
+    let prepared = Prepared::new(transfer, &roadmap).map_err(|e| e.to_string())?;
+    let create = clock.elapsed();
+    let clock = Instant::now();
+    prepared
+        .prepare_all_with_threads(&roadmap, threads)
+        .map_err(|e| e.to_string())?;
+    let transfers = clock.elapsed();
+    let t = roadmap.timings;
+    Ok((
+        Phases {
+            free_area,
+            sampling: t.sampling,
+            connection: t.connection,
+            drives: t.observations,
+            create,
+            transfers,
+        },
+        roadmap,
+    ))
+}
+
+/// Best and median (ms) of one phase over the rounds.
+fn best_median(rounds: &[Phases], phase: impl Fn(&Phases) -> Duration) -> (f64, f64) {
+    let mut v: Vec<f64> = rounds.iter().map(|p| ms(phase(p))).collect();
+    v.sort_by(f64::total_cmp);
+    (v[0], v[v.len() / 2])
+}
+
+fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), String> {
+    let all = default_threads();
+    println!(
+        "roadmap build of {}: best / median of {rounds} fresh builds (ms), on {all} threads and on 1",
+        path.display()
+    );
+    println!(
+        "{:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} | {:>15}",
+        "d",
+        "nodes",
+        "edges",
+        "free area",
+        "sampling",
+        "connection",
+        "edge drives",
+        "create (lazy)",
+        "create, 1 thr",
+        "all transfers"
+    );
+    for &density in densities {
+        let mut parallel = Vec::with_capacity(rounds);
+        let mut serial = Vec::with_capacity(rounds);
+        let mut size = (0, 0);
+        for _ in 0..rounds.max(1) {
+            let (phases, roadmap) = one_build(path, density, all)?;
+            size = (roadmap.nodes.len(), roadmap.edges.len());
+            parallel.push(phases);
+            serial.push(one_build(path, density, 1)?.0);
+        }
+        let cell = |(best, median): (f64, f64)| format!("{best:6.2} / {median:6.2}");
+        println!(
+            "{density:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} | {:>15}",
+            size.0,
+            size.1,
+            cell(best_median(&parallel, |p| p.free_area)),
+            cell(best_median(&parallel, |p| p.sampling)),
+            cell(best_median(&parallel, |p| p.connection)),
+            cell(best_median(&parallel, |p| p.drives)),
+            cell(best_median(&parallel, |p| p.create)),
+            cell(best_median(&serial, |p| p.create)),
+            cell(best_median(&parallel, |p| p.transfers)),
+        );
+    }
+    println!(
+        "(sampling includes the free area; create = sampling + connection + edge drives + lazy \
+         estimator data; all transfers = preparing every edge afterwards, as an exact search does)"
+    );
+    Ok(())
+}
+
 fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let path = PathBuf::from(
         args.next()
             .unwrap_or_else(|| "scenarios/office.json".into()),
     );
-    let density: f64 = match args.next() {
-        Some(d) => d.parse().map_err(|e| format!("density `{d}`: {e}"))?,
-        None => 2.0,
-    };
-    let mut scenario = Scenario::load(&path).map_err(|e| e.to_string())?;
-    scenario
-        .planner
-        .set_density(density)
-        .map_err(|e| e.to_string())?;
+    let mut densities = args
+        .map(|d| d.parse().map_err(|e| format!("density `{d}`: {e}")))
+        .collect::<Result<Vec<f64>, String>>()?;
+    if densities.is_empty() {
+        densities = vec![1.0, 1.5, 2.0];
+    }
+    let rounds: usize = env_number("BENCH_ROUNDS", 9)?;
+    bench_builds(&path, &densities, rounds)?;
+
+    let density = densities[densities.len() - 1];
+    let scenario = load(&path, density)?;
     let config = scenario::roadmap_config(&scenario);
     let models = scenario::models(&scenario);
-
-    let clock = Instant::now();
-    let free_area = scenario.free_area();
-    let free_area_time = clock.elapsed();
     let roadmap = Roadmap::build(&scenario, &config, scenario::start_position(&scenario))
         .map_err(|e| e.to_string())?;
     println!(
-        "{}: free area {:.1} m², density {density}, {} nodes, {} connections ({} directed edges), step {} m, update at {:?}",
-        path.display(),
-        free_area,
+        "\nsearches at density {density}: {} nodes, {} connections ({} directed edges), step {} m, update at {:?}",
         roadmap.nodes.len(),
         roadmap.connection_count(),
         roadmap.edges.len(),
         config.step_length,
         config.update_at
     );
-    let steps: usize = roadmap.edges.iter().map(|e| e.drive.steps()).sum();
-    let t = roadmap.timings;
-    println!(
-        "sampling      {:8.2} ms (free area {:.2} ms of it)",
-        ms(t.sampling),
-        ms(free_area_time)
-    );
-    println!(
-        "connection    {:8.2} ms (k-nearest/radius + swept-disc collision checks)",
-        ms(t.connection)
-    );
-    println!(
-        "edge drives   {:8.2} ms (steps and landmark visibility, {steps} steps)",
-        ms(t.observations)
-    );
 
     let transfer = TransferEstimator::new(models).map_err(|e| e.to_string())?;
-    let clock = Instant::now();
     let prepared = Prepared::new(transfer, &roadmap).map_err(|e| e.to_string())?;
-    println!(
-        "transfers     {:8.2} ms ({} edges)",
-        ms(clock.elapsed()),
-        roadmap.edges.len()
-    );
+    prepared.prepare_all(&roadmap).map_err(|e| e.to_string())?;
 
     let query = Query {
         start: roadmap.start,
@@ -118,20 +223,10 @@ fn run() -> Result<(), String> {
         eta: scenario.planner.eta,
         targets: None,
     };
-    let label_cap: usize = match std::env::var("BENCH_LABEL_CAP") {
-        Ok(v) => v
-            .parse()
-            .map_err(|e| format!("BENCH_LABEL_CAP `{v}`: {e}"))?,
-        Err(_) => 300_000,
-    };
-    let tolerance: f64 = match std::env::var("BENCH_TOLERANCE") {
-        Ok(v) => v
-            .parse()
-            .map_err(|e| format!("BENCH_TOLERANCE `{v}`: {e}"))?,
-        // With the library's near-exact 1e-9 the office search at d = 2 runs into any
-        // reasonable label cap (loops that shave ever less off Σ); 1e-2 m² finishes.
-        Err(_) => 1e-2,
-    };
+    let label_cap: usize = env_number("BENCH_LABEL_CAP", 300_000)?;
+    // With the library's near-exact 1e-9 the office search at d = 2 runs into any
+    // reasonable label cap (loops that shave ever less off Σ); 1e-2 m² finishes.
+    let tolerance: f64 = env_number("BENCH_TOLERANCE", 1e-2)?;
     let options = ExactOptions {
         label_cap,
         tolerance,
@@ -160,12 +255,10 @@ fn run() -> Result<(), String> {
     let clock = Instant::now();
     let mut fast = Vec::new();
     for _ in 0..rounds {
-        fast = roadmap
-            .edges
+        fast = beliefs
             .iter()
-            .zip(&beliefs)
-            .zip(&prepared.edges)
-            .map(|((e, b), t)| prepared.estimator.propagate(b, &e.drive, t))
+            .enumerate()
+            .map(|(id, b)| prepared.propagate(&roadmap, b, id))
             .collect();
     }
     let fast_time = clock.elapsed() / rounds;

@@ -1,18 +1,16 @@
 //! Building the roadmap: sampling, connection, and the per-edge drive description.
 
-use std::collections::{BTreeSet, VecDeque};
+use std::collections::VecDeque;
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use nalgebra::Point2;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rstar::{RTree, primitives::GeomWithData};
-use tmpnav_ekf::{EdgeDrive, Estimator, UpdateAt};
+use tmpnav_ekf::{EdgeDrive, Estimator, LandmarkVisibility, UpdateAt};
 
-use crate::{
-    EdgeId, NodeId, PrmError,
-    space::{Space, SpaceVisibility},
-};
+use crate::{EdgeId, NodeId, PrmError, space::Space};
 
 /// Rejection-sampling draws allowed per requested sample before giving up.
 const DRAWS_PER_SAMPLE: usize = 200;
@@ -163,6 +161,18 @@ impl Roadmap {
         config: &RoadmapConfig,
         start: Point2<f64>,
     ) -> Result<Self, PrmError> {
+        Self::build_with_threads(space, config, start, default_threads())
+    }
+
+    /// [`Roadmap::build`] with the collision checks and edge drives spread over `threads`
+    /// threads (at least one). The roadmap is the same for every thread count: work is
+    /// split into contiguous chunks whose results are joined in order.
+    pub fn build_with_threads<S: Space + ?Sized>(
+        space: &S,
+        config: &RoadmapConfig,
+        start: Point2<f64>,
+        threads: usize,
+    ) -> Result<Self, PrmError> {
         config.validate()?;
         if !space.disc_free(&start) {
             return Err(PrmError::InvalidQuery(format!(
@@ -223,16 +233,17 @@ impl Roadmap {
         let sampling = clock.elapsed();
 
         let clock = Instant::now();
-        let pairs = connect(space, &nodes, config.connection);
+        let pairs = connect(space, &nodes, config.connection, threads);
         let connection = clock.elapsed();
 
-        let mut roadmap = Self::from_nodes(
+        let mut roadmap = Self::from_nodes_with_threads(
             space,
             nodes,
             0,
             &pairs,
             config.step_length,
             config.update_at,
+            threads,
         )?;
         roadmap.free_area = free_area;
         roadmap.timings.sampling = sampling;
@@ -251,30 +262,86 @@ impl Roadmap {
         step_length: f64,
         update_at: UpdateAt,
     ) -> Result<Self, PrmError> {
+        Self::from_nodes_with_threads(
+            space,
+            nodes,
+            start,
+            pairs,
+            step_length,
+            update_at,
+            default_threads(),
+        )
+    }
+
+    fn from_nodes_with_threads<S: Space + ?Sized>(
+        space: &S,
+        nodes: Vec<Node>,
+        start: NodeId,
+        pairs: &[(NodeId, NodeId)],
+        step_length: f64,
+        update_at: UpdateAt,
+        threads: usize,
+    ) -> Result<Self, PrmError> {
         if start >= nodes.len() {
             return Err(PrmError::InvalidQuery(format!(
                 "start node {start} out of range"
             )));
         }
         let clock = Instant::now();
-        let visibility = SpaceVisibility(space);
-        let mut edges = Vec::with_capacity(pairs.len() * 2);
+        let mut connected = vec![false; nodes.len()];
         for &(a, b) in pairs {
             if a >= nodes.len() || b >= nodes.len() || a == b {
                 return Err(PrmError::InvalidQuery(format!("bad connection ({a}, {b})")));
             }
-            for (from, to) in [(a, b), (b, a)] {
-                let key = edges.len() as u64;
-                let drive = EdgeDrive::new(
+            connected[a] = true;
+            connected[b] = true;
+        }
+        // Every edge ends with the landmarks seen from its head node; a node heads about 2k
+        // edges, so its visibility (line-of-sight ray casts) is computed once, here.
+        let ids: Vec<NodeId> = (0..nodes.len()).collect();
+        let seen_at_node = parallel_map(&ids, threads, |&id| {
+            let mut seen = Vec::new();
+            if connected[id] {
+                space.visible_landmarks(&nodes[id].position, &mut seen);
+            }
+            seen
+        });
+        let drives = parallel_map(pairs, threads, |&(a, b)| {
+            let drive = |from: NodeId, to: NodeId, key: usize| {
+                let visibility = SeenAtHead {
+                    space,
+                    head: nodes[to].position,
+                    seen: &seen_at_node[to],
+                };
+                EdgeDrive::new(
                     nodes[from].position,
                     nodes[to].position,
                     step_length,
                     update_at,
                     &visibility,
-                    key,
-                )?;
-                edges.push(Edge { from, to, drive });
-            }
+                    key as u64,
+                )
+            };
+            Ok::<_, PrmError>([drive(a, b, 0)?, drive(b, a, 1)?])
+        });
+        let mut edges = Vec::with_capacity(pairs.len() * 2);
+        for (&(a, b), pair) in pairs.iter().zip(drives) {
+            let [forth, back] = pair?;
+            // The key numbers the directed edge, as its id does.
+            let key = edges.len() as u64;
+            edges.push(Edge {
+                from: a,
+                to: b,
+                drive: EdgeDrive { key, ..forth },
+            });
+            edges.push(Edge {
+                from: b,
+                to: a,
+                drive: EdgeDrive {
+                    key: key + 1,
+                    ..back
+                },
+            });
         }
         let mut outgoing = vec![Vec::new(); nodes.len()];
         for (id, e) in edges.iter().enumerate() {
@@ -380,11 +447,71 @@ impl Roadmap {
     }
 }
 
+/// The number of threads [`Roadmap::build`] uses: what the machine offers.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+}
+
+/// Fewest items worth a thread of their own (spawning one costs tens of microseconds).
+const MIN_ITEMS_PER_THREAD: usize = 512;
+
+/// `items.iter().map(f).collect()` over up to `threads` scoped threads, in contiguous
+/// chunks joined in order, so the result does not depend on the thread count. Scoped
+/// threads, not a pool: the roadmap is built inside plugins that may be unloaded, and no
+/// thread may outlive the call.
+fn parallel_map<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let threads = threads.min(items.len() / MIN_ITEMS_PER_THREAD).max(1);
+    if threads == 1 {
+        return items.iter().map(f).collect();
+    }
+    let chunk = items.len().div_ceil(threads);
+    let f = &f;
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = items
+            .chunks(chunk)
+            .skip(1)
+            .map(|part| scope.spawn(move || part.iter().map(f).collect::<Vec<R>>()))
+            .collect();
+        let mut out: Vec<R> = Vec::with_capacity(items.len());
+        out.extend(items[..chunk].iter().map(f));
+        for worker in workers {
+            match worker.join() {
+                Ok(part) => out.extend(part),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        out
+    })
+}
+
+/// A space's landmark visibility with the answer at one node (an edge's head) known.
+struct SeenAtHead<'a, S: ?Sized> {
+    space: &'a S,
+    head: Point2<f64>,
+    seen: &'a [Point2<f64>],
+}
+
+impl<S: Space + ?Sized> LandmarkVisibility for SeenAtHead<'_, S> {
+    fn visible_from(&self, position: &Point2<f64>, out: &mut Vec<Point2<f64>>) {
+        if *position == self.head {
+            out.extend_from_slice(self.seen);
+        } else {
+            self.space.visible_landmarks(position, out);
+        }
+    }
+}
+
 /// Candidate pairs by the neighbour rule, then collision checked; sorted for determinism.
+/// Every node is collision free (the sampler placed it so), hence [`Space::sweep_free`].
 fn connect<S: Space + ?Sized>(
     space: &S,
     nodes: &[Node],
     rule: Connection,
+    threads: usize,
 ) -> Vec<(NodeId, NodeId)> {
     let tree = RTree::bulk_load(
         nodes
@@ -393,61 +520,129 @@ fn connect<S: Space + ?Sized>(
             .map(|(i, n)| GeomWithData::new([n.position.x, n.position.y], i))
             .collect(),
     );
-    let mut candidates = BTreeSet::new();
-    for (i, node) in nodes.iter().enumerate() {
+    let ids: Vec<NodeId> = (0..nodes.len()).collect();
+    let neighbours = parallel_map(&ids, threads, |&i| {
+        let node = &nodes[i];
         let query = [node.position.x, node.position.y];
-        let mut add = |j: NodeId| {
-            if j != i && nodes[j].position != node.position {
-                candidates.insert((i.min(j), i.max(j)));
-            }
+        let distinct = |g: &&GeomWithData<[f64; 2], usize>| {
+            g.data != i && nodes[g.data].position != node.position
         };
         match rule {
-            Connection::Nearest(k) => {
-                tree.nearest_neighbor_iter(query)
-                    .filter(|g| g.data != i && nodes[g.data].position != node.position)
-                    .take(k)
-                    .for_each(|g| add(g.data));
-            }
-            Connection::Radius(r) => {
-                tree.locate_within_distance(query, r * r)
-                    .for_each(|g| add(g.data));
-            }
+            Connection::Nearest(k) => tree
+                .nearest_neighbor_iter(query)
+                .filter(distinct)
+                .take(k)
+                .map(|g| g.data)
+                .collect::<Vec<_>>(),
+            Connection::Radius(r) => tree
+                .locate_within_distance(query, r * r)
+                .filter(distinct)
+                .map(|g| g.data)
+                .collect(),
         }
-    }
+    });
+    let mut candidates: Vec<(NodeId, NodeId)> = neighbours
+        .iter()
+        .enumerate()
+        .flat_map(|(i, list)| list.iter().map(move |&j| (i.min(j), i.max(j))))
+        .collect();
+    candidates.sort_unstable();
+    candidates.dedup();
+    let free = parallel_map(&candidates, threads, |&(a, b)| {
+        space.sweep_free(&nodes[a].position, &nodes[b].position)
+    });
     candidates
         .into_iter()
-        .filter(|&(a, b)| space.path_free(&nodes[a].position, &nodes[b].position))
+        .zip(free)
+        .filter_map(|(pair, free)| free.then_some(pair))
         .collect()
 }
 
-/// A roadmap's per-edge estimator data (e.g. transfer matrices), prepared once.
+/// A roadmap's per-edge estimator data (e.g. transfer matrices), prepared on first use:
+/// most searches propagate along a small share of the edges. Each edge is prepared at most
+/// once, whichever threads ask for it.
 #[derive(Debug, Clone)]
 pub struct Prepared<E: Estimator> {
     /// The estimator.
     pub estimator: E,
-    /// `edges[id]`: what `estimator.prepare` computed for edge `id`.
-    pub edges: Vec<E::Edge>,
+    /// `edges[id]`: what `estimator.prepare` computed (or refused) for edge `id`, once asked.
+    pub(crate) edges: Vec<OnceLock<Result<E::Edge, tmpnav_ekf::EkfError>>>,
 }
 
 impl<E: Estimator> Prepared<E> {
-    /// Prepares every edge of `roadmap`.
+    /// Estimator data for the edges of `roadmap`, each prepared when first needed
+    /// ([`Prepared::prepare_all`] does them all at once, in parallel).
     pub fn new(estimator: E, roadmap: &Roadmap) -> Result<Self, PrmError> {
-        let edges = roadmap
-            .edges
-            .iter()
-            .map(|e| estimator.prepare(&e.drive))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self { estimator, edges })
+        Ok(Self {
+            estimator,
+            edges: (0..roadmap.edges.len()).map(|_| OnceLock::new()).collect(),
+        })
     }
 
-    /// Propagates `belief` along edge `id`.
+    /// Number of edges (prepared or not).
+    pub fn len(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// Whether there are no edges.
+    pub fn is_empty(&self) -> bool {
+        self.edges.is_empty()
+    }
+
+    /// Number of edges prepared so far.
+    pub fn prepared_count(&self) -> usize {
+        self.edges.iter().filter(|e| e.get().is_some()).count()
+    }
+
+    fn slot(&self, roadmap: &Roadmap, id: EdgeId) -> &Result<E::Edge, tmpnav_ekf::EkfError> {
+        self.edges[id].get_or_init(|| self.estimator.prepare(&roadmap.edges[id].drive))
+    }
+
+    /// The data of edge `id`, prepared now if it was not yet; the estimator's refusal if it
+    /// refused the edge.
+    pub fn edge(&self, roadmap: &Roadmap, id: EdgeId) -> Result<&E::Edge, PrmError> {
+        self.slot(roadmap, id)
+            .as_ref()
+            .map_err(|e| e.clone().into())
+    }
+
+    /// Prepares every edge not prepared yet, over [`default_threads`] threads; the first
+    /// refusal (by edge id), if any. For searches that will touch every edge anyway.
+    pub fn prepare_all(&self, roadmap: &Roadmap) -> Result<(), PrmError>
+    where
+        E: Sync,
+    {
+        self.prepare_all_with_threads(roadmap, default_threads())
+    }
+
+    /// [`Prepared::prepare_all`] over `threads` threads (the data do not depend on it).
+    pub fn prepare_all_with_threads(
+        &self,
+        roadmap: &Roadmap,
+        threads: usize,
+    ) -> Result<(), PrmError>
+    where
+        E: Sync,
+    {
+        let ids: Vec<EdgeId> = (0..self.edges.len()).collect();
+        parallel_map(&ids, threads, |&id| self.slot(roadmap, id).is_ok())
+            .iter()
+            .position(|ok| !ok)
+            .map_or(Ok(()), |id| self.edge(roadmap, id).map(|_| ()))
+    }
+
+    /// Propagates `belief` along edge `id` (an edge the estimator refused to prepare is
+    /// propagated without its data: the same belief, the slow way).
     pub fn propagate(
         &self,
         roadmap: &Roadmap,
         belief: &tmpnav_ekf::Belief,
         id: EdgeId,
     ) -> tmpnav_ekf::Belief {
-        self.estimator
-            .propagate(belief, &roadmap.edges[id].drive, &self.edges[id])
+        let drive = &roadmap.edges[id].drive;
+        match self.slot(roadmap, id) {
+            Ok(edge) => self.estimator.propagate(belief, drive, edge),
+            Err(_) => self.estimator.propagate_unprepared(belief, drive),
+        }
     }
 }

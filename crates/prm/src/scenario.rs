@@ -32,6 +32,11 @@ impl Space for Scenario {
         self.planning_path_free(a, b)
     }
 
+    fn sweep_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
+        // `planning_path_free` is both end tests and this sweep.
+        self.world.sweep_clear(a, b, self.planning_radius())
+    }
+
     fn visible_landmarks(&self, p: &Point2<f64>, out: &mut Vec<Point2<f64>>) {
         out.extend(
             self.landmarks

@@ -1,11 +1,11 @@
 //! The geometric queries the roadmap needs, as a trait, and an obstacle field for tests.
 
 use nalgebra::Point2;
-use tmpnav_ekf::LandmarkVisibility;
 
 /// A 2-D world as the roadmap sees it: where the robot disc fits, where it may drive,
-/// which landmarks it observes, and the named regions to instantiate.
-pub trait Space {
+/// which landmarks it observes, and the named regions to instantiate. `Sync` because the
+/// roadmap asks its collision and visibility queries from several threads.
+pub trait Space: Sync {
     /// The rectangle (min, max) that roadmap samples are drawn from.
     fn sample_bounds(&self) -> (Point2<f64>, Point2<f64>);
     /// Area (m²) of the free configuration space of the robot disc.
@@ -14,6 +14,11 @@ pub trait Space {
     fn disc_free(&self, p: &Point2<f64>) -> bool;
     /// Whether the robot disc swept straight from `a` to `b` is collision free.
     fn path_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool;
+    /// [`Space::path_free`] for ends already known to be collision free (roadmap nodes), so
+    /// an implementation may skip testing them again; the answer must be the same.
+    fn sweep_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
+        self.path_free(a, b)
+    }
     /// Appends to `out` the landmarks the sensor observes from `p`.
     fn visible_landmarks(&self, p: &Point2<f64>, out: &mut Vec<Point2<f64>>);
     /// Number of named regions.
@@ -24,15 +29,6 @@ pub trait Space {
     fn region_bounds(&self, i: usize) -> (Point2<f64>, Point2<f64>);
     /// Whether `p` lies in region `i`.
     fn region_contains(&self, i: usize, p: &Point2<f64>) -> bool;
-}
-
-/// Adapts a [`Space`] to the filters' [`LandmarkVisibility`].
-pub(crate) struct SpaceVisibility<'a, S: ?Sized>(pub &'a S);
-
-impl<S: Space + ?Sized> LandmarkVisibility for SpaceVisibility<'_, S> {
-    fn visible_from(&self, position: &Point2<f64>, out: &mut Vec<Point2<f64>>) {
-        self.0.visible_landmarks(position, out);
-    }
 }
 
 /// An axis-aligned rectangle (min, max).

@@ -194,3 +194,118 @@ fn bad_inputs_get_clear_errors() {
     .unwrap_err();
     assert!(err.to_string().contains("step_length"), "{err}");
 }
+
+fn assert_same_roadmap(a: &Roadmap, b: &Roadmap, what: &str) {
+    assert_eq!(a.nodes, b.nodes, "{what}: nodes");
+    assert_eq!(a.edges, b.edges, "{what}: edges and their drives");
+    assert_eq!(a.outgoing, b.outgoing, "{what}: outgoing lists");
+    assert_eq!(a.instances, b.instances, "{what}: instantiations");
+    assert_eq!(
+        a.free_area.to_bits(),
+        b.free_area.to_bits(),
+        "{what}: free area"
+    );
+}
+
+/// Big enough that the connection and drive phases split into several chunks.
+fn dense_config(update_at: UpdateAt) -> RoadmapConfig {
+    RoadmapConfig {
+        density: 12.0,
+        instantiations: 4,
+        connection: Connection::Nearest(10),
+        update_at,
+        ..config()
+    }
+}
+
+#[test]
+fn the_roadmap_does_not_depend_on_the_thread_count() {
+    let f = field();
+    for update_at in [UpdateAt::Nodes, UpdateAt::Steps] {
+        let cfg = dense_config(update_at);
+        let one = Roadmap::build_with_threads(&f, &cfg, Point2::new(2.0, 5.0), 1).unwrap();
+        assert!(
+            one.edges.len() > 4 * 512,
+            "{} edges: too few to split",
+            one.edges.len()
+        );
+        for threads in [2, 3, 8] {
+            let many =
+                Roadmap::build_with_threads(&f, &cfg, Point2::new(2.0, 5.0), threads).unwrap();
+            assert_same_roadmap(&one, &many, &format!("{update_at:?}, {threads} threads"));
+        }
+    }
+}
+
+#[test]
+fn the_office_roadmap_does_not_depend_on_the_thread_count() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/office.json");
+    let mut scenario = tmpnav_world::Scenario::load(&path).unwrap();
+    scenario.planner.set_density(1.0).unwrap();
+    let cfg = tmpnav_prm::scenario::roadmap_config(&scenario);
+    let start = tmpnav_prm::scenario::start_position(&scenario);
+    let one = Roadmap::build_with_threads(&scenario, &cfg, start, 1).unwrap();
+    let two = Roadmap::build_with_threads(&scenario, &cfg, start, 2).unwrap();
+    let five = Roadmap::build_with_threads(&scenario, &cfg, start, 5).unwrap();
+    assert_same_roadmap(&one, &two, "office, 2 threads");
+    assert_same_roadmap(&one, &five, "office, 5 threads");
+    // The connection test skips the end-point checks: every edge must still pass the full one.
+    for e in &one.edges {
+        assert!(
+            scenario.planning_path_free(&one.nodes[e.from].position, &one.nodes[e.to].position)
+        );
+    }
+}
+
+#[test]
+fn estimator_data_are_prepared_lazily_once_and_as_eagerly() {
+    use tmpnav_ekf::{Belief, Estimator, Models, MotionNoise, SensorNoise, TransferEstimator};
+    let f = field();
+    let roadmap =
+        Roadmap::build(&f, &dense_config(UpdateAt::Nodes), Point2::new(2.0, 5.0)).unwrap();
+    let models = Models {
+        motion: MotionNoise {
+            alpha1: 0.002,
+            alpha2: 0.0005,
+            alpha3: 0.01,
+            alpha4: 0.0005,
+        },
+        sensor: SensorNoise {
+            sigma_range: 0.1,
+            sigma_bearing: 0.05,
+        },
+    };
+    let estimator = TransferEstimator::new(models).unwrap();
+    let lazy = tmpnav_prm::Prepared::new(estimator, &roadmap).unwrap();
+    assert_eq!(lazy.len(), roadmap.edges.len());
+    assert_eq!(lazy.prepared_count(), 0, "nothing is prepared up front");
+    let belief = Belief::new(
+        nalgebra::Vector3::new(2.0, 5.0, 0.3),
+        nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.01, 0.02, 0.003)),
+    );
+    let first = roadmap.outgoing[roadmap.start][0];
+    let drive = &roadmap.edges[first].drive;
+    let by_hand = estimator.propagate(&belief, drive, &estimator.prepare(drive).unwrap());
+    assert_eq!(lazy.propagate(&roadmap, &belief, first), by_hand);
+    assert_eq!(
+        lazy.prepared_count(),
+        1,
+        "one edge asked, one edge prepared"
+    );
+    assert_eq!(lazy.propagate(&roadmap, &belief, first), by_hand);
+    assert_eq!(
+        lazy.prepared_count(),
+        1,
+        "asking again prepares nothing more"
+    );
+
+    let serial = tmpnav_prm::Prepared::new(estimator, &roadmap).unwrap();
+    serial.prepare_all_with_threads(&roadmap, 1).unwrap();
+    lazy.prepare_all_with_threads(&roadmap, 4).unwrap();
+    assert_eq!(lazy.prepared_count(), roadmap.edges.len());
+    for (id, e) in roadmap.edges.iter().enumerate() {
+        let eager = estimator.prepare(&e.drive).unwrap();
+        assert_eq!(serial.edge(&roadmap, id).unwrap(), &eager, "edge {id}");
+        assert_eq!(lazy.edge(&roadmap, id).unwrap(), &eager, "edge {id}");
+    }
+}

@@ -255,3 +255,164 @@ fn planning_clearance_narrows_doors_but_not_execution() {
         "planner.clearance: must not be negative (got -0.1)"
     );
 }
+
+/// `sweep_clear` must give exactly `segment_wall_distance > radius`, the definition it
+/// short-cuts, including segments that pass a wall at exactly the radius.
+fn assert_sweep_matches_definition(world: &World, segments: &[(Point, Point)], radius: f64) {
+    for (a, b) in segments {
+        assert_eq!(
+            world.sweep_clear(a, b, radius),
+            world.segment_wall_distance(a, b) > radius,
+            "{a} → {b}, radius {radius}: distance {}",
+            world.segment_wall_distance(a, b)
+        );
+    }
+}
+
+#[test]
+fn sweep_clear_agrees_with_the_wall_distance() {
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut walls = Vec::new();
+    for _ in 0..80 {
+        let a = p(20.0 * uniform(), 20.0 * uniform());
+        let b = p(a.x + 6.0 * uniform() - 3.0, a.y + 6.0 * uniform() - 3.0);
+        walls.push([a, b]);
+    }
+    // Axis-aligned walls on a 0.25 m lattice, passed at exactly 0.5 below.
+    walls.push([p(2.0, 2.0), p(6.0, 2.0)]);
+    walls.push([p(15.0, 3.0), p(15.0, 8.0)]);
+    let world = World::new(big_box(), walls, None);
+    let mut segments: Vec<(Point, Point)> = (0..3000)
+        .map(|_| {
+            let a = p(20.0 * uniform(), 20.0 * uniform());
+            (
+                a,
+                p(a.x + 8.0 * uniform() - 4.0, a.y + 8.0 * uniform() - 4.0),
+            )
+        })
+        .collect();
+    segments.push((p(1.0, 2.5), p(7.0, 2.5)));
+    segments.push((p(1.0, 1.5), p(3.0, 1.5)));
+    segments.push((p(14.5, 1.0), p(14.5, 9.0)));
+    segments.push((p(6.5, 2.0), p(9.0, 2.0)));
+    for radius in [0.05, 0.35, 0.5, 1.0] {
+        assert_sweep_matches_definition(&world, &segments, radius);
+    }
+    // Every decision is also the same as with no grid help at all: an empty world is clear.
+    let empty = World::new(big_box(), vec![], None);
+    assert!(empty.sweep_clear(&p(1.0, 1.0), &p(19.0, 19.0), 0.5));
+}
+
+#[test]
+fn sweep_clear_agrees_with_the_wall_distance_on_the_shipped_maps() {
+    for name in ["office.json", "willow.json", "lab.json"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios")
+            .join(name);
+        let scenario = Scenario::load(&path).unwrap();
+        let bounds = scenario.world.bounds();
+        let mut state = 0xd1b5_4a32_d192_ed03u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let segments: Vec<(Point, Point)> = (0..4000)
+            .map(|_| {
+                let a = p(
+                    bounds.min.x + bounds.width() * uniform(),
+                    bounds.min.y + bounds.height() * uniform(),
+                );
+                (
+                    a,
+                    p(a.x + 6.0 * uniform() - 3.0, a.y + 6.0 * uniform() - 3.0),
+                )
+            })
+            .collect();
+        assert_sweep_matches_definition(&scenario.world, &segments, scenario.planning_radius());
+    }
+}
+
+/// The free-area estimate cell by cell, as its definition states it: a cell counts when
+/// its centre is inside the bounds shrunk by the radius, in no obstacle and farther than
+/// the radius from every wall (the exhaustive oracle for the row-wise count).
+fn free_area_cell_by_cell(world: &World, radius: f64) -> f64 {
+    let cell = tmpnav_world::defaults::limits::FREE_AREA_CELL;
+    let b = world.bounds();
+    let columns = (b.width() / cell).ceil() as usize;
+    let rows = (b.height() / cell).ceil() as usize;
+    let mut free = 0usize;
+    for r in 0..rows {
+        for c in 0..columns {
+            let p = p(
+                b.min.x + (c as f64 + 0.5) * cell,
+                b.min.y + (r as f64 + 0.5) * cell,
+            );
+            let inside = p.x - radius >= b.min.x
+                && p.x + radius <= b.max.x
+                && p.y - radius >= b.min.y
+                && p.y + radius <= b.max.y
+                && b.contains(&p);
+            if inside
+                && !world.in_obstacle(&p)
+                && world
+                    .walls()
+                    .iter()
+                    .all(|[s, t]| tmpnav_world::geometry::point_segment_distance(&p, s, t) > radius)
+            {
+                free += 1;
+            }
+        }
+    }
+    free as f64 * cell * cell
+}
+
+#[test]
+fn free_area_counts_exactly_the_free_cells() {
+    // Solid polygons (convex, concave, slanted edges) and free-standing walls.
+    let world = World::new(
+        big_box(),
+        vec![[p(1.0, 1.0), p(6.0, 3.3)], [p(12.0, 18.0), p(19.0, 18.0)]],
+        None,
+    )
+    .with_obstacles(vec![
+        vec![p(3.0, 5.0), p(8.0, 5.5), p(7.0, 9.0), p(3.5, 8.0)],
+        vec![
+            p(10.0, 2.0),
+            p(16.0, 2.0),
+            p(16.0, 8.0),
+            p(14.0, 8.0),
+            p(14.0, 4.0),
+            p(12.0, 4.0),
+            p(12.0, 8.0),
+            p(10.0, 8.0),
+        ],
+        vec![p(4.0, 12.0), p(9.0, 16.5), p(2.5, 17.3)],
+    ]);
+    for radius in [0.0, 0.1, 0.2, 0.35, 1.3] {
+        assert_eq!(
+            world.free_area(radius),
+            free_area_cell_by_cell(&world, radius),
+            "radius {radius}"
+        );
+    }
+    for name in ["office.json", "willow.json", "lab.json"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios")
+            .join(name);
+        let scenario = Scenario::load(&path).unwrap();
+        let radius = scenario.planning_radius();
+        assert_eq!(
+            scenario.world.free_area(radius),
+            free_area_cell_by_cell(&scenario.world, radius),
+            "{name}"
+        );
+    }
+}

@@ -21,7 +21,7 @@ commands:
   gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
   bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle static office problem vs brute force
-  bench-prm   office roadmap at d=2: build phases, exact vs BFS search, transfer vs EKF (release)
+  bench-prm   office roadmap build phases at d=1,1.5,2; exact vs BFS search, transfer vs EKF (release)
   bench-configs  the paper's section 5 experiments with the four plugins (--quick: under 2 min)
   help     this text
 ";

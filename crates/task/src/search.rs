@@ -546,6 +546,14 @@ fn core_hash(hasher: &RandomState, state: &State) -> u64 {
     hasher.hash_one(state)
 }
 
+/// The group of nodes whose state equals `state`, among the groups of one state hash.
+fn same_state<'g>(groups: &'g [Vec<usize>], nodes: &[Node], state: &State) -> Option<&'g [usize]> {
+    groups
+        .iter()
+        .find(|g| g.first().is_some_and(|&m| nodes[m].state == *state))
+        .map(Vec::as_slice)
+}
+
 /// Search `task` for a plan, calling `attachment` for the operators that read its
 /// indirect fluents.
 pub fn search(
@@ -591,7 +599,9 @@ pub fn search(
     let mut nodes: Vec<Node> = Vec::new();
     let hasher = RandomState::new();
     let mut index: HashMap<u64, Vec<usize>> = HashMap::new();
-    let mut by_core: HashMap<u64, Vec<usize>> = HashMap::new();
+    // Nodes grouped by exact state (facts and fluents), for dominance: one equality test
+    // finds the group, then only attachment states are compared.
+    let mut by_core: HashMap<u64, Vec<Vec<usize>>> = HashMap::new();
     let mut h_cache = HeuristicCache {
         heuristic: &mut *heuristic,
         cache: HashMap::new(),
@@ -644,7 +654,7 @@ pub fn search(
     by_core
         .entry(core_hash(&hasher, &nodes[0].state))
         .or_default()
-        .push(0);
+        .push(vec![0]);
     let (p0, s0) = priority(0.0, h0);
     open.push(Reverse((p0, s0, 0, 0)));
     let proven_at_first_plan = admissible && options.search == SearchKind::AStar;
@@ -863,13 +873,14 @@ pub fn search(
                 }
                 None => {
                     let core = core_hash(&hasher, &child_state);
-                    if let (true, Some(a), Some(group)) =
-                        (use_dominance, attachment, by_core.get(&core))
-                    {
+                    let group = by_core
+                        .get(&core)
+                        .and_then(|groups| same_state(groups, &nodes, &child_state));
+                    if let (true, Some(a), Some(group)) = (use_dominance, attachment, group) {
                         {
                             let mut dominated = false;
                             for &m in group {
-                                if nodes[m].g <= child_g && nodes[m].state == child_state {
+                                if nodes[m].g <= child_g {
                                     match a.dominates(&nodes[m].att, &child_att)? {
                                         Some(true) => {
                                             dominated = true;
@@ -910,7 +921,14 @@ pub fn search(
                         open: h.is_some(),
                     });
                     index.entry(hash).or_default().push(new_id);
-                    by_core.entry(core).or_default().push(new_id);
+                    let groups = by_core.entry(core).or_default();
+                    match groups.iter_mut().find(|g| {
+                        g.first()
+                            .is_some_and(|&m| nodes[m].state == nodes[new_id].state)
+                    }) {
+                        Some(group) => group.push(new_id),
+                        None => groups.push(vec![new_id]),
+                    }
                     if h.is_none() {
                         stats.dead_ends += 1;
                         continue;

@@ -92,6 +92,7 @@ use tmpnav_world::Observations;
 pub use engine::{Engine, EngineStats, Motion, NoMotion};
 pub use params::{Params, SearchMode};
 pub use state::BeliefState;
+use state::{PLACE_LEN, STATE_LEN};
 
 /// Which of the paper's four cost configurations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -168,6 +169,12 @@ impl<C: Configuration> BeliefPlugin<C> {
             .ok_or_else(|| format!("no answer for region {to}"))?;
         Ok((start, motion))
     }
+
+    /// Whether configurations 3 and 4 claim dominance: only with maximum-likelihood
+    /// observations and `dominance=1` (see the crate docs).
+    fn dominance_applies(&self) -> bool {
+        self.engine.params.dominance && self.engine.params.planner.observations == Observations::Ml
+    }
 }
 
 impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
@@ -233,14 +240,27 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
 
     fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, String> {
         let n = self.engine.roadmap.nodes.len();
+        // Most pairs a task search compares are at different places; the node and the mean
+        // are the first bytes, so that is decided before decoding (unequal bytes can only
+        // hide equal values as 0.0 against -0.0, and "no" is always a sound answer).
+        if a.len() == STATE_LEN && b.len() == STATE_LEN && a[..PLACE_LEN] != b[..PLACE_LEN] {
+            BeliefState::decode(a, n)?;
+            BeliefState::decode(b, n)?;
+            return Ok(match C::KIND {
+                CostKind::DistanceAndUncertainty | CostKind::Uncertainty
+                    if !self.dominance_applies() =>
+                {
+                    None
+                }
+                _ => Some(false),
+            });
+        }
         let (a, b) = (BeliefState::decode(a, n)?, BeliefState::decode(b, n)?);
         let same_place = a.node == b.node && a.belief.mean == b.belief.mean;
         Ok(match C::KIND {
             CostKind::PathLength | CostKind::StraightLine => Some(same_place),
             CostKind::DistanceAndUncertainty | CostKind::Uncertainty => {
-                let applies = self.engine.params.dominance
-                    && self.engine.params.planner.observations == Observations::Ml;
-                if !applies {
+                if !self.dominance_applies() {
                     None
                 } else if !same_place {
                     Some(false)

@@ -10,6 +10,9 @@ use tmpnav_ekf::Belief;
 /// Bytes of an encoded state.
 pub const STATE_LEN: usize = 8 + 12 * 8;
 
+/// Bytes of the place (the node and the mean) at the start of an encoded state.
+pub const PLACE_LEN: usize = 8 + 3 * 8;
+
 /// The belief at a roadmap node.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BeliefState {

@@ -8,7 +8,10 @@ use std::process::ExitCode;
 pub enum Outcome {
     /// 0: the command did what it was asked.
     Success,
-    /// 1: invalid input (PDDL, scenario, plan file, plugin).
+    /// 1: invalid input (PDDL, scenario, plan file, plugin), or a plugin that failed in a
+    /// call. Also the code of a plugin that *crashed* (SIGSEGV, SIGBUS, SIGILL, SIGFPE in a
+    /// call into it): `tmpnav-host`'s signal handler prints which plugin and call and exits
+    /// with [`tmpnav_host::PLUGIN_CRASH_EXIT_CODE`] directly, which must equal this code.
     InvalidInput,
     /// 2: the command line itself was wrong.
     Usage,
@@ -22,7 +25,7 @@ pub enum Outcome {
 
 impl Outcome {
     /// The numeric exit code.
-    pub fn code(self) -> u8 {
+    pub const fn code(self) -> u8 {
         match self {
             Outcome::Success => 0,
             Outcome::InvalidInput => 1,
@@ -33,6 +36,10 @@ impl Outcome {
         }
     }
 }
+
+// A plugin crash ends the process from a signal handler, outside this enum: keep its code
+// the plugin-fault code.
+const _: () = assert!(tmpnav_host::PLUGIN_CRASH_EXIT_CODE == Outcome::InvalidInput.code() as i32);
 
 impl From<Outcome> for ExitCode {
     fn from(outcome: Outcome) -> Self {

@@ -1,6 +1,7 @@
 //! A started plugin as the task planner's [`Attachment`]: every call converts the
 //! planner's types to the C ABI, calls the plugin, and checks what comes back.
 
+use crate::crash::CallReport;
 use crate::limits;
 use crate::plugin::{Plugin, bounded_c_str};
 use crate::watchdog::{Late, run_limited};
@@ -194,7 +195,8 @@ impl PluginAttachment {
             format!("{context}: ")
         };
         // SAFETY: by this function's contract.
-        match unsafe { run_limited(self.call_timeout, body) } {
+        let report = CallReport::new(&self.plugin.info().name, call);
+        match unsafe { run_limited(self.call_timeout, report, body) } {
             Ok(value) => Ok(value),
             Err(Late::TimedOut) => {
                 self.abandoned.store(true, Ordering::SeqCst);
@@ -241,7 +243,8 @@ impl PluginAttachment {
         let mut error: *mut c_char = std::ptr::null_mut();
         let status = {
             // SAFETY: a live context and host-owned out-pointers.
-            unsafe { fluents(self.ctx, &mut out, &mut error) }
+            CallReport::new(self.name(), "fluents")
+                .during(|| unsafe { fluents(self.ctx, &mut out, &mut error) })
         };
         if status != ffi::STATUS_OK {
             return Err(self.plugin.take_error(error, status));
@@ -292,7 +295,8 @@ impl PluginAttachment {
         let free = |buffer: ffi::Buffer| {
             if let Some(free_buffer) = self.table().free_buffer {
                 // SAFETY: handed out by this plugin, released exactly once.
-                unsafe { free_buffer(buffer.data, buffer.len) };
+                CallReport::new(self.name(), "free_buffer")
+                    .during(|| unsafe { free_buffer(buffer.data, buffer.len) });
             }
         };
         if buffer.len > limits::MAX_STATE_BYTES {
@@ -457,7 +461,7 @@ impl Drop for PluginAttachment {
             let _guard = self.lock();
             // SAFETY: the context came from `create` and is destroyed exactly once,
             // after every other call on it.
-            unsafe { destroy(self.ctx) };
+            CallReport::new(self.name(), "destroy").during(|| unsafe { destroy(self.ctx) });
         }
     }
 }
@@ -751,7 +755,8 @@ impl Attachment for PluginAttachment {
         let converted = self.waypoints(&plan, &context);
         if let Some(free_motion_plan) = self.table().free_motion_plan {
             // SAFETY: filled by this plugin's `motion_plan`, released exactly once.
-            unsafe { free_motion_plan(&mut plan) };
+            CallReport::new(self.name(), "free_motion_plan")
+                .during(|| unsafe { free_motion_plan(&mut plan) });
         }
         converted.map(Some)
     }

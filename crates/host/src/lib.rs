@@ -24,9 +24,16 @@
 //! returns them as errors). With [`PluginOptions::call_timeout`], a call that runs
 //! past the limit fails too; it cannot be stopped, only abandoned (it keeps running on
 //! its worker thread, and that plugin's context and library are leaked), so the planner
-//! reports the fault instead of hanging. A C plugin that corrupts memory or crashes cannot be
-//! contained in-process; that would need a separate process per plugin, which tmpnav
-//! does not do.
+//! reports the fault instead of hanging.
+//!
+//! # What is reported, not contained
+//!
+//! A native plugin that crashes (`SIGSEGV`, `SIGBUS`, `SIGILL`, `SIGFPE` inside any call
+//! into it) ends the process with ``tmpnav: plugin `NAME` crashed (SIGSEGV) during
+//! `evaluate`; the process cannot continue safely`` on stderr and exit code
+//! [`PLUGIN_CRASH_EXIT_CODE`] ([`crash`]). It cannot be survived: the plugin shares the
+//! host's memory and may have corrupted it. Containing crashes (and memory corruption that
+//! does not crash) would need a separate process per plugin, which tmpnav does not do.
 //!
 //! # Lifetimes
 //!
@@ -35,6 +42,7 @@
 //! including several copies of the same file's contexts, may be loaded at once: each
 //! library gets its own handle and nothing is cached per process.
 
+pub mod crash;
 mod error;
 mod instance;
 pub mod limits;
@@ -42,6 +50,7 @@ mod plugin;
 mod search;
 mod watchdog;
 
+pub use crash::PLUGIN_CRASH_EXIT_CODE;
 pub use error::LoadError;
 pub use instance::PluginAttachment;
 pub use plugin::{Plugin, PluginInfo, PluginOptions};

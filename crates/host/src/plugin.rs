@@ -1,6 +1,7 @@
 //! Loading a plugin library and checking its table before anything in it is called
 //! (other than the entry function itself).
 
+use crate::crash::CallReport;
 use crate::error::LoadError;
 use crate::instance::PluginAttachment;
 use crate::limits;
@@ -92,10 +93,13 @@ impl Plugin {
         let flags = RTLD_NOW | RTLD_LOCAL;
         // SAFETY: loading runs the library's initialisers; that is the one thing a
         // plugin can do before it is checked, as with any shared library.
-        let library = unsafe { Library::open(Some(path), flags) }.map_err(|e| LoadError::Open {
-            path: path.to_owned(),
-            message: strip_path(&e.to_string(), path),
-        })?;
+        let report = CallReport::new(&path.display().to_string(), "dlopen");
+        let library = report
+            .during(|| unsafe { Library::open(Some(path), flags) })
+            .map_err(|e| LoadError::Open {
+                path: path.to_owned(),
+                message: strip_path(&e.to_string(), path),
+            })?;
         let table = read_table(path, &library)?;
         let layout_checked = check_rust_layout(path, &library)?;
         let info = PluginInfo {
@@ -194,7 +198,8 @@ impl Plugin {
                 (status, ctx as usize, error as usize)
             };
             // SAFETY: see the comment above.
-            unsafe { run_limited(options.call_timeout, body) }
+            let report = CallReport::new(&self.loaded.info.name, "create");
+            unsafe { run_limited(options.call_timeout, report, body) }
         };
         let (status, ctx, error) = match outcome {
             Ok((status, ctx, error)) => (status, ctx as *mut c_void, error as *mut c_char),
@@ -249,7 +254,8 @@ impl Plugin {
         let text = unsafe { bounded_c_str(error, limits::MAX_MESSAGE_BYTES) };
         if let Some(free_error) = self.loaded.table.free_error {
             // SAFETY: handed out by this plugin, released exactly once.
-            unsafe { free_error(error) };
+            let report = CallReport::new(&self.loaded.info.name, "free_error");
+            report.during(|| unsafe { free_error(error) });
         }
         match text {
             Some(text) => text,
@@ -346,7 +352,8 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
         }
     };
     // SAFETY: the entry symbol of ABI 1 is `const tmpnav_plugin_table *(void)`.
-    let table_ptr = unsafe { entry() };
+    let report = CallReport::new(&path.display().to_string(), "tmpnav_plugin_v1");
+    let table_ptr = report.during(|| unsafe { entry() });
     if table_ptr.is_null() {
         return Err(LoadError::NullTable {
             path: path.to_owned(),

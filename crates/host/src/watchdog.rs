@@ -9,6 +9,7 @@
 //! `destroy`, and keeps its library loaded until the process exits: the abandoned call
 //! may still be using the context and the library's code.
 
+use crate::crash::CallReport;
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -38,18 +39,21 @@ pub(crate) enum Late {
     Lost,
 }
 
-/// Run `body` with a time limit: inline when `limit` is `None`, otherwise on a worker
-/// thread that is abandoned when the limit passes.
+/// Run `body`, a call into a plugin, with a time limit: inline when `limit` is `None`,
+/// otherwise on a worker thread that is abandoned when the limit passes. Either way the
+/// call runs under `report` (crate::crash), on the thread that makes it, so a crash in it
+/// is reported with the plugin's name and the call.
 ///
 /// # Safety
 /// Everything `body` captures must stay valid for as long as `body` may run, even after
 /// this function has returned [`Late::TimedOut`], and must be usable from another thread.
 pub(crate) unsafe fn run_limited<T: 'static>(
     limit: Option<Duration>,
+    report: CallReport,
     body: impl FnOnce() -> T + 'static,
 ) -> Result<T, Late> {
     let Some(limit) = limit else {
-        return Ok(body());
+        return Ok(report.during(body));
     };
     let (sender, receiver) = mpsc::sync_channel(1);
     let body = AssertSend(body);
@@ -59,7 +63,7 @@ pub(crate) unsafe fn run_limited<T: 'static>(
             let body = body.into_inner();
             // The receiver is gone when the call was abandoned; the answer (and whatever
             // buffers it holds) is then leaked with it, which is the price of abandoning.
-            let _ = sender.send(AssertSend(body()));
+            let _ = sender.send(AssertSend(report.during(body)));
         });
     if worker.is_err() {
         return Err(Late::Lost);

@@ -7,6 +7,7 @@
 //! | parameter | effect |
 //! |---|---|
 //! | `panic=create\|initial_state\|evaluate` | panics in that entry point |
+//! | `crash=create\|initial_state\|evaluate` | dereferences a null pointer in that entry point (SIGSEGV, like a buggy C plugin; x86-64 and aarch64 only) |
 //! | `fail=create\|initial_state\|evaluate` | returns an error (text from `message=...`) |
 //! | `cost=nan\|inf\|-inf\|negative` | `evaluate` answers that value of `external` |
 //! | `state=null\|oversized` | `evaluate` hands out a null state pointer with a non-zero length, or a state of 2 MiB |
@@ -46,6 +47,7 @@ impl Entry {
 enum Fault {
     None,
     Panic(Entry),
+    Crash(Entry),
     Fail(Entry, String),
     Cost(f64),
     NullState,
@@ -73,6 +75,10 @@ impl Faults {
             Fault::Panic(entry) if *entry == here => {
                 panic!("injected panic in {}", entry_name(here))
             }
+            Fault::Crash(entry) if *entry == here => {
+                load_from_null();
+                Err("the null load did not fault".to_owned())
+            }
             Fault::Fail(entry, message) if *entry == here => Err(message.clone()),
             Fault::Sleep(entry, duration) if *entry == here => {
                 std::thread::sleep(*duration);
@@ -82,6 +88,25 @@ impl Faults {
         }
     }
 }
+
+/// A load from address 0, as a C plugin with a null-pointer bug does. Written in assembly:
+/// in Rust a null dereference is undefined behaviour, and debug builds turn it into a
+/// panic, which the SDK would catch and report as an ordinary error.
+fn load_from_null() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: none intended: this faults (SIGSEGV), which is the point of `crash=`.
+    unsafe {
+        std::arch::asm!("mov {v}, qword ptr [{p}]", p = in(reg) 0usize, v = out(reg) _);
+    }
+    #[cfg(target_arch = "aarch64")]
+    // SAFETY: as above.
+    unsafe {
+        std::arch::asm!("ldr {v}, [{p}]", p = in(reg) 0usize, v = out(reg) _);
+    }
+}
+
+/// Whether [`load_from_null`] faults on this target.
+const CAN_CRASH: bool = cfg!(any(target_arch = "x86_64", target_arch = "aarch64"));
 
 fn entry_name(entry: Entry) -> &'static str {
     match entry {
@@ -107,6 +132,10 @@ fn parse_fault(params: &[(&str, &str)]) -> Result<(Fault, u64), String> {
     for &(key, value) in params {
         match key {
             "panic" => set(Fault::Panic(Entry::parse(key, value)?), &mut fault)?,
+            "crash" if !CAN_CRASH => {
+                return Err("not supported: crash= on this architecture".to_owned());
+            }
+            "crash" => set(Fault::Crash(Entry::parse(key, value)?), &mut fault)?,
             "fail" => set(
                 Fault::Fail(Entry::parse(key, value)?, String::new()),
                 &mut fault,
@@ -165,7 +194,7 @@ impl MotionCostPlugin for Faults {
     const NAME: &'static CStr = c"faults";
     const VERSION: &'static CStr = c"0.1.0";
     const DESCRIPTION: &'static CStr =
-        c"misbehaves on demand (panics, bad costs and states, sleeps, failures) to test the host";
+        c"misbehaves on demand (panics, crashes, bad costs and states, sleeps, failures) to test the host";
 
     fn create(params: &[(&str, &str)], _scenario: &str) -> Result<Self, String> {
         let (fault, after) = parse_fault(params)?;

@@ -51,8 +51,9 @@ thread_local! {
     /// initialisation.
     static CURRENT: Cell<*const CallReport> = const { Cell::new(std::ptr::null()) };
 
-    /// This thread's alternate signal stack, when this module had to provide one.
-    static ALT_STACK: RefCell<Option<AltStack>> = const { RefCell::new(None) };
+    /// Whether this thread's alternate signal stack was seen to, and the one this module
+    /// provided, if it had to.
+    static ALT_STACK: RefCell<AltStackState> = const { RefCell::new(AltStackState::Unchecked) };
 }
 
 /// The dispositions found before ours, in the order of [`SIGNALS`], for handing a signal
@@ -123,6 +124,19 @@ fn install_handler() {
     });
 }
 
+/// A thread's alternate signal stack, as far as this module knows.
+enum AltStackState {
+    /// Not looked at yet.
+    Unchecked,
+    /// The thread had one already (Rust's runtime gives one to the threads it starts).
+    Present,
+    /// Provided here; held only so that it is freed (after being disabled) with the thread.
+    Ours(#[allow(dead_code)] AltStack),
+    /// None could be set up (`sigaltstack` failed): a crash is still reported, except one
+    /// that exhausted the thread's stack.
+    Unavailable,
+}
+
 /// An alternate signal stack this module allocated for one thread; disabled and freed
 /// when the thread ends.
 struct AltStack {
@@ -154,7 +168,7 @@ impl Drop for AltStack {
 fn ensure_alt_stack() {
     let _ = ALT_STACK.try_with(|slot| {
         let mut slot = slot.borrow_mut();
-        if slot.is_some() {
+        if !matches!(*slot, AltStackState::Unchecked) {
             return;
         }
         // SAFETY: zeroed stack_t is a valid out-parameter.
@@ -162,7 +176,8 @@ fn ensure_alt_stack() {
         // SAFETY: query only.
         unsafe { libc::sigaltstack(std::ptr::null(), &mut current) };
         if current.ss_flags & libc::SS_DISABLE == 0 {
-            return; // this thread has one already
+            *slot = AltStackState::Present;
+            return;
         }
         let mut memory = vec![0u8; ALT_STACK_BYTES].into_boxed_slice();
         let stack = libc::stack_t {
@@ -172,9 +187,11 @@ fn ensure_alt_stack() {
         };
         // SAFETY: the memory lives in the thread-local until the thread ends, where
         // `AltStack::drop` disables the stack before freeing it.
-        if unsafe { libc::sigaltstack(&stack, std::ptr::null_mut()) } == 0 {
-            *slot = Some(AltStack { memory });
-        }
+        *slot = if unsafe { libc::sigaltstack(&stack, std::ptr::null_mut()) } == 0 {
+            AltStackState::Ours(AltStack { memory })
+        } else {
+            AltStackState::Unavailable
+        };
     });
 }
 
@@ -277,6 +294,39 @@ mod tests {
             assert_eq!(CURRENT.get(), &outer as *const CallReport);
         });
         assert!(CURRENT.get().is_null());
+    }
+
+    fn current_alt_stack() -> libc::stack_t {
+        // SAFETY: zeroed stack_t is a valid out-parameter; query only.
+        let mut current: libc::stack_t = unsafe { std::mem::zeroed() };
+        unsafe { libc::sigaltstack(std::ptr::null(), &mut current) };
+        current
+    }
+
+    #[test]
+    fn a_thread_without_an_alternate_stack_gets_one_for_its_calls() {
+        std::thread::spawn(|| {
+            // Take away the stack Rust's runtime gave this thread, as if C had started it.
+            let disable = libc::stack_t {
+                ss_sp: std::ptr::null_mut(),
+                ss_flags: libc::SS_DISABLE,
+                ss_size: 0,
+            };
+            // SAFETY: disabling this thread's alternate stack, which is not in use.
+            unsafe { libc::sigaltstack(&disable, std::ptr::null_mut()) };
+            assert_ne!(current_alt_stack().ss_flags & libc::SS_DISABLE, 0);
+            CallReport::new("a", "evaluate").during(|| {
+                let current = current_alt_stack();
+                assert_eq!(current.ss_flags & libc::SS_DISABLE, 0);
+                assert_eq!(current.ss_size, ALT_STACK_BYTES);
+            });
+            // Provided once per thread, not once per call.
+            let first = current_alt_stack().ss_sp;
+            CallReport::new("a", "evaluate").during(|| ());
+            assert_eq!(current_alt_stack().ss_sp, first);
+        })
+        .join()
+        .unwrap();
     }
 
     #[test]

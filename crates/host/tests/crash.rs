@@ -183,6 +183,24 @@ fn a_crash_on_the_timeout_worker_thread_is_reported_too() {
 }
 
 #[test]
+fn a_stack_overflow_inside_the_plugin_is_reported_from_the_alternate_stack() {
+    // The handler cannot run on the exhausted stack: this is what SA_ONSTACK is for.
+    child_case();
+    let dir = scratch("recurse");
+    let good = c_fixture(&dir, "good", &[]);
+    let recurse = c_fixture(&dir, "recurse", &["FAULT_RECURSE"]);
+    for case in ["evaluate", "evaluate_on_worker"] {
+        let output = in_child(
+            "a_stack_overflow_inside_the_plugin_is_reported_from_the_alternate_stack",
+            case,
+            &recurse,
+            &good,
+        );
+        assert_reported(&output, "SIGSEGV", "evaluate");
+    }
+}
+
+#[test]
 #[cfg(target_arch = "x86_64")]
 fn a_division_by_zero_is_reported_as_sigfpe() {
     child_case();

@@ -253,6 +253,25 @@ fn ctrl_c_stops_tmpnav_plan_with_exit_130() {
     assert!(stderr.contains("interrupted"), "{stderr}");
 }
 
+#[test]
+fn anytime_greedy_solve_improves_its_first_plan_to_the_proven_optimum() {
+    // Greedy FF takes `give-up` (one action) first; without --anytime that is the answer,
+    // with it the search goes on to the optimum n + 1 and proves it.
+    let (d, p) = sweep("anytime", 8);
+    let greedy = ["--search", "gbfs", "--heuristic", "ff"];
+    let plain = solve_command(&d, &p, &greedy).output().unwrap();
+    assert_eq!(plain.status.code(), Some(0), "{}", text(&plain.stderr));
+    assert!(text(&plain.stdout).starts_with("; cost = 1000\n"));
+    let output = solve_command(&d, &p, &[&greedy[..], &["--anytime"]].concat())
+        .output()
+        .unwrap();
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(0), "{stderr}");
+    assert!(text(&output.stdout).starts_with("; cost = 9\n"), "{stderr}");
+    assert_eq!(reported_costs(&stderr), [1000.0, 9.0], "{stderr}");
+    assert!(stderr.contains("optimal: cost 9"), "{stderr}");
+}
+
 /// The costs of the `plan found: cost X, ...` lines of stderr, in order.
 fn reported_costs(stderr: &str) -> Vec<f64> {
     stderr

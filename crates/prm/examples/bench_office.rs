@@ -76,6 +76,14 @@ fn load(path: &Path, density: f64) -> Result<Scenario, String> {
     Ok(scenario)
 }
 
+/// CPU time this thread has run (Linux `/proc/thread-self/schedstat`), for timings that the
+/// other processes on a loaded machine do not inflate; `None` elsewhere.
+fn thread_cpu_time() -> Option<Duration> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(ns))
+}
+
 /// One fresh build's phase times (the scenario is reloaded so its cached free area is not).
 #[derive(Clone, Copy)]
 struct Phases {
@@ -87,6 +95,8 @@ struct Phases {
     create: Duration,
     /// Preparing every edge's transfer afterwards.
     transfers: Duration,
+    /// CPU time of `create` on this thread (all of it when built on one thread).
+    create_cpu: Option<Duration>,
 }
 
 fn one_build(path: &Path, density: f64, threads: usize) -> Result<(Phases, Roadmap), String> {
@@ -95,6 +105,7 @@ fn one_build(path: &Path, density: f64, threads: usize) -> Result<(Phases, Roadm
     let _ = scenario.world.free_area(scenario.planning_radius());
     let free_area = clock.elapsed();
     let config = scenario::roadmap_config(&scenario);
+    let cpu = thread_cpu_time();
     let clock = Instant::now();
     let roadmap = Roadmap::build_with_threads(
         &scenario,
@@ -107,6 +118,9 @@ fn one_build(path: &Path, density: f64, threads: usize) -> Result<(Phases, Roadm
         TransferEstimator::new(scenario::models(&scenario)).map_err(|e| e.to_string())?;
     let prepared = Prepared::new(transfer, &roadmap).map_err(|e| e.to_string())?;
     let create = clock.elapsed();
+    let create_cpu = thread_cpu_time()
+        .zip(cpu)
+        .map(|(after, before)| after - before);
     let clock = Instant::now();
     prepared
         .prepare_all_with_threads(&roadmap, threads)
@@ -121,6 +135,7 @@ fn one_build(path: &Path, density: f64, threads: usize) -> Result<(Phases, Roadm
             drives: t.observations,
             create,
             transfers,
+            create_cpu,
         },
         roadmap,
     ))
@@ -140,7 +155,7 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
         path.display()
     );
     println!(
-        "{:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} | {:>15}",
+        "{:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} | {:>15}",
         "d",
         "nodes",
         "edges",
@@ -150,6 +165,7 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
         "edge drives",
         "create (lazy)",
         "create, 1 thr",
+        "CPU, 1 thr",
         "all transfers"
     );
     for &density in densities {
@@ -164,7 +180,7 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
         }
         let cell = |(best, median): (f64, f64)| format!("{best:6.2} / {median:6.2}");
         println!(
-            "{density:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} | {:>15}",
+            "{density:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} | {:>15}",
             size.0,
             size.1,
             cell(best_median(&parallel, |p| p.free_area)),
@@ -173,12 +189,18 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
             cell(best_median(&parallel, |p| p.drives)),
             cell(best_median(&parallel, |p| p.create)),
             cell(best_median(&serial, |p| p.create)),
+            if serial.iter().all(|p| p.create_cpu.is_some()) {
+                cell(best_median(&serial, |p| p.create_cpu.unwrap_or_default()))
+            } else {
+                "n/a".to_owned()
+            },
             cell(best_median(&parallel, |p| p.transfers)),
         );
     }
     println!(
         "(sampling includes the free area; create = sampling + connection + edge drives + lazy \
-         estimator data; all transfers = preparing every edge afterwards, as an exact search does)"
+         estimator data; CPU = the one-thread create's CPU time, which a loaded machine does not \
+         inflate; all transfers = preparing every edge afterwards, as an exact search does)"
     );
     Ok(())
 }

@@ -343,7 +343,11 @@ impl Roadmap {
                 },
             });
         }
-        let mut outgoing = vec![Vec::new(); nodes.len()];
+        let mut degree = vec![0usize; nodes.len()];
+        for e in &edges {
+            degree[e.from] += 1;
+        }
+        let mut outgoing: Vec<Vec<EdgeId>> = degree.into_iter().map(Vec::with_capacity).collect();
         for (id, e) in edges.iter().enumerate() {
             outgoing[e.from].push(id);
         }
@@ -717,6 +721,9 @@ impl NodeGrid {
     }
 }
 
+/// One edge's prepared data, or why the estimator refused the edge.
+type Slot<E> = Result<<E as Estimator>::Edge, tmpnav_ekf::EkfError>;
+
 /// A roadmap's per-edge estimator data (e.g. transfer matrices), prepared on first use:
 /// most searches propagate along a small share of the edges. Each edge is prepared at most
 /// once, whichever threads ask for it.
@@ -724,8 +731,12 @@ impl NodeGrid {
 pub struct Prepared<E: Estimator> {
     /// The estimator.
     pub estimator: E,
-    /// `edges[id]`: what `estimator.prepare` computed (or refused) for edge `id`, once asked.
-    pub(crate) edges: Vec<OnceLock<Result<E::Edge, tmpnav_ekf::EkfError>>>,
+    /// `edges[id]`: what `estimator.prepare` computed (or refused) for edge `id`, once asked;
+    /// boxed so that the slots of edges never asked for cost a pointer, not a transfer
+    /// (a few MB a roadmap to allocate and touch at every `create`).
+    // Spelt out, not `Slot<E>`: derive only bounds `E::Edge` when it sees the projection.
+    #[allow(clippy::type_complexity)]
+    pub(crate) edges: Vec<OnceLock<Box<Result<E::Edge, tmpnav_ekf::EkfError>>>>,
 }
 
 impl<E: Estimator> Prepared<E> {
@@ -753,8 +764,8 @@ impl<E: Estimator> Prepared<E> {
         self.edges.iter().filter(|e| e.get().is_some()).count()
     }
 
-    fn slot(&self, roadmap: &Roadmap, id: EdgeId) -> &Result<E::Edge, tmpnav_ekf::EkfError> {
-        self.edges[id].get_or_init(|| self.estimator.prepare(&roadmap.edges[id].drive))
+    fn slot(&self, roadmap: &Roadmap, id: EdgeId) -> &Slot<E> {
+        self.edges[id].get_or_init(|| Box::new(self.estimator.prepare(&roadmap.edges[id].drive)))
     }
 
     /// The data of edge `id`, prepared now if it was not yet; the estimator's refusal if it

@@ -92,9 +92,10 @@ impl EdgeTransfer {
 
     /// Applies the transfer to a start covariance: `Φ (I + Σ₀ J)⁻¹ Σ₀ Φᵀ + W`.
     pub fn apply(&self, cov: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-        let posterior = (Matrix3::identity() + cov * self.information)
-            .lu()
-            .solve(cov)?;
+        // I + Σ₀J has eigenvalues ≥ 1 (it is similar to I + Σ₀^½ J Σ₀^½), so the closed
+        // form 3×3 inverse is as accurate here as a pivoted LU, at a fraction of its cost:
+        // this runs once per label an exact search creates.
+        let posterior = (Matrix3::identity() + cov * self.information).try_inverse()? * cov;
         Some(symmetrise(
             &(self.phi * posterior * self.phi.transpose() + self.added),
         ))

@@ -20,7 +20,7 @@
 
 use std::cell::{Cell, RefCell};
 use std::sync::atomic::AtomicBool;
-use std::sync::{Once, OnceLock};
+use std::sync::{Arc, Once, OnceLock};
 
 /// The exit code after a plugin crashed: `tmpnav`'s code for a plugin fault (1).
 pub const PLUGIN_CRASH_EXIT_CODE: i32 = 1;
@@ -37,13 +37,20 @@ const SIGNALS: [(libc::c_int, &str); 4] = [
 /// handler needs, and above `MINSIGSTKSZ` everywhere.
 const ALT_STACK_BYTES: usize = 64 * 1024;
 
-/// What to say if the call in progress on this thread crashes: `text[..split]`, the
-/// signal's name, `text[split..]`. Formatted before the call: the handler cannot format.
+/// What to say if the call in progress on this thread crashes: `head`, the signal's
+/// name, [`DURING`], `call`, [`TAIL`]. The handler cannot format, so the pieces are ready
+/// before the call; the plugin's part is built once per plugin and thread, not per call
+/// (a task search calls `dominates` and `evaluate` millions of times).
 #[derive(Debug)]
 pub(crate) struct CallReport {
-    text: Box<[u8]>,
-    split: usize,
+    /// ``tmpnav: plugin `NAME` crashed (``.
+    head: Arc<[u8]>,
+    /// The entry point called.
+    call: &'static str,
 }
+
+const DURING: &str = ") during `";
+const TAIL: &str = "`; the process cannot continue safely\n";
 
 thread_local! {
     /// The report of the plugin call in progress on this thread, or null. Const-initialised
@@ -68,14 +75,22 @@ static REPORTING: AtomicBool = AtomicBool::new(false);
 
 impl CallReport {
     /// The report for `call` (an entry point name such as `evaluate`) into `plugin`.
-    pub(crate) fn new(plugin: &str, call: &str) -> CallReport {
-        let head = format!("tmpnav: plugin `{plugin}` crashed (");
-        let tail = format!(") during `{call}`; the process cannot continue safely\n");
-        let split = head.len();
+    pub(crate) fn new(plugin: &str, call: &'static str) -> CallReport {
         CallReport {
-            text: format!("{head}{tail}").into_bytes().into_boxed_slice(),
-            split,
+            head: head_for(plugin),
+            call,
         }
+    }
+
+    /// The pieces of the message for `signal`, in order.
+    fn pieces<'a>(&'a self, signal: &'a str) -> [&'a [u8]; 5] {
+        [
+            &self.head,
+            signal.as_bytes(),
+            DURING.as_bytes(),
+            self.call.as_bytes(),
+            TAIL.as_bytes(),
+        ]
     }
 
     /// Run `body` (a call into the plugin) with this report armed on the current thread.
@@ -95,6 +110,37 @@ impl CallReport {
         std::sync::atomic::compiler_fence(std::sync::atomic::Ordering::SeqCst);
         body()
     }
+}
+
+thread_local! {
+    /// The head of the last plugin this thread called, for reuse. Never read by the
+    /// signal handler.
+    static LAST_HEAD: RefCell<Option<NamedHead>> = const { RefCell::new(None) };
+}
+
+/// A plugin's name and the head of its crash message.
+type NamedHead = (Box<str>, Arc<[u8]>);
+
+/// ``tmpnav: plugin `NAME` crashed (`` for `plugin`, shared with earlier calls into it.
+fn head_for(plugin: &str) -> Arc<[u8]> {
+    let build = || -> Arc<[u8]> {
+        format!("tmpnav: plugin `{plugin}` crashed (")
+            .into_bytes()
+            .into()
+    };
+    LAST_HEAD
+        .try_with(|slot| {
+            let mut slot = slot.borrow_mut();
+            if let Some((name, head)) = slot.as_ref()
+                && **name == *plugin
+            {
+                return Arc::clone(head);
+            }
+            let head = build();
+            *slot = Some((plugin.into(), Arc::clone(&head)));
+            head
+        })
+        .unwrap_or_else(|_| build())
 }
 
 /// Install the handler for every signal in [`SIGNALS`], once per process.
@@ -219,9 +265,9 @@ extern "C" fn on_fault(signal: libc::c_int, info: *mut libc::siginfo_t, _: *mut 
     // SAFETY: `report` points at the CallReport of the call in progress on this thread,
     // which lives until the call returns (and the call does not return: we exit).
     let report = unsafe { &*report };
-    write_all(&report.text[..report.split]);
-    write_all(name.as_bytes());
-    write_all(&report.text[report.split..]);
+    for piece in report.pieces(name) {
+        write_all(piece);
+    }
     // SAFETY: _exit is async-signal-safe and ends the process at once (no destructors,
     // no atexit handlers: nothing may run on memory the plugin may have corrupted).
     unsafe { libc::_exit(PLUGIN_CRASH_EXIT_CODE) }
@@ -271,11 +317,11 @@ mod tests {
     #[test]
     fn the_report_reads_as_one_sentence_around_the_signal_name() {
         let report = CallReport::new("faults", "evaluate");
-        let text = format!(
-            "{}SIGSEGV{}",
-            String::from_utf8_lossy(&report.text[..report.split]),
-            String::from_utf8_lossy(&report.text[report.split..])
-        );
+        let text: String = report
+            .pieces("SIGSEGV")
+            .iter()
+            .map(|p| String::from_utf8_lossy(p))
+            .collect();
         assert_eq!(
             text,
             "tmpnav: plugin `faults` crashed (SIGSEGV) during `evaluate`; the process cannot \

@@ -185,7 +185,7 @@ impl PluginAttachment {
     /// library never unloaded (see `Drop`).
     unsafe fn limited<T: 'static>(
         &self,
-        call: &str,
+        call: &'static str,
         context: &str,
         body: impl FnOnce() -> T + 'static,
     ) -> Result<T, AttachmentError> {

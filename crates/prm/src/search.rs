@@ -945,7 +945,7 @@ mod tests {
     #[test]
     fn loewner_test_agrees_with_eigenvalues() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let mut random_cov = |rng: &mut ChaCha8Rng| {
+        let random_cov = |rng: &mut ChaCha8Rng| {
             let a = Matrix3::from_fn(|_, _| rng.random::<f64>() - 0.5);
             a * a.transpose() * 0.1
         };

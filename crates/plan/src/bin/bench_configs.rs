@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 use tmpnav_plan::{PlanError, PlanRun, Session, draw_routes, load_problem};
 use tmpnav_task::attachment::{Attachment, Call};
-use tmpnav_task::search::Options;
+use tmpnav_task::search::{Options, SearchKind};
 
 /// (config, d, c, Some((time s, cost)) or None = infeasible).
 type PaperRow = (&'static str, f64, usize, Option<(f64, f64)>);
@@ -40,7 +40,13 @@ const PAPER_TABLE1: &[PaperRow] = &[
 ];
 
 /// Dominance tolerance of the exact search in this benchmark (m², rad²).
-const EXACT_TOLERANCE: f64 = 1e-3;
+const EXACT_TOLERANCE: f64 = 1e-2;
+/// The weight of the satisficing task search.
+const WASTAR_WEIGHT: f64 = 2.0;
+/// Time limit of the exact-search A* runs of config4 in the full grid: A* expands
+/// 10^3–10^4 beliefs there and each needs its own exact search, so those runs mostly
+/// show how far that combination is from practical.
+const EXACT_ASTAR_LIMIT: Duration = Duration::from_secs(20);
 /// Label cap of the exact search in this benchmark.
 const EXACT_LABEL_CAP: usize = 50_000;
 
@@ -67,11 +73,49 @@ struct Measure {
     trace: f64,
 }
 
+/// The task search of a run: A* (optimal over the plugin's answers) or weighted A*
+/// (satisficing, as the paper's POPF-TIF is), both with LM-cut.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum TaskSearch {
+    AStar,
+    WeightedAStar,
+}
+
+impl TaskSearch {
+    fn name(self) -> &'static str {
+        match self {
+            TaskSearch::AStar => "A*",
+            TaskSearch::WeightedAStar => "wA*",
+        }
+    }
+
+    fn options(self, limit: Duration) -> Options {
+        let mut options = Options::default();
+        options.limits.time_limit = Some(limit);
+        if self == TaskSearch::WeightedAStar {
+            options.search = SearchKind::WeightedAStar;
+            options.weight = WASTAR_WEIGHT;
+        }
+        options
+    }
+}
+
 fn plan_once(
     plugin: &str,
     scenario: &Path,
     problem: &Path,
     params: &[(&str, String)],
+    limit: Duration,
+) -> Result<(Measure, Option<(Session, PlanRun)>)> {
+    plan_with(plugin, scenario, problem, params, TaskSearch::AStar, limit)
+}
+
+fn plan_with(
+    plugin: &str,
+    scenario: &Path,
+    problem: &Path,
+    params: &[(&str, String)],
+    task_search: TaskSearch,
     limit: Duration,
 ) -> Result<(Measure, Option<(Session, PlanRun)>)> {
     let (domain, problem) = load_problem(&root().join("domains/office.pddl"), problem)
@@ -94,8 +138,7 @@ fn plan_once(
         Err(PlanError::Unsolvable(m)) => return Ok((failed(short(&m), clock), None)),
         Err(e) => bail!("{plugin}: {e}"),
     };
-    let mut options = Options::default();
-    options.limits.time_limit = Some(limit);
+    let options = task_search.options(limit);
     match session.plan(&domain, &problem, &options) {
         Ok(run) if run.status.stopped_early() => {
             Ok((failed(format!("limit {} s", limit.as_secs()), clock), None))
@@ -199,8 +242,8 @@ fn main() -> Result<()> {
     let willow = root().join("scenarios/willow.json");
 
     let table_cells =
-        2 * settings.densities.len() * settings.cubicles.len() * settings.seeds.len() * 2;
-    let bar = ProgressBar::new((table_cells + 2 + 2 + 4) as u64);
+        2 * settings.densities.len() * settings.cubicles.len() * settings.seeds.len() * 4;
+    let bar = ProgressBar::new((table_cells + 3 + 2 + 4) as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} ({elapsed})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -212,96 +255,125 @@ fn main() -> Result<()> {
     // --- Table 1 ---
     let _ = writeln!(
         report,
-        "## Table 1: office, planning time (s) and cost; median [min–max] over seeds {:?}; task search A* (LM-cut), time limit {} s per run; exact with tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
+        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?}; LM-cut; A* is optimal over the plugin's answers, wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A* in the full grid); exact search with dominance tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
         settings.seeds,
-        settings.limit.as_secs()
+        settings.limit.as_secs(),
+        EXACT_ASTAR_LIMIT.as_secs(),
     );
     let _ = writeln!(
         report,
-        "| config | d | c | paper t | paper cost | bfs t | bfs cost | exact t | exact cost | paper t / bfs t | bfs t / exact t |"
+        "| config | d | c | paper t | paper cost | bfs A* t | bfs A* cost | bfs wA* t | bfs wA* cost | exact wA* t | exact wA* cost | exact A* t | exact A* cost | paper / bfs A* | paper / bfs wA* | paper / exact wA* |"
     );
-    let _ = writeln!(report, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(report, "|{}", "---|".repeat(16));
+    let variants = [
+        ("bfs", TaskSearch::AStar),
+        ("bfs", TaskSearch::WeightedAStar),
+        ("exact", TaskSearch::WeightedAStar),
+        ("exact", TaskSearch::AStar),
+    ];
     let mut exact_above_bfs = Vec::new();
     let mut time_points: Vec<(String, f64, usize, f64)> = Vec::new();
     for plugin in ["config1", "config4"] {
         for &d in &settings.densities {
             for &c in &settings.cubicles {
                 let problem = root().join(format!("domains/office/c{c}.pddl"));
-                let mut per_search: Vec<Vec<Measure>> = Vec::new();
-                for search in ["bfs", "exact"] {
+                let mut per_variant: Vec<Vec<Measure>> = Vec::new();
+                for (search, task_search) in variants {
                     let mut runs = Vec::new();
                     for &seed in &settings.seeds {
-                        bar.set_message(format!("{plugin} d={d} c={c} {search} seed {seed}"));
+                        let label = format!(
+                            "{plugin} d={d} c={c} {search} {} seed {seed}",
+                            task_search.name()
+                        );
+                        bar.set_message(label.clone());
                         let mut params = vec![
                             ("density", d.to_string()),
                             ("seed", seed.to_string()),
                             ("search", search.to_owned()),
                         ];
+                        let mut limit = settings.limit;
                         if search == "exact" && plugin != "config1" {
-                            // One untoleranced exact search on the office roadmap takes
-                            // minutes (see /work/notes/requests-prm.md); these keep a cell
-                            // within its time limit and are stated in the report.
+                            // An untoleranced exact search on the office roadmap takes
+                            // minutes; these are stated in the report.
                             params.push(("tolerance", EXACT_TOLERANCE.to_string()));
                             params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
+                            if task_search == TaskSearch::AStar && !settings.quick {
+                                limit = limit.min(EXACT_ASTAR_LIMIT);
+                            }
                         }
-                        let (m, _) = plan_once(plugin, &office, &problem, &params, settings.limit)?;
-                        eprintln!(
-                            "{plugin} d={d} c={c} {search} seed {seed}: {} {:.3} s cost {:.3}",
-                            m.note, m.time, m.cost
-                        );
+                        let (m, _) =
+                            plan_with(plugin, &office, &problem, &params, task_search, limit)?;
+                        eprintln!("{label}: {} {:.3} s cost {:.3}", m.note, m.time, m.cost);
                         if let Some(rss) = peak_rss_mib().filter(|r| *r > peak_cell.0) {
-                            peak_cell = (rss, format!("{plugin} d={d} c={c} {search} seed {seed}"));
+                            peak_cell = (rss, label);
                         }
                         runs.push(m);
                         bar.inc(1);
                     }
-                    per_search.push(runs);
+                    per_variant.push(runs);
                 }
-                let (bfs, exact) = (&per_search[0], &per_search[1]);
-                for (b, e) in bfs.iter().zip(exact) {
-                    if b.ok && e.ok && e.cost > b.cost + 1e-9 {
-                        exact_above_bfs.push(format!(
-                            "{plugin} d={d} c={c}: exact {} > bfs {}",
-                            e.cost, b.cost
-                        ));
+                // Same task search, same roadmap (seed): exact against bfs.
+                for (b, e, task_search) in [
+                    (&per_variant[0], &per_variant[3], TaskSearch::AStar),
+                    (&per_variant[1], &per_variant[2], TaskSearch::WeightedAStar),
+                ] {
+                    for (seed, (b, e)) in settings.seeds.iter().zip(b.iter().zip(e)) {
+                        if b.ok && e.ok && e.cost > b.cost + 1e-9 {
+                            exact_above_bfs.push(format!(
+                                "{plugin} d={d} c={c} {} seed {seed}: exact {:.4} > bfs {:.4}",
+                                task_search.name(),
+                                e.cost,
+                                b.cost
+                            ));
+                        }
                     }
                 }
                 let paper = PAPER_TABLE1
                     .iter()
                     .find(|(p, pd, pc, _)| *p == plugin && (*pd - d).abs() < 1e-9 && *pc == c)
                     .and_then(|row| row.3);
-                let (bt, _, _) = summary(bfs, |m| m.time);
-                let (et, _, _) = summary(exact, |m| m.time);
-                time_points.push((format!("{plugin} d={d}"), d, c, bt));
-                let _ = writeln!(
-                    report,
-                    "| {plugin} | {d} | {c} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                let medians: Vec<f64> = per_variant
+                    .iter()
+                    .map(|runs| summary(runs, |m| m.time).0)
+                    .collect();
+                time_points.push((format!("{plugin} d={d}"), d, c, medians[0]));
+                let ratio = |t: f64| {
+                    paper
+                        .filter(|_| t.is_finite())
+                        .map_or("–".to_owned(), |p| format!("{:.0}×", p.0 / t))
+                };
+                let mut row = format!(
+                    "| {plugin} | {d} | {c} | {} | {} |",
                     paper.map_or("infeasible".to_owned(), |p| format!("{:.2}", p.0)),
                     paper.map_or("–".to_owned(), |p| format!("{:.2}", p.1)),
-                    fmt_cell(bfs, |m| m.time, 3),
-                    fmt_cell(bfs, |m| m.cost, 2),
-                    fmt_cell(exact, |m| m.time, 3),
-                    fmt_cell(exact, |m| m.cost, 2),
-                    paper
-                        .filter(|_| bt.is_finite())
-                        .map_or("–".to_owned(), |p| format!("{:.0}×", p.0 / bt)),
-                    if bt.is_finite() && et.is_finite() {
-                        format!("{:.2}", bt / et)
-                    } else {
-                        "–".to_owned()
-                    },
+                );
+                for runs in &per_variant {
+                    let _ = write!(
+                        row,
+                        " {} | {} |",
+                        fmt_cell(runs, |m| m.time, 3),
+                        fmt_cell(runs, |m| m.cost, 2)
+                    );
+                }
+                let _ = writeln!(
+                    report,
+                    "{row} {} | {} | {} |",
+                    ratio(medians[0]),
+                    ratio(medians[1]),
+                    ratio(medians[2])
                 );
                 json_rows.push(json!({
                     "experiment": "table1", "config": plugin, "density": d, "cubicles": c,
                     "paper": paper.map(|p| json!({"time_s": p.0, "cost": p.1})),
-                    "bfs": runs_json(bfs), "exact": runs_json(exact),
+                    "bfs_astar": runs_json(&per_variant[0]), "bfs_wastar": runs_json(&per_variant[1]),
+                    "exact_wastar": runs_json(&per_variant[2]), "exact_astar": runs_json(&per_variant[3]),
                 }));
             }
         }
     }
     let _ = writeln!(
         report,
-        "\nexact cost above bfs cost in the same (seed, cell): {}\n",
+        "\nexact cost above bfs cost in the same (seed, cell, task search): {}\n",
         if exact_above_bfs.is_empty() {
             "never".to_owned()
         } else {
@@ -312,56 +384,65 @@ fn main() -> Result<()> {
 
     // --- Separate versus combined ---
     let c4 = root().join("domains/office/c4.pddl");
-    bar.set_message("separate vs combined");
     let d = if settings.quick { 1.0 } else { 1.5 };
     let params = [("density", d.to_string())];
-    let (m2, run2) = plan_once("config2", &office, &c4, &params, settings.limit)?;
-    bar.inc(1);
-    let (m3, run3) = plan_once("config3", &office, &c4, &params, settings.limit)?;
-    bar.inc(1);
     let _ = writeln!(
         report,
-        "## Separate vs combined: office c3 c4 c6 c9 then L, d = {d}\n"
+        "## Separate vs combined: office c3 c4 c6 c9 then L, d = {d}, bfs motion search, A*\n\nThe ratio depends on how large the uncertainty terms are against the distances, so it is measured at the scenario's odometry noise and with α1–α4 scaled up (scenario copies under target/bench/).\n"
     );
-    match (run2, &run3) {
-        (Some((_, run2)), Some((session3, _))) => {
-            let separate = cost_afterwards(&run2, &session3.attachment);
-            let order2 = order(&run2);
-            let order3 = run3.as_ref().map(|(_, r)| order(r)).unwrap_or_default();
-            let _ = writeln!(
-                report,
-                "| planner | order | total | time s | paper total | paper time s |\n|---|---|---|---|---|---|"
-            );
-            let _ = writeln!(
-                report,
-                "| separate (config2 plan, costed by config3) | {order2} | {} | {:.3} | 298.84 | 0.94 |",
-                fmt_total(&separate),
-                m2.time
-            );
-            let _ = writeln!(
-                report,
-                "| combined (config3) | {order3} | {:.2} | {:.3} | 90.89 | 1.28 |",
-                m3.cost, m3.time
-            );
-            if let Ok(sep) = &separate {
+    let _ = writeln!(
+        report,
+        "| odometry noise | planner | order | total | time s | paper total | paper time s |\n|---|---|---|---|---|---|---|"
+    );
+    let mut ratios = Vec::new();
+    for &noise in &[1.0, 2.0, 4.0] {
+        bar.set_message(format!("separate vs combined, noise ×{noise}"));
+        let scenario = if noise == 1.0 {
+            office.clone()
+        } else {
+            let path = out_dir.join(format!("office-odometry-x{noise}.json"));
+            std::fs::write(&path, scaled_odometry(&office, noise)?)?;
+            path
+        };
+        let (m2, run2) = plan_once("config2", &scenario, &c4, &params, settings.limit)?;
+        let (m3, run3) = plan_once("config3", &scenario, &c4, &params, settings.limit)?;
+        bar.inc(1);
+        match (run2, &run3) {
+            (Some((_, run2)), Some((session3, run3))) => {
+                let separate = cost_afterwards(&run2, &session3.attachment);
+                let (order2, order3) = (order(&run2), order(run3));
                 let _ = writeln!(
                     report,
-                    "\nratio separate / combined: {:.2} (paper 3.3)\n",
-                    sep / m3.cost
+                    "| ×{noise} | separate (config2 plan, costed by config3) | {order2} | {} | {:.3} | 298.84 | 0.94 |",
+                    fmt_total(&separate),
+                    m2.time
+                );
+                let _ = writeln!(
+                    report,
+                    "| ×{noise} | combined (config3) | {order3} | {:.2} | {:.3} | 90.89 | 1.28 |",
+                    m3.cost, m3.time
+                );
+                if let Ok(sep) = &separate {
+                    ratios.push(format!("×{noise}: {:.2}", sep / m3.cost));
+                }
+                json_rows.push(json!({"experiment": "separate_vs_combined", "density": d, "odometry_noise_scale": noise,
+                    "separate_total": separate.as_ref().ok(), "separate_order": order2, "separate_time_s": m2.time,
+                    "combined_total": m3.cost, "combined_order": order3, "combined_time_s": m3.time}));
+            }
+            _ => {
+                let _ = writeln!(
+                    report,
+                    "| ×{noise} | no plan: config2 {}, config3 {} | | | | | |",
+                    m2.note, m3.note
                 );
             }
-            json_rows.push(json!({"experiment": "separate_vs_combined", "density": d,
-                "separate_total": separate.as_ref().ok(), "separate_order": order2, "separate_time_s": m2.time,
-                "combined_total": m3.cost, "combined_order": order3, "combined_time_s": m3.time}));
-        }
-        _ => {
-            let _ = writeln!(
-                report,
-                "no plan: config2 {}, config3 {}\n",
-                m2.note, m3.note
-            );
         }
     }
+    let _ = writeln!(
+        report,
+        "\nratio separate / combined: {} (paper 3.3)\n",
+        ratios.join(", ")
+    );
 
     // --- config1 against config4 on one cubicle ---
     bar.set_message("config1 vs config4, one cubicle");
@@ -504,6 +585,24 @@ fn main() -> Result<()> {
     std::fs::write(&path, serde_json::to_string_pretty(&json)?)?;
     eprintln!("wrote {} and SVGs in {}", path.display(), out_dir.display());
     Ok(())
+}
+
+/// The scenario at `path` with the odometry noise α1–α4 multiplied by `scale`.
+fn scaled_odometry(path: &Path, scale: f64) -> Result<String> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut value: Value = serde_json::from_str(&text)?;
+    let robot = value
+        .get_mut("robot")
+        .and_then(Value::as_object_mut)
+        .context("scenario has no `robot` object")?;
+    for key in ["alpha1", "alpha2", "alpha3", "alpha4"] {
+        let alpha = robot
+            .get(key)
+            .and_then(Value::as_f64)
+            .with_context(|| format!("scenario has no robot.{key}"))?;
+        robot.insert(key.to_owned(), json!(alpha * scale));
+    }
+    Ok(serde_json::to_string_pretty(&value)?)
 }
 
 fn runs_json(runs: &[Measure]) -> Value {

@@ -209,6 +209,38 @@ fn the_report_agrees_with_its_records_and_with_the_plan() {
         "nees_mean",
     );
 
+    // Per leg: the reached rate, and where the collisions happened (each collided run
+    // counts once, on the leg of its first collision).
+    let regions = report["regions"].as_array().unwrap();
+    assert_eq!(regions.len(), navigation.len());
+    let mut per_leg_collisions = 0.0;
+    for (leg, region) in regions.iter().enumerate() {
+        let reached = records
+            .iter()
+            .filter(|r| r["legs"][leg]["reached"].as_bool().unwrap())
+            .count();
+        close(
+            number(&region["reached_rate"], "reached_rate"),
+            reached as f64 / RUNS as f64,
+            "reached_rate",
+        );
+        let collided = records
+            .iter()
+            .filter(|r| r["collision"]["leg"].as_u64() == Some(leg as u64))
+            .count();
+        close(
+            number(&region["collision_rate"], "collision_rate"),
+            collided as f64 / RUNS as f64,
+            "per-leg collision_rate",
+        );
+        per_leg_collisions += number(&region["collision_rate"], "collision_rate");
+    }
+    close(
+        per_leg_collisions,
+        number(&report["collision_rate"], "collision_rate"),
+        "per-leg collision rates add up",
+    );
+
     // stdout prints the same success rate.
     let stdout = String::from_utf8_lossy(&output.stdout);
     let line = format!(

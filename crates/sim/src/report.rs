@@ -30,6 +30,9 @@ pub struct RegionRate {
     pub region: String,
     /// Fraction of runs that reached it.
     pub reached_rate: f64,
+    /// Fraction of runs whose first collision happened during this leg (where the runs
+    /// that fail are lost, as opposed to missing the goal region without a collision).
+    pub collision_rate: f64,
     /// Fraction of runs that entered it through its door, for cubicle legs.
     pub door_rate: Option<f64>,
 }
@@ -105,6 +108,10 @@ impl Summary {
         let regions = (0..leg_count)
             .map(|leg| {
                 let reached = records.iter().filter(|r| r.legs[leg].reached).count();
+                let collided = records
+                    .iter()
+                    .filter(|r| r.collision.as_ref().is_some_and(|c| c.leg == leg))
+                    .count();
                 let entries: Vec<bool> = records
                     .iter()
                     .filter_map(|r| r.legs[leg].entered_through_door)
@@ -116,6 +123,7 @@ impl Summary {
                         .map(|r| r.legs[leg].region.clone())
                         .unwrap_or_default(),
                     reached_rate: rate(reached, n),
+                    collision_rate: rate(collided, n),
                     door_rate: (!entries.is_empty())
                         .then(|| rate(entries.iter().filter(|&&d| d).count(), entries.len())),
                 }
@@ -298,6 +306,7 @@ mod tests {
         assert_eq!(s.nees_mean, 9.5); // mean of 0..19
         assert_eq!(s.nees_mean_by_node, vec![9.5]);
         assert_eq!(s.regions[0].reached_rate, 14.0 / 20.0);
+        assert_eq!(s.regions[0].collision_rate, 4.0 / 20.0);
         assert_eq!(s.regions[0].door_rate, Some(14.0 / 20.0));
     }
 

@@ -196,8 +196,8 @@ fn print_summary(plan: &PlanFile, scenario: &Scenario, report: &Report) {
             .map(|d| format!(", through the door {d:.3}"))
             .unwrap_or_default();
         println!(
-            "  leg {:>2} → {:<8} reached {:.3}{door}",
-            r.leg, r.region, r.reached_rate
+            "  leg {:>2} → {:<8} reached {:.3}, collided {:.3}{door}",
+            r.leg, r.region, r.reached_rate, r.collision_rate
         );
     }
 }

@@ -351,13 +351,20 @@ impl Roadmap {
         for (id, e) in edges.iter().enumerate() {
             outgoing[e.from].push(id);
         }
+        // Nearest head first, then by head, then by id (the order a stable sort by length
+        // and head gives); keys gathered once rather than looked up in every comparison.
+        let mut keyed: Vec<(f64, NodeId, EdgeId)> = Vec::new();
         for list in &mut outgoing {
-            list.sort_by(|&x, &y| {
-                edges[x]
-                    .length()
-                    .total_cmp(&edges[y].length())
-                    .then(edges[x].to.cmp(&edges[y].to))
+            keyed.clear();
+            keyed.extend(
+                list.iter()
+                    .map(|&id| (edges[id].length(), edges[id].to, id)),
+            );
+            keyed.sort_unstable_by(|a, b| {
+                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
             });
+            list.clear();
+            list.extend(keyed.iter().map(|k| k.2));
         }
         let regions = space.region_count();
         let mut instances = vec![Vec::new(); regions];

@@ -12,7 +12,8 @@
 //! the trigger arguments the operator raised at start; the answer is cached by
 //! (operator, state key). An infeasible answer prunes only that successor. When the
 //! attachment is [`Attachment::thread_safe`], the uncached calls of one expansion run on
-//! several threads (`std::thread::scope`).
+//! several threads (`std::thread::scope`), unless its calls turn out quicker than a thread
+//! costs to start.
 //!
 //! **Dominance pruning.** When the attachment answers [`Attachment::dominates`], a new node
 //! whose facts and fluents equal those of an existing node `m` with `g(m) ≤ g(new)` and
@@ -433,9 +434,26 @@ impl AttachmentCalls<'_> {
         if missing.len() < 2 {
             return Ok(());
         }
-        let chunk = missing.len().div_ceil(threads.max(1));
-        let results: Vec<Result<Vec<(OpId, Answer)>, SearchError>> = std::thread::scope(|s| {
-            let handles: Vec<_> = missing
+        // The first two calls run here. A plugin may answer every operator of a state from
+        // one computation (the belief plugins search once per start belief), so the first
+        // call can be slow and the rest instant; when the second call is quicker than
+        // starting a thread, the rest run here too. Only the schedule changes, never an
+        // answer or a count.
+        let mut done = Vec::with_capacity(missing.len());
+        for &op in missing.iter().take(2) {
+            let clock = Instant::now();
+            done.push((op, self.evaluate(task, op, state)?));
+            if done.len() == 2 && clock.elapsed() < WORTH_A_THREAD {
+                for &op in &missing[2..] {
+                    done.push((op, self.evaluate(task, op, state)?));
+                }
+            }
+        }
+        let rest = &missing[done.len()..];
+        let chunk = rest.len().div_ceil(threads.max(1)).max(1);
+        let mut results: Vec<Result<Vec<(OpId, Answer)>, SearchError>> = vec![Ok(done)];
+        results.extend(std::thread::scope(|s| {
+            let handles: Vec<_> = rest
                 .chunks(chunk)
                 .map(|part| {
                     s.spawn(move || {
@@ -456,8 +474,8 @@ impl AttachmentCalls<'_> {
                         }))
                     })
                 })
-                .collect()
-        });
+                .collect::<Vec<_>>()
+        }));
         let mut cache = self.lock();
         for r in results {
             for (op, answer) in r? {
@@ -474,6 +492,10 @@ impl AttachmentCalls<'_> {
         Ok(())
     }
 }
+
+/// A plugin call quicker than this is not worth a thread of its own (spawning and joining
+/// one costs tens of microseconds).
+const WORTH_A_THREAD: Duration = Duration::from_micros(200);
 
 /// Finds the operators whose start conditions hold without testing every operator: each
 /// operator is filed under one fact its start condition needs (a conjunct), and only the

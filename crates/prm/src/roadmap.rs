@@ -306,43 +306,32 @@ impl Roadmap {
             }
             seen
         });
-        let drives = parallel_map(pairs, threads, |&(a, b)| {
-            let drive = |from: NodeId, to: NodeId, key: usize| {
+        let pair_ids: Vec<usize> = (0..pairs.len()).collect();
+        let edge_pairs = parallel_map(&pair_ids, threads, |&i| {
+            let (a, b) = pairs[i];
+            // The key numbers the directed edge, as its id does.
+            let edge = |from: NodeId, to: NodeId, key: usize| {
                 let visibility = SeenAtHead {
                     space,
                     head: nodes[to].position,
                     seen: &seen_at_node[to],
                 };
-                EdgeDrive::new(
+                let drive = EdgeDrive::new(
                     nodes[from].position,
                     nodes[to].position,
                     step_length,
                     update_at,
                     &visibility,
                     key as u64,
-                )
+                )?;
+                Ok::<_, PrmError>(Edge { from, to, drive })
             };
-            Ok::<_, PrmError>([drive(a, b, 0)?, drive(b, a, 1)?])
+            Ok::<_, PrmError>([edge(a, b, 2 * i)?, edge(b, a, 2 * i + 1)?])
         });
-        let mut edges = Vec::with_capacity(pairs.len() * 2);
-        for (&(a, b), pair) in pairs.iter().zip(drives) {
-            let [forth, back] = pair?;
-            // The key numbers the directed edge, as its id does.
-            let key = edges.len() as u64;
-            edges.push(Edge {
-                from: a,
-                to: b,
-                drive: EdgeDrive { key, ..forth },
-            });
-            edges.push(Edge {
-                from: b,
-                to: a,
-                drive: EdgeDrive {
-                    key: key + 1,
-                    ..back
-                },
-            });
-        }
+        let edges = edge_pairs
+            .into_iter()
+            .collect::<Result<Vec<[Edge; 2]>, _>>()?
+            .into_flattened();
         let mut degree = vec![0usize; nodes.len()];
         for e in &edges {
             degree[e.from] += 1;

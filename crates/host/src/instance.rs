@@ -640,30 +640,33 @@ impl Attachment for PluginAttachment {
             return Ok(None);
         };
         self.usable("dominates")?;
-        let (a, b) = (a.to_vec(), b.to_vec());
         let ctx = Ctx(self.ctx);
-        // SAFETY: the body owns copies of both states and its out-pointers.
-        let (status, verdict, error) = {
-            let body = move || {
-                let mut verdict = ffi::VERDICT_UNKNOWN;
-                let mut error: *mut c_char = std::ptr::null_mut();
-                // SAFETY: a live context; both states and the out-pointers are owned by
-                // this closure.
-                let status = unsafe {
-                    dominates(
-                        ctx.get(),
-                        a.as_ptr(),
-                        a.len(),
-                        b.as_ptr(),
-                        b.len(),
-                        &mut verdict,
-                        &mut error,
-                    )
-                };
-                (status, verdict, Message(error))
+        let call = move |a: &[u8], b: &[u8]| {
+            let mut verdict = ffi::VERDICT_UNKNOWN;
+            let mut error: *mut c_char = std::ptr::null_mut();
+            // SAFETY: a live context; both states and the out-pointers outlive the call.
+            let status = unsafe {
+                dominates(
+                    ctx.get(),
+                    a.as_ptr(),
+                    a.len(),
+                    b.as_ptr(),
+                    b.len(),
+                    &mut verdict,
+                    &mut error,
+                )
             };
-            // SAFETY: see the comment above.
-            unsafe { self.limited("dominates", "", body) }?
+            (status, verdict, Message(error))
+        };
+        // A task search asks this for most nodes it generates, against many stored nodes:
+        // without a time limit the call reads the planner's buffers in place; with one,
+        // the body owns copies, since an abandoned call may outlive them.
+        let (status, verdict, error) = if self.call_timeout.is_none() {
+            CallReport::new(self.name(), "dominates").during(|| call(a, b))
+        } else {
+            let (a, b) = (a.to_vec(), b.to_vec());
+            // SAFETY: the body owns copies of both states and its out-pointers.
+            unsafe { self.limited("dominates", "", move || call(&a, &b)) }?
         };
         let error = error.0;
         self.status("dominates", status, error)?;

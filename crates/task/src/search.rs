@@ -568,12 +568,40 @@ fn core_hash(hasher: &RandomState, state: &State) -> u64 {
     hasher.hash_one(state)
 }
 
-/// The group of nodes whose state equals `state`, among the groups of one state hash.
-fn same_state<'g>(groups: &'g [Vec<usize>], nodes: &[Node], state: &State) -> Option<&'g [usize]> {
+/// The nodes of one state (facts and fluents), for dominance tests: a representative
+/// node of that state, and every node of it with its cost `g` when it was stored, in
+/// order of that cost, so that a new node is compared only with those no costlier than
+/// itself. (A node reopened at a lower cost keeps its old place: it is then compared a
+/// little less often, which loses pruning, never soundness.)
+struct DominanceGroup {
+    representative: usize,
+    by_cost: Vec<(f64, usize)>,
+}
+
+impl DominanceGroup {
+    fn insert(&mut self, g: f64, id: usize) {
+        let at = self.by_cost.partition_point(|&(other, _)| other <= g);
+        self.by_cost.insert(at, (g, id));
+    }
+
+    /// The nodes stored with a cost of at most `g`.
+    fn no_costlier_than(&self, g: f64) -> impl Iterator<Item = usize> + '_ {
+        self.by_cost
+            .iter()
+            .take_while(move |&&(other, _)| other <= g)
+            .map(|&(_, id)| id)
+    }
+}
+
+/// The group of `state` among the groups of one state hash.
+fn same_state<'g>(
+    groups: &'g mut [DominanceGroup],
+    nodes: &[Node],
+    state: &State,
+) -> Option<&'g mut DominanceGroup> {
     groups
-        .iter()
-        .find(|g| g.first().is_some_and(|&m| nodes[m].state == *state))
-        .map(Vec::as_slice)
+        .iter_mut()
+        .find(|g| nodes[g.representative].state == *state)
 }
 
 /// Search `task` for a plan, calling `attachment` for the operators that read its
@@ -623,7 +651,7 @@ pub fn search(
     let mut index: HashMap<u64, Vec<usize>> = HashMap::new();
     // Nodes grouped by exact state (facts and fluents), for dominance: one equality test
     // finds the group, then only attachment states are compared.
-    let mut by_core: HashMap<u64, Vec<Vec<usize>>> = HashMap::new();
+    let mut by_core: HashMap<u64, Vec<DominanceGroup>> = HashMap::new();
     let mut h_cache = HeuristicCache {
         heuristic: &mut *heuristic,
         cache: HashMap::new(),
@@ -676,7 +704,10 @@ pub fn search(
     by_core
         .entry(core_hash(&hasher, &nodes[0].state))
         .or_default()
-        .push(vec![0]);
+        .push(DominanceGroup {
+            representative: 0,
+            by_cost: vec![(0.0, 0)],
+        });
     let (p0, s0) = priority(0.0, h0);
     open.push(Reverse((p0, s0, 0, 0)));
     let proven_at_first_plan = admissible && options.search == SearchKind::AStar;
@@ -896,12 +927,12 @@ pub fn search(
                 None => {
                     let core = core_hash(&hasher, &child_state);
                     let group = by_core
-                        .get(&core)
+                        .get_mut(&core)
                         .and_then(|groups| same_state(groups, &nodes, &child_state));
                     if let (true, Some(a), Some(group)) = (use_dominance, attachment, group) {
                         {
                             let mut dominated = false;
-                            for &m in group {
+                            for m in group.no_costlier_than(child_g) {
                                 if nodes[m].g <= child_g {
                                     match a.dominates(&nodes[m].att, &child_att)? {
                                         Some(true) => {
@@ -944,12 +975,12 @@ pub fn search(
                     });
                     index.entry(hash).or_default().push(new_id);
                     let groups = by_core.entry(core).or_default();
-                    match groups.iter_mut().find(|g| {
-                        g.first()
-                            .is_some_and(|&m| nodes[m].state == nodes[new_id].state)
-                    }) {
-                        Some(group) => group.push(new_id),
-                        None => groups.push(vec![new_id]),
+                    match same_state(groups, &nodes, &nodes[new_id].state) {
+                        Some(group) => group.insert(child_g, new_id),
+                        None => groups.push(DominanceGroup {
+                            representative: new_id,
+                            by_cost: vec![(child_g, new_id)],
+                        }),
                     }
                     if h.is_none() {
                         stats.dead_ends += 1;

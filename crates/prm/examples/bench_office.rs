@@ -155,7 +155,7 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
         path.display()
     );
     println!(
-        "{:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} | {:>15}",
+        "{:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} | {:>15} {:>15}",
         "d",
         "nodes",
         "edges",
@@ -166,7 +166,8 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
         "create (lazy)",
         "create, 1 thr",
         "CPU, 1 thr",
-        "all transfers"
+        "all transfers",
+        "transfers, 1 thr"
     );
     for &density in densities {
         let mut parallel = Vec::with_capacity(rounds);
@@ -180,7 +181,7 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
         }
         let cell = |(best, median): (f64, f64)| format!("{best:6.2} / {median:6.2}");
         println!(
-            "{density:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} | {:>15}",
+            "{density:>5} {:>6} {:>7} | {:>15} {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} | {:>15} {:>15}",
             size.0,
             size.1,
             cell(best_median(&parallel, |p| p.free_area)),
@@ -195,6 +196,7 @@ fn bench_builds(path: &Path, densities: &[f64], rounds: usize) -> Result<(), Str
                 "n/a".to_owned()
             },
             cell(best_median(&parallel, |p| p.transfers)),
+            cell(best_median(&serial, |p| p.transfers)),
         );
     }
     println!(

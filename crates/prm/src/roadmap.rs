@@ -288,11 +288,15 @@ impl Roadmap {
             )));
         }
         let clock = Instant::now();
+        // Errors are reported for the first bad pair in order, as a one-pair-at-a-time loop
+        // would: drives are made for the pairs before the first malformed one only, and a
+        // drive's own error there comes first.
+        let well_formed = pairs
+            .iter()
+            .position(|&(a, b)| a >= nodes.len() || b >= nodes.len() || a == b)
+            .unwrap_or(pairs.len());
         let mut connected = vec![false; nodes.len()];
-        for &(a, b) in pairs {
-            if a >= nodes.len() || b >= nodes.len() || a == b {
-                return Err(PrmError::InvalidQuery(format!("bad connection ({a}, {b})")));
-            }
+        for &(a, b) in &pairs[..well_formed] {
             connected[a] = true;
             connected[b] = true;
         }
@@ -306,7 +310,7 @@ impl Roadmap {
             }
             seen
         });
-        let pair_ids: Vec<usize> = (0..pairs.len()).collect();
+        let pair_ids: Vec<usize> = (0..well_formed).collect();
         let edge_pairs = parallel_map(&pair_ids, threads, |&i| {
             let (a, b) = pairs[i];
             // The key numbers the directed edge, as its id does.
@@ -332,6 +336,9 @@ impl Roadmap {
             .into_iter()
             .collect::<Result<Vec<[Edge; 2]>, _>>()?
             .into_flattened();
+        if let Some(&(a, b)) = pairs.get(well_formed) {
+            return Err(PrmError::InvalidQuery(format!("bad connection ({a}, {b})")));
+        }
         let mut degree = vec![0usize; nodes.len()];
         for e in &edges {
             degree[e.from] += 1;

@@ -309,3 +309,37 @@ fn estimator_data_are_prepared_lazily_once_and_as_eagerly() {
         assert_eq!(lazy.edge(&roadmap, id).unwrap(), &eager, "edge {id}");
     }
 }
+
+#[test]
+fn from_nodes_reports_the_first_bad_pair_in_order() {
+    let f = field();
+    let at = |x: f64, y: f64| tmpnav_prm::Node {
+        position: Point2::new(x, y),
+        kind: NodeKind::Sample,
+    };
+    let nodes = vec![at(1.0, 1.0), at(1.0, 1.0), at(3.0, 1.0)];
+    let build = |pairs: &[(usize, usize)]| {
+        Roadmap::from_nodes(&f, nodes.clone(), 0, pairs, 0.5, UpdateAt::Nodes).unwrap_err()
+    };
+    // Nodes 0 and 1 coincide: their edge has no length.
+    let zero_length = build(&[(0, 2), (0, 1), (2, 9)]);
+    assert!(
+        matches!(
+            zero_length,
+            PrmError::Estimator(tmpnav_ekf::EkfError::ZeroLengthEdge { .. })
+        ),
+        "{zero_length}"
+    );
+    let bad = build(&[(0, 2), (2, 9), (0, 1)]);
+    assert_eq!(bad, PrmError::InvalidQuery("bad connection (2, 9)".into()));
+    let ok = Roadmap::from_nodes(
+        &f,
+        nodes.clone(),
+        0,
+        &[(0, 2), (1, 2)],
+        0.5,
+        UpdateAt::Nodes,
+    )
+    .unwrap();
+    assert_eq!(ok.edges.len(), 4);
+}

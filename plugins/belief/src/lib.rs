@@ -243,9 +243,12 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         // Most pairs a task search compares are at different places; the node and the mean
         // are the first bytes, so that is decided before decoding (unequal bytes can only
         // hide equal values as 0.0 against -0.0, and "no" is always a sound answer).
+        // Only the node ids are checked on this path (a state of another roadmap is still
+        // refused); the full decode, with its finiteness checks, is left to the states that
+        // share a place.
         if a.len() == STATE_LEN && b.len() == STATE_LEN && a[..PLACE_LEN] != b[..PLACE_LEN] {
-            BeliefState::decode(a, n)?;
-            BeliefState::decode(b, n)?;
+            BeliefState::check_node(a, n)?;
+            BeliefState::check_node(b, n)?;
             return Ok(match C::KIND {
                 CostKind::DistanceAndUncertainty | CostKind::Uncertainty
                     if !self.dominance_applies() =>

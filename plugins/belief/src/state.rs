@@ -38,6 +38,25 @@ impl BeliefState {
         out
     }
 
+    /// Checks the node id of an encoded state of [`STATE_LEN`] bytes against the roadmap's
+    /// size `nodes`, without decoding the rest.
+    pub fn check_node(bytes: &[u8], nodes: usize) -> Result<usize, String> {
+        let word: [u8; 8] = bytes
+            .get(..8)
+            .and_then(|w| w.try_into().ok())
+            .ok_or_else(|| {
+                format!(
+                    "attachment state of {} bytes, expected {STATE_LEN}",
+                    bytes.len()
+                )
+            })?;
+        let node = u64::from_le_bytes(word);
+        usize::try_from(node)
+            .ok()
+            .filter(|&n| n < nodes)
+            .ok_or_else(|| format!("attachment state names node {node}, the roadmap has {nodes}"))
+    }
+
     /// Reads bytes written by [`BeliefState::encode`]; `nodes` is the roadmap's size.
     pub fn decode(bytes: &[u8], nodes: usize) -> Result<BeliefState, String> {
         if bytes.len() != STATE_LEN {
@@ -51,13 +70,7 @@ impl BeliefState {
             b.copy_from_slice(&bytes[8 * i..8 * i + 8]);
             b
         };
-        let node = u64::from_le_bytes(word(0));
-        let node = usize::try_from(node)
-            .ok()
-            .filter(|&n| n < nodes)
-            .ok_or_else(|| {
-                format!("attachment state names node {node}, the roadmap has {nodes}")
-            })?;
+        let node = Self::check_node(bytes, nodes)?;
         let f = |i: usize| f64::from_le_bytes(word(i));
         let mean = Vector3::new(f(1), f(2), f(3));
         let cov = Matrix3::from_fn(|r, c| f(4 + 3 * r + c));

@@ -562,13 +562,38 @@ fn connect<S: Space + ?Sized>(
                 .collect(),
         }
     });
-    let mut candidates: Vec<(NodeId, NodeId)> = neighbours
-        .iter()
-        .enumerate()
-        .flat_map(|(i, list)| list.iter().map(move |&j| (i.min(j), i.max(j))))
-        .collect();
-    candidates.sort_unstable();
-    candidates.dedup();
+    // The pairs (a, b), a < b, sorted and without repeats: bucketed by a, then each small
+    // bucket sorted (cheaper than sorting all of them at once).
+    let mut start = vec![0usize; nodes.len() + 1];
+    for (i, list) in neighbours.iter().enumerate() {
+        for &j in list {
+            start[i.min(j) + 1] += 1;
+        }
+    }
+    for a in 0..nodes.len() {
+        start[a + 1] += start[a];
+    }
+    let mut fill = start.clone();
+    let mut partners = vec![0; start[nodes.len()]];
+    for (i, list) in neighbours.iter().enumerate() {
+        for &j in list {
+            let a = i.min(j);
+            partners[fill[a]] = i.max(j);
+            fill[a] += 1;
+        }
+    }
+    let mut candidates: Vec<(NodeId, NodeId)> = Vec::with_capacity(partners.len());
+    for a in 0..nodes.len() {
+        let bucket = &mut partners[start[a]..start[a + 1]];
+        bucket.sort_unstable();
+        let mut last = None;
+        for &b in bucket.iter() {
+            if last != Some(b) {
+                candidates.push((a, b));
+                last = Some(b);
+            }
+        }
+    }
     let free = parallel_map(&candidates, threads, |&(a, b)| {
         space.sweep_free(&nodes[a].position, &nodes[b].position)
     });

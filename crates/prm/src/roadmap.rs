@@ -728,19 +728,22 @@ impl NodeGrid {
                 reach = reach.min(self.origin.y + (r1 + 1) as f64 * self.cell - q.y);
             }
             let complete = reach == f64::INFINITY;
-            if found.len() > k {
+            // Done once k + 1 nodes are nearer than anything unvisited can be (counted
+            // first: cheaper than selecting when the answer is "not yet").
+            let sure = reach * reach * (1.0 - CELL_MARGIN);
+            let settled =
+                complete || (reach > 0.0 && found.iter().filter(|f| f.0 < sure).nth(k).is_some());
+            if settled && found.len() > k {
                 found.select_nth_unstable_by(k, |a, b| a.0.total_cmp(&b.0));
                 let next = found[k].0;
-                if complete || (reach > 0.0 && next < reach * reach * (1.0 - CELL_MARGIN)) {
-                    let kth = found[..k]
-                        .iter()
-                        .map(|f| f.0)
-                        .fold(f64::NEG_INFINITY, f64::max);
-                    if next - kth <= NEAR_TIE * next {
-                        return None;
-                    }
-                    return Some(found[..k].iter().map(|f| f.1).collect());
+                let kth = found[..k]
+                    .iter()
+                    .map(|f| f.0)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if next - kth <= NEAR_TIE * next {
+                    return None;
                 }
+                return Some(found[..k].iter().map(|f| f.1).collect());
             } else if complete {
                 return Some(found.into_iter().map(|f| f.1).collect());
             }

@@ -1,6 +1,6 @@
 //! The estimator interface the roadmap searches are generic over, and the step-by-step EKF.
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::{Matrix3, Point2, Vector2, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -8,7 +8,7 @@ use crate::{
     EkfError,
     drive::{EdgeDrive, Observations},
     filter::{Belief, predict, update_stacked},
-    models::{Models, observe},
+    models::{Models, observe, process_noise},
 };
 
 /// Propagates a belief along a roadmap edge.
@@ -33,6 +33,30 @@ pub trait Estimator {
 
     /// A short name for reports (`ekf`, `transfer`).
     fn name(&self) -> &'static str;
+
+    /// The covariance the turn onto `drive` adds when the robot arrives with `heading`,
+    /// if propagation along `drive` is exactly "add that, then a map of the covariance
+    /// that does not depend on the arrival heading" (true of a turn in place under
+    /// maximum-likelihood readings: its Jacobian is the identity and the mean heading
+    /// becomes the edge's). `None` when the estimator cannot promise that; searches then
+    /// keep beliefs that arrived with different headings apart.
+    fn turn_noise(&self, _heading: f64, _drive: &EdgeDrive) -> Option<Matrix3<f64>> {
+        None
+    }
+}
+
+/// The noise of the turn in place from `heading` onto `drive` (zero when there is none).
+pub(crate) fn additive_turn_noise(
+    models: &Models,
+    heading: f64,
+    drive: &EdgeDrive,
+) -> Matrix3<f64> {
+    drive
+        .turn_from(heading)
+        .map_or_else(Matrix3::zeros, |turn| {
+            let at = Vector3::new(drive.from.x, drive.from.y, heading);
+            process_noise(&at, &turn, &models.motion)
+        })
 }
 
 /// The step-by-step EKF: one prediction per control, one stacked update per step that sees
@@ -111,5 +135,12 @@ impl Estimator for StepEkf {
 
     fn name(&self) -> &'static str {
         "ekf"
+    }
+
+    fn turn_noise(&self, heading: f64, drive: &EdgeDrive) -> Option<Matrix3<f64>> {
+        // With sampled readings the mean after the edge depends on the covariance through
+        // the gain, so arrivals are not interchangeable after the turn.
+        (self.observations == Observations::MaximumLikelihood)
+            .then(|| additive_turn_noise(&self.models, heading, drive))
     }
 }

@@ -214,4 +214,12 @@ impl Estimator for TransferEstimator {
     fn name(&self) -> &'static str {
         "transfer"
     }
+
+    fn turn_noise(&self, heading: f64, drive: &EdgeDrive) -> Option<Matrix3<f64>> {
+        Some(crate::estimator::additive_turn_noise(
+            &self.models,
+            heading,
+            drive,
+        ))
+    }
 }

@@ -99,6 +99,35 @@ proptest! {
         prop_assert!(spd(&fast.cov));
     }
 
+    /// What `turn_noise` promises, against the step-by-step EKF: arriving with any heading
+    /// is the same as arriving on the edge's heading with the turn's noise added.
+    #[test]
+    fn turn_noise_is_the_whole_effect_of_the_arrival_heading(
+        cov in random_cov(),
+        m in models(),
+        from in point(10.0),
+        to in point(10.0),
+        arrival in -3.2..3.2_f64,
+        landmarks in prop::collection::vec(point(12.0), 0..5),
+        range in 1.0..10.0_f64,
+    ) {
+        prop_assume!((to - from).norm() > 1e-3);
+        let field = VisibleWithinRange { landmarks, range };
+        let drive = EdgeDrive::new(from, to, 0.5, UpdateAt::Nodes, &field, 0).unwrap();
+        let ekf = StepEkf::new(m, Observations::MaximumLikelihood).unwrap();
+        let transfer = TransferEstimator::new(m).unwrap();
+        let turned = Belief::new(Vector3::new(from.x, from.y, arrival), cov);
+        for estimator in [&ekf as &dyn TurnCheck, &transfer] {
+            let noise = estimator.turn(arrival, &drive).unwrap();
+            let straight = Belief::new(Vector3::new(from.x, from.y, drive.heading), cov + noise);
+            let (a, b) = (estimator.run(&turned, &drive), estimator.run(&straight, &drive));
+            let err = (a.cov - b.cov).abs().max();
+            prop_assert!(err <= 1e-9 * a.cov.abs().max(), "err {err:e}");
+        }
+        let sampled = StepEkf::new(m, Observations::Sampled { seed: 1 }).unwrap();
+        prop_assert!(sampled.turn_noise(arrival, &drive).is_none());
+    }
+
     /// Chaining edges: the transfer of each is independent of the incoming covariance, so
     /// a walk through several edges still agrees with the EKF.
     #[test]
@@ -122,5 +151,29 @@ proptest! {
         }
         let scale = slow.cov.abs().max();
         prop_assert!((slow.cov - fast.cov).abs().max() <= 1e-9 * scale);
+    }
+}
+
+/// The two estimators behind one object, for the turn test.
+trait TurnCheck {
+    fn turn(&self, heading: f64, drive: &EdgeDrive) -> Option<Matrix3<f64>>;
+    fn run(&self, belief: &Belief, drive: &EdgeDrive) -> Belief;
+}
+
+impl TurnCheck for StepEkf {
+    fn turn(&self, heading: f64, drive: &EdgeDrive) -> Option<Matrix3<f64>> {
+        self.turn_noise(heading, drive)
+    }
+    fn run(&self, belief: &Belief, drive: &EdgeDrive) -> Belief {
+        self.propagate(belief, drive, &())
+    }
+}
+
+impl TurnCheck for TransferEstimator {
+    fn turn(&self, heading: f64, drive: &EdgeDrive) -> Option<Matrix3<f64>> {
+        self.turn_noise(heading, drive)
+    }
+    fn run(&self, belief: &Belief, drive: &EdgeDrive) -> Belief {
+        self.propagate(belief, drive, &self.prepare(drive).unwrap())
     }
 }

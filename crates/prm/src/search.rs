@@ -13,9 +13,12 @@
 //!   propagated only along its paths to the instantiations.
 //! * [`exact`]: label-correcting search over (cost, Σ) labels. The state at a node is its
 //!   covariance *and* its heading (the turn onto the next edge costs noise that depends on
-//!   it), so labels are kept per arrival edge; a label is discarded when another label of
-//!   the same arrival edge dominates it (`cost_a ≤ cost_b` and `Σ_b − Σ_a ⪰ 0`, Bry & Roy's
-//!   RRBT rule, optionally relaxed by a tolerance). Pruning: the BFS answer of each region
+//!   it). A label is discarded when another label at the node dominates it: no costlier
+//!   and `Σ_b − Σ_a ⪰ 0` (Bry & Roy's RRBT rule, optionally relaxed by a tolerance) when
+//!   both arrived over the same edge; when they arrived over different edges and the
+//!   estimator gives the turn as additive noise ([`Estimator::turn_noise`]), also after
+//!   the turn onto every outgoing edge, which is then the whole difference their headings
+//!   make (this cut the labels of one office search at d = 1 five-fold). Pruning: the BFS answer of each region
 //!   is an achievable ceiling; a lower bound of the cost to go per (region, node) comes
 //!   from propagating Σ = 0 over each edge (monotone Riccati map) and a Dijkstra on the
 //!   reversed roadmap ([`CostFloors`], independent of the start, so computed once per
@@ -504,17 +507,49 @@ pub fn loewner_le(a: &Matrix3<f64>, b: &Matrix3<f64>, tolerance: f64) -> bool {
     psd_within(&d, tolerance + floor)
 }
 
-/// Whether label `a` (cost, Σ) dominates `b`.
-fn dominates(a: (f64, &Matrix3<f64>), b: (f64, &Matrix3<f64>), tolerance: f64) -> bool {
-    a.0 <= b.0 && loewner_le(a.1, b.1, tolerance)
-}
-
 struct Label {
     node: NodeId,
+    /// The edge it arrived over (the start label: the number of edges).
+    arrival: usize,
     g: f64,
     belief: Belief,
     parent: usize,
     alive: bool,
+}
+
+/// Whether label `a` dominates label `b` at the same node, for every continuation: no
+/// costlier, and no more uncertain, after the turn onto each outgoing edge (the turn is
+/// the only part of the future that depends on the arrival heading) and before any
+/// (for a plan that ends here). Labels over the same edge compare covariances directly.
+fn label_dominates(
+    a: &Label,
+    b: &Label,
+    turns_a: Option<&[Matrix3<f64>]>,
+    turns_b: Option<&[Matrix3<f64>]>,
+    tolerance: f64,
+) -> bool {
+    if a.g > b.g {
+        return false;
+    }
+    // loewner_le's test, with the difference formed once for the node and then shifted
+    // by each edge's turn difference: (Σb + Tb) − (Σa + Ta) = (Σb − Σa) + (Tb − Ta).
+    let (sa, sb) = (&a.belief.cov, &b.belief.cov);
+    let d = sb - sa;
+    let d = (d + d.transpose()) * 0.5;
+    let allowance = tolerance + 1e-12 * sa.amax().max(sb.amax());
+    if !psd_within(&d, allowance) {
+        return false;
+    }
+    if a.arrival == b.arrival {
+        return true;
+    }
+    match (turns_a, turns_b) {
+        (Some(ta), Some(tb)) if ta.len() == tb.len() => ta
+            .iter()
+            .zip(tb)
+            .all(|(x, y)| psd_within(&(d + (y - x)), allowance)),
+        _ => false,
+    }
 }
 
 #[derive(PartialEq)]
@@ -547,6 +582,11 @@ pub struct CostFloors {
     /// `to_go[r][v]`: the least floor cost of a walk of at least one edge from node `v` to
     /// an instantiation of region `r` (∞ when none exists).
     to_go: Vec<Vec<f64>>,
+    /// `turns[e][i]`: the noise of the turn from edge `e`'s heading onto the `i`-th
+    /// outgoing edge of its head, when the estimator gives turns as additive noise
+    /// ([`Estimator::turn_noise`]); with it the exact search compares labels that arrived
+    /// at a node over different edges.
+    turns: Option<Vec<Vec<Matrix3<f64>>>>,
 }
 
 impl CostFloors {
@@ -558,7 +598,22 @@ impl CostFloors {
         cost: &impl MotionCost,
     ) -> Self {
         let zero = vec![Matrix3::zeros(); roadmap.nodes.len()];
-        Self::from_node_floors(roadmap, prepared, cost, &zero)
+        let mut floors = Self::from_node_floors(roadmap, prepared, cost, &zero);
+        floors.turns = roadmap
+            .edges
+            .iter()
+            .map(|e| {
+                roadmap.outgoing[e.to]
+                    .iter()
+                    .map(|&o| {
+                        prepared
+                            .estimator
+                            .turn_noise(e.drive.heading, &roadmap.edges[o].drive)
+                    })
+                    .collect::<Option<Vec<_>>>()
+            })
+            .collect::<Option<Vec<_>>>();
+        floors
     }
 
     fn from_node_floors<E: Estimator>(
@@ -617,7 +672,7 @@ impl CostFloors {
                 to_go
             })
             .collect();
-        Self { to_go }
+        Self { to_go, turns: None }
     }
 
     /// A lower bound of the belief-dependent cost of continuing from `node` along at least
@@ -728,16 +783,41 @@ pub fn exact_with<E: Estimator>(
         ..SearchStats::default()
     };
     let start_key = roadmap.edges.len();
-    // Kept labels per arrival edge (the start label has its own key).
-    let mut kept: Vec<Vec<usize>> = vec![Vec::new(); roadmap.edges.len() + 1];
+    // The start label's turns onto its node's edges, from its own heading.
+    let start_turns: Option<Vec<Matrix3<f64>>> = floors.turns.as_ref().and_then(|_| {
+        roadmap.outgoing[query.start]
+            .iter()
+            .map(|&o| {
+                prepared
+                    .estimator
+                    .turn_noise(query.belief.mean.z, &roadmap.edges[o].drive)
+            })
+            .collect()
+    });
+    let turns_of = |arrival: usize| -> Option<&[Matrix3<f64>]> {
+        if arrival == start_key {
+            start_turns.as_deref()
+        } else {
+            floors
+                .turns
+                .as_ref()
+                .and_then(|t| t.get(arrival))
+                .map(Vec::as_slice)
+        }
+    };
+    // Kept labels per node, whatever edge they arrived over: with additive turns
+    // (`floors.turns`) a label can dominate one that arrived over another edge; without,
+    // only labels over the same edge compare.
+    let mut kept: Vec<Vec<usize>> = vec![Vec::new(); roadmap.nodes.len()];
     let mut labels = vec![Label {
         node: query.start,
+        arrival: start_key,
         g: 0.0,
         belief: query.belief,
         parent: usize::MAX,
         alive: true,
     }];
-    kept[start_key].push(0);
+    kept[query.start].push(0);
     for &r in &regions_of[query.start] {
         let total = cost.terminal(&start_pos, &start_pos, &query.belief);
         board.offer(r, total, query.belief.trace(), query.eta, 0);
@@ -790,34 +870,52 @@ pub fn exact_with<E: Estimator>(
             if !improves_here && !board.useful_at(gv, edge.to) {
                 continue;
             }
-            let set = &mut kept[e];
-            if set.iter().any(|&k| {
-                dominates(
-                    (labels[k].g, &labels[k].belief.cov),
-                    (gv, &bv.cov),
+            let candidate = Label {
+                node: edge.to,
+                arrival: e,
+                g: gv,
+                belief: bv,
+                parent: id,
+                alive: true,
+            };
+            // The kept labels of a node are in order of cost: only those before the
+            // candidate's place can dominate it, only those after can be superseded.
+            let set = &mut kept[edge.to];
+            let place = set.partition_point(|&k| labels[k].g <= gv);
+            if set[..place].iter().any(|&k| {
+                label_dominates(
+                    &labels[k],
+                    &candidate,
+                    turns_of(labels[k].arrival),
+                    turns_of(e),
                     options.tolerance,
                 )
             }) {
                 stats.dominated += 1;
                 continue;
             }
-            set.retain(|&k| {
-                let beaten = dominates((gv, &bv.cov), (labels[k].g, &labels[k].belief.cov), 0.0);
+            let mut kept_to = place;
+            for read in place..set.len() {
+                let k = set[read];
+                let beaten = label_dominates(
+                    &candidate,
+                    &labels[k],
+                    turns_of(e),
+                    turns_of(labels[k].arrival),
+                    0.0,
+                );
                 if beaten {
                     labels[k].alive = false;
                     stats.superseded += 1;
+                } else {
+                    set[kept_to] = k;
+                    kept_to += 1;
                 }
-                !beaten
-            });
+            }
+            set.truncate(kept_to);
             let nid = labels.len();
-            labels.push(Label {
-                node: edge.to,
-                g: gv,
-                belief: bv,
-                parent: id,
-                alive: true,
-            });
-            set.push(nid);
+            labels.push(candidate);
+            set.insert(place, nid);
             for &r in &regions_of[edge.to] {
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
                 board.offer(r, total, bv.trace(), query.eta, nid);

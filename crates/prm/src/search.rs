@@ -598,8 +598,15 @@ impl CostFloors {
         cost: &impl MotionCost,
     ) -> Self {
         let zero = vec![Matrix3::zeros(); roadmap.nodes.len()];
-        let mut floors = Self::from_node_floors(roadmap, prepared, cost, &zero);
-        floors.turns = roadmap
+        Self::from_node_floors(roadmap, prepared, cost, &zero)
+    }
+
+    /// These floors with the turn noise of every pair of consecutive edges, which lets
+    /// [`exact_with`] compare labels that arrived over different edges (when the estimator
+    /// gives turns as additive noise). [`CostFloors::new`] leaves it out: it costs one
+    /// process-noise evaluation per pair, and only the exact search uses it.
+    pub fn with_turns<E: Estimator>(mut self, roadmap: &Roadmap, prepared: &Prepared<E>) -> Self {
+        self.turns = roadmap
             .edges
             .iter()
             .map(|e| {
@@ -613,7 +620,7 @@ impl CostFloors {
                     .collect::<Option<Vec<_>>>()
             })
             .collect::<Option<Vec<_>>>();
-        floors
+        self
     }
 
     fn from_node_floors<E: Estimator>(
@@ -730,7 +737,7 @@ pub fn exact<E: Estimator>(
     query: &Query,
     options: &ExactOptions,
 ) -> Result<SearchResult, PrmError> {
-    let floors = CostFloors::new(roadmap, prepared, cost);
+    let floors = CostFloors::new(roadmap, prepared, cost).with_turns(roadmap, prepared);
     exact_with(roadmap, prepared, cost, &floors, query, options)
 }
 

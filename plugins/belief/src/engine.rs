@@ -166,7 +166,7 @@ impl Engine {
             cache: Mutex::new(HashMap::new()),
             stats: Mutex::new(EngineStats::default()),
         };
-        engine.floors = engine.cost_floors();
+        engine.floors = engine.cost_floors()?;
         engine.lower = engine.lower_bounds();
         if engine.params.log {
             eprintln!(
@@ -262,11 +262,19 @@ impl Engine {
     /// The cost floors of configurations 3 and 4 when they are sound: with
     /// maximum-likelihood observations (the transfer estimator), whose covariances do not
     /// depend on sampled readings.
-    fn cost_floors(&self) -> Option<CostFloors> {
+    fn cost_floors(&self) -> Result<Option<CostFloors>, String> {
         let Propagator::Transfer(prepared) = &self.propagator else {
-            return None;
+            return Ok(None);
         };
-        match self.kind {
+        if matches!(self.kind, CostKind::PathLength | CostKind::StraightLine) {
+            return Ok(None);
+        }
+        // The floors propagate over every edge: prepare them all first, on every core
+        // (config1 and config2 touch few edges and keep the lazy preparation).
+        prepared
+            .prepare_all(&self.roadmap)
+            .map_err(|e| format!("roadmap: {e}"))?;
+        Ok(match self.kind {
             CostKind::DistanceAndUncertainty => Some(CostFloors::new(
                 &self.roadmap,
                 prepared,
@@ -275,6 +283,10 @@ impl Engine {
             CostKind::Uncertainty => Some(CostFloors::new(&self.roadmap, prepared, &Uncertainty)),
             CostKind::PathLength | CostKind::StraightLine => None,
         }
+        .map(|floors| match self.params.search {
+            SearchMode::Exact => floors.with_turns(&self.roadmap, prepared),
+            SearchMode::Bfs => floors,
+        }))
     }
 
     /// The uncertainty part of a lower bound from `sources` to region `to`: the floors'

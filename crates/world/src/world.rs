@@ -438,6 +438,11 @@ impl WallGrid {
         let (x0, y0) = (a.x.min(b.x) - reach, a.y.min(b.y) - reach);
         let (x1, y1) = (a.x.max(b.x) + reach, a.y.max(b.y) + reach);
         let (c0, r0, c1, r1) = self.cell_range(x0, y0, x1, y1);
+        // A wall with both ends farther than `reach` on one side of the segment's line is
+        // farther than that from the segment (the box test misses these beside a diagonal).
+        let along = b - a;
+        let length = along.norm();
+        let side = |p: &Point| (along.x * (p.y - a.y) - along.y * (p.x - a.x)) / length;
         let mut ambiguous = false;
         for r in r0..=r1 {
             for c in c0..=c1 {
@@ -456,6 +461,10 @@ impl WallGrid {
                         || p.y.max(q.y) < y0
                         || p.y.min(q.y) > y1
                     {
+                        continue;
+                    }
+                    let (sp, sq) = (side(p), side(q));
+                    if (sp > reach && sq > reach) || (sp < -reach && sq < -reach) {
                         continue;
                     }
                     let d = segment_segment_distance(a, b, p, q);

@@ -213,13 +213,15 @@ impl Roadmap {
             for i in 0..config.instantiations {
                 let found = (0..DRAWS_PER_INSTANTIATION).find_map(|_| {
                     let p = draw(&mut rng, &rlo, &rhi);
-                    (space.region_contains(region, &p) && space.disc_free(&p)).then_some(p)
+                    (space.instantiable(region, &p) && space.disc_free(&p)).then_some(p)
                 });
                 let Some(p) = found else {
                     return Err(PrmError::Sampling(format!(
-                        "region `{}`: no collision-free position for instantiation {} in {} \
-                         draws (is the region smaller than the robot disc, or inside a wall?)",
+                        "region `{}`: no collision-free position at least {} m inside it for \
+                         instantiation {} in {} draws (is the region smaller than the robot \
+                         disc and twice planner.goal_margin, or inside a wall?)",
                         space.region_name(region),
+                        space.instantiation_margin(),
                         i + 1,
                         DRAWS_PER_INSTANTIATION
                     )));

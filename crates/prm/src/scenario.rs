@@ -62,6 +62,14 @@ impl Space for Scenario {
     fn region_contains(&self, i: usize, p: &Point2<f64>) -> bool {
         self.regions[i].contains(p)
     }
+
+    fn instantiable(&self, i: usize, p: &Point2<f64>) -> bool {
+        self.regions[i].contains_with_margin(p, self.goal_margin)
+    }
+
+    fn instantiation_margin(&self) -> f64 {
+        self.goal_margin
+    }
 }
 
 /// The filter models of the scenario's robot and sensor.

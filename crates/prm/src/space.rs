@@ -29,6 +29,15 @@ pub trait Space: Sync {
     fn region_bounds(&self, i: usize) -> (Point2<f64>, Point2<f64>);
     /// Whether `p` lies in region `i`.
     fn region_contains(&self, i: usize, p: &Point2<f64>) -> bool;
+    /// Whether `p` may be a pose instantiation of region `i`: inside it, as far from its
+    /// boundary as the space asks (a scenario's `planner.goal_margin`). By default, inside.
+    fn instantiable(&self, i: usize, p: &Point2<f64>) -> bool {
+        self.region_contains(i, p)
+    }
+    /// How far inside its regions an instantiation must lie (m), for messages; 0 by default.
+    fn instantiation_margin(&self) -> f64 {
+        0.0
+    }
 }
 
 /// An axis-aligned rectangle (min, max).

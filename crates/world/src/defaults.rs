@@ -37,6 +37,9 @@ pub const ETA: f64 = 1.0;
 pub const SEED: u64 = 1;
 /// Extra margin (m) that planning keeps from walls beyond the robot radius.
 pub const CLEARANCE: f64 = 0.0;
+/// Least distance (m) from a region's boundary to its pose instantiations: a goal pose on
+/// the boundary is missed by half of the robot's arrivals whatever its filter does.
+pub const GOAL_MARGIN: f64 = 0.5;
 /// Map `mode` of a ROS map_server YAML when absent.
 pub const MAP_MODE: &str = "trinary";
 /// Map `negate` when absent.
@@ -129,6 +132,11 @@ pub const DEFAULTS: &[DefaultRow] = &[
         "planner.seed",
         "1",
         "seed of sampling and sampled observations",
+    ),
+    row(
+        "planner.goal_margin",
+        "0.5",
+        "least distance from a region's boundary to its instantiations (m)",
     ),
     row("landmarks[i].label", "the id", "text shown in pictures"),
     row(

@@ -29,6 +29,18 @@ impl Region {
         self.bbox.contains(p) && geometry::polygon_contains(&self.polygon, p)
     }
 
+    /// Whether `p` is inside the polygon at least `margin` from its boundary.
+    pub fn contains_with_margin(&self, p: &Point, margin: f64) -> bool {
+        self.contains(p)
+            && (0..self.polygon.len()).all(|i| {
+                let (a, b) = (
+                    &self.polygon[i],
+                    &self.polygon[(i + 1) % self.polygon.len()],
+                );
+                geometry::point_segment_distance(p, a, b) >= margin
+            })
+    }
+
     /// Area of the polygon (m²).
     pub fn area(&self) -> f64 {
         geometry::signed_area(&self.polygon).abs()
@@ -182,6 +194,9 @@ pub struct Scenario {
     /// nodes and edges keep from walls (kept here, not in [`Planner`], so that code building
     /// a `Planner` by hand keeps compiling).
     pub clearance: f64,
+    /// `planner.goal_margin` of the file: the least distance (m) from a region's boundary
+    /// to its pose instantiations (kept here for the same reason).
+    pub goal_margin: f64,
     free_area: OnceLock<f64>,
     planning_free_area: OnceLock<f64>,
 }
@@ -543,6 +558,7 @@ impl Scenario {
         }
         check_positive("planner.eta", ps.eta)?;
         check_non_negative("planner.clearance", ps.clearance)?;
+        check_non_negative("planner.goal_margin", ps.goal_margin)?;
         if (robot.radius + ps.clearance) * 2.0 >= bounds.width().min(bounds.height()) {
             return Err(ScenarioError::invalid(
                 "planner.clearance",
@@ -573,6 +589,7 @@ impl Scenario {
             start,
             planner,
             clearance: ps.clearance,
+            goal_margin: ps.goal_margin,
             free_area: OnceLock::new(),
             planning_free_area: OnceLock::new(),
         })

@@ -237,6 +237,9 @@ pub struct PlannerSpec {
     /// Margin (m) beyond the robot radius that roadmap nodes and edges keep from walls.
     #[serde(default = "clearance")]
     pub clearance: f64,
+    /// Least distance (m) from a region's boundary to its pose instantiations.
+    #[serde(default = "goal_margin")]
+    pub goal_margin: f64,
 }
 
 impl Default for PlannerSpec {
@@ -252,6 +255,7 @@ impl Default for PlannerSpec {
             observations: Observations::default(),
             seed: d::SEED,
             clearance: d::CLEARANCE,
+            goal_margin: d::GOAL_MARGIN,
         }
     }
 }
@@ -305,4 +309,7 @@ fn seed() -> u64 {
 }
 fn clearance() -> f64 {
     d::CLEARANCE
+}
+fn goal_margin() -> f64 {
+    d::GOAL_MARGIN
 }

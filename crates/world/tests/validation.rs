@@ -397,3 +397,25 @@ fn scenario_readme_shows_every_default_row() {
         );
     }
 }
+
+#[test]
+fn goal_margin_must_be_finite_and_not_negative() {
+    for (value, message) in [
+        (
+            "-0.1",
+            "planner.goal_margin: must not be negative (got -0.1)",
+        ),
+        ("1e999", "planner.goal_margin"),
+    ] {
+        let text = format!(
+            r#"{{"bounds": {{"min": [0, 0], "max": [20, 20]}},
+                "regions": [{{"name": "s", "kind": "start", "polygon": [[1,1],[4,1],[4,4],[1,4]]}}],
+                "start": {{"mean": [2, 2, 0]}},
+                "planner": {{"goal_margin": {value}}}}}"#
+        );
+        let error = tmpnav_world::Scenario::from_json_str(&text, std::path::Path::new("."), "m")
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains(message), "{error}");
+    }
+}

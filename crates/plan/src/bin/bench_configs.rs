@@ -241,8 +241,10 @@ fn main() -> Result<()> {
     let office = root().join("scenarios/office.json");
     let willow = root().join("scenarios/willow.json");
 
-    let table_cells =
-        2 * settings.densities.len() * settings.cubicles.len() * settings.seeds.len() * 4;
+    let cells = settings.densities.len() * settings.cubicles.len();
+    // Per cell: four searches for config1, three with every seed and one with the first
+    // for config4.
+    let table_cells = cells * (4 * settings.seeds.len() + 3 * settings.seeds.len() + 1);
     let bar = ProgressBar::new((table_cells + 3 + 2 + 4) as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} ({elapsed})")
@@ -255,7 +257,7 @@ fn main() -> Result<()> {
     // --- Table 1 ---
     let _ = writeln!(
         report,
-        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?}; LM-cut; A* is optimal over the plugin's answers, wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A* in the full grid); exact search with dominance tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
+        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?} (config4 exact A*: the first seed only); LM-cut; A* is optimal over the plugin's answers, wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A* in the full grid); exact search with dominance tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
         settings.seeds,
         settings.limit.as_secs(),
         EXACT_ASTAR_LIMIT.as_secs(),
@@ -280,7 +282,17 @@ fn main() -> Result<()> {
                 let mut per_variant: Vec<Vec<Measure>> = Vec::new();
                 for (search, task_search) in variants {
                     let mut runs = Vec::new();
-                    for &seed in &settings.seeds {
+                    // A* over exact searches of config4 runs into its limit on every cell
+                    // (one exact search per expanded belief): one seed shows that.
+                    let seeds = if search == "exact"
+                        && task_search == TaskSearch::AStar
+                        && plugin != "config1"
+                    {
+                        &settings.seeds[..1]
+                    } else {
+                        &settings.seeds[..]
+                    };
+                    for &seed in seeds {
                         let label = format!(
                             "{plugin} d={d} c={c} {search} {} seed {seed}",
                             task_search.name()
@@ -589,7 +601,8 @@ fn main() -> Result<()> {
 
 /// The scenario at `path` with the odometry noise α1–α4 multiplied by `scale`.
 fn scaled_odometry(path: &Path, scale: f64) -> Result<String> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut value: Value = serde_json::from_str(&text)?;
     let robot = value
         .get_mut("robot")

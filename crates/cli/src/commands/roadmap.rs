@@ -62,7 +62,10 @@ pub fn run(args: Args) -> Outcome {
     let transfer_clock = Instant::now();
     let prepared = tmpnav_ekf::TransferEstimator::new(prm_scenario::models(&scenario))
         .map_err(PrmError::from)
-        .and_then(|estimator| Prepared::new(estimator, &roadmap));
+        .and_then(|estimator| Prepared::new(estimator, &roadmap))
+        // Preparation is lazy (searches prepare the edges they use); this command
+        // reports what preparing every edge costs.
+        .and_then(|prepared| prepared.prepare_all(&roadmap));
     if let Err(e) = prepared {
         return roadmap_failure(&args, &e);
     }

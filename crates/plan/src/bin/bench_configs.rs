@@ -47,6 +47,8 @@ const WASTAR_WEIGHT: f64 = 2.0;
 /// 10^3–10^4 beliefs there and each needs its own exact search, so those runs mostly
 /// show how far that combination is from practical.
 const EXACT_ASTAR_LIMIT: Duration = Duration::from_secs(20);
+/// The same limit in `--quick`, which must finish in under two minutes.
+const QUICK_EXACT_ASTAR_LIMIT: Duration = Duration::from_secs(4);
 /// Label cap of the exact search in this benchmark.
 const EXACT_LABEL_CAP: usize = 50_000;
 
@@ -257,10 +259,15 @@ fn main() -> Result<()> {
     // --- Table 1 ---
     let _ = writeln!(
         report,
-        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?} (config4 exact A*: the first seed only); LM-cut; A* is optimal over the plugin's answers, wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A* in the full grid); exact search with dominance tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
+        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?} (config4 exact A*: the first seed only); LM-cut; A* is optimal over the plugin's answers, wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A*); exact search with dominance tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
         settings.seeds,
         settings.limit.as_secs(),
-        EXACT_ASTAR_LIMIT.as_secs(),
+        if settings.quick {
+            QUICK_EXACT_ASTAR_LIMIT
+        } else {
+            EXACT_ASTAR_LIMIT
+        }
+        .as_secs(),
     );
     let _ = writeln!(
         report,
@@ -309,8 +316,12 @@ fn main() -> Result<()> {
                             // minutes; these are stated in the report.
                             params.push(("tolerance", EXACT_TOLERANCE.to_string()));
                             params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
-                            if task_search == TaskSearch::AStar && !settings.quick {
-                                limit = limit.min(EXACT_ASTAR_LIMIT);
+                            if task_search == TaskSearch::AStar {
+                                limit = limit.min(if settings.quick {
+                                    QUICK_EXACT_ASTAR_LIMIT
+                                } else {
+                                    EXACT_ASTAR_LIMIT
+                                });
                             }
                         }
                         let (m, _) =

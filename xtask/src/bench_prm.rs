@@ -27,5 +27,8 @@ pub fn bench_prm(args: &[String]) -> Result<()> {
         "--",
     ]);
     cmd.args(args);
-    run_step("bench_office (release): the office roadmap build and searches", cmd)
+    run_step(
+        "bench_office (release): the office roadmap build and searches",
+        cmd,
+    )
 }

@@ -45,13 +45,16 @@ pub struct Params {
     pub label_cap: usize,
 }
 
-/// Default `search`: the paper's BFS. The exact search is opt-in (`search=exact`) while
-/// it costs seconds per search on the office roadmap (a task plan makes ~100 searches).
+/// Default `search`: the paper's BFS. The exact search is opt-in (`search=exact`): one
+/// costs 0.15–0.4 s on the office roadmap, and a task plan makes one per belief it expands.
 pub const DEFAULT_SEARCH: SearchMode = SearchMode::Bfs;
-/// Default `tolerance` of the exact search.
-pub const DEFAULT_TOLERANCE: f64 = 0.0;
-/// Default `label_cap` of the exact search.
-pub const DEFAULT_LABEL_CAP: usize = 2_000_000;
+/// Default `tolerance` of the exact search (m², rad²): a kept label also dominates a new
+/// one whose covariance is within 0.01·I of it. With 0 the search is exact, but ever smaller
+/// improvements around loops keep it creating labels for minutes on the office.
+pub const DEFAULT_TOLERANCE: f64 = 0.01;
+/// Default `label_cap` of the exact search: 5–25 times what an office search at the
+/// default tolerance creates, so reaching it means the tolerance is too fine.
+pub const DEFAULT_LABEL_CAP: usize = 200_000;
 
 /// The keys [`Params::parse`] accepts, for messages and documentation.
 pub const KEYS: &[&str] = &[

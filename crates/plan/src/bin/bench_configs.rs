@@ -271,9 +271,9 @@ fn main() -> Result<()> {
     );
     let _ = writeln!(
         report,
-        "| config | d | c | paper t | paper cost | bfs A* t | bfs A* cost | bfs wA* t | bfs wA* cost | exact wA* t | exact wA* cost | exact A* t | exact A* cost | paper / bfs A* | paper / bfs wA* | paper / exact wA* |"
+        "| config | d | c | paper t | paper cost | bfs A* t | bfs A* cost | bfs wA* t | bfs wA* cost | exact wA* t | exact wA* cost | exact A* t | exact A* cost | paper / bfs A* | paper / bfs wA* | paper / exact wA* | bfs / exact, wA* | bfs / exact, A* |"
     );
-    let _ = writeln!(report, "|{}", "---|".repeat(16));
+    let _ = writeln!(report, "|{}", "---|".repeat(18));
     let variants = [
         ("bfs", TaskSearch::AStar),
         ("bfs", TaskSearch::WeightedAStar),
@@ -380,10 +380,12 @@ fn main() -> Result<()> {
                 }
                 let _ = writeln!(
                     report,
-                    "{row} {} | {} | {} |",
+                    "{row} {} | {} | {} | {} | {} |",
                     ratio(medians[0]),
                     ratio(medians[1]),
-                    ratio(medians[2])
+                    ratio(medians[2]),
+                    baseline_over_ours(medians[1], medians[2]),
+                    baseline_over_ours(medians[0], medians[3]),
                 );
                 json_rows.push(json!({
                     "experiment": "table1", "config": plugin, "density": d, "cubicles": c,
@@ -627,6 +629,16 @@ fn scaled_odometry(path: &Path, scale: f64) -> Result<String> {
         robot.insert(key.to_owned(), json!(alpha * scale));
     }
     Ok(serde_json::to_string_pretty(&value)?)
+}
+
+/// The baseline's (bfs) median time over ours (exact) under the same task search, from the
+/// same run; "–" when either has no successful run.
+fn baseline_over_ours(bfs: f64, exact: f64) -> String {
+    if bfs.is_finite() && exact.is_finite() && exact > 0.0 {
+        format!("{:.3}", bfs / exact)
+    } else {
+        "–".to_owned()
+    }
 }
 
 fn runs_json(runs: &[Measure]) -> Value {

@@ -597,43 +597,8 @@ impl CostFloors {
         prepared: &Prepared<E>,
         cost: &impl MotionCost,
     ) -> Self {
-        let zero = vec![Matrix3::zeros(); roadmap.nodes.len()];
-        Self::from_node_floors(roadmap, prepared, cost, &zero)
-    }
-
-    /// These floors with the turn noise of every pair of consecutive edges, which lets
-    /// [`exact_with`] compare labels that arrived over different edges (when the estimator
-    /// gives turns as additive noise). [`CostFloors::new`] leaves it out: it costs one
-    /// process-noise evaluation per pair, and only the exact search uses it.
-    pub fn with_turns<E: Estimator>(mut self, roadmap: &Roadmap, prepared: &Prepared<E>) -> Self {
-        self.turns = roadmap
-            .edges
-            .iter()
-            .map(|e| {
-                roadmap.outgoing[e.to]
-                    .iter()
-                    .map(|&o| {
-                        prepared
-                            .estimator
-                            .turn_noise(e.drive.heading, &roadmap.edges[o].drive)
-                    })
-                    .collect::<Option<Vec<_>>>()
-            })
-            .collect::<Option<Vec<_>>>();
-        self
-    }
-
-    fn from_node_floors<E: Estimator>(
-        roadmap: &Roadmap,
-        prepared: &Prepared<E>,
-        cost: &impl MotionCost,
-        node_floor: &[Matrix3<f64>],
-    ) -> Self {
         let floor: Vec<Belief> = (0..roadmap.edges.len())
-            .map(|id| {
-                let cov = edge_floor(roadmap, prepared, id, &node_floor[roadmap.edges[id].from]);
-                Belief::new(nalgebra::Vector3::zeros(), cov)
-            })
+            .map(|id| edge_floor(roadmap, prepared, id))
             .collect();
         let weight: Vec<f64> = roadmap
             .edges
@@ -682,6 +647,28 @@ impl CostFloors {
         Self { to_go, turns: None }
     }
 
+    /// These floors with the turn noise of every pair of consecutive edges, which lets
+    /// [`exact_with`] compare labels that arrived over different edges (when the estimator
+    /// gives turns as additive noise). [`CostFloors::new`] leaves it out: it costs one
+    /// process-noise evaluation per pair, and only the exact search uses it.
+    pub fn with_turns<E: Estimator>(mut self, roadmap: &Roadmap, prepared: &Prepared<E>) -> Self {
+        self.turns = roadmap
+            .edges
+            .iter()
+            .map(|e| {
+                roadmap.outgoing[e.to]
+                    .iter()
+                    .map(|&o| {
+                        prepared
+                            .estimator
+                            .turn_noise(e.drive.heading, &roadmap.edges[o].drive)
+                    })
+                    .collect::<Option<Vec<_>>>()
+            })
+            .collect::<Option<Vec<_>>>();
+        self
+    }
+
     /// A lower bound of the belief-dependent cost of continuing from `node` along at least
     /// one edge to an instantiation of `region` (∞ when no such walk exists).
     pub fn to_go(&self, region: usize, node: NodeId) -> f64 {
@@ -713,18 +700,13 @@ impl CostFloors {
     }
 }
 
-/// The covariance on arrival over edge `id` when leaving with `cov` on the edge's own
-/// heading (no turn: a turn only adds noise, so this is a lower bound for any arrival
-/// heading).
-fn edge_floor<E: Estimator>(
-    roadmap: &Roadmap,
-    prepared: &Prepared<E>,
-    id: usize,
-    cov: &Matrix3<f64>,
-) -> Matrix3<f64> {
+/// The belief on arrival over edge `id` when leaving with Σ = 0 on the edge's own heading:
+/// its covariance is a lower bound for any start covariance and arrival heading (a turn
+/// only adds noise).
+fn edge_floor<E: Estimator>(roadmap: &Roadmap, prepared: &Prepared<E>, id: usize) -> Belief {
     let e = &roadmap.edges[id];
     let at = nalgebra::Vector3::new(e.drive.from.x, e.drive.from.y, e.drive.heading);
-    prepared.propagate(roadmap, &Belief::new(at, *cov), id).cov
+    prepared.propagate(roadmap, &Belief::new(at, Matrix3::zeros()), id)
 }
 
 /// The exact label-correcting search (see the module docs). Computes the cost floors

@@ -9,7 +9,7 @@ use tmpnav_task::attachment::{
     Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Waypoint,
 };
 use tmpnav_task::search::{Options, Outcome, Plan, SearchResult};
-use tmpnav_task::task::Task;
+use tmpnav_task::task::{FluentId, Operator, Task};
 use tmpnav_world::Scenario;
 
 /// Why a run produced no plan, with the exit code `tmpnav` uses for it.
@@ -367,12 +367,7 @@ impl Session {
         if !op.calls_attachment {
             return Ok(None);
         }
-        let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
-        let trigger_args: Vec<&str> = task.fluents[trigger]
-            .args
-            .iter()
-            .map(String::as_str)
-            .collect();
+        let (args, trigger_args) = call_arguments(task, op, trigger);
         let call = Call {
             action: &op.name,
             args: &args,
@@ -448,12 +443,7 @@ impl Session {
             else {
                 continue;
             };
-            let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
-            let trigger_args: Vec<&str> = task.fluents[trigger]
-                .args
-                .iter()
-                .map(String::as_str)
-                .collect();
+            let (args, trigger_args) = call_arguments(&task, op, trigger);
             let call = Call {
                 action: &op.name,
                 args: &args,
@@ -656,4 +646,20 @@ impl PlanRun {
             .last()
             .and_then(NavStep::goal_trace)
     }
+}
+
+/// The arguments of an attachment call for `op`: the operator's own and those of its
+/// trigger fluent `trigger` (the `(from, to)` of `triggered`), as [`Call`] borrows them.
+pub fn call_arguments<'t>(
+    task: &'t Task,
+    op: &'t Operator,
+    trigger: FluentId,
+) -> (Vec<&'t str>, Vec<&'t str>) {
+    let args = op.args.iter().map(String::as_str).collect();
+    let trigger_args = task.fluents[trigger]
+        .args
+        .iter()
+        .map(String::as_str)
+        .collect();
+    (args, trigger_args)
 }

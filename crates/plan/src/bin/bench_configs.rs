@@ -680,12 +680,7 @@ fn cost_afterwards(run: &PlanRun, motion: &dyn Attachment) -> Result<f64, String
         let Some(trigger) = op.attachment_trigger.filter(|_| op.calls_attachment) else {
             continue;
         };
-        let trigger_args: Vec<&str> = run.task.fluents[trigger]
-            .args
-            .iter()
-            .map(String::as_str)
-            .collect();
-        let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
+        let (args, trigger_args) = tmpnav_plan::call_arguments(&run.task, op, trigger);
         let answer = motion
             .evaluate(&Call {
                 action: &op.name,

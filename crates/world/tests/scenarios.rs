@@ -107,8 +107,11 @@ fn office_matches_the_paper_layout() {
 #[test]
 fn willow_has_nine_objects_and_a_goal() {
     let s = scenario("willow.json");
+    // Traced from ROS Stage's willow-full-0.05.pgm: 1165 x 945 cells of 0.05 m.
+    let grid = s.world.occupancy().expect("willow is map-based");
+    assert_eq!((grid.width, grid.height), (1165, 945));
     let b = s.world.bounds();
-    assert_eq!((b.width(), b.height()), (58.0, 45.0));
+    assert!((b.width() - 58.25).abs() < 1e-9 && (b.height() - 47.25).abs() < 1e-9);
     let objects = s
         .regions
         .iter()
@@ -120,8 +123,9 @@ fn willow_has_nine_objects_and_a_goal() {
     }
     assert_eq!(s.region("goal").unwrap().kind, RegionKind::Goal);
     assert_regions_have_room(&s);
+    // The scan's free cells are about 44 % of 2752 m²; the disc's free space is less.
     let area = s.free_area();
-    assert!(area > 2000.0 && area < 2610.0, "free area {area}");
+    assert!(area > 700.0 && area < 1210.0, "free area {area}");
 }
 
 #[test]

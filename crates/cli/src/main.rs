@@ -5,14 +5,22 @@
 
 mod commands;
 mod exit;
+mod output;
+mod values;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// Task-motion planning for robot navigation in belief space.
 #[derive(Debug, Parser)]
 #[command(name = "tmpnav", version, about, long_about = None)]
 struct Cli {
+    /// Say only errors and results: no progress, no intermediate plans, no plugin log.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Say more: also the plugins' own log (for our plugins, the roadmap they built).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
     #[command(subcommand)]
     command: Command,
 }
@@ -33,6 +41,10 @@ enum Command {
     Plugins(commands::plugins::Args),
     /// Execute a plan.json many times with a simulated robot and an EKF (Monte Carlo).
     Simulate(commands::simulate::Args),
+    /// Export a plan.json for a robot: Nav2 NavigateThroughPoses goals (YAML), waypoint CSV.
+    Export(commands::export::Args),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions(commands::completions::Args),
 }
 
 fn main() -> ExitCode {
@@ -49,14 +61,17 @@ fn main() -> ExitCode {
             return code.into();
         }
     };
+    let verbosity = output::Verbosity::from_flags(cli.quiet, cli.verbose);
     let outcome = match cli.command {
         Command::Check(args) => commands::check::run(args),
-        Command::Solve(args) => commands::solve::run(args),
+        Command::Solve(args) => commands::solve::run(args, verbosity),
         Command::Validate(args) => commands::validate::run(args),
-        Command::Roadmap(args) => commands::roadmap::run(args),
-        Command::Plan(args) => commands::plan::run(args),
+        Command::Roadmap(args) => commands::roadmap::run(args, verbosity),
+        Command::Plan(args) => commands::plan::run(args, verbosity),
         Command::Plugins(args) => commands::plugins::run(args),
-        Command::Simulate(args) => commands::simulate::run(args),
+        Command::Simulate(args) => commands::simulate::run(args, verbosity),
+        Command::Export(args) => commands::export::run(args, verbosity),
+        Command::Completions(args) => commands::completions::run(args, &mut Cli::command()),
     };
     outcome.into()
 }

@@ -125,3 +125,233 @@ fn an_unknown_plugin_parameter_exits_1() {
     assert_eq!(result.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&result.stderr).contains("unknown parameter `densty`"));
 }
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tmpnav-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Reads a YAML number (serde_yaml_ng's generic value).
+fn num(v: &serde_yaml_ng::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v:?}"))
+}
+
+#[test]
+fn the_nav2_yaml_and_the_csv_give_back_plan_json_poses_and_covariances() {
+    let dir = temp_dir("nav2");
+    let (out, nav2, csv) = (dir.join("plan.json"), dir.join("a.yaml"), dir.join("a.csv"));
+    let result = plan(&[
+        "--seed",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--nav2",
+        nav2.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    // `tmpnav export` on the plan.json writes the same files.
+    let (nav2_again, csv_again) = (dir.join("b.yaml"), dir.join("b.csv"));
+    let export = Command::new(env!("CARGO_BIN_EXE_tmpnav"))
+        .args(["export", "--plan"])
+        .arg(&out)
+        .arg("--nav2")
+        .arg(&nav2_again)
+        .arg("--csv")
+        .arg(&csv_again)
+        .output()
+        .unwrap();
+    assert!(export.status.success(), "{export:?}");
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap();
+    assert_eq!(read(&nav2), read(&nav2_again));
+    assert_eq!(read(&csv), read(&csv_again));
+
+    let json: serde_json::Value = serde_json::from_str(&read(&out)).unwrap();
+    let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(&nav2)).unwrap();
+    assert_eq!(yaml["format"].as_str(), Some("tmpnav-nav2/1"));
+    assert_eq!(yaml["frame_id"].as_str(), Some("map"));
+    let navigation: Vec<(usize, &serde_json::Value)> = json["actions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| !a["navigation"].is_null())
+        .collect();
+    let goals = yaml["actions"].as_sequence().unwrap();
+    assert_eq!(goals.len(), navigation.len());
+    assert!(!goals.is_empty());
+    let mut csv_rows = 0;
+    for (goal, (index, action)) in goals.iter().zip(&navigation) {
+        assert_eq!(goal["index"].as_u64(), Some(*index as u64));
+        assert_eq!(goal["action"].as_str(), action["text"].as_str());
+        assert_eq!(goal["to"].as_str(), action["navigation"]["to"].as_str());
+        let waypoints = action["navigation"]["waypoints"].as_array().unwrap();
+        csv_rows += waypoints.len();
+        let mut poses = vec![&goal["start_pose"]];
+        poses.extend(goal["poses"].as_sequence().unwrap());
+        assert_eq!(poses.len(), waypoints.len());
+        for (pose, w) in poses.iter().zip(waypoints) {
+            let p = &pose["pose"];
+            let (x, y) = (num(&p["position"]["x"]), num(&p["position"]["y"]));
+            let q = &p["orientation"];
+            assert_eq!((num(&q["x"]), num(&q["y"])), (0.0, 0.0));
+            let (qz, qw) = (num(&q["z"]), num(&q["w"]));
+            assert!((qz * qz + qw * qw - 1.0).abs() < 1e-12, "unit quaternion");
+            let theta = 2.0 * qz.atan2(qw);
+            let expected = w["pose"].as_array().unwrap();
+            let e = |i: usize| expected[i].as_f64().unwrap();
+            assert!((x - e(0)).abs() < 1e-12 && (y - e(1)).abs() < 1e-12);
+            let dtheta = (theta - e(2)).sin().abs();
+            assert!(dtheta < 1e-12, "θ {theta} vs {}", e(2));
+            // Row-major 6×6 over (x, y, z, roll, pitch, yaw).
+            let cov: Vec<f64> = pose["covariance"]
+                .as_sequence()
+                .unwrap()
+                .iter()
+                .map(num)
+                .collect();
+            assert_eq!(cov.len(), 36);
+            let ros = [0, 1, 5];
+            for i in 0..6 {
+                for j in 0..6 {
+                    let want = match (
+                        ros.iter().position(|&r| r == i),
+                        ros.iter().position(|&r| r == j),
+                    ) {
+                        (Some(a), Some(b)) => w["covariance"][a][b].as_f64().unwrap(),
+                        _ => 0.0,
+                    };
+                    assert_eq!(cov[i * 6 + j], want, "covariance ({i}, {j})");
+                }
+            }
+        }
+    }
+    // The CSV: every waypoint, start ones included, with the 3×3 row by row.
+    let mut reader = csv::Reader::from_path(&csv).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let first: Vec<&str> = headers.iter().take(7).collect();
+    assert_eq!(
+        first,
+        [
+            "action_index",
+            "action",
+            "waypoint",
+            "node",
+            "x",
+            "y",
+            "theta"
+        ]
+    );
+    assert_eq!(headers.len(), 16);
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), csv_rows);
+    for row in &rows {
+        let action = &json["actions"][row[0].parse::<usize>().unwrap()];
+        assert_eq!(&row[1], action["text"].as_str().unwrap());
+        let w = &action["navigation"]["waypoints"][row[2].parse::<usize>().unwrap()];
+        for k in 0..3 {
+            assert_eq!(
+                row[4 + k].parse::<f64>().unwrap(),
+                w["pose"][k].as_f64().unwrap()
+            );
+        }
+        for k in 0..9 {
+            let value: f64 = row[7 + k].parse().unwrap();
+            assert_eq!(value, w["covariance"][k / 3][k % 3].as_f64().unwrap());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn export_refuses_a_file_that_is_not_a_plan_naming_the_field() {
+    let dir = temp_dir("export-bad");
+    let bad = dir.join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"format": "tmpnav-plan/1", "actions": [{"start": 0}]}"#,
+    )
+    .unwrap();
+    let result = Command::new(env!("CARGO_BIN_EXE_tmpnav"))
+        .args(["export", "--plan"])
+        .arg(&bad)
+        .arg("--nav2")
+        .arg(dir.join("x.yaml"))
+        .output()
+        .unwrap();
+    assert_eq!(result.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        stderr.contains("bad.json") && stderr.contains("actions[0]"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn plan_json_goes_to_stdout_with_json_and_flags_have_one_meaning() {
+    let result = plan(&["--json", "--motion-search", "exact", "--search", "astar"]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&result.stdout).unwrap();
+    assert_eq!(json["parameters"]["search"], "exact");
+    assert_eq!(json["task_search"]["search"], "AStar");
+    // `--search` is the task search: a motion search's name is refused, listing the values.
+    let result = plan(&["--search", "bfs"]);
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        stderr.contains("astar") && stderr.contains("wastar"),
+        "{stderr}"
+    );
+    // Numbers are checked while parsing, naming the flag.
+    let result = plan(&["--density", "-1"]);
+    assert_eq!(result.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&result.stderr).contains("--density"));
+}
+
+#[test]
+fn quiet_leaves_only_the_plan_and_verbose_adds_the_plugin_log() {
+    let quiet = plan(&["-q"]);
+    assert!(quiet.status.success());
+    assert!(
+        quiet.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&quiet.stderr)
+    );
+    assert!(String::from_utf8_lossy(&quiet.stdout).contains("(goto_lift r a l)"));
+    let normal = plan(&[]);
+    let verbose = plan(&["-v"]);
+    let roadmap_log = "config4: roadmap";
+    assert!(!String::from_utf8_lossy(&normal.stderr).contains(roadmap_log));
+    assert!(String::from_utf8_lossy(&verbose.stderr).contains(roadmap_log));
+}
+
+#[test]
+fn completions_are_generated_for_every_subcommand() {
+    let out = Command::new(env!("CARGO_BIN_EXE_tmpnav"))
+        .args(["completions", "bash"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let script = String::from_utf8_lossy(&out.stdout);
+    for word in [
+        "plan",
+        "solve",
+        "export",
+        "simulate",
+        "--motion-search",
+        "--nav2",
+    ] {
+        assert!(script.contains(word), "{word} missing");
+    }
+}

@@ -8,6 +8,7 @@
 //! runtime swap of plugins the CLI offers.
 
 mod json;
+pub mod nav2;
 mod picture;
 mod run;
 

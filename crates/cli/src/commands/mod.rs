@@ -1,6 +1,8 @@
 //! One module per `tmpnav` subcommand.
 
 pub mod check;
+pub mod completions;
+pub mod export;
 pub mod plan;
 pub mod plugins;
 pub mod roadmap;

@@ -1,18 +1,21 @@
 //! `tmpnav plan`: task-motion planning with a motion-cost plugin.
 //!
-//! stdout: the plan in IPC format. stderr: the total cost; per navigation action its motion
-//! cost, goal-covariance trace and chosen instantiation; plugin calls and cache hits; and
-//! where the time went (plugin create = roadmap build, task search, motion search).
-//! `--out` writes plan.json (docs/plan-json.md), `--svg` the picture of the routes,
-//! `--timings-json` the wall-clock timings (kept out of plan.json so that plan.json repeats
-//! byte for byte).
+//! stdout: the plan in IPC format (with `--json`, the plan.json document instead).
+//! stderr: the total cost; per navigation action its motion cost, goal-covariance trace
+//! and chosen instantiation; plugin calls and cache hits; and where the time went (plugin
+//! create = roadmap build, task search, motion search). `--out` writes plan.json
+//! (docs/plan-json.md), `--nav2`/`--csv` the robot-facing files (docs/nav2-export.md),
+//! `--svg` the picture of the routes, `--timings-json` the wall-clock timings (kept out of
+//! plan.json so that plan.json repeats byte for byte).
 
 use crate::exit::Outcome;
+use crate::output::{Verbosity, eprint_line};
+use crate::values::{Heuristic, MotionSearch, TaskSearch};
 use std::path::PathBuf;
+use std::time::Duration;
 use tmpnav_plan::{PlanError, Session, Status, draw_plan, load_problem, plan_json};
-use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::format_number;
-use tmpnav_task::search::{Options, SearchKind};
+use tmpnav_task::search::Options;
 
 /// Arguments of `tmpnav plan`.
 #[derive(Debug, clap::Args)]
@@ -27,82 +30,93 @@ pub struct Args {
     #[arg(long)]
     pub scenario: PathBuf,
     /// The motion-cost plugin: a name (`config4`, looked up as `libconfig4.so`) or a path.
-    #[arg(long)]
+    #[arg(long, value_name = "NAME|PATH")]
     pub plugin: String,
     /// A plugin parameter `key=value` (repeatable).
-    #[arg(long = "param", value_name = "KEY=VALUE")]
-    pub params: Vec<String>,
+    #[arg(long = "param", value_name = "KEY=VALUE", value_parser = tmpnav_host::parse_param)]
+    pub params: Vec<(String, String)>,
     /// Roadmap density, samples per m² of free space (the plugin's `density`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::positive)]
     pub density: Option<f64>,
     /// Bound η on the goal-covariance trace (the plugin's `eta`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::positive)]
     pub eta: Option<f64>,
-    /// Motion search: `bfs` (the paper's) or `exact` (the plugin's `search`).
-    #[arg(long, value_parser = ["bfs", "exact"])]
-    pub search: Option<String>,
+    /// Motion search of the belief plugins (their `search` parameter; default bfs).
+    #[arg(long, value_enum)]
+    pub motion_search: Option<MotionSearch>,
     /// Roadmap and observation seed (the plugin's `seed`).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Task search: astar (optimal), wastar, gbfs.
-    #[arg(long, default_value = "astar")]
-    pub task_search: SearchKind,
-    /// Task heuristic: lmcut, hmax, blind (admissible) or ff.
-    #[arg(long, default_value = "lmcut")]
-    pub heuristic: HeuristicKind,
+    /// Task search (as in `tmpnav solve`).
+    #[arg(long, value_enum, default_value = "astar")]
+    pub search: TaskSearch,
+    /// Task heuristic: admissible (lmcut, hmax, blind) or not (ff).
+    #[arg(long, value_enum, default_value = "lmcut")]
+    pub heuristic: Heuristic,
+    /// Weight of weighted A* (`--search wastar`).
+    #[arg(long, default_value_t = 2.0, value_parser = crate::values::weight)]
+    pub weight: f64,
     /// Keep the task search going after the first plan for cheaper ones (with
-    /// `--task-search wastar` or `gbfs`), until the best is proven optimal or the time
+    /// `--search wastar` or `gbfs`), until the best is proven optimal or the time
     /// limit or Ctrl-C stops it; each improvement is reported on stderr.
     #[arg(long)]
     pub anytime: bool,
     /// Stop the task search after this many seconds.
-    #[arg(long)]
-    pub time_limit: Option<f64>,
+    #[arg(long, value_name = "SECS", value_parser = crate::values::positive_seconds)]
+    pub time_limit: Option<Duration>,
     /// Longest one plugin call may take, in seconds; a slower call is reported as an
     /// error naming the plugin and the call (exit 1).
-    #[arg(long, value_name = "SECS")]
-    pub plugin_timeout: Option<f64>,
+    #[arg(long, value_name = "SECS", value_parser = crate::values::positive_seconds)]
+    pub plugin_timeout: Option<Duration>,
     /// Threads for the plugin calls of one task-search expansion (thread-safe plugins
     /// only; default: one per core). The plan and plan.json do not depend on it.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
-    /// Write plan.json here (deterministic: the same inputs and seed give the same bytes).
+    /// Print plan.json on stdout instead of the IPC plan.
     #[arg(long)]
+    pub json: bool,
+    /// Write plan.json here (deterministic: the same inputs and seed give the same bytes).
+    #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Write the navigation actions as Nav2 NavigateThroughPoses goals (YAML) here.
+    #[arg(long, value_name = "FILE")]
+    pub nav2: Option<PathBuf>,
+    /// Write every waypoint (action, x, y, θ, covariance) as CSV here.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
     /// Write the wall-clock timings of the run (the `time:` line on stderr) as JSON here.
     #[arg(long, value_name = "FILE")]
     pub timings_json: Option<PathBuf>,
     /// Write an SVG of the routes with 2σ ellipses here.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
 }
 
+/// `--param` pairs, then the dedicated flags as the plugin parameters they stand for.
 fn plugin_params(args: &Args) -> Result<Vec<(String, String)>, String> {
-    let mut params = Vec::new();
-    for p in &args.params {
-        let Some((k, v)) = p.split_once('=') else {
-            return Err(format!("--param `{p}`: expected KEY=VALUE"));
-        };
-        params.push((k.trim().to_owned(), v.trim().to_owned()));
-    }
-    let mut flag = |key: &str, value: Option<String>| -> Result<(), String> {
+    let mut params = args.params.clone();
+    let mut flag = |key: &str, flag: &str, value: Option<String>| -> Result<(), String> {
         if let Some(v) = value {
             if params.iter().any(|(k, _)| k == key) {
-                return Err(format!("`{key}` given both as --{key} and as --param"));
+                return Err(format!("`{key}` given both as --{flag} and as --param"));
             }
             params.push((key.to_owned(), v));
         }
         Ok(())
     };
-    flag("density", args.density.map(|d| d.to_string()))?;
-    flag("eta", args.eta.map(|e| e.to_string()))?;
-    flag("search", args.search.clone())?;
-    flag("seed", args.seed.map(|s| s.to_string()))?;
+    flag("density", "density", args.density.map(|d| d.to_string()))?;
+    flag("eta", "eta", args.eta.map(|e| e.to_string()))?;
+    flag(
+        "search",
+        "motion-search",
+        args.motion_search.map(|s| s.as_param().to_owned()),
+    )?;
+    flag("seed", "seed", args.seed.map(|s| s.to_string()))?;
     Ok(params)
 }
 
 /// Run `tmpnav plan`.
-pub fn run(args: Args) -> Outcome {
+pub fn run(args: Args, verbosity: Verbosity) -> Outcome {
     let params = match plugin_params(&args) {
         Ok(p) => p,
         Err(message) => {
@@ -110,17 +124,10 @@ pub fn run(args: Args) -> Outcome {
             return Outcome::Usage;
         }
     };
-    let time_limit = match args.time_limit {
-        Some(t) if !(t.is_finite() && t > 0.0) => {
-            eprintln!("error: --time-limit must be a positive number of seconds (got {t})");
-            return Outcome::Usage;
-        }
-        t => t.map(std::time::Duration::from_secs_f64),
+    let plugin_options = tmpnav_host::PluginOptions {
+        call_timeout: args.plugin_timeout,
     };
-    let Some(plugin_options) = super::solve::plugin_options(args.plugin_timeout) else {
-        return Outcome::Usage;
-    };
-    match plan(&args, &params, time_limit, &plugin_options) {
+    match plan(&args, &params, &plugin_options, verbosity) {
         Ok(Status::LimitReached) => Outcome::LimitReached,
         Ok(Status::Interrupted) => Outcome::Interrupted,
         Ok(Status::Optimal | Status::Solved) => Outcome::Success,
@@ -139,26 +146,70 @@ pub fn run(args: Args) -> Outcome {
 fn plan(
     args: &Args,
     params: &[(String, String)],
-    time_limit: Option<std::time::Duration>,
     plugin_options: &tmpnav_host::PluginOptions,
+    verbosity: Verbosity,
 ) -> Result<Status, PlanError> {
     let (domain, problem) = load_problem(&args.domain, &args.problem)?;
-    let session = Session::start_with(&args.plugin, &args.scenario, params, true, plugin_options)?;
+    let bar = verbosity.spinner(format!(
+        "starting {} (our plugins build the roadmap)",
+        args.plugin
+    ));
+    let session = Session::start_with(
+        &args.plugin,
+        &args.scenario,
+        params,
+        verbosity.plugin_log(),
+        plugin_options,
+    );
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let session = session?;
+    let bar = verbosity.spinner("task search");
     let mut options = Options {
-        search: args.task_search,
-        heuristic: args.heuristic,
+        search: args.search.into(),
+        heuristic: args.heuristic.into(),
+        weight: args.weight,
         anytime: args.anytime,
-        on_plan: Some(super::solve::plan_progress()),
+        on_plan: verbosity
+            .informs()
+            .then(|| super::solve::plan_progress(bar.clone())),
         ..Options::default()
     };
     if let Some(threads) = args.threads {
         options.threads = usize::from(threads);
     }
-    options.limits.time_limit = time_limit;
+    options.limits.time_limit = args.time_limit;
     options.limits.stop = Some(super::ctrl_c_stop_flag());
-    let run = session.plan(&domain, &problem, &options)?;
-    print!("{}", run.ipc());
+    let run = session.plan(&domain, &problem, &options);
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let run = run?;
+    let value = plan_json(&session, &run, &args.domain, &args.problem, &options);
+    if args.json {
+        println!("{value:#}");
+    } else {
+        print!("{}", run.ipc());
+    }
+    if verbosity.informs() {
+        report(&session, &run);
+    }
+    write_outputs(args, &session, &run, &value, verbosity)?;
+    if run.status.stopped_early() {
+        eprint_line(
+            None,
+            &format!(
+                "the search stopped early ({}): the plan above is the best found so far",
+                run.status.as_str()
+            ),
+        );
+    }
+    Ok(run.status)
+}
 
+/// The report on stderr: cost, every navigation action, counters, times.
+fn report(session: &Session, run: &tmpnav_plan::PlanRun) {
     eprintln!(
         "{}: total cost {} ({}), {} actions, makespan {:.3}",
         session.info.name,
@@ -180,29 +231,53 @@ fn plan(
         );
     }
     let s = &run.result.stats;
-    let roadmap = tmpnav_prm_summary(&session);
     eprintln!(
         "plugin calls {} (cache hits {}), expanded {} generated {}, pruned infeasible {} dominated {}",
         run.calls, s.cache_hits, s.expanded, s.generated, s.pruned_infeasible, s.pruned_dominated
     );
     eprintln!(
-        "time: plugin create{roadmap} {:.3} s, task search {:.3} s, motion search {:.3} s, total {:.3} s",
+        "time: plugin create{} {:.3} s, task search {:.3} s, motion search {:.3} s, total {:.3} s",
+        tmpnav_prm_summary(session),
         run.timings.create.as_secs_f64(),
         run.timings.task_search.as_secs_f64(),
         run.timings.motion_search.as_secs_f64(),
         (run.timings.create + run.timings.total).as_secs_f64()
     );
+}
 
+/// The files asked for: plan.json, the robot-facing exports, timings, the picture.
+fn write_outputs(
+    args: &Args,
+    session: &Session,
+    run: &tmpnav_plan::PlanRun,
+    value: &serde_json::Value,
+    verbosity: Verbosity,
+) -> Result<(), PlanError> {
+    let wrote = |path: &std::path::Path| {
+        if verbosity.informs() {
+            eprintln!("wrote {}", path.display());
+        }
+    };
     if let Some(out) = &args.out {
-        let value = plan_json(&session, &run, &args.domain, &args.problem, &options);
-        let text = serde_json::to_string_pretty(&value)
+        let text = serde_json::to_string_pretty(value)
             .map_err(|e| PlanError::Input(format!("plan.json: {e}")))?;
         write(out, text.as_bytes())?;
-        eprintln!("wrote {}", out.display());
+        wrote(out);
+    }
+    if args.nav2.is_some() || args.csv.is_some() {
+        let plan = tmpnav_plan::nav2::PlanFile::from_value(value, "plan.json")
+            .map_err(|e| PlanError::Input(e.to_string()))?;
+        super::export::write_exports(
+            &plan,
+            args.nav2.as_deref(),
+            args.csv.as_deref(),
+            verbosity.informs(),
+        )
+        .map_err(PlanError::Input)?;
     }
     if let Some(path) = &args.timings_json {
         write(path, timings_json(&run.timings).as_bytes())?;
-        eprintln!("wrote {}", path.display());
+        wrote(path);
     }
     if let Some(svg) = &args.svg {
         let title = format!(
@@ -211,17 +286,11 @@ fn plan(
             args.problem.display(),
             session.info.name
         );
-        let picture = draw_plan(&session.scenario, &run, &title);
+        let picture = draw_plan(&session.scenario, run, &title);
         write(svg, picture.to_svg().as_bytes())?;
-        eprintln!("wrote {}", svg.display());
+        wrote(svg);
     }
-    if run.status.stopped_early() {
-        eprintln!(
-            "the search stopped early ({}): the plan above is the best found so far",
-            run.status.as_str()
-        );
-    }
-    Ok(run.status)
+    Ok(())
 }
 
 /// The `time:` line of stderr as JSON: seconds, `total` including `plugin_create`.

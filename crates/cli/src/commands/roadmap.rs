@@ -31,7 +31,7 @@ pub struct Args {
 }
 
 /// Run `tmpnav roadmap`.
-pub fn run(args: Args) -> Outcome {
+pub fn run(args: Args, verbosity: crate::output::Verbosity) -> Outcome {
     let mut scenario = match Scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
@@ -52,6 +52,7 @@ pub fn run(args: Args) -> Outcome {
         scenario.planner.seed = seed;
     }
 
+    let bar = verbosity.spinner("building the roadmap");
     let clock = Instant::now();
     let config = prm_scenario::roadmap_config(&scenario);
     let roadmap = match Roadmap::build(&scenario, &config, prm_scenario::start_position(&scenario))
@@ -71,6 +72,9 @@ pub fn run(args: Args) -> Outcome {
     }
     let transfer_time = transfer_clock.elapsed();
     let total = clock.elapsed();
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
 
     let samples = roadmap
         .nodes

@@ -2,12 +2,15 @@
 //!
 //! stdout: success and collision rates, final error (mean, 95th percentile), mean NEES and
 //! per goal region how often it was reached (and entered through its door). `--json`
-//! writes the summary and every run's record, `--svg` the true traces over the map with
-//! the planned path and its 2σ ellipses.
+//! prints the summary and every run's record as JSON on stdout instead, `--json-out FILE`
+//! writes that JSON to a file, `--svg` the true traces over the map with the planned path
+//! and its 2σ ellipses.
 
 use crate::exit::Outcome;
+use crate::output::Verbosity;
 use anyhow::{Context, Result, bail};
 use nalgebra::Point2;
+use serde::Serialize;
 use std::path::PathBuf;
 use tmpnav_sim::{MonteCarlo, PlanFile, Report, Simulator, read_plan_file};
 use tmpnav_viz::{Picture, xy_block};
@@ -31,9 +34,13 @@ pub struct Args {
     /// Write an SVG of the traces over the map, with the planned path and its ellipses.
     #[arg(long)]
     pub svg: Option<PathBuf>,
-    /// Write the summary and the per-run records as JSON.
+    /// Print the summary and the per-run records as JSON on stdout (instead of the text
+    /// summary).
     #[arg(long)]
-    pub json: Option<PathBuf>,
+    pub json: bool,
+    /// Write the summary and the per-run records as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json_out: Option<PathBuf>,
     /// Do not end a run at its first collision: drive on (through the wall) to see where
     /// the traces would have gone. Collisions still count as failures.
     #[arg(long)]
@@ -92,8 +99,8 @@ fn message(error: &anyhow::Error) -> String {
 }
 
 /// Run `tmpnav simulate`.
-pub fn run(args: Args) -> Outcome {
-    let result = load(&args).and_then(|loaded| simulate(&args, &loaded));
+pub fn run(args: Args, verbosity: Verbosity) -> Outcome {
+    let result = load(&args).and_then(|loaded| simulate(&args, &loaded, verbosity));
     match result {
         Ok(outcome) => outcome,
         Err(e) => {
@@ -103,7 +110,7 @@ pub fn run(args: Args) -> Outcome {
     }
 }
 
-fn simulate(args: &Args, loaded: &Loaded) -> Result<Outcome> {
+fn simulate(args: &Args, loaded: &Loaded, verbosity: Verbosity) -> Result<Outcome> {
     let Loaded { plan, scenario } = loaded;
     let mut options = plan.sim_options(scenario);
     options.stop_on_collision = !args.keep_going;
@@ -113,43 +120,66 @@ fn simulate(args: &Args, loaded: &Loaded) -> Result<Outcome> {
     let Ok(runs) = usize::try_from(args.runs) else {
         bail!("--runs {} is too large for this machine", args.runs);
     };
+    let bar = verbosity.spinner(format!("simulating {runs} runs"));
     let report = MonteCarlo {
         runs,
         seed: args.seed,
         threads: args.threads.and_then(|t| usize::try_from(t).ok()),
     }
-    .execute(&simulator)?;
-    print_summary(plan, scenario, &report);
-    if let Some(path) = &args.json {
+    .execute(&simulator);
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let report = report?;
+    if args.json {
+        print!(
+            "{}",
+            report_json(&report).context("serialising the report")?
+        );
+    } else {
+        print_summary(plan, scenario, &report);
+    }
+    if let Some(path) = &args.json_out {
         let text = report_json(&report).context("serialising the report")?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+        if verbosity.informs() {
+            eprintln!("wrote {}", path.display());
+        }
     }
     if let Some(path) = &args.svg {
         let picture = picture(plan, scenario, &report);
         picture
             .write(path)
             .with_context(|| format!("cannot write {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+        if verbosity.informs() {
+            eprintln!("wrote {}", path.display());
+        }
     }
     Ok(Outcome::Success)
 }
 
-/// The report as JSON: the summary pretty-printed in its field order, then `records`
-/// with one run per line (a run holds its whole trace; pretty-printing those would put
-/// every coordinate on a line of its own and make the file several times larger).
+/// The report as JSON: the summary's fields, then `records` with one run per line (a
+/// run holds its whole trace; pretty-printing those would put every coordinate on a line of
+/// its own and make the file several times larger). Each record is serialised compactly
+/// into a raw JSON value, which the pretty printer then copies as it is.
 fn report_json(report: &Report) -> Result<String> {
-    let summary = serde_json::to_string_pretty(&report.summary)?;
-    let Some(open) = summary.strip_suffix("\n}") else {
-        bail!("the summary is not a JSON object");
-    };
-    let mut out = format!("{open},\n  \"records\": [");
-    for (i, record) in report.records.iter().enumerate() {
-        out.push_str(if i == 0 { "\n    " } else { ",\n    " });
-        out.push_str(&serde_json::to_string(record)?);
+    #[derive(Serialize)]
+    struct ReportJson<'a> {
+        #[serde(flatten)]
+        summary: &'a tmpnav_sim::Summary,
+        records: Vec<Box<serde_json::value::RawValue>>,
     }
-    out.push_str("\n  ]\n}\n");
-    Ok(out)
+    let records = report
+        .records
+        .iter()
+        .map(serde_json::value::to_raw_value)
+        .collect::<serde_json::Result<Vec<_>>>()?;
+    let mut text = serde_json::to_string_pretty(&ReportJson {
+        summary: &report.summary,
+        records,
+    })?;
+    text.push('\n');
+    Ok(text)
 }
 
 fn rate(value: f64, runs: usize) -> String {

@@ -5,13 +5,15 @@
 //! that bring a semantic attachment (the plugin host).
 
 use crate::exit::Outcome;
+use crate::output::{Verbosity, eprint_line};
+use crate::values::{Heuristic, TaskSearch};
+use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 use tmpnav_task::attachment::Attachment;
-use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::{format_number, format_plan};
-use tmpnav_task::search::{self, Limits, Options, PlanHook, SearchKind, SearchResult};
+use tmpnav_task::search::{self, Limits, Options, PlanHook, SearchResult};
 
 /// Arguments of `tmpnav solve`.
 #[derive(Debug, clap::Args)]
@@ -22,21 +24,21 @@ pub struct Args {
     /// The PDDL problem file.
     #[arg(long)]
     pub problem: PathBuf,
-    /// Search algorithm: astar (optimal), wastar, gbfs.
-    #[arg(long, default_value = "astar")]
-    pub search: SearchKind,
-    /// Heuristic: lmcut, hmax, blind (admissible) or ff (with helpful actions).
-    #[arg(long, default_value = "lmcut")]
-    pub heuristic: HeuristicKind,
-    /// Weight of weighted A*.
-    #[arg(long, default_value_t = 2.0)]
+    /// Task search.
+    #[arg(long, value_enum, default_value = "astar")]
+    pub search: TaskSearch,
+    /// Heuristic: admissible (lmcut, hmax, blind) or not (ff, with helpful actions).
+    #[arg(long, value_enum, default_value = "lmcut")]
+    pub heuristic: Heuristic,
+    /// Weight of weighted A* (`--search wastar`).
+    #[arg(long, default_value_t = 2.0, value_parser = crate::values::weight)]
     pub weight: f64,
     /// Stop after expanding this many nodes.
     #[arg(long)]
     pub max_nodes: Option<u64>,
     /// Stop after this many seconds.
-    #[arg(long)]
-    pub time_limit: Option<f64>,
+    #[arg(long, value_name = "SECS", value_parser = crate::values::positive_seconds)]
+    pub time_limit: Option<Duration>,
     /// Stop when the search space exceeds this many MiB (estimated).
     #[arg(long)]
     pub max_memory: Option<u64>,
@@ -59,8 +61,8 @@ pub struct Args {
     pub scenario: Option<PathBuf>,
     /// Longest one plugin call may take, in seconds; a slower call is reported as an
     /// error naming the plugin and the call (exit 1).
-    #[arg(long, value_name = "SECS")]
-    pub plugin_timeout: Option<f64>,
+    #[arg(long, value_name = "SECS", value_parser = crate::values::positive_seconds)]
+    pub plugin_timeout: Option<Duration>,
 }
 
 /// Parse and check a domain and a problem, printing diagnostics on failure.
@@ -86,37 +88,30 @@ pub fn load(
     Ok((d, p))
 }
 
-/// Host options from `--plugin-timeout`; `None` (after printing why) when the value is not
-/// a positive number of seconds.
-pub fn plugin_options(timeout: Option<f64>) -> Option<tmpnav_host::PluginOptions> {
-    let call_timeout = match timeout {
-        None => None,
-        Some(t) if t.is_finite() && t > 0.0 => Some(Duration::from_secs_f64(t)),
-        Some(t) => {
-            eprintln!("error: --plugin-timeout must be a positive number of seconds (got {t})");
-            return None;
-        }
-    };
-    Some(tmpnav_host::PluginOptions { call_timeout })
-}
-
-/// Reports each new best plan of the task search on stderr, as it is found: with a limit
-/// or Ctrl-C after it, that plan is what is printed.
-pub fn plan_progress() -> PlanHook {
-    PlanHook(Arc::new(|plan, stats| {
-        eprintln!(
-            "plan found: cost {}, {} actions ({} nodes expanded)",
-            format_number(plan.metric),
-            plan.steps.len(),
-            stats.expanded
+/// Reports each new best plan of the task search on stderr, as it is found (above the
+/// progress spinner `bar`, when one is drawn): with a limit or Ctrl-C after it, that plan
+/// is what is printed.
+pub fn plan_progress(bar: Option<ProgressBar>) -> PlanHook {
+    PlanHook(Arc::new(move |plan, stats| {
+        let cost = format_number(plan.metric);
+        eprint_line(
+            bar.as_ref(),
+            &format!(
+                "plan found: cost {cost}, {} actions ({} nodes expanded)",
+                plan.steps.len(),
+                stats.expanded
+            ),
         );
+        if let Some(bar) = &bar {
+            bar.set_message(format!("task search: best plan so far costs {cost}"));
+        }
     }))
 }
 
 /// Run `tmpnav solve`.
-pub fn run(args: Args) -> Outcome {
-    let Some(options) = plugin_options(args.plugin_timeout) else {
-        return Outcome::Usage;
+pub fn run(args: Args, verbosity: Verbosity) -> Outcome {
+    let options = tmpnav_host::PluginOptions {
+        call_timeout: args.plugin_timeout,
     };
     match super::plugins::attachment_from_args(
         args.plugin.as_deref(),
@@ -124,13 +119,19 @@ pub fn run(args: Args) -> Outcome {
         args.scenario.as_deref(),
         &options,
     ) {
-        Ok(attachment) => run_with_attachment(&args, attachment.as_ref().map(|a| a as _)),
+        Ok(attachment) => {
+            run_with_attachment(&args, attachment.as_ref().map(|a| a as _), verbosity)
+        }
         Err(outcome) => outcome,
     }
 }
 
 /// Run `tmpnav solve` with an optional semantic attachment.
-pub fn run_with_attachment(args: &Args, attachment: Option<&dyn Attachment>) -> Outcome {
+pub fn run_with_attachment(
+    args: &Args,
+    attachment: Option<&dyn Attachment>,
+    verbosity: Verbosity,
+) -> Outcome {
     let (domain, problem) = match load(&args.domain, &args.problem) {
         Ok(x) => x,
         Err(message) => {
@@ -141,33 +142,27 @@ pub fn run_with_attachment(args: &Args, attachment: Option<&dyn Attachment>) -> 
             return Outcome::InvalidInput;
         }
     };
-    if args.weight.is_nan() || args.weight < 1.0 {
-        eprintln!("error: --weight must be at least 1 (got {})", args.weight);
-        return Outcome::Usage;
-    }
-    let time_limit = match args.time_limit {
-        Some(t) if t.is_nan() || t <= 0.0 || !t.is_finite() => {
-            eprintln!("error: --time-limit must be a positive number of seconds (got {t})");
-            return Outcome::Usage;
-        }
-        t => t.map(Duration::from_secs_f64),
-    };
     let stop = super::ctrl_c_stop_flag();
+    let bar = verbosity.spinner("task search");
     let options = Options {
-        search: args.search,
-        heuristic: args.heuristic,
+        search: args.search.into(),
+        heuristic: args.heuristic.into(),
         weight: args.weight,
         limits: Limits {
             max_nodes: args.max_nodes,
-            time_limit,
+            time_limit: args.time_limit,
             max_memory: args.max_memory.map(|m| m.saturating_mul(1 << 20)),
             stop: Some(stop),
         },
         anytime: args.anytime,
-        on_plan: Some(plan_progress()),
+        on_plan: verbosity.informs().then(|| plan_progress(bar.clone())),
         ..Options::default()
     };
-    let (task, result) = match tmpnav_task::solve(&domain, &problem, attachment, &options) {
+    let solved = tmpnav_task::solve(&domain, &problem, attachment, &options);
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let (task, result) = match solved {
         Ok(x) => x,
         Err(e) => {
             eprintln!("error: {e}");

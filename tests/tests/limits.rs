@@ -313,7 +313,7 @@ fn ctrl_c_after_a_plan_prints_the_best_plan_of_an_anytime_tmpnav_plan() {
             "scenarios/office.json",
             "--plugin",
             plugin.to_str().unwrap(),
-            "--task-search",
+            "--search",
             "gbfs",
             "--heuristic",
             "ff",

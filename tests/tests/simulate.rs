@@ -77,7 +77,7 @@ fn simulate(plan: &Path, json: &Path, threads: &str) -> Output {
         "3",
         "--threads",
         threads,
-        "--json",
+        "--json-out",
         json.to_str().unwrap(),
     ])
 }

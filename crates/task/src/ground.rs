@@ -118,6 +118,14 @@ pub fn ground(
     problem: &pddl::Problem,
     attachment: Option<&dyn Attachment>,
 ) -> Result<Task, GroundError> {
+    if let Some(a) = attachment {
+        crate::binding::check_attachment_fluents(
+            domain,
+            a.name(),
+            a.indirect_fluents(),
+            a.trigger_fluent(),
+        )?;
+    }
     let mut g = Grounder::new(
         domain,
         problem,
@@ -133,6 +141,9 @@ pub fn ground_with_roles(
     problem: &pddl::Problem,
     roles: Option<(&[String], &str)>,
 ) -> Result<Task, GroundError> {
+    if let Some((indirect, trigger)) = roles {
+        crate::binding::check_attachment_fluents(domain, "attachment", indirect, trigger)?;
+    }
     let mut g = Grounder::new(domain, problem, roles)?;
     g.run()
 }

@@ -13,6 +13,7 @@
 //! task, a heuristic and, optionally, an attachment. [`solve`] runs the three.
 
 pub mod attachment;
+pub mod binding;
 pub mod costs;
 pub mod ground;
 pub mod heuristic;

@@ -350,3 +350,56 @@ fn statistics_do_not_depend_on_the_thread_count() {
         assert_eq!(one, stats_with(4), "seed {seed}");
     }
 }
+
+#[test]
+fn misnamed_fluents_are_refused_naming_the_plugins_fluent_and_the_candidates() {
+    struct Named(Vec<String>, &'static str);
+    impl Attachment for Named {
+        fn name(&self) -> &str {
+            "third-party"
+        }
+        fn indirect_fluents(&self) -> &[String] {
+            &self.0
+        }
+        fn trigger_fluent(&self) -> &str {
+            self.1
+        }
+        fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+            Ok(Arc::from(Vec::new()))
+        }
+        fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+            Ok(Answer {
+                feasible: true,
+                values: vec![1.0; self.0.len()],
+                state: Arc::from(call.state.to_vec()),
+            })
+        }
+    }
+    let office = Office::random(1, 2);
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let (domain, problem) = common::parse_checked(&domain_text, &office.problem(false));
+    let names = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+    let error = |att: &Named| {
+        tmpnav_task::solve(&domain, &problem, Some(att), &Options::default())
+            .unwrap_err()
+            .to_string()
+    };
+    // A cost fluent named wrong would leave `external` at 0 and never call the plugin.
+    let e = error(&Named(names(&["extrnal", "bound"]), "triggered"));
+    assert!(
+        e.contains("`third-party`") && e.contains("`extrnal`") && e.contains("`external`"),
+        "{e}"
+    );
+    assert!(e.contains("domain.pddl:"), "names the domain: {e}");
+    // A trigger named wrong would call the plugin without `from` and `to`.
+    let e = error(&Named(names(&["external", "bound"]), "trigered"));
+    assert!(e.contains("`trigered`") && e.contains("`triggered`"), "{e}");
+    // The planner reads the domain's names lower-cased; a plugin must too.
+    let e = error(&Named(names(&["External", "bound"]), "triggered"));
+    assert!(e.contains("`External`") && e.contains("`external`"), "{e}");
+    // The right names plan, and the plugin is called.
+    let att = Named(names(&["external", "bound"]), "triggered");
+    let (_, result) =
+        tmpnav_task::solve(&domain, &problem, Some(&att), &Options::default()).unwrap();
+    assert!(result.stats.attachment_calls > 0);
+}

@@ -44,7 +44,9 @@ fn text(bytes: &[u8]) -> String {
 }
 
 fn plugin_file(name: &str) -> PathBuf {
-    target_dir().join("debug").join(format!("lib{name}.so"))
+    let path = target_dir().join("debug").join(format!("lib{name}.so"));
+    // tmpnav prints canonical paths.
+    path.canonicalize().unwrap_or(path)
 }
 
 /// Region centroids from the scenario file (the shoelace formula, written independently of
@@ -319,7 +321,8 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
     let stdout = text(&output.stdout);
     let lines: Vec<&str> = stdout.lines().collect();
-    assert_eq!(lines.len(), 4, "{stdout}");
+    assert_eq!(lines.len(), 6, "{stdout}");
+    assert!(!stdout.contains("/../"), "canonical paths: {stdout}");
     assert_eq!(
         lines[0],
         format!(
@@ -331,8 +334,13 @@ fn tmpnav_plugins_describes_both_examples() {
         lines[1].trim(),
         "straight-line distance between region centres (C example)"
     );
+    // `--plugin` selects by file name; the table name is what the plugin calls itself.
     assert_eq!(
-        lines[2],
+        lines[2].trim(),
+        "--plugin c_euclid (file libc_euclid.so; the plugin's table names it `c-euclid`)"
+    );
+    assert_eq!(
+        lines[3],
         format!(
             "rust-template  0.1.0  ABI 1.0  {}  (Rust, layout checked, thread-safe)",
             plugin_file("rust_template").display()
@@ -353,9 +361,19 @@ fn tmpnav_plugins_describes_both_examples() {
     let entries = listing.as_array().unwrap();
     let mine = entries
         .iter()
-        .find(|e| e["path"] == dir.join("libmy_euclid.so").display().to_string())
+        .find(|e| {
+            e["path"]
+                == dir
+                    .canonicalize()
+                    .unwrap()
+                    .join("libmy_euclid.so")
+                    .display()
+                    .to_string()
+        })
         .unwrap_or_else(|| panic!("{listing:#}"));
     assert_eq!(mine["name"], "c-euclid");
+    assert_eq!(mine["file_name"], "libmy_euclid.so");
+    assert_eq!(mine["select_as"], "my_euclid");
     assert_eq!(mine["abi_version"], "1.0");
     assert_eq!(mine["layout_checked"], false);
     assert!(entries.iter().any(|e| e["name"] == "rust-template"));

@@ -355,3 +355,56 @@ fn completions_are_generated_for_every_subcommand() {
         assert!(script.contains(word), "{word} missing");
     }
 }
+
+#[test]
+fn every_plugin_gets_the_scenario_path_and_directory_as_reserved_parameters() {
+    let result = plan(&["--json"]);
+    assert!(result.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&result.stdout).unwrap();
+    let params = json["plugin"]["params"].as_array().unwrap();
+    let value = |key: &str| {
+        params
+            .iter()
+            .find(|p| p[0] == key)
+            .and_then(|p| p[1].as_str())
+            .map(str::to_owned)
+    };
+    let scenario = root().join("crates/plan/tests/data/strip.json");
+    assert_eq!(
+        value("tmpnav.scenario_path"),
+        Some(scenario.display().to_string())
+    );
+    assert_eq!(
+        value("tmpnav.scenario_dir"),
+        Some(scenario.parent().unwrap().display().to_string())
+    );
+    // A user cannot pass them.
+    let result = plan(&["--param", "tmpnav.scenario_dir=/elsewhere"]);
+    assert_eq!(result.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&result.stderr).contains("reserved"));
+}
+
+#[test]
+fn a_map_scenario_run_from_another_directory_finds_its_map_through_tmpnav_scenario_dir() {
+    // lab.json names `maps/lab.yaml` relative to itself; the plugin gets only the text,
+    // so it must resolve the map against the reserved `tmpnav.scenario_dir`.
+    let dir = temp_dir("elsewhere");
+    let result = Command::new(env!("CARGO_BIN_EXE_tmpnav"))
+        .current_dir(&dir)
+        .arg("plan")
+        .arg("--domain")
+        .arg(root().join("domains/office.pddl"))
+        .arg("--problem")
+        .arg(root().join("crates/plan/tests/data/lab.pddl"))
+        .arg("--scenario")
+        .arg(root().join("scenarios/lab.json"))
+        .args(["--plugin", "config1", "-q"])
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+}

@@ -47,6 +47,7 @@ mod error;
 mod instance;
 pub mod limits;
 mod plugin;
+pub mod reserved;
 mod search;
 mod watchdog;
 
@@ -56,7 +57,7 @@ pub use instance::PluginAttachment;
 pub use plugin::{Plugin, PluginInfo, PluginOptions};
 pub use search::{
     Listing, PLUGIN_PATH_VAR, file_names, find_plugin, find_plugin_in, is_path, list_plugins,
-    list_plugins_in, resolve, search_dirs,
+    list_plugins_in, resolve, search_dirs, selector,
 };
 
 /// Load a plugin by name or path and start it: the one call the CLI needs.

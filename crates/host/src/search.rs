@@ -30,11 +30,27 @@ pub fn search_dirs() -> Vec<PathBuf> {
     dirs.push(target.join("debug"));
     dirs.push(target.join("release"));
 
+    // Canonical, so that listings and messages show `/…/target/debug`, not
+    // `crates/host/../../target/debug`, and a directory reached two ways is listed once.
     let mut seen = BTreeSet::new();
     dirs.into_iter()
         .filter(|d| d.is_dir())
-        .filter(|d| seen.insert(d.canonicalize().unwrap_or_else(|_| d.clone())))
+        .map(|d| d.canonicalize().unwrap_or(d))
+        .filter(|d| seen.insert(d.clone()))
         .collect()
+}
+
+/// The name `--plugin` selects a plugin file by: `lib<name>.so` without `lib` and `.so`
+/// (`libc_euclid.so` → `c_euclid`); `None` for a file not named that way.
+///
+/// One rule picks a plugin: its file name. The `name` in the plugin's table is how the
+/// plugin calls itself (in messages, plan.json and `tmpnav plugins`); it may differ, e.g.
+/// `c-euclid` in `libc_euclid.so`, which `--plugin c-euclid` finds too because a `-` is
+/// also tried as `_` ([`file_names`]).
+pub fn selector(path: &Path) -> Option<String> {
+    let file = path.file_name()?.to_str()?;
+    let name = file.strip_prefix("lib")?.strip_suffix(".so")?;
+    (!name.is_empty()).then(|| name.to_owned())
 }
 
 /// File names a plugin name may have: `lib<name>.so`, and with `-` as `_` (cargo names
@@ -53,12 +69,15 @@ pub fn is_path(spec: &str) -> bool {
     spec.contains('/') || spec.ends_with(".so")
 }
 
-/// Resolve `--plugin NAME|PATH` to a file.
+/// Resolve `--plugin NAME|PATH` to a file, canonical when it exists (a path that does not
+/// is kept as given, so that the error names what was asked for).
 pub fn resolve(spec: &str) -> Result<PathBuf, LoadError> {
-    if is_path(spec) {
-        return Ok(PathBuf::from(spec));
-    }
-    find_plugin(spec)
+    let path = if is_path(spec) {
+        PathBuf::from(spec)
+    } else {
+        find_plugin(spec)?
+    };
+    Ok(path.canonicalize().unwrap_or(path))
 }
 
 /// Find `lib<name>.so` in [`search_dirs`].

@@ -37,7 +37,10 @@ fn parameters(session: &Session) -> Value {
     });
     if let Some(map) = value.as_object_mut() {
         for (key, v) in &session.params {
-            if key == "scenario_dir" || key == "log" {
+            if key == "scenario_dir"
+                || key == "log"
+                || key.starts_with(tmpnav_host::reserved::RESERVED_PREFIX)
+            {
                 continue;
             }
             let parsed = v

@@ -188,7 +188,7 @@ pub struct Session {
     pub create_time: Duration,
 }
 
-/// Plugins that accept `scenario_dir` (ours); another plugin might refuse an unknown key.
+/// Our plugins, which accept `log` (another plugin might refuse an unknown key).
 const OUR_PLUGINS: [&str; 4] = ["config1", "config2", "config3", "config4"];
 
 impl Session {
@@ -225,16 +225,10 @@ impl Session {
         })?;
         let loaded = Plugin::load(plugin).map_err(|e| PlanError::Input(e.to_string()))?;
         let info = loaded.info().clone();
-        let mut params = params.to_vec();
-        if OUR_PLUGINS.contains(&info.name.as_str())
-            && !params.iter().any(|(k, _)| k == "scenario_dir")
-        {
-            let dir = scenario_path
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            params.push(("scenario_dir".to_owned(), dir.display().to_string()));
-        }
+        // Every plugin gets the scenario's path and directory (`tmpnav.scenario_path`,
+        // `tmpnav.scenario_dir`), so it can resolve the scenario's relative map file.
+        let mut params = tmpnav_host::reserved::with_reserved(params, Some(scenario_path))
+            .map_err(PlanError::Input)?;
         if verbose
             && OUR_PLUGINS.contains(&info.name.as_str())
             && !params.iter().any(|(k, _)| k == "log")

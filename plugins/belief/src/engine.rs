@@ -120,10 +120,11 @@ impl Engine {
         pairs: &[(&str, &str)],
         scenario_text: &str,
     ) -> Result<Self, String> {
-        let dir = pairs
-            .iter()
-            .find(|(k, _)| *k == "scenario_dir")
-            .map_or(".", |(_, v)| *v);
+        // `scenario_dir` given by the user wins over the host's `tmpnav.scenario_dir`.
+        let value = |key: &str| pairs.iter().find(|(k, _)| *k == key).map(|(_, v)| *v);
+        let dir = value("scenario_dir")
+            .or_else(|| value("tmpnav.scenario_dir"))
+            .unwrap_or(".");
         let mut scenario = Scenario::from_json_str(scenario_text, Path::new(dir), "scenario")
             .map_err(|e| format!("scenario: {e}"))?;
         let params = Params::parse(pairs, &scenario.planner)?;

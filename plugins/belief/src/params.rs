@@ -188,6 +188,9 @@ impl Params {
                 "scenario_dir" => scenario_dir = value.to_owned(),
                 "log" => log = flag(key, value)?,
                 "dominance" => dominance = flag(key, value)?,
+                // Passed by the host to every plugin (tmpnav_plugin.h); the directory is
+                // read by the engine before the scenario is parsed.
+                reserved if reserved.starts_with("tmpnav.") => {}
                 other => {
                     return Err(format!(
                         "unknown parameter `{other}` (known: {})",

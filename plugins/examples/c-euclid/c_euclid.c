@@ -492,6 +492,8 @@ static int32_t euclid_create(const tmpnav_param *params, size_t n_params, const 
             }
         } else if (strcmp(params[i].key, "start") == 0) {
             start_name = params[i].value;
+        } else if (strncmp(params[i].key, "tmpnav.", 7) == 0) {
+            /* The host's own parameters (scenario path and directory): not needed here. */
         } else {
             char *message = format_error("unknown parameter `%s` (known: scale, start)", params[i].key);
             destroy_context(ctx);

@@ -94,6 +94,7 @@ pub struct Args {
 
 /// `--param` pairs, then the dedicated flags as the plugin parameters they stand for.
 fn plugin_params(args: &Args) -> Result<Vec<(String, String)>, String> {
+    tmpnav_host::reserved::check_user_params(&args.params)?;
     let mut params = args.params.clone();
     let mut flag = |key: &str, flag: &str, value: Option<String>| -> Result<(), String> {
         if let Some(v) = value {

@@ -27,7 +27,11 @@ pub fn attachment_from_args(
         })?,
         None => String::new(),
     };
-    tmpnav_host::start_with(plugin, params, &scenario_text, options)
+    let params = tmpnav_host::reserved::with_reserved(params, scenario).map_err(|e| {
+        eprintln!("error: {e}");
+        Outcome::Usage
+    })?;
+    tmpnav_host::start_with(plugin, &params, &scenario_text, options)
         .map(Some)
         .map_err(|e| {
             eprintln!("error: {e}");
@@ -38,8 +42,9 @@ pub fn attachment_from_args(
 /// Arguments of `tmpnav plugins`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Plugins to load and check (names looked up like `--plugin`, or paths). Without
-    /// any, every `lib*.so` in the search path that exports the tmpnav entry symbol.
+    /// Plugins to load and check (names looked up like `--plugin`: `NAME` loads
+    /// `libNAME.so`; or paths). Without any, every `lib*.so` in the search path that
+    /// exports the tmpnav entry symbol.
     pub plugins: Vec<String>,
     /// Print the result as JSON on stdout.
     #[arg(long)]
@@ -77,6 +82,26 @@ fn checks(info: &PluginInfo) -> &'static str {
     }
 }
 
+/// How the plugin is selected: `--plugin` goes by file name, the table name is what the
+/// plugin calls itself (the one rule, documented at [`tmpnav_host::selector`]).
+fn selection(info: &PluginInfo) -> String {
+    let file = info
+        .path
+        .file_name()
+        .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+    match tmpnav_host::selector(&info.path) {
+        Some(select) => format!(
+            "--plugin {select} (file {file}; the plugin's table names it `{}`)",
+            info.name
+        ),
+        None => format!(
+            "--plugin {} (by path only: the file name is not lib<name>.so; the plugin's table names it `{}`)",
+            info.path.display(),
+            info.name
+        ),
+    }
+}
+
 fn print_text(listings: &[Result<PluginInfo, LoadError>], searched: bool) {
     let found: Vec<&PluginInfo> = listings.iter().filter_map(|l| l.as_ref().ok()).collect();
     let name_width = found.iter().map(|i| i.name.len()).max().unwrap_or(0);
@@ -97,6 +122,7 @@ fn print_text(listings: &[Result<PluginInfo, LoadError>], searched: bool) {
             },
         );
         println!("{:name_width$}  {}", "", info.description);
+        println!("{:name_width$}  {}", "", selection(info));
     }
     for refusal in listings.iter().filter_map(|l| l.as_ref().err()) {
         eprintln!("error: {refusal}");
@@ -128,6 +154,8 @@ fn print_json(listings: &[Result<PluginInfo, LoadError>]) {
                 "abi_version": format!("{}.{}", info.abi_version.0, info.abi_version.1),
                 "description": info.description,
                 "path": info.path.display().to_string(),
+                "file_name": info.path.file_name().map(|f| f.to_string_lossy().into_owned()),
+                "select_as": tmpnav_host::selector(&info.path),
                 "thread_safe": info.thread_safe,
                 "layout_checked": info.layout_checked,
             }),

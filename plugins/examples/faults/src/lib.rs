@@ -171,6 +171,8 @@ fn parse_fault(params: &[(&str, &str)]) -> Result<(Fault, u64), String> {
                     .parse::<u64>()
                     .map_err(|e| format!("after={value}: {e}"))?;
             }
+            // The host's own parameters (tmpnav_plugin.h): not used here.
+            reserved if reserved.starts_with("tmpnav.") => {}
             other => return Err(format!("unknown parameter `{other}`")),
         }
     }

@@ -108,6 +108,8 @@ impl MotionCostPlugin for ManhattanCost {
                         })?;
                 }
                 "start" => start = Some(value.to_owned()),
+                // The host's own parameters (scenario path and directory): not needed here.
+                reserved if reserved.starts_with("tmpnav.") => {}
                 other => return Err(format!("unknown parameter `{other}` (known: scale, start)")),
             }
         }

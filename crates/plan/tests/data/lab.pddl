@@ -1,0 +1,15 @@
+;; The lab scenario (scenarios/lab.json, traced from an occupancy map) with the office
+;; domain: collect the object at o1, then deliver it to the goal (goto_lift plays the delivery).
+(define (problem lab-1)
+ (:domain office)
+ (:objects r - robot s o1 o2 goal - region)
+ (:init (robot_in r s)
+        (= (get s) 0) (= (get o1) 1) (= (get o2) 0) (= (get goal) 0)
+        (= (act-cost) 0) (= (goal-trace) 0) (= (external) 0) (= (bound) 0) (= (prepared) 0)
+        (= (triggered s s) 0) (= (triggered s o1) 0) (= (triggered s o2) 0) (= (triggered s goal) 0)
+        (= (triggered o1 s) 0) (= (triggered o1 o1) 0) (= (triggered o1 o2) 0) (= (triggered o1 goal) 0)
+        (= (triggered o2 s) 0) (= (triggered o2 o1) 0) (= (triggered o2 o2) 0) (= (triggered o2 goal) 0)
+        (= (triggered goal s) 0) (= (triggered goal o1) 0) (= (triggered goal o2) 0) (= (triggered goal goal) 0)
+ )
+ (:goal (reached goal))
+ (:metric minimize (act-cost)))

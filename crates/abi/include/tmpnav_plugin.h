@@ -10,6 +10,31 @@
  * so a plugin compiled against another version of this header is refused with a message
  * instead of being called into undefined behaviour.
  *
+ * Build (C99; -lm for the maths library most cost functions need):
+ *
+ *     cc -std=c99 -O2 -shared -fPIC -I path/to/crates/abi/include my_plugin.c \
+ *        -o libmy_plugin.so -lm
+ *
+ * Names. `tmpnav --plugin NAME` loads the file libNAME.so (a '-' in NAME is also tried
+ * as '_') from TMPNAV_PLUGIN_PATH, beside the tmpnav executable, or the workspace's
+ * target/ directories; --plugin also takes a path. The table's `name` is how the plugin
+ * calls itself in messages, plan.json and `tmpnav plugins` (which shows both); it does
+ * not select anything, so keep it equal to the file's NAME unless you have a reason.
+ *
+ * Fluent names. The names fluents() returns must be the domain's, in lower case: every
+ * indirect fluent a function without parameters (e.g. (external), (bound)), the trigger a
+ * function the navigation actions increase (e.g. (triggered ?from ?to)). A name the
+ * domain does not have is refused before planning, naming it and the domain's candidates.
+ *
+ * Self-moves. A domain may allow an action whose trigger has from == to (the office
+ * domain's (goto_region r x x), as the paper prints it). The planner does not remove them:
+ * it cannot know that a self-move is useless for your cost (it may relocalise the robot).
+ * If your evaluate() returns cost 0 for a self-move but a new state (e.g. a move counter),
+ * every self-move is a new zero-cost search node and A* can expand without end. Give
+ * self-moves a positive cost, or implement dominates() / state_key() so that the new
+ * state is recognised as no better, or forbid them in your domain with
+ * (at start (not (= ?from ?to))).
+ *
  * These types are the C view of the Rust crate tmpnav-abi (module ffi); a test compiles
  * this header and compares every sizeof and offsetof with the Rust side.
  *
@@ -92,7 +117,8 @@ typedef struct tmpnav_call {
                                         (from, to) */
     size_t n_trigger_args;
     const uint8_t *state;           /* host-owned: the node's attachment state; NULL
-                                       with state_len 0 in lower_bound() */
+                                       whenever state_len is 0 (always in
+                                       lower_bound(), and for empty states) */
     size_t state_len;
     uint8_t is_heuristic;           /* 1: only guides the heuristic */
 } tmpnav_call;
@@ -138,13 +164,23 @@ typedef struct tmpnav_plugin_table {
     uint32_t size_of_motion_plan; /* sizeof(tmpnav_motion_plan) */
     uint32_t flags;               /* TMPNAV_FLAG_* bits */
     uint32_t reserved;            /* 0 */
-    const char *name;             /* static: what --plugin selects */
+    const char *name;             /* static: how the plugin calls itself (--plugin
+                                     selects the file, see Names above) */
     const char *version;          /* static */
     const char *description;      /* static, one line */
 
     /* Required. Build a context from the parameters (host-owned array of n_params) and
        the scenario text (host-owned, scenario_len bytes plus a terminating NUL). On
-       success store the context in *ctx_out. */
+       success store the context in *ctx_out. Without --scenario the scenario text is
+       the empty string (scenario_len 0, never NULL).
+       Parameters are the user's --param key=value pairs, then the host's own, whose keys
+       begin with "tmpnav." (reserved: a user cannot pass them; accept and ignore those
+       you do not use, as later versions may add more):
+         tmpnav.scenario_path  the scenario file as given on the command line (relative
+                               to the working directory, which the plugin shares)
+         tmpnav.scenario_dir   its directory ("." for a bare file name): resolve the
+                               scenario's relative paths, e.g. an occupancy map, here
+       Both are absent without --scenario. */
     int32_t (*create)(const tmpnav_param *params, size_t n_params, const char *scenario,
                       size_t scenario_len, void **ctx_out, char **error_out);
     /* Required. Release a context; called once, after every other call on it. */

@@ -397,3 +397,70 @@ fn tmpnav_plugins_refuses_a_broken_file_with_exit_1() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn validate_prices_plugin_costs_only_with_the_plugin_and_says_so_without() {
+    // The IPC plan of office c2 with the C plugin.
+    let output = tmpnav(&[
+        "solve",
+        "--domain",
+        "domains/office.pddl",
+        "--problem",
+        "domains/office/c2.pddl",
+        "--scenario",
+        "scenarios/office.json",
+        "--plugin",
+        "c-euclid",
+        "-q",
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let dir = std::env::temp_dir().join(format!("tmpnav-validate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan = dir.join("c2.plan");
+    std::fs::write(&plan, &output.stdout).unwrap();
+    let plan = plan.to_str().unwrap();
+    let base = [
+        "validate",
+        "--domain",
+        "domains/office.pddl",
+        "--problem",
+        "domains/office/c2.pddl",
+        "--plan",
+        plan,
+    ];
+    // Without the plugin: valid, but the metric is not checked, and why.
+    let output = tmpnav(&base);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    assert!(
+        text(&output.stdout).starts_with("plan valid: metric not checked"),
+        "{}",
+        text(&output.stdout)
+    );
+    let note = text(&output.stderr);
+    assert!(
+        note.contains("`external`") && note.contains("--plugin"),
+        "{note}"
+    );
+    let mut json_args = base.to_vec();
+    json_args.push("--json");
+    let json: serde_json::Value = serde_json::from_slice(&tmpnav(&json_args).stdout).unwrap();
+    assert_eq!(json["metric_checked"], false);
+    assert!(json["metric"].is_null());
+    // With it: every navigation action re-evaluated, the metric is the plan's cost.
+    let mut with_plugin = json_args.clone();
+    with_plugin.extend([
+        "--plugin",
+        "c-euclid",
+        "--scenario",
+        "scenarios/office.json",
+    ]);
+    let output = tmpnav(&with_plugin);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(json["metric_checked"], true);
+    assert_close(
+        json["metric"].as_f64().unwrap(),
+        8.0 + 365f64.sqrt() + 18.0 + 8.0,
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -31,6 +31,55 @@ fn updated_functions(effect: &pddl::Effect, out: &mut BTreeSet<String>) {
     }
 }
 
+fn num_reads(e: &pddl::NumExpr, out: &mut BTreeSet<String>) {
+    match &e.kind {
+        pddl::NumExprKind::Fluent(f) => {
+            out.insert(f.function.text.clone());
+        }
+        pddl::NumExprKind::Binary(_, a, b) => {
+            num_reads(a, out);
+            num_reads(b, out);
+        }
+        pddl::NumExprKind::Neg(a) => num_reads(a, out),
+        _ => {}
+    }
+}
+
+fn effect_reads(effect: &pddl::Effect, out: &mut BTreeSet<String>) {
+    match &effect.kind {
+        pddl::EffectKind::And(parts) => parts.iter().for_each(|p| effect_reads(p, out)),
+        pddl::EffectKind::Forall(_, e)
+        | pddl::EffectKind::When(_, e)
+        | pddl::EffectKind::Timed(_, e) => effect_reads(e, out),
+        pddl::EffectKind::Update(_, _, value) => num_reads(value, out),
+        pddl::EffectKind::Add(_) | pddl::EffectKind::Delete(_) => {}
+    }
+}
+
+/// The functions of `domain` that look written by an attachment: without parameters,
+/// updated by no action, and read by some action's effect (`(increase (act-cost)
+/// (external))`). Without the attachment their values are only what `:init` says, so a
+/// metric computed from them is not the plan's real cost.
+pub fn indirect_candidates(domain: &pddl::Domain) -> Vec<String> {
+    let (mut updated, mut read) = (BTreeSet::new(), BTreeSet::new());
+    for action in &domain.actions {
+        if let Some(effect) = action.effect() {
+            updated_functions(effect, &mut updated);
+            effect_reads(effect, &mut read);
+        }
+    }
+    domain
+        .functions
+        .iter()
+        .filter(|f| {
+            f.parameters.is_empty()
+                && !updated.contains(&f.name.text)
+                && read.contains(&f.name.text)
+        })
+        .map(|f| f.name.text.clone())
+        .collect()
+}
+
 fn quoted(names: &[&str]) -> String {
     if names.is_empty() {
         return "none".to_owned();

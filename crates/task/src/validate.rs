@@ -10,9 +10,10 @@
 //! least [`EPSILON`] apart as VAL's `-t 0.001` demands; an overlapping plan is refused
 //! with "not supported".
 //!
-//! Indirect fluents (written by an attachment) cannot be checked without the attachment;
-//! validate plans of such domains with the attachment's answers recorded, or use a
-//! static stand-in (as the tests do).
+//! Indirect fluents (written by an attachment) cannot be checked without the attachment:
+//! [`validate_with`] takes a function that supplies their values per step (`tmpnav
+//! validate --plugin` re-evaluates the navigation actions with the plugin); [`validate`]
+//! leaves them at their initial values.
 
 use crate::task::{EPSILON, Metric, Sense, Task};
 
@@ -126,8 +127,25 @@ pub struct Validation {
     pub actions: usize,
 }
 
-/// Check `plan` on `task` (see the module documentation).
+/// Check `plan` on `task` (see the module documentation), indirect fluents at their
+/// initial values.
 pub fn validate(task: &Task, plan: &[PlanLine], file: &str) -> Result<Validation, PlanError> {
+    validate_with(task, plan, file, &mut |_, _| Ok(None))
+}
+
+/// The values of the indirect fluents for one step: called with each operator in plan
+/// order and the state its end effects will see (after its start effects), it returns
+/// the values (aligned with `Task::indirect`), `None` to leave them, or why it cannot.
+pub type IndirectValues<'a> =
+    dyn FnMut(&crate::task::Operator, &crate::task::State) -> Result<Option<Vec<f64>>, String> + 'a;
+
+/// [`validate`] with the indirect fluents' values supplied by `indirect` for every step.
+pub fn validate_with(
+    task: &Task,
+    plan: &[PlanLine],
+    file: &str,
+    indirect: &mut IndirectValues<'_>,
+) -> Result<Validation, PlanError> {
     let mut steps: Vec<&PlanLine> = plan.iter().collect();
     let sequential = steps.iter().all(|s| s.time.is_none());
     if !sequential && steps.iter().any(|s| s.time.is_none()) {
@@ -210,8 +228,9 @@ pub fn validate(task: &Task, plan: &[PlanLine], file: &str) -> Result<Validation
         let (mid, _, start_cost) = task
             .apply_start_with(op, &state, op.duration.as_ref().map(|_| duration))
             .map_err(|why| at(format!("{name} is not applicable: {why}")))?;
+        let values = indirect(op, &mid).map_err(|why| at(format!("{name}: {why}")))?;
         let (next, end_cost) = task
-            .apply_end(op, mid, duration, None)
+            .apply_end(op, mid, duration, values.as_deref())
             .map_err(|why| at(format!("{name} is not applicable: {why}")))?;
         cost_terms += start_cost + end_cost;
         state = next;

@@ -170,7 +170,7 @@ impl Picture {
             ));
             let (x, y) = self.px(&region.centroid());
             self.labels.push(format!(
-                r#"<text x="{x:.1}" y="{:.1}" font-size="15" font-weight="bold" text-anchor="middle" fill="{stroke}">{}</text>"#,
+                r#"<text x="{x:.1}" y="{:.1}" font-size="15" font-weight="bold" text-anchor="middle" fill="{stroke}" stroke="white" stroke-width="3.5" stroke-linejoin="round" paint-order="stroke">{}</text>"#,
                 y + 5.0,
                 escape(&region.name)
             ));
@@ -258,8 +258,11 @@ impl Picture {
             let colour = LANDMARK_COLOURS[i % LANDMARK_COLOURS.len()];
             let (x, y) = self.px(&landmark.position);
             self.labels.push(star(x, y, 8.0, colour));
+            // Dark text on a white halo reads on every background (free space, regions,
+            // obstacle cells, routes); the star carries the landmark's colour, and a
+            // light colour (pink, orange) as text on a light region did not read.
             self.labels.push(format!(
-                r#"<text x="{:.1}" y="{:.1}" font-size="12" fill="{colour}" stroke="white" stroke-width="3" paint-order="stroke">{}</text>"#,
+                r##"<text x="{:.1}" y="{:.1}" font-size="12" font-weight="bold" fill="#1a1a1a" stroke="white" stroke-width="3.5" stroke-linejoin="round" paint-order="stroke">{}</text>"##,
                 x + 9.0,
                 y - 6.0,
                 escape(&landmark.label)

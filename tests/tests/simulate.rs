@@ -318,3 +318,36 @@ fn usage_errors_exit_2() {
     ]);
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
 }
+
+#[test]
+fn json_goes_to_stdout_and_json_out_to_a_file_with_the_same_text() {
+    let dir = scratch("json-stdout");
+    let plan_path = plan(&dir);
+    let file = dir.join("report.json");
+    let to_file = simulate(&plan_path, &file, "1");
+    assert_eq!(to_file.status.code(), Some(0), "{}", stderr(&to_file));
+    let to_stdout = tmpnav(&[
+        "simulate",
+        "--plan",
+        plan_path.to_str().unwrap(),
+        "--runs",
+        &RUNS.to_string(),
+        "--seed",
+        "3",
+        "--threads",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(to_stdout.status.code(), Some(0), "{}", stderr(&to_stdout));
+    let written = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(String::from_utf8_lossy(&to_stdout.stdout), written);
+    // serde's JSON, the summary's fields then one record per line.
+    let report: serde_json::Value = serde_json::from_str(&written).unwrap();
+    assert_eq!(report["records"].as_array().unwrap().len(), RUNS);
+    let record_lines = written
+        .lines()
+        .filter(|l| l.trim_start().starts_with("{\""))
+        .count();
+    assert_eq!(record_lines, RUNS, "{written}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

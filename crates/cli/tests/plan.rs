@@ -408,3 +408,64 @@ fn a_map_scenario_run_from_another_directory_finds_its_map_through_tmpnav_scenar
         String::from_utf8_lossy(&result.stderr)
     );
 }
+
+/// `tmpnav validate --plugin` on the strip problem: the metric of `plan`.
+fn validated_metric(plugin: &str, plan: &str) -> f64 {
+    let dir = temp_dir(&format!("self-move-{plugin}-{}", plan.len()));
+    let file = dir.join("plan.txt");
+    std::fs::write(&file, plan).unwrap();
+    let data = root().join("crates/plan/tests/data");
+    let out = Command::new(env!("CARGO_BIN_EXE_tmpnav"))
+        .arg("validate")
+        .arg("--domain")
+        .arg(root().join("domains/office.pddl"))
+        .arg("--problem")
+        .arg(data.join("strip.pddl"))
+        .arg("--plan")
+        .arg(&file)
+        .args(["--plugin", plugin, "--json", "--scenario"])
+        .arg(data.join("strip.json"))
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["metric_checked"], true);
+    json["metric"].as_f64().unwrap()
+}
+
+#[test]
+fn our_plugins_answer_a_self_move_with_the_same_state() {
+    // README, "Self-moves": staying on the instantiation costs 0 (config1) or the goal
+    // trace there (config4), and leaves the state as it was, so what follows costs the same.
+    let direct = "0.000: (goto_region r s a) [100.000]\n100.001: (collect_document r a) [20.000]\n\
+                  120.002: (prepare_delivery) [1.000]\n121.003: (goto_lift r a l) [100.000]\n";
+    let with_self_move = "0.000: (goto_region r s a) [100.000]\n100.001: (goto_region r a a) [100.000]\n\
+                          200.002: (collect_document r a) [20.000]\n220.003: (prepare_delivery) [1.000]\n\
+                          221.004: (goto_lift r a l) [100.000]\n";
+    let c1 = (
+        validated_metric("config1", direct),
+        validated_metric("config1", with_self_move),
+    );
+    assert!((c1.1 - c1.0).abs() < 1e-9, "config1: {c1:?}");
+    // config4: the goal trace at `a` from plan.json.
+    let result = plan(&["--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&result.stdout).unwrap();
+    let goal_trace = json["actions"][0]["navigation"]["goal_trace"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(json["actions"][0]["text"], "(goto_region r s a)");
+    let c4 = (
+        validated_metric("config4", direct),
+        validated_metric("config4", with_self_move),
+    );
+    assert!((c4.0 - json["metric"].as_f64().unwrap()).abs() < 1e-9);
+    assert!(
+        (c4.1 - c4.0 - goal_trace).abs() < 1e-9,
+        "config4: {c4:?}, trace {goal_trace}"
+    );
+}

@@ -6,6 +6,8 @@
 //! values 206–255; the scan's free cells are 254): never on an unknown (205) or an
 //! occupied cell.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use nalgebra::Point2;
 use std::path::{Path, PathBuf};
 use tmpnav_prm::{Roadmap, scenario as prm_scenario};

@@ -35,10 +35,16 @@ fn scenarios_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
 }
 
-/// The shipped JSON scenarios (those without an occupancy map, whose walls are listed).
+/// The shipped JSON scenarios (those without an occupancy map, whose walls are listed),
+/// and the hand-drawn Willow floor kept as a fixture (`tests/data`) since the shipped
+/// Willow scenario is traced from a scan.
 fn shipped() -> Vec<(String, Value)> {
     let mut out = Vec::new();
-    for entry in std::fs::read_dir(scenarios_dir()).unwrap() {
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let files = std::fs::read_dir(scenarios_dir())
+        .unwrap()
+        .chain(std::fs::read_dir(fixtures).unwrap());
+    for entry in files {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "json") {
             let value: Value =

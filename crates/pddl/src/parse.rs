@@ -70,6 +70,9 @@ fn describe(e: &SExpr) -> String {
 struct Parser<'f> {
     file: &'f Arc<SourceFile>,
     diags: Diagnostics,
+    /// The 0-ary functions of the domain's `:functions` (lower case), so that `(= f g)`
+    /// with two bare names reads as a comparison when one of them is such a function.
+    nullary_functions: Vec<String>,
 }
 
 impl<'f> Parser<'f> {
@@ -77,6 +80,7 @@ impl<'f> Parser<'f> {
         Parser {
             file,
             diags: Diagnostics::new(),
+            nullary_functions: Vec::new(),
         }
     }
 
@@ -433,7 +437,15 @@ impl<'f> Parser<'f> {
                 ":types" => domain.types = self.typed_list(items, false, "type names"),
                 ":constants" => domain.constants = self.typed_list(items, false, "constant names"),
                 ":predicates" => domain.predicates = self.predicates(items),
-                ":functions" => domain.functions = self.functions(items),
+                ":functions" => {
+                    domain.functions = self.functions(items);
+                    self.nullary_functions = domain
+                        .functions
+                        .iter()
+                        .filter(|f| f.parameters.is_empty())
+                        .map(|f| f.name.as_str().to_lowercase())
+                        .collect();
+                }
                 ":action" | ":durative-action" => {
                     if let Some(action) = self.action(section, keyword == ":durative-action") {
                         domain.actions.push(action);
@@ -910,7 +922,20 @@ impl<'f> Parser<'f> {
                         parse_number(t).is_none() && !t.eq_ignore_ascii_case("?duration")
                     })
                 };
-                if head == "=" && is_term(a) && is_term(b) {
+                // A bare name may also be a 0-ary function (PDDL 2.1's f-head): `(= f 3)`
+                // compares numbers, and so does `(= f g)` when one of them is such a function.
+                let is_nullary_function = |x: &SExpr| {
+                    x.atom().is_some_and(|t| {
+                        self.nullary_functions
+                            .iter()
+                            .any(|f| f.eq_ignore_ascii_case(t))
+                    })
+                };
+                if head == "="
+                    && is_term(a)
+                    && is_term(b)
+                    && !(is_nullary_function(a) || is_nullary_function(b))
+                {
                     let owner = Name::new("=", head_expr.span);
                     ConditionKind::Equal(self.term(a, &owner, 0)?, self.term(b, &owner, 1)?)
                 } else {
@@ -1056,17 +1081,16 @@ impl<'f> Parser<'f> {
                     self.error(span, format!("`{head}` takes a function and a value: `({head} (f ...) value)`, found {} arguments", args.len()));
                     return None;
                 };
-                let Some(target_items) = target.list().filter(|l| !l.is_empty()) else {
+                let Some(target) = self.fluent_head(target, true) else {
                     self.error(
                         target.span,
                         format!(
-                            "`{head}` updates a function: write `({head} (f ...) value)`, found {}",
+                            "`{head}` updates a function: write `({head} (f ...) value)` or, for a function without arguments, `({head} f value)`; found {}",
                             describe(target)
                         ),
                     );
                     return None;
                 };
-                let target = self.fluent_ref(target_items, target.span, true);
                 let value = self.num_expr(value, false);
                 EffectKind::Update(op, target?, value?)
             }
@@ -1095,6 +1119,28 @@ impl<'f> Parser<'f> {
     }
 
     // ---- numbers ---------------------------------------------------------------------------
+
+    /// An f-head (PDDL 2.1): `(f args...)`, or a bare function symbol `f` for a 0-ary
+    /// function. `None` when `e` has neither shape (no diagnostic, so the caller says what
+    /// it expected); `Some(None)` when it is an f-head whose arguments were reported.
+    fn fluent_head(&mut self, e: &SExpr, allow_variables: bool) -> Option<Option<FluentRef>> {
+        match &e.kind {
+            SExprKind::List(items)
+                if items
+                    .first()
+                    .and_then(SExpr::atom)
+                    .is_some_and(|h| !is_keyword_head(h)) =>
+            {
+                Some(self.fluent_ref(items, e.span, allow_variables))
+            }
+            SExprKind::Atom(text) if is_function_symbol(text) => Some(Some(FluentRef {
+                function: Name::new(text, e.span),
+                args: Vec::new(),
+                span: e.span,
+            })),
+            _ => None,
+        }
+    }
 
     fn fluent_ref(
         &mut self,
@@ -1144,20 +1190,19 @@ impl<'f> Parser<'f> {
                         format!("`{text}` is an object variable, not a number: only `?duration` and functions `(f ...)` have numeric values"),
                     );
                     return None;
-                } else if text
-                    .starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '.' || c == '+')
-                {
+                } else if !is_function_symbol(text) {
                     self.error(
                         span,
                         format!("`{text}` is not a number: PDDL numbers are written like `10`, `-2` or `0.5`"),
                     );
                     return None;
                 } else {
-                    self.error(
+                    // A bare f-head: the 0-ary function `text` (checked like `(text)`).
+                    NumExprKind::Fluent(FluentRef {
+                        function: Name::new(text, span),
+                        args: Vec::new(),
                         span,
-                        format!("`{text}` is not a number: to use the function `{text}`, write `({text})`"),
-                    );
-                    return None;
+                    })
                 }
             }
             SExprKind::List(items) => {
@@ -1353,17 +1398,16 @@ impl<'f> Parser<'f> {
                     );
                     return None;
                 };
-                let Some(target_items) = target.list().filter(|l| !l.is_empty()) else {
+                let Some(fluent) = self.fluent_head(target, false) else {
                     self.error(
                         target.span,
                         format!(
-                            "expected a function `(f objects)`, found {}",
+                            "expected a function `(f objects)` or a 0-ary function `f`, found {}",
                             describe(target)
                         ),
                     );
                     return None;
                 };
-                let fluent = self.fluent_ref(target_items, target.span, false);
                 let Some(number) = value.atom().and_then(parse_number) else {
                     self.error(
                         value.span,
@@ -1489,6 +1533,12 @@ fn compare_op(head: &str) -> Option<CompareOp> {
         ">" => CompareOp::Gt,
         _ => return None,
     })
+}
+
+/// Whether a bare word can name a function: not a number, variable, keyword or `#t`.
+fn is_function_symbol(text: &str) -> bool {
+    !text.starts_with(|c: char| c.is_ascii_digit() || matches!(c, '-' | '.' | '+' | '?' | '#'))
+        && !is_keyword_head(text)
 }
 
 /// Heads that are PDDL keywords, never predicate or function names.

@@ -59,6 +59,96 @@ fn well_formed_corpus_is_clean() {
     assert!(checked >= 10);
 }
 
+/// IPC-2002's temporal and numeric domains (instances 4-8, copied from the competition's
+/// files), which nobody on the team wrote: all parse and check without an error. They
+/// write 0-ary functions without parentheses (`(increase total-fuel-used 3)`), as
+/// PDDL 2.1's grammar allows for an f-head.
+#[test]
+fn ipc_2002_corpus_parses_and_checks() {
+    let root = corpus().join("ipc-2002");
+    let mut families: Vec<PathBuf> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
+    families.sort();
+    assert_eq!(families.len(), 10);
+    let mut checked = 0;
+    for dir in families {
+        let domain = load_domain(&dir.join("domain.pddl"));
+        let diags = check_domain(&domain);
+        assert!(!diags.has_errors(), "{}", diags.render());
+        for path in sorted_files(&dir) {
+            if path.file_name().unwrap() == "domain.pddl" {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            let problem = parse_problem(&text, &path.display().to_string())
+                .unwrap_or_else(|d| panic!("{}", d.render()));
+            let diags = check_problem(&domain, &problem);
+            assert!(!diags.has_errors(), "{}", diags.render());
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 50);
+}
+
+/// Bare f-heads stand wherever an f-head may: an update's target, a numeric expression,
+/// an initial value, the metric, and either side of `=` (where a bare name that is a
+/// 0-ary function makes it a comparison, not object equality).
+#[test]
+fn bare_function_heads_are_function_references() {
+    let domain = parse_domain(
+        "(define (domain d) (:requirements :numeric-fluents)
+           (:functions (fuel) (spent) (limit))
+           (:action burn :parameters ()
+             :precondition (and (> fuel 1) (= spent limit))
+             :effect (and (decrease fuel 1) (increase spent (* 2 fuel)))))",
+        "d.pddl",
+    )
+    .unwrap_or_else(|d| panic!("{}", d.render()));
+    assert!(check_domain(&domain).is_empty());
+    let ActionBody::Instant {
+        precondition,
+        effect,
+    } = &domain.actions[0].body
+    else {
+        panic!("an instantaneous action")
+    };
+    let Some(ConditionKind::And(parts)) = precondition.as_ref().map(|c| &c.kind) else {
+        panic!("a conjunction")
+    };
+    assert!(matches!(
+        parts[1].kind,
+        ConditionKind::Compare(CompareOp::Eq, ..)
+    ));
+    let Some(EffectKind::And(effects)) = effect.as_ref().map(|e| &e.kind) else {
+        panic!("a conjunction")
+    };
+    let EffectKind::Update(AssignOp::Decrease, target, _) = &effects[0].kind else {
+        panic!("an update")
+    };
+    assert_eq!(target.function.as_str(), "fuel");
+    assert!(target.args.is_empty());
+    let problem = parse_problem(
+        "(define (problem p) (:domain d) (:init (= fuel 3) (= spent 0) (= (limit) 0))
+           (:goal (< fuel 2)) (:metric minimize spent))",
+        "p.pddl",
+    )
+    .unwrap_or_else(|d| panic!("{}", d.render()));
+    assert!(check_problem(&domain, &problem).is_empty());
+    // A bare name that is no function is reported as one.
+    let bad = parse_domain(
+        "(define (domain d) (:requirements :numeric-fluents) (:functions (fuel))
+           (:action a :parameters () :effect (increase fuels 1)))",
+        "d.pddl",
+    )
+    .unwrap();
+    let diags = check_domain(&bad);
+    assert!(diags.has_errors());
+    assert!(diags.render().contains("fuels"), "{}", diags.render());
+}
+
 /// The header of a malformed file:
 /// `; expect: error 7:14 predicate `holding` is not declared in this domain` and, for a
 /// problem file, `; domain: blocks/domain.pddl` (relative to the corpus).

@@ -2,15 +2,19 @@
 //!
 //! - Objects are the domain's constants and the problem's objects; a parameter of type `t`
 //!   ranges over the objects whose declared type is `t` or below it (`either` included).
-//! - Actions are instantiated by a **relaxed reachability fixpoint**: starting from the
-//!   initial facts, an action is instantiated only for bindings whose `at start`
-//!   precondition atoms are all reached, and is kept only if its whole relaxed
-//!   precondition is reached; its add effects (conditional ones included) are then
-//!   reached too, until nothing new is reached. Facts never reached are false in every
-//!   reachable state and are folded away.
+//! - Actions are instantiated by a **relaxed reachability fixpoint over snap actions**:
+//!   starting from the initial facts, an action is instantiated only for bindings whose
+//!   `at start` precondition atoms are all reached; its start half then adds its start
+//!   effects, and its end half, once its `over all` and `at end` atoms are reached too,
+//!   adds its end effects (conditional ones included), until nothing new is reached. The
+//!   halves are separate so that an action whose end needs what another action's start
+//!   gives (they overlap in every plan) is not pruned unseen: such a task is refused as
+//!   required concurrency below, never reported unsolvable. Facts never reached are false
+//!   in every state of every plan, concurrent or not, and are folded away.
 //! - **Static** predicates (no action adds or deletes them) are evaluated against the
 //!   initial state and disappear; **static** functions (no action updates them) are folded
-//!   into constants (undefined ones make the comparison false, as PDDL 2.1 says).
+//!   into constants (a comparison reading an undefined one fails, negated or not, as in
+//!   VAL).
 //! - `forall`/`exists` are expanded over the objects; `imply` becomes `or`; negation is
 //!   pushed to the literals; disjunctions stay in the task (the search evaluates them
 //!   exactly; the heuristics drop them, which is a relaxation); object equality is decided
@@ -32,14 +36,27 @@
 //!    effects add `p` while another action deletes it;
 //! 3. an envelope: a fact that every action adding it adds at start and deletes at end,
 //!    that is false initially, and that another action needs: it only holds inside the
-//!    interval of its achiever (the classic `light-match`/`mend-fuse` pattern).
+//!    interval of its achiever (the classic `light-match`/`mend-fuse` pattern);
+//! 4. a numeric envelope: a fluent that an action changes at start and changes back at
+//!    end (the same `increase` and `decrease`, or an `assign` at each end), that another
+//!    action's condition reads: the reader sees the changed value only inside the interval;
+//! 5. a goal that the snap-action relaxation reaches but the relaxation of sequential
+//!    schedules (each action's `over all` and `at end` atoms must hold after its own start
+//!    effects, with nothing in between) does not: no sequential schedule can reach it.
+//!
+//! These are the patterns found; they do not prove that every other task has a sequential
+//! plan whenever it has a concurrent one. So when the search runs out of sequential
+//! schedules on a task with durative actions, [`Task::has_durative_actions`] tells the
+//! caller not to report "proven unsolvable" (the CLI says "not supported: required
+//! concurrency" instead), unless the snap relaxation already rules out the goal (the
+//! goal folds to false).
 //!
 //! Timed initial literals and `at end` duration constraints are refused as not supported.
 
 use crate::attachment::Attachment;
 use crate::task::{
-    Cmp, Condition, Effect, Expr, FactId, Fluent, FluentId, LinearVar, Metric, NumericEffect,
-    NumericOp, Operator, Sense, State, Task,
+    Cmp, Condition, DroppedUpdate, Effect, Expr, FactId, Fluent, FluentId, LinearVar, Metric,
+    NumericEffect, NumericOp, Operator, Sense, State, Task,
 };
 use std::collections::{HashMap, HashSet};
 use tmpnav_pddl as pddl;
@@ -109,6 +126,8 @@ struct Grounder<'a> {
     attachment: Option<(&'a [String], &'a str)>,
     // Per operator being grounded: the trigger fluent it raised.
     current_trigger: Option<FluentId>,
+    /// Ground fluents the state does not keep, numbered for [`DroppedUpdate::target`].
+    dropped_ids: HashMap<(String, Vec<String>), usize>,
 }
 
 /// Ground `problem` over `domain`. With an attachment, its indirect fluents and trigger
@@ -361,6 +380,7 @@ impl<'a> Grounder<'a> {
             sign,
             attachment,
             current_trigger: None,
+            dropped_ids: HashMap::new(),
         })
     }
 
@@ -497,16 +517,30 @@ impl<'a> Grounder<'a> {
                         done.insert((ai, args));
                         continue;
                     }
-                    if !relaxed_pre(&ops[0]).iter().all(|f| reached.contains(f)) {
+                    // The start half, then (when its later atoms are reached) the end half.
+                    let mut start_pre = Vec::new();
+                    ops[0].pre_start.relaxed_facts(&mut start_pre);
+                    if !start_pre.iter().all(|f| reached.contains(f)) {
+                        continue;
+                    }
+                    for op in &ops {
+                        for e in &op.eff_start {
+                            for &a in &e.adds {
+                                progress |= reached.insert(a);
+                            }
+                        }
+                    }
+                    let mut later = Vec::new();
+                    ops[0].over_all.relaxed_facts(&mut later);
+                    ops[0].pre_end.relaxed_facts(&mut later);
+                    if !later.iter().all(|f| reached.contains(f)) {
                         continue;
                     }
                     done.insert((ai, args));
                     for op in ops {
-                        for e in op.eff_start.iter().chain(&op.eff_end) {
+                        for e in &op.eff_end {
                             for &a in &e.adds {
-                                if reached.insert(a) {
-                                    progress = true;
-                                }
+                                progress |= reached.insert(a);
                             }
                         }
                         operators.push(op);
@@ -582,6 +616,10 @@ impl<'a> Grounder<'a> {
             metric,
             indirect,
         };
+        check_sequential_reachability(&task).map_err(|m| GroundError {
+            location: self.domain.source.name().to_owned(),
+            message: m,
+        })?;
         check_required_concurrency(&task).map_err(|m| GroundError {
             location: self.domain.source.name().to_owned(),
             message: m,
@@ -1068,6 +1106,11 @@ impl<'a> Grounder<'a> {
                     pddl::CompareOp::Gt => Cmp::Gt,
                 };
                 match (a.as_const(), b.as_const()) {
+                    // An undefined static fluent: kept as a comparison that fails under
+                    // negation too (VAL rejects reading it, `not` or no `not`).
+                    (Some(x), Some(y)) if x.is_nan() || y.is_nan() => {
+                        Condition::Compare(cmp, Expr::Const(f64::NAN), Expr::Const(f64::NAN))
+                    }
                     (Some(x), Some(y)) => {
                         if cmp.holds(x, y) {
                             Condition::True
@@ -1146,6 +1189,7 @@ impl<'a> Grounder<'a> {
             dels: Vec::new(),
             numeric: Vec::new(),
             cost: Vec::new(),
+            dropped: Vec::new(),
         };
         match &e.kind {
             K::And(parts) => {
@@ -1207,8 +1251,30 @@ impl<'a> Grounder<'a> {
                     .collect::<Result<Vec<_>, _>>()?;
                 let role = self.role(&f.function.text);
                 let expr = self.ground_expr(value, binding, src)?;
+                let numeric_op = match op {
+                    pddl::AssignOp::Assign => NumericOp::Assign,
+                    pddl::AssignOp::Increase => NumericOp::Increase,
+                    pddl::AssignOp::Decrease => NumericOp::Decrease,
+                    pddl::AssignOp::ScaleUp => NumericOp::ScaleUp,
+                    pddl::AssignOp::ScaleDown => NumericOp::ScaleDown,
+                };
+                // A fluent that leaves the state still has its update evaluated and
+                // counted (VAL rejects an undefined value or a second, clashing update).
+                let mut dropped = |this: &mut Self, when: Condition, cost: Option<(f64, Expr)>| {
+                    let key = (f.function.text.clone(), args.clone());
+                    let next = this.dropped_ids.len();
+                    let target = *this.dropped_ids.entry(key).or_insert(next);
+                    let mut eff = empty(when);
+                    eff.dropped.push(DroppedUpdate {
+                        target,
+                        op: numeric_op,
+                        expr: expr.clone(),
+                    });
+                    eff.cost.extend(cost);
+                    out[slot].push(eff);
+                };
                 match role {
-                    FunctionRole::Unused => {}
+                    FunctionRole::Unused => dropped(self, when, None),
                     FunctionRole::Trigger => {
                         if *op == pddl::AssignOp::Increase && time != Some(Time::End) {
                             self.current_trigger = Some(self.fluent_id(&f.function.text, args));
@@ -1225,32 +1291,22 @@ impl<'a> Grounder<'a> {
                         ));
                     }
                     FunctionRole::Cost => {
-                        let fid = self.fluent_id(&f.function.text, args);
+                        let fid = self.fluent_id(&f.function.text, args.clone());
                         let w = self.metric_weights.get(&fid).copied().unwrap_or(0.0) * self.sign;
-                        if w != 0.0 {
-                            let coef = if *op == pddl::AssignOp::Increase {
-                                w
-                            } else {
-                                -w
-                            };
-                            let mut eff = empty(when);
-                            eff.cost.push((coef, expr));
-                            out[slot].push(eff);
-                        }
+                        let coef = if *op == pddl::AssignOp::Increase {
+                            w
+                        } else {
+                            -w
+                        };
+                        let cost = (w != 0.0).then(|| (coef, expr.clone()));
+                        dropped(self, when, cost);
                     }
                     FunctionRole::State => {
                         let fid = self.fluent_id(&f.function.text, args);
-                        let op = match op {
-                            pddl::AssignOp::Assign => NumericOp::Assign,
-                            pddl::AssignOp::Increase => NumericOp::Increase,
-                            pddl::AssignOp::Decrease => NumericOp::Decrease,
-                            pddl::AssignOp::ScaleUp => NumericOp::ScaleUp,
-                            pddl::AssignOp::ScaleDown => NumericOp::ScaleDown,
-                        };
                         let mut eff = empty(when);
                         eff.numeric.push(NumericEffect {
                             fluent: fid,
-                            op,
+                            op: numeric_op,
                             expr,
                         });
                         out[slot].push(eff);
@@ -1328,6 +1384,7 @@ fn merge_effects(effects: Vec<Effect>) -> Vec<Effect> {
         dels: Vec::new(),
         numeric: Vec::new(),
         cost: Vec::new(),
+        dropped: Vec::new(),
     };
     let mut rest = Vec::new();
     for e in effects {
@@ -1336,6 +1393,7 @@ fn merge_effects(effects: Vec<Effect>) -> Vec<Effect> {
             unconditional.dels.extend(e.dels);
             unconditional.numeric.extend(e.numeric);
             unconditional.cost.extend(e.cost);
+            unconditional.dropped.extend(e.dropped);
         } else {
             rest.push(e);
         }
@@ -1348,7 +1406,8 @@ fn merge_effects(effects: Vec<Effect>) -> Vec<Effect> {
     if !(unconditional.adds.is_empty()
         && unconditional.dels.is_empty()
         && unconditional.numeric.is_empty()
-        && unconditional.cost.is_empty())
+        && unconditional.cost.is_empty()
+        && unconditional.dropped.is_empty())
     {
         out.push(unconditional);
     }
@@ -1474,7 +1533,116 @@ fn remap(c: &Condition, map: &[Option<FactId>]) -> Condition {
     }
 }
 
+/// Pattern 5 of the module docs: the goal (already reached by the snap relaxation, or it
+/// would have folded to false) must be reached by the relaxation of sequential schedules.
+fn check_sequential_reachability(task: &Task) -> Result<(), String> {
+    let mut goal = Vec::new();
+    task.goal.relaxed_facts(&mut goal);
+    let mut reached = vec![false; task.facts.len()];
+    for f in task.init.facts() {
+        reached[f] = true;
+    }
+    let mut applied = vec![false; task.operators.len()];
+    loop {
+        let mut progress = false;
+        for (i, op) in task.operators.iter().enumerate() {
+            if applied[i] || !relaxed_pre(op).iter().all(|&f| reached[f]) {
+                continue;
+            }
+            applied[i] = true;
+            for e in op.eff_start.iter().chain(&op.eff_end) {
+                for &a in &e.adds {
+                    progress |= !std::mem::replace(&mut reached[a], true);
+                }
+            }
+        }
+        if !progress {
+            break;
+        }
+    }
+    if goal.iter().all(|&f| reached[f]) {
+        return Ok(());
+    }
+    // Name an action whose later conditions only an overlapping action can give.
+    let culprit = task
+        .operators
+        .iter()
+        .enumerate()
+        .find(|(i, op)| {
+            let mut start = Vec::new();
+            op.pre_start.relaxed_facts(&mut start);
+            !applied[*i] && start.iter().all(|&f| reached[f])
+        })
+        .map(|(_, op)| {
+            let missing: Vec<&str> = relaxed_pre(op)
+                .into_iter()
+                .filter(|&f| !reached[f])
+                .map(|f| task.facts[f].as_str())
+                .collect();
+            format!(
+                ": `{}` needs {} during or at the end of its interval, which only an action running at the same time can give",
+                op.display_name(),
+                missing.join(", ")
+            )
+        })
+        .unwrap_or_default();
+    Err(format!(
+        "not supported: required concurrency: the goal is reachable only by overlapping durative actions{culprit}"
+    ))
+}
+
+/// Pattern 4 of the module docs: fluents changed at start and changed back at end.
+fn numeric_envelope(task: &Task) -> Option<String> {
+    let mut readers: Vec<Vec<usize>> = vec![Vec::new(); task.fluents.len()];
+    for (i, op) in task.operators.iter().enumerate() {
+        let mut read = Vec::new();
+        op.pre_start.fluents_read(&mut read);
+        op.over_all.fluents_read(&mut read);
+        op.pre_end.fluents_read(&mut read);
+        for f in read {
+            readers[f].push(i);
+        }
+    }
+    for (i, op) in task.operators.iter().enumerate() {
+        if op.duration.is_none() {
+            continue;
+        }
+        let at = |effects: &[Effect]| -> Vec<(FluentId, NumericOp, Expr)> {
+            effects
+                .iter()
+                .flat_map(|e| e.numeric.iter())
+                .map(|n| (n.fluent, n.op, n.expr.clone()))
+                .collect()
+        };
+        let (start, end) = (at(&op.eff_start), at(&op.eff_end));
+        for (f, op_s, e_s) in &start {
+            let undone = end.iter().any(|(g, op_e, e_e)| {
+                g == f
+                    && match (op_s, op_e) {
+                        (NumericOp::Increase, NumericOp::Decrease)
+                        | (NumericOp::Decrease, NumericOp::Increase) => e_s == e_e,
+                        (NumericOp::Assign, NumericOp::Assign) => true,
+                        _ => false,
+                    }
+            });
+            if undone && readers[*f].iter().any(|&r| r != i) {
+                return Some(format!(
+                    "not supported: required concurrency: `{}` changes {} at start and changes it back at end, and `{}` reads it, so it sees the change only while `{}` runs",
+                    op.display_name(),
+                    task.fluents[*f],
+                    task.operators[readers[*f].iter().copied().find(|&r| r != i)?].display_name(),
+                    op.display_name()
+                ));
+            }
+        }
+    }
+    None
+}
+
 fn check_required_concurrency(task: &Task) -> Result<(), String> {
+    if let Some(why) = numeric_envelope(task) {
+        return Err(why);
+    }
     let mut adders: Vec<Vec<usize>> = vec![Vec::new(); task.facts.len()];
     let mut deleters: Vec<Vec<usize>> = vec![Vec::new(); task.facts.len()];
     for (i, op) in task.operators.iter().enumerate() {

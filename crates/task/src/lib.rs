@@ -3,10 +3,11 @@
 //! Owns: grounding a parsed PDDL domain and problem ([`ground`]), the search state (facts,
 //! numeric fluents, attachment state; [`task`]), heuristics ([`heuristic`]), A* / weighted
 //! A* / greedy search ([`search`]), the sequential schedule of durative actions and its
-//! IPC plan output ([`plan_output`]), the plan validator ([`validate`]), and the
-//! [`attachment::Attachment`] trait through which semantic attachments (motion-cost
-//! plugins) are called. It knows nothing of geometry and nothing of the plugin ABI:
-//! `tmpnav-host` adapts a loaded plugin to [`attachment::Attachment`].
+//! IPC plan output ([`plan_output`]), and the [`attachment::Attachment`] trait through
+//! which semantic attachments (motion-cost plugins) are called. It knows nothing of
+//! geometry and nothing of the plugin ABI: `tmpnav-host` adapts a loaded plugin to
+//! [`attachment::Attachment`]. Plans are checked by `tmpnav-validate`, on the lifted
+//! model, with no code shared with the grounding here.
 //!
 //! The pieces follow Fast Downward's split: grounding (the translator) produces a
 //! [`task::Task`]; heuristics see only its delete relaxation; the search sees only the
@@ -19,7 +20,6 @@ pub mod heuristic;
 pub mod plan_output;
 pub mod search;
 pub mod task;
-pub mod validate;
 
 use attachment::Attachment;
 

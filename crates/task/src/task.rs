@@ -1,9 +1,22 @@
 //! The grounded task: what the search and the heuristics work on.
 //!
 //! Propositional facts are indices into [`Task::facts`]; numeric fluents are indices into
-//! [`Task::fluents`] and hold an `f64` in a [`State`], `NaN` meaning "undefined" (PDDL 2.1:
-//! a comparison over an undefined fluent is false, and an effect that reads or updates an
-//! undefined fluent makes the action inapplicable, as VAL has it).
+//! [`Task::fluents`] and hold an `f64` in a [`State`], `NaN` meaning "undefined".
+//!
+//! **Undefined fluents follow VAL** (KCL's validator, the reference for plans; each rule is
+//! checked against it in `tests/semantics.rs`): a comparison that reads an undefined fluent
+//! makes its condition fail, negated or not; an effect whose value, or a duration that,
+//! reads an undefined fluent makes the action inapplicable; an `increase`, `decrease`,
+//! `scale-up` or `scale-down` of an undefined fluent starts from 0 (VAL's store defaults
+//! to 0), and `assign` defines it.
+//!
+//! **One happening, one update per fluent.** The effects of one happening (an
+//! instantaneous action, or one end of a durative one) are all evaluated in the state
+//! before it. Several `increase`/`decrease` of one fluent in a happening commute and add
+//! up; any other pair of updates of one fluent (two `assign`s, `assign` with `increase`,
+//! a `scale-up` with anything) makes the action inapplicable, as in VAL, which rejects
+//! such a plan. Updates of fluents the state does not keep (metric-only costs, fluents
+//! read nowhere) take part in both rules through [`Effect::dropped`].
 //!
 //! A ground operator is one grounded action. A durative action is kept as one atomic unit
 //! executed in sequence: `at start` conditions on the state before it, its start effects,
@@ -342,6 +355,21 @@ pub struct Effect {
     /// metric (`act-cost`, `total-cost`) is not kept in the state; its effects become these
     /// terms, `coefficient` being its weight in the metric (negated for `maximize`).
     pub cost: Vec<(f64, Expr)>,
+    /// Updates of fluents the state does not keep (cost fluents, fluents read nowhere):
+    /// their values are still evaluated (an undefined one makes the action inapplicable)
+    /// and their targets still count against the one-update rule (see the module docs).
+    pub dropped: Vec<DroppedUpdate>,
+}
+
+/// An update of a fluent that is not kept in the state (see [`Effect::dropped`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DroppedUpdate {
+    /// Identifies the ground fluent among dropped ones (not a [`FluentId`]).
+    pub target: usize,
+    /// How it is updated.
+    pub op: NumericOp,
+    /// By what.
+    pub expr: Expr,
 }
 
 /// A ground operator (one grounded action).
@@ -536,8 +564,10 @@ pub enum Inapplicable {
     OverAll,
     /// A condition at end does not hold.
     EndCondition,
-    /// An effect reads or updates an undefined fluent (or divides by zero).
+    /// An effect reads an undefined fluent (or divides by zero, or overflows).
     UndefinedFluent,
+    /// One happening updates a fluent twice, not both additively.
+    ConflictingUpdates,
 }
 
 impl fmt::Display for Inapplicable {
@@ -549,7 +579,10 @@ impl fmt::Display for Inapplicable {
             }
             Inapplicable::OverAll => "an over-all condition does not hold",
             Inapplicable::EndCondition => "a condition at end does not hold",
-            Inapplicable::UndefinedFluent => "an effect reads or updates an undefined fluent",
+            Inapplicable::UndefinedFluent => "an effect reads an undefined fluent",
+            Inapplicable::ConflictingUpdates => {
+                "it updates a fluent twice at once, not both by increase or decrease"
+            }
         })
     }
 }
@@ -565,7 +598,8 @@ pub struct Transition {
     pub cost_terms: f64,
 }
 
-/// Apply one happening's effects, all evaluated in `before`, to `after`.
+/// Apply one happening's effects, all evaluated in `before`, to `after` (the rules are
+/// in the module docs).
 pub fn apply_effects(
     effects: &[Effect],
     before: &State,
@@ -574,7 +608,8 @@ pub fn apply_effects(
 ) -> Result<f64, Inapplicable> {
     let mut cost = 0.0;
     let mut adds = Vec::new();
-    let mut updates: Vec<(FluentId, f64)> = Vec::new();
+    let mut updates: Vec<(FluentId, NumericOp, f64)> = Vec::new();
+    let mut dropped: Vec<(usize, NumericOp)> = Vec::new();
     for effect in effects {
         if !effect.condition.holds(before, duration) {
             continue;
@@ -589,42 +624,61 @@ pub fn apply_effects(
                 .ok_or(Inapplicable::UndefinedFluent)?;
             cost += coef * value;
         }
+        for d in &effect.dropped {
+            d.expr
+                .eval(&before.fluents, duration, 0.0)
+                .ok_or(Inapplicable::UndefinedFluent)?;
+            dropped.push((d.target, d.op));
+        }
         for ne in &effect.numeric {
             let value = ne
                 .expr
                 .eval(&before.fluents, duration, 0.0)
                 .ok_or(Inapplicable::UndefinedFluent)?;
-            let current = before.fluent(ne.fluent);
-            let new = match ne.op {
-                NumericOp::Assign => value,
-                op => {
-                    let current = current.ok_or(Inapplicable::UndefinedFluent)?;
-                    match op {
-                        NumericOp::Increase => current + value,
-                        NumericOp::Decrease => current - value,
-                        NumericOp::ScaleUp => current * value,
-                        _ => current / value,
-                    }
-                }
-            };
-            updates.push((ne.fluent, new));
+            updates.push((ne.fluent, ne.op, value));
+        }
+    }
+    let additive = |op: NumericOp| matches!(op, NumericOp::Increase | NumericOp::Decrease);
+    let conflict = |a: NumericOp, b: NumericOp| !(additive(a) && additive(b));
+    for (i, &(f, op, _)) in updates.iter().enumerate() {
+        if updates[..i]
+            .iter()
+            .any(|&(g, o, _)| g == f && conflict(o, op))
+        {
+            return Err(Inapplicable::ConflictingUpdates);
+        }
+    }
+    for (i, &(t, op)) in dropped.iter().enumerate() {
+        if dropped[..i].iter().any(|&(u, o)| u == t && conflict(o, op)) {
+            return Err(Inapplicable::ConflictingUpdates);
         }
     }
     for a in adds {
         after.set(a, true);
     }
-    // Additive updates of the same fluent in one happening accumulate (they commute).
+    // What is left: at most one update per fluent, or additive ones, which add up.
     let mut seen: Vec<FluentId> = Vec::new();
-    for (f, new) in updates {
-        if seen.contains(&f) {
-            let base = before.fluents[f];
-            let delta = new - base;
-            let cur = after.fluents[f];
-            after.set_fluent(f, cur + delta);
+    for &(f, op, value) in &updates {
+        // VAL starts an update of an undefined fluent from 0.
+        let base = if seen.contains(&f) {
+            after.fluents[f]
         } else {
             seen.push(f);
-            after.set_fluent(f, new);
-        }
+            before.fluent(f).unwrap_or(0.0)
+        };
+        let new = match op {
+            NumericOp::Assign => value,
+            NumericOp::Increase => base + value,
+            NumericOp::Decrease => base - value,
+            NumericOp::ScaleUp => base * value,
+            NumericOp::ScaleDown => {
+                if value == 0.0 {
+                    return Err(Inapplicable::UndefinedFluent);
+                }
+                base / value
+            }
+        };
+        after.set_fluent(f, new);
         if after.fluents[f].is_nan() || after.fluents[f].is_infinite() {
             return Err(Inapplicable::UndefinedFluent);
         }
@@ -633,6 +687,13 @@ pub fn apply_effects(
 }
 
 impl Task {
+    /// Whether any operator is durative. The search runs durative actions one after
+    /// another, so on such a task an exhausted search proves only that no *sequential*
+    /// schedule exists (see the `ground` module docs on required concurrency).
+    pub fn has_durative_actions(&self) -> bool {
+        self.operators.iter().any(|op| op.duration.is_some())
+    }
+
     /// Whether the goal holds in `state`.
     pub fn is_goal(&self, state: &State) -> bool {
         self.goal.holds(state, 0.0)

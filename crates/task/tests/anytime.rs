@@ -13,28 +13,40 @@ use tmpnav_task::search::{Limits, Options, Outcome, PlanHook, SearchKind, search
 use tmpnav_task::task::Task;
 
 fn office_task(office: &Office) -> Task {
-    let domain_text = std::fs::read_to_string(domain_path("office_static.pddl")).unwrap();
-    let (domain, problem) = common::parse_checked(&domain_text, &office.problem(true));
+    let (domain, problem) = office_model(office);
     tmpnav_task::ground::ground(&domain, &problem, None).unwrap()
 }
 
+fn office_model(office: &Office) -> (tmpnav_pddl::Domain, tmpnav_pddl::Problem) {
+    let domain_text = std::fs::read_to_string(domain_path("office_static.pddl")).unwrap();
+    common::parse_checked(&domain_text, &office.problem(true))
+}
+
 /// The metric the validator gives the plan's text (the oracle for each reported plan).
-fn validated_metric(task: &Task, plan: &tmpnav_task::search::Plan) -> f64 {
+fn validated_metric(
+    task: &Task,
+    model: &(tmpnav_pddl::Domain, tmpnav_pddl::Problem),
+    plan: &tmpnav_task::search::Plan,
+) -> f64 {
     let text = tmpnav_task::plan_output::format_plan(task, plan);
-    let lines = tmpnav_task::validate::parse_plan(&text, "plan").unwrap();
-    tmpnav_task::validate::validate(task, &lines, "plan")
+    common::validate_lifted(&model.0, &model.1, &text)
         .unwrap_or_else(|e| panic!("reported plan rejected: {e}\n{text}"))
         .metric
 }
 
 /// Run `options` with a hook that records the metric of every reported plan (validated).
-fn run_recording(task: &Task, options: Options) -> (tmpnav_task::search::SearchResult, Vec<f64>) {
+fn run_recording(
+    task: &Task,
+    office: &Office,
+    options: Options,
+) -> (tmpnav_task::search::SearchResult, Vec<f64>) {
     let seen = Arc::new(Mutex::new(Vec::new()));
     let task_copy = Arc::new(task.clone());
+    let model = Arc::new(office_model(office));
     let hook_seen = Arc::clone(&seen);
     let options = Options {
         on_plan: Some(PlanHook(Arc::new(move |plan, _stats| {
-            let metric = validated_metric(&task_copy, plan);
+            let metric = validated_metric(&task_copy, &model, plan);
             assert!((metric - plan.metric).abs() < 1e-6);
             hook_seen.lock().unwrap().push(plan.metric);
         }))),
@@ -60,6 +72,7 @@ fn anytime_searches_end_at_the_brute_force_optimum() {
         ] {
             let (result, seen) = run_recording(
                 &task,
+                &office,
                 Options {
                     search: search_kind,
                     heuristic,
@@ -101,6 +114,7 @@ fn without_anytime_greedy_stops_at_its_first_plan() {
         let task = office_task(&office);
         let (result, seen) = run_recording(
             &task,
+            &office,
             Options {
                 search: SearchKind::Greedy,
                 heuristic: HeuristicKind::Ff,
@@ -128,6 +142,7 @@ fn a_limit_in_the_anytime_phase_returns_the_incumbent() {
     for max_nodes in [5, 20, 50, 100, 200, 400, 800] {
         let (result, seen) = run_recording(
             &task,
+            &office,
             Options {
                 search: SearchKind::Greedy,
                 heuristic: HeuristicKind::Ff,

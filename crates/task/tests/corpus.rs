@@ -49,8 +49,7 @@ fn solve_and_validate(dir: &str, problem: &str, search: SearchKind, h: Heuristic
         search == SearchKind::AStar && h != HeuristicKind::Ff
     );
     let text = format_plan(&task, &plan);
-    let lines = tmpnav_task::validate::parse_plan(&text, "plan").unwrap();
-    let v = tmpnav_task::validate::validate(&task, &lines, "plan")
+    let v = common::validate_lifted(&domain, &prob, &text)
         .unwrap_or_else(|e| panic!("{dir}/{problem}: plan rejected: {e}\n{text}"));
     assert!(
         (v.metric - plan.metric).abs() < 1e-6,
@@ -170,8 +169,7 @@ fn office_problems_of_the_workspace_are_solved_and_validate() {
         };
         assert_eq!(plan.metric, cost, "{c}");
         let text = format_plan(&task, &plan);
-        let lines = tmpnav_task::validate::parse_plan(&text, "plan").unwrap();
-        let v = tmpnav_task::validate::validate(&task, &lines, "plan").unwrap();
+        let v = common::validate_lifted(&domain, &prob, &text).unwrap();
         assert_eq!(v.metric, cost);
     }
 }

@@ -31,8 +31,7 @@ fn solve_static_named(
     match result.outcome {
         Outcome::Solved { plan, .. } => {
             let text = tmpnav_task::plan_output::format_plan(&task, &plan);
-            let lines = tmpnav_task::validate::parse_plan(&text, "plan").unwrap();
-            let v = tmpnav_task::validate::validate(&task, &lines, "plan").unwrap();
+            let v = common::validate_lifted(&domain, &problem, &text).unwrap();
             assert!((v.metric - plan.metric).abs() < 1e-9);
             if let Some(name) = name {
                 dump(name, &domain_text, &problem_text, &text);

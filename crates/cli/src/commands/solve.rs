@@ -177,7 +177,33 @@ pub fn run_with_attachment(args: &Args, attachment: Option<&dyn Attachment>) -> 
     report(&task, &result, args.json)
 }
 
+/// What a proven optimum of a task with durative actions ranges over.
+const SEQUENTIAL_SCHEDULES: &str = "sequential schedules";
+
+/// The plans an optimum proven on `task` is optimal among: every plan for a task without
+/// durative actions, the sequential schedules otherwise (the search never overlaps them).
+fn optimality_scope(task: &tmpnav_task::task::Task) -> &'static str {
+    if task.operators.iter().any(|op| op.duration.is_some()) {
+        SEQUENTIAL_SCHEDULES
+    } else {
+        "all plans"
+    }
+}
+
 fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> Outcome {
+    // The search tries sequential schedules only: running out of them proves nothing
+    // about plans whose durative actions overlap, unless the snap relaxation (which every
+    // plan, concurrent or not, obeys) already ruled out the goal.
+    if matches!(result.outcome, search::Outcome::Unsolvable)
+        && task.has_durative_actions()
+        && !task.goal.is_false()
+    {
+        eprintln!(
+            "error: not supported: required concurrency: no sequential schedule reaches the goal, and tmpnav does not search schedules whose durative actions overlap, so one of those may (expanded {} nodes)",
+            result.stats.expanded
+        );
+        return Outcome::InvalidInput;
+    }
     let (status, plan, outcome) = match &result.outcome {
         search::Outcome::Solved { plan, optimal } => (
             if *optimal { "optimal" } else { "solved" },
@@ -196,6 +222,18 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
     let limit = match &result.outcome {
         search::Outcome::LimitReached { limit, .. } => Some(limit.to_string()),
         _ => None,
+    };
+    // The search runs durative actions one after another, so an optimum it proves is one
+    // among sequential schedules: a concurrent plan may be cheaper (shorter, with a
+    // `total-time` metric) and is never considered. Say so wherever that is what holds.
+    let proven_optimal = matches!(
+        result.outcome,
+        search::Outcome::Solved { optimal: true, .. }
+    );
+    let optimal_among = proven_optimal.then(|| optimality_scope(task));
+    let status_text = match optimal_among {
+        Some(scope @ SEQUENTIAL_SCHEDULES) => format!("{status} among {scope}"),
+        _ => status.to_owned(),
     };
     let s = &result.stats;
     if json {
@@ -217,6 +255,7 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             .unwrap_or_default();
         let value = serde_json::json!({
             "status": status,
+            "optimal_among": optimal_among,
             "limit": limit,
             "metric": plan.map(|p| p.metric),
             "makespan": plan.map(|p| p.makespan),
@@ -239,7 +278,7 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
         if let Some(p) = plan {
             print!("{}", format_plan(task, p));
         }
-        let mut line = format!("{status}:");
+        let mut line = format!("{status_text}:");
         match &limit {
             Some(_) if outcome == Outcome::Interrupted => line.push_str(" stopped by Ctrl-C;"),
             Some(l) => line.push_str(&format!(" {l} reached;")),

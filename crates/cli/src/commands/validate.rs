@@ -1,4 +1,5 @@
-//! `tmpnav validate`: check a plan against a domain and problem and print its metric.
+//! `tmpnav validate`: check a plan against a domain and problem (on the lifted model, with
+//! `tmpnav-validate`) and print its metric.
 
 use crate::commands::solve::load;
 use crate::exit::Outcome;
@@ -31,13 +32,6 @@ pub fn run(args: Args) -> Outcome {
             return Outcome::InvalidInput;
         }
     };
-    let task = match tmpnav_task::ground::ground(&domain, &problem, None) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Outcome::InvalidInput;
-        }
-    };
     let file = args.plan.display().to_string();
     let text = match std::fs::read_to_string(&args.plan) {
         Ok(t) => t,
@@ -55,18 +49,10 @@ pub fn run(args: Args) -> Outcome {
             return Outcome::InvalidInput;
         }
     };
-    let lines: Vec<tmpnav_task::validate::PlanLine> = plan
-        .steps
-        .iter()
-        .map(|s| tmpnav_task::validate::PlanLine {
-            line: source.line_column(s.span.start).line,
-            time: s.time,
-            action: s.action.text.clone(),
-            args: s.args.iter().map(|a| a.text.clone()).collect(),
-            duration: s.duration,
-        })
-        .collect();
-    let result = tmpnav_task::validate::validate(&task, &lines, &file);
+    // The lifted model: only the plan's actions are instantiated, by a validator that
+    // shares no code with the planner's grounding.
+    let result =
+        tmpnav_validate::validate_with_source(&domain, &problem, &plan, &file, Some(&source));
     match result {
         Ok(v) => {
             if args.json {

@@ -164,6 +164,31 @@ pub fn domain_path(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// Validate a plan's text with the lifted validator (`tmpnav-validate`, which shares no
+/// code with the grounding under test).
+pub fn validate_lifted(
+    domain: &tmpnav_pddl::Domain,
+    problem: &tmpnav_pddl::Problem,
+    plan_text: &str,
+) -> Result<tmpnav_validate::Validation, tmpnav_validate::PlanError> {
+    let plan =
+        tmpnav_pddl::parse_plan(plan_text, "plan").unwrap_or_else(|d| panic!("{}", d.render()));
+    tmpnav_validate::validate(domain, problem, &plan, "plan")
+}
+
+/// [`validate_lifted`] on the texts of a domain and a problem.
+pub fn validate_texts(
+    domain: &str,
+    problem: &str,
+    plan_text: &str,
+) -> Result<tmpnav_validate::Validation, tmpnav_validate::PlanError> {
+    let d = tmpnav_pddl::parse_domain(domain, "domain.pddl")
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let p = tmpnav_pddl::parse_problem(problem, "problem.pddl")
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    validate_lifted(&d, &p, plan_text)
+}
+
 /// When `TMPNAV_DUMP_PLANS` names a directory, write the domain, problem and plan there
 /// (`NAME.domain.pddl`, `NAME.problem.pddl`, `NAME.plan`) so that the plans the tests
 /// produce can be checked with VAL by hand (`Validate -t 0.001 D P PLAN`).

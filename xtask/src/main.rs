@@ -9,6 +9,7 @@ mod bench_task;
 mod demo;
 mod pddl;
 mod tasks;
+mod val;
 
 use anyhow::{Result, bail};
 
@@ -17,7 +18,7 @@ usage: cargo xtask <command>
 
 commands:
   demo     release build, then plan office c=4 with config4 at d=1.5 (target/demo/plan.json, plan.svg)
-  test     every check: rustfmt, clippy (-D warnings), build all plugins, all tests
+  test     every check: rustfmt, clippy (-D warnings), all tests (installs VAL under target/val/ if missing)
   gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
   bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle static office problem vs brute force

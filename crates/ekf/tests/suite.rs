@@ -1,0 +1,10 @@
+//! The crate's integration tests as one test binary: each `tests/*.rs` would otherwise be
+//! a binary of its own, linking the crate and all its dependencies again. Every file of
+//! `tests/` is listed here (`cargo xtask test` fails when one is not).
+
+#[path = "hand_derived.rs"]
+mod hand_derived;
+#[path = "long_run.rs"]
+mod long_run;
+#[path = "properties.rs"]
+mod properties;

@@ -1,0 +1,14 @@
+//! The crate's integration tests as one test binary: each `tests/*.rs` would otherwise be
+//! a binary of its own, linking the crate and all its dependencies again. Every file of
+//! `tests/` is listed here (`cargo xtask test` fails when one is not).
+
+#[path = "corpus.rs"]
+mod corpus;
+#[path = "fuzz.rs"]
+mod fuzz;
+#[path = "office.rs"]
+mod office;
+#[path = "plan_val.rs"]
+mod plan_val;
+#[path = "spans.rs"]
+mod spans;

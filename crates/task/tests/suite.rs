@@ -1,0 +1,14 @@
+//! The crate's integration tests as one test binary: each `tests/*.rs` would otherwise be
+//! a binary of its own, linking the crate and all its dependencies again. Every file of
+//! `tests/` is listed here (`cargo xtask test` fails when one is not).
+
+#[path = "anytime.rs"]
+mod anytime;
+#[path = "attachment.rs"]
+mod attachment;
+#[path = "corpus.rs"]
+mod corpus;
+#[path = "office.rs"]
+mod office;
+#[path = "semantics.rs"]
+mod semantics;

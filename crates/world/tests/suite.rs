@@ -1,0 +1,14 @@
+//! The crate's integration tests as one test binary: each `tests/*.rs` would otherwise be
+//! a binary of its own, linking the crate and all its dependencies again. Every file of
+//! `tests/` is listed here (`cargo xtask test` fails when one is not).
+
+#[path = "collision.rs"]
+mod collision;
+#[path = "mutations.rs"]
+mod mutations;
+#[path = "occupancy.rs"]
+mod occupancy;
+#[path = "scenarios.rs"]
+mod scenarios;
+#[path = "validation.rs"]
+mod validation;

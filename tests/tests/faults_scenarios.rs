@@ -72,6 +72,8 @@ fn each_kind_of_bad_scenario_exits_1_with_the_field_path() {
         ("negative-alpha", "robot.alpha4", json!(-1e-3)),
         ("zero-density", "planner.density", json!(0.0)),
         ("huge-density", "planner.density", json!(1e12)),
+        // Used to panic in `tmpnav roadmap` with "capacity overflow" (exit 101).
+        ("tiny-step", "planner.step_length", json!(1e-300)),
         (
             "not-pd",
             "start.covariance",
@@ -140,4 +142,53 @@ fn an_absurd_density_on_the_command_line_is_refused_not_sampled() {
         );
         assert!(stderr.contains("--density"), "{stderr}");
     }
+}
+
+/// `--param` reaches the plugin, which checks it with the scenario reader's limits: the
+/// density cap and the step length hold on `tmpnav plan` and `tmpnav solve` too (the cap
+/// was bypassed there, and sampling ran until memory was gone).
+#[test]
+fn the_planner_limits_hold_through_param_on_plan_and_solve() {
+    let task = [
+        "--domain",
+        "domains/office.pddl",
+        "--problem",
+        "domains/office/c2.pddl",
+        "--scenario",
+        "scenarios/office.json",
+        "--plugin",
+        "config1",
+    ];
+    for (param, message) in [
+        (
+            "density=1e12",
+            "parameter `density`: 1000000000000 samples per m² is beyond the limit of 50",
+        ),
+        (
+            "step_length=1e-300",
+            "parameter `step_length`: 1e-300 m is below the limit of 0.01 m",
+        ),
+        (
+            "radius=1000",
+            "parameter `radius`: 1000 m is beyond the limit of 100 m",
+        ),
+    ] {
+        for command in ["plan", "solve"] {
+            let mut args = vec![command];
+            args.extend(task);
+            args.extend(["--param", param]);
+            let output = run(&args);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(1), "{command} {param}: {stderr}");
+            assert!(stderr.contains(message), "{command} {param}: {stderr}");
+        }
+    }
+    // `tmpnav plan --density` is the plugin's `density` too.
+    let mut args = vec!["plan"];
+    args.extend(task);
+    args.extend(["--density", "1e12"]);
+    let output = run(&args);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_ne!(output.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("beyond the limit of 50"), "{stderr}");
 }

@@ -60,6 +60,13 @@ pub mod limits {
     pub const MAX_NEIGHBOURS: usize = 200;
     /// Largest accepted world side (m).
     pub const MAX_WORLD_SIDE: f64 = 10_000.0;
+    /// Shortest accepted `step_length` (m): an edge is driven in ⌈L / step⌉ steps, so a
+    /// step of 1e-300 m asked for more steps than memory holds (it used to panic with
+    /// "capacity overflow").
+    pub const MIN_STEP_LENGTH: f64 = 0.01;
+    /// Largest accepted connection `radius` (m): with the density cap, a larger radius
+    /// connects nearly every pair of a floor's nodes (billions of swept-disc checks).
+    pub const MAX_RADIUS: f64 = 100.0;
     /// Smallest clearance between a landmark and a wall (m): a landmark on a wall line would
     /// make line-of-sight tests depend on rounding.
     pub const LANDMARK_WALL_CLEARANCE: f64 = 0.01;

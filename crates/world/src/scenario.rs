@@ -165,9 +165,58 @@ pub struct Planner {
 impl Planner {
     /// Replaces the density after checking it like the scenario file's value.
     pub fn set_density(&mut self, density: f64) -> Result<(), ScenarioError> {
-        check_density("planner.density", density)?;
+        Planner { density, ..*self }.validate()?;
         self.density = density;
         Ok(())
+    }
+
+    /// The one check of every planner parameter against its limits (`scenarios/README.md`
+    /// lists them), whichever way the values came in: the scenario reader, a plugin's
+    /// `--param` overrides and the CLI flags all call it. Errors name the field as in the
+    /// scenario file (`planner.density`). What depends on the world (a step no longer
+    /// than the world) is checked by the scenario reader on top.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        check_density("planner.density", self.density)?;
+        if self.instantiations == 0 || self.instantiations > limits::MAX_INSTANTIATIONS {
+            return Err(ScenarioError::invalid(
+                "planner.instantiations",
+                format!(
+                    "must be in 1..={} (got {})",
+                    limits::MAX_INSTANTIATIONS,
+                    self.instantiations
+                ),
+            ));
+        }
+        match self.connection {
+            Connection::Nearest(k) if k == 0 || k > limits::MAX_NEIGHBOURS => {
+                return Err(ScenarioError::invalid(
+                    "planner.k",
+                    format!("must be in 1..={} (got {k})", limits::MAX_NEIGHBOURS),
+                ));
+            }
+            Connection::Radius(r) => {
+                check_positive("planner.radius", r)?;
+                if r > limits::MAX_RADIUS {
+                    return Err(ScenarioError::invalid(
+                        "planner.radius",
+                        format!("{r} m is beyond the limit of {} m", limits::MAX_RADIUS),
+                    ));
+                }
+            }
+            Connection::Nearest(_) => {}
+        }
+        check_positive("planner.step_length", self.step_length)?;
+        if self.step_length < limits::MIN_STEP_LENGTH {
+            return Err(ScenarioError::invalid(
+                "planner.step_length",
+                format!(
+                    "{:?} m is below the limit of {} m",
+                    self.step_length,
+                    limits::MIN_STEP_LENGTH
+                ),
+            ));
+        }
+        check_positive("planner.eta", self.eta)
     }
 }
 
@@ -516,17 +565,6 @@ impl Scenario {
         let start = validate_start(&spec, &world, &robot, &regions)?;
 
         let ps = &spec.planner;
-        check_density("planner.density", ps.density)?;
-        if ps.instantiations == 0 || ps.instantiations > limits::MAX_INSTANTIATIONS {
-            return Err(ScenarioError::invalid(
-                "planner.instantiations",
-                format!(
-                    "must be in 1..={} (got {})",
-                    limits::MAX_INSTANTIATIONS,
-                    ps.instantiations
-                ),
-            ));
-        }
         let connection = match (ps.k, ps.radius) {
             (Some(_), Some(_)) => {
                 return Err(ScenarioError::invalid(
@@ -534,37 +572,10 @@ impl Scenario {
                     "give either `k` or `radius`, not both",
                 ));
             }
-            (Some(k), None) => {
-                if k == 0 || k > limits::MAX_NEIGHBOURS {
-                    return Err(ScenarioError::invalid(
-                        "planner.k",
-                        format!("must be in 1..={} (got {k})", limits::MAX_NEIGHBOURS),
-                    ));
-                }
-                Connection::Nearest(k)
-            }
-            (None, Some(r)) => {
-                check_positive("planner.radius", r)?;
-                Connection::Radius(r)
-            }
+            (Some(k), None) => Connection::Nearest(k),
+            (None, Some(r)) => Connection::Radius(r),
             (None, None) => Connection::Nearest(crate::defaults::NEIGHBOURS_K),
         };
-        check_positive("planner.step_length", ps.step_length)?;
-        if ps.step_length > bounds.width().max(bounds.height()) {
-            return Err(ScenarioError::invalid(
-                "planner.step_length",
-                format!("{} m is longer than the world", ps.step_length),
-            ));
-        }
-        check_positive("planner.eta", ps.eta)?;
-        check_non_negative("planner.clearance", ps.clearance)?;
-        check_non_negative("planner.goal_margin", ps.goal_margin)?;
-        if (robot.radius + ps.clearance) * 2.0 >= bounds.width().min(bounds.height()) {
-            return Err(ScenarioError::invalid(
-                "planner.clearance",
-                "the robot with this clearance does not fit in the bounds",
-            ));
-        }
         let planner = Planner {
             density: ps.density,
             instantiations: ps.instantiations,
@@ -575,7 +586,21 @@ impl Scenario {
             observations: ps.observations,
             seed: ps.seed,
         };
-
+        planner.validate()?;
+        if ps.step_length > bounds.width().max(bounds.height()) {
+            return Err(ScenarioError::invalid(
+                "planner.step_length",
+                format!("{} m is longer than the world", ps.step_length),
+            ));
+        }
+        check_non_negative("planner.clearance", ps.clearance)?;
+        check_non_negative("planner.goal_margin", ps.goal_margin)?;
+        if (robot.radius + ps.clearance) * 2.0 >= bounds.width().min(bounds.height()) {
+            return Err(ScenarioError::invalid(
+                "planner.clearance",
+                "the robot with this clearance does not fit in the bounds",
+            ));
+        }
         Ok(Scenario {
             name: spec
                 .name

@@ -419,3 +419,83 @@ fn goal_margin_must_be_finite_and_not_negative() {
         assert!(error.contains(message), "{error}");
     }
 }
+
+/// Every planner parameter has limits (scenarios/README.md), enforced by the one check,
+/// `Planner::validate`, that the reader, `--param` and the CLI flags share.
+#[test]
+fn every_planner_limit_is_enforced_with_the_field_named() {
+    let cases: &[(&str, Value, &str)] = &[
+        ("density", json!(0.0), "planner.density: must be positive"),
+        (
+            "density",
+            json!(51.0),
+            "planner.density: 51 samples per m² is beyond the limit of 50",
+        ),
+        ("density", json!(1e12), "beyond the limit of 50"),
+        (
+            "instantiations",
+            json!(0),
+            "planner.instantiations: must be in 1..=1000 (got 0)",
+        ),
+        (
+            "instantiations",
+            json!(1001),
+            "planner.instantiations: must be in 1..=1000",
+        ),
+        ("k", json!(0), "planner.k: must be in 1..=200 (got 0)"),
+        ("k", json!(201), "planner.k: must be in 1..=200"),
+        ("radius", json!(0.0), "planner.radius: must be positive"),
+        (
+            "radius",
+            json!(101.0),
+            "planner.radius: 101 m is beyond the limit of 100 m",
+        ),
+        (
+            "step_length",
+            json!(0.0),
+            "planner.step_length: must be positive",
+        ),
+        (
+            "step_length",
+            json!(1e-300),
+            "planner.step_length: 1e-300 m is below the limit of 0.01 m",
+        ),
+        ("step_length", json!(0.001), "below the limit"),
+        (
+            "step_length",
+            json!(11.0),
+            "planner.step_length: 11 m is longer than the world",
+        ),
+        ("eta", json!(0.0), "planner.eta: must be positive"),
+        ("eta", json!(-1.0), "planner.eta: must be positive"),
+        (
+            "clearance",
+            json!(-0.1),
+            "planner.clearance: must not be negative",
+        ),
+        (
+            "goal_margin",
+            json!(-0.1),
+            "planner.goal_margin: must not be negative",
+        ),
+    ];
+    for (key, value, message) in cases {
+        let mut v = base();
+        v["planner"] = json!({ *key: value });
+        let err = error_of(&v);
+        assert!(err.contains(message), "{key} = {value}: {err}");
+    }
+    // A planner built in code goes through the same check.
+    let mut planner = load(&base()).unwrap().planner;
+    planner.step_length = 1e-300;
+    assert!(
+        planner
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("below the limit")
+    );
+    let mut planner = load(&base()).unwrap().planner;
+    assert!(planner.set_density(1e12).is_err());
+    assert!(planner.set_density(2.0).is_ok());
+}

@@ -199,6 +199,14 @@ impl Params {
         if seen.contains(&"k") && seen.contains(&"radius") {
             return Err("parameters `k` and `radius` exclude each other".to_owned());
         }
+        // The limits of crates/world, the same the scenario reader applies.
+        planner.validate().map_err(|e| match e {
+            tmpnav_world::ScenarioError::Invalid { field, message } => {
+                let key = field.strip_prefix("planner.").unwrap_or(&field);
+                format!("parameter `{key}`: {message}")
+            }
+            other => other.to_string(),
+        })?;
         Ok(Params {
             planner,
             search,
@@ -269,5 +277,38 @@ mod tests {
         assert!(e.contains("`search`"), "{e}");
         let e = Params::parse(&[("k", "4"), ("radius", "2")], &planner()).unwrap_err();
         assert!(e.contains("exclude"), "{e}");
+    }
+
+    #[test]
+    fn the_world_limits_hold_through_param() {
+        // The same limits as the scenario reader (tmpnav_world::Planner::validate).
+        for (key, value, message) in [
+            (
+                "density",
+                "1e12",
+                "parameter `density`: 1000000000000 samples per m² is beyond the limit of 50",
+            ),
+            ("density", "51", "beyond the limit of 50"),
+            (
+                "step_length",
+                "1e-300",
+                "parameter `step_length`: 1e-300 m is below the limit of 0.01 m",
+            ),
+            (
+                "instantiations",
+                "1001",
+                "parameter `instantiations`: must be in 1..=1000",
+            ),
+            ("k", "201", "parameter `k`: must be in 1..=200"),
+            (
+                "radius",
+                "1000",
+                "parameter `radius`: 1000 m is beyond the limit of 100 m",
+            ),
+            ("eta", "0", "parameter `eta`"),
+        ] {
+            let err = Params::parse(&[(key, value)], &planner()).unwrap_err();
+            assert!(err.contains(message), "{key}={value}: {err}");
+        }
     }
 }

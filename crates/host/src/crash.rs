@@ -8,7 +8,7 @@
 //!
 //! How: every call into a plugin runs inside [`CallReport::during`], which points a
 //! thread-local at a message preformatted for that call. A process-wide handler for
-//! `SIGSEGV`, `SIGBUS`, `SIGILL` and `SIGFPE`, installed once with `sigaction` and
+//! `SIGSEGV`, `SIGBUS`, `SIGILL`, `SIGFPE` and `SIGABRT`, installed once with `sigaction` and
 //! `SA_ONSTACK` (so that a stack overflow inside the plugin can still be reported; each
 //! thread that calls a plugin gets an alternate signal stack if it has none), checks that
 //! thread-local: inside a call it writes the message with `write(2)` and leaves with
@@ -26,11 +26,13 @@ use std::sync::{Arc, Once, OnceLock};
 pub const PLUGIN_CRASH_EXIT_CODE: i32 = 1;
 
 /// The signals reported, with their names as the message gives them.
-const SIGNALS: [(libc::c_int, &str); 4] = [
+const SIGNALS: [(libc::c_int, &str); 5] = [
     (libc::SIGSEGV, "SIGSEGV"),
     (libc::SIGBUS, "SIGBUS"),
     (libc::SIGILL, "SIGILL"),
     (libc::SIGFPE, "SIGFPE"),
+    // A C plugin's `abort()` (a failed `assert`, a corrupt heap found by `free`).
+    (libc::SIGABRT, "SIGABRT"),
 ];
 
 /// Size of the alternate signal stack given to threads that have none: far more than the
@@ -65,7 +67,7 @@ thread_local! {
 
 /// The dispositions found before ours, in the order of [`SIGNALS`], for handing a signal
 /// back. Set once, before the handler is installed.
-static PREVIOUS: OnceLock<[libc::sigaction; 4]> = OnceLock::new();
+static PREVIOUS: OnceLock<[libc::sigaction; SIGNALS.len()]> = OnceLock::new();
 
 static INSTALL: Once = Once::new();
 
@@ -245,8 +247,11 @@ fn ensure_alt_stack() {
 /// `_exit`, `pause`, `sigaction` and `raise` only.
 extern "C" fn on_fault(signal: libc::c_int, info: *mut libc::siginfo_t, _: *mut libc::c_void) {
     let report = CURRENT.try_with(Cell::get).unwrap_or(std::ptr::null());
-    // SAFETY: the kernel passes a valid siginfo with SA_SIGINFO.
-    let sent_by_a_process = info.is_null() || unsafe { (*info).si_code } <= 0;
+    // SAFETY: the kernel passes a valid siginfo with SA_SIGINFO. A signal sent by this
+    // very process (a plugin's `abort()` raises SIGABRT with tgkill) is the plugin's;
+    // one sent by another process (`kill -SEGV`) is not a fault of the call.
+    let sent_by_a_process =
+        info.is_null() || unsafe { (*info).si_code <= 0 && (*info).si_pid() != libc::getpid() };
     if report.is_null() || sent_by_a_process {
         hand_back(signal, sent_by_a_process);
         return;

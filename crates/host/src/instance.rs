@@ -2,8 +2,9 @@
 //! planner's types to the C ABI, calls the plugin, and checks what comes back.
 
 use crate::crash::CallReport;
+use crate::guarded;
 use crate::limits;
-use crate::plugin::{Plugin, bounded_c_str};
+use crate::plugin::Plugin;
 use crate::watchdog::{Late, run_limited};
 use std::ffi::{CString, c_char, c_void};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -262,13 +263,20 @@ impl PluginAttachment {
         if out.indirect.is_null() || out.trigger.is_null() {
             return Err("returned a null fluent name array or trigger name".to_owned());
         }
-        // SAFETY: `n_indirect` pointers, context lifetime, by the ABI contract.
-        let names = unsafe { std::slice::from_raw_parts(out.indirect, out.n_indirect) };
+        // `n_indirect` pointers, context lifetime, by the ABI contract; read guarded.
+        let report = CallReport::new(self.name(), "fluents");
+        let names = guarded::read_slice(
+            &report,
+            out.indirect,
+            out.n_indirect,
+            limits::MAX_FLUENTS,
+            "fluent name array",
+        )?;
         let mut indirect = Vec::with_capacity(names.len());
-        for &name in names {
-            indirect.push(fluent_name(name)?);
+        for name in names {
+            indirect.push(fluent_name(&report, name)?);
         }
-        Ok((indirect, fluent_name(out.trigger)?))
+        Ok((indirect, fluent_name(&report, out.trigger)?))
     }
 
     /// Take ownership of a buffer the plugin handed out: copy it (within the cap) and
@@ -310,10 +318,16 @@ impl PluginAttachment {
                 ),
             ));
         }
-        // SAFETY: `len` readable bytes handed out by the plugin.
-        let bytes = unsafe { std::slice::from_raw_parts(buffer.data, buffer.len) }.to_vec();
+        // `len` readable bytes handed out by the plugin; read guarded.
+        let read = guarded::read_slice(
+            &CallReport::new(self.name(), "reading a returned buffer"),
+            buffer.data.cast_const(),
+            buffer.len,
+            limits::MAX_STATE_BYTES,
+            what,
+        );
         free(buffer);
-        Ok(bytes)
+        read.map_err(|message| self.error(call, message))
     }
 
     fn check_values(
@@ -365,8 +379,8 @@ impl PluginAttachment {
         if plan.instantiation.is_null() {
             return Err(fail("returned a null instantiation label".to_owned()));
         }
-        // SAFETY: a NUL-terminated string handed out by the plugin; read at most the cap.
-        let instantiation = unsafe { bounded_c_str(plan.instantiation, limits::MAX_NAME_BYTES) }
+        let report = CallReport::new(self.name(), "motion_plan");
+        let instantiation = guarded::read_cstr(&report, plan.instantiation, limits::MAX_NAME_BYTES)
             .ok_or_else(|| {
                 fail(format!(
                     "instantiation label longer than {} bytes",
@@ -386,12 +400,15 @@ impl PluginAttachment {
                 plan.n_waypoints
             )));
         }
-        let raw = if plan.n_waypoints == 0 {
-            &[][..]
-        } else {
-            // SAFETY: `n_waypoints` entries handed out by the plugin.
-            unsafe { std::slice::from_raw_parts(plan.waypoints, plan.n_waypoints) }
-        };
+        // `n_waypoints` entries handed out by the plugin; read guarded.
+        let raw = guarded::read_slice(
+            &report,
+            plan.waypoints,
+            plan.n_waypoints,
+            limits::MAX_WAYPOINTS,
+            "waypoint array",
+        )
+        .map_err(fail)?;
         let mut waypoints = Vec::with_capacity(raw.len());
         for (i, w) in raw.iter().enumerate() {
             if w.pose.iter().chain(&w.covariance).any(|v| !v.is_finite()) {
@@ -412,12 +429,12 @@ impl PluginAttachment {
     }
 }
 
-fn fluent_name(ptr: *const c_char) -> Result<String, String> {
+fn fluent_name(report: &CallReport, ptr: *const c_char) -> Result<String, String> {
     if ptr.is_null() {
         return Err("returned a null fluent name".to_owned());
     }
-    // SAFETY: a NUL-terminated string of context lifetime; read at most the cap.
-    let name = unsafe { bounded_c_str(ptr, limits::MAX_NAME_BYTES) }.ok_or_else(|| {
+    // A NUL-terminated string of context lifetime; read guarded, at most the cap.
+    let name = guarded::read_cstr(report, ptr, limits::MAX_NAME_BYTES).ok_or_else(|| {
         format!(
             "a fluent name is longer than {} bytes",
             limits::MAX_NAME_BYTES

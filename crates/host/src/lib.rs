@@ -28,8 +28,10 @@
 //!
 //! # What is reported, not contained
 //!
-//! A native plugin that crashes (`SIGSEGV`, `SIGBUS`, `SIGILL`, `SIGFPE` inside any call
-//! into it) ends the process with ``tmpnav: plugin `NAME` crashed (SIGSEGV) during
+//! A native plugin that crashes (`SIGSEGV`, `SIGBUS`, `SIGILL`, `SIGFPE`, `SIGABRT` inside
+//! any call into it, or while the host reads memory the plugin handed it: every such read,
+//! from the table to returned buffers, goes through the guarded reads of `guarded`) ends
+//! the process with ``tmpnav: plugin `NAME` crashed (SIGSEGV) during
 //! `evaluate`; the process cannot continue safely`` on stderr and exit code
 //! [`PLUGIN_CRASH_EXIT_CODE`] ([`crash`]). It cannot be survived: the plugin shares the
 //! host's memory and may have corrupted it. Containing crashes (and memory corruption that
@@ -44,6 +46,7 @@
 
 pub mod crash;
 mod error;
+mod guarded;
 mod instance;
 pub mod limits;
 mod plugin;

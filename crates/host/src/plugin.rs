@@ -3,6 +3,7 @@
 
 use crate::crash::CallReport;
 use crate::error::LoadError;
+use crate::guarded;
 use crate::instance::PluginAttachment;
 use crate::limits;
 use crate::watchdog::{Late, run_limited};
@@ -250,8 +251,9 @@ impl Plugin {
                 format!("returned the unknown status {status}")
             };
         }
-        // SAFETY: a NUL-terminated string the plugin handed out; read at most the cap.
-        let text = unsafe { bounded_c_str(error, limits::MAX_MESSAGE_BYTES) };
+        // A NUL-terminated string the plugin handed out; read guarded, at most the cap.
+        let report = CallReport::new(&self.loaded.info.name, "reading an error message");
+        let text = guarded::read_cstr(&report, error, limits::MAX_MESSAGE_BYTES);
         if let Some(free_error) = self.loaded.table.free_error {
             // SAFETY: handed out by this plugin, released exactly once.
             let report = CallReport::new(&self.loaded.info.name, "free_error");
@@ -265,24 +267,6 @@ impl Plugin {
             ),
         }
     }
-}
-
-/// Read a NUL-terminated string of at most `cap` bytes (lossy UTF-8), or `None` when no
-/// NUL comes within the cap.
-///
-/// # Safety
-/// `ptr` points to a NUL-terminated string or to at least `cap` readable bytes.
-pub(crate) unsafe fn bounded_c_str(ptr: *const c_char, cap: usize) -> Option<String> {
-    let mut bytes = Vec::new();
-    for i in 0..cap {
-        // SAFETY: by the function's contract every byte up to the NUL is readable.
-        let byte = unsafe { *ptr.cast::<u8>().add(i) };
-        if byte == 0 {
-            return Some(String::from_utf8_lossy(&bytes).into_owned());
-        }
-        bytes.push(byte);
-    }
-    None
 }
 
 fn check_elf(path: &Path) -> Result<(), LoadError> {
@@ -360,12 +344,15 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
         });
     }
     // Every version of the table starts with the two version words, so read only those
-    // before the version is known to be ours.
-    // SAFETY: a non-null table has at least its two leading u32 fields.
-    let (major, minor) = unsafe {
-        let words = table_ptr.cast::<u32>();
-        (words.read(), words.add(1).read())
-    };
+    // before the version is known to be ours. Every read of the table is guarded.
+    let words =
+        guarded::read_slice(&report, table_ptr.cast::<u32>(), 3, 3, "table").map_err(|reason| {
+            LoadError::InvalidTable {
+                path: path.to_owned(),
+                reason,
+            }
+        })?;
+    let (major, minor) = (words[0], words[1]);
     if major < ffi::ABI_MAJOR {
         return Err(LoadError::AbiTooOld {
             path: path.to_owned(),
@@ -378,9 +365,8 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
             found: (major, minor),
         });
     }
-    // The size of the table comes next; read it before reading the whole table.
-    // SAFETY: ABI 1.x tables all have the size words after the version words.
-    let table_size = unsafe { table_ptr.cast::<u32>().add(2).read() };
+    // The size of the table comes next; it was read before reading the whole table.
+    let table_size = words[2];
     let expected = ffi::PluginTable::expected_sizes();
     if table_size != expected[0].1 {
         return Err(LoadError::SizeMismatch {
@@ -390,9 +376,14 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
             expected: expected[0].1,
         });
     }
-    // SAFETY: the version and the table size are ours, so the table has our layout (for
-    // C plugins, as far as sizes can tell; Rust plugins are checked further below).
-    let table = unsafe { *table_ptr };
+    // The version and the table size are ours, so the table has our layout (for C
+    // plugins, as far as sizes can tell; Rust plugins are checked further below). A table
+    // shorter than it says faults inside the guard; a misaligned one is read unaligned.
+    let Some(table) = guarded::read_value(&report, table_ptr) else {
+        return Err(LoadError::NullTable {
+            path: path.to_owned(),
+        });
+    };
     for ((type_name, expected), found) in expected.iter().zip(table.declared_sizes()) {
         if found != *expected {
             return Err(LoadError::SizeMismatch {
@@ -432,9 +423,15 @@ fn check_rust_layout(path: &Path, library: &Library) -> Result<bool, LoadError> 
         });
     }
     // abi_stable's version header is the first field and has a fixed layout across
-    // abi_stable versions; only when it is compatible is the rest read.
-    // SAFETY: the symbol is a `RustLayout`, whose first field is an `AbiHeader`.
-    let header = unsafe { &*layout_ptr.cast::<AbiHeader>() };
+    // abi_stable versions; only when it is compatible is the rest read. Every read of the
+    // plugin's layout data, the checker's walk included, is guarded.
+    let report = CallReport::new(&path.display().to_string(), "the layout check");
+    let Some(header) = guarded::read_value(&report, layout_ptr.cast::<AbiHeader>()) else {
+        return Err(LoadError::InvalidTable {
+            path: path.to_owned(),
+            reason: format!("`{}` is null", ffi::RUST_LAYOUT_SYMBOL),
+        });
+    };
     if !header.is_valid() || !header.is_compatible(&AbiHeader::VALUE) {
         return Err(LoadError::LayoutMismatch {
             path: path.to_owned(),
@@ -447,16 +444,27 @@ fn check_rust_layout(path: &Path, library: &Library) -> Result<bool, LoadError> 
             ),
         });
     }
-    // SAFETY: a compatible abi_stable wrote a `RustLayout`.
-    let plugin_layout = unsafe { (*layout_ptr.cast::<ffi::RustLayout>()).table_layout };
-    // The checker wants `'static`; the layout lives as long as the library, which
-    // outlives this call, and the error is formatted before returning.
-    check_layout_compatibility(<ffi::PluginTable as StableAbi>::LAYOUT, plugin_layout).map_err(
-        |errors| LoadError::LayoutMismatch {
+    // A compatible abi_stable wrote a `RustLayout`.
+    // SAFETY: only the field's address is computed (no read); `layout_ptr` is not null.
+    let field = unsafe { &raw const (*layout_ptr.cast::<ffi::RustLayout>()).table_layout };
+    let Some(plugin_layout) = guarded::read_value(&report, field) else {
+        return Err(LoadError::InvalidTable {
             path: path.to_owned(),
-            explanation: explanation_only(&errors.to_string()),
-        },
-    )?;
+            reason: format!("`{}` is null", ffi::RUST_LAYOUT_SYMBOL),
+        });
+    };
+    // The checker wants `'static`; the layout lives as long as the library, which
+    // outlives this call, and the error is formatted (inside the guard too: it reads the
+    // plugin's layout) before returning.
+    report
+        .during(|| {
+            check_layout_compatibility(<ffi::PluginTable as StableAbi>::LAYOUT, plugin_layout)
+                .map_err(|errors| explanation_only(&errors.to_string()))
+        })
+        .map_err(|explanation| LoadError::LayoutMismatch {
+            path: path.to_owned(),
+            explanation,
+        })?;
     Ok(true)
 }
 
@@ -486,8 +494,8 @@ fn static_str(path: &Path, ptr: *const c_char, what: &str) -> Result<String, Loa
     if ptr.is_null() {
         return Err(invalid(format!("the plugin {what} is null")));
     }
-    // SAFETY: a static NUL-terminated string by the ABI contract; read at most the cap.
-    let bytes = unsafe { bounded_c_str(ptr, limits::MAX_NAME_BYTES) }.ok_or_else(|| {
+    let report = CallReport::new(&path.display().to_string(), "tmpnav_plugin_v1");
+    let bytes = guarded::read_cstr(&report, ptr, limits::MAX_NAME_BYTES).ok_or_else(|| {
         invalid(format!(
             "the plugin {what} is longer than {} bytes",
             limits::MAX_NAME_BYTES

@@ -120,6 +120,19 @@ fn child_case() {
                 }
             }
         }
+        "load" => {
+            let _ = Plugin::load_path(&library);
+        }
+        "create" => {
+            let _ = Plugin::load_path(&library).unwrap().create_with(
+                &[],
+                "{}",
+                &PluginOptions::default(),
+            );
+        }
+        "initial_state" => {
+            let _ = start(&library, None).initial_state();
+        }
         other => panic!("unknown case {other}"),
     }
     // Reaching here means the crash was not reported: say so with a distinct code.
@@ -261,4 +274,59 @@ fn a_host_stack_overflow_is_still_reported_by_rust() {
         output.status
     );
     assert!(!text.contains("crashed"), "{text}");
+}
+
+/// A plugin lying about its memory: every read the host makes of it is guarded, so a read
+/// past the plugin's memory is reported like a crash in a call (exit 1, the plugin and
+/// the call named), not a bare SIGSEGV (exit 139, no message).
+#[test]
+fn reads_of_lying_plugin_memory_are_reported_not_bare_faults() {
+    child_case();
+    let dir = scratch("lying");
+    let good = c_fixture(&dir, "good", &[]);
+    for (define, case, call) in [
+        ("FAULT_LYING_FLUENTS", "create", "fluents"),
+        ("FAULT_UNTERMINATED", "create", "fluents"),
+        (
+            "FAULT_LYING_STATE",
+            "initial_state",
+            "reading a returned buffer",
+        ),
+        ("FAULT_ABORT", "evaluate", "evaluate"),
+    ] {
+        let library = c_fixture(&dir, &define.to_lowercase(), &[define]);
+        let output = in_child(
+            "reads_of_lying_plugin_memory_are_reported_not_bare_faults",
+            case,
+            &library,
+            &good,
+        );
+        let signal = if define == "FAULT_ABORT" {
+            "SIGABRT"
+        } else {
+            "SIGSEGV"
+        };
+        assert_reported(&output, signal, call);
+    }
+}
+
+/// A table shorter than its size word says is reported while it is read; a table at a
+/// misaligned address is read unaligned and the plugin works.
+#[test]
+fn short_and_misaligned_tables() {
+    child_case();
+    let dir = scratch("tables");
+    let good = c_fixture(&dir, "good", &[]);
+    let short = c_fixture(&dir, "short", &["FAULT_SHORT_TABLE"]);
+    let output = in_child("short_and_misaligned_tables", "load", &short, &good);
+    let text = stderr(&output);
+    assert_eq!(output.status.code(), Some(PLUGIN_CRASH_EXIT_CODE), "{text}");
+    assert!(
+        text.contains("crashed (SIGSEGV) during `tmpnav_plugin_v1`"),
+        "{text}"
+    );
+    let misaligned = c_fixture(&dir, "misaligned", &["FAULT_MISALIGNED_TABLE"]);
+    let attachment = start(&misaligned, None);
+    let state = [0u8];
+    attachment.evaluate(&call(&state)).unwrap();
 }

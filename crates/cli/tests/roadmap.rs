@@ -95,10 +95,8 @@ fn counts_are_consistent_and_the_density_is_honoured() {
     );
     // Four regions, five instantiations each (the lab's planner section).
     assert_eq!(instantiations, 20);
-    // d samples per m² of the free area the world crate computes.
-    let scenario = tmpnav_world::Scenario::load(&root().join("scenarios/lab.json")).unwrap();
+    // d samples per m² of the free area (checked against hand geometry below).
     let area = v["free_area_m2"].as_f64().unwrap();
-    assert!((area - scenario.free_area()).abs() < 1e-9);
     assert!(
         (samples as f64 - 3.0 * area).abs() <= 1.0,
         "{samples} samples for {area} m²"
@@ -115,15 +113,53 @@ fn counts_are_consistent_and_the_density_is_honoured() {
         "4",
     ]);
     assert_eq!(again["connections"], v["connections"]);
-    for phase in [
-        "total",
-        "sampling",
-        "connection",
-        "observations",
-        "transfer_matrices",
-    ] {
-        assert!(v["build_seconds"][phase].as_f64().unwrap() >= 0.0);
+    // Each phase did work, and the phases are parts of the total.
+    let seconds = |phase: &str| v["build_seconds"][phase].as_f64().unwrap();
+    for phase in ["sampling", "connection", "transfer_matrices"] {
+        assert!(seconds(phase) > 0.0, "{phase} was not timed: {v:#}");
     }
+    let parts = seconds("sampling")
+        + seconds("connection")
+        + seconds("observations")
+        + seconds("transfer_matrices");
+    assert!(parts <= seconds("total") + 1e-6, "{v:#}");
+}
+
+/// The free area the density multiplies, against hand geometry: a 10 × 8 m room with two
+/// walls from the outer wall (x = 5, y in [0, 3] and [5, 8]) and a robot of radius 0.2.
+/// The centre keeps 0.2 m from the outer walls, a (10 − 0.4) × (8 − 0.4) = 72.96 m²
+/// rectangle; each wall takes a 0.4 × 2.8 m strip and a half disc of radius 0.2 at its
+/// free end: 72.96 − 2 (1.12 + 0.02 π) = 70.594 m². The CLI estimates it on a 5 cm grid.
+#[test]
+fn the_free_area_matches_hand_geometry() {
+    let dir = temp_dir("room");
+    let file = dir.join("room.json");
+    std::fs::write(
+        &file,
+        r#"{
+  "bounds": { "min": [0.0, 0.0], "max": [10.0, 8.0] },
+  "walls": [ [[5.0, 0.0], [5.0, 3.0]], [[5.0, 5.0], [5.0, 8.0]] ],
+  "regions": [
+    { "name": "s", "kind": "start", "polygon": [[1,1],[3,1],[3,3],[1,3]] },
+    { "name": "c1", "kind": "cubicle", "polygon": [[7,5],[9,5],[9,7],[7,7]] }
+  ],
+  "landmarks": [ { "id": 1, "position": [2.0, 6.0], "label": "printer" } ],
+  "robot": { "radius": 0.2 },
+  "start": { "mean": [2.0, 2.0, 0.0] },
+  "planner": { "clearance": 0.0, "density": 2.0 }
+}"#,
+    )
+    .unwrap();
+    let v = json_summary(&["--scenario", file.to_str().unwrap()]);
+    let area = v["free_area_m2"].as_f64().unwrap();
+    let expected = 72.96 - 2.0 * (1.12 + 0.02 * std::f64::consts::PI);
+    assert!(
+        (area - expected).abs() < 0.01 * expected,
+        "free area {area} m², by hand {expected} m²"
+    );
+    let samples = v["samples"].as_u64().unwrap() as f64;
+    assert!((samples - 2.0 * area).abs() <= 1.0, "{samples} samples");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

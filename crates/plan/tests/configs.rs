@@ -198,15 +198,23 @@ fn config3_adds_the_euclidean_distance_to_the_uncertainty_of_config4() {
     let c_sigma: f64 = plan3.waypoints[1..].iter().map(trace).sum();
     assert!((answer3.values[0] - (distance + c_sigma + trace(last))).abs() < 1e-9);
     assert!((answer3.values[1] - trace(last)).abs() < 1e-12);
-    // config4 on the same walk would cost c_Σ + c_Σg, both searches choose among the same
-    // instantiations, so config3 ≥ config4 + the least straight-line distance to l.
+    // Both plugins run the default bfs search, whose tree does not depend on the cost, so
+    // they choose among the same walks, one per instantiation i of l: config4 answers
+    // min_i U_i (U = c_Σ + c_Σg) and config3 min_i (d_i + U_i) ≥ min_i d_i + min_i U_i,
+    // with d_i the straight-line distance to instantiation i: config3 ≥ config4 + least.
     let l = map.region_index("l").unwrap();
     let start = map.nodes[map.start].position;
     let least = map.instances[l]
         .iter()
         .map(|&g| (map.nodes[g].position - start).norm())
         .fold(f64::INFINITY, f64::min);
-    assert!(answer4.feasible && answer3.values[0] >= least);
+    assert!(answer4.feasible);
+    assert!(
+        answer3.values[0] >= answer4.values[0] + least - 1e-9,
+        "config3 {} < config4 {} + distance {least}",
+        answer3.values[0],
+        answer4.values[0]
+    );
 }
 
 #[test]

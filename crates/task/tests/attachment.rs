@@ -13,10 +13,17 @@ use tmpnav_task::attachment::{Answer, Attachment, AttachmentError, AttachmentSta
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::search::{Options, Outcome, SearchKind};
 
+/// What an attachment is asked: action, arguments, state.
+type Question = (String, Vec<String>, Vec<u8>);
+
 struct Fatigue {
     office: Office,
     indirect: Vec<String>,
     calls: AtomicU64,
+    /// Every (action, arguments, state) asked, and how many calls repeated one: with the
+    /// search's answer cache, none may.
+    asked: std::sync::Mutex<std::collections::HashSet<Question>>,
+    repeated: AtomicU64,
     /// A (from, to) pair the attachment refuses while fewer than `n` trips were made.
     refuse: Option<(String, String, u32)>,
     use_dominance: bool,
@@ -29,6 +36,8 @@ impl Fatigue {
             office,
             indirect: vec!["external".to_owned(), "bound".to_owned()],
             calls: AtomicU64::new(0),
+            asked: std::sync::Mutex::new(std::collections::HashSet::new()),
+            repeated: AtomicU64::new(0),
             refuse: None,
             use_dominance: false,
             threads_ok: false,
@@ -65,6 +74,14 @@ impl Attachment for Fatigue {
     }
     fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
         self.calls.fetch_add(1, Ordering::Relaxed);
+        let key = (
+            call.action.to_owned(),
+            call.args.iter().map(|a| (*a).to_owned()).collect(),
+            call.state.to_vec(),
+        );
+        if !self.asked.lock().unwrap().insert(key) {
+            self.repeated.fetch_add(1, Ordering::Relaxed);
+        }
         assert_eq!(
             call.trigger_args.len(),
             2,
@@ -275,14 +292,28 @@ fn infeasible_answers_prune_only_that_successor() {
 #[test]
 fn answers_are_cached_by_action_and_state() {
     let att = Fatigue::new(Office::random(7, 4));
-    let (_, calls) = solve(&att, HeuristicKind::HMax, SearchKind::AStar);
-    // Every call the search made was a distinct (action, state key) pair.
-    assert_eq!(calls, att.calls.load(Ordering::Relaxed));
-    // The search revisits states through reopening and cached answers; a second solve
-    // with a fresh cache makes exactly as many calls, so the count is deterministic.
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
+    let options = Options {
+        heuristic: HeuristicKind::HMax,
+        ..Options::default()
+    };
+    let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+    assert!(matches!(result.outcome, Outcome::Solved { .. }));
+    // Every call the search made was a distinct (action, state) pair: the same question
+    // is never asked twice (the fatigue state, a trip count, recurs on many nodes, so
+    // without the cache it would be) ...
+    assert_eq!(att.repeated.load(Ordering::Relaxed), 0);
+    assert_eq!(
+        result.stats.attachment_calls,
+        att.calls.load(Ordering::Relaxed)
+    );
+    // ... and the cache answered some generations.
+    assert!(result.stats.cache_hits > 0, "{:?}", result.stats);
+    // A second solve with a fresh cache makes exactly as many calls.
     let att2 = Fatigue::new(Office::random(7, 4));
     let (_, calls2) = solve(&att2, HeuristicKind::HMax, SearchKind::AStar);
-    assert_eq!(calls, calls2);
+    assert_eq!(result.stats.attachment_calls, calls2);
 }
 
 #[test]

@@ -65,14 +65,15 @@ fn solve_and_validate(dir: &str, problem: &str, search: SearchKind, h: Heuristic
 
 #[test]
 fn classical_corpus_is_solved_optimally_and_validates() {
-    // Optimal plan lengths, checked by hand (blocks, gripper) or by agreement of A* with
-    // LM-cut, h_max and blind search (all admissible; see the loop).
+    // Optimal plan lengths, checked by hand (blocks, gripper, logistics p02: load, drive,
+    // unload) or by a breadth-first search of logistics p01 written for the domain and
+    // sharing no code with the planner (below).
     for (dir, problem, expected) in [
         ("blocks", "p01", 6.0),
         ("blocks", "p02", 10.0),
         ("gripper", "p01", 11.0),
         ("gripper", "p02", 5.0),
-        ("logistics", "p01", 20.0),
+        ("logistics", "p01", logistics_optimum("p01") as f64),
         ("logistics", "p02", 3.0),
         // put-in dictionary, move home -> office, take-out paycheck.
         ("adl", "p01", 3.0),
@@ -205,4 +206,125 @@ fn every_corpus_problem_is_solved_and_validates_or_refused_as_not_supported() {
         }
     }
     assert!(solved >= 10, "only {solved} corpus problems solved");
+}
+
+/// The optimal plan length of a logistics problem by breadth-first search over its states,
+/// with the domain's six actions written out here by hand: an oracle that shares nothing
+/// with the grounding and search under test (only the PDDL reader, for the problem's
+/// objects, initial facts and goal).
+fn logistics_optimum(problem: &str) -> usize {
+    use std::collections::{BTreeMap, HashSet, VecDeque};
+    let (_, prob) = load("logistics", problem);
+    let name = |t: &tmpnav_pddl::Term| t.name().text.clone();
+    let mut of_type: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for o in &prob.objects {
+        of_type
+            .entry(o.ty.to_string())
+            .or_default()
+            .push(o.name.text.clone());
+    }
+    let objects = |ty: &str| of_type.get(ty).cloned().unwrap_or_default();
+    let mut city_of: BTreeMap<String, String> = BTreeMap::new();
+    // Where each package, truck and airplane is (a place, or a vehicle for a package).
+    let mut start: BTreeMap<String, String> = BTreeMap::new();
+    for element in &prob.init {
+        if let tmpnav_pddl::InitKind::Fact(atom) = &element.kind {
+            let args: Vec<String> = atom.args.iter().map(name).collect();
+            match atom.predicate.as_str() {
+                "in-city" => {
+                    city_of.insert(args[0].clone(), args[1].clone());
+                }
+                "at" | "in" => {
+                    start.insert(args[0].clone(), args[1].clone());
+                }
+                other => panic!("unexpected fact {other}"),
+            }
+        }
+    }
+    let mut goal: Vec<(String, String)> = Vec::new();
+    let mut collect = |c: &tmpnav_pddl::Condition| match &c.kind {
+        tmpnav_pddl::ConditionKind::Atom(a) => goal.push((name(&a.args[0]), name(&a.args[1]))),
+        other => panic!("unexpected goal {other:?}"),
+    };
+    match &prob.goal.kind {
+        tmpnav_pddl::ConditionKind::And(parts) => parts.iter().for_each(&mut collect),
+        _ => collect(&prob.goal),
+    }
+    let (packages, trucks, airplanes) = (objects("package"), objects("truck"), objects("airplane"));
+    let places: Vec<String> = objects("location")
+        .into_iter()
+        .chain(objects("airport"))
+        .collect();
+    let airports = objects("airport");
+    let successors = |s: &BTreeMap<String, String>| -> Vec<BTreeMap<String, String>> {
+        let mut out = Vec::new();
+        let moved = |key: &str, to: &str| {
+            let mut next = s.clone();
+            next.insert(key.to_owned(), to.to_owned());
+            next
+        };
+        for p in &packages {
+            let at = &s[p];
+            for v in trucks.iter().chain(&airplanes) {
+                if at == v {
+                    out.push(moved(p, &s[v])); // unload-truck / unload-airplane
+                } else if s[v] == *at {
+                    out.push(moved(p, v)); // load-truck / load-airplane
+                }
+            }
+        }
+        for t in &trucks {
+            let from = &s[t];
+            for to in &places {
+                if city_of.contains_key(from) && city_of.get(from) == city_of.get(to) {
+                    out.push(moved(t, to)); // drive-truck
+                }
+            }
+        }
+        for a in &airplanes {
+            if airports.contains(&s[a]) {
+                for to in &airports {
+                    out.push(moved(a, to)); // fly-airplane
+                }
+            }
+        }
+        out
+    };
+    let is_goal = |s: &BTreeMap<String, String>| goal.iter().all(|(o, l)| s.get(o) == Some(l));
+    let mut seen = HashSet::new();
+    let mut queue = VecDeque::from([(start.clone(), 0usize)]);
+    seen.insert(start);
+    while let Some((state, depth)) = queue.pop_front() {
+        if is_goal(&state) {
+            return depth;
+        }
+        for next in successors(&state) {
+            if seen.insert(next.clone()) {
+                queue.push_back((next, depth + 1));
+            }
+        }
+    }
+    panic!("logistics {problem}: no plan")
+}
+
+#[test]
+fn logistics_optima_agree_with_breadth_first_search_and_val() {
+    // The oracle on the hand-solved p02 (load, drive, unload) ...
+    assert_eq!(logistics_optimum("p02"), 3);
+    // ... and on p01, where VAL accepts A*'s plan, of the oracle's length.
+    let optimum = logistics_optimum("p01");
+    let (domain, prob) = load("logistics", "p01");
+    let (task, result) = tmpnav_task::solve(&domain, &prob, None, &Options::default()).unwrap();
+    let Outcome::Solved { plan, optimal } = result.outcome else {
+        panic!("{:?}", result.outcome)
+    };
+    assert!(optimal);
+    assert_eq!(plan.steps.len(), optimum);
+    if let Some(bin) = tmpnav_val::require() {
+        let (d, p) = texts("logistics", "p01");
+        let verdict =
+            tmpnav_val::validate_texts(&bin, "logistics-p01", &d, &p, &format_plan(&task, &plan));
+        assert!(verdict.valid, "{}", verdict.output);
+        assert_eq!(verdict.value, Some(optimum as f64), "{}", verdict.output);
+    }
 }

@@ -214,17 +214,14 @@ pub fn validate_with_source(
     let mut running: Vec<usize> = Vec::new();
     let mut makespan = 0.0_f64;
     let mut pending: Vec<(f64, Event)> = events;
-    loop {
-        // The earliest happening left (ties: ends, then literals, then starts: all are
-        // refused below when closer than the tolerance, so the order only picks which).
-        let Some(next) = pending
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.0.total_cmp(&b.1.0))
-            .map(|(i, _)| i)
-        else {
-            break;
-        };
+    // The earliest happening left (simultaneous ones are refused below, so the order
+    // among equal times only picks which one the message names).
+    while let Some(next) = pending
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.0.total_cmp(&b.1.0))
+        .map(|(i, _)| i)
+    {
         let (time, event) = pending.swap_remove(next);
         if let Some((other_time, other)) =
             pending.iter().find(|(t, _)| (t - time).abs() < TOLERANCE)
@@ -267,13 +264,12 @@ pub fn validate_with_source(
                     effect,
                 } = &inst.action.body
                 {
-                    if let Some(c) = precondition {
-                        if !ev
+                    if let Some(c) = precondition
+                        && !ev
                             .holds(c, &inst.binding, &before, None, None)
                             .map_err(at)?
-                        {
-                            return Err(at("its precondition does not hold".to_owned()));
-                        }
+                    {
+                        return Err(at("its precondition does not hold".to_owned()));
                     }
                     if let Some(e) = effect {
                         ev.apply(e, &inst.binding, &before, &mut state, None, None)

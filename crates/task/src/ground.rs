@@ -607,7 +607,9 @@ impl<'a> Grounder<'a> {
                 init.set(*n, true);
             }
         }
+        let steps_are_time_units = kept.iter().all(|op| op.duration.is_none());
         let task = Task {
+            steps_are_time_units,
             facts: names,
             fluents: self.fluents.clone(),
             operators: kept,

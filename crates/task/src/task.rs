@@ -548,6 +548,9 @@ pub struct Task {
     /// Fluents written by the attachment, in [`crate::attachment::Attachment::indirect_fluents`]
     /// order (empty without an attachment).
     pub indirect: Vec<FluentId>,
+    /// True when no operator is durative. VAL times the steps of such a plan 1, 2, 3, ...
+    /// whatever the file says, so `total-time` in the metric is the number of actions.
+    pub steps_are_time_units: bool,
 }
 
 /// The gap between successive actions of a sequential schedule (VAL's `-t 0.001`).
@@ -820,6 +823,7 @@ impl Task {
     /// The metric's value to minimise after a plan with makespan `total_time` ends in
     /// `state` (a maximised metric is negated). `None` when it reads an undefined fluent.
     pub fn metric_cost(&self, state: &State, total_time: f64, plan_length: usize) -> Option<f64> {
+        let total_time = self.total_time(total_time, plan_length);
         match &self.metric {
             Metric::PlanLength => Some(plan_length as f64),
             Metric::Expression { sense, expr } => {
@@ -831,9 +835,20 @@ impl Task {
 
     /// The metric's value as PDDL states it (not negated), for reports.
     pub fn metric_value(&self, state: &State, total_time: f64, plan_length: usize) -> Option<f64> {
+        let total_time = self.total_time(total_time, plan_length);
         match &self.metric {
             Metric::PlanLength => Some(plan_length as f64),
             Metric::Expression { expr, .. } => expr.eval(&state.fluents, 0.0, total_time),
+        }
+    }
+
+    /// `total-time` after `plan_length` actions ending at `makespan`: the makespan, or the
+    /// number of actions when no operator is durative (see [`Task::steps_are_time_units`]).
+    pub fn total_time(&self, makespan: f64, plan_length: usize) -> f64 {
+        if self.steps_are_time_units {
+            plan_length as f64
+        } else {
+            makespan
         }
     }
 

@@ -328,3 +328,53 @@ fn logistics_optima_agree_with_breadth_first_search_and_val() {
         assert_eq!(verdict.value, Some(optimum as f64), "{}", verdict.output);
     }
 }
+
+/// IPC-2002 instances (copied into crates/pddl/tests/corpus/ipc-2002): greedy best-first
+/// search with h_FF solves these quickly, and VAL, the lifted validator and the planner
+/// agree on every plan's metric. The metrics read `total-time`; without durative actions
+/// VAL counts one time unit per step, and so do the planner and the validator.
+#[test]
+fn ipc_2002_plans_pass_val_with_the_planners_metric() {
+    let bin = tmpnav_val::require();
+    for (family, instance) in [
+        ("zenotravel-time-automatic", "instance-4"),
+        ("zenotravel-numeric-automatic", "instance-4"),
+        ("driverlog-numeric-automatic", "instance-5"),
+        ("driverlog-time-automatic", "instance-6"),
+        ("rovers-time-automatic", "instance-4"),
+    ] {
+        let dir = format!("ipc-2002/{family}");
+        let (d, p) = texts(&dir, instance);
+        let (domain, prob) = load(&dir, instance);
+        let options = Options {
+            search: SearchKind::Greedy,
+            heuristic: HeuristicKind::Ff,
+            ..Options::default()
+        };
+        let (task, result) = tmpnav_task::solve(&domain, &prob, None, &options).unwrap();
+        let Outcome::Solved { plan, .. } = result.outcome else {
+            panic!("{family} {instance}: {:?}", result.outcome)
+        };
+        let text = format_plan(&task, &plan);
+        let ours = common::validate_lifted(&domain, &prob, &text)
+            .unwrap_or_else(|e| panic!("{family} {instance}: {e}\n{text}"));
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * a.abs().max(1.0);
+        assert!(
+            close(ours.metric, plan.metric),
+            "{family} {instance}: {} vs {}",
+            ours.metric,
+            plan.metric
+        );
+        if let Some(bin) = &bin {
+            let verdict =
+                tmpnav_val::validate_texts(bin, &format!("{family}-{instance}"), &d, &p, &text);
+            assert!(verdict.valid, "{family} {instance}: {}", verdict.output);
+            let value = verdict.value.unwrap();
+            assert!(
+                close(value, plan.metric),
+                "{family} {instance}: VAL {value}, planner {}",
+                plan.metric
+            );
+        }
+    }
+}

@@ -16,6 +16,9 @@
 //!   simultaneous happenings for interference is not supported (an error says so). A
 //!   sequential plan file (no times) puts its steps at times 1, 2, 3, ... (as VAL does);
 //!   durative actions need the temporal format (their durations are part of the plan).
+//!   Without durative actions in the domain, VAL times the steps 1, 2, 3, ... in the order
+//!   of their stated times, and so does this validator (`total-time` is then the number of
+//!   actions).
 //! - A durative action's `at start` conditions hold in the state before its start, its
 //!   `over all` conditions in every state strictly inside its interval (the state after
 //!   its start and after every happening before its end), its `at end` conditions in the
@@ -129,6 +132,21 @@ pub fn validate_with_source(
     let ev = Evaluator::new(domain, problem);
     let mut state = LiftedState::from_problem(problem);
     let sequential = plan.format == pddl::PlanFormat::Sequential;
+    // Without durative actions VAL times the steps 1, 2, 3, ... in the order of their stated
+    // times, whatever those are (so `total-time` is the number of actions): do the same.
+    let instantaneous = domain
+        .actions
+        .iter()
+        .all(|a| matches!(a.body, pddl::ActionBody::Instant { .. }));
+    let mut order: Vec<usize> = (0..plan.steps.len()).collect();
+    order.sort_by(|&a, &b| {
+        let time = |i: usize| plan.steps[i].time.unwrap_or(i as f64);
+        time(a).total_cmp(&time(b))
+    });
+    let mut step_time = vec![0.0; plan.steps.len()];
+    for (rank, &i) in order.iter().enumerate() {
+        step_time[i] = (rank + 1) as f64;
+    }
 
     // Instantiate the steps (sequential ones are timed as they are executed, below).
     let mut instances: Vec<Instance> = Vec::new();
@@ -192,7 +210,11 @@ pub fn validate_with_source(
             action,
             binding,
             name,
-            start: step.time.unwrap_or((k + 1) as f64),
+            start: if instantaneous || sequential {
+                step_time[k]
+            } else {
+                step.time.unwrap_or(step_time[k])
+            },
             duration: if durative { step.duration } else { None },
             location,
         });

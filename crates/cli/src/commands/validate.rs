@@ -1,18 +1,27 @@
-//! `tmpnav validate`: check a plan against a domain and problem and print its metric.
+//! `tmpnav validate`: check a plan against a domain and problem (on the lifted model, with
+//! `tmpnav-validate`) and print its metric.
 //!
 //! The metric of a domain whose actions read fluents only a plugin writes (`external`,
 //! `bound`) depends on the plugin's answers. With `--plugin` (and `--param`, `--scenario`,
 //! as for `tmpnav solve`) every navigation action is re-evaluated along the plan, from the
 //! plugin's initial state, and the metric is the plan's real cost. Without it the metric
 //! is reported as not checked, naming those fluents.
+//!
+//! With a plugin, the planner's grounding is used only to build the plugin's calls (which
+//! actions call it, and the trigger's arguments, exactly as the planner asked them) and to
+//! step the plugin's state along the plan; the plugin's answers go to the lifted validator
+//! as the indirect fluents' values of each step, and the validation itself stays lifted.
 
 use crate::commands::solve::load;
 use crate::exit::Outcome;
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Duration;
-use tmpnav_task::attachment::{Attachment, Call};
+use tmpnav_task::attachment::{Attachment, AttachmentState, Call};
 use tmpnav_task::plan_output::format_number;
-use tmpnav_task::task::Task;
+use tmpnav_task::task::{OpId, Task};
+use tmpnav_validate::indirect::StepEnd;
+use tmpnav_validate::{PlanError, Validation};
 
 /// Arguments of `tmpnav validate`.
 #[derive(Debug, clap::Args)]
@@ -75,12 +84,16 @@ pub fn run(args: Args) -> Outcome {
         Err(outcome) => return outcome,
     };
     let attachment: Option<&dyn Attachment> = attachment.as_ref().map(|a| a as _);
-    let task = match tmpnav_task::ground::ground(&domain, &problem, attachment) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Outcome::InvalidInput;
-        }
+    // The planner's grounding, only to build the plugin's calls (see the module docs).
+    let task = match attachment {
+        Some(a) => match tmpnav_task::ground::ground(&domain, &problem, Some(a)) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Outcome::InvalidInput;
+            }
+        },
+        None => None,
     };
     let file = args.plan.display().to_string();
     let text = match std::fs::read_to_string(&args.plan) {
@@ -99,20 +112,11 @@ pub fn run(args: Args) -> Outcome {
             return Outcome::InvalidInput;
         }
     };
-    let lines: Vec<tmpnav_task::validate::PlanLine> = plan
-        .steps
-        .iter()
-        .map(|s| tmpnav_task::validate::PlanLine {
-            line: source.line_column(s.span.start).line,
-            time: s.time,
-            action: s.action.text.clone(),
-            args: s.args.iter().map(|a| a.text.clone()).collect(),
-            duration: s.duration,
-        })
-        .collect();
-    let result = match attachment {
-        Some(a) => re_evaluated(&task, a, &lines, &file),
-        None => tmpnav_task::validate::validate(&task, &lines, &file),
+    // The lifted model: only the plan's actions are instantiated, by a validator that
+    // shares no code with the planner's grounding.
+    let result = match (attachment, &task) {
+        (Some(a), Some(task)) => re_evaluated(&domain, &problem, &plan, &file, &source, task, a),
+        _ => tmpnav_validate::validate_with_source(&domain, &problem, &plan, &file, Some(&source)),
     };
     match result {
         Ok(v) => {
@@ -147,7 +151,7 @@ pub fn run(args: Args) -> Outcome {
     }
 }
 
-fn print_valid(v: &tmpnav_task::validate::Validation, metric: &Metric, json: bool) {
+fn print_valid(v: &Validation, metric: &Metric, json: bool) {
     match metric {
         Metric::Checked(value) if json => println!(
             "{:#}",
@@ -180,42 +184,99 @@ fn print_valid(v: &tmpnav_task::validate::Validation, metric: &Metric, json: boo
     }
 }
 
-/// Validates with the plugin's answers: from its initial state, each action that calls
-/// the attachment is evaluated in the state the previous answers led to, and its values
-/// feed the action's end effects.
+/// Validates on the lifted model with the plugin's answers as the indirect fluents' values:
+/// from the plugin's initial state, each step whose ground operator calls the attachment
+/// is evaluated (at its end happening, in time order) in the state the previous answers
+/// led to, and its values feed that step's end.
 fn re_evaluated(
+    domain: &tmpnav_pddl::Domain,
+    problem: &tmpnav_pddl::Problem,
+    plan: &tmpnav_pddl::Plan,
+    file: &str,
+    source: &tmpnav_pddl::SourceFile,
     task: &Task,
     attachment: &dyn Attachment,
-    lines: &[tmpnav_task::validate::PlanLine],
-    file: &str,
-) -> Result<tmpnav_task::validate::Validation, tmpnav_task::validate::PlanError> {
-    let mut state = attachment
+) -> Result<Validation, PlanError> {
+    let whole = |message: String| PlanError {
+        location: file.to_owned(),
+        message,
+    };
+    let mut state: AttachmentState = attachment
         .initial_state()
-        .map_err(|e| tmpnav_task::validate::PlanError {
-            location: file.to_owned(),
-            message: e.to_string(),
-        })?;
-    tmpnav_task::validate::validate_with(task, lines, file, &mut |op, _| {
-        let (Some(trigger), true) = (op.attachment_trigger, op.calls_attachment) else {
-            return Ok(None);
-        };
-        let (args, trigger_args) = tmpnav_plan::call_arguments(task, op, trigger);
-        let call = Call {
-            action: &op.name,
-            args: &args,
-            trigger_args: &trigger_args,
-            state: &state,
-            is_heuristic: false,
-        };
-        let answer = attachment.evaluate(&call).map_err(|e| e.to_string())?;
-        if !answer.feasible {
-            return Err(format!(
-                "the plugin `{}` answers this motion infeasible from the belief the plan \
-                 reaches here",
-                attachment.name()
-            ));
-        }
-        state = answer.state;
-        Ok(Some(answer.values))
-    })
+        .map_err(|e| whole(e.to_string()))?;
+    // Duration variants of one binding share name and arguments, hence the same call.
+    let mut operators: HashMap<(&str, &[String]), OpId> = HashMap::new();
+    for (id, op) in task.operators.iter().enumerate() {
+        operators
+            .entry((op.name.as_str(), op.args.as_slice()))
+            .or_insert(id);
+    }
+    // Steps the grounding has no operator for: the plan must then be invalid (the
+    // validator says why), or the grounding pruned a reachable operator.
+    let mut missing: Vec<usize> = Vec::new();
+    let result = tmpnav_validate::validate_with_indirect(
+        domain,
+        problem,
+        plan,
+        file,
+        Some(source),
+        &mut |step: &StepEnd<'_>| {
+            let Some(&id) = operators.get(&(step.action, step.args)) else {
+                missing.push(step.step);
+                return Ok(Vec::new());
+            };
+            let op = &task.operators[id];
+            if !op.calls_attachment {
+                return Ok(Vec::new());
+            }
+            let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
+            let trigger_args: Vec<&str> = op
+                .attachment_trigger
+                .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
+                .unwrap_or_default();
+            let call = Call {
+                action: &op.name,
+                args: &args,
+                trigger_args: &trigger_args,
+                state: &state,
+                is_heuristic: false,
+            };
+            let answer = attachment.evaluate(&call).map_err(|e| e.to_string())?;
+            if !answer.feasible {
+                return Err(format!(
+                    "the plugin `{}` answers this motion infeasible from the belief the plan \
+                     reaches here",
+                    attachment.name()
+                ));
+            }
+            let names = attachment.indirect_fluents();
+            if answer.values.len() != names.len() {
+                return Err(format!(
+                    "the plugin `{}` answers {} values for its {} indirect fluents",
+                    attachment.name(),
+                    answer.values.len(),
+                    names.len()
+                ));
+            }
+            state = answer.state;
+            Ok(names.iter().cloned().zip(answer.values).collect())
+        },
+    )?;
+    if let Some(&k) = missing.first() {
+        let step = &plan.steps[k];
+        let lc = source.line_column(step.span.start);
+        return Err(PlanError {
+            location: format!("{file}:{}:{}", lc.line, lc.column),
+            message: format!(
+                "not supported: the lifted validator accepts this step, but the planner's \
+                 grounding has no operator `({})` to build the plugin's call from, so its \
+                 indirect fluents were not re-evaluated",
+                std::iter::once(step.action.text.as_str())
+                    .chain(step.args.iter().map(|a| a.text.as_str()))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            ),
+        });
+    }
+    Ok(result)
 }

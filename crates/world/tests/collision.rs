@@ -350,11 +350,17 @@ fn free_area_cell_by_cell(world: &World, radius: f64) -> f64 {
     let rows = (b.height() / cell).ceil() as usize;
     let mut free = 0usize;
     for r in 0..rows {
+        let y = b.min.y + (r as f64 + 0.5) * cell;
+        // Only walls whose vertical extent comes within the radius of this row can be
+        // within the radius of one of its cells: the same exhaustive test, without measuring
+        // the traced Willow map's thousands of walls at every one of its million cells.
+        let near_row: Vec<&[Point; 2]> = world
+            .walls()
+            .iter()
+            .filter(|[s, t]| s.y.min(t.y) - radius <= y && y <= s.y.max(t.y) + radius)
+            .collect();
         for c in 0..columns {
-            let p = p(
-                b.min.x + (c as f64 + 0.5) * cell,
-                b.min.y + (r as f64 + 0.5) * cell,
-            );
+            let p = p(b.min.x + (c as f64 + 0.5) * cell, y);
             let inside = p.x - radius >= b.min.x
                 && p.x + radius <= b.max.x
                 && p.y - radius >= b.min.y
@@ -362,8 +368,7 @@ fn free_area_cell_by_cell(world: &World, radius: f64) -> f64 {
                 && b.contains(&p);
             if inside
                 && !world.in_obstacle(&p)
-                && world
-                    .walls()
+                && near_row
                     .iter()
                     .all(|[s, t]| tmpnav_world::geometry::point_segment_distance(&p, s, t) > radius)
             {

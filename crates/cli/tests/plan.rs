@@ -469,3 +469,40 @@ fn our_plugins_answer_a_self_move_with_the_same_state() {
         "config4: {c4:?}, trace {goal_trace}"
     );
 }
+
+/// "optimal" only where proven: config4's default next-action dominance makes an A* plan
+/// `solved` with the reason; with `dominance=off` the plan is `optimal` among the plans
+/// whose navigation actions take the plugin's motion, and costs no more.
+#[test]
+fn optimal_is_reported_only_without_the_next_action_dominance() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["--json", "--seed", "4"];
+        args.extend_from_slice(extra);
+        let output = plan(&args);
+        let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+        assert!(output.status.success(), "{stderr}");
+        let json: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+        (json, stderr)
+    };
+    let (heuristic, stderr) = run(&[]);
+    assert_eq!(heuristic["status"], "solved", "{heuristic:#}");
+    assert!(heuristic["optimal_among"].is_null());
+    let why = heuristic["optimality_not_proven"].as_str().unwrap();
+    assert!(why.contains("dominance=next-action"), "{why}");
+    assert!(stderr.contains("optimality is not proven"), "{stderr}");
+
+    let (proven, stderr) = run(&["--param", "dominance=off"]);
+    assert_eq!(proven["status"], "optimal", "{proven:#}");
+    assert!(proven["optimality_not_proven"].is_null());
+    let among = proven["optimal_among"].as_str().unwrap();
+    assert!(among.contains("take the plugin's motion"), "{among}");
+    assert!(stderr.contains("optimal among"), "{stderr}");
+    let (h, p) = (
+        heuristic["metric"].as_f64().unwrap(),
+        proven["metric"].as_f64().unwrap(),
+    );
+    assert!(
+        p <= h + 1e-9,
+        "proven optimum {p} above the heuristic plan {h}"
+    );
+}

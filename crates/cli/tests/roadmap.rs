@@ -279,7 +279,7 @@ fn office_has_information_rich_and_poor_routes() {
         targets: None,
     };
     let options = ExactOptions {
-        tolerance: 0.02,
+        epsilon: 0.1,
         ..ExactOptions::default()
     };
     let informed = exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap();

@@ -136,6 +136,8 @@ pub fn plan_json(
             "anytime": options.anytime,
         },
         "status": run.status.as_str(),
+        "optimal_among": run.optimal_among,
+        "optimality_not_proven": run.not_proven,
         "metric": run.plan.metric,
         "makespan": run.plan.makespan,
         "path_length": run.path_length(),

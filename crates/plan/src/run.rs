@@ -191,6 +191,20 @@ pub struct Session {
 /// Our plugins, which accept `log` (another plugin might refuse an unknown key).
 const OUR_PLUGINS: [&str; 4] = ["config1", "config2", "config3", "config4"];
 
+/// Our plugins whose `dominance` parameter can select the next-action belief dominance,
+/// a heuristic (plugins/belief's crate docs give the counter-example).
+const NEXT_ACTION_DOMINANCE_PLUGINS: [&str; 2] = ["config3", "config4"];
+
+/// The default of their `dominance` parameter (`tmpnav_belief_plugin::params::DEFAULT_DOMINANCE`;
+/// the workspace tests check that the two agree).
+pub const BELIEF_DEFAULT_DOMINANCE: &str = "next-action";
+
+/// What an optimum that A* proves over a plugin's answers ranges over: each navigation
+/// action is a deterministic action whose cost and successor state are the plugin's one
+/// answer for its start state, so other motions the plugin did not return are not compared.
+pub const OPTIMAL_AMONG_PLUGIN_ANSWERS: &str =
+    "plans whose navigation actions take the plugin's motion for their start state";
+
 impl Session {
     /// Loads the plugin (a name or a path), reads the scenario and starts the plugin on
     /// it with `params`. With `verbose`, our roadmap plugins print their roadmap's size
@@ -264,6 +278,22 @@ impl Session {
             .map(|(_, v)| v.as_str())
     }
 
+    /// Why A* over this plugin proves no optimum even when it finishes, if it does not:
+    /// our config3 and config4 with `dominance=next-action` (their default) prune task
+    /// states with a rule proven for the next action only.
+    pub fn unproven_pruning(&self) -> Option<String> {
+        if !NEXT_ACTION_DOMINANCE_PLUGINS.contains(&self.info.name.as_str()) {
+            return None;
+        }
+        let mode = self.param("dominance").unwrap_or(BELIEF_DEFAULT_DOMINANCE);
+        matches!(mode, "next-action" | "1" | "true").then(|| {
+            format!(
+                "{} prunes task states with its next-action belief dominance (`dominance=next-action`), which is proven for the next action only; pass `--param dominance=off` for a proven optimum (slower)",
+                self.info.name
+            )
+        })
+    }
+
     /// The step length the motion plans were driven with.
     pub fn step_length(&self) -> f64 {
         self.param("step_length")
@@ -285,10 +315,11 @@ impl Session {
             tmpnav_task::SolveError::Ground(g) => PlanError::Input(g.to_string()),
             tmpnav_task::SolveError::Search(s) => PlanError::Plugin(s.to_string()),
         })?;
+        let unproven = self.unproven_pruning();
         let (plan, status) = match &result.outcome {
             Outcome::Solved { plan, optimal } => (
                 plan.clone(),
-                if *optimal {
+                if *optimal && unproven.is_none() {
                     Status::Optimal
                 } else {
                     Status::Solved
@@ -333,7 +364,20 @@ impl Session {
             .stats
             .time
             .saturating_sub(motion.min(result.stats.time));
+        let optimal_among = (status == Status::Optimal).then(|| {
+            if task.has_durative_actions() {
+                format!("{OPTIMAL_AMONG_PLUGIN_ANSWERS}, scheduled sequentially")
+            } else {
+                OPTIMAL_AMONG_PLUGIN_ANSWERS.to_owned()
+            }
+        });
+        let not_proven = match &result.outcome {
+            Outcome::Solved { optimal: true, .. } => unproven,
+            _ => None,
+        };
         Ok(PlanRun {
+            optimal_among,
+            not_proven,
             calls: metered.calls(),
             timings: Timings {
                 create: self.create_time,
@@ -602,6 +646,10 @@ pub struct PlanRun {
     pub plan: Plan,
     /// Proven optimal or not.
     pub status: Status,
+    /// With [`Status::Optimal`]: the plans the optimum ranges over.
+    pub optimal_among: Option<String>,
+    /// When A* finished but proves no optimum: why (a heuristic pruning).
+    pub not_proven: Option<String>,
     /// Per plan step, the motion behind it (`None` for actions without one).
     pub nav: Vec<Option<NavStep>>,
     /// Times.

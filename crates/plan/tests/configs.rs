@@ -276,7 +276,7 @@ fn exact_is_never_above_bfs_on_the_office_roadmap() {
         vec![
             ("density".to_owned(), "0.4".to_owned()),
             ("search".to_owned(), search.to_owned()),
-            ("tolerance".to_owned(), "0.001".to_owned()),
+            ("epsilon".to_owned(), "0.1".to_owned()),
             ("label_cap".to_owned(), "50000".to_owned()),
         ]
     };

@@ -6,9 +6,9 @@
 //! propagation against the step-by-step EKF over every edge.
 //!
 //! Usage: `bench_office [SCENARIO] [DENSITY ...]` (defaults: scenarios/office.json, 1 1.5 2);
-//! `BENCH_ROUNDS` (default 9) sets the builds per density, `BENCH_TOLERANCE` (default 1e-2)
-//! and `BENCH_LABEL_CAP` (default 300000) the exact search's dominance tolerance and label
-//! cap.
+//! `BENCH_ROUNDS` (default 9) sets the builds per density, `BENCH_EPSILON` (default
+//! 1e-9) and `BENCH_LABEL_CAP` (default 300000) the exact search's relative pruning slack
+//! ε and label cap.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -248,14 +248,9 @@ fn run() -> Result<(), String> {
         targets: None,
     };
     let label_cap: usize = env_number("BENCH_LABEL_CAP", 300_000)?;
-    // With the library's near-exact 1e-9 the office search at d = 2 runs into any
-    // reasonable label cap (loops that shave ever less off Σ); 1e-2 m² finishes.
-    let tolerance: f64 = env_number("BENCH_TOLERANCE", 1e-2)?;
-    let options = ExactOptions {
-        label_cap,
-        tolerance,
-    };
-    println!("exact search: tolerance {tolerance:e}, label cap {label_cap}");
+    let epsilon: f64 = env_number("BENCH_EPSILON", tmpnav_prm::DEFAULT_EPSILON)?;
+    let options = ExactOptions { label_cap, epsilon };
+    println!("exact search: epsilon {epsilon}, label cap {label_cap}");
     let result =
         exact(&roadmap, &prepared, &Uncertainty, &query, &options).map_err(|e| e.to_string())?;
     print_result("exact (config 4: c_Σ + c_Σg)", &roadmap, &result);

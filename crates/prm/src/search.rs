@@ -13,23 +13,54 @@
 //!   propagated only along its paths to the instantiations.
 //! * [`exact`]: label-correcting search over (cost, Σ) labels. The state at a node is its
 //!   covariance *and* its heading (the turn onto the next edge costs noise that depends on
-//!   it). A label is discarded when another label at the node dominates it: no costlier
-//!   and `Σ_b − Σ_a ⪰ 0` (Bry & Roy's RRBT rule, optionally relaxed by a tolerance) when
-//!   both arrived over the same edge; when they arrived over different edges and the
-//!   estimator gives the turn as additive noise ([`Estimator::turn_noise`]), also after
-//!   the turn onto every outgoing edge, which is then the whole difference their headings
-//!   make (this cut the labels of one office search at d = 1 five-fold). Pruning: the BFS answer of each region
-//!   is an achievable ceiling; a lower bound of the cost to go per (region, node) comes
-//!   from propagating Σ = 0 over each edge (monotone Riccati map) and a Dijkstra on the
+//!   it). A new label is discarded when a kept label at the node ε-dominates it (below);
+//!   a kept label is removed when a new one dominates it exactly. Labels over the same
+//!   edge compare covariances directly; when they arrived over different edges and the
+//!   estimator gives the turn as additive noise ([`Estimator::turn_noise`]), they compare
+//!   after the turn onto every outgoing edge, which is then the whole difference their
+//!   headings make. Pruning: a lower bound of the cost to go per (region, node) comes from
+//!   propagating Σ = 0 over each edge (monotone Riccati map) and a Dijkstra on the
 //!   reversed roadmap ([`CostFloors`], independent of the start, so computed once per
-//!   roadmap and cost by callers of [`exact_with`]); a label that cannot beat any region's limit is dropped. Labels are
-//!   expanded in order of g + least cost to go (A* fashion) and the search stops when that
-//!   key reaches the largest limit. It explores walks, not only simple paths: a detour
-//!   past a landmark and back can pay for itself. With a zero tolerance and no label cap
-//!   hit, the answer is the least-cost walk on the roadmap for any cost that is monotone
-//!   in Σ. While a region has no feasible answer nothing bounds the search for it, so an
-//!   infeasible region runs the search into its label cap unless the tolerance is coarse
-//!   enough (1e-2 m² finishes the office at d = 2 in about a second).
+//!   roadmap and cost by callers of [`exact_with`]); a label that cannot beat any region's
+//!   limit is dropped. Labels are expanded in order of g + least cost to go (A* fashion)
+//!   and the search stops when that key reaches the largest limit. It explores walks, not
+//!   only simple paths: a detour past a landmark and back can pay for itself. The search
+//!   starts from the breadth-first answers: each region's answer is the better of the two,
+//!   so `exact` is never above [`bfs`], whatever ε and whether or not the label cap stops it.
+//!
+//! # The error bound of `exact`
+//!
+//! A new label `b` is pruned by a kept label `a` at the same node when, with `s = 1 + ε`,
+//! `g_a ≤ s·g_b` and `Σ_a + T_a(e) ⪯ s·(Σ_b + T_b(e))` for the turn noise `T(e)` onto every
+//! outgoing edge `e` (and `Σ_a ⪯ s·Σ_b` for ending here; with the same arrival edge the
+//! turns are equal and the last test implies the others, as `(s − 1)·T ⪰ 0`).
+//!
+//! **Theorem.** Let the costs be non-decreasing in Σ (Loewner order) and subhomogeneous,
+//! `c(αΣ) ≤ α·c(Σ)` for α ≥ 1 (the traces and trace-plus-length of [`crate::cost`] are),
+//! and the observations maximum-likelihood (means follow the nominal walk). If the label cap
+//! is not reached, the returned cost of a region is at most `(1 + ε)^h · C*`, where `C*` is
+//! the least cost of a walk of `h` edges to it whose goal trace is at most `η / (1 + ε)^h`.
+//! With ε = 0: the least-cost feasible walk on the roadmap.
+//!
+//! *Proof.* (i) One EKF step keeps a scaled order: if `X ⪯ αY`, α ≥ 1, then the prediction
+//! `FXFᵀ + Q ⪯ α(FYFᵀ + Q)` (as `Q ⪰ 0`), an additive turn likewise, and the update
+//! `(X⁻¹ + J)⁻¹ ⪯ α(Y⁻¹ + J)⁻¹` with `J = HᵀR⁻¹H ⪰ 0`, because `X⁻¹ ⪰ Y⁻¹/α` gives
+//! `X⁻¹ + J ⪰ (Y⁻¹ + J)/α` (singular Σ by continuity). So along any fixed walk every
+//! covariance from `a` stays `⪯ s·` the one from `b`, each arrival and terminal cost from
+//! `a` is at most `s·` the one from `b`, and the total is at most `s·` b's. (ii) Take the
+//! optimal walk `w` and follow it: its first label is created; whenever the label that
+//! represents the prefix of `w` is pruned, the pruning label represents it within one more
+//! factor `s` (an exact supersede adds no factor; pruned labels are never pruned again);
+//! extending the representative along the next edge of `w` creates a label unless it is
+//! pruned there, at most once per edge. So some created label at the goal represents `w`
+//! within `s^h`: its cost is at most `s^h·C*` and its goal trace at most `s^h·` w's, hence
+//! at most η. (iii) A representative dropped by the limit test had `g + to_go ≥ limit`, and
+//! `to_go` is a lower bound of its continuation along `w`, so the limit (a found cost) was
+//! already at most `s^h·C*`. ∎
+//!
+//! A reached label cap voids the bound (the answer is then the best found, never above
+//! bfs, and [`SearchStats::cap_reached`] says so). With sampled observations the mean
+//! depends on Σ through the Kalman gain, so (i) fails and no bound is claimed.
 //! * [`shortest_length`]: Dijkstra on edge length, for the path-length cost; beliefs are
 //!   then propagated along each instantiation's shortest path.
 
@@ -128,24 +159,24 @@ pub struct SearchResult {
 /// Options of [`exact`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExactOptions {
-    /// A kept label also dominates a new one when `Σ_new − Σ_kept + tolerance·I ⪰ 0`
-    /// (m², rad²). Zero is exact; a small positive value bounds the number of labels that
-    /// only differ by ever smaller improvements around a loop.
-    pub tolerance: f64,
+    /// Relative pruning slack ε ≥ 0: a kept label prunes a new one when it is no costlier
+    /// than `(1 + ε)·` its cost and its covariance (after each turn) is `⪯ (1 + ε)·` the
+    /// new one's. Zero is exact; the module docs prove the bound `(1 + ε)^h` for ε > 0.
+    pub epsilon: f64,
     /// Stop after creating this many labels (reported in [`SearchStats::cap_reached`]).
     pub label_cap: usize,
 }
 
-/// The default tolerance of [`ExactOptions`] (m², rad²): far below any covariance that
-/// matters, yet it ends the ever smaller improvements of going round a loop once more,
-/// which with a zero tolerance can make a search for an infeasible target run for minutes
-/// on a ten-node roadmap.
-pub const DEFAULT_TOLERANCE: f64 = 1e-9;
+/// The default ε of [`ExactOptions`]: far below any difference that matters (a returned
+/// cost is within a factor `(1 + 1e-9)^h` of the optimum), yet it ends the ever smaller
+/// improvements of going round a loop once more, which with ε = 0 can keep a search for a
+/// target with no walk within η creating labels for minutes on a ten-node roadmap.
+pub const DEFAULT_EPSILON: f64 = 1e-9;
 
 impl Default for ExactOptions {
     fn default() -> Self {
         Self {
-            tolerance: DEFAULT_TOLERANCE,
+            epsilon: DEFAULT_EPSILON,
             label_cap: 2_000_000,
         }
     }
@@ -517,26 +548,29 @@ struct Label {
     alive: bool,
 }
 
-/// Whether label `a` dominates label `b` at the same node, for every continuation: no
-/// costlier, and no more uncertain, after the turn onto each outgoing edge (the turn is
-/// the only part of the future that depends on the arrival heading) and before any
-/// (for a plan that ends here). Labels over the same edge compare covariances directly.
+/// Whether label `a` dominates label `b` at the same node for every continuation, within
+/// the factor `scale = 1 + ε` (1 for exact dominance): `g_a ≤ scale·g_b` and
+/// `Σ_a + T_a ⪯ scale·(Σ_b + T_b)` after the turn onto each outgoing edge (the turn is the
+/// only part of the future that depends on the arrival heading) and before any (for a plan
+/// that ends here). Labels over the same edge compare covariances directly (the module
+/// docs say why that suffices).
 fn label_dominates(
     a: &Label,
     b: &Label,
     turns_a: Option<&[Matrix3<f64>]>,
     turns_b: Option<&[Matrix3<f64>]>,
-    tolerance: f64,
+    scale: f64,
 ) -> bool {
-    if a.g > b.g {
+    if a.g > scale * b.g {
         return false;
     }
     // loewner_le's test, with the difference formed once for the node and then shifted
-    // by each edge's turn difference: (Σb + Tb) − (Σa + Ta) = (Σb − Σa) + (Tb − Ta).
+    // by each edge's turn difference: s(Σb + Tb) − (Σa + Ta) = (sΣb − Σa) + (sTb − Ta).
     let (sa, sb) = (&a.belief.cov, &b.belief.cov);
-    let d = sb - sa;
+    let d = sb * scale - sa;
     let d = (d + d.transpose()) * 0.5;
-    let allowance = tolerance + 1e-12 * sa.amax().max(sb.amax());
+    // Rounding noise of covariances reached by different walks (see `loewner_le`).
+    let allowance = 1e-12 * sa.amax().max(sb.amax());
     if !psd_within(&d, allowance) {
         return false;
     }
@@ -547,7 +581,7 @@ fn label_dominates(
         (Some(ta), Some(tb)) if ta.len() == tb.len() => ta
             .iter()
             .zip(tb)
-            .all(|(x, y)| psd_within(&(d + (y - x)), allowance)),
+            .all(|(x, y)| psd_within(&(d + (y * scale - x)), allowance)),
         _ => false,
     }
 }
@@ -744,15 +778,19 @@ pub fn exact_with<E: Estimator>(
             "cost floors were computed for another roadmap".to_owned(),
         ));
     }
-    if options.tolerance.is_nan() || options.tolerance < 0.0 || options.label_cap == 0 {
+    if !(options.epsilon.is_finite() && options.epsilon >= 0.0) {
         return Err(PrmError::InvalidParameter {
-            name: "tolerance",
-            reason: format!(
-                "tolerance must be >= 0 and the label cap >= 1 (got {}, {})",
-                options.tolerance, options.label_cap
-            ),
+            name: "epsilon",
+            reason: format!("must be a finite number >= 0, got {}", options.epsilon),
         });
     }
+    if options.label_cap == 0 {
+        return Err(PrmError::InvalidParameter {
+            name: "label_cap",
+            reason: "must be at least 1".to_owned(),
+        });
+    }
+    let scale = 1.0 + options.epsilon;
     let mut wanted = validate(roadmap, prepared, query)?;
     drop_unreachable(roadmap, query.start, &mut wanted);
     let regions_of = regions_of_nodes(roadmap, &wanted);
@@ -839,7 +877,11 @@ pub fn exact_with<E: Estimator>(
             .filter(|&r| board.wanted[r])
             .map(|r| board.limit(r))
             .fold(f64::NEG_INFINITY, f64::max);
-        if f >= largest_limit || !board.useful(g) {
+        // Keys only grow from here (the floors are consistent), so no open label can
+        // improve any region once the least key reaches the largest limit. (Whether this
+        // label's g could help is decided per region by `useful_at`: regions have
+        // different terminal floors, so no test on g alone may end the search.)
+        if f >= largest_limit {
             break;
         }
         if !board.useful_at(g, labels[id].node) {
@@ -877,7 +919,7 @@ pub fn exact_with<E: Estimator>(
                     &candidate,
                     turns_of(labels[k].arrival),
                     turns_of(e),
-                    options.tolerance,
+                    scale,
                 )
             }) {
                 stats.dominated += 1;
@@ -891,7 +933,7 @@ pub fn exact_with<E: Estimator>(
                     &labels[k],
                     turns_of(e),
                     turns_of(labels[k].arrival),
-                    0.0,
+                    1.0,
                 );
                 if beaten {
                     labels[k].alive = false;
@@ -917,7 +959,7 @@ pub fn exact_with<E: Estimator>(
         }
     }
     stats.labels = labels.len();
-    let outcomes = outcomes(&board, |region, cost, label| {
+    let mut outcomes = outcomes(&board, |region, cost, label| {
         let mut chain = vec![label];
         while let Some(&last) = chain.last() {
             let p = labels[last].parent;
@@ -938,8 +980,33 @@ pub fn exact_with<E: Estimator>(
             beliefs,
         }
     });
+    // Never above the paper's search: with ε > 0 or a reached cap the labels may have
+    // lost the breadth-first walk, whose answer then stands.
+    for (mine, seeded) in outcomes.iter_mut().zip(seed.outcomes) {
+        *mine = better_outcome(std::mem::replace(mine, RegionOutcome::Unreached), seeded);
+    }
     stats.elapsed = clock.elapsed();
     Ok(SearchResult { outcomes, stats })
+}
+
+/// The better of two outcomes for one region: the cheaper feasible answer (the first on a
+/// tie), else the least goal trace seen.
+fn better_outcome(a: RegionOutcome, b: RegionOutcome) -> RegionOutcome {
+    match (a, b) {
+        (RegionOutcome::Feasible(x), RegionOutcome::Feasible(y)) => {
+            RegionOutcome::Feasible(if y.cost < x.cost { y } else { x })
+        }
+        (f @ RegionOutcome::Feasible(_), _) | (_, f @ RegionOutcome::Feasible(_)) => f,
+        (
+            RegionOutcome::Infeasible { best_goal_trace: x },
+            RegionOutcome::Infeasible { best_goal_trace: y },
+        ) => RegionOutcome::Infeasible {
+            best_goal_trace: x.min(y),
+        },
+        (i @ RegionOutcome::Infeasible { .. }, RegionOutcome::Unreached)
+        | (RegionOutcome::Unreached, i @ RegionOutcome::Infeasible { .. }) => i,
+        (RegionOutcome::Unreached, RegionOutcome::Unreached) => RegionOutcome::Unreached,
+    }
 }
 
 /// Dijkstra on edge length from the start; each region takes its shortest feasible

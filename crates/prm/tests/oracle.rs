@@ -184,24 +184,15 @@ fn close(a: f64, b: f64) -> bool {
 
 fn check_case(case: &Case, cost: &impl MotionCost) -> Result<(), String> {
     let (walks, simple) = brute_force(case, cost, WALK_EDGES);
-    // Tolerance 0 is exact but, when a target is infeasible, loops that shave ever less off
-    // Σ keep producing labels; it is checked to 1e-9 where it finishes within the cap, and
-    // the default tolerance (1e-9) is checked everywhere to a slack it cannot exceed here.
-    let strict = ExactOptions {
-        tolerance: 0.0,
-        label_cap: 2_000,
+    // The default ε (1e-9): the least-cost feasible walk up to a factor (1 + 1e-9)^h,
+    // checked against every walk of up to WALK_EDGES edges. ε = 0 can run into the cap
+    // where a target has no walk within η (see DEFAULT_EPSILON); the cap must not be
+    // reached here.
+    let exact_options = ExactOptions {
+        label_cap: 200_000,
+        ..ExactOptions::default()
     };
-    let ex = exact(&case.roadmap, &case.prepared, cost, &case.query, &strict).unwrap();
-    if ex.stats.cap_reached {
-        let relaxed = ExactOptions {
-            label_cap: 200_000,
-            ..ExactOptions::default()
-        };
-        check_exact(case, cost, &walks, &simple, &relaxed, 1e-7)?;
-    } else {
-        check_exact(case, cost, &walks, &simple, &strict, 1e-9)?;
-    }
-    Ok(())
+    check_exact(case, cost, &walks, &simple, &exact_options, 1e-7)
 }
 
 fn check_exact(
@@ -508,4 +499,126 @@ fn cost_floors_never_exceed_any_walk() {
     }
     check(&Uncertainty);
     check(&UncertaintyAndDistance);
+}
+
+/// The bound the search docs prove for ε > 0: the returned cost is at most `(1 + ε)^h·C*`,
+/// where `C*` is the least cost of a walk of `h` edges whose goal trace is at most
+/// `η / (1 + ε)^h` (found here by the search at the default ε = 1e-9 and that tighter η, the
+/// default itself being checked against brute force above), and never below that search's
+/// optimum at η (the answer is a real walk, re-evaluated here) nor above bfs.
+fn check_epsilon(case: &Case, cost: &impl MotionCost, epsilon: f64) -> Result<(), String> {
+    let options = |epsilon| ExactOptions {
+        epsilon,
+        label_cap: 200_000,
+    };
+    let exact_at = |eta: f64| {
+        let query = Query {
+            eta,
+            ..case.query.clone()
+        };
+        exact(
+            &case.roadmap,
+            &case.prepared,
+            cost,
+            &query,
+            &options(tmpnav_prm::DEFAULT_EPSILON),
+        )
+        .unwrap()
+    };
+    let optimum = exact_at(case.query.eta);
+    let relaxed = exact(
+        &case.roadmap,
+        &case.prepared,
+        cost,
+        &case.query,
+        &options(epsilon),
+    )
+    .unwrap();
+    ensure!(!optimum.stats.cap_reached && !relaxed.stats.cap_reached);
+    let breadth = bfs(&case.roadmap, &case.prepared, cost, &case.query).unwrap();
+    // The optimum at the tighter η of each walk length h up to the longest answer.
+    let longest = relaxed
+        .outcomes
+        .iter()
+        .filter_map(|o| o.answer().map(|a| a.path.len() - 1))
+        .max()
+        .unwrap_or(0);
+    let tighter: Vec<(f64, tmpnav_prm::SearchResult)> = (1..=longest)
+        .map(|h| {
+            let factor = (1.0 + epsilon).powi(h as i32);
+            (factor, exact_at(case.query.eta / factor))
+        })
+        .collect();
+    for r in 0..relaxed.outcomes.len() {
+        let Some(found) = relaxed.outcomes[r].answer() else {
+            ensure!(
+                optimum.outcomes[r].answer().is_none()
+                    || epsilon > 0.0 && breadth.outcomes[r].answer().is_none(),
+                "region {r}: ε = {epsilon} found nothing"
+            );
+            continue;
+        };
+        let (again, beliefs) = evaluate_walk(
+            &case.roadmap,
+            &case.prepared,
+            cost,
+            &case.query.belief,
+            &found.path,
+        )
+        .unwrap();
+        ensure!(
+            close(again, found.cost),
+            "reported {} walked {again}",
+            found.cost
+        );
+        ensure!(beliefs[beliefs.len() - 1].trace() <= case.query.eta);
+        let best = optimum.outcomes[r]
+            .answer()
+            .ok_or(format!("region {r}: ε = {epsilon} feasible, ε = 0 not"))?;
+        ensure!(
+            found.cost >= best.cost - 1e-7 * (1.0 + best.cost),
+            "region {r}: ε = {epsilon} gives {} below the optimum {}",
+            found.cost,
+            best.cost
+        );
+        if let Some(b) = breadth.outcomes[r].answer() {
+            ensure!(found.cost <= b.cost + 1e-12, "region {r}: above bfs");
+        }
+        // The bound against the optimum at the tighter η of each walk length h.
+        for (h, (factor, tighter)) in tighter.iter().enumerate().map(|(i, t)| (i + 1, t)) {
+            let factor = *factor;
+            if let Some(t) = tighter.outcomes[r].answer()
+                && t.path.len() - 1 <= h
+            {
+                ensure!(
+                    found.cost <= factor * t.cost * (1.0 + 1e-7),
+                    "region {r}: ε = {epsilon} gives {} above (1+ε)^{h}·{} = {}",
+                    found.cost,
+                    t.cost,
+                    factor * t.cost
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn epsilon_stays_within_its_proven_bound() {
+    for seed in SEEDS {
+        let update_at = if seed % 2 == 0 {
+            UpdateAt::Nodes
+        } else {
+            UpdateAt::Steps
+        };
+        let case = random_case(seed, update_at);
+        for epsilon in [0.05, 0.3] {
+            if let Err(e) = check_epsilon(&case, &Uncertainty, epsilon) {
+                panic!("seed {seed}, ε = {epsilon}: {e}");
+            }
+            if let Err(e) = check_epsilon(&case, &UncertaintyAndDistance, epsilon) {
+                panic!("seed {seed}, ε = {epsilon} (distance): {e}");
+            }
+        }
+    }
 }

@@ -841,10 +841,15 @@ pub fn search(
             preferred_here.extend_from_slice(pref);
         }
         if let (Some(calls), true) = (&calls, parallel) {
+            // Exactly the operators the loop below calls the attachment for (their start
+            // half applies), so the calls and their counts do not depend on the threads.
             let needing: Vec<OpId> = applicable
                 .iter()
                 .copied()
-                .filter(|&o| task.operators[o].calls_attachment)
+                .filter(|&o| {
+                    let op = &task.operators[o];
+                    op.calls_attachment && task.apply_start(op, &parent_state).is_ok()
+                })
                 .collect();
             calls.prefetch(
                 task,

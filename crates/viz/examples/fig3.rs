@@ -41,9 +41,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..query.clone()
         },
     )?;
-    // A small dominance tolerance keeps the label search quick for a picture.
+    // A relative pruning slack keeps the label search quick for a picture.
     let options = ExactOptions {
-        tolerance: 0.02,
+        epsilon: 0.1,
         ..ExactOptions::default()
     };
     let informed = exact(&roadmap, &prepared, &Uncertainty, &query, &options)?;

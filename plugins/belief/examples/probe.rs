@@ -15,7 +15,7 @@ fn main() {
     };
     let mut params = vec![("search", args[2].as_str()), ("density", args[3].as_str())];
     if let Some(t) = args.get(4) {
-        params.push(("tolerance", t.as_str()));
+        params.push(("epsilon", t.as_str()));
     }
     if let Some(c) = args.get(5) {
         params.push(("label_cap", c.as_str()));

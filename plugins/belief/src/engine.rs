@@ -15,7 +15,7 @@ use tmpnav_prm::{
     RegionOutcome, Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance,
     scenario as prm_scenario,
 };
-use tmpnav_world::{RegionKind, Scenario};
+use tmpnav_world::{Observations as ObservationMode, RegionKind, Scenario};
 
 use crate::CostKind;
 use crate::params::{Params, SearchMode};
@@ -74,6 +74,9 @@ pub struct EngineStats {
     pub cache_hits: u64,
     /// Total wall-clock time inside searches.
     pub search_time: Duration,
+    /// Exact searches the label cap stopped (their answers are the best found, never
+    /// above bfs, but not proven optimal).
+    pub capped_searches: u64,
 }
 
 /// Landmark visibility of the scenario (range and line of sight), for straight drives
@@ -129,6 +132,19 @@ impl Engine {
             .map_err(|e| format!("scenario: {e}"))?;
         let params = Params::parse(pairs, &scenario.planner)?;
         scenario.planner = params.planner;
+        let covariance_cost = matches!(
+            kind,
+            CostKind::DistanceAndUncertainty | CostKind::Uncertainty
+        );
+        if covariance_cost
+            && params.search == SearchMode::Exact
+            && params.planner.observations != ObservationMode::Ml
+        {
+            return Err(format!(
+                "not supported: `search=exact` with `observations=sampled` ({}): the exact search prunes labels by comparing covariances, which is sound only when the means follow the nominal walk; with sampled readings the mean depends on Σ through the Kalman gain, so pruning could lose the optimum. Use `search=bfs`, or `observations=ml`",
+                kind.name()
+            ));
+        }
         let clock = Instant::now();
         let roadmap = Roadmap::build(
             &scenario,
@@ -354,7 +370,37 @@ impl Engine {
 
     /// The answers of every region from `start`, searched once and cached.
     pub fn answers(&self, start: &BeliefState) -> Result<Arc<Answers>, String> {
-        let key = start.encode();
+        self.cached(start, None)
+    }
+
+    /// The answer for region `to` from `start`. The breadth-first search and Dijkstra answer
+    /// every region in one pass, so they search all at once; the exact search of a
+    /// covariance cost searches for `to` alone, since one region with no walk within η
+    /// (or a far one) keeps a search for all regions running long after the others are
+    /// proven.
+    pub fn answer(
+        &self,
+        start: &BeliefState,
+        to: usize,
+    ) -> Result<Result<Motion, NoMotion>, String> {
+        let targeted = self.params.search == SearchMode::Exact
+            && matches!(
+                self.kind,
+                CostKind::DistanceAndUncertainty | CostKind::Uncertainty
+            );
+        let answers = self.cached(start, targeted.then_some(to))?;
+        answers
+            .get(to)
+            .cloned()
+            .ok_or_else(|| format!("no answer for region {to}"))
+    }
+
+    /// The answers from `start` for `target` (every region when `None`), searched once
+    /// and cached.
+    fn cached(&self, start: &BeliefState, target: Option<usize>) -> Result<Arc<Answers>, String> {
+        let mut key = start.encode();
+        // A whole-roadmap search and a targeted one are different entries.
+        key.extend_from_slice(&target.map_or(u64::MAX, |t| t as u64).to_le_bytes());
         let slot: Slot = {
             let mut cache = self
                 .cache
@@ -378,7 +424,7 @@ impl Engine {
         // second caller of the same belief waits on the slot instead of searching again.
         slot.get_or_init(|| {
             let clock = Instant::now();
-            let result = self.search(start).map(Arc::new);
+            let result = self.search(start, target).map(Arc::new);
             if let Ok(mut stats) = self.stats.lock() {
                 stats.searches += 1;
                 stats.search_time += clock.elapsed();
@@ -388,7 +434,7 @@ impl Engine {
         .clone()
     }
 
-    fn search(&self, start: &BeliefState) -> Result<Answers, String> {
+    fn search(&self, start: &BeliefState, target: Option<usize>) -> Result<Answers, String> {
         if self.kind == CostKind::StraightLine {
             return (0..self.roadmap.instances.len())
                 .map(|r| self.straight_line(start, r))
@@ -402,13 +448,16 @@ impl Engine {
             start: start.node,
             belief: start.belief,
             eta,
-            targets: None,
+            targets: target.map(|t| vec![t]),
         };
         let result = match &self.propagator {
             Propagator::Transfer(p) => self.run(p, &query),
             Propagator::Step(p) => self.run(p, &query),
         }
         .map_err(|e| format!("motion search: {e}"))?;
+        if result.stats.cap_reached {
+            self.note_capped(start, result.stats.labels);
+        }
         Ok(result
             .outcomes
             .into_iter()
@@ -429,6 +478,23 @@ impl Engine {
             .collect())
     }
 
+    /// Counts a search the label cap stopped, and says so on stderr the first time (a
+    /// plan built on it is not proven optimal; `label_cap` or `epsilon` can change that).
+    fn note_capped(&self, start: &BeliefState, labels: usize) {
+        let Ok(mut stats) = self.stats.lock() else {
+            return;
+        };
+        stats.capped_searches += 1;
+        if stats.capped_searches == 1 {
+            eprintln!(
+                "warning: {}: the exact search from node {} stopped at the label cap ({labels} labels, `label_cap` = {}); its answers are the best found (never above bfs), not proven optimal. Further capped searches are counted, not reported",
+                self.kind.name(),
+                start.node,
+                self.params.label_cap
+            );
+        }
+    }
+
     /// The breadth-first tree from `start`, built on first use.
     fn tree(&self, start: NodeId) -> Arc<BfsTree> {
         let build = || Arc::new(BfsTree::new(&self.roadmap, start));
@@ -446,7 +512,7 @@ impl Engine {
     ) -> Result<SearchResult, tmpnav_prm::PrmError> {
         let road = &self.roadmap;
         let options = ExactOptions {
-            tolerance: self.params.tolerance,
+            epsilon: self.params.epsilon,
             label_cap: self.params.label_cap,
         };
         match (self.kind, self.params.search) {

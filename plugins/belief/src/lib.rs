@@ -62,22 +62,23 @@
 //! - config1 and config2: `a` and `b` at the same node with the same mean. Neither the
 //!   cost (a length, or a distance from the mean) nor feasibility (always) depends on Σ,
 //!   and the searches choose the same plans from the same node.
-//! - config3 and config4, with maximum-likelihood observations and `dominance=1` (the
-//!   default): same node, same mean (so the same heading, the same linearisation points
-//!   and the same turns) and `Σ_b − Σ_a ⪰ 0`. What is proven: for the *next* action, an
-//!   answer from `a` is feasible whenever the one from `b` is, and costs no more. The EKF's
-//!   prediction `Σ ↦ FΣFᵀ + R` and update `Σ ↦ (Σ⁻¹ + HᵀQ⁻¹H)⁻¹` are monotone in the
-//!   Loewner order for fixed Jacobians, so along any fixed walk every posterior from `a` is
-//!   ⪯ the one from `b`, its traces (the costs) are no larger and `c_Σg ≤ η` still holds.
-//!   `exact` returns the least-cost feasible walk, which from `a` costs no more than `b`'s
-//!   walk evaluated from `a`; `bfs` builds the same FIFO tree from a node whatever the
-//!   belief, so it evaluates the same walks from `a` and `b`. What is *not* proven: later
-//!   actions. From `a` the action may choose another instantiation than from `b`, and the
-//!   two successors are then incomparable, so A* with this pruning is optimal only up to
-//!   that per-action choice (the paper's own algorithm chooses per action too). Without
-//!   it (`dominance=0`) the task search keeps every distinct belief and is exact but
-//!   explodes on the office problems; with sampled observations the mean depends on Σ
-//!   through the Kalman gain, so no dominance is claimed.
+//! - config3 and config4, with maximum-likelihood observations and `dominance=next-action`
+//!   (the default): same node, same mean (so the same heading, the same linearisation
+//!   points and the same turns) and `Σ_b − Σ_a ⪰ 0`. **This is a heuristic, not a sound
+//!   dominance**, and `tmpnav plan` reports an A* plan found with it as `solved`, never
+//!   `optimal`. What is proven: for the *next* action, an answer from `a` is feasible
+//!   whenever the one from `b` is, and costs no more (the EKF's prediction
+//!   `Σ ↦ FΣFᵀ + R` and update `Σ ↦ (Σ⁻¹ + HᵀQ⁻¹H)⁻¹` are monotone in the Loewner order for
+//!   fixed Jacobians, so along any fixed walk every posterior from `a` is ⪯ the one from
+//!   `b`). What fails: later actions. From `a` the action may choose another instantiation
+//!   than from `b` (a's cheapest walk to c4 ends at c4#1 with goal trace 0.95, b's, whose
+//!   copy of that walk ends above η, at c4#3 past the printer with trace 0.3), and the next
+//!   action can be far cheaper from b's choice, so pruning b loses the optimum. With
+//!   `dominance=off` the task search keeps every distinct belief and A* is optimal among
+//!   plans whose navigation actions take this plugin's answer (one motion per action and
+//!   start belief), at a high price (office c = 2, d = 1: 74k states, 32 s, against 1.4k and
+//!   1.4 s); with sampled observations the mean depends on Σ through the Kalman gain, so
+//!   no dominance is offered at all.
 
 pub mod engine;
 pub mod params;
@@ -162,16 +163,12 @@ impl<C: Configuration> BeliefPlugin<C> {
         };
         let to = self.engine.region(to)?;
         let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
-        let answers = self.engine.answers(&start)?;
-        let motion = answers
-            .get(to)
-            .cloned()
-            .ok_or_else(|| format!("no answer for region {to}"))?;
+        let motion = self.engine.answer(&start, to)?;
         Ok((start, motion))
     }
 
     /// Whether configurations 3 and 4 claim dominance: only with maximum-likelihood
-    /// observations and `dominance=1` (see the crate docs).
+    /// observations and `dominance=next-action` (see the crate docs).
     fn dominance_applies(&self) -> bool {
         self.engine.params.dominance && self.engine.params.planner.observations == Observations::Ml
     }

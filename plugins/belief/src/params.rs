@@ -37,24 +37,34 @@ pub struct Params {
     pub scenario_dir: String,
     /// Print a one-line roadmap summary on stderr at create time.
     pub log: bool,
-    /// Offer belief dominance to the task search (config3/config4; see the crate docs).
+    /// config3/config4: offer the task search the next-action belief dominance
+    /// (`dominance=next-action`, the default; a heuristic, see the crate docs) or none
+    /// (`dominance=off`).
     pub dominance: bool,
-    /// `exact`: a kept label also dominates a new one within this tolerance (m², rad²).
-    pub tolerance: f64,
+    /// `exact`: the relative pruning slack ε (`tmpnav_prm::ExactOptions::epsilon`).
+    pub epsilon: f64,
     /// `exact`: stop a search after this many labels (answers are then not proven optimal).
     pub label_cap: usize,
 }
 
-/// Default `search`: the paper's BFS. The exact search is opt-in (`search=exact`): one
-/// costs 0.15–0.4 s on the office roadmap, and a task plan makes one per belief it expands.
+/// Default `search`: the paper's BFS. The exact search is opt-in (`search=exact`): on the
+/// office roadmap one can take minutes (README: what the searches cost), and a task plan
+/// makes one per belief and target it expands.
 pub const DEFAULT_SEARCH: SearchMode = SearchMode::Bfs;
-/// Default `tolerance` of the exact search (m², rad²): a kept label also dominates a new
-/// one whose covariance is within 0.01·I of it. With 0 the search is exact, but ever smaller
-/// improvements around loops keep it creating labels for minutes on the office.
-pub const DEFAULT_TOLERANCE: f64 = 0.01;
-/// Default `label_cap` of the exact search: 5–25 times what an office search at the
-/// default tolerance creates, so reaching it means the tolerance is too fine.
+/// Default `epsilon` of the exact search: the library's (`tmpnav_prm::DEFAULT_EPSILON`,
+/// 1e-9: exact up to a factor `(1 + 1e-9)^h`).
+pub const DEFAULT_EPSILON: f64 = tmpnav_prm::DEFAULT_EPSILON;
+/// Default `label_cap` of the exact search: about what one office search from S to every
+/// region creates at ε = 0.1 (213k at d = 1); a capped search warns and answers with the
+/// best walk found, never above bfs.
 pub const DEFAULT_LABEL_CAP: usize = 200_000;
+
+/// Default `dominance` of config3/config4: the next-action rule, a heuristic that makes A*
+/// over the office problems fast (c = 4, d = 1.5: about 10⁴ states expanded against more
+/// than 3.5·10⁵ without it in 100 s) at the price of the optimality proof; `tmpnav plan`
+/// then reports `solved`, not `optimal` (crates/plan knows this default, and a test checks
+/// that the two agree).
+pub const DEFAULT_DOMINANCE: &str = "next-action";
 
 /// The keys [`Params::parse`] accepts, for messages and documentation.
 pub const KEYS: &[&str] = &[
@@ -68,7 +78,7 @@ pub const KEYS: &[&str] = &[
     "update_at",
     "observations",
     "seed",
-    "tolerance",
+    "epsilon",
     "label_cap",
     "dominance",
     "scenario_dir",
@@ -108,8 +118,8 @@ impl Params {
         let mut search = DEFAULT_SEARCH;
         let mut scenario_dir = ".".to_owned();
         let mut log = false;
-        let mut dominance = true;
-        let mut tolerance = DEFAULT_TOLERANCE;
+        let mut dominance = DEFAULT_DOMINANCE == "next-action";
+        let mut epsilon = DEFAULT_EPSILON;
         let mut label_cap = DEFAULT_LABEL_CAP;
         let mut seen: Vec<&str> = Vec::new();
         for &(key, value) in pairs {
@@ -170,14 +180,19 @@ impl Params {
                     }
                 }
                 "seed" => planner.seed = number(key, value, "a whole number")?,
-                "tolerance" => {
-                    let t: f64 = number(key, value, "a number")?;
-                    if !(t.is_finite() && t >= 0.0) {
+                "epsilon" => {
+                    let e: f64 = number(key, value, "a number")?;
+                    if !(e.is_finite() && e >= 0.0) {
                         return Err(format!(
-                            "parameter `tolerance`: must be >= 0, got `{value}`"
+                            "parameter `epsilon`: must be a finite number >= 0, got `{value}`"
                         ));
                     }
-                    tolerance = t;
+                    epsilon = e;
+                }
+                "tolerance" => {
+                    return Err(format!(
+                        "parameter `tolerance` was removed: its absolute slack (m² and rad² mixed) had no error bound; use `epsilon` (relative, 0 = exact; cost within (1 + epsilon)^h of the optimum, see tmpnav_prm's search docs), got `{value}`"
+                    ));
                 }
                 "label_cap" => {
                     label_cap = number(key, value, "a whole number")?;
@@ -187,7 +202,17 @@ impl Params {
                 }
                 "scenario_dir" => scenario_dir = value.to_owned(),
                 "log" => log = flag(key, value)?,
-                "dominance" => dominance = flag(key, value)?,
+                "dominance" => {
+                    dominance = match value {
+                        "next-action" | "1" | "true" => true,
+                        "off" | "0" | "false" => false,
+                        other => {
+                            return Err(format!(
+                                "parameter `dominance`: expected `next-action` (or 1) or `off` (or 0), got `{other}`"
+                            ));
+                        }
+                    }
+                }
                 // Passed by the host to every plugin (tmpnav_plugin.h); the directory is
                 // read by the engine before the scenario is parsed.
                 reserved if reserved.starts_with("tmpnav.") => {}
@@ -216,7 +241,7 @@ impl Params {
             scenario_dir,
             log,
             dominance,
-            tolerance,
+            epsilon,
             label_cap,
         })
     }

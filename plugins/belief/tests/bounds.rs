@@ -16,10 +16,13 @@ fn region_of(engine: &Engine, state: &BeliefState) -> usize {
 }
 
 fn check(kind: CostKind, search: &str) {
+    // A capped exact search still answers with real walks (never above bfs), which is all
+    // a lower bound must stay below; the cap keeps the test's time bounded.
     let pairs = [
         ("density", "1"),
         ("search", search),
-        ("tolerance", "0.01"),
+        ("epsilon", "0.1"),
+        ("label_cap", "20000"),
         ("seed", "1"),
     ];
     let engine = Engine::new(kind, &pairs, OFFICE).unwrap();

@@ -219,6 +219,12 @@ fn report(session: &Session, run: &tmpnav_plan::PlanRun) {
         run.plan.steps.len(),
         run.plan.makespan
     );
+    if let Some(among) = &run.optimal_among {
+        eprintln!("optimal among {among}");
+    }
+    if let Some(why) = &run.not_proven {
+        eprintln!("A* finished, but optimality is not proven: {why}");
+    }
     for (text, nav) in run.navigation() {
         eprintln!(
             "  {text}: motion cost {} goal trace {} instantiation {} ({} nodes, {:.2} m)",

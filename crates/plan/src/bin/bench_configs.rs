@@ -39,8 +39,9 @@ const PAPER_TABLE1: &[PaperRow] = &[
     ("config4", 2.0, 6, Some((46.15, 82.02))),
 ];
 
-/// Dominance tolerance of the exact search in this benchmark (m², rad²).
-const EXACT_TOLERANCE: f64 = 1e-2;
+/// Relative pruning slack ε of the exact search in this benchmark (its cost is within
+/// `(1 + ε)^h` of the optimum over walks of h edges ending within `η / (1 + ε)^h`).
+const EXACT_EPSILON: f64 = 0.1;
 /// The weight of the satisficing task search.
 const WASTAR_WEIGHT: f64 = 2.0;
 /// Time limit of the exact-search A* runs of config4 in the full grid: A* expands
@@ -259,7 +260,7 @@ fn main() -> Result<()> {
     // --- Table 1 ---
     let _ = writeln!(
         report,
-        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?} (config4 exact A*: the first seed only); LM-cut; A* is optimal over the plugin's answers, wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A*); exact search with dominance tolerance {EXACT_TOLERANCE} and label cap {EXACT_LABEL_CAP} for config4\n",
+        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?} (config4 exact A*: the first seed only); LM-cut; A* is optimal over the plugin's answers only with `dominance=off` (the default next-action dominance is a heuristic), wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A*); exact search with relative pruning slack ε = {EXACT_EPSILON} and label cap {EXACT_LABEL_CAP} for config4\n",
         settings.seeds,
         settings.limit.as_secs(),
         if settings.quick {
@@ -312,9 +313,9 @@ fn main() -> Result<()> {
                         ];
                         let mut limit = settings.limit;
                         if search == "exact" && plugin != "config1" {
-                            // An untoleranced exact search on the office roadmap takes
-                            // minutes; these are stated in the report.
-                            params.push(("tolerance", EXACT_TOLERANCE.to_string()));
+                            // The default ε (1e-9) takes minutes per office search; the
+                            // slack and the cap are stated in the report.
+                            params.push(("epsilon", EXACT_EPSILON.to_string()));
                             params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
                             if task_search == TaskSearch::AStar {
                                 limit = limit.min(if settings.quick {
@@ -476,7 +477,7 @@ fn main() -> Result<()> {
     let mut routes = Vec::new();
     let _ = writeln!(
         report,
-        "## config1 vs config4: office, collect c5 then L, d = {d}, search exact (config4: tolerance 0.01)\n"
+        "## config1 vs config4: office, collect c5 then L, d = {d}, search exact (config4: ε = {EXACT_EPSILON})\n"
     );
     let _ = writeln!(
         report,
@@ -487,8 +488,7 @@ fn main() -> Result<()> {
     for plugin in ["config1", "config4"] {
         let mut params = vec![("density", d.to_string()), ("search", "exact".to_owned())];
         if plugin == "config4" {
-            // A coarser tolerance than Table 1's: this task must finish even in --quick.
-            params.push(("tolerance", "0.01".to_owned()));
+            params.push(("epsilon", EXACT_EPSILON.to_string()));
             params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
         }
         let limit = settings.limit.max(Duration::from_secs(60));

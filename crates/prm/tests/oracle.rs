@@ -612,7 +612,8 @@ fn epsilon_stays_within_its_proven_bound() {
             UpdateAt::Steps
         };
         let case = random_case(seed, update_at);
-        for epsilon in [0.05, 0.3] {
+        // 0.1 is the belief plugins' default.
+        for epsilon in [0.05, 0.1, 0.3] {
             if let Err(e) = check_epsilon(&case, &Uncertainty, epsilon) {
                 panic!("seed {seed}, ε = {epsilon}: {e}");
             }

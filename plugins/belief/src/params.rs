@@ -51,9 +51,12 @@ pub struct Params {
 /// office roadmap one can take minutes (README: what the searches cost), and a task plan
 /// makes one per belief and target it expands.
 pub const DEFAULT_SEARCH: SearchMode = SearchMode::Bfs;
-/// Default `epsilon` of the exact search: the library's (`tmpnav_prm::DEFAULT_EPSILON`,
-/// 1e-9: exact up to a factor `(1 + 1e-9)^h`).
-pub const DEFAULT_EPSILON: f64 = tmpnav_prm::DEFAULT_EPSILON;
+/// Default `epsilon` of the exact search: 0.1, so a returned cost is within `1.1^h` of the
+/// optimum over walks of `h` edges ending within `η / 1.1^h` (`tmpnav_prm`'s search docs).
+/// The library's near-exact 1e-9 takes 3.9 s of motion search for A* on the strip test
+/// scenario with the label cap at 20,000 (and minutes at the default cap) against 0.45 s
+/// at 0.1; 0.03 takes 3.5 s, 0.01 takes 115 s.
+pub const DEFAULT_EPSILON: f64 = 0.1;
 /// Default `label_cap` of the exact search: about what one office search from S to every
 /// region creates at ε = 0.1 (213k at d = 1); a capped search warns and answers with the
 /// best walk found, never above bfs.
@@ -191,7 +194,7 @@ impl Params {
                 }
                 "tolerance" => {
                     return Err(format!(
-                        "parameter `tolerance` was removed: its absolute slack (m² and rad² mixed) had no error bound; use `epsilon` (relative, 0 = exact; cost within (1 + epsilon)^h of the optimum, see tmpnav_prm's search docs), got `{value}`"
+                        "parameter `tolerance` was removed: its absolute slack (m² and rad² mixed) had no error bound; use `epsilon` (relative, default 0.1; a cost within (1 + epsilon)^h of the optimum, see tmpnav_prm's search docs), got `{value}`"
                     ));
                 }
                 "label_cap" => {

@@ -1,5 +1,5 @@
 /*
- * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.0.
+ * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.1.
  *
  * A plugin is a shared object exporting one function:
  *
@@ -35,8 +35,35 @@
  * state is recognised as no better, or forbid them in your domain with
  * (at start (not (= ?from ?to))).
  *
+ * Versions. TMPNAV_ABI_MAJOR and TMPNAV_ABI_MINOR below are what this header builds; the
+ * table's first two fields say which version a plugin was built for, and its third the
+ * table's size. The rules a host follows (tmpnav's does):
+ *   - It reads a table of its own major and of any minor up to its own: a 1.1 host runs
+ *     1.0 and 1.1 plugins unchanged. A newer minor (1.2 on a 1.1 host) is refused with a
+ *     message naming both versions ("built for ABI 1.2, this tmpnav reads up to 1.1").
+ *   - A different major is refused the same way; a new major also has a new entry
+ *     symbol (tmpnav_plugin_v2), so a v1 host does not even find it.
+ *   - A table of minor m has exactly the size of minor m's table; size_of_table and
+ *     every size_of_* field the table of minor m has are checked against the host's
+ *     view, and any difference is refused naming the struct. Entries added after minor
+ *     m are absent: a 1.0 table (shorter than 1.1's, exactly 1.0's size) is read as 1.0,
+ *     its calls answered through evaluate() alone.
+ *   - A later minor only appends fields to the end of the table and adds new structs;
+ *     it never changes a field or struct an earlier minor has.
+ * Source compatibility: compiling against this header builds a 1.1 table, which must
+ * fill the 1.1 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after free_motion_plan (then
+ * evaluate_alternatives and free_answer_set, or NULL). A plugin compiled against the 1.0
+ * header keeps working without being recompiled.
+ *
+ * What 1.1 adds: alternatives. evaluate_alternatives() may answer one call with several
+ * outcomes (tmpnav_alternative), each with its own indirect values, feasibility,
+ * successor state and motion plan; the task planner makes every feasible one a successor
+ * of the action, and its optimum is over all of them. Without evaluate_alternatives the
+ * one answer of evaluate() is the only alternative.
+ *
  * These types are the C view of the Rust crate tmpnav-abi (module ffi); a test compiles
- * this header and compares every sizeof and offsetof with the Rust side.
+ * this header and compares every sizeof and offsetof with the Rust side, and another
+ * compiles a copy of the 1.0 header and compares it with the frozen 1.0 table (ffi::v1_0).
  *
  * Ownership, used on every pointer below:
  *   host-owned        allocated by the host, valid for the duration of the one call it
@@ -69,7 +96,7 @@ extern "C" {
 #endif
 
 #define TMPNAV_ABI_MAJOR 1u
-#define TMPNAV_ABI_MINOR 0u
+#define TMPNAV_ABI_MINOR 1u
 
 /* Name of the entry symbol, for hosts that look it up with dlsym. */
 #define TMPNAV_PLUGIN_ENTRY_SYMBOL "tmpnav_plugin_v1"
@@ -150,6 +177,59 @@ typedef struct tmpnav_motion_plan {
     size_t n_waypoints;
 } tmpnav_motion_plan;
 
+/* ABI 1.1. What the host asks of evaluate_alternatives() besides the call. The weighted
+   cost of an alternative is sum_i cost_weights[i] * values[i]: what taking it adds to the
+   plan's metric through the indirect fluents. */
+typedef struct tmpnav_request {
+    const double *cost_weights; /* host-owned, valid during the call: n_weights entries,
+                                   one per indirect fluent in fluents() order; NULL with
+                                   n_weights 0 when the host cannot weigh the values (then
+                                   floor is 0 and ceiling INFINITY) */
+    size_t n_weights;           /* 0 or tmpnav_fluents.n_indirect */
+    double floor;               /* alternatives of weighted cost below floor may be left
+                                   out: the host has them from an earlier answer set of
+                                   the same call (it passes that set's omitted_bound);
+                                   0 asks from the cheapest */
+    double ceiling;             /* alternatives of weighted cost above ceiling may be left
+                                   out (the host will not use them); INFINITY: none may */
+    uint8_t want_motion_plans;  /* 1: fill every alternative's motion_plan (the host shows
+                                   it); 0: motion plans may be left empty (the search) */
+} tmpnav_request;
+
+/* ABI 1.1. One outcome of an action, an element of a tmpnav_answer_set. Everything it
+   points to belongs to the set and is released with it by free_answer_set(). */
+typedef struct tmpnav_alternative {
+    double *values;                 /* plugin-owned (released with the set): n_values
+                                       doubles, one per indirect fluent in fluents()
+                                       order; finite and non-negative when feasible */
+    size_t n_values;                /* must equal tmpnav_fluents.n_indirect */
+    tmpnav_buffer state;            /* the successor's state: plugin-owned, released with
+                                       the set (NOT with free_buffer); NULL only with
+                                       len 0 */
+    tmpnav_motion_plan motion_plan; /* plugin-owned, released with the set (NOT with
+                                       free_motion_plan); all NULL/0 when the request did
+                                       not ask for motion plans or there is none */
+    uint8_t feasible;               /* 1 feasible, 0 not (the host skips it) */
+} tmpnav_alternative;
+
+/* ABI 1.1. The answer to evaluate_alternatives(). The struct itself is host-owned and
+   zeroed by the host; what it points to is plugin-owned and released by the host exactly
+   once with free_answer_set(set), also after an error return. */
+typedef struct tmpnav_answer_set {
+    tmpnav_alternative *alternatives; /* plugin-owned: n_alternatives entries; none (or
+                                         none feasible) means the action is infeasible
+                                         from this state */
+    size_t n_alternatives;
+    double omitted_bound;             /* a lower bound on the weighted cost of every
+                                         alternative of this call that is not in the set;
+                                         INFINITY when none was left out; never below the
+                                         request's floor */
+    uint8_t complete;                 /* 1: nothing of weighted cost >= floor was left out
+                                         (omitted_bound is then INFINITY) */
+    void *plugin_data;                /* plugin-owned, opaque: for free_answer_set's
+                                         bookkeeping; the host never reads it */
+} tmpnav_answer_set;
+
 /* The table returned by tmpnav_plugin_v1(): plugin-owned, static. */
 typedef struct tmpnav_plugin_table {
     uint32_t abi_major;           /* TMPNAV_ABI_MAJOR; first field in every version */
@@ -216,6 +296,27 @@ typedef struct tmpnav_plugin_table {
     void (*free_error)(char *message);
     /* Required when motion_plan is set. Release what *plan points to. */
     void (*free_motion_plan)(tmpnav_motion_plan *plan);
+
+    /* ABI 1.1: absent in a table of minor 0. Fill the four words with
+       TMPNAV_PLUGIN_TABLE_SIZES_1_1. */
+    uint32_t size_of_request;     /* sizeof(tmpnav_request) */
+    uint32_t size_of_alternative; /* sizeof(tmpnav_alternative) */
+    uint32_t size_of_answer_set;  /* sizeof(tmpnav_answer_set) */
+    uint32_t reserved_1_1;        /* 0 */
+    /* Optional (NULL: the host calls evaluate() and takes its answer as the only
+       alternative). Answer one call with every outcome into *set_out (host-owned,
+       zeroed): see tmpnav_request and tmpnav_answer_set. The call's rules are those of
+       evaluate(): a pure function of call and request; the same call and request give the
+       same alternatives in the same order (a plan records which one it takes, by
+       position). When complete is 0 and omitted_bound is not above the ceiling, the host
+       asks again with floor = omitted_bound (it must grow from one answer set to the
+       next) until the set is complete or the rest lies above the ceiling. */
+    int32_t (*evaluate_alternatives)(void *ctx, const tmpnav_call *call,
+                                     const tmpnav_request *request,
+                                     tmpnav_answer_set *set_out, char **error_out);
+    /* Required when evaluate_alternatives is set. Release everything *set points to (the
+       alternatives, their values, states and motion plans), not the struct itself. */
+    void (*free_answer_set)(tmpnav_answer_set *set);
 } tmpnav_plugin_table;
 
 /* Marks the entry point exported even when a plugin is built with -fvisibility=hidden. */
@@ -230,13 +331,19 @@ typedef struct tmpnav_plugin_table {
 TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
 
 /* Initialise the constant part of a table: use as the first initialisers of a static
-   tmpnav_plugin_table, followed by the flags, the strings and the entry points. */
+   tmpnav_plugin_table, followed by the flags, the strings and the 1.0 entry points, then
+   TMPNAV_PLUGIN_TABLE_SIZES_1_1 and the 1.1 entry points. */
 #define TMPNAV_PLUGIN_TABLE_HEADER                                                      \
     TMPNAV_ABI_MAJOR, TMPNAV_ABI_MINOR, (uint32_t)sizeof(tmpnav_plugin_table),          \
         (uint32_t)sizeof(tmpnav_param), (uint32_t)sizeof(tmpnav_buffer),                \
         (uint32_t)sizeof(tmpnav_fluents), (uint32_t)sizeof(tmpnav_call),                \
         (uint32_t)sizeof(tmpnav_answer), (uint32_t)sizeof(tmpnav_waypoint),             \
         (uint32_t)sizeof(tmpnav_motion_plan)
+
+/* The 1.1 size words of a table: use right after the free_motion_plan initialiser. */
+#define TMPNAV_PLUGIN_TABLE_SIZES_1_1                                                   \
+    (uint32_t)sizeof(tmpnav_request), (uint32_t)sizeof(tmpnav_alternative),             \
+        (uint32_t)sizeof(tmpnav_answer_set), 0u
 
 #ifdef __cplusplus
 }

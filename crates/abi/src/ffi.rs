@@ -1,6 +1,21 @@
-//! The `#[repr(C)]` types of ABI 1.0, field for field the types of
+//! The `#[repr(C)]` types of ABI 1.1, field for field the types of
 //! `include/tmpnav_plugin.h` (a test compiles the header and compares every `sizeof` and
-//! `offsetof` with these).
+//! `offsetof` with these), and in [`v1_0`] the table of ABI 1.0, frozen, which the host
+//! still reads (a test compares it with a copy of the 1.0 header).
+//!
+//! ABI 1.1 adds *alternatives*: `evaluate_alternatives` answers a call with an
+//! [`AnswerSet`], several [`Alternative`]s each with its own indirect values,
+//! feasibility, successor state and motion plan, of which the task planner makes one
+//! successor each. The host asks with a [`Request`] (the weight of each indirect fluent
+//! in the action's cost, a floor and a ceiling on that weighted cost); the set says a
+//! lower bound on the weighted cost of whatever it left out (`omitted_bound`) and whether
+//! it left out nothing (`complete`).
+//!
+//! Version rules (also written in the header): a host reads tables of its own major and
+//! of any minor up to its own; a table of minor `m` has exactly the size of minor `m`'s
+//! table (checked, like every struct size the table declares), and the entries added
+//! after `m` are absent (null). A table of another major, or of a newer minor, is refused
+//! with a message naming both versions.
 //!
 //! Ownership is written on every pointer field. Three words are used throughout:
 //! - **host-owned**: allocated by the host, valid for the duration of the one call it is
@@ -15,12 +30,14 @@
 use abi_stable::StableAbi;
 use std::ffi::{c_char, c_void};
 
+pub mod v1_0;
+
 /// Major version of the ABI. A host refuses a plugin whose major differs: a new major
 /// is a new entry symbol (`tmpnav_plugin_v2`) and may change anything.
 pub const ABI_MAJOR: u32 = 1;
 /// Minor version of the ABI. A later minor only appends fields at the end of
 /// [`PluginTable`]; a host accepts plugins whose minor is at most its own.
-pub const ABI_MINOR: u32 = 0;
+pub const ABI_MINOR: u32 = 1;
 
 /// Name of the one symbol every plugin exports: `const tmpnav_plugin_table
 /// *tmpnav_plugin_v1(void)`, returning a pointer to a static table.
@@ -145,6 +162,78 @@ pub struct MotionPlan {
     pub n_waypoints: usize,
 }
 
+/// What the host asks of `evaluate_alternatives` (ABI 1.1), besides the call.
+///
+/// The *weighted cost* of an alternative is `Σ_i cost_weights[i] · values[i]`: what
+/// taking it adds to the plan's metric through the indirect fluents.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Request {
+    /// Host-owned array of `n_weights` weights, one per indirect fluent in the order of
+    /// [`Fluents::indirect`], valid during the call. Null with `n_weights == 0` when the
+    /// host cannot weigh the values (the action's cost is not a non-negative linear
+    /// combination of them); `floor` and `ceiling` are then 0 and infinity.
+    pub cost_weights: *const f64,
+    /// Number of weights: 0 or [`Fluents::n_indirect`].
+    pub n_weights: usize,
+    /// Alternatives of weighted cost below `floor` may be left out (the host has them
+    /// from an earlier answer set of the same call, whose `omitted_bound` it passes here).
+    /// 0 asks from the cheapest.
+    pub floor: f64,
+    /// Alternatives of weighted cost above `ceiling` may be left out (the host will not
+    /// use them). `INFINITY` asks for all of them.
+    pub ceiling: f64,
+    /// 1: fill every alternative's motion plan (the host shows it); 0: motion plans may
+    /// be left empty (during the search).
+    pub want_motion_plans: u8,
+}
+
+/// One outcome of an action (ABI 1.1): an element of an [`AnswerSet`].
+///
+/// Everything it points to belongs to the answer set and is released with it by
+/// `free_answer_set`; the host releases nothing of it one by one.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Alternative {
+    /// Plugin-owned (released with the set) array of `n_values` doubles: the value of
+    /// each indirect fluent, in the order of [`Fluents::indirect`]; finite and
+    /// non-negative when feasible.
+    pub values: *mut f64,
+    /// Number of values; must equal [`Fluents::n_indirect`].
+    pub n_values: usize,
+    /// The successor's attachment state, plugin-owned and released with the set (not with
+    /// `free_buffer`). Null only with `len == 0`.
+    pub state: Buffer,
+    /// The motion plan of this alternative, plugin-owned and released with the set (not
+    /// with `free_motion_plan`). Empty (null instantiation, no waypoints) when the request
+    /// did not ask for motion plans or the plugin has none.
+    pub motion_plan: MotionPlan,
+    /// 1 feasible, 0 not (the host skips an infeasible alternative).
+    pub feasible: u8,
+}
+
+/// The answer to `evaluate_alternatives` (ABI 1.1). The struct is host-owned; what it
+/// points to is plugin-owned and released by the host, exactly once, with
+/// `free_answer_set(set)` (also after an error return, when the plugin filled it).
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct AnswerSet {
+    /// Plugin-owned (released with `free_answer_set`) array of `n_alternatives`
+    /// alternatives. None (or none feasible): the action is infeasible from this state.
+    pub alternatives: *mut Alternative,
+    /// Number of alternatives.
+    pub n_alternatives: usize,
+    /// A lower bound on the weighted cost of every alternative of this call that is not
+    /// in the set (with weights: the request's `cost_weights`). `INFINITY` when nothing
+    /// was left out. Must not be below the request's `floor`.
+    pub omitted_bound: f64,
+    /// 1 when the set holds every alternative of weighted cost at least `floor` (nothing
+    /// was left out, not even above the ceiling); `omitted_bound` is then `INFINITY`.
+    pub complete: u8,
+    /// Plugin-owned, opaque: whatever `free_answer_set` needs (the host never reads it).
+    pub plugin_data: *mut c_void,
+}
+
 /// `create`: build a context from parameters and the scenario text.
 pub type CreateFn = unsafe extern "C" fn(
     params: *const Param,
@@ -207,6 +296,17 @@ pub type MotionPlanFn = unsafe extern "C" fn(
     has_plan_out: *mut u8,
     error_out: *mut *mut c_char,
 ) -> i32;
+/// `evaluate_alternatives` (ABI 1.1): answer one call with every outcome.
+pub type EvaluateAlternativesFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    call: *const Call,
+    request: *const Request,
+    set_out: *mut AnswerSet,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `free_answer_set` (ABI 1.1): release what an [`AnswerSet`] points to (not the struct
+/// itself, which the host owns).
+pub type FreeAnswerSetFn = unsafe extern "C" fn(set: *mut AnswerSet);
 /// `free_buffer`: release a [`Buffer`]'s data.
 pub type FreeBufferFn = unsafe extern "C" fn(data: *mut u8, len: usize);
 /// `free_error`: release an error message.
@@ -343,6 +443,29 @@ pub struct PluginTable {
     pub free_error: Option<unsafe extern "C" fn(message: *mut c_char)>,
     /// Optional, required when `motion_plan` is set.
     pub free_motion_plan: Option<unsafe extern "C" fn(plan: *mut MotionPlan)>,
+
+    // ABI 1.1: appended, absent (read as null) in a table of minor 0.
+    /// `sizeof(tmpnav_request)` (1.1).
+    pub size_of_request: u32,
+    /// `sizeof(tmpnav_alternative)` (1.1).
+    pub size_of_alternative: u32,
+    /// `sizeof(tmpnav_answer_set)` (1.1).
+    pub size_of_answer_set: u32,
+    /// Zero (1.1); keeps the pointers below 8-byte aligned without implicit padding.
+    pub reserved_1_1: u32,
+    /// Optional (1.1; null: the host asks `evaluate` and takes its answer as the one
+    /// alternative).
+    pub evaluate_alternatives: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            call: *const Call,
+            request: *const Request,
+            set_out: *mut AnswerSet,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Optional, required when `evaluate_alternatives` is set (1.1).
+    pub free_answer_set: Option<unsafe extern "C" fn(set: *mut AnswerSet)>,
 }
 
 // SAFETY: the table is immutable after construction and holds only function pointers and
@@ -351,21 +474,25 @@ unsafe impl Sync for PluginTable {}
 
 impl PluginTable {
     /// The size fields as this build of the SDK sees them, in the order of the table.
-    pub const fn expected_sizes() -> [(&'static str, u32); 8] {
+    pub const fn expected_sizes() -> [(&'static str, u32); 11] {
+        let v1_0 = v1_0::PluginTable::expected_sizes();
         [
             ("tmpnav_plugin_table", size_u32::<PluginTable>()),
-            ("tmpnav_param", size_u32::<Param>()),
-            ("tmpnav_buffer", size_u32::<Buffer>()),
-            ("tmpnav_fluents", size_u32::<Fluents>()),
-            ("tmpnav_call", size_u32::<Call>()),
-            ("tmpnav_answer", size_u32::<Answer>()),
-            ("tmpnav_waypoint", size_u32::<Waypoint>()),
-            ("tmpnav_motion_plan", size_u32::<MotionPlan>()),
+            v1_0[1],
+            v1_0[2],
+            v1_0[3],
+            v1_0[4],
+            v1_0[5],
+            v1_0[6],
+            v1_0[7],
+            ("tmpnav_request", size_u32::<Request>()),
+            ("tmpnav_alternative", size_u32::<Alternative>()),
+            ("tmpnav_answer_set", size_u32::<AnswerSet>()),
         ]
     }
 
     /// The size fields as this table declares them, aligned with [`Self::expected_sizes`].
-    pub const fn declared_sizes(&self) -> [u32; 8] {
+    pub const fn declared_sizes(&self) -> [u32; 11] {
         [
             self.size_of_table,
             self.size_of_param,
@@ -375,11 +502,53 @@ impl PluginTable {
             self.size_of_answer,
             self.size_of_waypoint,
             self.size_of_motion_plan,
+            self.size_of_request,
+            self.size_of_alternative,
+            self.size_of_answer_set,
         ]
+    }
+
+    /// A 1.0 table as this version's table: the 1.1 entries absent, their sizes 0.
+    pub const fn from_v1_0(old: &v1_0::PluginTable) -> PluginTable {
+        PluginTable {
+            abi_major: old.abi_major,
+            abi_minor: old.abi_minor,
+            size_of_table: old.size_of_table,
+            size_of_param: old.size_of_param,
+            size_of_buffer: old.size_of_buffer,
+            size_of_fluents: old.size_of_fluents,
+            size_of_call: old.size_of_call,
+            size_of_answer: old.size_of_answer,
+            size_of_waypoint: old.size_of_waypoint,
+            size_of_motion_plan: old.size_of_motion_plan,
+            flags: old.flags,
+            reserved: old.reserved,
+            name: old.name,
+            version: old.version,
+            description: old.description,
+            create: old.create,
+            destroy: old.destroy,
+            fluents: old.fluents,
+            initial_state: old.initial_state,
+            evaluate: old.evaluate,
+            lower_bound: old.lower_bound,
+            dominates: old.dominates,
+            state_key: old.state_key,
+            motion_plan: old.motion_plan,
+            free_buffer: old.free_buffer,
+            free_error: old.free_error,
+            free_motion_plan: old.free_motion_plan,
+            size_of_request: 0,
+            size_of_alternative: 0,
+            size_of_answer_set: 0,
+            reserved_1_1: 0,
+            evaluate_alternatives: None,
+            free_answer_set: None,
+        }
     }
 }
 
-const fn size_u32<T>() -> u32 {
+pub(crate) const fn size_u32<T>() -> u32 {
     // Every ABI struct is a few hundred bytes at most.
     std::mem::size_of::<T>() as u32
 }

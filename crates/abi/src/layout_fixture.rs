@@ -6,7 +6,7 @@
 //! abi_stable's layout check can tell. A host that called such a plugin would call
 //! `dominates` with `lower_bound`'s arguments.
 
-use crate::ffi::{Answer, Buffer, Call, Fluents, MotionPlan, Param};
+use crate::ffi::{Answer, AnswerSet, Buffer, Call, Fluents, MotionPlan, Param, Request};
 use abi_stable::StableAbi;
 use std::ffi::{c_char, c_void};
 
@@ -105,6 +105,20 @@ pub struct PluginTable {
     pub free_buffer: Option<unsafe extern "C" fn(data: *mut u8, len: usize)>,
     pub free_error: Option<unsafe extern "C" fn(message: *mut c_char)>,
     pub free_motion_plan: Option<unsafe extern "C" fn(plan: *mut MotionPlan)>,
+    pub size_of_request: u32,
+    pub size_of_alternative: u32,
+    pub size_of_answer_set: u32,
+    pub reserved_1_1: u32,
+    pub evaluate_alternatives: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            call: *const Call,
+            request: *const Request,
+            set_out: *mut AnswerSet,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    pub free_answer_set: Option<unsafe extern "C" fn(set: *mut AnswerSet)>,
 }
 
 /// The [`crate::ffi::RustLayout`] describing the skewed table.

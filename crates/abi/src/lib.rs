@@ -22,9 +22,10 @@
 //! | `lower_bound(ctx, call)` | no | once per action, when the heuristic's action costs are set up |
 //! | `dominates(ctx, a, b)` | no | when a successor has the facts of a stored node of no greater cost ("unknown" switches pruning off) |
 //! | `state_key(ctx, state)` | no | for every state the search stores, for duplicate detection and its answer cache |
-//! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the returned plan (`tmpnav plan`) |
+//! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the returned plan (`tmpnav plan`), for 1.0 plugins and 1.1 plugins without `evaluate_alternatives` |
+//! | `evaluate_alternatives(ctx, call, request, set)` (1.1) | no | instead of `evaluate`, when set: every outcome of the action, each a successor; again with motion plans asked for, once per navigation step of the returned plan |
 //! | `destroy(ctx)` | yes | once, when the planner is done with the context |
-//! | `free_buffer`, `free_error`, `free_motion_plan` | yes (`free_motion_plan` if `motion_plan`) | for every buffer the plugin handed out, exactly once |
+//! | `free_buffer`, `free_error`, `free_motion_plan`, `free_answer_set` (1.1) | yes (`free_motion_plan` if `motion_plan`, `free_answer_set` if `evaluate_alternatives`) | for every buffer the plugin handed out, exactly once |
 //!
 //! Every fallible entry point returns [`ffi::STATUS_OK`] or [`ffi::STATUS_ERROR`]; on
 //! error it may store a message (freed by the host with `free_error`) in `*error_out`.
@@ -59,13 +60,22 @@
 //! # Versioning
 //!
 //! The entry symbol carries the major version (`tmpnav_plugin_v1`), and the table starts,
-//! in every version, with `abi_major` and `abi_minor`. The host reads those two words
-//! first and accepts the plugin only with its own major and a minor no greater than its
-//! own; then it reads the table's size and refuses any difference, then every struct
-//! size. A later minor version may only append fields to the end of the table (the host
-//! of that version reads older, shorter tables up to their size); anything else is a new
-//! major version and a new entry symbol.
+//! in every version, with `abi_major`, `abi_minor` and `size_of_table`. The host reads
+//! those three words first and accepts the plugin only with its own major and a minor no
+//! greater than its own (this is 1.1: 1.0 and 1.1 plugins load); the table must then have
+//! exactly the size of its minor's table, and every struct size it declares must be ours.
+//! A later minor may only append fields to the end of the table (and add structs); the
+//! entries a shorter, older table lacks are absent. Anything else is a new major version
+//! and a new entry symbol. [`ffi::v1_0`] keeps the 1.0 table, and a test keeps the 1.0
+//! header beside it as a fixture.
 //!
+//! 1.1 adds *alternatives*: [`MotionCostPlugin::evaluate_alternatives`] (C:
+//! `evaluate_alternatives` and `free_answer_set`) answers a call with several outcomes
+//! ([`Alternatives`]), each with its own indirect values, feasibility, successor state
+//! and motion plan; the task planner makes each feasible one a successor. Its default is
+//! [`Alternatives::single`] of [`MotionCostPlugin::evaluate`], so a Rust plugin that
+//! does not override it answers exactly as under 1.0.
+
 //! # What abi_stable does here, and what it does not
 //!
 //! Every type in [`ffi`] derives [`abi_stable::StableAbi`], so abi_stable computes, at
@@ -140,7 +150,9 @@ pub mod ffi;
 pub mod layout_fixture;
 pub mod sdk;
 
-pub use sdk::{Answer, Call, MotionCostPlugin, MotionPlan, Waypoint};
+pub use sdk::{
+    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Waypoint,
+};
 
 /// Path of the C header, for tools that compile C plugins against this build.
 pub const HEADER_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/include/tmpnav_plugin.h");

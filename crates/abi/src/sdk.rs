@@ -57,6 +57,96 @@ pub struct MotionPlan {
     pub waypoints: Vec<Waypoint>,
 }
 
+/// What the host asks of [`MotionCostPlugin::evaluate_alternatives`] besides the call
+/// (ABI 1.1, `tmpnav_request`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Request {
+    /// The weight of each indirect fluent in the action's cost, in the order of
+    /// [`MotionCostPlugin::indirect_fluents`]; empty when the host cannot weigh the values
+    /// (then `floor` is 0 and `ceiling` infinite).
+    pub cost_weights: Vec<f64>,
+    /// Alternatives whose weighted cost is below this may be left out (the host has them).
+    pub floor: f64,
+    /// Alternatives whose weighted cost is above this may be left out (the host will not
+    /// use them).
+    pub ceiling: f64,
+    /// Whether every alternative must carry its motion plan (the host shows it).
+    pub want_motion_plans: bool,
+}
+
+impl Request {
+    /// Everything, without motion plans: what the task search asks.
+    pub fn everything() -> Request {
+        Request {
+            cost_weights: Vec::new(),
+            floor: 0.0,
+            ceiling: f64::INFINITY,
+            want_motion_plans: false,
+        }
+    }
+
+    /// `Σ_i cost_weights[i] · values[i]`; 0 without weights.
+    pub fn weighted_cost(&self, values: &[f64]) -> f64 {
+        self.cost_weights
+            .iter()
+            .zip(values)
+            .map(|(w, v)| w * v)
+            .sum()
+    }
+
+    /// Whether an alternative with these values lies in `[floor, ceiling]` (always, without
+    /// weights): the ones a plugin that leaves some out must return.
+    pub fn wants(&self, values: &[f64]) -> bool {
+        if self.cost_weights.is_empty() {
+            return true;
+        }
+        let cost = self.weighted_cost(values);
+        cost >= self.floor && cost <= self.ceiling
+    }
+}
+
+/// One outcome of an action (ABI 1.1, `tmpnav_alternative`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alternative {
+    /// False when this outcome is not possible (it is then skipped).
+    pub feasible: bool,
+    /// One value per indirect fluent; finite and non-negative when feasible.
+    pub values: Vec<f64>,
+    /// The successor's attachment state.
+    pub state: Vec<u8>,
+    /// The motion of this outcome (needed when the request asks for motion plans).
+    pub motion_plan: Option<MotionPlan>,
+}
+
+/// The answer to [`MotionCostPlugin::evaluate_alternatives`] (ABI 1.1,
+/// `tmpnav_answer_set`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alternatives {
+    /// The outcomes; none feasible means the action is infeasible from this state.
+    pub items: Vec<Alternative>,
+    /// A lower bound on the weighted cost of every alternative left out (infinite when
+    /// none was).
+    pub omitted_bound: f64,
+    /// True when nothing was left out.
+    pub complete: bool,
+}
+
+impl Alternatives {
+    /// The one answer of [`MotionCostPlugin::evaluate`] as a complete set.
+    pub fn single(answer: Answer, motion_plan: Option<MotionPlan>) -> Alternatives {
+        Alternatives {
+            items: vec![Alternative {
+                feasible: answer.feasible,
+                values: answer.values,
+                state: answer.state,
+                motion_plan,
+            }],
+            omitted_bound: f64::INFINITY,
+            complete: true,
+        }
+    }
+}
+
 /// A motion-cost plugin, written in safe Rust. Export it with
 /// [`export_plugin!`](crate::export_plugin).
 ///
@@ -106,6 +196,24 @@ pub trait MotionCostPlugin: Sized + Send + Sync + 'static {
         let _ = call;
         Ok(None)
     }
+    /// Every outcome of `call` (ABI 1.1): the task planner makes each feasible one a
+    /// successor. The default is the one answer of [`Self::evaluate`] (with the motion
+    /// plan of [`Self::motion_plan`] when the request asks for motion plans); override it
+    /// to offer several. Answer the same call the same way every time, in the same order:
+    /// the planner records which alternative (by position) a plan takes.
+    fn evaluate_alternatives(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Alternatives, String> {
+        let answer = self.evaluate(call)?;
+        let plan = if request.want_motion_plans && answer.feasible {
+            self.motion_plan(call)?
+        } else {
+            None
+        };
+        Ok(Alternatives::single(answer, plan))
+    }
 }
 
 /// What a context pointer points to: the author's value and the C strings the table
@@ -132,6 +240,10 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         size_of_answer: sizes[5].1,
         size_of_waypoint: sizes[6].1,
         size_of_motion_plan: sizes[7].1,
+        size_of_request: sizes[8].1,
+        size_of_alternative: sizes[9].1,
+        size_of_answer_set: sizes[10].1,
+        reserved_1_1: 0,
         flags: if P::THREAD_SAFE {
             ffi::FLAG_THREAD_SAFE
         } else {
@@ -153,6 +265,8 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         free_buffer: Some(free_buffer),
         free_error: Some(free_error),
         free_motion_plan: Some(free_motion_plan),
+        evaluate_alternatives: Some(evaluate_alternatives::<P>),
+        free_answer_set: Some(free_answer_set),
     }
 }
 
@@ -561,27 +675,154 @@ unsafe extern "C" fn motion_plan<P: MotionCostPlugin>(
         if plan_out.is_null() || has_plan_out.is_null() {
             return Err("the host passed a null motion plan pointer".to_owned());
         }
-        let waypoints: Box<[ffi::Waypoint]> = plan
-            .waypoints
-            .iter()
-            .map(|w| ffi::Waypoint {
-                pose: w.pose,
-                covariance: w.covariance,
-                node: w.node.unwrap_or(ffi::NO_NODE),
-            })
-            .collect();
-        let n_waypoints = waypoints.len();
-        write_out(
-            plan_out,
-            ffi::MotionPlan {
-                instantiation: into_c_string(plan.instantiation),
-                waypoints: Box::into_raw(waypoints).cast::<ffi::Waypoint>(),
-                n_waypoints,
-            },
-            "motion plan",
-        )?;
+        write_out(plan_out, into_ffi_motion_plan(plan), "motion plan")?;
         write_out(has_plan_out, 1, "has_plan")
     })
+}
+
+/// # Safety
+/// `request` is null or a valid `tmpnav_request` for the duration of the call.
+unsafe fn request_arg(request: *const ffi::Request) -> Result<Request, String> {
+    if request.is_null() {
+        return Err("the host passed a null request".to_owned());
+    }
+    // SAFETY: non-null and valid by the contract.
+    let raw = unsafe { &*request };
+    let cost_weights = if raw.n_weights == 0 {
+        Vec::new()
+    } else if raw.cost_weights.is_null() {
+        return Err("the host passed a null weight array".to_owned());
+    } else {
+        // SAFETY: `n_weights` doubles valid during the call by the ABI contract.
+        unsafe { std::slice::from_raw_parts(raw.cost_weights, raw.n_weights) }.to_vec()
+    };
+    Ok(Request {
+        cost_weights,
+        floor: raw.floor,
+        ceiling: raw.ceiling,
+        want_motion_plans: raw.want_motion_plans != 0,
+    })
+}
+
+fn empty_motion_plan() -> ffi::MotionPlan {
+    ffi::MotionPlan {
+        instantiation: std::ptr::null_mut(),
+        waypoints: std::ptr::null_mut(),
+        n_waypoints: 0,
+    }
+}
+
+fn into_ffi_motion_plan(plan: MotionPlan) -> ffi::MotionPlan {
+    let waypoints: Box<[ffi::Waypoint]> = plan
+        .waypoints
+        .iter()
+        .map(|w| ffi::Waypoint {
+            pose: w.pose,
+            covariance: w.covariance,
+            node: w.node.unwrap_or(ffi::NO_NODE),
+        })
+        .collect();
+    let n_waypoints = waypoints.len();
+    ffi::MotionPlan {
+        instantiation: into_c_string(plan.instantiation),
+        waypoints: Box::into_raw(waypoints).cast::<ffi::Waypoint>(),
+        n_waypoints,
+    }
+}
+
+unsafe extern "C" fn evaluate_alternatives<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    call: *const ffi::Call,
+    request: *const ffi::Request,
+    set_out: *mut ffi::AnswerSet,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context and a request valid during the call.
+        let (context, request) = unsafe { (context::<P>(ctx)?, request_arg(request)?) };
+        if set_out.is_null() {
+            return Err("the host passed a null answer set".to_owned());
+        }
+        // SAFETY: the call is valid during this function.
+        let set = unsafe {
+            with_call(call, |call| {
+                context.plugin.evaluate_alternatives(call, &request)
+            })?
+        };
+        let n_indirect = context.indirect.len();
+        if let Some(bad) = set.items.iter().find(|a| a.values.len() != n_indirect) {
+            return Err(format!(
+                "evaluate_alternatives returned an alternative of {} values for {n_indirect} indirect fluents",
+                bad.values.len()
+            ));
+        }
+        let alternatives: Box<[ffi::Alternative]> = set
+            .items
+            .into_iter()
+            .map(|a| {
+                let values = Box::into_raw(a.values.into_boxed_slice()).cast::<f64>();
+                ffi::Alternative {
+                    values,
+                    n_values: n_indirect,
+                    state: into_buffer(a.state),
+                    motion_plan: a
+                        .motion_plan
+                        .map_or_else(empty_motion_plan, into_ffi_motion_plan),
+                    feasible: u8::from(a.feasible),
+                }
+            })
+            .collect();
+        let n_alternatives = alternatives.len();
+        let complete = set.complete;
+        write_out(
+            set_out,
+            ffi::AnswerSet {
+                alternatives: Box::into_raw(alternatives).cast::<ffi::Alternative>(),
+                n_alternatives,
+                omitted_bound: if complete {
+                    f64::INFINITY
+                } else {
+                    set.omitted_bound
+                },
+                complete: u8::from(complete),
+                plugin_data: std::ptr::null_mut(),
+            },
+            "answer set",
+        )
+    })
+}
+
+unsafe extern "C" fn free_answer_set(set: *mut ffi::AnswerSet) {
+    if set.is_null() {
+        return;
+    }
+    // SAFETY: the host passes back the set `evaluate_alternatives` filled, exactly once.
+    let set = unsafe { &mut *set };
+    if set.alternatives.is_null() {
+        return;
+    }
+    // SAFETY: from a boxed slice of exactly `n_alternatives` entries.
+    let alternatives = unsafe {
+        Box::from_raw(std::ptr::slice_from_raw_parts_mut(
+            set.alternatives,
+            set.n_alternatives,
+        ))
+    };
+    for mut a in alternatives {
+        if !a.values.is_null() {
+            // SAFETY: from a boxed slice of exactly `n_values` doubles.
+            drop(unsafe {
+                Box::from_raw(std::ptr::slice_from_raw_parts_mut(a.values, a.n_values))
+            });
+        }
+        // SAFETY: from `into_buffer` and `into_ffi_motion_plan`, released once here.
+        unsafe {
+            free_buffer(a.state.data, a.state.len);
+            free_motion_plan(&mut a.motion_plan);
+        }
+    }
+    set.alternatives = std::ptr::null_mut();
+    set.n_alternatives = 0;
 }
 
 unsafe extern "C" fn free_buffer(data: *mut u8, len: usize) {

@@ -1,5 +1,7 @@
 //! The C header and the Rust types are one ABI: compile the header with the system C
-//! compiler and compare every `sizeof` and `offsetof` with the Rust side.
+//! compiler and compare every `sizeof` and `offsetof` with the Rust side; and the copy of
+//! the 1.0 header (`tests/fixtures/tmpnav_plugin_1_0.h`, taken before 1.1 was written)
+//! with the frozen 1.0 table `ffi::v1_0`, whose fields are the first fields of 1.1's.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::mem::{offset_of, size_of};
@@ -11,14 +13,29 @@ fn include_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("include")
 }
 
+/// A directory holding the 1.0 header under the name `tmpnav_plugin.h`.
+fn include_dir_1_0(scratch: &Path) -> PathBuf {
+    let dir = scratch.join("include-1.0");
+    std::fs::create_dir_all(&dir).unwrap();
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tmpnav_plugin_1_0.h");
+    std::fs::copy(fixture, dir.join("tmpnav_plugin.h")).unwrap();
+    dir
+}
+
 fn scratch_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("tmpnav-abi-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
-/// Compile `source` with `cc`, returning the compiler's output on failure.
+/// Compile `source` with `cc` against the current header, returning the compiler's
+/// output on failure.
 fn compile(source: &str, out: &Path, extra: &[&str]) -> Result<(), String> {
+    compile_with(&include_dir(), source, out, extra)
+}
+
+/// Compile `source` with `cc` against the header in `include`.
+fn compile_with(include: &Path, source: &str, out: &Path, extra: &[&str]) -> Result<(), String> {
     let dir = out.parent().unwrap();
     let c_file = dir.join("probe.c");
     std::fs::write(&c_file, source).unwrap();
@@ -26,7 +43,7 @@ fn compile(source: &str, out: &Path, extra: &[&str]) -> Result<(), String> {
         .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"])
         .args(extra)
         .arg("-I")
-        .arg(include_dir())
+        .arg(include)
         .arg(&c_file)
         .arg("-o")
         .arg(out)
@@ -113,25 +130,122 @@ fn layout_facts() -> Vec<(String, usize)> {
             motion_plan,
             free_buffer,
             free_error,
-            free_motion_plan
+            free_motion_plan,
+            size_of_request,
+            size_of_alternative,
+            size_of_answer_set,
+            reserved_1_1,
+            evaluate_alternatives,
+            free_answer_set
+        ]
+    );
+    sized!(
+        "tmpnav_request",
+        ffi::Request,
+        [cost_weights, n_weights, floor, ceiling, want_motion_plans]
+    );
+    sized!(
+        "tmpnav_alternative",
+        ffi::Alternative,
+        [values, n_values, state, motion_plan, feasible]
+    );
+    sized!(
+        "tmpnav_answer_set",
+        ffi::AnswerSet,
+        [
+            alternatives,
+            n_alternatives,
+            omitted_bound,
+            complete,
+            plugin_data
         ]
     );
     facts
 }
 
-#[test]
-fn every_size_and_offset_matches_the_c_compiler() {
-    let facts = layout_facts();
+/// `(C expression, Rust value)` for every size and offset of the 1.0 table.
+fn layout_facts_1_0() -> Vec<(String, usize)> {
+    let mut facts = Vec::new();
+    macro_rules! table {
+        ([$($field:ident),* $(,)?]) => {
+            facts.push((
+                "sizeof(tmpnav_plugin_table)".to_owned(),
+                size_of::<ffi::v1_0::PluginTable>(),
+            ));
+            $(facts.push((
+                format!("offsetof(tmpnav_plugin_table, {})", stringify!($field)),
+                offset_of!(ffi::v1_0::PluginTable, $field),
+            ));)*
+        };
+    }
+    table!([
+        abi_major,
+        abi_minor,
+        size_of_table,
+        size_of_param,
+        size_of_buffer,
+        size_of_fluents,
+        size_of_call,
+        size_of_answer,
+        size_of_waypoint,
+        size_of_motion_plan,
+        flags,
+        reserved,
+        name,
+        version,
+        description,
+        create,
+        destroy,
+        fluents,
+        initial_state,
+        evaluate,
+        lower_bound,
+        dominates,
+        state_key,
+        motion_plan,
+        free_buffer,
+        free_error,
+        free_motion_plan
+    ]);
+    // The structs 1.0 declares did not change in 1.1: the 1.0 header must agree with the
+    // current Rust types on every one of them.
+    for (expr, value) in layout_facts() {
+        let struct_name = expr
+            .trim_start_matches("sizeof(")
+            .trim_start_matches("offsetof(")
+            .split([',', ')'])
+            .next()
+            .unwrap_or_default()
+            .to_owned();
+        let in_1_0 = [
+            "tmpnav_param",
+            "tmpnav_buffer",
+            "tmpnav_fluents",
+            "tmpnav_call",
+            "tmpnav_answer",
+            "tmpnav_waypoint",
+            "tmpnav_motion_plan",
+        ];
+        if in_1_0.contains(&struct_name.as_str()) {
+            facts.push((expr, value));
+        }
+    }
+    facts
+}
+
+/// Compile a probe printing every fact's C value against the header in `include`, and
+/// list the facts whose C and Rust values differ.
+fn mismatches(include: &Path, facts: &[(String, usize)], name: &str) -> Vec<String> {
     let mut source = String::from(
         "#include <stddef.h>\n#include <stdio.h>\n#include \"tmpnav_plugin.h\"\nint main(void) {\n",
     );
-    for (expr, _) in &facts {
+    for (expr, _) in facts {
         source.push_str(&format!("    printf(\"%zu\\n\", (size_t){expr});\n"));
     }
     source.push_str("    return 0;\n}\n");
-    let dir = scratch_dir("layout");
+    let dir = scratch_dir(name);
     let exe = dir.join("probe");
-    compile(&source, &exe, &[]).unwrap();
+    compile_with(include, &source, &exe, &[]).unwrap();
     let output = Command::new(&exe).output().unwrap();
     assert!(output.status.success());
     let c_values: Vec<usize> = String::from_utf8(output.stdout)
@@ -140,14 +254,58 @@ fn every_size_and_offset_matches_the_c_compiler() {
         .map(|line| line.parse().unwrap())
         .collect();
     assert_eq!(c_values.len(), facts.len());
-    let mismatches: Vec<String> = facts
+    std::fs::remove_dir_all(dir).ok();
+    facts
         .iter()
         .zip(&c_values)
         .filter(|((_, rust), c)| rust != *c)
         .map(|((expr, rust), c)| format!("{expr}: C {c}, Rust {rust}"))
-        .collect();
-    assert!(mismatches.is_empty(), "layout mismatches:\n{mismatches:#?}");
-    std::fs::remove_dir_all(dir).ok();
+        .collect()
+}
+
+#[test]
+fn the_1_0_header_matches_the_frozen_1_0_table_and_the_unchanged_structs() {
+    let scratch = scratch_dir("layout-1.0");
+    let include = include_dir_1_0(&scratch);
+    let facts = layout_facts_1_0();
+    // The table and all seven 1.0 structs, each with its size and every field.
+    assert_eq!(facts.len(), 28 + 3 + 3 + 4 + 9 + 5 + 4 + 4);
+    let wrong = mismatches(&include, &facts, "probe-1.0");
+    assert!(wrong.is_empty(), "1.0 layout mismatches:\n{wrong:#?}");
+    std::fs::remove_dir_all(scratch).ok();
+}
+
+#[test]
+fn the_1_1_table_starts_with_the_1_0_table() {
+    use ffi::PluginTable as New;
+    use ffi::v1_0::PluginTable as Old;
+    assert!(size_of::<New>() > size_of::<Old>());
+    assert_eq!(offset_of!(New, size_of_request), size_of::<Old>());
+    for (old, new) in [
+        (offset_of!(Old, abi_major), offset_of!(New, abi_major)),
+        (
+            offset_of!(Old, size_of_table),
+            offset_of!(New, size_of_table),
+        ),
+        (offset_of!(Old, evaluate), offset_of!(New, evaluate)),
+        (offset_of!(Old, motion_plan), offset_of!(New, motion_plan)),
+        (
+            offset_of!(Old, free_motion_plan),
+            offset_of!(New, free_motion_plan),
+        ),
+    ] {
+        assert_eq!(old, new);
+    }
+    let sizes_1_0 = Old::expected_sizes();
+    let sizes_1_1 = New::expected_sizes();
+    assert_eq!(sizes_1_0[1..], sizes_1_1[1..8]);
+    assert_ne!(sizes_1_0[0], sizes_1_1[0]);
+}
+
+#[test]
+fn every_size_and_offset_matches_the_c_compiler() {
+    let wrong = mismatches(&include_dir(), &layout_facts(), "layout");
+    assert!(wrong.is_empty(), "layout mismatches:\n{wrong:#?}");
 }
 
 #[test]
@@ -194,18 +352,21 @@ fn the_table_header_macro_fills_the_sizes_the_rust_side_expects() {
     let source = "#include <stdio.h>\n#include \"tmpnav_plugin.h\"\n\
         static const tmpnav_plugin_table table = { TMPNAV_PLUGIN_TABLE_HEADER, 0u, 0u,\n\
         \"probe\", \"0\", \"probe\", NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL,\n\
-        NULL, NULL, NULL };\n\
+        NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL };\n\
         int main(void) {\n\
-        printf(\"%u %u %u %u %u %u %u %u\\n\", table.size_of_table, table.size_of_param,\n\
+        printf(\"%u %u %u %u %u %u %u %u %u %u %u %u\\n\", table.size_of_table, table.size_of_param,\n\
         table.size_of_buffer, table.size_of_fluents, table.size_of_call,\n\
-        table.size_of_answer, table.size_of_waypoint, table.size_of_motion_plan);\n\
+        table.size_of_answer, table.size_of_waypoint, table.size_of_motion_plan,\n\
+        table.size_of_request, table.size_of_alternative, table.size_of_answer_set,\n\
+        table.reserved_1_1);\n\
         return 0;\n}\n";
     compile(source, &exe, &[]).unwrap();
     let output = String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap();
-    let expected: Vec<String> = ffi::PluginTable::expected_sizes()
+    let mut expected: Vec<String> = ffi::PluginTable::expected_sizes()
         .iter()
         .map(|(_, size)| size.to_string())
         .collect();
+    expected.push("0".to_owned());
     assert_eq!(output.trim(), expected.join(" "));
     std::fs::remove_dir_all(dir).ok();
 }

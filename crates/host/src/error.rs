@@ -99,6 +99,38 @@ pub enum LoadError {
         /// Size the host expects.
         expected: u32,
     },
+    /// The table's size is not the size of a table of the minor version it declares.
+    #[error(
+        "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {found} in the plugin, but \
+         a table of ABI {}.{minor}, as it declares, is {expected} bytes (the plugin was compiled \
+         against a different tmpnav_plugin.h, or its version fields are wrong)",
+        path.display(), ffi::ABI_MAJOR
+    )]
+    TableSizeMismatch {
+        /// The plugin file.
+        path: PathBuf,
+        /// The minor version the table declares.
+        minor: u32,
+        /// Size the plugin declares.
+        found: u32,
+        /// Size of a table of that minor version.
+        expected: u32,
+    },
+    /// A table declares a minor version but leaves that version's size fields at 0 (a
+    /// C plugin recompiled against a newer header without filling the new sizes).
+    #[error(
+        "{}: the table declares ABI {}.{} but its size field for {type_name} is 0: fill the \
+         1.1 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_1 right after free_motion_plan",
+        path.display(), ffi::ABI_MAJOR, minor
+    )]
+    MissingSizes {
+        /// The plugin file.
+        path: PathBuf,
+        /// The minor version the table declares.
+        minor: u32,
+        /// C name of the first struct whose size is missing.
+        type_name: String,
+    },
     /// A Rust plugin's view of the SDK types differs from the host's (abi_stable).
     #[error(
         "{}: layout mismatch: the plugin was built against a different layout of the \

@@ -12,7 +12,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 use tmpnav_abi::ffi;
 use tmpnav_task::attachment::{
-    Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Waypoint,
+    Alternative, Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call,
+    MotionPlan, Request, Waypoint,
 };
 
 /// A plugin context: what `create` returned, with the fluent names it declared.
@@ -372,14 +373,15 @@ impl PluginAttachment {
 
     fn waypoints(
         &self,
+        call: &str,
         plan: &ffi::MotionPlan,
         context: &str,
     ) -> Result<MotionPlan, AttachmentError> {
-        let fail = |message: String| self.error("motion_plan", format!("{context}: {message}"));
+        let fail = |message: String| self.error(call, format!("{context}: {message}"));
         if plan.instantiation.is_null() {
             return Err(fail("returned a null instantiation label".to_owned()));
         }
-        let report = CallReport::new(self.name(), "motion_plan");
+        let report = CallReport::new(self.name(), "reading a motion plan");
         let instantiation = guarded::read_cstr(&report, plan.instantiation, limits::MAX_NAME_BYTES)
             .ok_or_else(|| {
                 fail(format!(
@@ -425,6 +427,104 @@ impl PluginAttachment {
         Ok(MotionPlan {
             instantiation,
             waypoints,
+        })
+    }
+}
+
+impl PluginAttachment {
+    /// Copy an answer set the plugin filled (every read guarded, every length capped) and
+    /// check it; the caller releases it with `free_answer_set` whatever this returns.
+    fn read_answer_set(
+        &self,
+        set: &ffi::AnswerSet,
+        request: &Request,
+        context: &str,
+    ) -> Result<Alternatives, AttachmentError> {
+        const CALL: &str = "evaluate_alternatives";
+        let fail = |message: String| self.error(CALL, format!("{context}: {message}"));
+        let report = CallReport::new(self.name(), "reading an answer set");
+        let raw = guarded::read_slice(
+            &report,
+            set.alternatives.cast_const(),
+            set.n_alternatives,
+            limits::MAX_ALTERNATIVES,
+            "list of alternatives",
+        )
+        .map_err(fail)?;
+        let n_indirect = self.indirect.len();
+        let mut items = Vec::with_capacity(raw.len());
+        for (i, alt) in raw.iter().enumerate() {
+            let at = |message: String| fail(format!("alternative {i}: {message}"));
+            if alt.n_values != n_indirect {
+                return Err(at(format!(
+                    "has {} values for {n_indirect} indirect fluents",
+                    alt.n_values
+                )));
+            }
+            let values = guarded::read_slice(
+                &report,
+                alt.values.cast_const(),
+                alt.n_values,
+                limits::MAX_FLUENTS,
+                "value array",
+            )
+            .map_err(at)?;
+            if alt.state.data.is_null() && alt.state.len != 0 {
+                return Err(at(format!(
+                    "returned a null state pointer with a length of {} bytes",
+                    alt.state.len
+                )));
+            }
+            let state = guarded::read_slice(
+                &report,
+                alt.state.data.cast_const(),
+                alt.state.len,
+                limits::MAX_STATE_BYTES,
+                "state",
+            )
+            .map_err(at)?;
+            let plan = &alt.motion_plan;
+            let motion_plan = if plan.instantiation.is_null() && plan.n_waypoints == 0 {
+                None
+            } else {
+                Some(self.waypoints(CALL, plan, &format!("{context}: alternative {i}"))?)
+            };
+            let feasible = match alt.feasible {
+                0 => false,
+                1 => true,
+                other => return Err(at(format!("has the feasible flag {other} (0 or 1)"))),
+            };
+            if feasible {
+                self.check_values(CALL, &format!("{context}: alternative {i}"), &values)?;
+            }
+            items.push(Alternative {
+                feasible,
+                values,
+                state: Arc::from(state),
+                motion_plan,
+            });
+        }
+        let complete = match set.complete {
+            0 => false,
+            1 => true,
+            other => return Err(fail(format!("has the complete flag {other} (0 or 1)"))),
+        };
+        let omitted_bound = if complete {
+            f64::INFINITY
+        } else {
+            set.omitted_bound
+        };
+        if omitted_bound.is_nan() || omitted_bound < request.floor {
+            return Err(fail(format!(
+                "returned an incomplete set with omitted_bound {omitted_bound}, which must be a \
+                 number no smaller than the request's floor {}",
+                request.floor
+            )));
+        }
+        Ok(Alternatives {
+            items,
+            omitted_bound,
+            complete,
         })
     }
 }
@@ -772,13 +872,111 @@ impl Attachment for PluginAttachment {
         if has_plan == 0 {
             return Ok(None);
         }
-        let converted = self.waypoints(&plan, &context);
+        let converted = self.waypoints("motion_plan", &plan, &context);
         if let Some(free_motion_plan) = self.table().free_motion_plan {
             // SAFETY: filled by this plugin's `motion_plan`, released exactly once.
             CallReport::new(self.name(), "free_motion_plan")
                 .during(|| unsafe { free_motion_plan(&mut plan) });
         }
         converted.map(Some)
+    }
+
+    fn evaluate_alternatives(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Alternatives, AttachmentError> {
+        let (Some(evaluate_alternatives), Some(free_answer_set)) = (
+            self.table().evaluate_alternatives,
+            self.table().free_answer_set,
+        ) else {
+            // A 1.0 plugin, or a 1.1 plugin without alternatives: its one answer.
+            let answer = self.evaluate(call)?;
+            let plan = if request.want_motion_plans && answer.feasible {
+                self.motion_plan(call)?
+            } else {
+                None
+            };
+            return Ok(Alternatives::single(answer, plan));
+        };
+        // Held for the call and for freeing what it returned.
+        let _guard = self.lock();
+        self.usable("evaluate_alternatives")?;
+        if !request.cost_weights.is_empty() && request.cost_weights.len() != self.indirect.len() {
+            return Err(self.error(
+                "evaluate_alternatives",
+                format!(
+                    "the planner passed {} cost weights for {} indirect fluents",
+                    request.cost_weights.len(),
+                    self.indirect.len()
+                ),
+            ));
+        }
+        // The call and the request point into copies the body owns: the planner's buffers
+        // may be freed while an abandoned call still reads them.
+        let state = call.state.to_vec();
+        let raw = self.raw_call("evaluate_alternatives", call, &state)?;
+        let weights = request.cost_weights.clone();
+        let (floor, ceiling) = (request.floor, request.ceiling);
+        let want_motion_plans = u8::from(request.want_motion_plans);
+        let ctx = Ctx(self.ctx);
+        let context = describe(call);
+        // SAFETY: the body owns the call, the request and the out-pointers, and captures
+        // only the context besides.
+        let (status, mut set, error) = {
+            let body = move || {
+                let _state = state;
+                let request = ffi::Request {
+                    cost_weights: if weights.is_empty() {
+                        std::ptr::null()
+                    } else {
+                        weights.as_ptr()
+                    },
+                    n_weights: weights.len(),
+                    floor,
+                    ceiling,
+                    want_motion_plans,
+                };
+                let mut set = ffi::AnswerSet {
+                    alternatives: std::ptr::null_mut(),
+                    n_alternatives: 0,
+                    omitted_bound: 0.0,
+                    complete: 0,
+                    plugin_data: std::ptr::null_mut(),
+                };
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the call, the request and the set are owned by
+                // this closure and valid for the duration of the call.
+                let status = unsafe {
+                    evaluate_alternatives(ctx.get(), &raw.call, &request, &mut set, &mut error)
+                };
+                (status, set, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("evaluate_alternatives", &context, body) }?
+        };
+        let error = error.0;
+        let read = if status == ffi::STATUS_OK {
+            Some(self.read_answer_set(&set, request, &context))
+        } else {
+            None
+        };
+        // SAFETY: filled (or left zeroed) by this plugin's `evaluate_alternatives`,
+        // released exactly once, also after an error return.
+        CallReport::new(self.name(), "free_answer_set")
+            .during(|| unsafe { free_answer_set(&mut set) });
+        self.status("evaluate_alternatives", status, error)
+            .map_err(|e| AttachmentError {
+                message: format!("{context}: {}", e.message),
+                ..e
+            })?;
+        match read {
+            Some(result) => result,
+            None => Err(self.error(
+                "evaluate_alternatives",
+                format!("{context}: returned the unknown status {status}"),
+            )),
+        }
     }
 
     fn thread_safe(&self) -> bool {

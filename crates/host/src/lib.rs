@@ -9,8 +9,10 @@
 //!
 //! Each with a [`LoadError`] naming the file and the reason: a file that is not a shared
 //! object; a library without the entry symbol `tmpnav_plugin_v1`; an ABI version too old
-//! or too new (major must be ours, minor at most ours); any struct whose size differs
-//! from ours; for Rust SDK plugins, any difference in the layout of the SDK's types
+//! or too new (major must be ours, minor at most ours: this host reads ABI 1.0 and 1.1); a
+//! table whose size is not that of its minor's table (a 1.0 table is read as 1.0, its 1.1
+//! entries absent, and answered through `evaluate` alone); any struct whose size differs
+//! from ours, including a 1.1 table that leaves the 1.1 sizes at 0; for Rust SDK plugins, any difference in the layout of the SDK's types
 //! (abi_stable's checker, quoted); a malformed table (a required entry point or name is
 //! null); and `create()` failing, with the plugin's own message.
 //!
@@ -19,7 +21,10 @@
 //! Each becomes a [`tmpnav_task::attachment::AttachmentError`] naming the plugin and the
 //! call, never undefined behaviour on the host side: error returns (with the plugin's
 //! message), NaN, infinite or negative values of indirect fluents, null pointers where
-//! data is promised, buffers beyond the caps in [`limits`], unknown status or verdict
+//! data is promised, buffers beyond the caps in [`limits`], answer sets (ABI 1.1) with
+//! too many alternatives, a wrong number of values, flags other than 0 and 1, or an
+//! `omitted_bound` below the request's floor (every answer set is read inside the fault
+//! guard and then released with the plugin's `free_answer_set`, also after an error), unknown status or verdict
 //! codes, and panics inside Rust plugins (the SDK catches them at the boundary and
 //! returns them as errors). With [`PluginOptions::call_timeout`], a call that runs
 //! past the limit fails too; it cannot be stopped, only abandoned (it keeps running on

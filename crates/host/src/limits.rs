@@ -12,3 +12,5 @@ pub const MAX_MESSAGE_BYTES: usize = 1 << 16;
 pub const MAX_NAME_BYTES: usize = 4096;
 /// Most indirect fluents one plugin may declare.
 pub const MAX_FLUENTS: usize = 64;
+/// Most alternatives in one answer set (ABI 1.1).
+pub const MAX_ALTERNATIVES: usize = 1 << 16;

@@ -102,7 +102,7 @@ impl Plugin {
                 message: strip_path(&e.to_string(), path),
             })?;
         let table = read_table(path, &library)?;
-        let layout_checked = check_rust_layout(path, &library)?;
+        let layout_checked = check_rust_layout(path, &library, table.abi_minor)?;
         let info = PluginInfo {
             name: static_str(path, table.name, "name")?,
             version: static_str(path, table.version, "version")?,
@@ -365,27 +365,52 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
             found: (major, minor),
         });
     }
-    // The size of the table comes next; it was read before reading the whole table.
+    // The size of the table comes next: a table of minor m has exactly the size of minor
+    // m's table (the entries later minors append are absent from it).
     let table_size = words[2];
-    let expected = ffi::PluginTable::expected_sizes();
-    if table_size != expected[0].1 {
-        return Err(LoadError::SizeMismatch {
+    let (expected, minor_size) = if minor == ffi::v1_0::ABI_MINOR {
+        (
+            ffi::v1_0::PluginTable::expected_sizes().to_vec(),
+            ffi::v1_0::PluginTable::expected_sizes()[0].1,
+        )
+    } else {
+        (
+            ffi::PluginTable::expected_sizes().to_vec(),
+            ffi::PluginTable::expected_sizes()[0].1,
+        )
+    };
+    if table_size != minor_size {
+        return Err(LoadError::TableSizeMismatch {
             path: path.to_owned(),
-            type_name: expected[0].0.to_owned(),
+            minor,
             found: table_size,
-            expected: expected[0].1,
+            expected: minor_size,
         });
     }
-    // The version and the table size are ours, so the table has our layout (for C
-    // plugins, as far as sizes can tell; Rust plugins are checked further below). A table
-    // shorter than it says faults inside the guard; a misaligned one is read unaligned.
-    let Some(table) = guarded::read_value(&report, table_ptr) else {
+    // The version and the table size are those of a table we know, so the table has its
+    // layout (for C plugins, as far as sizes can tell; Rust plugins are checked further
+    // below). A table shorter than it says faults inside the guard; a misaligned one is
+    // read unaligned.
+    let table = if minor == ffi::v1_0::ABI_MINOR {
+        guarded::read_value(&report, table_ptr.cast::<ffi::v1_0::PluginTable>())
+            .map(|old| ffi::PluginTable::from_v1_0(&old))
+    } else {
+        guarded::read_value(&report, table_ptr)
+    };
+    let Some(table) = table else {
         return Err(LoadError::NullTable {
             path: path.to_owned(),
         });
     };
     for ((type_name, expected), found) in expected.iter().zip(table.declared_sizes()) {
         if found != *expected {
+            if found == 0 && minor > ffi::v1_0::ABI_MINOR {
+                return Err(LoadError::MissingSizes {
+                    path: path.to_owned(),
+                    minor,
+                    type_name: (*type_name).to_owned(),
+                });
+            }
             return Err(LoadError::SizeMismatch {
                 path: path.to_owned(),
                 type_name: (*type_name).to_owned(),
@@ -410,7 +435,7 @@ fn other_major(library: &Library) -> Option<u32> {
 
 /// For a Rust SDK plugin, compare its abi_stable layout of the table with ours.
 /// Returns whether a layout was checked (false: a C plugin, no layout to check).
-fn check_rust_layout(path: &Path, library: &Library) -> Result<bool, LoadError> {
+fn check_rust_layout(path: &Path, library: &Library, minor: u32) -> Result<bool, LoadError> {
     // SAFETY: a data symbol; only its address is taken here.
     let Ok(symbol) = (unsafe { library.get::<*const c_void>(ffi::RUST_LAYOUT_SYMBOL) }) else {
         return Ok(false);
@@ -458,7 +483,12 @@ fn check_rust_layout(path: &Path, library: &Library) -> Result<bool, LoadError> 
     // plugin's layout) before returning.
     report
         .during(|| {
-            check_layout_compatibility(<ffi::PluginTable as StableAbi>::LAYOUT, plugin_layout)
+            let ours = if minor == ffi::v1_0::ABI_MINOR {
+                <ffi::v1_0::PluginTable as StableAbi>::LAYOUT
+            } else {
+                <ffi::PluginTable as StableAbi>::LAYOUT
+            };
+            check_layout_compatibility(ours, plugin_layout)
                 .map_err(|errors| explanation_only(&errors.to_string()))
         })
         .map_err(|explanation| LoadError::LayoutMismatch {
@@ -522,6 +552,10 @@ fn check_entry_points(path: &Path, table: &ffi::PluginTable) -> Result<(), LoadE
         (
             "free_motion_plan (required with motion_plan)",
             table.motion_plan.is_none() || table.free_motion_plan.is_some(),
+        ),
+        (
+            "free_answer_set (required with evaluate_alternatives)",
+            table.evaluate_alternatives.is_none() || table.free_answer_set.is_some(),
         ),
     ];
     match required.iter().find(|(_, present)| !present) {

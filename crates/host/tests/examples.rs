@@ -4,10 +4,10 @@
 
 mod common;
 
-use common::{c_euclid, c_fixture, compile_c, is_mapped, rust_fixture, scratch};
+use common::{c_euclid, c_euclid_1_0, c_fixture, compile_c, is_mapped, rust_fixture, scratch};
 use std::path::Path;
 use tmpnav_host::{LoadError, Plugin, PluginAttachment};
-use tmpnav_task::attachment::{Attachment, Call};
+use tmpnav_task::attachment::{Attachment, Call, Request};
 
 /// Regions whose centroids are easy by hand: a triangle with centroid (1, 1), an L of two
 /// rectangles (4×1 at (2, 0.5) and 1×3 at (0.5, 2.5), so (9.5/7, 9.5/7)), and a square
@@ -57,8 +57,70 @@ fn c_euclid_costs_are_straight_lines_between_centroids() {
     let dir = scratch("euclid-costs");
     let path = c_euclid(&dir);
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().name, "c-euclid");
+    assert_eq!(plugin.info().abi_version, (1, 1));
+    check_euclid_answers(&plugin);
+}
+
+/// The 1.0 source of c-euclid, compiled against the 1.0 header, loads on this (1.1) host
+/// as a 1.0 plugin and answers every call as the current example does, hand-computed.
+#[test]
+fn c_euclid_built_against_the_1_0_header_runs_unchanged() {
+    let dir = scratch("euclid-1.0");
+    let old = c_euclid_1_0(&dir);
+    let plugin = Plugin::load_path(&old).unwrap();
     assert_eq!(plugin.info().abi_version, (1, 0));
+    check_euclid_answers(&plugin);
+
+    // Call for call, the same answers as the 1.1 build (evaluate, the alternatives the host
+    // makes of it, lower bounds and motion plans), along a chain of states.
+    let new = Plugin::load_path(&c_euclid(&dir)).unwrap();
+    let (old, new) = (
+        plugin.create(&[], SCENARIO).unwrap(),
+        new.create(&[], SCENARIO).unwrap(),
+    );
+    let mut states = (old.initial_state().unwrap(), new.initial_state().unwrap());
+    assert_eq!(states.0, states.1);
+    let request = Request {
+        want_motion_plans: true,
+        ..Request::everything(vec![1.0, 0.0])
+    };
+    for hop in [
+        ["s", "far"],
+        ["far", "l"],
+        ["l", "s"],
+        ["s", "l"],
+        ["l", "far"],
+    ] {
+        let (a, b) = (
+            old.evaluate(&motion(&hop, &states.0)).unwrap(),
+            new.evaluate(&motion(&hop, &states.1)).unwrap(),
+        );
+        assert_eq!(a, b, "{hop:?}");
+        let (alt_a, alt_b) = (
+            old.evaluate_alternatives(&motion(&hop, &states.0), &request)
+                .unwrap(),
+            new.evaluate_alternatives(&motion(&hop, &states.1), &request)
+                .unwrap(),
+        );
+        assert_eq!(alt_a, alt_b, "{hop:?}");
+        assert_eq!(alt_a.items.len(), 1);
+        assert!(alt_a.complete);
+        assert_eq!(alt_a.items[0].values, a.values);
+        assert_eq!(alt_a.items[0].state, a.state);
+        assert_eq!(
+            alt_a.items[0].motion_plan,
+            old.motion_plan(&motion(&hop, &states.0)).unwrap()
+        );
+        assert_eq!(
+            old.lower_bound("goto_region", &hop, &hop).unwrap(),
+            new.lower_bound("goto_region", &hop, &hop).unwrap()
+        );
+        states = (a.state, b.state);
+    }
+}
+
+fn check_euclid_answers(plugin: &Plugin) {
+    assert_eq!(plugin.info().name, "c-euclid");
     assert!(!plugin.info().layout_checked);
     let euclid = plugin.create(&[], SCENARIO).unwrap();
     assert_eq!(euclid.indirect_fluents(), ["external", "bound"]);
@@ -277,7 +339,7 @@ fn the_listing_shows_plugins_and_refusals_and_skips_other_libraries() {
             euclid.version.as_str(),
             euclid.abi_version
         ),
-        ("c-euclid", "0.1.0", (1, 0))
+        ("c-euclid", "0.1.0", (1, 1))
     );
     assert_eq!(euclid.path, dir.join("libc_euclid.so"));
     assert_eq!(

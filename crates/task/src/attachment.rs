@@ -67,6 +67,87 @@ pub struct Answer {
     pub state: AttachmentState,
 }
 
+/// What the planner asks of [`Attachment::evaluate_alternatives`] besides the call.
+///
+/// The *weighted cost* of an alternative is `Σ_i cost_weights[i] · values[i]`: what taking
+/// it adds to the metric through the indirect fluents.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Request {
+    /// Weight of each indirect fluent in the action's cost, aligned with
+    /// [`Attachment::indirect_fluents`]; empty when the action's cost is not a
+    /// non-negative linear combination of them (then `floor` is 0, `ceiling` infinite).
+    pub cost_weights: Vec<f64>,
+    /// Alternatives of weighted cost below this may be left out (the planner has them).
+    pub floor: f64,
+    /// Alternatives of weighted cost above this may be left out.
+    pub ceiling: f64,
+    /// Whether every alternative must carry its motion plan (for output).
+    pub want_motion_plans: bool,
+}
+
+impl Request {
+    /// Every alternative, weighed by `cost_weights`, without motion plans.
+    pub fn everything(cost_weights: Vec<f64>) -> Request {
+        Request {
+            cost_weights,
+            floor: 0.0,
+            ceiling: f64::INFINITY,
+            want_motion_plans: false,
+        }
+    }
+
+    /// `Σ_i cost_weights[i] · values[i]` (0 without weights).
+    pub fn weighted_cost(&self, values: &[f64]) -> f64 {
+        self.cost_weights
+            .iter()
+            .zip(values)
+            .map(|(w, v)| w * v)
+            .sum()
+    }
+}
+
+/// One outcome of an action: the planner makes each feasible one a successor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alternative {
+    /// False when this outcome is not possible (it is skipped).
+    pub feasible: bool,
+    /// Values of the indirect fluents, aligned with [`Attachment::indirect_fluents`].
+    pub values: Vec<f64>,
+    /// The attachment state of the successor.
+    pub state: AttachmentState,
+    /// The motion of this outcome, when the request asked for motion plans and the
+    /// attachment has one.
+    pub motion_plan: Option<MotionPlan>,
+}
+
+/// Every outcome of one call (or those the request did not let the attachment leave out).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alternatives {
+    /// The outcomes, in the attachment's order (a plan records one by its position).
+    pub items: Vec<Alternative>,
+    /// A lower bound on the weighted cost of every alternative left out; infinite when
+    /// none was.
+    pub omitted_bound: f64,
+    /// True when nothing was left out.
+    pub complete: bool,
+}
+
+impl Alternatives {
+    /// One answer as the only alternative.
+    pub fn single(answer: Answer, motion_plan: Option<MotionPlan>) -> Alternatives {
+        Alternatives {
+            items: vec![Alternative {
+                feasible: answer.feasible,
+                values: answer.values,
+                state: answer.state,
+                motion_plan,
+            }],
+            omitted_bound: f64::INFINITY,
+            complete: true,
+        }
+    }
+}
+
 /// A failure inside an attachment. Distinct from an infeasible answer: an error is a
 /// fault (a plugin bug, a bad parameter) and stops the planner with a report.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -139,6 +220,26 @@ pub trait Attachment: Send + Sync {
     /// attachment has no such plan to show.
     fn motion_plan(&self, _call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
         Ok(None)
+    }
+
+    /// Every outcome of `call`, for which the planner makes one successor each: the
+    /// action is then a choice among the outcomes the attachment found, and the plan's
+    /// optimum is over all of them. The same call and request must give the same
+    /// alternatives in the same order (a plan records the one it takes by position). By
+    /// default the one answer of [`Attachment::evaluate`], with the motion plan of
+    /// [`Attachment::motion_plan`] when the request asks for motion plans.
+    fn evaluate_alternatives(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Alternatives, AttachmentError> {
+        let answer = self.evaluate(call)?;
+        let plan = if request.want_motion_plans && answer.feasible {
+            self.motion_plan(call)?
+        } else {
+            None
+        };
+        Ok(Alternatives::single(answer, plan))
     }
 
     /// Whether calls may be made concurrently from several threads.

@@ -693,6 +693,11 @@ static const tmpnav_plugin_table TABLE = {
     euclid_free_buffer,
     euclid_free_error,
     euclid_free_motion_plan,
+    /* ABI 1.1: the sizes of the 1.1 structs, then the 1.1 entry points. A straight line
+       has one outcome, so there are no alternatives: the host asks evaluate(). */
+    TMPNAV_PLUGIN_TABLE_SIZES_1_1,
+    NULL, /* evaluate_alternatives */
+    NULL, /* free_answer_set */
 };
 
 TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void) { return &TABLE; }

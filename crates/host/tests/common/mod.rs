@@ -21,8 +21,26 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// A directory in `dir` holding the copy of the 1.0 header (the abi crate's test fixture)
+/// under the name `tmpnav_plugin.h`, for building plugins as they were built under 1.0.
+pub fn include_dir_1_0(dir: &Path) -> PathBuf {
+    let include = dir.join("include-1.0");
+    std::fs::create_dir_all(&include).unwrap();
+    std::fs::copy(
+        workspace_root().join("crates/abi/tests/fixtures/tmpnav_plugin_1_0.h"),
+        include.join("tmpnav_plugin.h"),
+    )
+    .unwrap();
+    include
+}
+
 /// Compile C `source` into `out` as a shared object (strict warnings).
 pub fn compile_c(source: &Path, defines: &[&str], out: &Path) -> PathBuf {
+    compile_c_with(&include_dir(), source, defines, out)
+}
+
+/// [`compile_c`] against the header in `include`.
+pub fn compile_c_with(include: &Path, source: &Path, defines: &[&str], out: &Path) -> PathBuf {
     let mut command = Command::new("cc");
     command.args([
         "-std=c99",
@@ -36,7 +54,7 @@ pub fn compile_c(source: &Path, defines: &[&str], out: &Path) -> PathBuf {
         "-fPIC",
         "-O1",
     ]);
-    command.arg("-I").arg(include_dir());
+    command.arg("-I").arg(include);
     for define in defines {
         command.arg(format!("-D{define}"));
     }
@@ -55,6 +73,26 @@ pub fn compile_c(source: &Path, defines: &[&str], out: &Path) -> PathBuf {
 pub fn c_fixture(dir: &Path, stem: &str, defines: &[&str]) -> PathBuf {
     let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/broken.c");
     compile_c(&source, defines, &dir.join(format!("lib{stem}.so")))
+}
+
+/// `tests/fixtures/broken.c` built against the 1.0 header (a 1.0 plugin).
+pub fn c_fixture_1_0(dir: &Path, stem: &str, defines: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/broken.c");
+    let include = include_dir_1_0(dir);
+    compile_c_with(
+        &include,
+        &source,
+        defines,
+        &dir.join(format!("lib{stem}.so")),
+    )
+}
+
+/// The frozen 1.0 source of c-euclid (`tests/fixtures/c_euclid_1_0.c`) built against the
+/// 1.0 header, as a plugin author built it before ABI 1.1.
+pub fn c_euclid_1_0(dir: &Path) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/c_euclid_1_0.c");
+    let include = include_dir_1_0(dir);
+    compile_c_with(&include, &source, &[], &dir.join("libc_euclid_1_0.so"))
 }
 
 /// The c-euclid example compiled from its source (the same file cargo builds).

@@ -243,11 +243,15 @@ impl MotionCostPlugin for Faults {
     }
 }
 
-/// The SDK's table, with `evaluate` wrapped for the one fault the SDK cannot express.
+/// The SDK's table, with `evaluate` wrapped for the one fault the SDK cannot express, and
+/// without the 1.1 `evaluate_alternatives` (which would answer without the wrapper): the
+/// host then asks `evaluate` for the one answer.
 const SDK_TABLE: ffi::PluginTable = tmpnav_abi::sdk::table::<Faults>();
 
 static TABLE: ffi::PluginTable = ffi::PluginTable {
     evaluate: Some(evaluate_with_null_state),
+    evaluate_alternatives: None,
+    free_answer_set: None,
     ..SDK_TABLE
 };
 

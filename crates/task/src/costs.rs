@@ -149,3 +149,50 @@ fn term_lower_bound(
     }
     bound
 }
+
+/// The weight of each indirect fluent (aligned with [`Task::indirect`]) in what applying
+/// `op` adds to the metric being minimised, for [`crate::attachment::Request`]: the
+/// coefficients of the indirect fluents in the operator's unconditional action-cost terms.
+/// Empty when the cost is not such a non-negative linear combination (an indirect fluent
+/// in a conditional, non-linear or negatively weighted term, or written into a fluent the
+/// state keeps), so that the attachment is not asked to leave anything out by a weighing
+/// that would be wrong.
+pub fn indirect_weights(task: &Task, op: &Operator) -> Vec<f64> {
+    let n = task.indirect.len();
+    if matches!(task.metric, Metric::PlanLength) {
+        return vec![0.0; n];
+    }
+    let mut weights = vec![0.0; n];
+    let mut read = Vec::new();
+    for effect in op.eff_start.iter().chain(&op.eff_end) {
+        for numeric in &effect.numeric {
+            read.clear();
+            numeric.expr.fluents_read(&mut read);
+            if read.iter().any(|f| task.indirect.contains(f)) {
+                return Vec::new();
+            }
+        }
+        for (coef, expr) in &effect.cost {
+            read.clear();
+            expr.fluents_read(&mut read);
+            if !read.iter().any(|f| task.indirect.contains(f)) {
+                continue;
+            }
+            let (true, Some((_, terms))) = (effect.condition == Condition::True, expr.linear())
+            else {
+                return Vec::new();
+            };
+            for (var, a) in terms {
+                if let LinearVar::Fluent(f) = var
+                    && let Some(slot) = task.indirect.iter().position(|&i| i == f)
+                {
+                    weights[slot] += coef * a;
+                }
+            }
+        }
+    }
+    if weights.iter().any(|w| !w.is_finite() || *w < 0.0) {
+        return Vec::new();
+    }
+    weights
+}

@@ -4,7 +4,8 @@
 //! numeric fluents, attachment state; [`task`]), heuristics ([`heuristic`]), A* / weighted
 //! A* / greedy search ([`search`]), the sequential schedule of durative actions and its
 //! IPC plan output ([`plan_output`]), and the [`attachment::Attachment`] trait through
-//! which semantic attachments (motion-cost plugins) are called, with the check that an
+//! which semantic attachments (motion-cost plugins) are called (every alternative of a call
+//! a successor: [`outcomes`]), with the check that an
 //! attachment's fluent names are the domain's ([`binding`]). It knows nothing of
 //! geometry and nothing of the plugin ABI: `tmpnav-host` adapts a loaded plugin to
 //! [`attachment::Attachment`]. Plans are checked by `tmpnav-validate`, on the lifted
@@ -19,6 +20,7 @@ pub mod binding;
 pub mod costs;
 pub mod ground;
 pub mod heuristic;
+pub mod outcomes;
 pub mod plan_output;
 pub mod search;
 pub mod task;

@@ -8,9 +8,16 @@
 //! on an optimal path with its optimal g, so `min over open (g + h_admissible)` never
 //! exceeds the optimum (`h_admissible` = the heuristic when it is admissible, else 0).
 //!
-//! Applying an operator that reads an indirect fluent calls [`Attachment::evaluate`] with
-//! the trigger arguments the operator raised at start; the answer is cached by
-//! (operator, state key). An infeasible answer prunes only that successor. When the
+//! Applying an operator that reads an indirect fluent calls
+//! [`Attachment::evaluate_alternatives`] (through [`crate::outcomes::gather`], every
+//! alternative) with the trigger arguments the operator raised at start; the answer is
+//! cached by (operator, state key). **Every feasible alternative is a successor** of its
+//! own, with its own indirect values, cost and attachment state: the operator is a choice
+//! among the outcomes the attachment found, and since each is a search node like any
+//! other, A*'s optimum (and every bound below) is over all of them. The node records
+//! which alternative it took (its position), so that the plan can show that alternative's
+//! motion. An attachment without alternatives answers with its one
+//! [`Attachment::evaluate`] answer. An infeasible alternative prunes only itself. When the
 //! attachment is [`Attachment::thread_safe`], the uncached calls of one expansion run on
 //! several threads (`std::thread::scope`), unless its calls turn out quicker than a thread
 //! costs to start.
@@ -32,7 +39,7 @@
 //! dominated. A limit or Ctrl-C returns the incumbent as the best plan so far. A* with an
 //! admissible heuristic is optimal at its first plan, so there it changes nothing.
 
-use crate::attachment::{Answer, Attachment, AttachmentError, AttachmentState, Call};
+use crate::attachment::{Alternative, Attachment, AttachmentError, AttachmentState, Call};
 use crate::costs;
 use crate::heuristic::{Heuristic, HeuristicKind, RelaxedTask};
 use crate::task::{EPSILON, LinearVar, Metric, OpId, Sense, State, Task};
@@ -145,6 +152,10 @@ pub struct PlanStep {
     pub attachment_state: Option<AttachmentState>,
     /// The indirect values the attachment answered for this step.
     pub indirect_values: Option<Vec<f64>>,
+    /// Which of the call's alternatives the step took: its position among every
+    /// alternative [`crate::outcomes::gather`] returns for the step's call (0 for an
+    /// attachment without alternatives).
+    pub alternative: Option<usize>,
 }
 
 /// A plan with its cost.
@@ -216,6 +227,10 @@ pub struct Stats {
     pub attachment_calls: u64,
     /// Attachment answers served from the cache.
     pub cache_hits: u64,
+    /// Feasible alternatives over all attachment calls (cache misses): each a successor.
+    pub alternatives: u64,
+    /// The most feasible alternatives one call answered.
+    pub max_alternatives: u64,
     /// Successors pruned because the attachment said infeasible.
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.
@@ -303,6 +318,7 @@ struct Node {
     length: u32,
     duration: f64,
     indirect: Option<Vec<f64>>,
+    alternative: Option<usize>,
     open: bool,
 }
 
@@ -334,11 +350,16 @@ struct AttachmentCalls<'a> {
     attachment: &'a dyn Attachment,
     cache: Mutex<HashMap<(OpId, Vec<u8>), CachedAnswer>>,
     arity: usize,
+    /// Per operator, the weights of the indirect fluents in its cost (the request's).
+    weights: Vec<Vec<f64>>,
 }
+
+/// Every alternative of one call, shared between the cache and the expansion.
+type Outcomes = Arc<[Alternative]>;
 
 /// A cached answer, and whether it was prefetched and not yet looked up.
 struct CachedAnswer {
-    answer: Answer,
+    outcomes: Outcomes,
     prefetched: bool,
 }
 
@@ -350,7 +371,7 @@ impl AttachmentCalls<'_> {
         state: &AttachmentState,
         key: &[u8],
         stats: &mut Stats,
-    ) -> Result<Answer, SearchError> {
+    ) -> Result<Outcomes, SearchError> {
         let cache_key = (op, key.to_vec());
         if let Some(cached) = self.lock().get_mut(&cache_key) {
             if cached.prefetched {
@@ -358,18 +379,18 @@ impl AttachmentCalls<'_> {
             } else {
                 stats.cache_hits += 1;
             }
-            return Ok(cached.answer.clone());
+            return Ok(cached.outcomes.clone());
         }
-        let answer = self.evaluate(task, op, state)?;
-        stats.attachment_calls += 1;
+        let outcomes = self.evaluate(task, op, state)?;
+        count_call(stats, &outcomes);
         self.lock().insert(
             cache_key,
             CachedAnswer {
-                answer: answer.clone(),
+                outcomes: outcomes.clone(),
                 prefetched: false,
             },
         );
-        Ok(answer)
+        Ok(outcomes)
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<(OpId, Vec<u8>), CachedAnswer>> {
@@ -382,36 +403,40 @@ impl AttachmentCalls<'_> {
         task: &Task,
         op_id: OpId,
         state: &AttachmentState,
-    ) -> Result<Answer, SearchError> {
+    ) -> Result<Outcomes, SearchError> {
         let op = &task.operators[op_id];
         let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
         let trigger_args: Vec<&str> = op
             .attachment_trigger
             .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
             .unwrap_or_default();
-        let answer = self.attachment.evaluate(&Call {
+        let call = Call {
             action: &op.name,
             args: &args,
             trigger_args: &trigger_args,
             state,
             is_heuristic: false,
-        })?;
-        if answer.feasible && answer.values.iter().any(|v| !v.is_finite()) {
-            return Err(SearchError::NonFiniteAnswer {
-                attachment: self.attachment.name().to_owned(),
-                action: op.display_name(),
-                values: answer.values.clone(),
-            });
+        };
+        let outcomes =
+            crate::outcomes::gather(self.attachment, &call, &self.weights[op_id], false)?;
+        for alternative in outcomes.iter().filter(|a| a.feasible) {
+            if alternative.values.iter().any(|v| !v.is_finite()) {
+                return Err(SearchError::NonFiniteAnswer {
+                    attachment: self.attachment.name().to_owned(),
+                    action: op.display_name(),
+                    values: alternative.values.clone(),
+                });
+            }
+            if alternative.values.len() != self.arity {
+                return Err(SearchError::BadAnswer {
+                    attachment: self.attachment.name().to_owned(),
+                    action: op.display_name(),
+                    got: alternative.values.len(),
+                    expected: self.arity,
+                });
+            }
         }
-        if answer.feasible && answer.values.len() != self.arity {
-            return Err(SearchError::BadAnswer {
-                attachment: self.attachment.name().to_owned(),
-                action: op.display_name(),
-                got: answer.values.len(),
-                expected: self.arity,
-            });
-        }
-        Ok(answer)
+        Ok(Arc::from(outcomes))
     }
 
     /// Fill the cache for `ops` from `state`, on several threads.
@@ -451,7 +476,7 @@ impl AttachmentCalls<'_> {
         }
         let rest = &missing[done.len()..];
         let chunk = rest.len().div_ceil(threads.max(1)).max(1);
-        let mut results: Vec<Result<Vec<(OpId, Answer)>, SearchError>> = vec![Ok(done)];
+        let mut results: Vec<Result<Vec<(OpId, Outcomes)>, SearchError>> = vec![Ok(done)];
         results.extend(std::thread::scope(|s| {
             let handles: Vec<_> = rest
                 .chunks(chunk)
@@ -478,12 +503,12 @@ impl AttachmentCalls<'_> {
         }));
         let mut cache = self.lock();
         for r in results {
-            for (op, answer) in r? {
-                stats.attachment_calls += 1;
+            for (op, outcomes) in r? {
+                count_call(stats, &outcomes);
                 cache.insert(
                     (op, key.to_vec()),
                     CachedAnswer {
-                        answer,
+                        outcomes,
                         prefetched: true,
                     },
                 );
@@ -491,6 +516,14 @@ impl AttachmentCalls<'_> {
         }
         Ok(())
     }
+}
+
+/// Count one attachment call (a cache miss) and its feasible alternatives.
+fn count_call(stats: &mut Stats, outcomes: &[Alternative]) {
+    stats.attachment_calls += 1;
+    let feasible = outcomes.iter().filter(|a| a.feasible).count() as u64;
+    stats.alternatives += feasible;
+    stats.max_alternatives = stats.max_alternatives.max(feasible);
 }
 
 /// A plugin call quicker than this is not worth a thread of its own (spawning and joining
@@ -626,6 +659,17 @@ pub fn search(
         attachment: a,
         cache: Mutex::new(HashMap::new()),
         arity: a.indirect_fluents().len(),
+        weights: task
+            .operators
+            .iter()
+            .map(|op| {
+                if op.calls_attachment {
+                    costs::indirect_weights(task, op)
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect(),
     });
     let parallel = attachment.is_some_and(|a| a.thread_safe()) && options.threads > 1;
     let mut use_dominance = attachment.is_some();
@@ -697,6 +741,7 @@ pub fn search(
         length: 0,
         duration: 0.0,
         indirect: None,
+        alternative: None,
         open: true,
     });
     let h0_hash = node_hash(&hasher, &nodes[0].state, &nodes[0].att_key);
@@ -861,149 +906,162 @@ pub fn search(
                 Ok(x) => x,
                 Err(_) => continue,
             };
-            let (answer_values, child_att) = match (&calls, op.calls_attachment) {
-                (Some(calls), true) => {
-                    let answer = calls.call(task, op_id, &parent_att, &parent_key, &mut stats)?;
-                    if !answer.feasible {
-                        stats.pruned_infeasible += 1;
-                        continue;
+            // One successor per feasible alternative (one without an attachment call).
+            let outcomes: Vec<(Option<usize>, Option<Vec<f64>>, AttachmentState)> =
+                match (&calls, op.calls_attachment) {
+                    (Some(calls), true) => {
+                        let all = calls.call(task, op_id, &parent_att, &parent_key, &mut stats)?;
+                        let feasible: Vec<_> = all
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, a)| a.feasible)
+                            .map(|(i, a)| (Some(i), Some(a.values.clone()), a.state.clone()))
+                            .collect();
+                        stats.pruned_infeasible += (all.len() - feasible.len()) as u64;
+                        if all.is_empty() {
+                            stats.pruned_infeasible += 1;
+                        }
+                        feasible
                     }
-                    (Some(answer.values), answer.state)
-                }
-                _ => (None, parent_att.clone()),
-            };
-            let (child_state, end_cost) =
-                match task.apply_end(op, mid, duration, answer_values.as_deref()) {
-                    Ok(x) => x,
-                    Err(_) => continue,
+                    _ => vec![(None, None, parent_att.clone())],
                 };
-            stats.generated += 1;
-            let transition = crate::task::Transition {
-                state: child_state,
-                duration,
-                cost_terms: start_cost + end_cost,
-            };
-            let Some(step) = task.step_cost(&parent_state, time, length as usize, &transition)
-            else {
-                continue;
-            };
-            if step < -1e-9 {
-                return Err(SearchError::NegativeCost {
-                    action: op.display_name(),
-                    amount: -step,
-                });
-            }
-            let child_g = g + step.max(0.0);
-            let child_key = match (attachment, op.calls_attachment) {
-                (Some(a), true) => a.state_key(&child_att)?,
-                _ => parent_key.clone(),
-            };
-            let child_state = transition.state;
-            let hash = node_hash(&hasher, &child_state, &child_key);
-            let existing = index.get(&hash).and_then(|ids| {
-                ids.iter()
-                    .copied()
-                    .find(|&i| nodes[i].state == child_state && nodes[i].att_key == child_key)
-            });
-            let child_time = time + duration + EPSILON;
-            let is_preferred = use_preferred && preferred_here.contains(&op_id);
-            let child_id = match existing {
-                Some(i) => {
-                    if child_g >= nodes[i].g - 1e-12 || nodes[i].h.is_infinite() {
-                        continue;
-                    }
-                    let n = &mut nodes[i];
-                    n.g = child_g;
-                    n.parent = id;
-                    n.op = op_id;
-                    n.time = child_time;
-                    n.length = length + 1;
-                    n.duration = duration;
-                    n.indirect = answer_values;
-                    n.att = child_att;
-                    n.open = true;
-                    i
+            for (alternative, answer_values, child_att) in outcomes {
+                let (child_state, end_cost) =
+                    match task.apply_end(op, mid.clone(), duration, answer_values.as_deref()) {
+                        Ok(x) => x,
+                        Err(_) => continue,
+                    };
+                stats.generated += 1;
+                let transition = crate::task::Transition {
+                    state: child_state,
+                    duration,
+                    cost_terms: start_cost + end_cost,
+                };
+                let Some(step) = task.step_cost(&parent_state, time, length as usize, &transition)
+                else {
+                    continue;
+                };
+                if step < -1e-9 {
+                    return Err(SearchError::NegativeCost {
+                        action: op.display_name(),
+                        amount: -step,
+                    });
                 }
-                None => {
-                    let core = core_hash(&hasher, &child_state);
-                    let group = by_core
-                        .get_mut(&core)
-                        .and_then(|groups| same_state(groups, &nodes, &child_state));
-                    if let (true, Some(a), Some(group)) = (use_dominance, attachment, group) {
-                        {
-                            let mut dominated = false;
-                            for m in group.no_costlier_than(child_g) {
-                                if nodes[m].g <= child_g {
-                                    match a.dominates(&nodes[m].att, &child_att)? {
-                                        Some(true) => {
-                                            dominated = true;
-                                            break;
-                                        }
-                                        Some(false) => {}
-                                        None => {
-                                            use_dominance = false;
-                                            break;
+                let child_g = g + step.max(0.0);
+                let child_key = match (attachment, op.calls_attachment) {
+                    (Some(a), true) => a.state_key(&child_att)?,
+                    _ => parent_key.clone(),
+                };
+                let child_state = transition.state;
+                let hash = node_hash(&hasher, &child_state, &child_key);
+                let existing = index.get(&hash).and_then(|ids| {
+                    ids.iter()
+                        .copied()
+                        .find(|&i| nodes[i].state == child_state && nodes[i].att_key == child_key)
+                });
+                let child_time = time + duration + EPSILON;
+                let is_preferred = use_preferred && preferred_here.contains(&op_id);
+                let child_id = match existing {
+                    Some(i) => {
+                        if child_g >= nodes[i].g - 1e-12 || nodes[i].h.is_infinite() {
+                            continue;
+                        }
+                        let n = &mut nodes[i];
+                        n.g = child_g;
+                        n.parent = id;
+                        n.op = op_id;
+                        n.time = child_time;
+                        n.length = length + 1;
+                        n.duration = duration;
+                        n.indirect = answer_values;
+                        n.alternative = alternative;
+                        n.att = child_att;
+                        n.open = true;
+                        i
+                    }
+                    None => {
+                        let core = core_hash(&hasher, &child_state);
+                        let group = by_core
+                            .get_mut(&core)
+                            .and_then(|groups| same_state(groups, &nodes, &child_state));
+                        if let (true, Some(a), Some(group)) = (use_dominance, attachment, group) {
+                            {
+                                let mut dominated = false;
+                                for m in group.no_costlier_than(child_g) {
+                                    if nodes[m].g <= child_g {
+                                        match a.dominates(&nodes[m].att, &child_att)? {
+                                            Some(true) => {
+                                                dominated = true;
+                                                break;
+                                            }
+                                            Some(false) => {}
+                                            None => {
+                                                use_dominance = false;
+                                                break;
+                                            }
                                         }
                                     }
                                 }
-                            }
-                            if dominated {
-                                stats.pruned_dominated += 1;
-                                continue;
+                                if dominated {
+                                    stats.pruned_dominated += 1;
+                                    continue;
+                                }
                             }
                         }
+                        let h = h_cache.evaluate(&child_state, &mut stats);
+                        memory += child_state.heap_bytes() as u64
+                            + NODE_OVERHEAD
+                            + child_key.len() as u64
+                            + child_att.len() as u64;
+                        let new_id = nodes.len();
+                        nodes.push(Node {
+                            state: child_state,
+                            att: child_att,
+                            att_key: child_key,
+                            parent: id,
+                            op: op_id,
+                            g: child_g,
+                            h: h.unwrap_or(f64::INFINITY),
+                            time: child_time,
+                            length: length + 1,
+                            duration,
+                            indirect: answer_values,
+                            alternative,
+                            open: h.is_some(),
+                        });
+                        index.entry(hash).or_default().push(new_id);
+                        let groups = by_core.entry(core).or_default();
+                        match same_state(groups, &nodes, &nodes[new_id].state) {
+                            Some(group) => group.insert(child_g, new_id),
+                            None => groups.push(DominanceGroup {
+                                representative: new_id,
+                                by_cost: vec![(child_g, new_id)],
+                            }),
+                        }
+                        if h.is_none() {
+                            stats.dead_ends += 1;
+                            continue;
+                        }
+                        new_id
                     }
-                    let h = h_cache.evaluate(&child_state, &mut stats);
-                    memory += child_state.heap_bytes() as u64
-                        + NODE_OVERHEAD
-                        + child_key.len() as u64
-                        + child_att.len() as u64;
-                    let new_id = nodes.len();
-                    nodes.push(Node {
-                        state: child_state,
-                        att: child_att,
-                        att_key: child_key,
-                        parent: id,
-                        op: op_id,
-                        g: child_g,
-                        h: h.unwrap_or(f64::INFINITY),
-                        time: child_time,
-                        length: length + 1,
-                        duration,
-                        indirect: answer_values,
-                        open: h.is_some(),
-                    });
-                    index.entry(hash).or_default().push(new_id);
-                    let groups = by_core.entry(core).or_default();
-                    match same_state(groups, &nodes, &nodes[new_id].state) {
-                        Some(group) => group.insert(child_g, new_id),
-                        None => groups.push(DominanceGroup {
-                            representative: new_id,
-                            by_cost: vec![(child_g, new_id)],
-                        }),
-                    }
-                    if h.is_none() {
-                        stats.dead_ends += 1;
-                        continue;
-                    }
-                    new_id
+                };
+                let n = &nodes[child_id];
+                // The incumbent itself reaches here only when it was reopened more cheaply.
+                if task.is_goal(&n.state)
+                    && incumbent.is_none_or(|b| b == child_id || nodes[b].g > n.g)
+                {
+                    incumbent = Some(child_id);
+                    report(&nodes, child_id, &stats)?;
                 }
-            };
-            let n = &nodes[child_id];
-            // The incumbent itself reaches here only when it was reopened more cheaply.
-            if task.is_goal(&n.state) && incumbent.is_none_or(|b| b == child_id || nodes[b].g > n.g)
-            {
-                incumbent = Some(child_id);
-                report(&nodes, child_id, &stats)?;
+                counter += 1;
+                let (p, s) = priority(n.g, n.h);
+                // Later entries first among equals: depth-first among ties.
+                open.push(Reverse((Key(p.0), Key(s.0), u64::MAX - counter, child_id)));
+                if is_preferred {
+                    open_preferred.push(Reverse((p, s, u64::MAX - counter, child_id)));
+                }
+                memory += 48;
             }
-            counter += 1;
-            let (p, s) = priority(n.g, n.h);
-            // Later entries first among equals: depth-first among ties.
-            open.push(Reverse((Key(p.0), Key(s.0), u64::MAX - counter, child_id)));
-            if is_preferred {
-                open_preferred.push(Reverse((p, s, u64::MAX - counter, child_id)));
-            }
-            memory += 48;
         }
     }
 }
@@ -1103,6 +1161,7 @@ fn extract_plan(task: &Task, nodes: &[Node], goal: usize) -> Result<Plan, Search
             duration: printed,
             attachment_state: n.indirect.as_ref().map(|_| parent.att.clone()),
             indirect_values: n.indirect.clone(),
+            alternative: n.alternative,
         });
         t = round_to_grid(t + printed + EPSILON);
     }

@@ -4,6 +4,8 @@
 // The files keep their own `mod common;`, as when each was a binary of its own.
 #![allow(clippy::duplicate_mod)]
 
+#[path = "alternatives.rs"]
+mod alternatives;
 #[path = "anytime.rs"]
 mod anytime;
 #[path = "attachment.rs"]

@@ -224,6 +224,99 @@ fn the_rust_template_plans_the_office_problems_at_the_manhattan_optimum() {
     assert_close(metric, 55.0);
 }
 
+/// The optimum with the template's `pace=1` (ABI 1.1 alternatives): over visiting orders
+/// and a pace per trip, fast costing `d · (1 + 0.2 f)` and tiring by 2, slow costing
+/// `d · (1.3 + 0.2 f)` (the template's docs). Detours never help: fatigue only grows, so
+/// by the triangle inequality a detour costs at least the direct trip.
+fn paced_optimum(problem: &Path, allowed: &[bool]) -> f64 {
+    let centres = centroids(&workspace_root().join("scenarios/office.json"));
+    let cubicles = requested(problem);
+    let mut best = f64::INFINITY;
+    for order in permutations(&cubicles) {
+        let mut stops = vec!["s".to_owned()];
+        stops.extend(order.iter().cloned());
+        stops.push("l".to_owned());
+        let trips = stops.len() - 1;
+        for choice in 0..allowed.len().pow(trips as u32) {
+            let (mut fatigue, mut total, mut rest) = (0.0, 0.0, choice);
+            for w in stops.windows(2) {
+                let d = manhattan(centres[&w[0]], centres[&w[1]]);
+                let fast = allowed[rest % allowed.len()];
+                rest /= allowed.len();
+                if fast {
+                    total += d * (1.0 + 0.2 * fatigue);
+                    fatigue += 2.0;
+                } else {
+                    total += d * (1.3 + 0.2 * fatigue);
+                }
+            }
+            best = best.min(total + COLLECT_COST * cubicles.len() as f64);
+        }
+    }
+    best
+}
+
+#[test]
+fn the_rust_templates_alternatives_are_planned_over_and_validated() {
+    let dir = std::env::temp_dir().join(format!("tmpnav-pace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for problem in ["c2", "c4"] {
+        let path = workspace_root().join(format!("domains/office/{problem}.pddl"));
+        let expected = paced_optimum(&path, &[true, false]);
+        let (status, metric, report) = solve(problem, "rust-template", &["pace=1"]);
+        assert_eq!(status, "optimal", "{report:#}");
+        assert_close(metric, expected);
+        // Both paces matter: the optimum is below every fast-only and every slow-only
+        // plan, so the plan takes the slow pace somewhere, which the validator must find
+        // (the first alternative of every call is the fast one).
+        let fast_only = paced_optimum(&path, &[true]);
+        let slow_only = paced_optimum(&path, &[false]);
+        assert!(
+            metric < fast_only.min(slow_only) - 1e-6,
+            "{problem}: {metric} vs fast {fast_only}, slow {slow_only}"
+        );
+        // `tmpnav validate --plugin` re-evaluates the plan, whose file does not say which
+        // pace each trip took, and finds the planner's cost (the cheapest chain of paces).
+        let plan_file = dir.join(format!("{problem}.plan"));
+        let output = tmpnav(&[
+            "solve",
+            "--domain",
+            "domains/office.pddl",
+            "--problem",
+            &format!("domains/office/{problem}.pddl"),
+            "--scenario",
+            "scenarios/office.json",
+            "--plugin",
+            "rust-template",
+            "--param",
+            "pace=1",
+        ]);
+        assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+        std::fs::write(&plan_file, &output.stdout).unwrap();
+        let output = tmpnav(&[
+            "validate",
+            "--domain",
+            "domains/office.pddl",
+            "--problem",
+            &format!("domains/office/{problem}.pddl"),
+            "--plan",
+            plan_file.to_str().unwrap(),
+            "--scenario",
+            "scenarios/office.json",
+            "--plugin",
+            "rust-template",
+            "--param",
+            "pace=1",
+            "--json",
+        ]);
+        assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+        let validation: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+        assert_eq!(validation["valid"], true);
+        assert_close(validation["metric"].as_f64().unwrap(), metric);
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
 #[test]
 fn plugin_parameters_reach_the_plugin() {
     // scale=2 doubles the motions, not the collections.
@@ -326,7 +419,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(
         lines[0],
         format!(
-            "c-euclid       0.1.0  ABI 1.0  {}  (C, version and sizes checked, thread-safe)",
+            "c-euclid       0.1.0  ABI 1.1  {}  (C, version and sizes checked, thread-safe)",
             plugin_file("c_euclid").display()
         )
     );
@@ -342,7 +435,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(
         lines[3],
         format!(
-            "rust-template  0.1.0  ABI 1.0  {}  (Rust, layout checked, thread-safe)",
+            "rust-template  0.1.0  ABI 1.1  {}  (Rust, layout checked, thread-safe)",
             plugin_file("rust_template").display()
         )
     );
@@ -374,7 +467,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(mine["name"], "c-euclid");
     assert_eq!(mine["file_name"], "libmy_euclid.so");
     assert_eq!(mine["select_as"], "my_euclid");
-    assert_eq!(mine["abi_version"], "1.0");
+    assert_eq!(mine["abi_version"], "1.1");
     assert_eq!(mine["layout_checked"], false);
     assert!(entries.iter().any(|e| e["name"] == "rust-template"));
     std::fs::remove_dir_all(&dir).ok();

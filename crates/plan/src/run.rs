@@ -6,7 +6,8 @@ use std::time::{Duration, Instant};
 
 use tmpnav_host::{Plugin, PluginAttachment, PluginInfo, PluginOptions};
 use tmpnav_task::attachment::{
-    Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Waypoint,
+    Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Request,
+    Waypoint,
 };
 use tmpnav_task::search::{Options, Outcome, Plan, SearchResult};
 use tmpnav_task::task::{FluentId, Operator, Task};
@@ -68,8 +69,8 @@ pub fn load_problem(
     Ok((d, p))
 }
 
-/// An attachment that counts the calls and the time spent in `evaluate` (the motion
-/// searches) of the attachment it wraps.
+/// An attachment that counts the calls and the time spent in `evaluate` and
+/// `evaluate_alternatives` (the motion searches) of the attachment it wraps.
 pub struct Metered<'a> {
     inner: &'a dyn Attachment,
     calls: AtomicU64,
@@ -85,11 +86,11 @@ impl<'a> Metered<'a> {
             nanos: AtomicU64::new(0),
         }
     }
-    /// `evaluate` calls so far.
+    /// `evaluate` and `evaluate_alternatives` calls so far.
     pub fn calls(&self) -> u64 {
         self.calls.load(Ordering::Relaxed)
     }
-    /// Time inside `evaluate`, summed over threads.
+    /// Time inside `evaluate` and `evaluate_alternatives`, summed over threads.
     pub fn time(&self) -> Duration {
         Duration::from_nanos(self.nanos.load(Ordering::Relaxed))
     }
@@ -133,6 +134,20 @@ impl Attachment for Metered<'_> {
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
         self.inner.motion_plan(call)
     }
+    fn evaluate_alternatives(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Alternatives, AttachmentError> {
+        // Forwarded, so that the wrapped attachment's own alternatives are asked (the
+        // trait's default would ask `evaluate` and see one).
+        let clock = Instant::now();
+        let set = self.inner.evaluate_alternatives(call, request);
+        let nanos = u64::try_from(clock.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.nanos.fetch_add(nanos, Ordering::Relaxed);
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        set
+    }
     fn thread_safe(&self) -> bool {
         self.inner.thread_safe()
     }
@@ -163,6 +178,31 @@ impl Attachment for Optimistic<'_> {
             answer.values = vec![0.0; answer.values.len()];
         }
         Ok(answer)
+    }
+    fn evaluate_alternatives(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Alternatives, AttachmentError> {
+        // The wrapped attachment's alternatives; when none is feasible, the first (or a
+        // new one, keeping the state) is made feasible at no cost.
+        let mut set = self.0.evaluate_alternatives(call, request)?;
+        if !set.items.iter().any(|a| a.feasible) {
+            let n = self.0.indirect_fluents().len();
+            match set.items.first_mut() {
+                Some(first) => {
+                    first.feasible = true;
+                    first.values = vec![0.0; n];
+                }
+                None => set.items.push(tmpnav_task::attachment::Alternative {
+                    feasible: true,
+                    values: vec![0.0; n],
+                    state: AttachmentState::from(call.state),
+                    motion_plan: None,
+                }),
+            }
+        }
+        Ok(set)
     }
     fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
         self.0.state_key(state)
@@ -369,12 +409,9 @@ impl Session {
             state,
             is_heuristic: false,
         };
-        let plan = self
-            .attachment
-            .motion_plan(&call)
-            .map_err(|e| PlanError::Plugin(e.to_string()))?;
         let names = self.attachment.indirect_fluents();
         let values = step.indirect_values.clone().unwrap_or_default();
+        let plan = self.motion_of_step(task, op, &call, step.alternative, &values)?;
         let value_of = |name: &str| {
             names
                 .iter()
@@ -401,6 +438,42 @@ impl Session {
             waypoints,
             segments,
         }))
+    }
+
+    /// The motion plan of the alternative a plan step took: every alternative of the
+    /// step's call asked again, now with motion plans, and the recorded one taken. Its
+    /// values must be the ones the search used (the plugin is a pure function of the
+    /// call), or the plan would show a motion it was not costed with.
+    fn motion_of_step(
+        &self,
+        task: &Task,
+        op: &Operator,
+        call: &Call<'_>,
+        alternative: Option<usize>,
+        values: &[f64],
+    ) -> Result<Option<MotionPlan>, PlanError> {
+        let plugin_error = |e: AttachmentError| PlanError::Plugin(e.to_string());
+        let weights = tmpnav_task::costs::indirect_weights(task, op);
+        let all = tmpnav_task::outcomes::gather(&self.attachment, call, &weights, true)
+            .map_err(plugin_error)?;
+        let index = alternative.unwrap_or(0);
+        let Some(taken) = all.get(index) else {
+            return Err(PlanError::Plugin(format!(
+                "plugin `{}` answered {} with {} alternatives for the motion plans, but the                  search took alternative {index}: a plugin must answer the same call the same way",
+                self.info.name,
+                op.display_name(),
+                all.len()
+            )));
+        };
+        if !taken.feasible || taken.values != values {
+            return Err(PlanError::Plugin(format!(
+                "plugin `{}` answered {} differently when asked for the motion plans                  (alternative {index}: values {:?}, the search had {values:?}): a plugin must                  answer the same call the same way",
+                self.info.name,
+                op.display_name(),
+                taken.values
+            )));
+        }
+        Ok(taken.motion_plan.clone())
     }
 
     /// Why no plan exists: plan again with every infeasible answer accepted, then name
@@ -445,12 +518,28 @@ impl Session {
                 state,
                 is_heuristic: false,
             };
-            let Ok(answer) = self.attachment.evaluate(&call) else {
+            let weights = tmpnav_task::costs::indirect_weights(&task, op);
+            let Ok(all) = tmpnav_task::outcomes::gather(&self.attachment, &call, &weights, false)
+            else {
                 continue;
             };
-            if answer.feasible {
+            if all.iter().any(|a| a.feasible) {
                 continue;
             }
+            // An infeasible answer's values say why (the belief plugins: the least
+            // goal-covariance trace reachable as `bound`).
+            let answer = all.into_iter().next().map_or_else(
+                || Answer {
+                    feasible: false,
+                    values: Vec::new(),
+                    state: AttachmentState::from(call.state),
+                },
+                |a| Answer {
+                    feasible: false,
+                    values: a.values,
+                    state: a.state,
+                },
+            );
             let to = trigger_args.get(1).copied().unwrap_or("?");
             let bound = self
                 .attachment

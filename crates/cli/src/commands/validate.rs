@@ -17,7 +17,7 @@ use crate::exit::Outcome;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Duration;
-use tmpnav_task::attachment::{Attachment, AttachmentState, Call};
+use tmpnav_task::attachment::{Alternative, Attachment, AttachmentState, Call};
 use tmpnav_task::plan_output::format_number;
 use tmpnav_task::task::{OpId, Task};
 use tmpnav_validate::indirect::StepEnd;
@@ -188,6 +188,15 @@ fn print_valid(v: &Validation, metric: &Metric, json: bool) {
 /// from the plugin's initial state, each step whose ground operator calls the attachment
 /// is evaluated (at its end happening, in time order) in the state the previous answers
 /// led to, and its values feed that step's end.
+///
+/// A plugin may answer a call with several feasible alternatives (ABI 1.1), and a plan
+/// file does not say which one the plan took. The validator then takes, over the plan's
+/// sequence of calls, the chain of alternatives of least total weighted cost (each call's
+/// weights those of its action's cost; a shortest path over the attachment states the
+/// alternatives reach, states with equal `state_key` merged): for the plan's own actions
+/// that is the chain the planner costed, since a cheaper one would have been a cheaper
+/// plan. When the action's cost is not linear in the indirect fluents, or more than
+/// [`MAX_CHAIN_STATES`] states are reached at one call, that is refused as not supported.
 fn re_evaluated(
     domain: &tmpnav_pddl::Domain,
     problem: &tmpnav_pddl::Problem,
@@ -201,7 +210,7 @@ fn re_evaluated(
         location: file.to_owned(),
         message,
     };
-    let mut state: AttachmentState = attachment
+    let initial: AttachmentState = attachment
         .initial_state()
         .map_err(|e| whole(e.to_string()))?;
     // Duration variants of one binding share name and arguments, hence the same call.
@@ -211,57 +220,71 @@ fn re_evaluated(
             .entry((op.name.as_str(), op.args.as_slice()))
             .or_insert(id);
     }
-    // Steps the grounding has no operator for: the plan must then be invalid (the
-    // validator says why), or the grounding pruned a reachable operator.
-    let mut missing: Vec<usize> = Vec::new();
-    let result = tmpnav_validate::validate_with_indirect(
+    // First pass: the first feasible alternative of every call, recording the calls.
+    let mut calls: Vec<OpId> = Vec::new();
+    let mut several = false;
+    let mut state = initial.clone();
+    let (first, missing) = pass(
         domain,
         problem,
         plan,
         file,
-        Some(source),
-        &mut |step: &StepEnd<'_>| {
-            let Some(&id) = operators.get(&(step.action, step.args)) else {
-                missing.push(step.step);
-                return Ok(Vec::new());
-            };
-            let op = &task.operators[id];
-            if !op.calls_attachment {
-                return Ok(Vec::new());
-            }
-            let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
-            let trigger_args: Vec<&str> = op
-                .attachment_trigger
-                .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
-                .unwrap_or_default();
-            let call = Call {
-                action: &op.name,
-                args: &args,
-                trigger_args: &trigger_args,
-                state: &state,
-                is_heuristic: false,
-            };
-            let answer = attachment.evaluate(&call).map_err(|e| e.to_string())?;
-            if !answer.feasible {
-                return Err(format!(
-                    "the plugin `{}` answers this motion infeasible from the belief the plan \
-                     reaches here",
-                    attachment.name()
-                ));
-            }
-            let names = attachment.indirect_fluents();
-            if answer.values.len() != names.len() {
-                return Err(format!(
-                    "the plugin `{}` answers {} values for its {} indirect fluents",
-                    attachment.name(),
-                    answer.values.len(),
-                    names.len()
-                ));
-            }
-            state = answer.state;
-            Ok(names.iter().cloned().zip(answer.values).collect())
+        source,
+        task,
+        &operators,
+        attachment.indirect_fluents(),
+        &mut |op| {
+            let feasible = feasible_alternatives(task, attachment, op, &state)?;
+            several |= feasible
+                .iter()
+                .any(|a| a.values != feasible[0].values || a.state != feasible[0].state);
+            calls.push(op);
+            let (values, next) = feasible
+                .into_iter()
+                .next()
+                .map(|a| (a.values, a.state))
+                .ok_or_else(|| infeasible(attachment))?;
+            state = next;
+            Ok(values)
         },
-    )?;
+    );
+    let result = if several {
+        match first {
+            Ok(_) => {
+                // The cheapest chain, then the validation again with its values.
+                let chain = cheapest_chain(task, attachment, &calls, initial)
+                    .map_err(|message| whole(message))?;
+                let mut next = chain.into_iter();
+                pass(
+                    domain,
+                    problem,
+                    plan,
+                    file,
+                    source,
+                    task,
+                    &operators,
+                    attachment.indirect_fluents(),
+                    &mut |_| {
+                        next.next()
+                            .ok_or_else(|| "the plan's calls changed".to_owned())
+                    },
+                )
+                .0
+            }
+            Err(e) => Err(PlanError {
+                message: format!(
+                    "{} (with the first feasible alternative at every step: the plugin `{}` \
+                     answers some steps with several, and the plan does not say which it took)",
+                    e.message,
+                    attachment.name()
+                ),
+                ..e
+            }),
+        }
+    } else {
+        first
+    };
+    let result = result?;
     if let Some(&k) = missing.first() {
         let step = &plan.steps[k];
         let lc = source.line_column(step.span.start);
@@ -279,4 +302,190 @@ fn re_evaluated(
         });
     }
     Ok(result)
+}
+
+/// Most attachment states the validator follows at one call when choosing among
+/// alternatives (see [`re_evaluated`]).
+pub const MAX_CHAIN_STATES: usize = 4096;
+
+/// The message for a call with no feasible alternative.
+fn infeasible(attachment: &dyn Attachment) -> String {
+    format!(
+        "the plugin `{}` answers this motion infeasible from the belief the plan reaches here",
+        attachment.name()
+    )
+}
+
+/// The feasible alternatives of `op` from `state`, each checked to have one value per
+/// indirect fluent; an error when there is none.
+fn feasible_alternatives(
+    task: &Task,
+    attachment: &dyn Attachment,
+    op: OpId,
+    state: &AttachmentState,
+) -> Result<Vec<Alternative>, String> {
+    let op = &task.operators[op];
+    let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
+    let trigger_args: Vec<&str> = op
+        .attachment_trigger
+        .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
+        .unwrap_or_default();
+    let call = Call {
+        action: &op.name,
+        args: &args,
+        trigger_args: &trigger_args,
+        state,
+        is_heuristic: false,
+    };
+    let weights = tmpnav_task::costs::indirect_weights(task, op);
+    let all = tmpnav_task::outcomes::gather(attachment, &call, &weights, false)
+        .map_err(|e| e.to_string())?;
+    let names = attachment.indirect_fluents();
+    let feasible: Vec<Alternative> = all.into_iter().filter(|a| a.feasible).collect();
+    if let Some(bad) = feasible.iter().find(|a| a.values.len() != names.len()) {
+        return Err(format!(
+            "the plugin `{}` answers {} values for its {} indirect fluents",
+            attachment.name(),
+            bad.values.len(),
+            names.len()
+        ));
+    }
+    if feasible.is_empty() {
+        return Err(infeasible(attachment));
+    }
+    Ok(feasible)
+}
+
+/// One validation pass, `values_of(op)` answering each call in time order; returns the
+/// result and the steps the grounding has no operator for.
+#[allow(clippy::too_many_arguments)]
+fn pass(
+    domain: &tmpnav_pddl::Domain,
+    problem: &tmpnav_pddl::Problem,
+    plan: &tmpnav_pddl::Plan,
+    file: &str,
+    source: &tmpnav_pddl::SourceFile,
+    task: &Task,
+    operators: &HashMap<(&str, &[String]), OpId>,
+    names: &[String],
+    values_of: &mut dyn FnMut(OpId) -> Result<Vec<f64>, String>,
+) -> (Result<Validation, PlanError>, Vec<usize>) {
+    // Steps the grounding has no operator for: the plan must then be invalid (the
+    // validator says why), or the grounding pruned a reachable operator.
+    let mut missing: Vec<usize> = Vec::new();
+    let result = tmpnav_validate::validate_with_indirect(
+        domain,
+        problem,
+        plan,
+        file,
+        Some(source),
+        &mut |step: &StepEnd<'_>| {
+            let Some(&id) = operators.get(&(step.action, step.args)) else {
+                missing.push(step.step);
+                return Ok(Vec::new());
+            };
+            if !task.operators[id].calls_attachment {
+                return Ok(Vec::new());
+            }
+            let values = values_of(id)?;
+            Ok(names.iter().cloned().zip(values).collect())
+        },
+    );
+    (result, missing)
+}
+
+/// The values, call by call, of the chain of alternatives of least total weighted cost
+/// along `calls` from `initial` (see [`re_evaluated`]).
+fn cheapest_chain(
+    task: &Task,
+    attachment: &dyn Attachment,
+    calls: &[OpId],
+    initial: AttachmentState,
+) -> Result<Vec<Vec<f64>>, String> {
+    struct Reached {
+        state: AttachmentState,
+        cost: f64,
+        parent: usize,
+        values: Vec<f64>,
+    }
+    let mut layers: Vec<Vec<Reached>> = vec![vec![Reached {
+        state: initial,
+        cost: 0.0,
+        parent: 0,
+        values: Vec::new(),
+    }]];
+    for (i, &op) in calls.iter().enumerate() {
+        let weights = tmpnav_task::costs::indirect_weights(task, &task.operators[op]);
+        let mut next: Vec<Reached> = Vec::new();
+        let mut by_key: HashMap<Vec<u8>, usize> = HashMap::new();
+        for (j, from) in layers[i].iter().enumerate() {
+            let feasible = match feasible_alternatives(task, attachment, op, &from.state) {
+                Ok(f) => f,
+                // Infeasible from this state: this chain ends here.
+                Err(_) => continue,
+            };
+            if weights.is_empty() && feasible.len() > 1 {
+                return Err(format!(
+                    "not supported: the plugin `{}` answers {} with several alternatives and \
+                     its cost is not a non-negative linear combination of the indirect \
+                     fluents, so the validator cannot tell which the plan took",
+                    attachment.name(),
+                    task.operators[op].display_name()
+                ));
+            }
+            for alternative in feasible {
+                let cost = from.cost
+                    + weights
+                        .iter()
+                        .zip(&alternative.values)
+                        .map(|(w, v)| w * v)
+                        .sum::<f64>();
+                let key = attachment
+                    .state_key(&alternative.state)
+                    .map_err(|e| e.to_string())?;
+                let reached = Reached {
+                    state: alternative.state,
+                    cost,
+                    parent: j,
+                    values: alternative.values,
+                };
+                match by_key.get(&key) {
+                    Some(&k) if next[k].cost <= cost => {}
+                    Some(&k) => next[k] = reached,
+                    None => {
+                        by_key.insert(key, next.len());
+                        next.push(reached);
+                    }
+                }
+            }
+        }
+        if next.is_empty() {
+            return Err(format!(
+                "{} (call {} of the plan, {}, from every state its alternatives reach)",
+                infeasible(attachment),
+                i + 1,
+                task.operators[op].display_name()
+            ));
+        }
+        if next.len() > MAX_CHAIN_STATES {
+            return Err(format!(
+                "not supported: the plugin's alternatives reach more than {MAX_CHAIN_STATES} \
+                 states at call {} of the plan",
+                i + 1
+            ));
+        }
+        layers.push(next);
+    }
+    let last = layers.last().map_or(&[][..], Vec::as_slice);
+    let Some(mut at) = (0..last.len()).min_by(|&a, &b| last[a].cost.total_cmp(&last[b].cost))
+    else {
+        return Ok(Vec::new());
+    };
+    let mut chain = Vec::with_capacity(calls.len());
+    for layer in layers[1..].iter().rev() {
+        chain.push(layer[at].values.clone());
+        at = layer[at].parent;
+    }
+    chain.reverse();
+    Ok(chain)
 }

@@ -149,6 +149,8 @@ pub fn plan_json(
             "generated": s.generated,
             "plugin_calls": run.calls,
             "cache_hits": s.cache_hits,
+            "alternatives": s.alternatives,
+            "max_alternatives": s.max_alternatives,
             "pruned_infeasible": s.pruned_infeasible,
             "pruned_dominated": s.pruned_dominated,
         },

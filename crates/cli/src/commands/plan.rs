@@ -233,8 +233,15 @@ fn report(session: &Session, run: &tmpnav_plan::PlanRun) {
     }
     let s = &run.result.stats;
     eprintln!(
-        "plugin calls {} (cache hits {}), expanded {} generated {}, pruned infeasible {} dominated {}",
-        run.calls, s.cache_hits, s.expanded, s.generated, s.pruned_infeasible, s.pruned_dominated
+        "plugin calls {} (cache hits {}, feasible alternatives {}, at most {} per call), expanded {} generated {}, pruned infeasible {} dominated {}",
+        run.calls,
+        s.cache_hits,
+        s.alternatives,
+        s.max_alternatives,
+        s.expanded,
+        s.generated,
+        s.pruned_infeasible,
+        s.pruned_dominated
     );
     eprintln!(
         "time: plugin create{} {:.3} s, task search {:.3} s, motion search {:.3} s, total {:.3} s",

@@ -234,7 +234,17 @@ fn re_evaluated(
         &operators,
         attachment.indirect_fluents(),
         &mut |op| {
-            let feasible = feasible_alternatives(task, attachment, op, &state)?;
+            let feasible = match feasible_alternatives(task, attachment, op, &state) {
+                Ok(f) => f,
+                // Once alternatives were seen, an infeasible call from the first ones' state
+                // need not be infeasible from another: record it and let the cheapest
+                // chain decide (the values of this pass are not used then).
+                Err(_) if several => {
+                    calls.push(op);
+                    return Ok(vec![0.0; attachment.indirect_fluents().len()]);
+                }
+                Err(e) => return Err(e),
+            };
             several |= feasible
                 .iter()
                 .any(|a| a.values != feasible[0].values || a.state != feasible[0].state);
@@ -252,8 +262,7 @@ fn re_evaluated(
         match first {
             Ok(_) => {
                 // The cheapest chain, then the validation again with its values.
-                let chain = cheapest_chain(task, attachment, &calls, initial)
-                    .map_err(|message| whole(message))?;
+                let chain = cheapest_chain(task, attachment, &calls, initial).map_err(whole)?;
                 let mut next = chain.into_iter();
                 pass(
                     domain,

@@ -52,7 +52,7 @@
  *     it never changes a field or struct an earlier minor has.
  * Source compatibility: compiling against this header builds a 1.1 table, which must
  * fill the 1.1 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after free_motion_plan (then
- * evaluate_alternatives and free_answer_set, or NULL). A plugin compiled against the 1.0
+ * evaluate_alternatives, free_answer_set and dominance_key, or NULL). A plugin compiled against the 1.0
  * header keeps working without being recompiled.
  *
  * What 1.1 adds: alternatives. evaluate_alternatives() may answer one call with several
@@ -317,6 +317,13 @@ typedef struct tmpnav_plugin_table {
     /* Required when evaluate_alternatives is set. Release everything *set points to (the
        alternatives, their values, states and motion plans), not the struct itself. */
     void (*free_answer_set)(tmpnav_answer_set *set);
+    /* Optional (NULL: every state in one class). A key such that dominates(a, b) can be
+       TMPNAV_VERDICT_YES only when a's key equals b's: the host asks dominates() only
+       between states of equal keys, so that a state is compared with its own class, not
+       with every stored state of the same facts (the belief plugins: the roadmap node and
+       arrival heading). Into *key_out (plugin-owned, freed by host with free_buffer). */
+    int32_t (*dominance_key)(void *ctx, const uint8_t *state, size_t state_len,
+                             tmpnav_buffer *key_out, char **error_out);
 } tmpnav_plugin_table;
 
 /* Marks the entry point exported even when a plugin is built with -fvisibility=hidden. */

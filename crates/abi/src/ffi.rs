@@ -307,6 +307,8 @@ pub type EvaluateAlternativesFn = unsafe extern "C" fn(
 /// `free_answer_set` (ABI 1.1): release what an [`AnswerSet`] points to (not the struct
 /// itself, which the host owns).
 pub type FreeAnswerSetFn = unsafe extern "C" fn(set: *mut AnswerSet);
+/// `dominance_key` (ABI 1.1): the class of states `dominates` compares a state with.
+pub type DominanceKeyFn = StateKeyFn;
 /// `free_buffer`: release a [`Buffer`]'s data.
 pub type FreeBufferFn = unsafe extern "C" fn(data: *mut u8, len: usize);
 /// `free_error`: release an error message.
@@ -466,6 +468,19 @@ pub struct PluginTable {
     >,
     /// Optional, required when `evaluate_alternatives` is set (1.1).
     pub free_answer_set: Option<unsafe extern "C" fn(set: *mut AnswerSet)>,
+    /// Optional (1.1; null: every state in one class). A key such that `dominates(a, b)`
+    /// can answer yes only when `a`'s key equals `b`'s: the host asks `dominates` only
+    /// between states of equal keys (the belief plugins: roadmap node and arrival
+    /// heading). Into `*key_out`, plugin-owned, freed by the host with `free_buffer`.
+    pub dominance_key: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            state: *const u8,
+            state_len: usize,
+            key_out: *mut Buffer,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
 }
 
 // SAFETY: the table is immutable after construction and holds only function pointers and
@@ -544,6 +559,7 @@ impl PluginTable {
             reserved_1_1: 0,
             evaluate_alternatives: None,
             free_answer_set: None,
+            dominance_key: None,
         }
     }
 }

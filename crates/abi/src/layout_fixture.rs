@@ -119,6 +119,15 @@ pub struct PluginTable {
         ) -> i32,
     >,
     pub free_answer_set: Option<unsafe extern "C" fn(set: *mut AnswerSet)>,
+    pub dominance_key: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            state: *const u8,
+            state_len: usize,
+            key_out: *mut Buffer,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
 }
 
 /// The [`crate::ffi::RustLayout`] describing the skewed table.

@@ -22,6 +22,7 @@
 //! | `lower_bound(ctx, call)` | no | once per action, when the heuristic's action costs are set up |
 //! | `dominates(ctx, a, b)` | no | when a successor has the facts of a stored node of no greater cost ("unknown" switches pruning off) |
 //! | `state_key(ctx, state)` | no | for every state the search stores, for duplicate detection and its answer cache |
+//! | `dominance_key(ctx, state)` (1.1) | no | for every new state, when dominance pruning is on: `dominates` is asked only between states of equal keys |
 //! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the returned plan (`tmpnav plan`), for 1.0 plugins and 1.1 plugins without `evaluate_alternatives` |
 //! | `evaluate_alternatives(ctx, call, request, set)` (1.1) | no | instead of `evaluate`, when set: every outcome of the action, each a successor; again with motion plans asked for, once per navigation step of the returned plan |
 //! | `destroy(ctx)` | yes | once, when the planner is done with the context |

@@ -191,6 +191,13 @@ pub trait MotionCostPlugin: Sized + Send + Sync + 'static {
     fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
         Ok(state.to_vec())
     }
+    /// The class of states [`Self::dominates`] compares `state` with (ABI 1.1): `dominates(a,
+    /// b)` may be `Some(true)` only when both keys are equal, and the host asks it only
+    /// then. The default, empty for every state, puts all states in one class.
+    fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
+        let _ = state;
+        Ok(Vec::new())
+    }
     /// The motion plan behind the answer to `call`, or `None`.
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, String> {
         let _ = call;
@@ -267,6 +274,7 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         free_motion_plan: Some(free_motion_plan),
         evaluate_alternatives: Some(evaluate_alternatives::<P>),
         free_answer_set: Some(free_answer_set),
+        dominance_key: Some(dominance_key::<P>),
     }
 }
 
@@ -653,6 +661,22 @@ unsafe extern "C" fn state_key<P: MotionCostPlugin>(
         let (context, state) =
             unsafe { (context::<P>(ctx)?, byte_arg(state, state_len, "state")?) };
         let key = context.plugin.state_key(state)?;
+        write_out(key_out, into_buffer(key), "key")
+    })
+}
+
+unsafe extern "C" fn dominance_key<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    state: *const u8,
+    state_len: usize,
+    key_out: *mut ffi::Buffer,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context and a state valid during the call.
+        let (context, state) =
+            unsafe { (context::<P>(ctx)?, byte_arg(state, state_len, "state")?) };
+        let key = context.plugin.dominance_key(state)?;
         write_out(key_out, into_buffer(key), "key")
     })
 }

@@ -136,7 +136,8 @@ fn layout_facts() -> Vec<(String, usize)> {
             size_of_answer_set,
             reserved_1_1,
             evaluate_alternatives,
-            free_answer_set
+            free_answer_set,
+            dominance_key
         ]
     );
     sized!(
@@ -352,7 +353,7 @@ fn the_table_header_macro_fills_the_sizes_the_rust_side_expects() {
     let source = "#include <stdio.h>\n#include \"tmpnav_plugin.h\"\n\
         static const tmpnav_plugin_table table = { TMPNAV_PLUGIN_TABLE_HEADER, 0u, 0u,\n\
         \"probe\", \"0\", \"probe\", NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL,\n\
-        NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL };\n\
+        NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL, NULL };\n\
         int main(void) {\n\
         printf(\"%u %u %u %u %u %u %u %u %u %u %u %u\\n\", table.size_of_table, table.size_of_param,\n\
         table.size_of_buffer, table.size_of_fluents, table.size_of_call,\n\

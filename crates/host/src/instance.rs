@@ -529,6 +529,43 @@ impl PluginAttachment {
     }
 }
 
+impl PluginAttachment {
+    /// `state_key` or `dominance_key`: the key of `state`, a buffer the plugin hands out.
+    fn key(
+        &self,
+        call: &'static str,
+        entry: ffi::StateKeyFn,
+        state: &[u8],
+    ) -> Result<Vec<u8>, AttachmentError> {
+        // Held for the call and for freeing what it returned: the free functions belong
+        // to the plugin too, and are serialised with it when it is not thread-safe.
+        let _guard = self.lock();
+        self.usable(call)?;
+        let state = state.to_vec();
+        let ctx = Ctx(self.ctx);
+        // SAFETY: the body owns a copy of the state and its out-pointers.
+        let (status, key, error) = {
+            let body = move || {
+                let mut key = ffi::Buffer {
+                    data: std::ptr::null_mut(),
+                    len: 0,
+                };
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the state and out-pointers are owned by this
+                // closure.
+                let status =
+                    unsafe { entry(ctx.get(), state.as_ptr(), state.len(), &mut key, &mut error) };
+                (status, key, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited(call, "", body) }?
+        };
+        let error = error.0;
+        self.status(call, status, error)?;
+        self.take_buffer(call, "key", key)
+    }
+}
+
 fn fluent_name(report: &CallReport, ptr: *const c_char) -> Result<String, String> {
     if ptr.is_null() {
         return Err("returned a null fluent name".to_owned());
@@ -796,36 +833,17 @@ impl Attachment for PluginAttachment {
     }
 
     fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
-        // Held for the call and for freeing what it returned: the free functions belong
-        // to the plugin too, and are serialised with it when it is not thread-safe.
-        let _guard = self.lock();
         let Some(state_key) = self.table().state_key else {
             return Ok(state.to_vec());
         };
-        self.usable("state_key")?;
-        let state = state.to_vec();
-        let ctx = Ctx(self.ctx);
-        // SAFETY: the body owns a copy of the state and its out-pointers.
-        let (status, key, error) = {
-            let body = move || {
-                let mut key = ffi::Buffer {
-                    data: std::ptr::null_mut(),
-                    len: 0,
-                };
-                let mut error: *mut c_char = std::ptr::null_mut();
-                // SAFETY: a live context; the state and out-pointers are owned by this
-                // closure.
-                let status = unsafe {
-                    state_key(ctx.get(), state.as_ptr(), state.len(), &mut key, &mut error)
-                };
-                (status, key, Message(error))
-            };
-            // SAFETY: see the comment above.
-            unsafe { self.limited("state_key", "", body) }?
+        self.key("state_key", state_key, state)
+    }
+
+    fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        let Some(dominance_key) = self.table().dominance_key else {
+            return Ok(Vec::new());
         };
-        let error = error.0;
-        self.status("state_key", status, error)?;
-        self.take_buffer("state_key", "key", key)
+        self.key("dominance_key", dominance_key, state)
     }
 
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {

@@ -42,7 +42,8 @@ pub struct PluginInfo {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PluginOptions {
     /// Longest one call into the plugin may take (`create`, `initial_state`, `evaluate`,
-    /// `lower_bound`, `dominates`, `state_key`, `motion_plan`); `None` waits forever.
+    /// `evaluate_alternatives`, `lower_bound`, `dominates`, `state_key`, `dominance_key`,
+    /// `motion_plan`); `None` waits forever.
     /// A call that exceeds it fails with an error naming the plugin and the call. The
     /// call cannot be stopped, only abandoned: it keeps running on its worker thread, the
     /// plugin is not called again, and its context and library are leaked until the

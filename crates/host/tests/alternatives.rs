@@ -276,6 +276,14 @@ fn a_rust_plugin_gets_the_1_1_entries_from_the_sdk() {
     assert!(!capped.complete);
     assert_eq!(capped.omitted_bound, 4.0);
 
+    // dominance_key (1.1) reaches the plugin's method: the state's first byte.
+    assert_eq!(three.dominance_key(b"start").unwrap(), b"s");
+    assert_eq!(three.dominance_key(b"").unwrap(), b"");
+    // A C plugin without the entry: every state in one class.
+    let dir = scratch("c-no-dominance-key");
+    let c = start(&c_fixture(&dir, "nokey", &["ALTERNATIVES"]), &[]);
+    assert_eq!(c.dominance_key(&[7]).unwrap(), b"");
+
     // A panic in the new entry point is an error, like in the others.
     let panicking = start(
         &path,

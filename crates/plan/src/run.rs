@@ -131,6 +131,9 @@ impl Attachment for Metered<'_> {
     fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
         self.inner.state_key(state)
     }
+    fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        self.inner.dominance_key(state)
+    }
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
         self.inner.motion_plan(call)
     }

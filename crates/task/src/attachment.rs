@@ -204,10 +204,20 @@ pub trait Attachment: Send + Sync {
     ///
     /// "Dominates" includes feasibility: an action sequence feasible from `b` must be
     /// feasible from `a`. The search drops a new node whose facts and fluents equal a stored
-    /// node's, whose cost so far is no lower, and whose attachment state that node's
-    /// dominates; it answers the first `None` by switching dominance pruning off.
+    /// node's, whose cost so far is no lower, whose [`Attachment::dominance_key`] is that
+    /// node's, and whose attachment state that node's dominates; it answers the first `None`
+    /// by switching dominance pruning off.
     fn dominates(&self, _a: &[u8], _b: &[u8]) -> Result<Option<bool>, AttachmentError> {
         Ok(None)
+    }
+
+    /// The class of states [`Attachment::dominates`] compares `state` with: `dominates(a,
+    /// b)` may be `Some(true)` only when `a`'s key equals `b`'s, and the search asks it only
+    /// then, so that a new node is compared with the stored nodes of its class (for the
+    /// belief plugins: the roadmap node and arrival heading), not with every node of the
+    /// same facts. By default empty: all states in one class.
+    fn dominance_key(&self, _state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        Ok(Vec::new())
     }
 
     /// A key identifying states that the attachment treats as equal, for duplicate

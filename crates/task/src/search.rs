@@ -24,7 +24,10 @@
 //!
 //! **Dominance pruning.** When the attachment answers [`Attachment::dominates`], a new node
 //! whose facts and fluents equal those of an existing node `m` with `g(m) ≤ g(new)` and
-//! whose attachment state is dominated by `m`'s is dropped. That is sound: the facts and
+//! whose attachment state is dominated by `m`'s is dropped. Only nodes of the same
+//! [`Attachment::dominance_key`] are compared (the attachment promises that states of
+//! different keys never dominate each other), so a new node is tested against its class,
+//! not against every node of its facts. That is sound: the facts and
 //! fluents being equal, every operator sequence applicable after the new node is applicable
 //! after `m` (the attachment promises that a continuation feasible from the dominated state
 //! is feasible from the dominating one, at no greater cost), so the best solution through
@@ -319,6 +322,8 @@ struct Node {
     duration: f64,
     indirect: Option<Vec<f64>>,
     alternative: Option<usize>,
+    /// [`Attachment::dominance_key`] of `att` (empty while dominance pruning is off).
+    dominance_key: Vec<u8>,
     open: bool,
 }
 
@@ -601,8 +606,9 @@ fn core_hash(hasher: &RandomState, state: &State) -> u64 {
     hasher.hash_one(state)
 }
 
-/// The nodes of one state (facts and fluents), for dominance tests: a representative
-/// node of that state, and every node of it with its cost `g` when it was stored, in
+/// The nodes of one state (facts and fluents) and one [`Attachment::dominance_key`], for
+/// dominance tests: a representative node of that class, and every node of it with its
+/// cost `g` when it was stored, in
 /// order of that cost, so that a new node is compared only with those no costlier than
 /// itself. (A node reopened at a lower cost keeps its old place: it is then compared a
 /// little less often, which loses pruning, never soundness.)
@@ -626,15 +632,17 @@ impl DominanceGroup {
     }
 }
 
-/// The group of `state` among the groups of one state hash.
+/// The group of `state` and dominance key `key` among the groups of one state hash.
 fn same_state<'g>(
     groups: &'g mut [DominanceGroup],
     nodes: &[Node],
     state: &State,
+    key: &[u8],
 ) -> Option<&'g mut DominanceGroup> {
-    groups
-        .iter_mut()
-        .find(|g| nodes[g.representative].state == *state)
+    groups.iter_mut().find(|g| {
+        let n = &nodes[g.representative];
+        n.state == *state && n.dominance_key == key
+    })
 }
 
 /// Search `task` for a plan, calling `attachment` for the operators that read its
@@ -680,6 +688,10 @@ pub fn search(
     };
     let init_key = match attachment {
         Some(a) => a.state_key(&init_att)?,
+        None => Vec::new(),
+    };
+    let init_dominance_key = match attachment {
+        Some(a) => a.dominance_key(&init_att)?,
         None => Vec::new(),
     };
     let init_cost = task
@@ -742,6 +754,7 @@ pub fn search(
         duration: 0.0,
         indirect: None,
         alternative: None,
+        dominance_key: init_dominance_key,
         open: true,
     });
     let h0_hash = node_hash(&hasher, &nodes[0].state, &nodes[0].att_key);
@@ -952,6 +965,13 @@ pub fn search(
                     (Some(a), true) => a.state_key(&child_att)?,
                     _ => parent_key.clone(),
                 };
+                // The dominance class, asked only for new attachment states and only while
+                // dominance pruning is on.
+                let child_class = match (attachment, op.calls_attachment && use_dominance) {
+                    (Some(a), true) => a.dominance_key(&child_att)?,
+                    _ if use_dominance => nodes[id].dominance_key.clone(),
+                    _ => Vec::new(),
+                };
                 let child_state = transition.state;
                 let hash = node_hash(&hasher, &child_state, &child_key);
                 let existing = index.get(&hash).and_then(|ids| {
@@ -981,9 +1001,9 @@ pub fn search(
                     }
                     None => {
                         let core = core_hash(&hasher, &child_state);
-                        let group = by_core
-                            .get_mut(&core)
-                            .and_then(|groups| same_state(groups, &nodes, &child_state));
+                        let group = by_core.get_mut(&core).and_then(|groups| {
+                            same_state(groups, &nodes, &child_state, &child_class)
+                        });
                         if let (true, Some(a), Some(group)) = (use_dominance, attachment, group) {
                             {
                                 let mut dominated = false;
@@ -1027,11 +1047,17 @@ pub fn search(
                             duration,
                             indirect: answer_values,
                             alternative,
+                            dominance_key: child_class,
                             open: h.is_some(),
                         });
                         index.entry(hash).or_default().push(new_id);
                         let groups = by_core.entry(core).or_default();
-                        match same_state(groups, &nodes, &nodes[new_id].state) {
+                        match same_state(
+                            groups,
+                            &nodes,
+                            &nodes[new_id].state,
+                            &nodes[new_id].dominance_key,
+                        ) {
                             Some(group) => group.insert(child_g, new_id),
                             None => groups.push(DominanceGroup {
                                 representative: new_id,

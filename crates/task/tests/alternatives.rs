@@ -436,3 +436,98 @@ fn a_paging_promise_broken_is_an_error_not_a_partial_answer() {
          progress"
     );
 }
+
+#[test]
+fn dominance_is_asked_only_within_a_dominance_key() {
+    // Fatigue below 4 and from 4 up are two classes: a search that compared across them
+    // would ask `dominates` for states of different keys, which this attachment records.
+    struct Classed {
+        inner: Pacing,
+        across: std::sync::atomic::AtomicU64,
+        asked: std::sync::atomic::AtomicU64,
+    }
+    fn class(state: &[u8]) -> Vec<u8> {
+        vec![u8::from(Pacing::fatigue(state) >= 4)]
+    }
+    impl Attachment for Classed {
+        fn name(&self) -> &str {
+            "classed"
+        }
+        fn indirect_fluents(&self) -> &[String] {
+            self.inner.indirect_fluents()
+        }
+        fn trigger_fluent(&self) -> &str {
+            "triggered"
+        }
+        fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+            self.inner.initial_state()
+        }
+        fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+            self.inner.evaluate(call)
+        }
+        fn evaluate_alternatives(
+            &self,
+            call: &Call<'_>,
+            request: &Request,
+        ) -> Result<Alternatives, AttachmentError> {
+            self.inner.evaluate_alternatives(call, request)
+        }
+        fn lower_bound(
+            &self,
+            action: &str,
+            args: &[&str],
+            trigger_args: &[&str],
+        ) -> Result<Option<Vec<f64>>, AttachmentError> {
+            self.inner.lower_bound(action, args, trigger_args)
+        }
+        fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+            Ok(class(state))
+        }
+        fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, AttachmentError> {
+            use std::sync::atomic::Ordering::Relaxed;
+            self.asked.fetch_add(1, Relaxed);
+            if class(a) != class(b) {
+                self.across.fetch_add(1, Relaxed);
+            }
+            // Sound within a class (less fatigue is never worse); never yes across.
+            Ok(Some(
+                class(a) == class(b) && Pacing::fatigue(a) <= Pacing::fatigue(b),
+            ))
+        }
+    }
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let mut pruned = 0;
+    for seed in 0..6u64 {
+        let office = Office::random(seed, 3);
+        let expected = brute_force(&office, &[true, false]);
+        let att = Classed {
+            inner: Pacing::new(office, Offer::Both),
+            across: Default::default(),
+            asked: Default::default(),
+        };
+        let (domain, problem) =
+            common::parse_checked(&domain_text, &att.inner.office.problem(false));
+        let options = Options {
+            threads: 1,
+            ..Options::default()
+        };
+        let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+        let Outcome::Solved { plan, optimal } = result.outcome else {
+            panic!("seed {seed}: {:?}", result.outcome);
+        };
+        assert!(optimal);
+        assert!((plan.metric - expected).abs() < 1e-6, "seed {seed}");
+        use std::sync::atomic::Ordering::Relaxed;
+        assert!(
+            att.asked.load(Relaxed) > 0,
+            "seed {seed}: dominance was asked"
+        );
+        assert_eq!(
+            att.across.load(Relaxed),
+            0,
+            "seed {seed}: only within a class"
+        );
+        pruned += result.stats.pruned_dominated;
+    }
+    assert!(pruned > 0);
+}

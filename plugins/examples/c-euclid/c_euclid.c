@@ -698,6 +698,7 @@ static const tmpnav_plugin_table TABLE = {
     TMPNAV_PLUGIN_TABLE_SIZES_1_1,
     NULL, /* evaluate_alternatives */
     NULL, /* free_answer_set */
+    NULL, /* dominance_key: no dominates() either */
 };
 
 TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void) { return &TABLE; }

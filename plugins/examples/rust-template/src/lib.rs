@@ -305,6 +305,12 @@ impl MotionCostPlugin for ManhattanCost {
         Ok((ra == rb).then_some(fa <= fb))
     }
 
+    /// ABI 1.1: states of different regions never dominate one another, so tmpnav need
+    /// only compare states of the same region.
+    fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
+        Ok(self.current(state)?.as_bytes().to_vec())
+    }
+
     /// The L-shaped route: along x first, then along y.
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, String> {
         Ok(Some(self.route(call, "centre")?))
@@ -395,6 +401,7 @@ mod tests {
         assert!((tired.items[1].values[0] - 14.0 * 1.7).abs() < 1e-12);
         assert_eq!(plugin.dominates(b"a|0", b"a|2").unwrap(), Some(true));
         assert_eq!(plugin.dominates(b"a|2", b"a|0").unwrap(), Some(false));
+        assert_eq!(plugin.dominance_key(b"a|2").unwrap(), b"a");
         let err = ManhattanCost::create(&[("pace", "2")], SCENARIO)
             .err()
             .unwrap();

@@ -317,6 +317,60 @@ fn the_rust_templates_alternatives_are_planned_over_and_validated() {
     std::fs::remove_dir_all(dir).ok();
 }
 
+/// c-euclid's source as it was under ABI 1.0 (the host's frozen test fixture), compiled
+/// against the copy of the 1.0 header, into `dir`.
+fn c_euclid_built_against_1_0(dir: &Path) -> PathBuf {
+    let include = dir.join("include-1.0");
+    std::fs::create_dir_all(&include).unwrap();
+    std::fs::copy(
+        workspace_root().join("crates/abi/tests/fixtures/tmpnav_plugin_1_0.h"),
+        include.join("tmpnav_plugin.h"),
+    )
+    .unwrap();
+    let library = dir.join("libc_euclid_1_0.so");
+    let output = Command::new("cc")
+        .args([
+            "-std=c99", "-O2", "-shared", "-fPIC", "-Wall", "-Wextra", "-Werror",
+        ])
+        .arg("-I")
+        .arg(&include)
+        .arg(workspace_root().join("crates/host/tests/fixtures/c_euclid_1_0.c"))
+        .arg("-o")
+        .arg(&library)
+        .arg("-lm")
+        .output()
+        .expect("a C compiler `cc` on PATH");
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    library
+}
+
+#[test]
+fn a_c_plugin_built_against_the_1_0_header_runs_unchanged() {
+    let dir = std::env::temp_dir().join(format!("tmpnav-abi-1-0-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let old = c_euclid_built_against_1_0(&dir);
+    let output = tmpnav(&["plugins", old.to_str().unwrap(), "--json"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let listing: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let entry = &listing.as_array().unwrap()[0];
+    assert_eq!(entry["abi_version"], "1.0", "{listing:#}");
+    for problem in ["c2", "c4"] {
+        let (status, metric, report) = solve(problem, old.to_str().unwrap(), &[]);
+        let (_, metric_1_1, report_1_1) = solve(problem, "c-euclid", &[]);
+        assert_eq!(status, "optimal");
+        assert_eq!(metric, metric_1_1);
+        assert_eq!(report["plan"], report_1_1["plan"]);
+        assert_close(
+            metric,
+            optimum(
+                &workspace_root().join(format!("domains/office/{problem}.pddl")),
+                euclidean,
+            ),
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
 #[test]
 fn plugin_parameters_reach_the_plugin() {
     // scale=2 doubles the motions, not the collections.

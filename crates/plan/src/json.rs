@@ -84,6 +84,7 @@ pub fn plan_json(
                     "from": n.from,
                     "to": n.to,
                     "instantiation": n.instantiation,
+                    "alternative": n.alternative,
                     "external": n.external,
                     "bound": n.bound,
                     "values": n.values.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),

@@ -434,6 +434,7 @@ impl Session {
                 .get(1)
                 .map_or(String::new(), |s| (*s).to_owned()),
             instantiation,
+            alternative: step.alternative.unwrap_or(0),
             external: value_of("external"),
             bound: value_of("bound"),
             values: names.iter().cloned().zip(values.iter().copied()).collect(),
@@ -661,6 +662,8 @@ pub struct NavStep {
     pub to: String,
     /// The instantiation the plugin chose, when it gave a motion plan.
     pub instantiation: Option<String>,
+    /// Which of the call's alternatives the plan took (ABI 1.1; 0 when there is one).
+    pub alternative: usize,
     /// `external`, when the plugin writes it.
     pub external: Option<f64>,
     /// `bound`, when the plugin writes it.

@@ -193,7 +193,10 @@ typedef struct tmpnav_request {
     double ceiling;             /* alternatives of weighted cost above ceiling may be left
                                    out (the host will not use them); INFINITY: none may */
     uint8_t want_motion_plans;  /* 1: fill every alternative's motion_plan (the host shows
-                                   it); 0: motion plans may be left empty (the search) */
+                                   it); 0: motion plans may be left empty (the search).
+                                   It must not change which alternatives are returned,
+                                   their order or their values: the host asks the search's
+                                   call again with 1 to show the alternative a plan took */
 } tmpnav_request;
 
 /* ABI 1.1. One outcome of an action, an element of a tmpnav_answer_set. Everything it

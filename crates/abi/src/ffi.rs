@@ -184,7 +184,9 @@ pub struct Request {
     /// use them). `INFINITY` asks for all of them.
     pub ceiling: f64,
     /// 1: fill every alternative's motion plan (the host shows it); 0: motion plans may
-    /// be left empty (during the search).
+    /// be left empty (during the search). It must not change which alternatives are
+    /// returned, their order or their values: the host asks the search's call again with 1
+    /// to show the alternative a plan took.
     pub want_motion_plans: u8,
 }
 

@@ -70,7 +70,8 @@ pub struct Request {
     /// Alternatives whose weighted cost is above this may be left out (the host will not
     /// use them).
     pub ceiling: f64,
-    /// Whether every alternative must carry its motion plan (the host shows it).
+    /// Whether every alternative must carry its motion plan (the host shows it). It must
+    /// not change which alternatives are returned, their order or their values.
     pub want_motion_plans: bool,
 }
 

@@ -81,7 +81,9 @@ pub struct Request {
     pub floor: f64,
     /// Alternatives of weighted cost above this may be left out.
     pub ceiling: f64,
-    /// Whether every alternative must carry its motion plan (for output).
+    /// Whether every alternative must carry its motion plan (for output). It must not
+    /// change which alternatives are returned, their order or their values (the plan output
+    /// asks the search's call again with it, to show the alternative a plan took).
     pub want_motion_plans: bool,
 }
 

@@ -262,6 +262,8 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             "evaluated": s.evaluated,
             "attachment_calls": s.attachment_calls,
             "attachment_cache_hits": s.cache_hits,
+            "attachment_alternatives": s.alternatives,
+            "attachment_max_alternatives": s.max_alternatives,
             "pruned_infeasible": s.pruned_infeasible,
             "pruned_dominated": s.pruned_dominated,
             "memory_bytes": s.memory_bytes,
@@ -303,8 +305,14 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
         ));
         if s.attachment_calls + s.cache_hits > 0 {
             line.push_str(&format!(
-                "; attachment calls {} (cache hits {}, infeasible {}, dominated {})",
-                s.attachment_calls, s.cache_hits, s.pruned_infeasible, s.pruned_dominated
+                "; attachment calls {} (cache hits {}, feasible alternatives {}, at most {} per \
+                 call, infeasible {}, dominated {})",
+                s.attachment_calls,
+                s.cache_hits,
+                s.alternatives,
+                s.max_alternatives,
+                s.pruned_infeasible,
+                s.pruned_dominated
             ));
         }
         eprintln!("{line}");

@@ -91,6 +91,10 @@ fn child_case() {
         "evaluate" => {
             let _ = start(&library, None).evaluate(&call(&state));
         }
+        "evaluate_alternatives" => {
+            let request = tmpnav_task::attachment::Request::everything(vec![1.0]);
+            let _ = start(&library, None).evaluate_alternatives(&call(&state), &request);
+        }
         "evaluate_on_worker" => {
             let _ = start(&library, Some(Duration::from_secs(30))).evaluate(&call(&state));
         }
@@ -293,8 +297,13 @@ fn reads_of_lying_plugin_memory_are_reported_not_bare_faults() {
             "reading a returned buffer",
         ),
         ("FAULT_ABORT", "evaluate", "evaluate"),
+        (
+            "FAULT_LYING_ALTERNATIVES",
+            "evaluate_alternatives",
+            "reading an answer set",
+        ),
     ] {
-        let library = c_fixture(&dir, &define.to_lowercase(), &[define]);
+        let library = c_fixture(&dir, &define.to_lowercase(), &["ALTERNATIVES", define]);
         let output = in_child(
             "reads_of_lying_plugin_memory_are_reported_not_bare_faults",
             case,

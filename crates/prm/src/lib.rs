@@ -6,20 +6,23 @@
 //! preparing the per-edge estimator data ([`Prepared`], e.g. the Belief Roadmap transfer);
 //! the searches from a start belief to every instantiation of every region at once
 //! ([`search`]): the paper's breadth-first search, an exact label-correcting search over
-//! non-dominated (cost, Σ) labels, and Dijkstra for path length; and the motion costs of the
-//! paper's configurations ([`cost`]).
+//! non-dominated (cost, Σ) labels, and Dijkstra for path length; the motion costs of the
+//! paper's configurations ([`cost`]); and a bound of the collision risk of driving an edge
+//! with an uncertain position ([`risk`]), which the searches can constrain.
 //!
 //! The geometry comes through the [`Space`] trait, implemented for
 //! [`tmpnav_world::Scenario`] ([`scenario`]) and for a simple [`OpenField`] used by tests.
 //! Searches are generic over an [`tmpnav_ekf::Estimator`] and a [`cost::MotionCost`].
 
 pub mod cost;
+pub mod risk;
 pub mod roadmap;
 pub mod scenario;
 pub mod search;
 pub mod space;
 
 pub use cost::{MotionCost, PathLength, Uncertainty, UncertaintyAndDistance};
+pub use risk::RiskModel;
 pub use roadmap::{
     BuildTimings, Connection, Edge, Node, NodeKind, Prepared, Roadmap, RoadmapConfig,
 };

@@ -770,6 +770,9 @@ pub struct Prepared<E: Estimator> {
     // Spelt out, not `Slot<E>`: derive only bounds `E::Edge` when it sees the projection.
     #[allow(clippy::type_complexity)]
     pub(crate) edges: Vec<OnceLock<Box<Result<E::Edge, tmpnav_ekf::EkfError>>>>,
+    /// The collision-risk model the searches price edges with (none: every edge has
+    /// risk 0 and a search's collision budget is never reached).
+    pub risk: Option<std::sync::Arc<crate::risk::RiskModel>>,
 }
 
 impl<E: Estimator> Prepared<E> {
@@ -779,7 +782,22 @@ impl<E: Estimator> Prepared<E> {
         Ok(Self {
             estimator,
             edges: (0..roadmap.edges.len()).map(|_| OnceLock::new()).collect(),
+            risk: None,
         })
+    }
+
+    /// This data with a collision-risk model for the searches to use.
+    pub fn with_risk(mut self, risk: std::sync::Arc<crate::risk::RiskModel>) -> Self {
+        self.risk = Some(risk);
+        self
+    }
+
+    /// The collision-risk bound of driving edge `id` from `belief` ([`crate::risk`]); 0
+    /// without a risk model.
+    pub fn risk(&self, roadmap: &Roadmap, belief: &tmpnav_ekf::Belief, id: EdgeId) -> f64 {
+        self.risk
+            .as_ref()
+            .map_or(0.0, |r| r.edge_risk(roadmap, belief, id))
     }
 
     /// Number of edges (prepared or not).

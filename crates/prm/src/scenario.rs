@@ -70,6 +70,19 @@ impl Space for Scenario {
     fn instantiation_margin(&self) -> f64 {
         self.goal_margin
     }
+
+    /// The world's walls (obstacle edges and traced map boundaries included) and the four
+    /// sides of its bounds.
+    fn wall_segments(&self) -> Vec<crate::risk::Segment> {
+        let b = self.world.bounds();
+        let mut out: Vec<crate::risk::Segment> = self.world.walls().to_vec();
+        out.extend(crate::space::rectangle_sides(&(b.min, b.max)));
+        out
+    }
+
+    fn robot_radius(&self) -> f64 {
+        self.robot.radius
+    }
 }
 
 /// The filter models of the scenario's robot and sensor.

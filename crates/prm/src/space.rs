@@ -38,6 +38,19 @@ pub trait Space: Sync {
     fn instantiation_margin(&self) -> f64 {
         0.0
     }
+    /// Every wall segment the robot disc can collide with, the bounds' sides included (for
+    /// the collision risk of [`crate::risk`]).
+    fn wall_segments(&self) -> Vec<crate::risk::Segment>;
+    /// The bare radius of the robot disc (m): what execution counts as a collision, without
+    /// any planning clearance.
+    fn robot_radius(&self) -> f64;
+}
+
+/// The four sides of the rectangle (min, max).
+pub fn rectangle_sides(r: &Rectangle) -> [crate::risk::Segment; 4] {
+    let (lo, hi) = r;
+    let (a, b, c, d) = (*lo, Point2::new(hi.x, lo.y), *hi, Point2::new(lo.x, hi.y));
+    [[a, b], [b, c], [c, d], [d, a]]
 }
 
 /// An axis-aligned rectangle (min, max).
@@ -158,6 +171,17 @@ impl Space for OpenField {
     fn region_contains(&self, i: usize, p: &Point2<f64>) -> bool {
         let (lo, hi) = self.regions[i].1;
         p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y
+    }
+
+    fn wall_segments(&self) -> Vec<crate::risk::Segment> {
+        std::iter::once(&self.bounds)
+            .chain(&self.obstacles)
+            .flat_map(rectangle_sides)
+            .collect()
+    }
+
+    fn robot_radius(&self) -> f64 {
+        self.radius
     }
 }
 

@@ -1,0 +1,295 @@
+//! Collision risk of driving roadmap edges with an uncertain position: a per-step bound,
+//! summed over steps and edges (Boole's inequality), that the searches can constrain.
+//!
+//! **The model.** Along an edge the filter's covariance after each straight step (the
+//! *prior* of that step, before its readings: the robot drives with it) describes where
+//! the robot may be around the nominal step position `p`. For every wall segment `s` let
+//! `q` be its point nearest to `p`, `d = ‖q − p‖` and `n = (q − p)/d`. The segment lies in
+//! the half-plane `{x : nᵀ(x − p) ≥ d}` (the nearest point of a convex set defines a
+//! supporting line), so a disc of radius `r` centred at `p + e` can touch `s` only if
+//! `nᵀe > d − r`. With `e ~ N(0, Σ_xy)`, `nᵀe ~ N(0, nᵀ Σ_xy n)` and
+//!
+//! `P(disc touches s) ≤ Q((d − r) / σ_n)`, `σ_n² = nᵀ Σ_xy n`,
+//!
+//! Q the standard normal upper tail. Walls more than `r + `[`NEAR`] away are not listed per
+//! step: touching any of them needs `‖e‖ > NEAR`, and for a 2-D Gaussian
+//! `P(‖e‖ > c) ≤ P(eᵀΣ⁻¹e > c²/λ_max) = exp(−c² / (2 λ_max))`, one term per step for all
+//! of them. The step's bound is the sum over the listed walls plus that term; an edge's
+//! is the sum over its steps; a walk's the sum over its edges. Each sum is an upper bound
+//! of the probability that the disc touches a wall at one of the step positions (Boole).
+//!
+//! **Monotone in Σ.** The EKF prediction `Σ ↦ FΣFᵀ + R` and update `Σ ↦ (Σ⁻¹ + M)⁻¹` are
+//! monotone in the Loewner order for fixed Jacobians (maximum-likelihood readings), and
+//! `σ_n` and `λ_max` grow with Σ; so a label with a smaller covariance has a smaller risk
+//! on every continuation, and the exact search's dominance (which also compares the risk
+//! so far) stays sound.
+//!
+//! **What it does not cover.** Only the step positions are checked, not the motion
+//! between them (steps are `planner.step_length` apart, 0.5 m by default, against walls
+//! the disc is tested at every step); the turn in place at a node is not priced (the
+//! position barely moves; its heading noise shows in the next steps' covariances); the
+//! covariance is the filter's, i.e. the distribution of the true pose around the
+//! *estimate*, which equals the distribution around the nominal path only for a
+//! controller that keeps the estimate on the path (see `crates/sim`). The sum over steps
+//! counts one wall grazed at several consecutive steps several times, so the bound is
+//! loose by about the number of steps a wall stays close.
+
+use std::sync::OnceLock;
+
+use nalgebra::{Matrix2, Matrix3, Point2, Vector2};
+use tmpnav_ekf::{Belief, EdgeDrive, Models, TransferEstimator, filter::symmetrise};
+
+use crate::{EdgeId, roadmap::Roadmap};
+
+/// A wall segment (its two ends).
+pub type Segment = [Point2<f64>; 2];
+
+/// Walls whose margin (distance minus radius) at a step exceeds this (m) are covered by
+/// one term per step instead of one each (see the module docs).
+pub const NEAR: f64 = 3.0;
+
+/// A wall seen from one step position: the unit direction to its nearest point and the
+/// margin `d − r` (negative when the nominal disc already overlaps it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WallSide {
+    normal: Vector2<f64>,
+    margin: f64,
+}
+
+/// What the risk of one edge needs besides the start covariance.
+#[derive(Debug, Clone)]
+struct EdgeData {
+    f: Matrix3<f64>,
+    r: Matrix3<f64>,
+    information: Vec<Matrix3<f64>>,
+    walls: Vec<Vec<WallSide>>,
+}
+
+/// The walls, the robot radius and the filter models the risk of an edge is computed from,
+/// with each edge's belief-independent part (step factors, nearby walls per step) prepared
+/// on first use.
+#[derive(Debug)]
+pub struct RiskModel {
+    radius: f64,
+    segments: Vec<Segment>,
+    estimator: TransferEstimator,
+    edges: Vec<OnceLock<EdgeData>>,
+}
+
+/// The standard normal upper tail `Q(z) = P(N(0, 1) > z)`, from the complementary error
+/// function of Numerical Recipes (`erfcc`, fractional error below 1.2e-7), raised by that
+/// error so that it never falls below the true value.
+pub fn normal_tail(z: f64) -> f64 {
+    if z.is_nan() {
+        return 1.0;
+    }
+    let x = z / std::f64::consts::SQRT_2;
+    let a = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * a);
+    let poly = -a * a - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc_abs = t * poly.exp();
+    let erfc = if x >= 0.0 { erfc_abs } else { 2.0 - erfc_abs };
+    (0.5 * erfc * (1.0 + 2e-7)).min(1.0)
+}
+
+/// The point of segment `s` nearest to `p`.
+fn nearest_on(s: &Segment, p: &Point2<f64>) -> Point2<f64> {
+    let ab = s[1] - s[0];
+    let len2 = ab.norm_squared();
+    if len2 <= 0.0 {
+        return s[0];
+    }
+    let t = ((p - s[0]).dot(&ab) / len2).clamp(0.0, 1.0);
+    s[0] + ab * t
+}
+
+/// The bound of one step: listed walls plus the far term (see the module docs).
+fn step_bound(walls: &[WallSide], cov_xy: &Matrix2<f64>) -> f64 {
+    let mut sum = 0.0;
+    for w in walls {
+        let var = (w.normal.transpose() * cov_xy * w.normal)[(0, 0)].max(0.0);
+        sum += if var > 0.0 {
+            normal_tail(w.margin / var.sqrt())
+        } else if w.margin <= 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+    }
+    let largest = cov_xy.symmetric_eigenvalues().max().max(0.0);
+    if largest > 0.0 {
+        sum += (-(NEAR * NEAR) / (2.0 * largest)).exp();
+    }
+    sum
+}
+
+impl RiskModel {
+    /// The risk model of `roadmap`'s edges among `segments` for a disc of `radius` (the
+    /// bare robot radius: what the simulator counts as a collision), with the filter's
+    /// `models`.
+    pub fn new(roadmap: &Roadmap, segments: Vec<Segment>, radius: f64, models: Models) -> Self {
+        Self {
+            radius,
+            segments,
+            estimator: TransferEstimator { models },
+            edges: (0..roadmap.edges.len()).map(|_| OnceLock::new()).collect(),
+        }
+    }
+
+    /// The walls within `NEAR` of the disc at `p`, as seen from `p`.
+    fn walls_near(&self, p: &Point2<f64>) -> Vec<WallSide> {
+        self.segments
+            .iter()
+            .filter_map(|s| {
+                let q = nearest_on(s, p);
+                let delta = q - p;
+                let d = delta.norm();
+                let margin = d - self.radius;
+                if margin > NEAR {
+                    return None;
+                }
+                // A wall through the nominal position has no direction; any unit normal
+                // gives a tail of at least one half, which is all a bound can say.
+                let normal = if d > 0.0 {
+                    delta / d
+                } else {
+                    Vector2::new(1.0, 0.0)
+                };
+                Some(WallSide { normal, margin })
+            })
+            .collect()
+    }
+
+    fn data(&self, drive: &EdgeDrive, id: EdgeId) -> Option<&EdgeData> {
+        let slot = self.edges.get(id)?;
+        Some(slot.get_or_init(|| {
+            let (f, r, information) = self.estimator.step_factors(drive);
+            let walls = (0..drive.steps())
+                .map(|i| self.walls_near(&drive.step_position(i)))
+                .collect();
+            EdgeData {
+                f,
+                r,
+                information,
+                walls,
+            }
+        }))
+    }
+
+    /// The bound of the probability that the disc touches a wall at one of the step
+    /// positions of edge `id`, leaving its start with `belief` (before the turn onto the
+    /// edge, which is applied here as the estimators apply it). An edge id out of range
+    /// is certain collision (1): the caller passed another roadmap's edge.
+    pub fn edge_risk(&self, roadmap: &Roadmap, belief: &Belief, id: EdgeId) -> f64 {
+        let Some(edge) = roadmap.edges.get(id) else {
+            return 1.0;
+        };
+        let drive = &edge.drive;
+        let Some(data) = self.data(drive, id) else {
+            return 1.0;
+        };
+        let mut cov = belief.cov;
+        if let Some(turn) = drive.turn_from(belief.mean.z) {
+            cov += tmpnav_ekf::models::process_noise(
+                &belief.mean,
+                &turn,
+                &self.estimator.models.motion,
+            );
+        }
+        let mut total = 0.0;
+        for (walls, m) in data.walls.iter().zip(&data.information) {
+            cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
+            let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
+            total += step_bound(walls, &cov_xy);
+            if m.iter().any(|v| *v != 0.0) {
+                // (Σ⁻¹ + M)⁻¹ = (I + Σ M)⁻¹ Σ, defined for a singular Σ too.
+                if let Some(inv) = (Matrix3::identity() + cov * m).try_inverse() {
+                    cov = symmetrise(&(inv * cov));
+                }
+            }
+        }
+        total
+    }
+
+    /// The per-step bounds and nominal positions of edge `id` from `belief` (for tests and
+    /// reports): `(position, prior covariance of x and y, bound)` per straight step.
+    pub fn edge_steps(
+        &self,
+        roadmap: &Roadmap,
+        belief: &Belief,
+        id: EdgeId,
+    ) -> Vec<(Point2<f64>, Matrix2<f64>, f64)> {
+        let Some(edge) = roadmap.edges.get(id) else {
+            return Vec::new();
+        };
+        let drive = &edge.drive;
+        let Some(data) = self.data(drive, id) else {
+            return Vec::new();
+        };
+        let mut cov = belief.cov;
+        if let Some(turn) = drive.turn_from(belief.mean.z) {
+            cov += tmpnav_ekf::models::process_noise(
+                &belief.mean,
+                &turn,
+                &self.estimator.models.motion,
+            );
+        }
+        let mut out = Vec::with_capacity(data.walls.len());
+        for (i, (walls, m)) in data.walls.iter().zip(&data.information).enumerate() {
+            cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
+            let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
+            out.push((drive.step_position(i), cov_xy, step_bound(walls, &cov_xy)));
+            if m.iter().any(|v| *v != 0.0) {
+                if let Some(inv) = (Matrix3::identity() + cov * m).try_inverse() {
+                    cov = symmetrise(&(inv * cov));
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_tail_matches_known_values_and_never_undershoots() {
+        // Q(0) = 0.5, Q(1) = 0.158655254, Q(2) = 0.022750132, Q(3) = 0.001349898,
+        // Q(-1) = 0.841344746 (tables).
+        for (z, q) in [
+            (0.0, 0.5),
+            (1.0, 0.158_655_254),
+            (2.0, 0.022_750_132),
+            (3.0, 0.001_349_898),
+            (-1.0, 0.841_344_746),
+        ] {
+            let got = normal_tail(z);
+            assert!(got >= q * (1.0 - 1e-9), "Q({z}) = {got} < {q}");
+            assert!(
+                (got - q).abs() <= 1e-6 * q.max(1e-3),
+                "Q({z}) = {got}, expected {q}"
+            );
+        }
+    }
+
+    #[test]
+    fn step_bound_grows_with_the_covariance() {
+        let walls = [WallSide {
+            normal: Vector2::new(0.0, 1.0),
+            margin: 0.3,
+        }];
+        let small = Matrix2::new(0.01, 0.0, 0.0, 0.01);
+        let large = Matrix2::new(0.01, 0.0, 0.0, 0.04);
+        assert!(step_bound(&walls, &small) < step_bound(&walls, &large));
+        // σ_n = 0.1 m, margin 0.3 m: Q(3) plus a negligible far term.
+        assert!((step_bound(&walls, &small) - 0.001_349_898).abs() < 1e-6);
+    }
+}

@@ -277,6 +277,7 @@ fn office_has_information_rich_and_poor_routes() {
         belief: scenario::start_belief(&office),
         eta: office.planner.eta,
         targets: None,
+        collision_budget: f64::INFINITY,
     };
     let options = ExactOptions {
         tolerance: 0.02,

@@ -52,6 +52,9 @@ fn print_result(name: &str, roadmap: &Roadmap, result: &SearchResult) {
             RegionOutcome::Infeasible { best_goal_trace } => {
                 println!("  {name:>4}: infeasible (least goal trace {best_goal_trace:.4})")
             }
+            RegionOutcome::TooRisky { least_risk } => {
+                println!("  {name:>4}: too risky (least collision risk {least_risk:.4})")
+            }
             RegionOutcome::Unreached => println!("  {name:>4}: unreached"),
         }
     }
@@ -246,6 +249,7 @@ fn run() -> Result<(), String> {
         belief: scenario::start_belief(&scenario),
         eta: scenario.planner.eta,
         targets: None,
+        collision_budget: f64::INFINITY,
     };
     let label_cap: usize = env_number("BENCH_LABEL_CAP", 300_000)?;
     // With the library's near-exact 1e-9 the office search at d = 2 runs into any

@@ -32,6 +32,13 @@
 //!   enough (1e-2 m² finishes the office at d = 2 in about a second).
 //! * [`shortest_length`]: Dijkstra on edge length, for the path-length cost; beliefs are
 //!   then propagated along each instantiation's shortest path.
+//!
+//! With a finite [`Query::collision_budget`] every search also sums the collision-risk
+//! bound of each edge it drives ([`Prepared::risk`], [`crate::risk`]) and refuses walks
+//! whose sum exceeds the budget (a region reached only by such walks is
+//! [`RegionOutcome::TooRisky`], not infeasible); the exact search's labels carry the sum
+//! and a label dominates another only if its risk is no larger too (the risk is monotone
+//! in Σ, so this keeps the dominance sound).
 
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, VecDeque};
@@ -53,6 +60,9 @@ pub struct Query {
     pub eta: f64,
     /// Regions to answer; `None` for all.
     pub targets: Option<Vec<usize>>,
+    /// Bound on the summed collision risk of a walk ([`crate::risk`], priced by
+    /// [`Prepared::risk`]); `f64::INFINITY` for none (the risk is then not computed).
+    pub collision_budget: f64,
 }
 
 /// The chosen motion plan to one region.
@@ -70,6 +80,8 @@ pub struct RegionAnswer {
     pub path: Vec<NodeId>,
     /// Belief at each node of `path`.
     pub beliefs: Vec<Belief>,
+    /// The summed collision-risk bound of the walk (0 when the query set no budget).
+    pub risk: f64,
 }
 
 /// What a search found for one region.
@@ -81,6 +93,12 @@ pub enum RegionOutcome {
     Infeasible {
         /// The least goal trace seen.
         best_goal_trace: f64,
+    },
+    /// Instantiations were reached with trace(Σ) ≤ η, but only by walks whose collision
+    /// risk exceeds the query's budget.
+    TooRisky {
+        /// The least risk of such a walk.
+        least_risk: f64,
     },
     /// No instantiation reached (or the region was not a target).
     Unreached,
@@ -172,6 +190,12 @@ fn validate<E: Estimator>(
     if query.eta.is_nan() {
         return Err(PrmError::InvalidQuery("eta is NaN".into()));
     }
+    if query.collision_budget.is_nan() || query.collision_budget < 0.0 {
+        return Err(PrmError::InvalidQuery(format!(
+            "collision budget must be >= 0 (got {})",
+            query.collision_budget
+        )));
+    }
     let mut wanted = vec![query.targets.is_none(); roadmap.instances.len()];
     for &t in query.targets.iter().flatten() {
         *wanted
@@ -239,6 +263,8 @@ pub fn evaluate_walk<E: Estimator>(
 struct Board<'f> {
     best: Vec<Option<(f64, usize)>>,
     least_trace: Vec<f64>,
+    /// Per region, the least risk of a walk that met η (for [`RegionOutcome::TooRisky`]).
+    least_risk: Vec<f64>,
     wanted: Vec<bool>,
     /// Per region, a lower bound of the terminal cost at any of its instantiations.
     terminal_floor: Vec<f64>,
@@ -256,6 +282,7 @@ impl<'f> Board<'f> {
         Self {
             best: vec![None; n],
             least_trace: vec![f64::INFINITY; n],
+            least_risk: vec![f64::INFINITY; n],
             wanted,
             terminal_floor: vec![0.0; n],
             ceiling: vec![f64::INFINITY; n],
@@ -299,9 +326,21 @@ impl<'f> Board<'f> {
         floors.to_go[r][v] + self.terminal_floor[r]
     }
 
-    fn offer(&mut self, region: usize, total: f64, trace: f64, eta: f64, label: usize) {
+    /// Offers a walk to `region`: feasible when `trace ≤ query.eta` and `risk ≤
+    /// query.collision_budget`.
+    fn offer(
+        &mut self,
+        region: usize,
+        (total, trace, risk): (f64, f64, f64),
+        query: &Query,
+        label: usize,
+    ) {
         self.least_trace[region] = self.least_trace[region].min(trace);
-        if trace <= eta && self.best[region].is_none_or(|(c, _)| total < c) {
+        if trace > query.eta {
+            return;
+        }
+        self.least_risk[region] = self.least_risk[region].min(risk);
+        if risk <= query.collision_budget && self.best[region].is_none_or(|(c, _)| total < c) {
             self.best[region] = Some((total, label));
         }
     }
@@ -314,6 +353,9 @@ fn outcomes(
     (0..board.best.len())
         .map(|r| match board.best[r] {
             Some((cost, label)) => RegionOutcome::Feasible(answer(r, cost, label)),
+            None if board.least_risk[r].is_finite() => RegionOutcome::TooRisky {
+                least_risk: board.least_risk[r],
+            },
             None if board.least_trace[r].is_finite() => RegionOutcome::Infeasible {
                 best_goal_trace: board.least_trace[r],
             },
@@ -428,6 +470,8 @@ pub fn bfs_on_tree<E: Estimator>(
     }
     let mut belief: Vec<Option<Belief>> = vec![None; n];
     let mut g = vec![0.0; n];
+    let mut risk = vec![0.0; n];
+    let priced = query.collision_budget.is_finite();
     let mut stats = SearchStats {
         labels: tree.order.len(),
         expansions: tree.order.len(),
@@ -447,12 +491,15 @@ pub fn bfs_on_tree<E: Estimator>(
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             g[v] = g[u] + cost.arrival(roadmap.edges[e].length(), &bv);
+            if priced {
+                risk[v] = risk[u] + prepared.risk(roadmap, &bu, e);
+            }
             belief[v] = Some(bv);
         }
         let Some(bv) = belief[v] else { continue };
         for &r in &regions_of[v] {
             let total = g[v] + cost.terminal(&start_pos, &roadmap.nodes[v].position, &bv);
-            board.offer(r, total, bv.trace(), query.eta, v);
+            board.offer(r, (total, bv.trace(), risk[v]), query, v);
         }
     }
     let outcomes = outcomes(&board, |region, cost, goal| {
@@ -474,6 +521,7 @@ pub fn bfs_on_tree<E: Estimator>(
             goal_trace,
             path,
             beliefs,
+            risk: risk[goal],
         }
     });
     stats.elapsed = clock.elapsed();
@@ -513,6 +561,8 @@ struct Label {
     arrival: usize,
     g: f64,
     belief: Belief,
+    /// The summed collision risk of the walk so far (0 when the query has no budget).
+    risk: f64,
     parent: usize,
     alive: bool,
 }
@@ -528,7 +578,7 @@ fn label_dominates(
     turns_b: Option<&[Matrix3<f64>]>,
     tolerance: f64,
 ) -> bool {
-    if a.g > b.g {
+    if a.g > b.g || a.risk > b.risk {
         return false;
     }
     // loewner_le's test, with the difference formed once for the node and then shifted
@@ -803,13 +853,14 @@ pub fn exact_with<E: Estimator>(
         arrival: start_key,
         g: 0.0,
         belief: query.belief,
+        risk: 0.0,
         parent: usize::MAX,
         alive: true,
     }];
     kept[query.start].push(0);
     for &r in &regions_of[query.start] {
         let total = cost.terminal(&start_pos, &start_pos, &query.belief);
-        board.offer(r, total, query.belief.trace(), query.eta, 0);
+        board.offer(r, (total, query.belief.trace(), 0.0), query, 0);
     }
     // Labels are expanded in order of g + (least cost to go to any wanted region), A*
     // fashion, so that every region gets an answer (and a tighter limit) early. Once the
@@ -849,6 +900,14 @@ pub fn exact_with<E: Estimator>(
         let (u, bu) = (labels[id].node, labels[id].belief);
         for &e in &roadmap.outgoing[u] {
             let edge = &roadmap.edges[e];
+            let risk = if query.collision_budget.is_finite() {
+                labels[id].risk + prepared.risk(roadmap, &bu, e)
+            } else {
+                0.0
+            };
+            if risk > query.collision_budget {
+                continue; // too risky: no continuation can lower the risk
+            }
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             let gv = g + cost.arrival(edge.length(), &bv);
@@ -864,6 +923,7 @@ pub fn exact_with<E: Estimator>(
                 arrival: e,
                 g: gv,
                 belief: bv,
+                risk,
                 parent: id,
                 alive: true,
             };
@@ -907,7 +967,7 @@ pub fn exact_with<E: Estimator>(
             set.insert(place, nid);
             for &r in &regions_of[edge.to] {
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
-                board.offer(r, total, bv.trace(), query.eta, nid);
+                board.offer(r, (total, bv.trace(), risk), query, nid);
             }
             open.push(Reverse(Open(key(gv, edge.to), nid)));
             if labels.len() >= options.label_cap {
@@ -936,6 +996,7 @@ pub fn exact_with<E: Estimator>(
             goal_trace: labels[label].belief.trace(),
             path,
             beliefs,
+            risk: labels[label].risk,
         }
     });
     stats.elapsed = clock.elapsed();
@@ -974,7 +1035,7 @@ pub fn shortest_length<E: Estimator>(
     }
     stats.labels = dist.iter().filter(|d| d.is_finite()).count();
     let mut board = Board::new(wanted);
-    let mut plans: Vec<(Vec<NodeId>, Vec<Belief>)> = Vec::new();
+    let mut plans: Vec<(Vec<NodeId>, Vec<Belief>, f64)> = Vec::new();
     for (r, list) in roadmap.instances.iter().enumerate() {
         if !board.wanted[r] {
             continue;
@@ -992,21 +1053,25 @@ pub fn shortest_length<E: Estimator>(
             }
             path.reverse();
             let mut beliefs = vec![query.belief];
+            let mut risk = 0.0;
             for pair in path.windows(2) {
                 let Some(e) = roadmap.edge_between(pair[0], pair[1]) else {
                     break;
                 };
                 let Some(last) = beliefs.last() else { break };
+                if query.collision_budget.is_finite() {
+                    risk += prepared.risk(roadmap, last, e);
+                }
                 beliefs.push(prepared.propagate(roadmap, last, e));
                 stats.propagations += 1;
             }
             let trace = beliefs.last().map_or(f64::INFINITY, Belief::trace);
-            board.offer(r, dist[goal], trace, query.eta, plans.len());
-            plans.push((path, beliefs));
+            board.offer(r, (dist[goal], trace, risk), query, plans.len());
+            plans.push((path, beliefs, risk));
         }
     }
     let outcomes = outcomes(&board, |region, cost, plan| {
-        let (path, beliefs) = plans[plan].clone();
+        let (path, beliefs, risk) = plans[plan].clone();
         let goal = *path.last().unwrap_or(&query.start);
         let goal_trace = beliefs.last().map_or(f64::NAN, Belief::trace);
         RegionAnswer {
@@ -1016,6 +1081,7 @@ pub fn shortest_length<E: Estimator>(
             goal_trace,
             path,
             beliefs,
+            risk,
         }
     });
     stats.elapsed = clock.elapsed();

@@ -131,6 +131,7 @@ fn random_case(seed: u64, update_at: UpdateAt) -> Case {
             belief,
             eta,
             targets: None,
+            collision_budget: f64::INFINITY,
         },
     }
 }

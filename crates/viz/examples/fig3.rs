@@ -32,6 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         belief: scenario::start_belief(&office),
         eta: office.planner.eta,
         targets: Some(vec![target]),
+        collision_budget: f64::INFINITY,
     };
     let shortest = shortest_length(
         &roadmap,

@@ -40,6 +40,10 @@ pub const CLEARANCE: f64 = 0.0;
 /// Least distance (m) from a region's boundary to its pose instantiations: a goal pose on
 /// the boundary is missed by half of the robot's arrivals whatever its filter does.
 pub const GOAL_MARGIN: f64 = 0.5;
+/// Bound on the collision-risk sum of each motion plan that the uncertainty-aware
+/// configurations (config3, config4) use when `planner.collision_probability` is absent
+/// (config1 has none unless given).
+pub const COLLISION_PROBABILITY: f64 = 0.1;
 /// Map `mode` of a ROS map_server YAML when absent.
 pub const MAP_MODE: &str = "trinary";
 /// Map `negate` when absent.
@@ -144,6 +148,11 @@ pub const DEFAULTS: &[DefaultRow] = &[
         "planner.goal_margin",
         "0.5",
         "least distance from a region's boundary to its instantiations (m)",
+    ),
+    row(
+        "planner.collision_probability",
+        "none",
+        "bound on each motion's collision-risk sum, in (0, 1]; none: 0.1 for config3/config4, off for config1",
     ),
     row("landmarks[i].label", "the id", "text shown in pictures"),
     row(

@@ -160,6 +160,12 @@ pub struct Planner {
     pub observations: Observations,
     /// Seed of sampling and sampled observations.
     pub seed: u64,
+    /// Bound on the collision-risk bound of each motion plan (the sum over its steps of
+    /// the probability that the robot disc touches a wall, `tmpnav_prm::risk`), in
+    /// (0, 1]; 1 switches the constraint off. `None`: the configuration's default
+    /// ([`crate::defaults::COLLISION_PROBABILITY`] for the uncertainty-aware ones, off for
+    /// path length).
+    pub collision_probability: Option<f64>,
 }
 
 impl Planner {
@@ -216,7 +222,16 @@ impl Planner {
                 ),
             ));
         }
-        check_positive("planner.eta", self.eta)
+        check_positive("planner.eta", self.eta)?;
+        if let Some(p) = self.collision_probability {
+            if !(p.is_finite() && p > 0.0 && p <= 1.0) {
+                return Err(ScenarioError::invalid(
+                    "planner.collision_probability",
+                    format!("must be in (0, 1] (got {p})"),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -585,6 +600,7 @@ impl Scenario {
             update_at: ps.update_at,
             observations: ps.observations,
             seed: ps.seed,
+            collision_probability: ps.collision_probability,
         };
         planner.validate()?;
         if ps.step_length > bounds.width().max(bounds.height()) {

@@ -240,6 +240,10 @@ pub struct PlannerSpec {
     /// Least distance (m) from a region's boundary to its pose instantiations.
     #[serde(default = "goal_margin")]
     pub goal_margin: f64,
+    /// Bound on the collision-risk sum of each motion plan; absent: the configuration's
+    /// default (see `Planner::collision_probability`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision_probability: Option<f64>,
 }
 
 impl Default for PlannerSpec {
@@ -256,6 +260,7 @@ impl Default for PlannerSpec {
             seed: d::SEED,
             clearance: d::CLEARANCE,
             goal_margin: d::GOAL_MARGIN,
+            collision_probability: None,
         }
     }
 }

@@ -469,6 +469,16 @@ fn every_planner_limit_is_enforced_with_the_field_named() {
         ("eta", json!(0.0), "planner.eta: must be positive"),
         ("eta", json!(-1.0), "planner.eta: must be positive"),
         (
+            "collision_probability",
+            json!(0.0),
+            "planner.collision_probability: must be in (0, 1] (got 0)",
+        ),
+        (
+            "collision_probability",
+            json!(1.01),
+            "planner.collision_probability: must be in (0, 1] (got 1.01)",
+        ),
+        (
             "clearance",
             json!(-0.1),
             "planner.clearance: must not be negative",

@@ -12,7 +12,7 @@ use tmpnav_ekf::{
 };
 use tmpnav_prm::{
     BfsTree, CostFloors, ExactOptions, MotionCost, NodeId, NodeKind, PathLength, Prepared, Query,
-    RegionOutcome, Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance,
+    RegionOutcome, RiskModel, Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance,
     scenario as prm_scenario,
 };
 use tmpnav_world::{RegionKind, Scenario};
@@ -46,6 +46,9 @@ pub struct Motion {
     pub path: Vec<NodeId>,
     /// Belief at each node of `path`.
     pub beliefs: Vec<Belief>,
+    /// The collision-risk bound of the motion (`tmpnav_prm::risk`; 0 when the
+    /// configuration runs without a collision budget).
+    pub risk: f64,
 }
 
 /// Why a region has no motion plan from a state.
@@ -55,6 +58,12 @@ pub enum NoMotion {
     Eta {
         /// The least `c_Σg` any reached instantiation had.
         best_goal_trace: f64,
+    },
+    /// Instantiations were reached within η, but only by motions whose collision-risk
+    /// bound exceeds `planner.collision_probability`.
+    TooRisky {
+        /// The least risk bound of such a motion.
+        least_risk: f64,
     },
     /// No instantiation can be reached.
     Unreachable,
@@ -74,6 +83,25 @@ pub struct EngineStats {
     pub cache_hits: u64,
     /// Total wall-clock time inside searches.
     pub search_time: Duration,
+}
+
+/// The collision budget of a configuration's searches: `planner.collision_probability`
+/// when given (1 switches it off), else [`tmpnav_world::defaults::COLLISION_PROBABILITY`]
+/// for the uncertainty-aware configurations and none for path length; configuration 2
+/// plans no motion and has none.
+pub fn collision_budget(kind: CostKind, planner: &tmpnav_world::Planner) -> f64 {
+    let budget = match (kind, planner.collision_probability) {
+        (CostKind::StraightLine, _) => None,
+        (_, Some(p)) => Some(p),
+        (CostKind::PathLength, None) => None,
+        (CostKind::DistanceAndUncertainty | CostKind::Uncertainty, None) => {
+            Some(tmpnav_world::defaults::COLLISION_PROBABILITY)
+        }
+    };
+    match budget {
+        Some(p) if p < 1.0 => p,
+        _ => f64::INFINITY,
+    }
 }
 
 /// Landmark visibility of the scenario (range and line of sight), for straight drives
@@ -137,14 +165,27 @@ impl Engine {
         )
         .map_err(|e| format!("roadmap: {e}"))?;
         let models = prm_scenario::models(&scenario);
+        let budget = collision_budget(kind, &params.planner);
+        let risk = budget.is_finite().then(|| {
+            Arc::new(RiskModel::new(
+                &roadmap,
+                Space::wall_segments(&scenario),
+                Space::robot_radius(&scenario),
+                models,
+            ))
+        });
+        let with_risk = |p: Prepared<_>| match &risk {
+            Some(r) => p.with_risk(Arc::clone(r)),
+            None => p,
+        };
         let propagator = match prm_scenario::observations(&scenario) {
-            Observations::MaximumLikelihood => Propagator::Transfer(
+            Observations::MaximumLikelihood => Propagator::Transfer(with_risk(
                 Prepared::new(
                     TransferEstimator::new(models).map_err(|e| e.to_string())?,
                     &roadmap,
                 )
                 .map_err(|e| e.to_string())?,
-            ),
+            )),
             sampled @ Observations::Sampled { .. } => Propagator::Step(
                 Prepared::new(
                     StepEkf::new(models, sampled).map_err(|e| e.to_string())?,
@@ -152,6 +193,13 @@ impl Engine {
                 )
                 .map_err(|e| e.to_string())?,
             ),
+        };
+        let propagator = match propagator {
+            Propagator::Step(p) => Propagator::Step(match &risk {
+                Some(r) => p.with_risk(Arc::clone(r)),
+                None => p,
+            }),
+            other => other,
         };
         let build_time = clock.elapsed();
         let mut engine = Engine {
@@ -267,7 +315,12 @@ impl Engine {
         let Propagator::Transfer(prepared) = &self.propagator else {
             return Ok(None);
         };
-        if matches!(self.kind, CostKind::PathLength | CostKind::StraightLine) {
+        let priced_length = self.kind == CostKind::PathLength
+            && self.params.search == SearchMode::Exact
+            && collision_budget(self.kind, &self.params.planner).is_finite();
+        if self.kind == CostKind::StraightLine
+            || (self.kind == CostKind::PathLength && !priced_length)
+        {
             return Ok(None);
         }
         // The floors propagate over every edge: prepare them all first, on every core
@@ -282,7 +335,8 @@ impl Engine {
                 &UncertaintyAndDistance,
             )),
             CostKind::Uncertainty => Some(CostFloors::new(&self.roadmap, prepared, &Uncertainty)),
-            CostKind::PathLength | CostKind::StraightLine => None,
+            CostKind::PathLength => Some(CostFloors::new(&self.roadmap, prepared, &PathLength)),
+            CostKind::StraightLine => None,
         }
         .map(|floors| match self.params.search {
             SearchMode::Exact => floors.with_turns(&self.roadmap, prepared),
@@ -403,6 +457,7 @@ impl Engine {
             belief: start.belief,
             eta,
             targets: None,
+            collision_budget: collision_budget(self.kind, &self.params.planner),
         };
         let result = match &self.propagator {
             Propagator::Transfer(p) => self.run(p, &query),
@@ -420,10 +475,12 @@ impl Engine {
                     goal_trace: a.goal_trace,
                     path: a.path,
                     beliefs: a.beliefs,
+                    risk: a.risk,
                 }),
                 RegionOutcome::Infeasible { best_goal_trace } => {
                     Err(NoMotion::Eta { best_goal_trace })
                 }
+                RegionOutcome::TooRisky { least_risk } => Err(NoMotion::TooRisky { least_risk }),
                 RegionOutcome::Unreached => Err(NoMotion::Unreachable),
             })
             .collect())
@@ -450,6 +507,12 @@ impl Engine {
             label_cap: self.params.label_cap,
         };
         match (self.kind, self.params.search) {
+            // With a collision budget the shortest path may be refused where a longer,
+            // safer one is not: the exact search over (length, Σ, risk) labels finds the
+            // shortest walk within the budget.
+            (CostKind::PathLength, SearchMode::Exact) if query.collision_budget.is_finite() => {
+                self.search_with(prepared, &PathLength, query, &options)
+            }
             (CostKind::PathLength, SearchMode::Exact) => {
                 tmpnav_prm::shortest_length(road, prepared, query)
             }
@@ -545,6 +608,7 @@ impl Engine {
             goal_trace,
             path,
             beliefs,
+            risk: 0.0,
         }))
     }
 

@@ -219,7 +219,9 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
                     0.0,
                     match why {
                         NoMotion::Eta { best_goal_trace } => best_goal_trace,
-                        NoMotion::Unreachable => f64::INFINITY,
+                        // Within η but too risky: the least goal trace is not known
+                        // here, and no bound is claimed.
+                        NoMotion::TooRisky { .. } | NoMotion::Unreachable => f64::INFINITY,
                     },
                 ],
                 state: call.state.to_vec(),

@@ -64,6 +64,7 @@ pub const KEYS: &[&str] = &[
     "radius",
     "step_length",
     "eta",
+    "collision_probability",
     "search",
     "update_at",
     "observations",
@@ -136,6 +137,10 @@ impl Params {
                 "radius" => planner.connection = Connection::Radius(positive(key, value)?),
                 "step_length" => planner.step_length = positive(key, value)?,
                 "eta" => planner.eta = positive(key, value)?,
+                // Any number: the range (0, 1] is the world's check, below.
+                "collision_probability" => {
+                    planner.collision_probability = Some(number(key, value, "a number")?)
+                }
                 "search" => {
                     search = match value {
                         "bfs" => SearchMode::Bfs,
@@ -236,6 +241,7 @@ mod tests {
             update_at: UpdateAt::Nodes,
             observations: Observations::Ml,
             seed: 7,
+            collision_probability: None,
         }
     }
 
@@ -257,10 +263,12 @@ mod tests {
                 ("seed", "3"),
                 ("update_at", "steps"),
                 ("observations", "sampled"),
+                ("collision_probability", "0.02"),
             ],
             &planner(),
         )
         .unwrap();
+        assert_eq!(p.planner.collision_probability, Some(0.02));
         assert_eq!(p.planner.density, 1.5);
         assert_eq!(p.planner.eta, 0.4);
         assert_eq!(p.planner.connection, Connection::Nearest(12));
@@ -309,6 +317,21 @@ mod tests {
                 "parameter `radius`: 1000 m is beyond the limit of 100 m",
             ),
             ("eta", "0", "parameter `eta`"),
+            (
+                "collision_probability",
+                "0",
+                "parameter `collision_probability`: must be in (0, 1] (got 0)",
+            ),
+            (
+                "collision_probability",
+                "1.5",
+                "parameter `collision_probability`: must be in (0, 1] (got 1.5)",
+            ),
+            (
+                "collision_probability",
+                "NaN",
+                "parameter `collision_probability`: must be in (0, 1] (got NaN)",
+            ),
         ] {
             let err = Params::parse(&[(key, value)], &planner()).unwrap_err();
             assert!(err.contains(message), "{key}={value}: {err}");

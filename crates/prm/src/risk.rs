@@ -11,10 +11,10 @@
 //!
 //! `P(disc touches s) ≤ Q((d − r) / σ_n)`, `σ_n² = nᵀ Σ_xy n`,
 //!
-//! Q the standard normal upper tail. Walls more than `r + `[`NEAR`] away are not listed per
-//! step: touching any of them needs `‖e‖ > NEAR`, and for a 2-D Gaussian
-//! `P(‖e‖ > c) ≤ P(eᵀΣ⁻¹e > c²/λ_max) = exp(−c² / (2 λ_max))`, one term per step for all
-//! of them. The step's bound is the sum over the listed walls plus that term; an edge's
+//! Q the standard normal upper tail. Walls whose margin `d − r` exceeds [`NEAR`] are not
+//! listed per step: with `c` the least such margin, touching any of them needs `‖e‖ > c`,
+//! and for a 2-D Gaussian `P(‖e‖ > c) ≤ P(eᵀΣ⁻¹e > c²/λ_max) = exp(−c² / (2 λ_max))`, one
+//! term per step for all of them. The step's bound is the sum over the listed walls plus that term; an edge's
 //! is the sum over its steps; a walk's the sum over its edges. Each sum is an upper bound
 //! of the probability that the disc touches a wall at one of the step positions (Boole).
 //!
@@ -46,7 +46,7 @@ pub type Segment = [Point2<f64>; 2];
 
 /// Walls whose margin (distance minus radius) at a step exceeds this (m) are covered by
 /// one term per step instead of one each (see the module docs).
-pub const NEAR: f64 = 3.0;
+pub const NEAR: f64 = 1.5;
 
 /// A wall seen from one step position: the unit direction to its nearest point and the
 /// margin `d − r` (negative when the nominal disc already overlaps it).
@@ -63,6 +63,8 @@ struct EdgeData {
     r: Matrix3<f64>,
     information: Vec<Matrix3<f64>>,
     walls: Vec<Vec<WallSide>>,
+    /// Per step, the least margin of the walls not listed (∞ when every wall is listed).
+    far: Vec<f64>,
 }
 
 /// The walls, the robot radius and the filter models the risk of an edge is computed from,
@@ -110,8 +112,9 @@ fn nearest_on(s: &Segment, p: &Point2<f64>) -> Point2<f64> {
     s[0] + ab * t
 }
 
-/// The bound of one step: listed walls plus the far term (see the module docs).
-fn step_bound(walls: &[WallSide], cov_xy: &Matrix2<f64>) -> f64 {
+/// The bound of one step: listed walls plus the far term for the others, the nearest of
+/// which has margin `far` (see the module docs).
+fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
     let mut sum = 0.0;
     for w in walls {
         let var = (w.normal.transpose() * cov_xy * w.normal)[(0, 0)].max(0.0);
@@ -123,9 +126,13 @@ fn step_bound(walls: &[WallSide], cov_xy: &Matrix2<f64>) -> f64 {
             0.0
         };
     }
-    let largest = cov_xy.symmetric_eigenvalues().max().max(0.0);
-    if largest > 0.0 {
-        sum += (-(NEAR * NEAR) / (2.0 * largest)).exp();
+    if far.is_finite() {
+        // λ_max of a symmetric 2×2 matrix in closed form.
+        let (a, b, c) = (cov_xy[(0, 0)], cov_xy[(0, 1)], cov_xy[(1, 1)]);
+        let largest = (0.5 * (a + c) + (0.25 * (a - c) * (a - c) + b * b).sqrt()).max(0.0);
+        if largest > 0.0 {
+            sum += (-(far * far) / (2.0 * largest)).exp();
+        }
     }
     sum
 }
@@ -143,9 +150,12 @@ impl RiskModel {
         }
     }
 
-    /// The walls within `NEAR` of the disc at `p`, as seen from `p`.
-    fn walls_near(&self, p: &Point2<f64>) -> Vec<WallSide> {
-        self.segments
+    /// The walls within `NEAR` of the disc at `p`, as seen from `p`, and the least margin
+    /// of the others.
+    fn walls_near(&self, p: &Point2<f64>) -> (Vec<WallSide>, f64) {
+        let mut far = f64::INFINITY;
+        let near = self
+            .segments
             .iter()
             .filter_map(|s| {
                 let q = nearest_on(s, p);
@@ -153,6 +163,7 @@ impl RiskModel {
                 let d = delta.norm();
                 let margin = d - self.radius;
                 if margin > NEAR {
+                    far = far.min(margin);
                     return None;
                 }
                 // A wall through the nominal position has no direction; any unit normal
@@ -164,21 +175,23 @@ impl RiskModel {
                 };
                 Some(WallSide { normal, margin })
             })
-            .collect()
+            .collect();
+        (near, far)
     }
 
     fn data(&self, drive: &EdgeDrive, id: EdgeId) -> Option<&EdgeData> {
         let slot = self.edges.get(id)?;
         Some(slot.get_or_init(|| {
             let (f, r, information) = self.estimator.step_factors(drive);
-            let walls = (0..drive.steps())
+            let (walls, far) = (0..drive.steps())
                 .map(|i| self.walls_near(&drive.step_position(i)))
-                .collect();
+                .unzip();
             EdgeData {
                 f,
                 r,
                 information,
                 walls,
+                far,
             }
         }))
     }
@@ -204,10 +217,10 @@ impl RiskModel {
             );
         }
         let mut total = 0.0;
-        for (walls, m) in data.walls.iter().zip(&data.information) {
+        for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
             let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
-            total += step_bound(walls, &cov_xy);
+            total += step_bound(walls, *far, &cov_xy);
             if m.iter().any(|v| *v != 0.0) {
                 // (Σ⁻¹ + M)⁻¹ = (I + Σ M)⁻¹ Σ, defined for a singular Σ too.
                 if let Some(inv) = (Matrix3::identity() + cov * m).try_inverse() {
@@ -242,10 +255,16 @@ impl RiskModel {
             );
         }
         let mut out = Vec::with_capacity(data.walls.len());
-        for (i, (walls, m)) in data.walls.iter().zip(&data.information).enumerate() {
+        for (i, ((walls, far), m)) in data
+            .walls
+            .iter()
+            .zip(&data.far)
+            .zip(&data.information)
+            .enumerate()
+        {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
             let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
-            out.push((drive.step_position(i), cov_xy, step_bound(walls, &cov_xy)));
+            out.push((drive.step_position(i), cov_xy, step_bound(walls, *far, &cov_xy)));
             if m.iter().any(|v| *v != 0.0) {
                 if let Some(inv) = (Matrix3::identity() + cov * m).try_inverse() {
                     cov = symmetrise(&(inv * cov));
@@ -288,8 +307,10 @@ mod tests {
         }];
         let small = Matrix2::new(0.01, 0.0, 0.0, 0.01);
         let large = Matrix2::new(0.01, 0.0, 0.0, 0.04);
-        assert!(step_bound(&walls, &small) < step_bound(&walls, &large));
+        assert!(step_bound(&walls, 2.0, &small) < step_bound(&walls, 2.0, &large));
         // σ_n = 0.1 m, margin 0.3 m: Q(3) plus a negligible far term.
-        assert!((step_bound(&walls, &small) - 0.001_349_898).abs() < 1e-6);
+        assert!((step_bound(&walls, 2.0, &small) - 0.001_349_898).abs() < 1e-6);
+        // The far term: exp(−c²/(2λ)) with λ = 0.04, c = 0.5: exp(−3.125).
+        assert!((step_bound(&[], 0.5, &large) - (-3.125f64).exp()).abs() < 1e-12);
     }
 }

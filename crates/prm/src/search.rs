@@ -154,6 +154,10 @@ pub struct ExactOptions {
     pub label_cap: usize,
 }
 
+/// The share of the collision budget by which a kept label's risk may exceed a new one's
+/// and still dominate it in the exact search (see [`exact_with`]).
+pub const RISK_ALLOWANCE: f64 = 0.01;
+
 /// The default tolerance of [`ExactOptions`] (m², rad²): far below any covariance that
 /// matters, yet it ends the ever smaller improvements of going round a loop once more,
 /// which with a zero tolerance can make a search for an infeasible target run for minutes
@@ -576,9 +580,9 @@ fn label_dominates(
     b: &Label,
     turns_a: Option<&[Matrix3<f64>]>,
     turns_b: Option<&[Matrix3<f64>]>,
-    tolerance: f64,
+    (tolerance, risk_allowance): (f64, f64),
 ) -> bool {
-    if a.g > b.g || a.risk > b.risk {
+    if a.g > b.g || a.risk > b.risk + risk_allowance {
         return false;
     }
     // loewner_le's test, with the difference formed once for the node and then shifted
@@ -821,6 +825,16 @@ pub fn exact_with<E: Estimator>(
         propagations: seed.stats.propagations,
         ..SearchStats::default()
     };
+    // Risks that differ by less than this do not keep two labels apart (without it,
+    // labels whose risks differ in the fifth digit are incomparable and the search
+    // creates ten times as many): a kept label then dominates a new one whose risk is up
+    // to 1 % of the budget lower, so the search can miss a walk that meets the budget
+    // only by that margin. Every walk it returns is within the budget.
+    let risk_allowance = if query.collision_budget.is_finite() {
+        RISK_ALLOWANCE * query.collision_budget
+    } else {
+        0.0
+    };
     let start_key = roadmap.edges.len();
     // The start label's turns onto its node's edges, from its own heading.
     let start_turns: Option<Vec<Matrix3<f64>>> = floors.turns.as_ref().and_then(|_| {
@@ -937,7 +951,7 @@ pub fn exact_with<E: Estimator>(
                     &candidate,
                     turns_of(labels[k].arrival),
                     turns_of(e),
-                    options.tolerance,
+                    (options.tolerance, risk_allowance),
                 )
             }) {
                 stats.dominated += 1;
@@ -951,7 +965,7 @@ pub fn exact_with<E: Estimator>(
                     &labels[k],
                     turns_of(e),
                     turns_of(labels[k].arrival),
-                    0.0,
+                    (0.0, 0.0),
                 );
                 if beaten {
                     labels[k].alive = false;

@@ -8,6 +8,8 @@
 mod instantiations;
 #[path = "oracle.rs"]
 mod oracle;
+#[path = "risk.rs"]
+mod risk;
 #[path = "roadmap.rs"]
 mod roadmap;
 #[path = "willow_map.rs"]

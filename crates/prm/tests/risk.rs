@@ -1,0 +1,122 @@
+//! The collision-risk bound of `tmpnav_prm::risk` against Monte Carlo: positions drawn from
+//! each step's Gaussian and checked with the world's own disc test (parry and the wall
+//! grid of `crates/world`, no code shared with the bound), on office edges near walls and
+//! doors. The bound must not fall below the sampled rate (beyond sampling error), must not
+//! be absurdly loose, and must grow with the start covariance.
+
+use nalgebra::{Matrix2, Matrix3, Point2, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+use tmpnav_ekf::Belief;
+use tmpnav_prm::{RiskModel, Roadmap, Space, scenario};
+use tmpnav_world::Scenario;
+
+fn office() -> (Scenario, Roadmap, Arc<RiskModel>) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/office.json");
+    let mut sc = Scenario::load(&path).unwrap();
+    sc.planner.set_density(0.5).unwrap();
+    let roadmap = Roadmap::build(
+        &sc,
+        &scenario::roadmap_config(&sc),
+        scenario::start_position(&sc),
+    )
+    .unwrap();
+    let risk = Arc::new(RiskModel::new(
+        &roadmap,
+        sc.wall_segments(),
+        sc.robot_radius(),
+        scenario::models(&sc),
+    ));
+    (sc, roadmap, risk)
+}
+
+/// A draw from N(0, cov) by the Cholesky factor and Box–Muller.
+fn gaussian(rng: &mut ChaCha8Rng, cov: &Matrix2<f64>) -> Point2<f64> {
+    let l = cov.cholesky().map(|c| c.l()).unwrap_or_else(Matrix2::zeros);
+    let mut normal = || {
+        let u1 = 1.0 - rng.random::<f64>();
+        let u2 = rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    let z = nalgebra::Vector2::new(normal(), normal());
+    Point2::from(l * z)
+}
+
+fn start_on(roadmap: &Roadmap, edge: usize, cov: Matrix3<f64>) -> Belief {
+    let d = &roadmap.edges[edge].drive;
+    Belief::new(Vector3::new(d.from.x, d.from.y, d.heading), cov)
+}
+
+#[test]
+fn bound_is_above_the_sampled_collision_rate_and_not_absurdly_loose() {
+    let (sc, roadmap, risk) = office();
+    let mut rng = ChaCha8Rng::seed_from_u64(14);
+    let cov = Matrix3::from_diagonal(&Vector3::new(0.03, 0.03, 0.005));
+    let samples = 2000;
+    let (mut checked, mut bound_sum, mut rate_sum) = (0, 0.0, 0.0);
+    for edge in (0..roadmap.edges.len()).step_by(7) {
+        let belief = start_on(&roadmap, edge, cov);
+        for (p, cov_xy, bound) in risk.edge_steps(&roadmap, &belief, edge) {
+            if !(1e-3..0.5).contains(&bound) {
+                continue;
+            }
+            let hits = (0..samples)
+                .filter(|_| !sc.robot_free(&(p + gaussian(&mut rng, &cov_xy).coords)))
+                .count();
+            let rate = hits as f64 / samples as f64;
+            // Three standard errors of the sampled rate, and a little for the tail's
+            // approximation.
+            let slack = 3.0 * (rate.max(bound) * (1.0 - rate) / samples as f64).sqrt() + 1e-3;
+            assert!(
+                rate <= bound + slack,
+                "edge {edge} at ({:.2}, {:.2}): sampled {rate} > bound {bound}",
+                p.x,
+                p.y
+            );
+            checked += 1;
+            bound_sum += bound;
+            rate_sum += rate;
+        }
+        if checked >= 150 {
+            break;
+        }
+    }
+    assert!(checked >= 50, "only {checked} steps near walls");
+    // Loose where two segments of one corner both count, or a wall's end is seen along
+    // its normal; over many steps, within a small factor of the truth.
+    let ratio = bound_sum / rate_sum;
+    assert!(
+        (1.0..4.0).contains(&ratio),
+        "bound / sampled rate over {checked} steps = {ratio:.3}"
+    );
+}
+
+#[test]
+fn edge_risk_grows_with_the_start_covariance_and_sums_its_steps() {
+    let (_, roadmap, risk) = office();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut grew = 0;
+    for edge in (0..roadmap.edges.len()).step_by(13).take(300) {
+        let a = Matrix3::from_fn(|_, _| rng.random::<f64>() - 0.5);
+        let small = a * a.transpose() * 0.05;
+        let e = Matrix3::from_fn(|_, _| rng.random::<f64>() - 0.5);
+        let large = small + e * e.transpose() * 0.05;
+        let r_small = risk.edge_risk(&roadmap, &start_on(&roadmap, edge, small), edge);
+        let r_large = risk.edge_risk(&roadmap, &start_on(&roadmap, edge, large), edge);
+        assert!(
+            r_small <= r_large * (1.0 + 1e-9) + 1e-15,
+            "edge {edge}: {r_small} > {r_large}"
+        );
+        if r_large > r_small * 1.01 {
+            grew += 1;
+        }
+        let steps: f64 = risk
+            .edge_steps(&roadmap, &start_on(&roadmap, edge, small), edge)
+            .iter()
+            .map(|s| s.2)
+            .sum();
+        assert!((steps - r_small).abs() <= 1e-12 * (1.0 + r_small));
+    }
+    assert!(grew > 30, "the risk grew on only {grew} edges");
+}

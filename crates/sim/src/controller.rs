@@ -10,15 +10,22 @@
 //!
 //! * **turn** at the start of the edge: `δrot1 = wrap(atan2(b − p̂) − θ̂)`, skipped when
 //!   below [`TURN_EPSILON`](tmpnav_ekf::drive::TURN_EPSILON);
-//! * **step** k of n (k = 0…n−1, r = n − k steps remaining): heading correction
-//!   `δrot1 = clamp(wrap(atan2(b − p̂) − θ̂), ±max_steer)` (skipped below the same ε),
-//!   then `δtrans = ‖b − p̂‖ / r`, `δrot2 = 0`. Spreading the estimated remaining distance
-//!   over the remaining steps makes the estimate arrive at b on the last step; an estimate
-//!   that has overshot b (correction beyond ±π/2) does not drive back but stops for the
-//!   remaining steps of that edge, as a real waypoint follower declares a waypoint passed.
+//! * **step** k of n (k = 0…n−1, r = n − k steps remaining), tracking the edge *line*:
+//!   with the estimate at along-track distance s and cross-track offset c from the line
+//!   a→b, the step aims at the point `w` of the line `(L − s) / r` further on (where this
+//!   step should end; on the last step, b itself): heading correction
+//!   `δrot1 = clamp(wrap(atan2(w − p̂) − θ̂), ±max_steer)` (skipped below the same ε),
+//!   then `δtrans = ‖w − p̂‖`, `δrot2 = 0`. Every step thus removes the estimated
+//!   cross-track error (up to the steering limit), so the robot stays on the line the
+//!   planner checked (through the door's centre, not across the jamb towards b), and the
+//!   estimate arrives at b on the last step. An estimate at or past b along the line
+//!   stops for the remaining steps of that edge, as a real waypoint follower declares a
+//!   waypoint passed. The turn that starts an edge faces the first step's aim point.
 //!
-//! Errors of the estimate therefore become errors of the true path: the true robot ends
-//! each edge where the *estimate* thinks b is, offset by the estimation error.
+//! Errors of the estimate therefore become errors of the true path: the true robot
+//! follows the line where the *estimate* thinks it is, offset by the estimation error.
+//! Intermediate nodes need no separate re-acquisition: the next edge's first step already
+//! aims back at its line, which starts at the node.
 //!
 //! **Re-acquiring a waypoint.** The readings at b move the estimate (by the innovation),
 //! so after the update the robot usually finds itself some way from b. Driving the next
@@ -59,6 +66,32 @@ impl Default for WaypointController {
     }
 }
 
+/// The point the next step along the edge `from → target` aims at, with `remaining`
+/// steps left (see [`WaypointController::step`]); `None` when the estimate is at or past
+/// the target along the edge, or the edge has no length.
+fn line_aim(
+    estimate: &Belief,
+    from: &Point2<f64>,
+    target: &Point2<f64>,
+    remaining: usize,
+) -> Option<Point2<f64>> {
+    let edge = target - from;
+    let length = edge.norm();
+    if !length.is_finite() || length <= f64::EPSILON {
+        return None;
+    }
+    let along = edge / length;
+    let s = (estimate.position() - from).dot(&along);
+    let left = length - s;
+    if left <= 1e-9 {
+        return None;
+    }
+    if remaining <= 1 {
+        return Some(*target);
+    }
+    Some(from + along * (s + left / remaining as f64))
+}
+
 fn bearing_error(estimate: &Belief, target: &Point2<f64>) -> Option<(f64, f64)> {
     let delta = target - estimate.position();
     let distance = delta.norm();
@@ -92,21 +125,40 @@ fn facing(error: f64, reverse: bool) -> f64 {
 }
 
 impl WaypointController {
-    /// The turn in place that starts an edge towards `target`, or `None` when already
-    /// aligned (or on the target).
-    pub fn turn(&self, estimate: &Belief, target: &Point2<f64>) -> Option<Control> {
-        self.turn_facing(estimate, target, false)
+    /// The turn in place that starts the edge `from → target` of `steps` steps: towards
+    /// the point its first step aims at ([`WaypointController::track`]), or `None` when
+    /// already aligned (or on the target).
+    pub fn turn(
+        &self,
+        estimate: &Belief,
+        from: &Point2<f64>,
+        target: &Point2<f64>,
+        steps: usize,
+    ) -> Option<Control> {
+        let aim = line_aim(estimate, from, target, steps.max(1))?;
+        self.turn_facing(estimate, &aim, false)
     }
 
-    /// The control of one straight step towards `target` with `remaining` steps (≥ 1) of
-    /// the edge left, this one included; `None` when there is nothing to drive.
+    /// The control of one straight step along the edge `from → target` with `remaining`
+    /// steps (≥ 1) of it left, this one included; `None` when there is nothing to drive
+    /// (the estimate is at or past the target along the edge).
+    ///
+    /// The step tracks the edge *line*, not the target point: with the estimate at
+    /// along-track distance `s` and cross-track offset `c` from the line, it aims at the
+    /// point of the line `(L − s) / remaining` further on, i.e. where this step should end,
+    /// so each step removes the estimated cross-track error (up to the steering limit)
+    /// instead of cutting towards the target, and the robot passes a door where the
+    /// planner checked the edge. The last step aims at the target itself. With the
+    /// estimate on the line this is the plan's own control.
     pub fn step(
         &self,
         estimate: &Belief,
+        from: &Point2<f64>,
         target: &Point2<f64>,
         remaining: usize,
     ) -> Option<Control> {
-        self.step_facing(estimate, target, remaining, false)
+        let aim = line_aim(estimate, from, target, remaining.max(1))?;
+        self.step_facing(estimate, &aim, 1, false)
     }
 
     /// Whether and how to drive back to the node `target` after its update: `None` when
@@ -202,17 +254,28 @@ mod tests {
     #[test]
     fn turns_then_spreads_the_distance_over_the_steps() {
         let c = WaypointController::default();
+        let from = Point2::new(0.0, 0.0);
         let target = Point2::new(0.0, 3.0);
-        let turn = c.turn(&at(0.0, 0.0, 0.0), &target).unwrap();
+        let turn = c.turn(&at(0.0, 0.0, 0.0), &from, &target, 3).unwrap();
         assert!((turn.rot1 - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert!(
-            c.turn(&at(0.0, 0.0, std::f64::consts::FRAC_PI_2), &target)
-                .is_none()
+            c.turn(
+                &at(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+                &from,
+                &target,
+                3
+            )
+            .is_none()
         );
         let step = c
-            .step(&at(0.0, 0.0, std::f64::consts::FRAC_PI_2), &target, 3)
+            .step(
+                &at(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+                &from,
+                &target,
+                3,
+            )
             .unwrap();
-        assert_eq!(step, Control::straight(1.0));
+        assert!((step.trans - 1.0).abs() < 1e-15 && step.rot1.abs() < 1e-15);
     }
 
     #[test]
@@ -221,20 +284,35 @@ mod tests {
             max_steer: 0.1,
             ..WaypointController::default()
         };
-        // Estimate 1 m to the right of the line to (4, 0), heading along x: steer left.
-        let step = c
-            .step(&at(0.0, -1.0, 0.0), &Point2::new(4.0, 0.0), 2)
-            .unwrap();
+        let from = Point2::new(0.0, 0.0);
+        let target = Point2::new(4.0, 0.0);
+        // Estimate 1 m to the right of the line (0, 0) → (4, 0), heading along x, two
+        // steps left: the step aims at (2, 0), atan2(1, 2) = 0.46 rad, limited to 0.1.
+        let step = c.step(&at(0.0, -1.0, 0.0), &from, &target, 2).unwrap();
         assert!((step.rot1 - 0.1).abs() < 1e-15);
-        assert!((step.trans - 17f64.sqrt() / 2.0).abs() < 1e-12);
+        assert!((step.trans - 5f64.sqrt()).abs() < 1e-12);
+        assert!(c.step(&at(5.0, 0.0, 0.0), &from, &target, 1).is_none());
+        assert!(c.step(&at(4.0, 0.0, 0.0), &from, &target, 1).is_none());
+        // Past the target along the line but off it: stopped too.
+        assert!(c.step(&at(4.2, 0.3, 0.0), &from, &target, 1).is_none());
+    }
+
+    /// The line tracker corrects a cross-track error within a step or two, where aiming at
+    /// the far waypoint (the old law) corrects it only over the whole edge.
+    #[test]
+    fn tracks_the_edge_line_not_the_waypoint() {
+        let c = WaypointController::default();
+        let (from, target) = (Point2::new(0.0, 0.0), Point2::new(10.0, 0.0));
+        // 0.5 m right of the line at x = 2, eight steps left: aim at (3, 0).
+        let step = c.step(&at(2.0, -0.5, 0.0), &from, &target, 8).unwrap();
+        assert!((step.rot1 - 0.5f64.atan2(1.0)).abs() < 1e-12, "{step:?}");
+        let moved = tmpnav_ekf::models::motion(&at(2.0, -0.5, 0.0).mean, &step);
         assert!(
-            c.step(&at(5.0, 0.0, 0.0), &Point2::new(4.0, 0.0), 1)
-                .is_none()
+            (moved.x - 3.0).abs() < 1e-12 && moved.y.abs() < 1e-12,
+            "{moved}"
         );
-        assert!(
-            c.step(&at(4.0, 0.0, 0.0), &Point2::new(4.0, 0.0), 1)
-                .is_none()
-        );
+        // Aiming at the waypoint would have turned by only atan2(0.5, 8).
+        assert!(step.rot1 > 5.0 * 0.5f64.atan2(8.0));
     }
 
     #[test]

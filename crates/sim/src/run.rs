@@ -175,6 +175,7 @@ impl RunRecord {
 
 #[derive(Debug, Clone)]
 struct PreparedEdge {
+    from: Point2<f64>,
     to: Point2<f64>,
     steps: usize,
 }
@@ -296,6 +297,7 @@ impl<'a> Simulator<'a> {
                     0,
                 )?;
                 edges.push(PreparedEdge {
+                    from,
                     to,
                     steps: drive.steps(),
                 });
@@ -374,7 +376,11 @@ impl<'a> Simulator<'a> {
                 if stopped(&state) {
                     break;
                 }
-                if let Some(turn) = self.options.controller.turn(&state.estimate, &edge.to) {
+                if let Some(turn) =
+                    self.options
+                        .controller
+                        .turn(&state.estimate, &edge.from, &edge.to, edge.steps)
+                {
                     self.apply(&mut state, &turn, index, leg, &mut door);
                 }
                 for k in 0..edge.steps {
@@ -382,11 +388,12 @@ impl<'a> Simulator<'a> {
                         break 'edges;
                     }
                     let remaining = edge.steps - k;
-                    if let Some(u) =
-                        self.options
-                            .controller
-                            .step(&state.estimate, &edge.to, remaining)
-                    {
+                    if let Some(u) = self.options.controller.step(
+                        &state.estimate,
+                        &edge.from,
+                        &edge.to,
+                        remaining,
+                    ) {
                         self.apply(&mut state, &u, index, leg, &mut door);
                     }
                     if self.options.update_at == UpdateAt::Steps || remaining == 1 {

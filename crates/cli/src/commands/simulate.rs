@@ -50,6 +50,20 @@ pub struct Args {
     /// edge from wherever the update put it).
     #[arg(long, default_value_t = tmpnav_sim::DEFAULT_ARRIVAL_TOLERANCE, value_parser = parse_tolerance)]
     pub arrival_tolerance: f64,
+    /// When the simulated robot reads its sensor: `steps` after every control step (a
+    /// robot's sensor does not wait for roadmap nodes), or `plan` as the plan's
+    /// `update_at` says (`nodes` in the paper's model).
+    #[arg(long, value_enum, default_value_t = Sensing::Steps)]
+    pub sensing: Sensing,
+}
+
+/// When the simulated robot reads its sensor (`--sensing`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Sensing {
+    /// After every control step.
+    Steps,
+    /// As the plan's `update_at` says.
+    Plan,
 }
 
 fn parse_tolerance(text: &str) -> std::result::Result<f64, String> {
@@ -115,6 +129,9 @@ fn simulate(args: &Args, loaded: &Loaded, verbosity: Verbosity) -> Result<Outcom
     let mut options = plan.sim_options(scenario);
     options.stop_on_collision = !args.keep_going;
     options.controller.arrival_tolerance = args.arrival_tolerance;
+    if args.sensing == Sensing::Steps {
+        options.update_at = tmpnav_ekf::UpdateAt::Steps;
+    }
     let simulator = Simulator::new(scenario, plan.mission.clone(), options)
         .with_context(|| format!("{}", args.plan.display()))?;
     let Ok(runs) = usize::try_from(args.runs) else {

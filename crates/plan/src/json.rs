@@ -11,6 +11,62 @@ use crate::run::{PlanRun, Session};
 /// The `format` field of every plan.json this version writes.
 pub const PLAN_FORMAT: &str = "tmpnav-plan/1";
 
+/// Trajectories behind the predicted success written to plan.json (`tmpnav_sim::predict`,
+/// seed [`PREDICTION_SEED`]): a standard error of at most 0.011 on each rate.
+pub const PREDICTION_SAMPLES: usize = 2000;
+/// The seed of those trajectories, fixed so that the same run writes the same bytes.
+pub const PREDICTION_SEED: u64 = 1;
+
+/// Adds the predicted success (`predicted` at the top level, `predicted_success` per
+/// navigation action) to a plan's JSON, for a robot that reads its sensor at every step
+/// (what `tmpnav simulate` does by default). Both are `null` when the plan cannot be
+/// executed (no navigation action) or the prediction fails.
+fn add_prediction(value: &mut Value, session: &Session) {
+    let prediction = tmpnav_sim::PlanFile::from_value(value, "plan.json")
+        .ok()
+        .and_then(|file| {
+            tmpnav_sim::predict(
+                &session.scenario,
+                &file.mission,
+                &tmpnav_sim::scenario_models(&session.scenario),
+                file.step_length,
+                tmpnav_ekf::UpdateAt::Steps,
+                PREDICTION_SAMPLES,
+                PREDICTION_SEED,
+            )
+            .ok()
+        });
+    let Some(map) = value.as_object_mut() else {
+        return;
+    };
+    map.insert(
+        "predicted".to_owned(),
+        prediction.as_ref().map_or(Value::Null, |p| {
+            json!({
+                "success": p.success,
+                "collision": p.collision,
+                "samples": p.samples,
+                "seed": PREDICTION_SEED,
+                "sensing": "steps",
+                "model": "lqg-mp",
+            })
+        }),
+    );
+    let mut leg = 0;
+    if let Some(actions) = map.get_mut("actions").and_then(Value::as_array_mut) {
+        for action in actions {
+            let Some(nav) = action.get_mut("navigation").and_then(Value::as_object_mut) else {
+                continue;
+            };
+            let p = prediction
+                .as_ref()
+                .and_then(|p| p.actions.get(leg).copied());
+            nav.insert("predicted_success".to_owned(), json!(p));
+            leg += 1;
+        }
+    }
+}
+
 fn matrix(c: &[f64; 9]) -> Value {
     json!([[c[0], c[1], c[2]], [c[3], c[4], c[5]], [c[6], c[7], c[8]]])
 }
@@ -114,7 +170,7 @@ pub fn plan_json(
         })
         .collect();
     let s = &run.result.stats;
-    json!({
+    let mut value = json!({
         "format": PLAN_FORMAT,
         "tmpnav_version": env!("CARGO_PKG_VERSION"),
         "domain": domain.display().to_string(),
@@ -153,5 +209,7 @@ pub fn plan_json(
             "pruned_dominated": s.pruned_dominated,
         },
         "actions": actions,
-    })
+    });
+    add_prediction(&mut value, session);
+    value
 }

@@ -49,9 +49,7 @@ fn show(name: &str, roadmap: &Roadmap, result: &SearchResult) {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args
-        .first()
-        .map_or("scenarios/office.json", String::as_str);
+    let path = args.first().map_or("scenarios/office.json", String::as_str);
     let budget: f64 = args.get(1).and_then(|b| b.parse().ok()).unwrap_or(0.1);
     let run = || -> Result<(), String> {
         let sc = Scenario::load(Path::new(path)).map_err(|e| e.to_string())?;
@@ -90,11 +88,68 @@ fn main() -> ExitCode {
             tolerance: 0.01,
             label_cap: 200_000,
         };
-        show("bfs, risk priced, no budget", &roadmap, &bfs(&roadmap, &prepared, &Uncertainty, &query).map_err(|e| e.to_string())?);
-        show("exact, risk priced, no budget", &roadmap, &exact(&roadmap, &prepared, &Uncertainty, &query, &options).map_err(|e| e.to_string())?);
+        show(
+            "bfs, risk priced, no budget",
+            &roadmap,
+            &bfs(&roadmap, &prepared, &Uncertainty, &query).map_err(|e| e.to_string())?,
+        );
+        show(
+            "exact, risk priced, no budget",
+            &roadmap,
+            &exact(&roadmap, &prepared, &Uncertainty, &query, &options)
+                .map_err(|e| e.to_string())?,
+        );
         query.collision_budget = budget;
-        show(&format!("bfs, budget {budget}"), &roadmap, &bfs(&roadmap, &prepared, &Uncertainty, &query).map_err(|e| e.to_string())?);
-        show(&format!("exact, budget {budget}"), &roadmap, &exact(&roadmap, &prepared, &Uncertainty, &query, &options).map_err(|e| e.to_string())?);
+        show(
+            &format!("bfs, budget {budget}"),
+            &roadmap,
+            &bfs(&roadmap, &prepared, &Uncertainty, &query).map_err(|e| e.to_string())?,
+        );
+        show(
+            &format!("exact, budget {budget}"),
+            &roadmap,
+            &exact(&roadmap, &prepared, &Uncertainty, &query, &options)
+                .map_err(|e| e.to_string())?,
+        );
+        // From one instantiation of every region, with a posterior-like belief.
+        for (r, list) in roadmap.instances.iter().enumerate() {
+            let Some(&node) = list.first() else { continue };
+            let p = roadmap.nodes[node].position;
+            let q = Query {
+                start: node,
+                belief: tmpnav_ekf::Belief::new(
+                    nalgebra::Vector3::new(p.x, p.y, 0.0),
+                    nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.04, 0.04, 0.01)),
+                ),
+                ..query.clone()
+            };
+            let free = Query {
+                collision_budget: f64::INFINITY,
+                ..q.clone()
+            };
+            let unpriced = exact(&roadmap, &prepared, &Uncertainty, &free, &options)
+                .map_err(|e| e.to_string())?;
+            println!(
+                "  without a budget: {:.1} ms, {} labels",
+                unpriced.stats.elapsed.as_secs_f64() * 1e3,
+                unpriced.stats.labels
+            );
+            let result = exact(&roadmap, &prepared, &Uncertainty, &q, &options)
+                .map_err(|e| e.to_string())?;
+            let risky = result
+                .outcomes
+                .iter()
+                .filter(|o| matches!(o, RegionOutcome::TooRisky { .. }))
+                .count();
+            println!(
+                "from {}: {:.1} ms, {} labels{}, {} too risky",
+                roadmap.region_names[r],
+                result.stats.elapsed.as_secs_f64() * 1e3,
+                result.stats.labels,
+                if result.stats.cap_reached { " CAP" } else { "" },
+                risky
+            );
+        }
         Ok(())
     };
     match run() {

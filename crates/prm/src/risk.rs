@@ -264,7 +264,11 @@ impl RiskModel {
         {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
             let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
-            out.push((drive.step_position(i), cov_xy, step_bound(walls, *far, &cov_xy)));
+            out.push((
+                drive.step_position(i),
+                cov_xy,
+                step_bound(walls, *far, &cov_xy),
+            ));
             if m.iter().any(|v| *v != 0.0) {
                 if let Some(inv) = (Matrix3::identity() + cov * m).try_inverse() {
                     cov = symmetrise(&(inv * cov));

@@ -154,6 +154,11 @@ pub struct ExactOptions {
     pub label_cap: usize,
 }
 
+/// With a collision budget, the exact search looks for a walk within it to a region whose
+/// breadth-first walk is too risky only up to this multiple of that walk's cost (see
+/// [`exact_with`]); a region with none is then reported [`RegionOutcome::TooRisky`].
+pub const RISKY_CEILING: f64 = 2.0;
+
 /// The share of the collision budget by which a kept label's risk may exceed a new one's
 /// and still dominate it in the exact search (see [`exact_with`]).
 pub const RISK_ALLOWANCE: f64 = 0.01;
@@ -818,6 +823,19 @@ pub fn exact_with<E: Estimator>(
     for (r, outcome) in seed.outcomes.iter().enumerate() {
         if let Some(a) = outcome.answer() {
             board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
+        } else if let RegionOutcome::TooRisky { .. } = outcome {
+            // The breadth-first walk meets η but not the collision budget. Without a
+            // ceiling nothing would bound the search for this region, which then runs
+            // into the label cap (seconds per search); so a walk within the budget is
+            // looked for only up to RISKY_CEILING times the cost of the unconstrained one.
+            let free = Query {
+                collision_budget: f64::INFINITY,
+                targets: Some(vec![r]),
+                ..query.clone()
+            };
+            if let Some(a) = bfs(roadmap, prepared, cost, &free)?.outcomes[r].answer() {
+                board.ceiling[r] = RISKY_CEILING * a.cost + 1e-9 * (1.0 + a.cost.abs());
+            }
         }
     }
     board.floors = Some(floors);
@@ -1013,6 +1031,17 @@ pub fn exact_with<E: Estimator>(
             risk: labels[label].risk,
         }
     });
+    // Walks over the budget are never labelled, so a region reached only by them shows
+    // no risk here; the breadth-first seed saw one.
+    let outcomes = outcomes
+        .into_iter()
+        .zip(&seed.outcomes)
+        .map(|(mine, seen)| match (&mine, seen) {
+            (RegionOutcome::Feasible(_), _) => mine,
+            (_, RegionOutcome::TooRisky { .. }) => seen.clone(),
+            _ => mine,
+        })
+        .collect();
     stats.elapsed = clock.elapsed();
     Ok(SearchResult { outcomes, stats })
 }

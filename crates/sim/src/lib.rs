@@ -6,7 +6,9 @@
 //! [`controller`] that steers on the estimate (so uncertainty has consequences); the
 //! outcome of each run (goal regions reached, collisions, cubicle entries through the
 //! door, final error, NEES at each node) and their aggregate over many runs, executed in
-//! parallel and deterministic for a master seed whatever the thread count.
+//! parallel and deterministic for a master seed whatever the thread count; and the
+//! success a plan is predicted to have before it runs ([`predict`]: the LQG-MP a priori
+//! distribution of the true state under the controller and the filter).
 //!
 //! It executes plans as plain data ([`Mission`]: the start belief and, per navigation
 //! action, the goal region and the nodes of its motion plan); [`plan_file`] reads one out
@@ -16,6 +18,7 @@
 pub mod controller;
 pub mod mission;
 pub mod plan_file;
+pub mod predict;
 pub mod report;
 pub mod run;
 pub mod stats;
@@ -23,6 +26,7 @@ pub mod stats;
 pub use controller::{DEFAULT_ARRIVAL_TOLERANCE, Reacquire, WaypointController};
 pub use mission::{Leg, Mission, PlannedNode};
 pub use plan_file::{PlanFile, PlanFileError, parse_plan_json, read_plan_file};
+pub use predict::{Prediction, predict};
 pub use report::{
     ComparisonRow, MonteCarlo, RegionRate, Report, Summary, compare_plans, comparison_line,
 };

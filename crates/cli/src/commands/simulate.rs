@@ -55,6 +55,10 @@ pub struct Args {
     /// `update_at` says (`nodes` in the paper's model).
     #[arg(long, value_enum, default_value_t = Sensing::Steps)]
     pub sensing: Sensing,
+    /// Trajectories drawn for the predicted success printed beside the measured one
+    /// (the linear-Gaussian model of `tmpnav_sim::predict`, seeded by --seed).
+    #[arg(long, default_value_t = 4000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub predict_samples: u64,
 }
 
 /// When the simulated robot reads its sensor (`--sensing`).
@@ -148,16 +152,26 @@ fn simulate(args: &Args, loaded: &Loaded, verbosity: Verbosity) -> Result<Outcom
         bar.finish_and_clear();
     }
     let report = report?;
+    let prediction = tmpnav_sim::predict(
+        scenario,
+        &plan.mission,
+        &tmpnav_sim::scenario_models(scenario),
+        options.step_length,
+        options.update_at,
+        usize::try_from(args.predict_samples).unwrap_or(usize::MAX),
+        args.seed,
+    )
+    .with_context(|| format!("{}: predicting success", args.plan.display()))?;
     if args.json {
         print!(
             "{}",
-            report_json(&report).context("serialising the report")?
+            report_json(&report, &prediction).context("serialising the report")?
         );
     } else {
-        print_summary(plan, scenario, &report);
+        print_summary(plan, scenario, &report, &prediction);
     }
     if let Some(path) = &args.json_out {
-        let text = report_json(&report).context("serialising the report")?;
+        let text = report_json(&report, &prediction).context("serialising the report")?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         if verbosity.informs() {
             eprintln!("wrote {}", path.display());
@@ -179,11 +193,12 @@ fn simulate(args: &Args, loaded: &Loaded, verbosity: Verbosity) -> Result<Outcom
 /// run holds its whole trace; pretty-printing those would put every coordinate on a line of
 /// its own and make the file several times larger). Each record is serialised compactly
 /// into a raw JSON value, which the pretty printer then copies as it is.
-fn report_json(report: &Report) -> Result<String> {
+fn report_json(report: &Report, prediction: &tmpnav_sim::Prediction) -> Result<String> {
     #[derive(Serialize)]
     struct ReportJson<'a> {
         #[serde(flatten)]
         summary: &'a tmpnav_sim::Summary,
+        prediction: &'a tmpnav_sim::Prediction,
         records: Vec<Box<serde_json::value::RawValue>>,
     }
     let records = report
@@ -193,6 +208,7 @@ fn report_json(report: &Report) -> Result<String> {
         .collect::<serde_json::Result<Vec<_>>>()?;
     let mut text = serde_json::to_string_pretty(&ReportJson {
         summary: &report.summary,
+        prediction,
         records,
     })?;
     text.push('\n');
@@ -206,7 +222,12 @@ fn rate(value: f64, runs: usize) -> String {
     )
 }
 
-fn print_summary(plan: &PlanFile, scenario: &Scenario, report: &Report) {
+fn print_summary(
+    plan: &PlanFile,
+    scenario: &Scenario,
+    report: &Report,
+    prediction: &tmpnav_sim::Prediction,
+) {
     let s = &report.summary;
     println!(
         "plan: {} legs, {}, scenario {}; {} runs, seed {}",
@@ -216,8 +237,16 @@ fn print_summary(plan: &PlanFile, scenario: &Scenario, report: &Report) {
         s.runs,
         s.seed
     );
-    println!("success rate     {}", rate(s.success_rate, s.runs));
-    println!("collision rate   {}", rate(s.collision_rate, s.runs));
+    println!(
+        "success rate     {}   predicted {:.3}",
+        rate(s.success_rate, s.runs),
+        prediction.success
+    );
+    println!(
+        "collision rate   {}   predicted {:.3}",
+        rate(s.collision_rate, s.runs),
+        prediction.collision
+    );
     if let Some(door) = s.door_rate {
         println!("door entries     {door:.3} of cubicle entries through the door");
     }
@@ -237,16 +266,22 @@ fn print_summary(plan: &PlanFile, scenario: &Scenario, report: &Report) {
     } else {
         println!("NEES             n/a (no run reached a node of the plan)");
     }
+    let mut predicted = 1.0;
     for r in &s.regions {
         let door = r
             .door_rate
             .map(|d| format!(", through the door {d:.3}"))
             .unwrap_or_default();
+        predicted *= prediction.actions.get(r.leg).copied().unwrap_or(f64::NAN);
         println!(
-            "  leg {:>2} → {:<8} reached {:.3}, collided {:.3}{door}",
+            "  leg {:>2} → {:<8} reached {:.3} (predicted {predicted:.3}), collided {:.3}{door}",
             r.leg, r.region, r.reached_rate, r.collision_rate
         );
     }
+    println!(
+        "predicted: the linear-Gaussian closed loop (LQG-MP), {} trajectories",
+        prediction.samples
+    );
 }
 
 fn picture(plan: &PlanFile, scenario: &Scenario, report: &Report) -> Picture {

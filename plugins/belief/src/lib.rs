@@ -167,6 +167,11 @@ impl<C: Configuration> BeliefPlugin<C> {
         Ok((start, motion))
     }
 
+    /// Whether the motion searches carry a collision budget.
+    fn budgeted(&self) -> bool {
+        engine::collision_budget(C::KIND, &self.engine.params.planner).is_finite()
+    }
+
     /// Whether configurations 3 and 4 claim dominance: only with maximum-likelihood
     /// observations and `dominance=next-action` (see the crate docs).
     fn dominance_applies(&self) -> bool {
@@ -216,7 +221,9 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
                     0.0,
                     match why {
                         NoMotion::Eta { best_goal_trace } => best_goal_trace,
-                        NoMotion::Unreachable => f64::INFINITY,
+                        // Within η but too risky: the least goal trace is not known
+                        // here, and no bound is claimed.
+                        NoMotion::TooRisky { .. } | NoMotion::Unreachable => f64::INFINITY,
                     },
                 ],
                 state: call.state.to_vec(),
@@ -252,12 +259,16 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
                 {
                     None
                 }
+                CostKind::PathLength if self.budgeted() => None,
                 _ => Some(false),
             });
         }
         let (a, b) = (BeliefState::decode(a, n)?, BeliefState::decode(b, n)?);
         let same_place = a.node == b.node && a.belief.mean == b.belief.mean;
         Ok(match C::KIND {
+            // With a collision budget config1's walk depends on Σ (a riskier belief may
+            // need a longer walk), so Σ would matter and no dominance is claimed.
+            CostKind::PathLength if self.budgeted() => None,
             CostKind::PathLength | CostKind::StraightLine => Some(same_place),
             CostKind::DistanceAndUncertainty | CostKind::Uncertainty => {
                 if !self.dominance_applies() {

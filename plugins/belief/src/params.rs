@@ -74,6 +74,7 @@ pub const KEYS: &[&str] = &[
     "radius",
     "step_length",
     "eta",
+    "collision_probability",
     "search",
     "update_at",
     "observations",
@@ -146,6 +147,10 @@ impl Params {
                 "radius" => planner.connection = Connection::Radius(positive(key, value)?),
                 "step_length" => planner.step_length = positive(key, value)?,
                 "eta" => planner.eta = positive(key, value)?,
+                // Any number: the range (0, 1] is the world's check, below.
+                "collision_probability" => {
+                    planner.collision_probability = Some(number(key, value, "a number")?)
+                }
                 "search" => {
                     search = match value {
                         "bfs" => SearchMode::Bfs,
@@ -191,7 +196,7 @@ impl Params {
                 }
                 "tolerance" => {
                     return Err(format!(
-                        "parameter `tolerance` was removed: its absolute slack (m² and rad² mixed) had no error bound; use `epsilon` (relative, 0 = exact; cost within (1 + epsilon)^h of the optimum, see tmpnav_prm's search docs), got `{value}`"
+                        "parameter `tolerance` was removed: its absolute slack (m² and rad² mixed) had no error bound; use `epsilon` (relative, default 1e-9; a cost within (1 + epsilon)^h of the optimum, see tmpnav_prm's search docs), got `{value}`"
                     ));
                 }
                 "label_cap" => {
@@ -261,6 +266,7 @@ mod tests {
             update_at: UpdateAt::Nodes,
             observations: Observations::Ml,
             seed: 7,
+            collision_probability: None,
         }
     }
 
@@ -282,10 +288,12 @@ mod tests {
                 ("seed", "3"),
                 ("update_at", "steps"),
                 ("observations", "sampled"),
+                ("collision_probability", "0.02"),
             ],
             &planner(),
         )
         .unwrap();
+        assert_eq!(p.planner.collision_probability, Some(0.02));
         assert_eq!(p.planner.density, 1.5);
         assert_eq!(p.planner.eta, 0.4);
         assert_eq!(p.planner.connection, Connection::Nearest(12));
@@ -334,6 +342,21 @@ mod tests {
                 "parameter `radius`: 1000 m is beyond the limit of 100 m",
             ),
             ("eta", "0", "parameter `eta`"),
+            (
+                "collision_probability",
+                "0",
+                "parameter `collision_probability`: must be in (0, 1] (got 0)",
+            ),
+            (
+                "collision_probability",
+                "1.5",
+                "parameter `collision_probability`: must be in (0, 1] (got 1.5)",
+            ),
+            (
+                "collision_probability",
+                "NaN",
+                "parameter `collision_probability`: must be in (0, 1] (got NaN)",
+            ),
         ] {
             let err = Params::parse(&[(key, value)], &planner()).unwrap_err();
             assert!(err.contains(message), "{key}={value}: {err}");

@@ -27,6 +27,8 @@
 //!   only simple paths: a detour past a landmark and back can pay for itself. The search
 //!   starts from the breadth-first answers: each region's answer is the better of the two,
 //!   so `exact` is never above [`bfs`], whatever ε and whether or not the label cap stops it.
+//! * [`shortest_length`]: Dijkstra on edge length, for the path-length cost; beliefs are
+//!   then propagated along each instantiation's shortest path.
 //!
 //! # The error bound of `exact`
 //!
@@ -60,9 +62,21 @@
 //!
 //! A reached label cap voids the bound (the answer is then the best found, never above
 //! bfs, and [`SearchStats::cap_reached`] says so). With sampled observations the mean
-//! depends on Σ through the Kalman gain, so (i) fails and no bound is claimed.
-//! * [`shortest_length`]: Dijkstra on edge length, for the path-length cost; beliefs are
-//!   then propagated along each instantiation's shortest path.
+//! depends on Σ through the Kalman gain, so (i) fails and no bound is claimed. With a
+//! collision budget (below) the bound is proven for ε = 0 only, against walks whose risk is
+//! at most the budget less `h` risk allowances ([`RISK_ALLOWANCE`] of the budget per pruning
+//! along the walk): a kept label may be up to that much riskier than one it prunes, and the
+//! risk bound is monotone but not subhomogeneous in Σ, so ε > 0 bounds nothing on the
+//! risk side.
+//!
+//! # Collision budgets
+//!
+//! With a finite [`Query::collision_budget`] every search also sums the collision-risk
+//! bound of each edge it drives ([`Prepared::risk`], [`crate::risk`]) and refuses walks
+//! whose sum exceeds the budget (a region reached only by such walks is
+//! [`RegionOutcome::TooRisky`], not infeasible); the exact search's labels carry the sum
+//! and a label dominates another only if its risk is no larger too (the risk is monotone
+//! in Σ, so this keeps the dominance sound).
 
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, VecDeque};
@@ -84,6 +98,9 @@ pub struct Query {
     pub eta: f64,
     /// Regions to answer; `None` for all.
     pub targets: Option<Vec<usize>>,
+    /// Bound on the summed collision risk of a walk ([`crate::risk`], priced by
+    /// [`Prepared::risk`]); `f64::INFINITY` for none (the risk is then not computed).
+    pub collision_budget: f64,
 }
 
 /// The chosen motion plan to one region.
@@ -101,6 +118,8 @@ pub struct RegionAnswer {
     pub path: Vec<NodeId>,
     /// Belief at each node of `path`.
     pub beliefs: Vec<Belief>,
+    /// The summed collision-risk bound of the walk (0 when the query set no budget).
+    pub risk: f64,
 }
 
 /// What a search found for one region.
@@ -112,6 +131,12 @@ pub enum RegionOutcome {
     Infeasible {
         /// The least goal trace seen.
         best_goal_trace: f64,
+    },
+    /// Instantiations were reached with trace(Σ) ≤ η, but only by walks whose collision
+    /// risk exceeds the query's budget.
+    TooRisky {
+        /// The least risk of such a walk.
+        least_risk: f64,
     },
     /// No instantiation reached (or the region was not a target).
     Unreached,
@@ -173,6 +198,15 @@ pub struct ExactOptions {
 /// target with no walk within η creating labels for minutes on a ten-node roadmap.
 pub const DEFAULT_EPSILON: f64 = 1e-9;
 
+/// With a collision budget, the exact search looks for a walk within it to a region whose
+/// breadth-first walk is too risky only up to this multiple of that walk's cost (see
+/// [`exact_with`]); a region with none is then reported [`RegionOutcome::TooRisky`].
+pub const RISKY_CEILING: f64 = 2.0;
+
+/// The share of the collision budget by which a kept label's risk may exceed a new one's
+/// and still dominate it in the exact search (see [`exact_with`]).
+pub const RISK_ALLOWANCE: f64 = 0.01;
+
 impl Default for ExactOptions {
     fn default() -> Self {
         Self {
@@ -202,6 +236,12 @@ fn validate<E: Estimator>(
     }
     if query.eta.is_nan() {
         return Err(PrmError::InvalidQuery("eta is NaN".into()));
+    }
+    if query.collision_budget.is_nan() || query.collision_budget < 0.0 {
+        return Err(PrmError::InvalidQuery(format!(
+            "collision budget must be >= 0 (got {})",
+            query.collision_budget
+        )));
     }
     let mut wanted = vec![query.targets.is_none(); roadmap.instances.len()];
     for &t in query.targets.iter().flatten() {
@@ -270,6 +310,8 @@ pub fn evaluate_walk<E: Estimator>(
 struct Board<'f> {
     best: Vec<Option<(f64, usize)>>,
     least_trace: Vec<f64>,
+    /// Per region, the least risk of a walk that met η (for [`RegionOutcome::TooRisky`]).
+    least_risk: Vec<f64>,
     wanted: Vec<bool>,
     /// Per region, a lower bound of the terminal cost at any of its instantiations.
     terminal_floor: Vec<f64>,
@@ -287,6 +329,7 @@ impl<'f> Board<'f> {
         Self {
             best: vec![None; n],
             least_trace: vec![f64::INFINITY; n],
+            least_risk: vec![f64::INFINITY; n],
             wanted,
             terminal_floor: vec![0.0; n],
             ceiling: vec![f64::INFINITY; n],
@@ -330,9 +373,21 @@ impl<'f> Board<'f> {
         floors.to_go[r][v] + self.terminal_floor[r]
     }
 
-    fn offer(&mut self, region: usize, total: f64, trace: f64, eta: f64, label: usize) {
+    /// Offers a walk to `region`: feasible when `trace ≤ query.eta` and `risk ≤
+    /// query.collision_budget`.
+    fn offer(
+        &mut self,
+        region: usize,
+        (total, trace, risk): (f64, f64, f64),
+        query: &Query,
+        label: usize,
+    ) {
         self.least_trace[region] = self.least_trace[region].min(trace);
-        if trace <= eta && self.best[region].is_none_or(|(c, _)| total < c) {
+        if trace > query.eta {
+            return;
+        }
+        self.least_risk[region] = self.least_risk[region].min(risk);
+        if risk <= query.collision_budget && self.best[region].is_none_or(|(c, _)| total < c) {
             self.best[region] = Some((total, label));
         }
     }
@@ -345,6 +400,9 @@ fn outcomes(
     (0..board.best.len())
         .map(|r| match board.best[r] {
             Some((cost, label)) => RegionOutcome::Feasible(answer(r, cost, label)),
+            None if board.least_risk[r].is_finite() => RegionOutcome::TooRisky {
+                least_risk: board.least_risk[r],
+            },
             None if board.least_trace[r].is_finite() => RegionOutcome::Infeasible {
                 best_goal_trace: board.least_trace[r],
             },
@@ -459,6 +517,8 @@ pub fn bfs_on_tree<E: Estimator>(
     }
     let mut belief: Vec<Option<Belief>> = vec![None; n];
     let mut g = vec![0.0; n];
+    let mut risk = vec![0.0; n];
+    let priced = query.collision_budget.is_finite();
     let mut stats = SearchStats {
         labels: tree.order.len(),
         expansions: tree.order.len(),
@@ -478,12 +538,15 @@ pub fn bfs_on_tree<E: Estimator>(
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             g[v] = g[u] + cost.arrival(roadmap.edges[e].length(), &bv);
+            if priced {
+                risk[v] = risk[u] + prepared.risk(roadmap, &bu, e);
+            }
             belief[v] = Some(bv);
         }
         let Some(bv) = belief[v] else { continue };
         for &r in &regions_of[v] {
             let total = g[v] + cost.terminal(&start_pos, &roadmap.nodes[v].position, &bv);
-            board.offer(r, total, bv.trace(), query.eta, v);
+            board.offer(r, (total, bv.trace(), risk[v]), query, v);
         }
     }
     let outcomes = outcomes(&board, |region, cost, goal| {
@@ -505,6 +568,7 @@ pub fn bfs_on_tree<E: Estimator>(
             goal_trace,
             path,
             beliefs,
+            risk: risk[goal],
         }
     });
     stats.elapsed = clock.elapsed();
@@ -544,6 +608,8 @@ struct Label {
     arrival: usize,
     g: f64,
     belief: Belief,
+    /// The summed collision risk of the walk so far (0 when the query has no budget).
+    risk: f64,
     parent: usize,
     alive: bool,
 }
@@ -559,9 +625,9 @@ fn label_dominates(
     b: &Label,
     turns_a: Option<&[Matrix3<f64>]>,
     turns_b: Option<&[Matrix3<f64>]>,
-    scale: f64,
+    (scale, risk_allowance): (f64, f64),
 ) -> bool {
-    if a.g > scale * b.g {
+    if a.g > scale * b.g || a.risk > b.risk + risk_allowance {
         return false;
     }
     // loewner_le's test, with the difference formed once for the node and then shifted
@@ -802,12 +868,35 @@ pub fn exact_with<E: Estimator>(
     for (r, outcome) in seed.outcomes.iter().enumerate() {
         if let Some(a) = outcome.answer() {
             board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
+        } else if let RegionOutcome::TooRisky { .. } = outcome {
+            // The breadth-first walk meets η but not the collision budget. Without a
+            // ceiling nothing would bound the search for this region, which then runs
+            // into the label cap (seconds per search); so a walk within the budget is
+            // looked for only up to RISKY_CEILING times the cost of the unconstrained one.
+            let free = Query {
+                collision_budget: f64::INFINITY,
+                targets: Some(vec![r]),
+                ..query.clone()
+            };
+            if let Some(a) = bfs(roadmap, prepared, cost, &free)?.outcomes[r].answer() {
+                board.ceiling[r] = RISKY_CEILING * a.cost + 1e-9 * (1.0 + a.cost.abs());
+            }
         }
     }
     board.floors = Some(floors);
     let mut stats = SearchStats {
         propagations: seed.stats.propagations,
         ..SearchStats::default()
+    };
+    // Risks that differ by less than this do not keep two labels apart (without it,
+    // labels whose risks differ in the fifth digit are incomparable and the search
+    // creates ten times as many): a kept label then dominates a new one whose risk is up
+    // to 1 % of the budget lower, so the search can miss a walk that meets the budget
+    // only by that margin. Every walk it returns is within the budget.
+    let risk_allowance = if query.collision_budget.is_finite() {
+        RISK_ALLOWANCE * query.collision_budget
+    } else {
+        0.0
     };
     let start_key = roadmap.edges.len();
     // The start label's turns onto its node's edges, from its own heading.
@@ -841,13 +930,14 @@ pub fn exact_with<E: Estimator>(
         arrival: start_key,
         g: 0.0,
         belief: query.belief,
+        risk: 0.0,
         parent: usize::MAX,
         alive: true,
     }];
     kept[query.start].push(0);
     for &r in &regions_of[query.start] {
         let total = cost.terminal(&start_pos, &start_pos, &query.belief);
-        board.offer(r, total, query.belief.trace(), query.eta, 0);
+        board.offer(r, (total, query.belief.trace(), 0.0), query, 0);
     }
     // Labels are expanded in order of g + (least cost to go to any wanted region), A*
     // fashion, so that every region gets an answer (and a tighter limit) early. Once the
@@ -891,6 +981,14 @@ pub fn exact_with<E: Estimator>(
         let (u, bu) = (labels[id].node, labels[id].belief);
         for &e in &roadmap.outgoing[u] {
             let edge = &roadmap.edges[e];
+            let risk = if query.collision_budget.is_finite() {
+                labels[id].risk + prepared.risk(roadmap, &bu, e)
+            } else {
+                0.0
+            };
+            if risk > query.collision_budget {
+                continue; // too risky: no continuation can lower the risk
+            }
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             let gv = g + cost.arrival(edge.length(), &bv);
@@ -906,6 +1004,7 @@ pub fn exact_with<E: Estimator>(
                 arrival: e,
                 g: gv,
                 belief: bv,
+                risk,
                 parent: id,
                 alive: true,
             };
@@ -919,7 +1018,7 @@ pub fn exact_with<E: Estimator>(
                     &candidate,
                     turns_of(labels[k].arrival),
                     turns_of(e),
-                    scale,
+                    (scale, risk_allowance),
                 )
             }) {
                 stats.dominated += 1;
@@ -933,7 +1032,7 @@ pub fn exact_with<E: Estimator>(
                     &labels[k],
                     turns_of(e),
                     turns_of(labels[k].arrival),
-                    1.0,
+                    (1.0, 0.0),
                 );
                 if beaten {
                     labels[k].alive = false;
@@ -949,7 +1048,7 @@ pub fn exact_with<E: Estimator>(
             set.insert(place, nid);
             for &r in &regions_of[edge.to] {
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
-                board.offer(r, total, bv.trace(), query.eta, nid);
+                board.offer(r, (total, bv.trace(), risk), query, nid);
             }
             open.push(Reverse(Open(key(gv, edge.to), nid)));
             if labels.len() >= options.label_cap {
@@ -978,10 +1077,13 @@ pub fn exact_with<E: Estimator>(
             goal_trace: labels[label].belief.trace(),
             path,
             beliefs,
+            risk: labels[label].risk,
         }
     });
-    // Never above the paper's search: with ε > 0 or a reached cap the labels may have
-    // lost the breadth-first walk, whose answer then stands.
+    // Never above the paper's search: with ε > 0, the risk allowance or a reached cap the
+    // labels may have lost the breadth-first walk, whose answer then stands; and walks over
+    // the budget are never labelled, so a region reached only by them shows no risk here
+    // while the breadth-first seed saw one.
     for (mine, seeded) in outcomes.iter_mut().zip(seed.outcomes) {
         *mine = better_outcome(std::mem::replace(mine, RegionOutcome::Unreached), seeded);
     }
@@ -990,22 +1092,22 @@ pub fn exact_with<E: Estimator>(
 }
 
 /// The better of two outcomes for one region: the cheaper feasible answer (the first on a
-/// tie), else the least goal trace seen.
+/// tie), else a walk within η that was too risky (the least risk), else the least goal
+/// trace seen.
 fn better_outcome(a: RegionOutcome, b: RegionOutcome) -> RegionOutcome {
+    use RegionOutcome::{Feasible, Infeasible, TooRisky, Unreached};
     match (a, b) {
-        (RegionOutcome::Feasible(x), RegionOutcome::Feasible(y)) => {
-            RegionOutcome::Feasible(if y.cost < x.cost { y } else { x })
-        }
-        (f @ RegionOutcome::Feasible(_), _) | (_, f @ RegionOutcome::Feasible(_)) => f,
-        (
-            RegionOutcome::Infeasible { best_goal_trace: x },
-            RegionOutcome::Infeasible { best_goal_trace: y },
-        ) => RegionOutcome::Infeasible {
+        (Feasible(x), Feasible(y)) => Feasible(if y.cost < x.cost { y } else { x }),
+        (f @ Feasible(_), _) | (_, f @ Feasible(_)) => f,
+        (TooRisky { least_risk: x }, TooRisky { least_risk: y }) => TooRisky {
+            least_risk: x.min(y),
+        },
+        (r @ TooRisky { .. }, _) | (_, r @ TooRisky { .. }) => r,
+        (Infeasible { best_goal_trace: x }, Infeasible { best_goal_trace: y }) => Infeasible {
             best_goal_trace: x.min(y),
         },
-        (i @ RegionOutcome::Infeasible { .. }, RegionOutcome::Unreached)
-        | (RegionOutcome::Unreached, i @ RegionOutcome::Infeasible { .. }) => i,
-        (RegionOutcome::Unreached, RegionOutcome::Unreached) => RegionOutcome::Unreached,
+        (i @ Infeasible { .. }, Unreached) | (Unreached, i @ Infeasible { .. }) => i,
+        (Unreached, Unreached) => Unreached,
     }
 }
 
@@ -1041,7 +1143,7 @@ pub fn shortest_length<E: Estimator>(
     }
     stats.labels = dist.iter().filter(|d| d.is_finite()).count();
     let mut board = Board::new(wanted);
-    let mut plans: Vec<(Vec<NodeId>, Vec<Belief>)> = Vec::new();
+    let mut plans: Vec<(Vec<NodeId>, Vec<Belief>, f64)> = Vec::new();
     for (r, list) in roadmap.instances.iter().enumerate() {
         if !board.wanted[r] {
             continue;
@@ -1059,21 +1161,25 @@ pub fn shortest_length<E: Estimator>(
             }
             path.reverse();
             let mut beliefs = vec![query.belief];
+            let mut risk = 0.0;
             for pair in path.windows(2) {
                 let Some(e) = roadmap.edge_between(pair[0], pair[1]) else {
                     break;
                 };
                 let Some(last) = beliefs.last() else { break };
+                if query.collision_budget.is_finite() {
+                    risk += prepared.risk(roadmap, last, e);
+                }
                 beliefs.push(prepared.propagate(roadmap, last, e));
                 stats.propagations += 1;
             }
             let trace = beliefs.last().map_or(f64::INFINITY, Belief::trace);
-            board.offer(r, dist[goal], trace, query.eta, plans.len());
-            plans.push((path, beliefs));
+            board.offer(r, (dist[goal], trace, risk), query, plans.len());
+            plans.push((path, beliefs, risk));
         }
     }
     let outcomes = outcomes(&board, |region, cost, plan| {
-        let (path, beliefs) = plans[plan].clone();
+        let (path, beliefs, risk) = plans[plan].clone();
         let goal = *path.last().unwrap_or(&query.start);
         let goal_trace = beliefs.last().map_or(f64::NAN, Belief::trace);
         RegionAnswer {
@@ -1083,6 +1189,7 @@ pub fn shortest_length<E: Estimator>(
             goal_trace,
             path,
             beliefs,
+            risk,
         }
     });
     stats.elapsed = clock.elapsed();

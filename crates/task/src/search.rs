@@ -602,8 +602,11 @@ fn node_hash(hasher: &RandomState, state: &State, key: &[u8]) -> u64 {
     hasher.hash_one((state, key))
 }
 
-fn core_hash(hasher: &RandomState, state: &State) -> u64 {
-    hasher.hash_one(state)
+/// The hash of a dominance class: the state (facts and fluents) and the dominance key,
+/// so that finding a new node's class costs one lookup however many classes its facts
+/// have.
+fn core_hash(hasher: &RandomState, state: &State, dominance_key: &[u8]) -> u64 {
+    hasher.hash_one((state, dominance_key))
 }
 
 /// The nodes of one state (facts and fluents) and one [`Attachment::dominance_key`], for
@@ -705,8 +708,9 @@ pub fn search(
     let mut nodes: Vec<Node> = Vec::new();
     let hasher = RandomState::new();
     let mut index: HashMap<u64, Vec<usize>> = HashMap::new();
-    // Nodes grouped by exact state (facts and fluents), for dominance: one equality test
-    // finds the group, then only attachment states are compared.
+    // Nodes grouped by exact state (facts and fluents) and dominance key, for dominance:
+    // one lookup and equality test find the group, then only attachment states are
+    // compared.
     let mut by_core: HashMap<u64, Vec<DominanceGroup>> = HashMap::new();
     let mut h_cache = HeuristicCache {
         heuristic: &mut *heuristic,
@@ -760,7 +764,7 @@ pub fn search(
     let h0_hash = node_hash(&hasher, &nodes[0].state, &nodes[0].att_key);
     index.entry(h0_hash).or_default().push(0);
     by_core
-        .entry(core_hash(&hasher, &nodes[0].state))
+        .entry(core_hash(&hasher, &nodes[0].state, &nodes[0].dominance_key))
         .or_default()
         .push(DominanceGroup {
             representative: 0,
@@ -1000,7 +1004,7 @@ pub fn search(
                         i
                     }
                     None => {
-                        let core = core_hash(&hasher, &child_state);
+                        let core = core_hash(&hasher, &child_state, &child_class);
                         let group = by_core.get_mut(&core).and_then(|groups| {
                             same_state(groups, &nodes, &child_state, &child_class)
                         });

@@ -152,6 +152,7 @@ pub fn plan_json(
             "cache_hits": s.cache_hits,
             "alternatives": s.alternatives,
             "max_alternatives": s.max_alternatives,
+            "median_alternatives": s.median_alternatives(),
             "pruned_infeasible": s.pruned_infeasible,
             "pruned_dominated": s.pruned_dominated,
         },

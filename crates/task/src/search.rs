@@ -234,6 +234,8 @@ pub struct Stats {
     pub alternatives: u64,
     /// The most feasible alternatives one call answered.
     pub max_alternatives: u64,
+    /// `alternatives_per_call[n]`: how many calls answered `n` feasible alternatives.
+    pub alternatives_per_call: Vec<u64>,
     /// Successors pruned because the attachment said infeasible.
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.
@@ -526,9 +528,30 @@ impl AttachmentCalls<'_> {
 /// Count one attachment call (a cache miss) and its feasible alternatives.
 fn count_call(stats: &mut Stats, outcomes: &[Alternative]) {
     stats.attachment_calls += 1;
-    let feasible = outcomes.iter().filter(|a| a.feasible).count() as u64;
-    stats.alternatives += feasible;
-    stats.max_alternatives = stats.max_alternatives.max(feasible);
+    let feasible = outcomes.iter().filter(|a| a.feasible).count();
+    stats.alternatives += feasible as u64;
+    stats.max_alternatives = stats.max_alternatives.max(feasible as u64);
+    if stats.alternatives_per_call.len() <= feasible {
+        stats.alternatives_per_call.resize(feasible + 1, 0);
+    }
+    stats.alternatives_per_call[feasible] += 1;
+}
+
+impl Stats {
+    /// The median number of feasible alternatives per attachment call (the lower median;
+    /// `None` without calls).
+    pub fn median_alternatives(&self) -> Option<u64> {
+        let calls: u64 = self.alternatives_per_call.iter().sum();
+        let middle = calls.checked_sub(1)? / 2;
+        let mut seen = 0;
+        for (n, &count) in self.alternatives_per_call.iter().enumerate() {
+            seen += count;
+            if seen > middle {
+                return Some(n as u64);
+            }
+        }
+        None
+    }
 }
 
 /// A plugin call quicker than this is not worth a thread of its own (spawning and joining

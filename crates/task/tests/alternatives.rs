@@ -250,7 +250,20 @@ fn solve_task(
     };
     let (task, result) = tmpnav_task::solve(&domain, &problem, Some(att), &options).unwrap();
     match result.outcome {
-        Outcome::Solved { plan, optimal } => (task, plan, optimal, result.stats.max_alternatives),
+        Outcome::Solved { plan, optimal } => {
+            let s = &result.stats;
+            // The histogram counts every call once, and its feasible alternatives add up.
+            assert_eq!(
+                s.alternatives_per_call.iter().sum::<u64>(),
+                s.attachment_calls
+            );
+            let weighted: u64 = (0..)
+                .zip(&s.alternatives_per_call)
+                .map(|(n, c)| n * c)
+                .sum();
+            assert_eq!(weighted, s.alternatives);
+            (task, plan, optimal, s.max_alternatives)
+        }
         other => panic!("not solved: {other:?}"),
     }
 }
@@ -269,6 +282,11 @@ fn every_alternative_is_a_successor_and_a_star_is_optimal_over_them() {
                 let (task, plan, optimal, most) = solve_task(&att, SearchKind::AStar, heuristic);
                 assert!(optimal);
                 assert_eq!(most, 2, "two feasible alternatives per call");
+                assert_eq!(
+                    median_of(&att, heuristic),
+                    Some(2),
+                    "every call answers both paces"
+                );
                 assert!(
                     (plan.metric - expected).abs() < 1e-6,
                     "seed {seed} k {k} {heuristic:?} dominance {dominance} threads {threads}: \
@@ -279,6 +297,19 @@ fn every_alternative_is_a_successor_and_a_star_is_optimal_over_them() {
             }
         }
     }
+}
+
+/// The median number of feasible alternatives per call of an A* run.
+fn median_of(att: &Pacing, heuristic: HeuristicKind) -> Option<u64> {
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
+    let options = Options {
+        heuristic,
+        threads: 1,
+        ..Options::default()
+    };
+    let (_, result) = tmpnav_task::solve(&domain, &problem, Some(att), &options).unwrap();
+    result.stats.median_alternatives()
 }
 
 /// Every navigation step records the alternative it took, and that alternative, asked
@@ -339,6 +370,7 @@ fn the_choice_between_paces_matters() {
                 let att = Pacing::new(Office::random(seed, 2 + (seed as usize % 3)), offer);
                 let (plan, _, most) = solve(&att, SearchKind::AStar, HeuristicKind::LmCut);
                 assert_eq!(most, 1);
+                assert_eq!(median_of(&att, HeuristicKind::LmCut), Some(1));
                 assert!((plan.metric - expected).abs() < 1e-6);
             }
         }

@@ -233,10 +233,11 @@ fn report(session: &Session, run: &tmpnav_plan::PlanRun) {
     }
     let s = &run.result.stats;
     eprintln!(
-        "plugin calls {} (cache hits {}, feasible alternatives {}, at most {} per call), expanded {} generated {}, pruned infeasible {} dominated {}",
+        "plugin calls {} (cache hits {}, feasible alternatives {}, median {} and at most {} per call), expanded {} generated {}, pruned infeasible {} dominated {}",
         run.calls,
         s.cache_hits,
         s.alternatives,
+        s.median_alternatives().unwrap_or(0),
         s.max_alternatives,
         s.expanded,
         s.generated,

@@ -264,6 +264,7 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             "attachment_cache_hits": s.cache_hits,
             "attachment_alternatives": s.alternatives,
             "attachment_max_alternatives": s.max_alternatives,
+            "attachment_median_alternatives": s.median_alternatives(),
             "pruned_infeasible": s.pruned_infeasible,
             "pruned_dominated": s.pruned_dominated,
             "memory_bytes": s.memory_bytes,
@@ -305,11 +306,12 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
         ));
         if s.attachment_calls + s.cache_hits > 0 {
             line.push_str(&format!(
-                "; attachment calls {} (cache hits {}, feasible alternatives {}, at most {} per \
-                 call, infeasible {}, dominated {})",
+                "; attachment calls {} (cache hits {}, feasible alternatives {}, median {} and at \
+                 most {} per call, infeasible {}, dominated {})",
                 s.attachment_calls,
                 s.cache_hits,
                 s.alternatives,
+                s.median_alternatives().unwrap_or(0),
                 s.max_alternatives,
                 s.pruned_infeasible,
                 s.pruned_dominated

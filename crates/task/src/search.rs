@@ -234,6 +234,8 @@ pub struct Stats {
     pub alternatives: u64,
     /// The most feasible alternatives one call answered.
     pub max_alternatives: u64,
+    /// `alternatives_per_call[n]`: how many calls answered `n` feasible alternatives.
+    pub alternatives_per_call: Vec<u64>,
     /// Successors pruned because the attachment said infeasible.
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.
@@ -526,9 +528,30 @@ impl AttachmentCalls<'_> {
 /// Count one attachment call (a cache miss) and its feasible alternatives.
 fn count_call(stats: &mut Stats, outcomes: &[Alternative]) {
     stats.attachment_calls += 1;
-    let feasible = outcomes.iter().filter(|a| a.feasible).count() as u64;
-    stats.alternatives += feasible;
-    stats.max_alternatives = stats.max_alternatives.max(feasible);
+    let feasible = outcomes.iter().filter(|a| a.feasible).count();
+    stats.alternatives += feasible as u64;
+    stats.max_alternatives = stats.max_alternatives.max(feasible as u64);
+    if stats.alternatives_per_call.len() <= feasible {
+        stats.alternatives_per_call.resize(feasible + 1, 0);
+    }
+    stats.alternatives_per_call[feasible] += 1;
+}
+
+impl Stats {
+    /// The median number of feasible alternatives per attachment call (the lower median;
+    /// `None` without calls).
+    pub fn median_alternatives(&self) -> Option<u64> {
+        let calls: u64 = self.alternatives_per_call.iter().sum();
+        let middle = calls.checked_sub(1)? / 2;
+        let mut seen = 0;
+        for (n, &count) in self.alternatives_per_call.iter().enumerate() {
+            seen += count;
+            if seen > middle {
+                return Some(n as u64);
+            }
+        }
+        None
+    }
 }
 
 /// A plugin call quicker than this is not worth a thread of its own (spawning and joining
@@ -602,8 +625,11 @@ fn node_hash(hasher: &RandomState, state: &State, key: &[u8]) -> u64 {
     hasher.hash_one((state, key))
 }
 
-fn core_hash(hasher: &RandomState, state: &State) -> u64 {
-    hasher.hash_one(state)
+/// The hash of a dominance class: the state (facts and fluents) and the dominance key,
+/// so that finding a new node's class costs one lookup however many classes its facts
+/// have.
+fn core_hash(hasher: &RandomState, state: &State, dominance_key: &[u8]) -> u64 {
+    hasher.hash_one((state, dominance_key))
 }
 
 /// The nodes of one state (facts and fluents) and one [`Attachment::dominance_key`], for
@@ -705,8 +731,9 @@ pub fn search(
     let mut nodes: Vec<Node> = Vec::new();
     let hasher = RandomState::new();
     let mut index: HashMap<u64, Vec<usize>> = HashMap::new();
-    // Nodes grouped by exact state (facts and fluents), for dominance: one equality test
-    // finds the group, then only attachment states are compared.
+    // Nodes grouped by exact state (facts and fluents) and dominance key, for dominance:
+    // one lookup and equality test find the group, then only attachment states are
+    // compared.
     let mut by_core: HashMap<u64, Vec<DominanceGroup>> = HashMap::new();
     let mut h_cache = HeuristicCache {
         heuristic: &mut *heuristic,
@@ -760,7 +787,7 @@ pub fn search(
     let h0_hash = node_hash(&hasher, &nodes[0].state, &nodes[0].att_key);
     index.entry(h0_hash).or_default().push(0);
     by_core
-        .entry(core_hash(&hasher, &nodes[0].state))
+        .entry(core_hash(&hasher, &nodes[0].state, &nodes[0].dominance_key))
         .or_default()
         .push(DominanceGroup {
             representative: 0,
@@ -1005,7 +1032,7 @@ pub fn search(
                         i
                     }
                     None => {
-                        let core = core_hash(&hasher, &child_state);
+                        let core = core_hash(&hasher, &child_state, &child_class);
                         let group = by_core.get_mut(&core).and_then(|groups| {
                             same_state(groups, &nodes, &child_state, &child_class)
                         });

@@ -112,6 +112,17 @@ fn nearest_on(s: &Segment, p: &Point2<f64>) -> Point2<f64> {
     s[0] + ab * t
 }
 
+/// The update `Σ ↦ (Σ⁻¹ + M)⁻¹ = (I + Σ M)⁻¹ Σ` (defined for a singular Σ too); `Σ`
+/// unchanged when `M` is zero or the inverse does not exist.
+fn information_update(cov: &Matrix3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    if m.iter().all(|v| *v == 0.0) {
+        return *cov;
+    }
+    (Matrix3::identity() + cov * m)
+        .try_inverse()
+        .map_or(*cov, |inv| symmetrise(&(inv * cov)))
+}
+
 /// The bound of one step: listed walls plus the far term for the others, the nearest of
 /// which has margin `far` (see the module docs).
 fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
@@ -119,7 +130,12 @@ fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
     for w in walls {
         let var = (w.normal.transpose() * cov_xy * w.normal)[(0, 0)].max(0.0);
         sum += if var > 0.0 {
-            normal_tail(w.margin / var.sqrt())
+            // Q(z) < 1e-15 beyond z = 8: not worth the exponential.
+            if w.margin * w.margin > 64.0 * var {
+                1e-15
+            } else {
+                normal_tail(w.margin / var.sqrt())
+            }
         } else if w.margin <= 0.0 {
             1.0
         } else {
@@ -131,7 +147,13 @@ fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
         let (a, b, c) = (cov_xy[(0, 0)], cov_xy[(0, 1)], cov_xy[(1, 1)]);
         let largest = (0.5 * (a + c) + (0.25 * (a - c) * (a - c) + b * b).sqrt()).max(0.0);
         if largest > 0.0 {
-            sum += (-(far * far) / (2.0 * largest)).exp();
+            // Below e^-36 ≈ 2e-16 the term is counted as that.
+            let exponent = (far * far) / (2.0 * largest);
+            sum += if exponent > 36.0 {
+                2.4e-16
+            } else {
+                (-exponent).exp()
+            };
         }
     }
     sum
@@ -221,12 +243,7 @@ impl RiskModel {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
             let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
             total += step_bound(walls, *far, &cov_xy);
-            if m.iter().any(|v| *v != 0.0) {
-                // (Σ⁻¹ + M)⁻¹ = (I + Σ M)⁻¹ Σ, defined for a singular Σ too.
-                if let Some(inv) = (Matrix3::identity() + cov * m).try_inverse() {
-                    cov = symmetrise(&(inv * cov));
-                }
-            }
+            cov = information_update(&cov, m);
         }
         total
     }
@@ -269,11 +286,7 @@ impl RiskModel {
                 cov_xy,
                 step_bound(walls, *far, &cov_xy),
             ));
-            if m.iter().any(|v| *v != 0.0) {
-                if let Some(inv) = (Matrix3::identity() + cov * m).try_inverse() {
-                    cov = symmetrise(&(inv * cov));
-                }
-            }
+            cov = information_update(&cov, m);
         }
         out
     }

@@ -161,7 +161,7 @@ pub const RISKY_CEILING: f64 = 2.0;
 
 /// The share of the collision budget by which a kept label's risk may exceed a new one's
 /// and still dominate it in the exact search (see [`exact_with`]).
-pub const RISK_ALLOWANCE: f64 = 0.01;
+pub const RISK_ALLOWANCE: f64 = 0.05;
 
 /// The default tolerance of [`ExactOptions`] (m², rad²): far below any covariance that
 /// matters, yet it ends the ever smaller improvements of going round a loop once more,
@@ -846,7 +846,7 @@ pub fn exact_with<E: Estimator>(
     // Risks that differ by less than this do not keep two labels apart (without it,
     // labels whose risks differ in the fifth digit are incomparable and the search
     // creates ten times as many): a kept label then dominates a new one whose risk is up
-    // to 1 % of the budget lower, so the search can miss a walk that meets the budget
+    // to 5 % of the budget lower, so the search can miss a walk that meets the budget
     // only by that margin. Every walk it returns is within the budget.
     let risk_allowance = if query.collision_budget.is_finite() {
         RISK_ALLOWANCE * query.collision_budget

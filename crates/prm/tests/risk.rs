@@ -3,6 +3,7 @@
 //! grid of `crates/world`, no code shared with the bound), on office edges near walls and
 //! doors. The bound must not fall below the sampled rate (beyond sampling error), must not
 //! be absurdly loose, and must grow with the start covariance.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{Matrix2, Matrix3, Point2, Vector3};
 use rand::{RngExt, SeedableRng};

@@ -223,13 +223,13 @@ impl Planner {
             ));
         }
         check_positive("planner.eta", self.eta)?;
-        if let Some(p) = self.collision_probability {
-            if !(p.is_finite() && p > 0.0 && p <= 1.0) {
-                return Err(ScenarioError::invalid(
-                    "planner.collision_probability",
-                    format!("must be in (0, 1] (got {p})"),
-                ));
-            }
+        if let Some(p) = self.collision_probability
+            && !(p.is_finite() && p > 0.0 && p <= 1.0)
+        {
+            return Err(ScenarioError::invalid(
+                "planner.collision_probability",
+                format!("must be in (0, 1] (got {p})"),
+            ));
         }
         Ok(())
     }

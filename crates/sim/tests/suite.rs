@@ -10,3 +10,5 @@ mod consequences;
 mod corridor;
 #[path = "cubicle.rs"]
 mod cubicle;
+#[path = "predict.rs"]
+mod predict;

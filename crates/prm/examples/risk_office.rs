@@ -85,7 +85,7 @@ fn main() -> ExitCode {
             roadmap.edges.len()
         );
         let options = ExactOptions {
-            tolerance: 0.01,
+            epsilon: 0.1,
             label_cap: 200_000,
         };
         show(

@@ -434,3 +434,45 @@ fn misnamed_fluents_are_refused_naming_the_plugins_fluent_and_the_candidates() {
         tmpnav_task::solve(&domain, &problem, Some(&att), &Options::default()).unwrap();
     assert!(result.stats.attachment_calls > 0);
 }
+
+#[test]
+fn calls_for_operators_whose_start_fails_are_neither_made_nor_counted_with_threads() {
+    // A second way to a cubicle whose duration constraints no duration meets: its start
+    // conditions hold, so the successor generator lists it, but its start never applies.
+    // The threaded prefetch used to ask the attachment for it anyway and count the call,
+    // so the counters differed between one thread and four.
+    let base = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let impossible = base
+        .split_once("  (:durative-action collect_document")
+        .map(|(head, tail)| {
+            let goto = &head[head.find("  (:durative-action goto_region").unwrap()..];
+            let never = goto.replace("goto_region", "goto_region_never").replace(
+                ":duration (= ?duration 100)",
+                // Read from a fluent the plan changes, so grounding cannot fold it.
+                ":duration (and (>= ?duration 10) (<= ?duration (- 5 (act-cost))))",
+            );
+            format!("{head}{never}  (:durative-action collect_document{tail}")
+        })
+        .unwrap();
+    for seed in 40..42u64 {
+        let mut att = Fatigue::new(Office::random(seed, 3));
+        att.threads_ok = true;
+        let (domain, problem) = common::parse_checked(&impossible, &att.office.problem(false));
+        let stats_with = |threads: usize| {
+            let options = Options {
+                threads,
+                ..Options::default()
+            };
+            let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+            let s = result.stats;
+            (s.expanded, s.generated, s.attachment_calls, s.cache_hits)
+        };
+        let before = att.calls.load(Ordering::SeqCst);
+        let one = stats_with(1);
+        let calls_one = att.calls.load(Ordering::SeqCst) - before;
+        let four = stats_with(4);
+        let calls_four = att.calls.load(Ordering::SeqCst) - before - calls_one;
+        assert_eq!(one, four, "seed {seed}");
+        assert_eq!(calls_one, calls_four, "seed {seed}: calls made");
+    }
+}

@@ -283,7 +283,19 @@ fn office_has_information_rich_and_poor_routes() {
         epsilon: 0.1,
         ..ExactOptions::default()
     };
-    let informed = exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap();
+    // The exact search answers only the regions the paper's search reaches within η: a
+    // region with no such walk has no cost ceiling, and its search alone takes minutes
+    // (c8 at d = 1.5).
+    let reached = tmpnav_prm::bfs(&roadmap, &prepared, &Uncertainty, &query).unwrap();
+    let targeted = Query {
+        targets: Some(
+            (0..reached.outcomes.len())
+                .filter(|&r| reached.outcomes[r].answer().is_some())
+                .collect(),
+        ),
+        ..query.clone()
+    };
+    let informed = exact(&roadmap, &prepared, &Uncertainty, &targeted, &options).unwrap();
     let unbounded = Query {
         eta: f64::INFINITY,
         ..query.clone()

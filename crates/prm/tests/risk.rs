@@ -121,3 +121,82 @@ fn edge_risk_grows_with_the_start_covariance_and_sums_its_steps() {
     }
     assert!(grew > 30, "the risk grew on only {grew} edges");
 }
+
+/// The searches keep the budget: every answer's risk is within it and is the sum of its
+/// walk's edge risks recomputed from its own beliefs; a budget below an unconstrained
+/// answer's risk changes that answer or refuses the region as too risky.
+#[test]
+fn searches_keep_the_collision_budget() {
+    use tmpnav_prm::{ExactOptions, Prepared, Query, RegionOutcome, Uncertainty, bfs, exact};
+    let (sc, roadmap, risk) = office();
+    let models = scenario::models(&sc);
+    let prepared = Prepared::new(
+        tmpnav_ekf::TransferEstimator::new(models).unwrap(),
+        &roadmap,
+    )
+    .unwrap()
+    .with_risk(Arc::clone(&risk));
+    let free = Query {
+        start: roadmap.start,
+        belief: scenario::start_belief(&sc),
+        eta: sc.planner.eta,
+        targets: None,
+        collision_budget: 1e9,
+    };
+    let options = ExactOptions {
+        tolerance: 0.01,
+        label_cap: 100_000,
+    };
+    let unconstrained = exact(&roadmap, &prepared, &Uncertainty, &free, &options).unwrap();
+    let riskiest = unconstrained
+        .outcomes
+        .iter()
+        .filter_map(RegionOutcome::answer)
+        .map(|a| a.risk)
+        .fold(0.0, f64::max);
+    assert!(
+        riskiest > 1e-3,
+        "no answer has a risk to constrain ({riskiest})"
+    );
+    let budget = riskiest / 2.0;
+    let query = Query {
+        collision_budget: budget,
+        ..free.clone()
+    };
+    for result in [
+        exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap(),
+        bfs(&roadmap, &prepared, &Uncertainty, &query).unwrap(),
+    ] {
+        for (r, outcome) in result.outcomes.iter().enumerate() {
+            let Some(a) = outcome.answer() else { continue };
+            assert!(a.risk <= budget, "region {r}: risk {} > {budget}", a.risk);
+            let recomputed: f64 = a
+                .path
+                .windows(2)
+                .zip(&a.beliefs)
+                .map(|(pair, b)| {
+                    let e = roadmap.edge_between(pair[0], pair[1]).unwrap();
+                    risk.edge_risk(&roadmap, b, e)
+                })
+                .sum();
+            assert!(
+                (recomputed - a.risk).abs() <= 1e-9 * (1.0 + a.risk),
+                "region {r}: {recomputed} vs {}",
+                a.risk
+            );
+        }
+    }
+    let constrained = exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap();
+    for (r, outcome) in unconstrained.outcomes.iter().enumerate() {
+        let Some(a) = outcome.answer() else { continue };
+        if a.risk > budget {
+            match &constrained.outcomes[r] {
+                // Another walk (the costs need not compare: with a positive tolerance
+                // neither search is exactly optimal).
+                RegionOutcome::Feasible(b) => assert!(b.path != a.path, "region {r}"),
+                RegionOutcome::TooRisky { least_risk } => assert!(*least_risk > budget),
+                other => panic!("region {r}: {other:?}"),
+            }
+        }
+    }
+}

@@ -41,8 +41,9 @@ pub const CLEARANCE: f64 = 0.0;
 /// the boundary is missed by half of the robot's arrivals whatever its filter does.
 pub const GOAL_MARGIN: f64 = 0.5;
 /// Bound on the collision-risk sum of each motion plan that the uncertainty-aware
-/// configurations (config3, config4) use when `planner.collision_probability` is absent
-/// (config1 has none unless given).
+/// configurations (config3, config4) use with the exact search when
+/// `planner.collision_probability` is absent (config1 and the `bfs` search have none
+/// unless given).
 pub const COLLISION_PROBABILITY: f64 = 0.2;
 /// Map `mode` of a ROS map_server YAML when absent.
 pub const MAP_MODE: &str = "trinary";
@@ -152,7 +153,7 @@ pub const DEFAULTS: &[DefaultRow] = &[
     row(
         "planner.collision_probability",
         "none",
-        "bound on each motion's collision-risk sum, in (0, 1]; none: 0.2 for config3/config4, off for config1",
+        "bound on each motion's collision-risk sum, in (0, 1]; none: 0.2 for config3/config4 with search=exact, else off",
     ),
     row("landmarks[i].label", "the id", "text shown in pictures"),
     row(

@@ -163,8 +163,8 @@ pub struct Planner {
     /// Bound on the collision-risk bound of each motion plan (the sum over its steps of
     /// the probability that the robot disc touches a wall, `tmpnav_prm::risk`), in
     /// (0, 1]; 1 switches the constraint off. `None`: the configuration's default
-    /// ([`crate::defaults::COLLISION_PROBABILITY`] for the uncertainty-aware ones, off for
-    /// path length).
+    /// ([`crate::defaults::COLLISION_PROBABILITY`] for the uncertainty-aware ones with the
+    /// exact search, off for `bfs` and for path length).
     pub collision_probability: Option<f64>,
 }
 

@@ -86,17 +86,21 @@ pub struct EngineStats {
 }
 
 /// The collision budget of a configuration's searches: `planner.collision_probability`
-/// when given (1 switches it off), else [`tmpnav_world::defaults::COLLISION_PROBABILITY`]
-/// for the uncertainty-aware configurations and none for path length; configuration 2
-/// plans no motion and has none.
-pub fn collision_budget(kind: CostKind, planner: &tmpnav_world::Planner) -> f64 {
-    let budget = match (kind, planner.collision_probability) {
+/// when given (1 switches it off); else, for the uncertainty-aware configurations with the
+/// exact search, [`tmpnav_world::defaults::COLLISION_PROBABILITY`], and none otherwise:
+/// path length has none unless asked, and the paper's `bfs` builds one tree whatever the
+/// cost, so a budget can only refuse its walks, never find safer ones (it stays the
+/// paper's search unless a budget is given). Configuration 2 plans no motion and has none.
+pub fn collision_budget(kind: CostKind, params: &Params) -> f64 {
+    let budget = match (kind, params.planner.collision_probability) {
         (CostKind::StraightLine, _) => None,
         (_, Some(p)) => Some(p),
-        (CostKind::PathLength, None) => None,
-        (CostKind::DistanceAndUncertainty | CostKind::Uncertainty, None) => {
+        (CostKind::DistanceAndUncertainty | CostKind::Uncertainty, None)
+            if params.search == SearchMode::Exact =>
+        {
             Some(tmpnav_world::defaults::COLLISION_PROBABILITY)
         }
+        (_, None) => None,
     };
     match budget {
         Some(p) if p < 1.0 => p,
@@ -165,7 +169,7 @@ impl Engine {
         )
         .map_err(|e| format!("roadmap: {e}"))?;
         let models = prm_scenario::models(&scenario);
-        let budget = collision_budget(kind, &params.planner);
+        let budget = collision_budget(kind, &params);
         let risk = budget.is_finite().then(|| {
             Arc::new(RiskModel::new(
                 &roadmap,
@@ -317,7 +321,7 @@ impl Engine {
         };
         let priced_length = self.kind == CostKind::PathLength
             && self.params.search == SearchMode::Exact
-            && collision_budget(self.kind, &self.params.planner).is_finite();
+            && collision_budget(self.kind, &self.params).is_finite();
         if self.kind == CostKind::StraightLine
             || (self.kind == CostKind::PathLength && !priced_length)
         {
@@ -457,7 +461,7 @@ impl Engine {
             belief: start.belief,
             eta,
             targets: None,
-            collision_budget: collision_budget(self.kind, &self.params.planner),
+            collision_budget: collision_budget(self.kind, &self.params),
         };
         let result = match &self.propagator {
             Propagator::Transfer(p) => self.run(p, &query),

@@ -462,7 +462,9 @@ impl Session {
                 Some(b) if b.is_finite() => format!(
                     "η = {eta} cannot be met: the least goal-covariance trace reachable at any instantiation of `{to}` is {b:.4}"
                 ),
-                Some(_) => format!("region `{to}` cannot be reached on the roadmap"),
+                Some(_) => format!(
+                    "region `{to}` cannot be reached on the roadmap, or only by motions whose collision risk exceeds the budget (`collision_probability`)"
+                ),
                 None => format!("the plugin `{}` answers infeasible", self.info.name),
             };
             return format!("no plan: {} is infeasible: {reason}", op.display_name());

@@ -169,7 +169,7 @@ impl<C: Configuration> BeliefPlugin<C> {
 
     /// Whether the motion searches carry a collision budget.
     fn budgeted(&self) -> bool {
-        engine::collision_budget(C::KIND, &self.engine.params.planner).is_finite()
+        engine::collision_budget(C::KIND, &self.engine.params).is_finite()
     }
 
     /// Whether configurations 3 and 4 claim dominance: only with maximum-likelihood

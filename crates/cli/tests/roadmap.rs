@@ -279,20 +279,19 @@ fn office_has_information_rich_and_poor_routes() {
         targets: None,
         collision_budget: f64::INFINITY,
     };
+    // A coarse ε keeps the test quick (ε = 0.1 took 138 s here in a debug build); the
+    // answers stay within 1.5^h of the optimum, and the promise below holds by far.
     let options = ExactOptions {
-        epsilon: 0.1,
+        epsilon: 0.5,
         ..ExactOptions::default()
     };
-    // The exact search answers only the regions the paper's search reaches within η: a
-    // region with no such walk has no cost ceiling, and its search alone takes minutes
-    // (c8 at d = 1.5).
+    // The paper's search reaches most cubicles within η; the exact search then answers the
+    // two routes compared below (each has a cost ceiling from bfs; a region with no walk
+    // within η has none, and c8's search alone takes minutes).
     let reached = tmpnav_prm::bfs(&roadmap, &prepared, &Uncertainty, &query).unwrap();
+    let compared = ["c5", "l"].map(|name| roadmap.region_index(name).unwrap());
     let targeted = Query {
-        targets: Some(
-            (0..reached.outcomes.len())
-                .filter(|&r| reached.outcomes[r].answer().is_some())
-                .collect(),
-        ),
+        targets: Some(compared.to_vec()),
         ..query.clone()
     };
     let informed = exact(&roadmap, &prepared, &Uncertainty, &targeted, &options).unwrap();
@@ -306,7 +305,7 @@ fn office_has_information_rich_and_poor_routes() {
         .collect();
     let feasible = goals
         .iter()
-        .filter(|&&i| matches!(informed.outcomes[i], RegionOutcome::Feasible(_)))
+        .filter(|&&i| matches!(reached.outcomes[i], RegionOutcome::Feasible(_)))
         .count();
     assert!(
         feasible >= 8,

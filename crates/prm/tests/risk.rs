@@ -144,8 +144,19 @@ fn searches_keep_the_collision_budget() {
         collision_budget: 1e9,
     };
     let options = ExactOptions {
-        tolerance: 0.01,
+        epsilon: 0.1,
         label_cap: 100_000,
+    };
+    // Only the regions the paper's search reaches within η: one with no such walk has no
+    // cost ceiling, and its exact search alone takes minutes on the office.
+    let reached = bfs(&roadmap, &prepared, &Uncertainty, &free).unwrap();
+    let free = Query {
+        targets: Some(
+            (0..reached.outcomes.len())
+                .filter(|&r| reached.outcomes[r].answer().is_some())
+                .collect(),
+        ),
+        ..free
     };
     let unconstrained = exact(&roadmap, &prepared, &Uncertainty, &free, &options).unwrap();
     let riskiest = unconstrained

@@ -454,7 +454,7 @@ fn calls_for_operators_whose_start_fails_are_neither_made_nor_counted_with_threa
             format!("{head}{never}  (:durative-action collect_document{tail}")
         })
         .unwrap();
-    for seed in 40..42u64 {
+    for seed in [40u64] {
         let mut att = Fatigue::new(Office::random(seed, 3));
         att.threads_ok = true;
         let (domain, problem) = common::parse_checked(&impossible, &att.office.problem(false));

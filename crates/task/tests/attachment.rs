@@ -454,25 +454,24 @@ fn calls_for_operators_whose_start_fails_are_neither_made_nor_counted_with_threa
             format!("{head}{never}  (:durative-action collect_document{tail}")
         })
         .unwrap();
-    for seed in [40u64] {
-        let mut att = Fatigue::new(Office::random(seed, 3));
-        att.threads_ok = true;
-        let (domain, problem) = common::parse_checked(&impossible, &att.office.problem(false));
-        let stats_with = |threads: usize| {
-            let options = Options {
-                threads,
-                ..Options::default()
-            };
-            let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
-            let s = result.stats;
-            (s.expanded, s.generated, s.attachment_calls, s.cache_hits)
+    let seed = 40u64;
+    let mut att = Fatigue::new(Office::random(seed, 3));
+    att.threads_ok = true;
+    let (domain, problem) = common::parse_checked(&impossible, &att.office.problem(false));
+    let stats_with = |threads: usize| {
+        let options = Options {
+            threads,
+            ..Options::default()
         };
-        let before = att.calls.load(Ordering::SeqCst);
-        let one = stats_with(1);
-        let calls_one = att.calls.load(Ordering::SeqCst) - before;
-        let four = stats_with(4);
-        let calls_four = att.calls.load(Ordering::SeqCst) - before - calls_one;
-        assert_eq!(one, four, "seed {seed}");
-        assert_eq!(calls_one, calls_four, "seed {seed}: calls made");
-    }
+        let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+        let s = result.stats;
+        (s.expanded, s.generated, s.attachment_calls, s.cache_hits)
+    };
+    let before = att.calls.load(Ordering::SeqCst);
+    let one = stats_with(1);
+    let calls_one = att.calls.load(Ordering::SeqCst) - before;
+    let four = stats_with(4);
+    let calls_four = att.calls.load(Ordering::SeqCst) - before - calls_one;
+    assert_eq!(one, four, "seed {seed}");
+    assert_eq!(calls_one, calls_four, "seed {seed}: calls made");
 }

@@ -1,0 +1,430 @@
+//! The exact label-correcting search over (cost, Σ) labels, and its Pareto variant.
+//!
+//! # The error bound of `exact`
+//!
+//! A new label `b` is pruned by a kept label `a` at the same node when, with `s = 1 + ε`,
+//! `g_a ≤ s·g_b` and `Σ_a + T_a(e) ⪯ s·(Σ_b + T_b(e))` for the turn noise `T(e)` onto every
+//! outgoing edge `e` (and `Σ_a ⪯ s·Σ_b` for ending here; with the same arrival edge the
+//! turns are equal and the last test implies the others, as `(s − 1)·T ⪰ 0`).
+//!
+//! **Theorem.** Let the costs be non-decreasing in Σ (Loewner order) and subhomogeneous,
+//! `c(αΣ) ≤ α·c(Σ)` for α ≥ 1 (the traces and trace-plus-length of [`crate::cost`] are),
+//! and the observations maximum-likelihood (means follow the nominal walk). If the label cap
+//! is not reached, the returned cost of a region is at most `(1 + ε)^h · C*`, where `C*` is
+//! the least cost of a walk of `h` edges to it whose goal trace is at most `η / (1 + ε)^h`.
+//! With ε = 0: the least-cost feasible walk on the roadmap.
+//!
+//! *Proof.* (i) One EKF step keeps a scaled order: if `X ⪯ αY`, α ≥ 1, then the prediction
+//! `FXFᵀ + Q ⪯ α(FYFᵀ + Q)` (as `Q ⪰ 0`), an additive turn likewise, and the update
+//! `(X⁻¹ + J)⁻¹ ⪯ α(Y⁻¹ + J)⁻¹` with `J = HᵀR⁻¹H ⪰ 0`, because `X⁻¹ ⪰ Y⁻¹/α` gives
+//! `X⁻¹ + J ⪰ (Y⁻¹ + J)/α` (singular Σ by continuity). So along any fixed walk every
+//! covariance from `a` stays `⪯ s·` the one from `b`, each arrival and terminal cost from
+//! `a` is at most `s·` the one from `b`, and the total is at most `s·` b's. (ii) Take the
+//! optimal walk `w` and follow it: its first label is created; whenever the label that
+//! represents the prefix of `w` is pruned, the pruning label represents it within one more
+//! factor `s` (an exact supersede adds no factor; pruned labels are never pruned again);
+//! extending the representative along the next edge of `w` creates a label unless it is
+//! pruned there, at most once per edge. So some created label at the goal represents `w`
+//! within `s^h`: its cost is at most `s^h·C*` and its goal trace at most `s^h·` w's, hence
+//! at most η. (iii) A representative dropped by the limit test had `g + to_go ≥ limit`, and
+//! `to_go` is a lower bound of its continuation along `w`, so the limit (a found cost) was
+//! already at most `s^h·C*`. ∎
+//!
+//! A reached label cap voids the bound (the answer is then the best found, never above
+//! bfs, and [`SearchStats::cap_reached`] says so). With sampled observations the mean
+//! depends on Σ through the Kalman gain, so (i) fails and no bound is claimed. With a
+//! collision budget (below) the bound is proven for ε = 0 only, against walks whose risk is
+//! at most the budget less `h` risk allowances ([`RISK_ALLOWANCE`] of the budget per pruning
+//! along the walk): a kept label may be up to that much riskier than one it prunes, and the
+//! risk bound is monotone but not subhomogeneous in Σ, so ε > 0 bounds nothing on the
+//! risk side.
+//!
+//! # Collision budgets
+//!
+//! With a finite [`Query::collision_budget`] every search also sums the collision-risk
+//! bound of each edge it drives ([`Prepared::risk`], [`crate::risk`]) and refuses walks
+//! whose sum exceeds the budget (a region reached only by such walks is
+//! [`RegionOutcome::TooRisky`], not infeasible); the exact search's labels carry the sum
+//! and a label dominates another only if its risk is no larger too (the risk is monotone
+//! in Σ, so this keeps the dominance sound).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::time::Instant;
+
+use nalgebra::Matrix3;
+use tmpnav_ekf::{Belief, Estimator};
+
+use super::loewner::psd_within;
+use super::{
+    Board, CostFloors, Open, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
+    better_outcome, bfs, drop_unreachable, outcomes, regions_of_nodes, validate,
+};
+use crate::{NodeId, PrmError, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+
+/// Options of [`exact`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExactOptions {
+    /// Relative pruning slack ε ≥ 0: a kept label prunes a new one when it is no costlier
+    /// than `(1 + ε)·` its cost and its covariance (after each turn) is `⪯ (1 + ε)·` the
+    /// new one's. Zero is exact; the module docs prove the bound `(1 + ε)^h` for ε > 0.
+    pub epsilon: f64,
+    /// Stop after creating this many labels (reported in [`SearchStats::cap_reached`]).
+    pub label_cap: usize,
+}
+
+/// The default ε of [`ExactOptions`]: far below any difference that matters (a returned
+/// cost is within a factor `(1 + 1e-9)^h` of the optimum), yet it ends the ever smaller
+/// improvements of going round a loop once more, which with ε = 0 can keep a search for a
+/// target with no walk within η creating labels for minutes on a ten-node roadmap.
+pub const DEFAULT_EPSILON: f64 = 1e-9;
+
+/// With a collision budget, the exact search looks for a walk within it to a region whose
+/// breadth-first walk is too risky only up to this multiple of that walk's cost (see
+/// [`exact_with`]); a region with none is then reported [`RegionOutcome::TooRisky`].
+pub const RISKY_CEILING: f64 = 2.0;
+
+/// The share of the collision budget by which a kept label's risk may exceed a new one's
+/// and still dominate it in the exact search (see [`exact_with`]).
+pub const RISK_ALLOWANCE: f64 = 0.05;
+
+impl Default for ExactOptions {
+    fn default() -> Self {
+        Self {
+            epsilon: DEFAULT_EPSILON,
+            label_cap: 2_000_000,
+        }
+    }
+}
+
+struct Label {
+    node: NodeId,
+    /// The edge it arrived over (the start label: the number of edges).
+    arrival: usize,
+    g: f64,
+    belief: Belief,
+    /// The summed collision risk of the walk so far (0 when the query has no budget).
+    risk: f64,
+    parent: usize,
+    alive: bool,
+}
+
+/// Whether label `a` dominates label `b` at the same node for every continuation, within
+/// the factor `scale = 1 + ε` (1 for exact dominance): `g_a ≤ scale·g_b` and
+/// `Σ_a + T_a ⪯ scale·(Σ_b + T_b)` after the turn onto each outgoing edge (the turn is the
+/// only part of the future that depends on the arrival heading) and before any (for a plan
+/// that ends here). Labels over the same edge compare covariances directly (the module
+/// docs say why that suffices).
+fn label_dominates(
+    a: &Label,
+    b: &Label,
+    turns_a: Option<&[Matrix3<f64>]>,
+    turns_b: Option<&[Matrix3<f64>]>,
+    (scale, risk_allowance): (f64, f64),
+) -> bool {
+    if a.g > scale * b.g || a.risk > b.risk + risk_allowance {
+        return false;
+    }
+    // loewner_le's test, with the difference formed once for the node and then shifted
+    // by each edge's turn difference: s(Σb + Tb) − (Σa + Ta) = (sΣb − Σa) + (sTb − Ta).
+    let (sa, sb) = (&a.belief.cov, &b.belief.cov);
+    let d = sb * scale - sa;
+    let d = (d + d.transpose()) * 0.5;
+    // Rounding noise of covariances reached by different walks (see `loewner_le`).
+    let allowance = 1e-12 * sa.amax().max(sb.amax());
+    if !psd_within(&d, allowance) {
+        return false;
+    }
+    if a.arrival == b.arrival {
+        return true;
+    }
+    match (turns_a, turns_b) {
+        (Some(ta), Some(tb)) if ta.len() == tb.len() => ta
+            .iter()
+            .zip(tb)
+            .all(|(x, y)| psd_within(&(d + (y * scale - x)), allowance)),
+        _ => false,
+    }
+}
+
+/// The exact label-correcting search (see the module docs). Computes the cost floors
+/// first; callers that search one roadmap many times compute them once and call
+/// [`exact_with`].
+pub fn exact<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    query: &Query,
+    options: &ExactOptions,
+) -> Result<SearchResult, PrmError> {
+    let floors = CostFloors::new(roadmap, prepared, cost).with_turns(roadmap, prepared);
+    exact_with(roadmap, prepared, cost, &floors, query, options)
+}
+
+/// [`exact`] with cost floors computed beforehand by [`CostFloors::new`] for the same
+/// roadmap, estimator and cost.
+pub fn exact_with<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    floors: &CostFloors,
+    query: &Query,
+    options: &ExactOptions,
+) -> Result<SearchResult, PrmError> {
+    let clock = Instant::now();
+    if floors.to_go.len() != roadmap.instances.len()
+        || floors
+            .to_go
+            .first()
+            .is_some_and(|row| row.len() != roadmap.nodes.len())
+    {
+        return Err(PrmError::InvalidQuery(
+            "cost floors were computed for another roadmap".to_owned(),
+        ));
+    }
+    if !(options.epsilon.is_finite() && options.epsilon >= 0.0) {
+        return Err(PrmError::InvalidParameter {
+            name: "epsilon",
+            reason: format!("must be a finite number >= 0, got {}", options.epsilon),
+        });
+    }
+    if options.label_cap == 0 {
+        return Err(PrmError::InvalidParameter {
+            name: "label_cap",
+            reason: "must be at least 1".to_owned(),
+        });
+    }
+    let scale = 1.0 + options.epsilon;
+    let mut wanted = validate(roadmap, prepared, query)?;
+    drop_unreachable(roadmap, query.start, &mut wanted);
+    let regions_of = regions_of_nodes(roadmap, &wanted);
+    let start_pos = roadmap.nodes[query.start].position;
+    let mut board = Board::new(wanted.clone()).with_floors(roadmap, query.start, cost);
+    // The paper's search gives an achievable cost per region at the price of one
+    // propagation per node; with it, and with costs to go, most labels are never created.
+    let seed = bfs(roadmap, prepared, cost, query)?;
+    for (r, outcome) in seed.outcomes.iter().enumerate() {
+        if let Some(a) = outcome.answer() {
+            board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
+        } else if let RegionOutcome::TooRisky { .. } = outcome {
+            // The breadth-first walk meets η but not the collision budget. Without a
+            // ceiling nothing would bound the search for this region, which then runs
+            // into the label cap (seconds per search); so a walk within the budget is
+            // looked for only up to RISKY_CEILING times the cost of the unconstrained one.
+            let free = Query {
+                collision_budget: f64::INFINITY,
+                targets: Some(vec![r]),
+                ..query.clone()
+            };
+            if let Some(a) = bfs(roadmap, prepared, cost, &free)?.outcomes[r].answer() {
+                board.ceiling[r] = RISKY_CEILING * a.cost + 1e-9 * (1.0 + a.cost.abs());
+            }
+        }
+    }
+    board.floors = Some(floors);
+    let mut stats = SearchStats {
+        propagations: seed.stats.propagations,
+        ..SearchStats::default()
+    };
+    // Risks that differ by less than this do not keep two labels apart (without it,
+    // labels whose risks differ in the fifth digit are incomparable and the search
+    // creates ten times as many): a kept label then dominates a new one whose risk is up
+    // to 5 % of the budget lower, so the search can miss a walk that meets the budget
+    // only by that margin. Every walk it returns is within the budget.
+    let risk_allowance = if query.collision_budget.is_finite() {
+        RISK_ALLOWANCE * query.collision_budget
+    } else {
+        0.0
+    };
+    let start_key = roadmap.edges.len();
+    // The start label's turns onto its node's edges, from its own heading.
+    let start_turns: Option<Vec<Matrix3<f64>>> = floors.turns.as_ref().and_then(|_| {
+        roadmap.outgoing[query.start]
+            .iter()
+            .map(|&o| {
+                prepared
+                    .estimator
+                    .turn_noise(query.belief.mean.z, &roadmap.edges[o].drive)
+            })
+            .collect()
+    });
+    let turns_of = |arrival: usize| -> Option<&[Matrix3<f64>]> {
+        if arrival == start_key {
+            start_turns.as_deref()
+        } else {
+            floors
+                .turns
+                .as_ref()
+                .and_then(|t| t.get(arrival))
+                .map(Vec::as_slice)
+        }
+    };
+    // Kept labels per node, whatever edge they arrived over: with additive turns
+    // (`floors.turns`) a label can dominate one that arrived over another edge; without,
+    // only labels over the same edge compare.
+    let mut kept: Vec<Vec<usize>> = vec![Vec::new(); roadmap.nodes.len()];
+    let mut labels = vec![Label {
+        node: query.start,
+        arrival: start_key,
+        g: 0.0,
+        belief: query.belief,
+        risk: 0.0,
+        parent: usize::MAX,
+        alive: true,
+    }];
+    kept[query.start].push(0);
+    for &r in &regions_of[query.start] {
+        let total = cost.terminal(&start_pos, &start_pos, &query.belief);
+        board.offer(r, (total, query.belief.trace(), 0.0), query, 0);
+    }
+    // Labels are expanded in order of g + (least cost to go to any wanted region), A*
+    // fashion, so that every region gets an answer (and a tighter limit) early. Once the
+    // least such key reaches the largest limit, no open label can improve any region.
+    let least_to_go: Vec<f64> = (0..roadmap.nodes.len())
+        .map(|v| {
+            (0..board.best.len())
+                .filter(|&r| board.wanted[r])
+                .map(|r| board.to_go(floors, r, v))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    let key = |g: f64, v: NodeId| {
+        if least_to_go[v].is_finite() {
+            g + least_to_go[v]
+        } else {
+            g
+        }
+    };
+    let mut open = BinaryHeap::from([Reverse(Open(key(0.0, query.start), 0))]);
+    'search: while let Some(Reverse(Open(f, id))) = open.pop() {
+        if !labels[id].alive {
+            continue;
+        }
+        let g = labels[id].g;
+        let largest_limit = (0..board.best.len())
+            .filter(|&r| board.wanted[r])
+            .map(|r| board.limit(r))
+            .fold(f64::NEG_INFINITY, f64::max);
+        // Keys only grow from here (the floors are consistent), so no open label can
+        // improve any region once the least key reaches the largest limit. (Whether this
+        // label's g could help is decided per region by `useful_at`: regions have
+        // different terminal floors, so no test on g alone may end the search.)
+        if f >= largest_limit {
+            break;
+        }
+        if !board.useful_at(g, labels[id].node) {
+            continue;
+        }
+        stats.expansions += 1;
+        let (u, bu) = (labels[id].node, labels[id].belief);
+        for &e in &roadmap.outgoing[u] {
+            let edge = &roadmap.edges[e];
+            let risk = if query.collision_budget.is_finite() {
+                labels[id].risk + prepared.risk(roadmap, &bu, e)
+            } else {
+                0.0
+            };
+            if risk > query.collision_budget {
+                continue; // too risky: no continuation can lower the risk
+            }
+            let bv = prepared.propagate(roadmap, &bu, e);
+            stats.propagations += 1;
+            let gv = g + cost.arrival(edge.length(), &bv);
+            let improves_here = regions_of[edge.to].iter().any(|&r| {
+                gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv)
+                    < board.limit(r)
+            });
+            if !improves_here && !board.useful_at(gv, edge.to) {
+                continue;
+            }
+            let candidate = Label {
+                node: edge.to,
+                arrival: e,
+                g: gv,
+                belief: bv,
+                risk,
+                parent: id,
+                alive: true,
+            };
+            // The kept labels of a node are in order of cost: only those before the
+            // candidate's place can dominate it, only those after can be superseded.
+            let set = &mut kept[edge.to];
+            let place = set.partition_point(|&k| labels[k].g <= gv);
+            if set[..place].iter().any(|&k| {
+                label_dominates(
+                    &labels[k],
+                    &candidate,
+                    turns_of(labels[k].arrival),
+                    turns_of(e),
+                    (scale, risk_allowance),
+                )
+            }) {
+                stats.dominated += 1;
+                continue;
+            }
+            let mut kept_to = place;
+            for read in place..set.len() {
+                let k = set[read];
+                let beaten = label_dominates(
+                    &candidate,
+                    &labels[k],
+                    turns_of(e),
+                    turns_of(labels[k].arrival),
+                    (1.0, 0.0),
+                );
+                if beaten {
+                    labels[k].alive = false;
+                    stats.superseded += 1;
+                } else {
+                    set[kept_to] = k;
+                    kept_to += 1;
+                }
+            }
+            set.truncate(kept_to);
+            let nid = labels.len();
+            labels.push(candidate);
+            set.insert(place, nid);
+            for &r in &regions_of[edge.to] {
+                let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
+                board.offer(r, (total, bv.trace(), risk), query, nid);
+            }
+            open.push(Reverse(Open(key(gv, edge.to), nid)));
+            if labels.len() >= options.label_cap {
+                stats.cap_reached = true;
+                break 'search;
+            }
+        }
+    }
+    stats.labels = labels.len();
+    let mut outcomes = outcomes(&board, |region, cost, label| {
+        let mut chain = vec![label];
+        while let Some(&last) = chain.last() {
+            let p = labels[last].parent;
+            if p == usize::MAX {
+                break;
+            }
+            chain.push(p);
+        }
+        chain.reverse();
+        let path: Vec<NodeId> = chain.iter().map(|&l| labels[l].node).collect();
+        let beliefs: Vec<Belief> = chain.iter().map(|&l| labels[l].belief).collect();
+        RegionAnswer {
+            region,
+            goal: labels[label].node,
+            cost,
+            goal_trace: labels[label].belief.trace(),
+            path,
+            beliefs,
+            risk: labels[label].risk,
+        }
+    });
+    // Never above the paper's search: with ε > 0, the risk allowance or a reached cap the
+    // labels may have lost the breadth-first walk, whose answer then stands; and walks over
+    // the budget are never labelled, so a region reached only by them shows no risk here
+    // while the breadth-first seed saw one.
+    for (mine, seeded) in outcomes.iter_mut().zip(seed.outcomes) {
+        *mine = better_outcome(std::mem::replace(mine, RegionOutcome::Unreached), seeded);
+    }
+    stats.elapsed = clock.elapsed();
+    Ok(SearchResult { outcomes, stats })
+}

@@ -1,0 +1,154 @@
+//! Start-independent lower bounds of the cost to go, shared by every exact search on a
+//! roadmap and by the plugins' task-level lower bounds.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use nalgebra::Matrix3;
+use tmpnav_ekf::{Belief, Estimator};
+
+use super::Open;
+use crate::{NodeId, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+
+/// Lower bounds of the cost to go that hold from *any* start belief, per region and node,
+/// for a monotone estimator and cost; built once per roadmap and cost and shared by every
+/// search on them (and by task-level lower bounds).
+///
+/// Why they are sound: the covariance on arrival over an edge is at least what the edge
+/// gives from Σ = 0 (the EKF's prediction and update are monotone in the Loewner order for
+/// fixed linearisation points, and a turn only adds noise), so each edge costs at least
+/// `arrival(length, that floor belief)` and ending over it at least
+/// `terminal_belief_floor` of it; what a terminal cost adds on top depends only on the
+/// start and goal positions ([`MotionCost::terminal_lower_bound`]) and is left to the
+/// caller. One multi-source Dijkstra per region over the reversed roadmap.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CostFloors {
+    /// `to_go[r][v]`: the least floor cost of a walk of at least one edge from node `v` to
+    /// an instantiation of region `r` (∞ when none exists).
+    pub(super) to_go: Vec<Vec<f64>>,
+    /// `turns[e][i]`: the noise of the turn from edge `e`'s heading onto the `i`-th
+    /// outgoing edge of its head, when the estimator gives turns as additive noise
+    /// ([`Estimator::turn_noise`]); with it the exact search compares labels that arrived
+    /// at a node over different edges.
+    pub(super) turns: Option<Vec<Vec<Matrix3<f64>>>>,
+}
+
+impl CostFloors {
+    /// Computes the floors of `cost` on `roadmap` that hold from any start belief: each
+    /// edge's floor is its arrival covariance from Σ = 0.
+    pub fn new<E: Estimator>(
+        roadmap: &Roadmap,
+        prepared: &Prepared<E>,
+        cost: &impl MotionCost,
+    ) -> Self {
+        let floor: Vec<Belief> = (0..roadmap.edges.len())
+            .map(|id| edge_floor(roadmap, prepared, id))
+            .collect();
+        let weight: Vec<f64> = roadmap
+            .edges
+            .iter()
+            .zip(&floor)
+            .map(|(e, b)| cost.arrival(e.length(), b).max(0.0))
+            .collect();
+        let mut incoming = vec![Vec::new(); roadmap.nodes.len()];
+        for (id, e) in roadmap.edges.iter().enumerate() {
+            incoming[e.to].push(id);
+        }
+        let to_go = roadmap
+            .instances
+            .iter()
+            .map(|list| {
+                let mut to_go = vec![f64::INFINITY; roadmap.nodes.len()];
+                for &goal in list {
+                    for &e in &incoming[goal] {
+                        let end = weight[e] + cost.terminal_belief_floor(&floor[e]).max(0.0);
+                        let from = roadmap.edges[e].from;
+                        to_go[from] = to_go[from].min(end);
+                    }
+                }
+                let mut open: BinaryHeap<Reverse<Open>> = to_go
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, d)| d.is_finite())
+                    .map(|(v, d)| Reverse(Open(*d, v)))
+                    .collect();
+                while let Some(Reverse(Open(d, v))) = open.pop() {
+                    if d > to_go[v] {
+                        continue;
+                    }
+                    for &e in &incoming[v] {
+                        let u = roadmap.edges[e].from;
+                        let nd = d + weight[e];
+                        if nd < to_go[u] {
+                            to_go[u] = nd;
+                            open.push(Reverse(Open(nd, u)));
+                        }
+                    }
+                }
+                to_go
+            })
+            .collect();
+        Self { to_go, turns: None }
+    }
+
+    /// These floors with the turn noise of every pair of consecutive edges, which lets
+    /// [`exact_with`] compare labels that arrived over different edges (when the estimator
+    /// gives turns as additive noise). [`CostFloors::new`] leaves it out: it costs one
+    /// process-noise evaluation per pair, and only the exact search uses it.
+    pub fn with_turns<E: Estimator>(mut self, roadmap: &Roadmap, prepared: &Prepared<E>) -> Self {
+        self.turns = roadmap
+            .edges
+            .iter()
+            .map(|e| {
+                roadmap.outgoing[e.to]
+                    .iter()
+                    .map(|&o| {
+                        prepared
+                            .estimator
+                            .turn_noise(e.drive.heading, &roadmap.edges[o].drive)
+                    })
+                    .collect::<Option<Vec<_>>>()
+            })
+            .collect::<Option<Vec<_>>>();
+        self
+    }
+
+    /// A lower bound of the belief-dependent cost of continuing from `node` along at least
+    /// one edge to an instantiation of `region` (∞ when no such walk exists).
+    pub fn to_go(&self, region: usize, node: NodeId) -> f64 {
+        self.to_go
+            .get(region)
+            .and_then(|row| row.get(node))
+            .copied()
+            .unwrap_or(f64::INFINITY)
+    }
+
+    /// A lower bound of the belief-dependent cost of any motion from one of `sources` to
+    /// `region` (zero when a source is an instantiation of it: the motion may be empty),
+    /// from any start belief.
+    pub fn from_sources(&self, roadmap: &Roadmap, sources: &[NodeId], region: usize) -> f64 {
+        sources
+            .iter()
+            .map(|&s| {
+                if roadmap
+                    .instances
+                    .get(region)
+                    .is_some_and(|l| l.contains(&s))
+                {
+                    0.0
+                } else {
+                    self.to_go(region, s)
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The belief on arrival over edge `id` when leaving with Σ = 0 on the edge's own heading:
+/// its covariance is a lower bound for any start covariance and arrival heading (a turn
+/// only adds noise).
+fn edge_floor<E: Estimator>(roadmap: &Roadmap, prepared: &Prepared<E>, id: usize) -> Belief {
+    let e = &roadmap.edges[id];
+    let at = nalgebra::Vector3::new(e.drive.from.x, e.drive.from.y, e.drive.heading);
+    prepared.propagate(roadmap, &Belief::new(at, Matrix3::zeros()), id)
+}

@@ -9,7 +9,7 @@ use tmpnav_ekf::{Belief, Models, MotionNoise, SensorNoise, StepEkf, TransferEsti
 use tmpnav_prm::{
     BfsTree, CostFloors, ExactOptions, MotionCost, Node, NodeKind, OpenField, PathLength, Prepared,
     Query, RegionOutcome, Roadmap, Uncertainty, UncertaintyAndDistance, bfs, bfs_on_tree, exact,
-    search::evaluate_walk, shortest_length,
+    pareto_with, search::evaluate_walk, shortest_length,
 };
 
 /// Walks longer than this are not enumerated.
@@ -623,4 +623,226 @@ fn epsilon_stays_within_its_proven_bound() {
             }
         }
     }
+}
+
+/// Walks longer than this are not enumerated by the Pareto oracle (it compares each with
+/// every front walk at its node).
+const PARETO_WALK_EDGES: usize = 5;
+
+/// Every walk of at most `max_edges` edges ending at an instantiation of `region` within η
+/// and at most `ceiling`: (goal node, whole cost, belief at the goal, edges).
+fn feasible_walks(
+    case: &Case,
+    cost: &impl MotionCost,
+    region: usize,
+    ceiling: f64,
+    max_edges: usize,
+) -> Vec<(usize, f64, Belief, usize)> {
+    let start_pos = case.roadmap.nodes[case.query.start].position;
+    let mut found = Vec::new();
+    let mut stack = vec![(case.query.start, case.query.belief, 0.0, 0usize)];
+    while let Some((u, b, g, edges)) = stack.pop() {
+        if case.roadmap.instances[region].contains(&u) && b.trace() <= case.query.eta {
+            let total = g + cost.terminal(&start_pos, &case.roadmap.nodes[u].position, &b);
+            if total <= ceiling {
+                found.push((u, total, b, edges));
+            }
+        }
+        if edges == max_edges || g > ceiling {
+            continue;
+        }
+        for &e in &case.roadmap.outgoing[u] {
+            let next = case.prepared.propagate(&case.roadmap, &b, e);
+            let edge = &case.roadmap.edges[e];
+            stack.push((
+                edge.to,
+                next,
+                g + cost.arrival(edge.length(), &next),
+                edges + 1,
+            ));
+        }
+    }
+    found
+}
+
+/// Whether ending with belief `a` at `node` is at least as good as ending with `b` for
+/// every next edge (checked by propagating both over each outgoing edge) and for stopping,
+/// within the factor `scale` (`Σ_a ⪯ scale·Σ_b`, after each edge too).
+fn continuation_dominates(case: &Case, node: usize, a: &Belief, b: &Belief, scale: f64) -> bool {
+    let le = |x: &Matrix3<f64>, y: &Matrix3<f64>| {
+        let d = y * scale - x;
+        let d = (d + d.transpose()) * 0.5;
+        d.symmetric_eigenvalues().min() >= -1e-9 * (1.0 + x.amax().max(y.amax()))
+    };
+    le(&a.cov, &b.cov)
+        && case.roadmap.outgoing[node].iter().all(|&e| {
+            let pa = case.prepared.propagate(&case.roadmap, a, e);
+            let pb = case.prepared.propagate(&case.roadmap, b, e);
+            le(&pa.cov, &pb.cov)
+        })
+}
+
+/// Checks the Pareto fronts of every region at `epsilon`, with the ceiling at
+/// `ceiling_factor` times the cheapest walk (a ceiling keeps ε = 0 finite on loops).
+fn check_pareto(
+    case: &Case,
+    cost: &impl MotionCost,
+    epsilon: f64,
+    ceiling_factor: f64,
+) -> Result<usize, String> {
+    let floors = CostFloors::new(&case.roadmap, &case.prepared, cost)
+        .with_turns(&case.roadmap, &case.prepared);
+    let options = ExactOptions {
+        epsilon,
+        label_cap: 5_000,
+    };
+    let mut checked = 0;
+    for region in 0..case.roadmap.instances.len() {
+        let query = Query {
+            targets: Some(vec![region]),
+            ..case.query.clone()
+        };
+        if std::env::var_os("PARETO_LOG").is_some() {
+            eprintln!("eps {epsilon} region {region}: searching");
+        }
+        // The cheapest walk at the library's default ε (ε = 0 can run for minutes towards
+        // a region with no walk within η, see DEFAULT_EPSILON).
+        let cheapest = tmpnav_prm::exact_with(
+            &case.roadmap,
+            &case.prepared,
+            cost,
+            &floors,
+            &query,
+            &ExactOptions {
+                label_cap: 200_000,
+                ..ExactOptions::default()
+            },
+        )
+        .unwrap();
+        let Some(best) = cheapest.outcomes[region].answer().map(|a| a.cost) else {
+            continue;
+        };
+        let ceiling = ceiling_factor * best + 0.01;
+        if std::env::var_os("PARETO_LOG").is_some() {
+            eprintln!("  cheapest {best}, ceiling {ceiling}");
+        }
+        let result = pareto_with(
+            &case.roadmap,
+            &case.prepared,
+            cost,
+            &floors,
+            &query,
+            &options,
+            ceiling,
+        )
+        .unwrap();
+        if std::env::var_os("PARETO_LOG").is_some() {
+            eprintln!(
+                "eps {epsilon} region {region}: {} labels, front {}, {:?}",
+                result.stats.labels,
+                result.fronts[region].len(),
+                result.stats.elapsed
+            );
+        }
+        if result.stats.cap_reached {
+            // ε = 0's fronts can be huge (see the test's docs): such a region is left out,
+            // and the test counts how many were checked.
+            continue;
+        }
+        checked += 1;
+        let front = &result.fronts[region];
+        if epsilon == 0.0 {
+            ensure!(
+                front.first().is_some_and(|f| f.cost <= best * (1.0 + 1e-6)),
+                "region {region}: front starts at {:?}, cheapest {best}",
+                front.first().map(|f| f.cost)
+            );
+        }
+        // Every member is a real feasible walk of its stated cost, within the ceiling.
+        for f in front {
+            let (total, beliefs) = evaluate_walk(
+                &case.roadmap,
+                &case.prepared,
+                cost,
+                &case.query.belief,
+                &f.path,
+            )
+            .ok_or("a front walk uses a missing edge")?;
+            ensure!(
+                close(total, f.cost),
+                "front walk costs {total}, says {}",
+                f.cost
+            );
+            let end = beliefs.last().unwrap();
+            ensure!(end.trace() <= case.query.eta && f.cost <= ceiling);
+            ensure!(*f.path.last().unwrap() == f.goal);
+        }
+        // Every feasible walk of h edges within the ceiling is dominated by a member at its
+        // node within (1 + ε)^h, when that factor keeps it within η and the ceiling.
+        let walks = feasible_walks(case, cost, region, ceiling, PARETO_WALK_EDGES);
+        if std::env::var_os("PARETO_LOG").is_some() {
+            eprintln!("  {} walks", walks.len());
+        }
+        for (node, total, belief, h) in walks {
+            let scale = (1.0 + epsilon).powi(h as i32) * (1.0 + 1e-9);
+            if scale * belief.trace() > case.query.eta || scale * total > ceiling {
+                continue;
+            }
+            let covered = front.iter().any(|f| {
+                f.goal == node
+                    && f.cost <= total * scale + 1e-12
+                    && continuation_dominates(case, node, f.beliefs.last().unwrap(), &belief, scale)
+            });
+            ensure!(
+                covered,
+                "region {region}: a walk to node {node} of cost {total} (trace {}) is dominated by no front member ({} members)",
+                belief.trace(),
+                front.len()
+            );
+        }
+    }
+    Ok(checked)
+}
+
+/// The Pareto search: every walk (up to WALK_EDGES edges) to a region within η and the
+/// ceiling is dominated, for every continuation, by a walk of the front at its goal node
+/// (at ε = 0 exactly, at ε = 0.1 within its proven factor); every front walk is real and
+/// feasible; at ε = 0 the front starts at the cheapest walk. ε = 0 with a ceiling of 1.1
+/// times the cheapest walk and a cap of 5,000 labels (a capped region is left out and
+/// counted): its fronts grow fast with the ceiling (hundreds of walks at twice the
+/// cheapest on ten nodes, and no end within minutes on some), which is why the plugins
+/// default to ε = 0.1.
+#[test]
+fn pareto_fronts_dominate_every_walk() {
+    let mut checked = [0usize; 2];
+    for seed in SEEDS {
+        let update_at = if seed % 2 == 0 {
+            UpdateAt::Nodes
+        } else {
+            UpdateAt::Steps
+        };
+        let case = random_case(seed, update_at);
+        if std::env::var_os("PARETO_LOG").is_some() {
+            eprintln!("seed {seed}");
+        }
+        for (i, result) in [
+            check_pareto(&case, &Uncertainty, 0.0, 1.1),
+            check_pareto(&case, &UncertaintyAndDistance, 0.0, 1.1),
+            check_pareto(&case, &Uncertainty, 0.1, 3.0),
+            check_pareto(&case, &UncertaintyAndDistance, 0.1, 3.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            match result {
+                Ok(n) => checked[i / 2] += n,
+                Err(e) => panic!("seed {seed}: {e}"),
+            }
+        }
+    }
+    // Three regions per case, two costs, 40 seeds: most must have been checked.
+    assert!(
+        checked[0] >= 150 && checked[1] >= 150,
+        "regions checked (ε = 0, ε = 0.1): {checked:?}"
+    );
 }

@@ -172,6 +172,285 @@ pub fn exact_with<E: Estimator>(
     options: &ExactOptions,
 ) -> Result<SearchResult, PrmError> {
     let clock = Instant::now();
+    let run = label_search(
+        roadmap,
+        prepared,
+        cost,
+        floors,
+        query,
+        options,
+        Goal::Cheapest,
+    )?;
+    let mut outcomes = outcomes(&run.board, |region, cost, label| {
+        run.answer(region, cost, label)
+    });
+    // Never above the paper's search: with ε > 0, the risk allowance or a reached cap the
+    // labels may have lost the breadth-first walk, whose answer then stands; and walks over
+    // the budget are never labelled, so a region reached only by them shows no risk here
+    // while the breadth-first seed saw one.
+    for (mine, seeded) in outcomes.iter_mut().zip(run.seed.outcomes) {
+        *mine = better_outcome(std::mem::replace(mine, RegionOutcome::Unreached), seeded);
+    }
+    let mut stats = run.stats;
+    stats.elapsed = clock.elapsed();
+    Ok(SearchResult { outcomes, stats })
+}
+
+/// The non-dominated feasible walks to each wanted region ([`pareto_with`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParetoResult {
+    /// Per region, every feasible walk found with cost at most the ceiling that no other
+    /// dominates, cheapest first (ties: by goal node, then in the order found). Empty for
+    /// a region not asked for or with none; [`Self::outcomes`] then says why.
+    pub fronts: Vec<Vec<RegionAnswer>>,
+    /// Per region, the cheapest answer (as [`exact_with`] reports it: never above bfs),
+    /// or why there is none.
+    pub outcomes: Vec<RegionOutcome>,
+    /// Whether the fronts hold every non-dominated walk: no label was dropped for costing
+    /// more than the ceiling and the label cap was not reached. With ε > 0 the fronts are
+    /// then an ε-cover (see [`pareto_with`]).
+    pub complete: bool,
+    /// Counters.
+    pub stats: SearchStats,
+}
+
+/// Every feasible walk from the query's belief to each wanted region whose cost is at
+/// most `ceiling` and which no other walk dominates, for the task planner's alternatives.
+///
+/// Walk `a` *dominates* walk `b` when both end at the same node, `a` costs no more, and
+/// `Σ_a + T_a(e) ⪯ Σ_b + T_b(e)` after the turn onto every outgoing edge `e` of that node
+/// and `Σ_a ⪯ Σ_b` without one (the relation the label search keeps its labels under,
+/// with the walk's whole cost, terminal cost included, in place of `g`): every
+/// continuation from `a` is then feasible when it is from `b` and costs no more (module
+/// docs, part (i) of the proof). The search is [`exact_with`]'s, with the region's limit
+/// fixed at `ceiling` instead of the best cost found, so labels costlier than the cheapest
+/// walk are kept when their covariance is smaller.
+///
+/// **What is proven.** With ε = 0, no collision budget and [`ParetoResult::complete`],
+/// every feasible walk of cost at most `ceiling` to a region is dominated by a walk of
+/// that region's front (the label search prunes only by exact dominance, and a pruned
+/// label's continuations are dominated by the pruning label's; part (ii) of the proof).
+/// With ε > 0 the domination holds within `(1 + ε)^h` in cost and covariance for a walk
+/// of `h` edges. The bfs walk of each region is added when no front walk dominates it, so
+/// the cheapest front walk is never above bfs.
+pub fn pareto_with<E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    floors: &CostFloors,
+    query: &Query,
+    options: &ExactOptions,
+    ceiling: f64,
+) -> Result<ParetoResult, PrmError> {
+    let clock = Instant::now();
+    if ceiling.is_nan() || ceiling < 0.0 {
+        return Err(PrmError::InvalidQuery(format!(
+            "the ceiling of a Pareto search must be >= 0 (got {ceiling})"
+        )));
+    }
+    let run = label_search(
+        roadmap,
+        prepared,
+        cost,
+        floors,
+        query,
+        options,
+        Goal::Pareto { ceiling },
+    )?;
+    let start_pos = roadmap.nodes[query.start].position;
+    let budget = query.collision_budget;
+    let mut fronts = vec![Vec::new(); roadmap.instances.len()];
+    for (r, front) in fronts.iter_mut().enumerate() {
+        if !run.board.wanted[r] {
+            continue;
+        }
+        // Candidates per goal node: the kept labels there that meet η, the budget and the
+        // ceiling, with the whole walk's cost.
+        let mut candidates: Vec<(f64, usize)> = Vec::new();
+        for &v in &roadmap.instances[r] {
+            let position = roadmap.nodes[v].position;
+            let here: Vec<(f64, usize)> = run.kept[v]
+                .iter()
+                .map(|&l| {
+                    let label = &run.labels[l];
+                    (
+                        label.g + cost.terminal(&start_pos, &position, &label.belief),
+                        l,
+                    )
+                })
+                .filter(|&(total, l)| {
+                    let label = &run.labels[l];
+                    label.belief.trace() <= query.eta && label.risk <= budget && total <= ceiling
+                })
+                .collect();
+            // Keep those no other candidate at the node dominates (whole cost in place of
+            // g; a tie in both keeps the first).
+            for (i, &(total, l)) in here.iter().enumerate() {
+                let beaten = here.iter().enumerate().any(|(j, &(other_total, k))| {
+                    j != i
+                        && walk_dominates(&run, (other_total, k), (total, l))
+                        && !(j > i && walk_dominates(&run, (total, l), (other_total, k)))
+                });
+                if !beaten {
+                    candidates.push((total, l));
+                }
+            }
+        }
+        candidates.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(run.labels[a.1].node.cmp(&run.labels[b.1].node))
+                .then(a.1.cmp(&b.1))
+        });
+        *front = candidates
+            .into_iter()
+            .map(|(total, l)| run.answer(r, total, l))
+            .collect();
+    }
+    let mut outcomes = outcomes(&run.board, |region, cost, label| {
+        run.answer(region, cost, label)
+    });
+    for (r, seeded) in run.seed.outcomes.into_iter().enumerate() {
+        // The breadth-first walk joins the front unless a front walk at its node is no
+        // costlier with a covariance no larger (same arrival heading or not: compared
+        // directly, which only keeps more).
+        if let RegionOutcome::Feasible(a) = &seeded {
+            let covered = fronts[r].iter().any(|f| {
+                f.goal == a.goal
+                    && f.cost <= a.cost
+                    && f.beliefs
+                        .last()
+                        .zip(a.beliefs.last())
+                        .is_some_and(|(x, y)| {
+                            x.mean == y.mean && super::loewner_le(&x.cov, &y.cov, 0.0)
+                        })
+            });
+            if !covered && a.cost <= ceiling && run.board.wanted[r] {
+                let at = fronts[r].partition_point(|f| f.cost <= a.cost);
+                fronts[r].insert(at, a.clone());
+            }
+        }
+        let mine = std::mem::replace(&mut outcomes[r], RegionOutcome::Unreached);
+        outcomes[r] = better_outcome(mine, seeded);
+    }
+    let mut stats = run.stats;
+    stats.elapsed = clock.elapsed();
+    Ok(ParetoResult {
+        fronts,
+        outcomes,
+        complete: !run.cut && !stats.cap_reached,
+        stats,
+    })
+}
+
+/// Whether the walk ending in label `a` (with whole cost `total_a`) dominates the one
+/// ending in `b` at the same node: [`label_dominates`] with the whole costs.
+fn walk_dominates(
+    run: &LabelRun<'_>,
+    (total_a, a): (f64, usize),
+    (total_b, b): (f64, usize),
+) -> bool {
+    let (la, lb) = (&run.labels[a], &run.labels[b]);
+    if total_a > total_b {
+        return false;
+    }
+    let as_g = |label: &Label, g: f64| Label {
+        g,
+        belief: label.belief,
+        ..*label
+    };
+    label_dominates(
+        &as_g(la, 0.0),
+        &as_g(lb, 0.0),
+        run.turns.of(la.arrival),
+        run.turns.of(lb.arrival),
+        (1.0, 0.0),
+    )
+}
+
+/// What the label search is asked for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Goal {
+    /// The least-cost feasible walk per region: a region's limit is the best cost found
+    /// (and the breadth-first cost, slightly raised).
+    Cheapest,
+    /// Every non-dominated feasible walk of cost at most `ceiling`: a region's limit is
+    /// the ceiling.
+    Pareto {
+        /// The most a returned walk may cost.
+        ceiling: f64,
+    },
+}
+
+/// The turn noise onto each outgoing edge, per arrival edge (the start label's from its
+/// own heading).
+struct Turns<'f> {
+    floors: &'f CostFloors,
+    start: Option<Vec<Matrix3<f64>>>,
+    start_key: usize,
+}
+
+impl Turns<'_> {
+    fn of(&self, arrival: usize) -> Option<&[Matrix3<f64>]> {
+        if arrival == self.start_key {
+            self.start.as_deref()
+        } else {
+            self.floors
+                .turns
+                .as_ref()
+                .and_then(|t| t.get(arrival))
+                .map(Vec::as_slice)
+        }
+    }
+}
+
+/// A finished label search: every label created, the kept ones per node, the board of
+/// best answers, the breadth-first seed and the counters.
+struct LabelRun<'f> {
+    labels: Vec<Label>,
+    kept: Vec<Vec<usize>>,
+    board: Board<'f>,
+    seed: SearchResult,
+    turns: Turns<'f>,
+    stats: SearchStats,
+    /// Whether a label that could still reach a wanted region was dropped because it
+    /// could not come in under the region's limit.
+    cut: bool,
+}
+
+impl LabelRun<'_> {
+    /// The walk ending in `label`, as the answer for `region` at `cost`.
+    fn answer(&self, region: usize, cost: f64, label: usize) -> RegionAnswer {
+        let mut chain = vec![label];
+        while let Some(&last) = chain.last() {
+            let p = self.labels[last].parent;
+            if p == usize::MAX {
+                break;
+            }
+            chain.push(p);
+        }
+        chain.reverse();
+        RegionAnswer {
+            region,
+            goal: self.labels[label].node,
+            cost,
+            goal_trace: self.labels[label].belief.trace(),
+            path: chain.iter().map(|&l| self.labels[l].node).collect(),
+            beliefs: chain.iter().map(|&l| self.labels[l].belief).collect(),
+            risk: self.labels[label].risk,
+        }
+    }
+}
+
+/// The label-correcting search behind [`exact_with`] and [`pareto_with`].
+fn label_search<'f, E: Estimator>(
+    roadmap: &Roadmap,
+    prepared: &Prepared<E>,
+    cost: &impl MotionCost,
+    floors: &'f CostFloors,
+    query: &Query,
+    options: &ExactOptions,
+    goal: Goal,
+) -> Result<LabelRun<'f>, PrmError> {
     if floors.to_go.len() != roadmap.instances.len()
         || floors
             .to_go
@@ -203,21 +482,32 @@ pub fn exact_with<E: Estimator>(
     // The paper's search gives an achievable cost per region at the price of one
     // propagation per node; with it, and with costs to go, most labels are never created.
     let seed = bfs(roadmap, prepared, cost, query)?;
-    for (r, outcome) in seed.outcomes.iter().enumerate() {
-        if let Some(a) = outcome.answer() {
-            board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
-        } else if let RegionOutcome::TooRisky { .. } = outcome {
-            // The breadth-first walk meets η but not the collision budget. Without a
-            // ceiling nothing would bound the search for this region, which then runs
-            // into the label cap (seconds per search); so a walk within the budget is
-            // looked for only up to RISKY_CEILING times the cost of the unconstrained one.
-            let free = Query {
-                collision_budget: f64::INFINITY,
-                targets: Some(vec![r]),
-                ..query.clone()
-            };
-            if let Some(a) = bfs(roadmap, prepared, cost, &free)?.outcomes[r].answer() {
-                board.ceiling[r] = RISKY_CEILING * a.cost + 1e-9 * (1.0 + a.cost.abs());
+    match goal {
+        Goal::Pareto { ceiling } => {
+            board.pareto = true;
+            for r in 0..board.ceiling.len() {
+                // Ties at the ceiling are wanted (`limit` is compared with `<`).
+                board.ceiling[r] = ceiling + 1e-12 * (1.0 + ceiling.abs());
+            }
+        }
+        Goal::Cheapest => {
+            for (r, outcome) in seed.outcomes.iter().enumerate() {
+                if let Some(a) = outcome.answer() {
+                    board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
+                } else if let RegionOutcome::TooRisky { .. } = outcome {
+                    // The breadth-first walk meets η but not the collision budget. Without a
+                    // ceiling nothing would bound the search for this region, which then runs
+                    // into the label cap (seconds per search); so a walk within the budget is
+                    // looked for only up to RISKY_CEILING times the cost of the unconstrained one.
+                    let free = Query {
+                        collision_budget: f64::INFINITY,
+                        targets: Some(vec![r]),
+                        ..query.clone()
+                    };
+                    if let Some(a) = bfs(roadmap, prepared, cost, &free)?.outcomes[r].answer() {
+                        board.ceiling[r] = RISKY_CEILING * a.cost + 1e-9 * (1.0 + a.cost.abs());
+                    }
+                }
             }
         }
     }
@@ -238,27 +528,22 @@ pub fn exact_with<E: Estimator>(
     };
     let start_key = roadmap.edges.len();
     // The start label's turns onto its node's edges, from its own heading.
-    let start_turns: Option<Vec<Matrix3<f64>>> = floors.turns.as_ref().and_then(|_| {
-        roadmap.outgoing[query.start]
-            .iter()
-            .map(|&o| {
-                prepared
-                    .estimator
-                    .turn_noise(query.belief.mean.z, &roadmap.edges[o].drive)
-            })
-            .collect()
-    });
-    let turns_of = |arrival: usize| -> Option<&[Matrix3<f64>]> {
-        if arrival == start_key {
-            start_turns.as_deref()
-        } else {
-            floors
-                .turns
-                .as_ref()
-                .and_then(|t| t.get(arrival))
-                .map(Vec::as_slice)
-        }
+    let turns = Turns {
+        floors,
+        start: floors.turns.as_ref().and_then(|_| {
+            roadmap.outgoing[query.start]
+                .iter()
+                .map(|&o| {
+                    prepared
+                        .estimator
+                        .turn_noise(query.belief.mean.z, &roadmap.edges[o].drive)
+                })
+                .collect()
+        }),
+        start_key,
     };
+    let turns_of = |arrival: usize| turns.of(arrival);
+    let mut cut = false;
     // Kept labels per node, whatever edge they arrived over: with additive turns
     // (`floors.turns`) a label can dominate one that arrived over another edge; without,
     // only labels over the same edge compare.
@@ -310,9 +595,11 @@ pub fn exact_with<E: Estimator>(
         // label's g could help is decided per region by `useful_at`: regions have
         // different terminal floors, so no test on g alone may end the search.)
         if f >= largest_limit {
+            cut |= largest_limit.is_finite();
             break;
         }
         if !board.useful_at(g, labels[id].node) {
+            cut |= least_to_go[labels[id].node].is_finite();
             continue;
         }
         stats.expansions += 1;
@@ -335,6 +622,7 @@ pub fn exact_with<E: Estimator>(
                     < board.limit(r)
             });
             if !improves_here && !board.useful_at(gv, edge.to) {
+                cut |= least_to_go[edge.to].is_finite();
                 continue;
             }
             let candidate = Label {
@@ -350,14 +638,19 @@ pub fn exact_with<E: Estimator>(
             // candidate's place can dominate it, only those after can be superseded.
             let set = &mut kept[edge.to];
             let place = set.partition_point(|&k| labels[k].g <= gv);
+            // At an instantiation, a kept label over η does not ε-prune a candidate within
+            // it: the candidate's walk may end here, feasibly, and its representative
+            // would not (the ε-bound's η caveat, closed where it costs least).
+            let ends_here = !regions_of[edge.to].is_empty() && bv.trace() <= query.eta;
             if set[..place].iter().any(|&k| {
-                label_dominates(
-                    &labels[k],
-                    &candidate,
-                    turns_of(labels[k].arrival),
-                    turns_of(e),
-                    (scale, risk_allowance),
-                )
+                !(ends_here && scale > 1.0 && labels[k].belief.trace() > query.eta)
+                    && label_dominates(
+                        &labels[k],
+                        &candidate,
+                        turns_of(labels[k].arrival),
+                        turns_of(e),
+                        (scale, risk_allowance),
+                    )
             }) {
                 stats.dominated += 1;
                 continue;
@@ -396,35 +689,13 @@ pub fn exact_with<E: Estimator>(
         }
     }
     stats.labels = labels.len();
-    let mut outcomes = outcomes(&board, |region, cost, label| {
-        let mut chain = vec![label];
-        while let Some(&last) = chain.last() {
-            let p = labels[last].parent;
-            if p == usize::MAX {
-                break;
-            }
-            chain.push(p);
-        }
-        chain.reverse();
-        let path: Vec<NodeId> = chain.iter().map(|&l| labels[l].node).collect();
-        let beliefs: Vec<Belief> = chain.iter().map(|&l| labels[l].belief).collect();
-        RegionAnswer {
-            region,
-            goal: labels[label].node,
-            cost,
-            goal_trace: labels[label].belief.trace(),
-            path,
-            beliefs,
-            risk: labels[label].risk,
-        }
-    });
-    // Never above the paper's search: with ε > 0, the risk allowance or a reached cap the
-    // labels may have lost the breadth-first walk, whose answer then stands; and walks over
-    // the budget are never labelled, so a region reached only by them shows no risk here
-    // while the breadth-first seed saw one.
-    for (mine, seeded) in outcomes.iter_mut().zip(seed.outcomes) {
-        *mine = better_outcome(std::mem::replace(mine, RegionOutcome::Unreached), seeded);
-    }
-    stats.elapsed = clock.elapsed();
-    Ok(SearchResult { outcomes, stats })
+    Ok(LabelRun {
+        labels,
+        kept,
+        board,
+        seed,
+        turns,
+        stats,
+        cut,
+    })
 }

@@ -43,7 +43,10 @@ mod loewner;
 mod shortest;
 
 pub use bfs::{BfsTree, bfs, bfs_on_tree};
-pub use exact::{DEFAULT_EPSILON, ExactOptions, RISK_ALLOWANCE, RISKY_CEILING, exact, exact_with};
+pub use exact::{
+    DEFAULT_EPSILON, ExactOptions, ParetoResult, RISK_ALLOWANCE, RISKY_CEILING, exact, exact_with,
+    pareto_with,
+};
 pub use floors::CostFloors;
 pub use loewner::loewner_le;
 pub use shortest::shortest_length;
@@ -254,6 +257,9 @@ struct Board<'f> {
     /// Start-independent lower bounds of the cost to go (absent for the searches that do
     /// not prune with them).
     floors: Option<&'f CostFloors>,
+    /// Whether each region's limit is its ceiling alone (a Pareto search keeps walks
+    /// costlier than the best found).
+    pareto: bool,
 }
 
 impl<'f> Board<'f> {
@@ -267,6 +273,7 @@ impl<'f> Board<'f> {
             terminal_floor: vec![0.0; n],
             ceiling: vec![f64::INFINITY; n],
             floors: None,
+            pareto: false,
         }
     }
 
@@ -283,6 +290,9 @@ impl<'f> Board<'f> {
     }
 
     fn limit(&self, r: usize) -> f64 {
+        if self.pareto {
+            return self.ceiling[r];
+        }
         self.best[r].map_or(self.ceiling[r], |(c, _)| c.min(self.ceiling[r]))
     }
 

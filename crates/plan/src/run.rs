@@ -234,19 +234,31 @@ pub struct Session {
 /// Our plugins, which accept `log` (another plugin might refuse an unknown key).
 const OUR_PLUGINS: [&str; 4] = ["config1", "config2", "config3", "config4"];
 
-/// Our plugins whose `dominance` parameter can select the next-action belief dominance,
-/// a heuristic (plugins/belief's crate docs give the counter-example).
-const NEXT_ACTION_DOMINANCE_PLUGINS: [&str; 2] = ["config3", "config4"];
+/// Our plugins whose task-level belief dominance and alternatives depend on their
+/// parameters (plugins/belief's crate docs: when the dominance is sound, and the
+/// counter-example when it is not).
+const BELIEF_DOMINANCE_PLUGINS: [&str; 2] = ["config3", "config4"];
 
-/// The default of their `dominance` parameter (`tmpnav_belief_plugin::params::DEFAULT_DOMINANCE`;
-/// the workspace tests check that the two agree).
-pub const BELIEF_DEFAULT_DOMINANCE: &str = "next-action";
+/// Defaults of those plugins' parameters that decide what A* proves
+/// (`tmpnav_belief_plugin::params`; a test of the workspace checks that they agree).
+pub mod belief_defaults {
+    /// `dominance`: on.
+    pub const DOMINANCE: &str = "1";
+    /// `search`: the paper's breadth-first search.
+    pub const SEARCH: &str = "bfs";
+    /// `epsilon` of the exact search.
+    pub const EPSILON: f64 = 0.1;
+}
 
 /// What an optimum that A* proves over a plugin's answers ranges over: each navigation
 /// action is a deterministic action whose cost and successor state are the plugin's one
 /// answer for its start state, so other motions the plugin did not return are not compared.
 pub const OPTIMAL_AMONG_PLUGIN_ANSWERS: &str =
     "plans whose navigation actions take the plugin's motion for their start state";
+
+/// What it ranges over when config3/config4 answer with their exact Pareto fronts
+/// (ε = 0, no collision budget): every walk on the roadmap.
+pub const OPTIMAL_AMONG_ROADMAP_WALKS: &str = "plans whose navigation actions take any walk on the plugin's roadmap (its exact Pareto fronts)";
 
 impl Session {
     /// Loads the plugin (a name or a path), reads the scenario and starts the plugin on
@@ -321,20 +333,59 @@ impl Session {
             .map(|(_, v)| v.as_str())
     }
 
-    /// Why A* over this plugin proves no optimum even when it finishes, if it does not:
-    /// our config3 and config4 with `dominance=next-action` (their default) prune task
-    /// states with a rule proven for the next action only.
+    /// Why A* over this plugin proves no optimum even when it finishes, if it does not,
+    /// and what it proves instead. For our config3 and config4 (plugins/belief's crate
+    /// docs): the belief dominance with one alternative per action (`search=bfs`, or
+    /// `alternatives=cheapest`) is a heuristic; with Pareto alternatives it is sound, and
+    /// A* is optimal on the roadmap at ε = 0 without a collision budget, within
+    /// `(1 + ε)^H` at ε > 0, and unproven with a budget (its risk allowance).
     pub fn unproven_pruning(&self) -> Option<String> {
-        if !NEXT_ACTION_DOMINANCE_PLUGINS.contains(&self.info.name.as_str()) {
+        if !BELIEF_DOMINANCE_PLUGINS.contains(&self.info.name.as_str()) {
             return None;
         }
-        let mode = self.param("dominance").unwrap_or(BELIEF_DEFAULT_DOMINANCE);
-        matches!(mode, "next-action" | "1" | "true").then(|| {
+        let name = &self.info.name;
+        let dominance = !matches!(
+            self.param("dominance")
+                .unwrap_or(belief_defaults::DOMINANCE),
+            "0" | "off" | "false"
+        );
+        let exact = self.param("search").unwrap_or(belief_defaults::SEARCH) == "exact";
+        let pareto = exact && self.param("alternatives") != Some("cheapest");
+        if !pareto {
+            return dominance.then(|| {
+                format!(
+                    "{name} prunes task states with its belief dominance (`dominance=1`) while it answers one motion per action, a rule proven for the next action only; pass `--param dominance=0` for a proven optimum (slower), or `--param search=exact` for Pareto alternatives"
+                )
+            });
+        }
+        let budget = self
+            .param("collision_probability")
+            .and_then(|v| v.parse::<f64>().ok())
+            .or(self.scenario.planner.collision_probability)
+            .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY);
+        if budget < 1.0 {
+            return Some(format!(
+                "{name}'s exact search runs with a collision budget (collision_probability = {budget}), whose risk allowance lets a label dominate a slightly riskier one, so its Pareto fronts may miss walks; pass `--param collision_probability=1` for a proven optimum"
+            ));
+        }
+        let epsilon = self
+            .param("epsilon")
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(belief_defaults::EPSILON);
+        (epsilon > 0.0).then(|| {
             format!(
-                "{} prunes task states with its next-action belief dominance (`dominance=next-action`), which is proven for the next action only; pass `--param dominance=off` for a proven optimum (slower)",
-                self.info.name
+                "{name}'s exact search prunes within ε = {epsilon}: the plan is proven within a factor (1 + ε)^H of the optimum on the roadmap, H the optimal plan's roadmap edges, among plans whose walks end within η / (1 + ε)^H; pass `--param epsilon=0` for a proven optimum (slower)"
             )
         })
+    }
+
+    /// Whether an optimum A* proves here ranges over every roadmap walk (config3/config4
+    /// with exact Pareto fronts) rather than over the plugin's one motion per action.
+    fn optimal_over_walks(&self) -> bool {
+        BELIEF_DOMINANCE_PLUGINS.contains(&self.info.name.as_str())
+            && self.param("search").unwrap_or(belief_defaults::SEARCH) == "exact"
+            && self.param("alternatives") != Some("cheapest")
+            && self.unproven_pruning().is_none()
     }
 
     /// The step length the motion plans were driven with.
@@ -408,10 +459,15 @@ impl Session {
             .time
             .saturating_sub(motion.min(result.stats.time));
         let optimal_among = (status == Status::Optimal).then(|| {
-            if task.has_durative_actions() {
-                format!("{OPTIMAL_AMONG_PLUGIN_ANSWERS}, scheduled sequentially")
+            let over = if self.optimal_over_walks() {
+                OPTIMAL_AMONG_ROADMAP_WALKS
             } else {
-                OPTIMAL_AMONG_PLUGIN_ANSWERS.to_owned()
+                OPTIMAL_AMONG_PLUGIN_ANSWERS
+            };
+            if task.has_durative_actions() {
+                format!("{over}, scheduled sequentially")
+            } else {
+                over.to_owned()
             }
         });
         let not_proven = match &result.outcome {

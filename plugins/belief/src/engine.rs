@@ -72,7 +72,21 @@ pub enum NoMotion {
 /// The answers of one search from a start belief, per region.
 pub type Answers = Vec<Result<Motion, NoMotion>>;
 
+/// The non-dominated motions to one region from a start belief (`alternatives=pareto`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Front {
+    /// Every feasible motion found that no other dominates (same goal node, no costlier,
+    /// covariance no larger after every turn), cheapest first; empty when none.
+    pub motions: Vec<Motion>,
+    /// The cheapest motion, or why there is none.
+    pub cheapest: Result<Motion, NoMotion>,
+    /// Whether `motions` holds every non-dominated motion up to the ceiling asked for (the
+    /// label cap was not reached). A front cut by a finite ceiling is complete up to it.
+    pub complete: bool,
+}
+
 type Slot = Arc<OnceLock<Result<Arc<Answers>, String>>>;
+type FrontSlot = Arc<OnceLock<Result<Arc<Front>, String>>>;
 
 /// Counters the engine keeps, for reports and tests.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -86,6 +100,24 @@ pub struct EngineStats {
     /// Exact searches the label cap stopped (their answers are the best found, never
     /// above bfs, but not proven optimal).
     pub capped_searches: u64,
+}
+
+/// A search's outcome for one region as the engine reports it.
+fn motion_of(outcome: RegionOutcome) -> Result<Motion, NoMotion> {
+    match outcome {
+        RegionOutcome::Feasible(a) => Ok(Motion {
+            region: a.region,
+            goal: a.goal,
+            cost: a.cost,
+            goal_trace: a.goal_trace,
+            path: a.path,
+            beliefs: a.beliefs,
+            risk: a.risk,
+        }),
+        RegionOutcome::Infeasible { best_goal_trace } => Err(NoMotion::Eta { best_goal_trace }),
+        RegionOutcome::TooRisky { least_risk } => Err(NoMotion::TooRisky { least_risk }),
+        RegionOutcome::Unreached => Err(NoMotion::Unreachable),
+    }
 }
 
 /// The collision budget of a configuration's searches: `planner.collision_probability`
@@ -144,6 +176,7 @@ pub struct Engine {
     /// so every `bfs` search from a node (whatever the belief) reuses it.
     trees: Mutex<HashMap<NodeId, Arc<BfsTree>>>,
     cache: Mutex<HashMap<Vec<u8>, Slot>>,
+    fronts: Mutex<HashMap<Vec<u8>, FrontSlot>>,
     stats: Mutex<EngineStats>,
 }
 
@@ -233,6 +266,7 @@ impl Engine {
             floors: None,
             trees: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
+            fronts: Mutex::new(HashMap::new()),
             stats: Mutex::new(EngineStats::default()),
         };
         engine.floors = engine.cost_floors()?;
@@ -517,26 +551,119 @@ impl Engine {
         if result.stats.cap_reached {
             self.note_capped(start, result.stats.labels);
         }
-        Ok(result
-            .outcomes
-            .into_iter()
-            .map(|outcome| match outcome {
-                RegionOutcome::Feasible(a) => Ok(Motion {
-                    region: a.region,
-                    goal: a.goal,
-                    cost: a.cost,
-                    goal_trace: a.goal_trace,
-                    path: a.path,
-                    beliefs: a.beliefs,
-                    risk: a.risk,
-                }),
-                RegionOutcome::Infeasible { best_goal_trace } => {
-                    Err(NoMotion::Eta { best_goal_trace })
+        Ok(result.outcomes.into_iter().map(motion_of).collect())
+    }
+
+    /// The non-dominated motions from `start` to region `to` that cost at most `ceiling`
+    /// (`f64::INFINITY`: all), searched once per (belief, region, ceiling) and cached.
+    /// Only for the exact search of configurations 3 and 4 with maximum-likelihood
+    /// observations (the engine refuses `exact` otherwise for them).
+    pub fn front(
+        &self,
+        start: &BeliefState,
+        to: usize,
+        ceiling: f64,
+    ) -> Result<Arc<Front>, String> {
+        let Propagator::Transfer(prepared) = &self.propagator else {
+            return Err(
+                "not supported: Pareto alternatives without maximum-likelihood observations"
+                    .to_owned(),
+            );
+        };
+        let Some(floors) = &self.floors else {
+            return Err(format!(
+                "not supported: Pareto alternatives for {} (no cost floors)",
+                self.kind.name()
+            ));
+        };
+        let mut key = start.encode();
+        key.extend_from_slice(&(to as u64).to_le_bytes());
+        key.extend_from_slice(&ceiling.to_bits().to_le_bytes());
+        let slot: FrontSlot = {
+            let mut fronts = self
+                .fronts
+                .lock()
+                .map_err(|_| "search cache poisoned".to_owned())?;
+            match fronts.get(&key) {
+                Some(slot) => {
+                    if let Ok(mut stats) = self.stats.lock() {
+                        stats.cache_hits += 1;
+                    }
+                    Arc::clone(slot)
                 }
-                RegionOutcome::TooRisky { least_risk } => Err(NoMotion::TooRisky { least_risk }),
-                RegionOutcome::Unreached => Err(NoMotion::Unreachable),
-            })
-            .collect())
+                None => {
+                    let slot = FrontSlot::default();
+                    fronts.insert(key, Arc::clone(&slot));
+                    slot
+                }
+            }
+        };
+        slot.get_or_init(|| {
+            let clock = Instant::now();
+            let query = Query {
+                start: start.node,
+                belief: start.belief,
+                eta: self.params.planner.eta,
+                targets: Some(vec![to]),
+                collision_budget: collision_budget(self.kind, &self.params),
+            };
+            let options = ExactOptions {
+                epsilon: self.params.epsilon,
+                label_cap: self.params.label_cap,
+            };
+            let result = match self.kind {
+                CostKind::DistanceAndUncertainty => tmpnav_prm::pareto_with(
+                    &self.roadmap,
+                    prepared,
+                    &UncertaintyAndDistance,
+                    floors,
+                    &query,
+                    &options,
+                    ceiling,
+                ),
+                CostKind::Uncertainty => tmpnav_prm::pareto_with(
+                    &self.roadmap,
+                    prepared,
+                    &Uncertainty,
+                    floors,
+                    &query,
+                    &options,
+                    ceiling,
+                ),
+                other => {
+                    return Err(format!(
+                        "not supported: Pareto alternatives for {}",
+                        other.name()
+                    ));
+                }
+            }
+            .map_err(|e| format!("motion search: {e}"));
+            if let Ok(mut stats) = self.stats.lock() {
+                stats.searches += 1;
+                stats.search_time += clock.elapsed();
+            }
+            let result = result?;
+            if result.stats.cap_reached {
+                self.note_capped(start, result.stats.labels);
+            }
+            let mut fronts = result.fronts;
+            let motions = std::mem::take(&mut fronts[to])
+                .into_iter()
+                .map(|a| motion_of(RegionOutcome::Feasible(a)))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|_| "a front walk without an answer".to_owned())?;
+            let cheapest = result
+                .outcomes
+                .into_iter()
+                .nth(to)
+                .map_or(Err(NoMotion::Unreachable), motion_of);
+            Ok(Arc::new(Front {
+                motions,
+                cheapest,
+                complete: !result.stats.cap_reached,
+            }))
+        })
+        .clone()
     }
 
     /// Counts a search the label cap stopped, and says so on stderr the first time (a

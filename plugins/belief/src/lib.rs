@@ -55,30 +55,68 @@
 //!   minima.
 //! - `bound`: 0 for all (a trace is non-negative).
 //!
-//! # Dominance (`dominates`), and why it is sound where it is given
+//! # Alternatives (`evaluate_alternatives`, ABI 1.1)
+//!
+//! With `alternatives=cheapest` (the default of `search=bfs`) a navigation action has one
+//! outcome, the cheapest feasible walk the search found. With `alternatives=pareto` (the
+//! default of `search=exact`, configurations 3 and 4) it has one per walk of the target
+//! region's Pareto front ([`tmpnav_prm::pareto_with`]): every feasible walk that no other
+//! walk *dominates* (same goal node, no costlier, and a covariance no larger after the turn
+//! onto every outgoing edge and without one), cheapest first. The host's
+//! `tmpnav_request.ceiling` bounds the weighted cost of the walks returned (they are then
+//! complete up to it); without one the front is complete up to the label cap. A capped
+//! search warns on stderr, and its front is then the best found.
+//!
+//! # Dominance (`dominates`, `dominance_key`), and why it is sound where it is given
 //!
 //! `a` dominates `b` means every continuation from `a` is feasible when it is from `b`
-//! and costs no more.
+//! and costs no more. The dominance key of a state is its node and mean (position and
+//! heading): states of different keys are never compared.
 //! - config1 and config2: `a` and `b` at the same node with the same mean. Neither the
 //!   cost (a length, or a distance from the mean) nor feasibility (always) depends on Σ,
-//!   and the searches choose the same plans from the same node.
-//! - config3 and config4, with maximum-likelihood observations and `dominance=next-action`
-//!   (the default): same node, same mean (so the same heading, the same linearisation
-//!   points and the same turns) and `Σ_b − Σ_a ⪰ 0`. **This is a heuristic, not a sound
-//!   dominance**, and `tmpnav plan` reports an A* plan found with it as `solved`, never
-//!   `optimal`. What is proven: for the *next* action, an answer from `a` is feasible
-//!   whenever the one from `b` is, and costs no more (the EKF's prediction
-//!   `Σ ↦ FΣFᵀ + R` and update `Σ ↦ (Σ⁻¹ + HᵀQ⁻¹H)⁻¹` are monotone in the Loewner order for
-//!   fixed Jacobians, so along any fixed walk every posterior from `a` is ⪯ the one from
-//!   `b`). What fails: later actions. From `a` the action may choose another instantiation
-//!   than from `b` (a's cheapest walk to c4 ends at c4#1 with goal trace 0.95, b's, whose
-//!   copy of that walk ends above η, at c4#3 past the printer with trace 0.3), and the next
-//!   action can be far cheaper from b's choice, so pruning b loses the optimum. With
-//!   `dominance=off` the task search keeps every distinct belief and A* is optimal among
-//!   plans whose navigation actions take this plugin's answer (one motion per action and
-//!   start belief), at a high price (office c = 2, d = 1: 74k states, 32 s, against 1.4k and
-//!   1.4 s); with sampled observations the mean depends on Σ through the Kalman gain, so
-//!   no dominance is offered at all.
+//!   and the searches choose the same plans from the same node. (config1 with a collision
+//!   budget: none, the walk then depends on Σ.)
+//! - config3 and config4, maximum-likelihood observations, `dominance=1`: same node, same
+//!   mean and `Σ_a ⪯ Σ_b` (Loewner order).
+//!
+//!   **Theorem (sound with Pareto alternatives).** With `alternatives=pareto`, ε = 0, no
+//!   collision budget and no capped search, if the task states `A` and `B` have equal
+//!   facts and fluents, `g_A ≤ g_B`, and attachment states `a`, `b` as above, then for
+//!   every plan suffix from `B` there is one from `A` that is applicable, feasible and no
+//!   costlier. *Proof.* (1) For a fixed walk, the EKF's prediction `Σ ↦ FΣFᵀ + Q`, an
+//!   additive turn and the update `Σ ↦ (Σ⁻¹ + HᵀR⁻¹H)⁻¹` are monotone in the Loewner order
+//!   for fixed Jacobians, and with maximum-likelihood readings the Jacobians depend on the
+//!   walk and the start mean only, not on Σ; so from `a` every covariance along the walk
+//!   is `⪯` the one from `b`, and the costs (`c_Σ`, `c_Σg`, distances) and η's test are
+//!   monotone in Σ: the walk is feasible from `a` when it is from `b`, and costs no more.
+//!   The set of walks from a node does not depend on the belief. (2) Take the suffix's
+//!   first navigation action, taken from `b` with walk `w`. By (1), `w` from `a` is a
+//!   feasible walk to the same region, and by [`tmpnav_prm::pareto_with`]'s guarantee some
+//!   walk `w'` of `a`'s front ends at the same node, costs no more than `w` from `a`, and
+//!   leaves a covariance no larger after every turn. The successor through `w'` has equal
+//!   facts (the action's effects do not depend on the walk), no larger g, and an
+//!   attachment state that dominates `b`'s successor for every continuation (its only
+//!   difference, the arrival heading, enters the future through the turn onto the next
+//!   edge, which was compared). Actions without a call keep the attachment state.
+//!   Induction over the suffix ends the proof. ∎
+//!
+//!   With ε > 0 the fronts cover every walk within `(1 + ε)^h` in cost and covariance,
+//!   so the argument gives a plan within `(1 + ε)^H` of the optimum, `H` the optimal
+//!   plan's roadmap edges, among plans whose walks end within `η / (1 + ε)^H`; with a
+//!   collision budget the exact search's risk allowance lets a label dominate a riskier
+//!   one, and nothing is proven. `tmpnav plan` reports `optimal` only in the case of the
+//!   theorem.
+//!
+//!   **With one alternative per action** (`alternatives=cheapest`, e.g. `search=bfs`) the
+//!   same rule is only proven for the *next* action, and is a heuristic: from `a` the
+//!   action may choose another instantiation than from `b` (a's cheapest walk to c4 ends
+//!   at c4#1 with goal trace 0.95, b's, whose copy of that walk ends above η, at c4#3 past
+//!   the printer with trace 0.3), and the next action can be far cheaper from b's choice,
+//!   so pruning b loses the optimum. `tmpnav plan` then reports `solved`. With
+//!   `dominance=0` the task search keeps every distinct belief and A* is optimal among
+//!   plans whose navigation actions take this plugin's answer, at a high price (office
+//!   c = 2, d = 1: 74k states, 32 s, against 1.4k and 1.4 s); with sampled observations
+//!   the mean depends on Σ through the Kalman gain, so no dominance is offered at all.
 
 pub mod engine;
 pub mod params;
@@ -87,11 +125,13 @@ pub mod state;
 use std::ffi::CStr;
 use std::marker::PhantomData;
 
-use tmpnav_abi::{Answer, Call, MotionCostPlugin, MotionPlan, Waypoint};
+use tmpnav_abi::{
+    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Waypoint,
+};
 use tmpnav_world::Observations;
 
 pub use engine::{Engine, EngineStats, Motion, NoMotion};
-pub use params::{Params, SearchMode};
+pub use params::{AlternativesMode, Params, SearchMode};
 pub use state::BeliefState;
 use state::{PLACE_LEN, STATE_LEN};
 
@@ -173,7 +213,7 @@ impl<C: Configuration> BeliefPlugin<C> {
     }
 
     /// Whether configurations 3 and 4 claim dominance: only with maximum-likelihood
-    /// observations and `dominance=next-action` (see the crate docs).
+    /// observations and `dominance=1` (see the crate docs).
     fn dominance_applies(&self) -> bool {
         self.engine.params.dominance && self.engine.params.planner.observations == Observations::Ml
     }
@@ -202,33 +242,10 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
 
     fn evaluate(&self, call: &Call<'_>) -> Result<Answer, String> {
         let (_, motion) = self.motion(call)?;
-        Ok(match motion {
-            Ok(m) => {
-                let belief = *m.beliefs.last().ok_or("a motion plan without beliefs")?;
-                Answer {
-                    feasible: true,
-                    values: vec![m.cost, m.goal_trace],
-                    state: BeliefState {
-                        node: m.goal,
-                        belief,
-                    }
-                    .encode(),
-                }
-            }
-            Err(why) => Answer {
-                feasible: false,
-                values: vec![
-                    0.0,
-                    match why {
-                        NoMotion::Eta { best_goal_trace } => best_goal_trace,
-                        // Within η but too risky: the least goal trace is not known
-                        // here, and no bound is claimed.
-                        NoMotion::TooRisky { .. } | NoMotion::Unreachable => f64::INFINITY,
-                    },
-                ],
-                state: call.state.to_vec(),
-            },
-        })
+        match &motion {
+            Ok(m) => feasible_answer(m),
+            Err(_) => Ok(infeasible_answer(&motion, call.state)),
+        }
     }
 
     fn lower_bound(&self, call: &Call<'_>) -> Result<Option<Vec<f64>>, String> {
@@ -282,11 +299,91 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         })
     }
 
+    fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
+        // The node and the mean (the first bytes of a state): `dominates` says yes only
+        // for states that share them.
+        BeliefState::check_node(state, self.engine.roadmap.nodes.len())?;
+        Ok(state[..PLACE_LEN].to_vec())
+    }
+
+    fn evaluate_alternatives(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Alternatives, String> {
+        if !self.pareto() {
+            let answer = self.evaluate(call)?;
+            let plan = if request.want_motion_plans && answer.feasible {
+                self.motion_plan(call)?
+            } else {
+                None
+            };
+            return Ok(Alternatives::single(answer, plan));
+        }
+        let [_, to] = call.trigger_args else {
+            return Err(format!(
+                "`{}`: the trigger fluent must have two arguments (from, to), got {}",
+                call.action,
+                call.trigger_args.len()
+            ));
+        };
+        let to = self.engine.region(to)?;
+        let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
+        // The host weighs `external` and `bound`; the ceiling bounds the motion cost when
+        // only `external` carries weight (our domains), else every walk is returned.
+        let ceiling = match request.cost_weights.as_slice() {
+            [w, b] if *w > 0.0 && *b == 0.0 && request.ceiling.is_finite() => request.ceiling / w,
+            _ => f64::INFINITY,
+        };
+        let front = self.engine.front(&start, to, ceiling)?;
+        if front.motions.is_empty() {
+            return Ok(Alternatives::single(
+                infeasible_answer(&front.cheapest, call.state),
+                None,
+            ));
+        }
+        let items = front
+            .motions
+            .iter()
+            .filter(|m| request.wants(&[m.cost, m.goal_trace]))
+            .map(|m| -> Result<Alternative, String> {
+                let answer = feasible_answer(m)?;
+                Ok(Alternative {
+                    feasible: true,
+                    values: answer.values,
+                    state: answer.state,
+                    motion_plan: request.want_motion_plans.then(|| self.plan_of(m)),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Alternatives {
+            items,
+            omitted_bound: f64::INFINITY,
+            complete: true,
+        })
+    }
+
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, String> {
         let (_, motion) = self.motion(call)?;
         let Ok(m) = motion else {
             return Ok(None);
         };
+        Ok(Some(self.plan_of(&m)))
+    }
+}
+
+impl<C: Configuration> BeliefPlugin<C> {
+    /// Whether navigation actions answer with their Pareto fronts.
+    fn pareto(&self) -> bool {
+        self.engine.params.alternatives == AlternativesMode::Pareto
+            && matches!(
+                C::KIND,
+                CostKind::DistanceAndUncertainty | CostKind::Uncertainty
+            )
+    }
+
+    /// The waypoints of a motion.
+    fn plan_of(&self, m: &Motion) -> MotionPlan {
         let waypoints = m
             .path
             .iter()
@@ -297,10 +394,42 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
                 node: Some(node as u64),
             })
             .collect();
-        Ok(Some(MotionPlan {
+        MotionPlan {
             instantiation: self.engine.node_label(m.goal),
             waypoints,
-        }))
+        }
+    }
+}
+
+/// The answer of a feasible motion: its cost and goal trace, and the belief at its goal.
+fn feasible_answer(m: &Motion) -> Result<Answer, String> {
+    let belief = *m.beliefs.last().ok_or("a motion plan without beliefs")?;
+    Ok(Answer {
+        feasible: true,
+        values: vec![m.cost, m.goal_trace],
+        state: BeliefState {
+            node: m.goal,
+            belief,
+        }
+        .encode(),
+    })
+}
+
+/// The answer when there is no motion: infeasible, with the least goal trace reached in
+/// `bound` when η was what failed (∞ otherwise: no bound is claimed).
+fn infeasible_answer(why: &Result<Motion, NoMotion>, state: &[u8]) -> Answer {
+    Answer {
+        feasible: false,
+        values: vec![
+            0.0,
+            match why {
+                Err(NoMotion::Eta { best_goal_trace }) => *best_goal_trace,
+                // Within η but too risky: the least goal trace is not known here, and no
+                // bound is claimed.
+                _ => f64::INFINITY,
+            },
+        ],
+        state: state.to_vec(),
     }
 }
 

@@ -25,6 +25,16 @@ impl SearchMode {
     }
 }
 
+/// What a navigation action answers the task planner (ABI 1.1 alternatives).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AlternativesMode {
+    /// One outcome: the cheapest feasible walk (`bfs`: the paper's walk).
+    Cheapest,
+    /// Every feasible walk to the target region that no other dominates (`exact` only):
+    /// with them the task search's belief dominance is sound (see the crate docs).
+    Pareto,
+}
+
 /// The parameters a plugin instance runs with, after defaults were applied.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
@@ -37,10 +47,14 @@ pub struct Params {
     pub scenario_dir: String,
     /// Print a one-line roadmap summary on stderr at create time.
     pub log: bool,
-    /// config3/config4: offer the task search the next-action belief dominance
-    /// (`dominance=next-action`, the default; a heuristic, see the crate docs) or none
-    /// (`dominance=off`).
+    /// config3/config4: offer the task search belief dominance (`dominance=1`, the
+    /// default) or none (`dominance=0`). Sound with Pareto alternatives; with one
+    /// alternative per action only for the next action (a heuristic, see the crate docs).
     pub dominance: bool,
+    /// config3/config4: one alternative per navigation action or the Pareto set
+    /// (`alternatives=cheapest|pareto`; default: `pareto` with `search=exact`, else
+    /// `cheapest`).
+    pub alternatives: AlternativesMode,
     /// `exact`: the relative pruning slack ε (`tmpnav_prm::ExactOptions::epsilon`).
     pub epsilon: f64,
     /// `exact`: stop a search after this many labels (answers are then not proven optimal).
@@ -62,12 +76,13 @@ pub const DEFAULT_EPSILON: f64 = 0.1;
 /// best walk found, never above bfs.
 pub const DEFAULT_LABEL_CAP: usize = 200_000;
 
-/// Default `dominance` of config3/config4: the next-action rule, a heuristic that makes A*
-/// over the office problems fast (c = 4, d = 1.5: about 10⁴ states expanded against more
-/// than 3.5·10⁵ without it in 100 s) at the price of the optimality proof; `tmpnav plan`
-/// then reports `solved`, not `optimal` (crates/plan knows this default, and a test checks
-/// that the two agree).
-pub const DEFAULT_DOMINANCE: &str = "next-action";
+/// Default `dominance` of config3/config4: on. With `alternatives=pareto` (the default of
+/// `search=exact`) it is sound; with one alternative per action (`search=bfs`) it is the
+/// next-action rule, a heuristic that makes A* over the office problems fast (c = 4,
+/// d = 1.5: about 10⁴ states expanded against more than 3.5·10⁵ without it in 100 s) at
+/// the price of the optimality proof, and `tmpnav plan` then reports `solved`, not
+/// `optimal` (crates/plan knows these defaults, and a test checks that they agree).
+pub const DEFAULT_DOMINANCE: &str = "1";
 
 /// The keys [`Params::parse`] accepts, for messages and documentation.
 pub const KEYS: &[&str] = &[
@@ -85,6 +100,7 @@ pub const KEYS: &[&str] = &[
     "epsilon",
     "label_cap",
     "dominance",
+    "alternatives",
     "scenario_dir",
     "log",
 ];
@@ -122,7 +138,8 @@ impl Params {
         let mut search = DEFAULT_SEARCH;
         let mut scenario_dir = ".".to_owned();
         let mut log = false;
-        let mut dominance = DEFAULT_DOMINANCE == "next-action";
+        let mut dominance = DEFAULT_DOMINANCE == "1";
+        let mut alternatives = None;
         let mut epsilon = DEFAULT_EPSILON;
         let mut label_cap = DEFAULT_LABEL_CAP;
         let mut seen: Vec<&str> = Vec::new();
@@ -212,14 +229,25 @@ impl Params {
                 "log" => log = flag(key, value)?,
                 "dominance" => {
                     dominance = match value {
-                        "next-action" | "1" | "true" => true,
-                        "off" | "0" | "false" => false,
+                        "1" | "on" | "true" | "next-action" => true,
+                        "0" | "off" | "false" => false,
                         other => {
                             return Err(format!(
-                                "parameter `dominance`: expected `next-action` (or 1) or `off` (or 0), got `{other}`"
+                                "parameter `dominance`: expected 1 (on) or 0 (off), got `{other}`"
                             ));
                         }
                     }
+                }
+                "alternatives" => {
+                    alternatives = Some(match value {
+                        "cheapest" => AlternativesMode::Cheapest,
+                        "pareto" => AlternativesMode::Pareto,
+                        other => {
+                            return Err(format!(
+                                "parameter `alternatives`: expected `cheapest` or `pareto`, got `{other}`"
+                            ));
+                        }
+                    })
                 }
                 // Passed by the host to every plugin (tmpnav_plugin.h); the directory is
                 // read by the engine before the scenario is parsed.
@@ -232,6 +260,14 @@ impl Params {
                 }
             }
         }
+        let alternatives = match (alternatives, search) {
+            (Some(AlternativesMode::Pareto), SearchMode::Bfs) => {
+                return Err("parameter `alternatives`: not supported: `pareto` with `search=bfs` (the paper's search finds one walk per region); use `search=exact`".to_owned());
+            }
+            (Some(mode), _) => mode,
+            (None, SearchMode::Exact) => AlternativesMode::Pareto,
+            (None, SearchMode::Bfs) => AlternativesMode::Cheapest,
+        };
         if seen.contains(&"k") && seen.contains(&"radius") {
             return Err("parameters `k` and `radius` exclude each other".to_owned());
         }
@@ -249,6 +285,7 @@ impl Params {
             scenario_dir,
             log,
             dominance,
+            alternatives,
             epsilon,
             label_cap,
         })

@@ -32,9 +32,10 @@
 //! Joseph-form update with the optimal gain are monotone in the Loewner order when the
 //! readings are maximum likelihood, so the means follow the nominal path; the turn only
 //! adds noise). So a walk below a bound U has fewer than U / min(floor) edges: the set
-//! of walks it enumerates is finite, and every walk cheaper than U is in it. The first
-//! bound U is a multiple of the lower bound of the whole plan, raised by 30% until a plan
-//! is found below it (then that plan is the optimum: every cheaper one was enumerated).
+//! of walks it enumerates is finite, and every walk cheaper than U is in it. U starts at
+//! the collects plus 1.1 times the lower bound of the motions, and its motion part grows
+//! by 10% until a plan is found below it (then that plan is the optimum: every cheaper
+//! one was enumerated).
 //! Each arrival checks its trace against its floor, so a wrong floor fails the test.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 

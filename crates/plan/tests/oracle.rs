@@ -53,6 +53,9 @@ use tmpnav_world::{Connection, Scenario};
 
 /// Roadmap seeds (the plugin parameter `seed`).
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=30;
+/// Seeds of the plan-level exact/bfs/dominance check (three A* runs each, 1–5 s a seed in
+/// the debug profile).
+const PLAN_LEVEL_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
 /// Samples per m² of free space.
 const DENSITY: f64 = 0.3;
 /// Connection radius (m).
@@ -518,6 +521,10 @@ fn run_seed(problem: &Problem, seed: u64) -> Row {
     let mut brute = BruteForce::new(&scenario, &map);
     let best = brute.solve(&start, &cubicles, region("l"));
     let brute_secs = clock.elapsed().as_secs_f64();
+    eprintln!(
+        "{} seed {seed}: brute force {:.9} in {brute_secs:.2} s ({} propagations)",
+        problem.name, best.cost, brute.propagations
+    );
 
     let clock = Instant::now();
     let (cost, astar_order, walks) = astar(problem, seed, &[]);
@@ -619,4 +626,38 @@ fn config4_plan_costs_are_the_step_ekf_costs_of_their_walks() {
         failures, 0,
         "plan costs differ from the step-by-step EKF's:\n{table}"
     );
+}
+
+/// Issue 12's plan-level checks on the same roadmaps, at ε = 0.5 (the default 0.1 takes up
+/// to 49 s a seed) and η = 10 (so that bfs finds a plan on every seed):
+/// A* over `search=exact` is never above A* over `search=bfs` (the exact search starts from
+/// the bfs answers), and switching the task-level dominance off (`dominance=off`) never
+/// finds a cheaper plan than the default.
+#[test]
+fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
+    let problem = problem("c2c3-exact", &["c2", "c3"]);
+    let mut table = String::new();
+    let mut failures = 0;
+    for seed in PLAN_LEVEL_SEEDS {
+        let clock = Instant::now();
+        let relaxed = [("epsilon", "0.5"), ("eta", "10")];
+        let (exact, _, _) = astar(&problem, seed, &relaxed);
+        let (bfs, _, _) = astar(&problem, seed, &[("search", "bfs"), ("eta", "10")]);
+        let (off, _, _) = astar(
+            &problem,
+            seed,
+            &[("epsilon", "0.5"), ("eta", "10"), ("dominance", "off")],
+        );
+        let ok = exact <= bfs * (1.0 + 1e-9) && close(exact, off);
+        failures += usize::from(!ok);
+        writeln!(
+            table,
+            "seed {seed:2}: exact {exact:.9}, bfs {bfs:.9}, exact with dominance off {off:.9} ({:.2} s): {}",
+            clock.elapsed().as_secs_f64(),
+            if ok { "ok" } else { "FAIL" }
+        )
+        .unwrap();
+        eprintln!("{}", table.lines().last().unwrap_or_default());
+    }
+    assert_eq!(failures, 0, "{table}");
 }

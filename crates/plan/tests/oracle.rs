@@ -3,10 +3,17 @@
 //! through `tmpnav-host`, the task planner of `tmpnav plan`) equals the least cost an
 //! independent brute force finds.
 //!
-//! The scenario is `tests/data/small_office.json` (16 × 10 m, two landmarks, radius
-//! connection), not `scenarios/office.json`: at d ≤ 0.5 the office's roadmaps connect its
-//! doors only with k ≈ 20 neighbours (d = 0.3: 27 of seeds 1..30 with k = 20, none with
-//! k = 6), and there one exact query at ε = 0 from S to c3 takes 63 s (seed 1, debug).
+//! The scenario is `tests/data/small_office_lit.json`: a 16 × 10 m office (start, three
+//! cubicles, the lift, a desk block) with five landmarks seen from everywhere and a precise
+//! sensor, radius connection, d = 0.3 (about 53 nodes, 600 directed edges). Where the
+//! belief at a node depends strongly on the route there, neither side finishes in time:
+//! on `scenarios/office.json` at d ≤ 0.5 the doors connect only with k ≈ 20 (d = 0.3:
+//! 27 of seeds 1..30 with k = 20, none with k = 6), and one exact query at ε = 0 from S to
+//! c3 takes 63 s (seed 1, debug); on the same small office with two landmarks, range 4 m
+//! and the office's sensor, the exact search at ε = 0 reaches its 200,000-label cap on
+//! A*'s first query and the brute force needs more than 2·10⁶ EKF propagations on seed 1
+//! (its floors, below, are the beliefs of walks that loop past a landmark first, so they
+//! are 3 to 50 times below what a plan from the start reaches).
 //!
 //! The pipeline runs with `search=exact`, `epsilon=0` and `collision_probability=1`: the
 //! collision budget is switched off, so a leg is feasible iff trace(Σ_goal) ≤ η, as in the
@@ -65,7 +72,7 @@ const INSTANTIATIONS: usize = 2;
 /// `collect_document`'s cost in domains/office.pddl's metric.
 const COLLECT_COST: f64 = 4.0;
 /// Sweeps of the floor computation (each keeps the floors valid; more tighten them).
-const FLOOR_SWEEPS: usize = 100;
+const FLOOR_SWEEPS: usize = 20;
 /// EKF propagations the brute force may spend on one problem before it gives up (so a
 /// roadmap it cannot handle fails the test instead of hanging it).
 const PROPAGATION_BUDGET: u64 = 2_000_000;
@@ -75,7 +82,7 @@ fn root() -> PathBuf {
 }
 
 fn scenario_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/small_office.json")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/small_office_lit.json")
 }
 
 /// The plugin parameters of a run at `seed`.
@@ -166,6 +173,8 @@ struct Best {
     order: Vec<String>,
     /// Edges of each leg's walk.
     walk_edges: Vec<usize>,
+    /// Motion cost of each leg (c_Σ + c_Σg).
+    leg_costs: Vec<f64>,
 }
 
 /// Exhaustive branch and bound over visiting orders and walks (see the module docs).
@@ -308,7 +317,7 @@ impl<'a> BruteForce<'a> {
         belief: &Belief,
         g: f64,
         depth: usize,
-        edges: &mut Vec<usize>,
+        edges: &mut Vec<(usize, f64)>,
     ) {
         let map = self.map;
         let to = legs[leg];
@@ -329,7 +338,7 @@ impl<'a> BruteForce<'a> {
             let arrived = g + t;
             if self.target[to][e.to] && t <= self.eta {
                 let total = arrived + t;
-                edges.push(depth + 1);
+                edges.push((depth + 1, total));
                 if leg + 1 == legs.len() {
                     let cost = total + rest[leg + 1];
                     if cost < self.bound {
@@ -337,7 +346,15 @@ impl<'a> BruteForce<'a> {
                         self.best = Best {
                             cost,
                             order: legs.iter().map(|&r| map.region_names[r].clone()).collect(),
-                            walk_edges: edges.clone(),
+                            walk_edges: edges.iter().map(|&(n, _)| n).collect(),
+                            leg_costs: edges
+                                .iter()
+                                .scan(0.0, |before, &(_, at)| {
+                                    let leg = at - *before;
+                                    *before = at;
+                                    Some(leg)
+                                })
+                                .collect(),
                         };
                     }
                 } else if total + rest[leg + 1] < self.bound {
@@ -480,12 +497,15 @@ struct Row {
     astar_secs: f64,
 }
 
+/// Equal within a relative 1e-6 (the motion costs here are of order 1e-3, so no
+/// absolute slack beyond rounding).
 fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1.0)
+    (a - b).abs() <= 1e-6 * a.abs().max(b.abs()) + 1e-15
 }
 
 /// A* with config4 on `problem` at `seed` (plugin parameters [`params`] with `extra`
-/// over them): its metric, the regions it drove to, and its walks as node sequences.
+/// over them): its metric, the regions it drove to with each motion's cost, and its walks
+/// as node sequences.
 fn astar(
     problem: &Problem,
     seed: u64,
@@ -507,7 +527,10 @@ fn astar(
                 .expect("config4 waypoints name their roadmap nodes")
         })
         .collect();
-    let order = run.navigation().map(|(_, step)| step.to.clone()).collect();
+    let order = run
+        .navigation()
+        .map(|(_, step)| format!("{} {:.9}", step.to, step.external.unwrap_or(f64::NAN)))
+        .collect();
     (run.plan.metric, order, walks)
 }
 
@@ -551,17 +574,21 @@ fn check(problem: &Problem) {
     let mut failures = 0;
     for seed in SEEDS {
         let row = run_seed(problem, seed);
-        let agree = close(row.brute.cost, row.astar);
+        // The motion parts (the collects are the same in every plan), so that the relative
+        // 1e-6 is not diluted by the collects' 4 each.
+        let fixed = COLLECT_COST * problem.cubicles.len() as f64;
+        let agree = close(row.brute.cost - fixed, row.astar - fixed);
         failures += usize::from(!agree);
         writeln!(
             table,
-            "{} seed {:2}: {} nodes {} edges | brute {:.9} {:?} walk edges {:?} ({} props, {:.2} s) | A* {:.9} {:?} re-evaluated {:?} ({:.2} s) | {}",
+            "{} seed {:2}: {} nodes {} edges | brute {:.9} {:?} legs {:.9?} walk edges {:?} ({} props, {:.2} s) | A* {:.9} {:?} re-evaluated {:?} ({:.2} s) | {}",
             problem.name,
             row.seed,
             row.nodes,
             row.edges,
             row.brute.cost,
             row.brute.order,
+            row.brute.leg_costs,
             row.brute.walk_edges,
             row.propagations,
             row.brute_secs,
@@ -577,20 +604,14 @@ fn check(problem: &Problem) {
     assert_eq!(failures, 0, "A* differs from the brute force:\n{table}");
 }
 
-/// Not run by default: on main neither side finishes in time. The plugin's exact search
-/// at ε = 0 reaches its label cap (200,000 labels) on the first query of A* even on the
-/// small office at d = 0.2 (more than 60 s), and the brute force spends more than 2·10⁶
-/// EKF propagations on seed 1: loops past a landmark lower Σ a little for a little more
-/// c_Σ, so near-optimal walks are exponentially many. Run it with `--ignored`.
+/// A* (config4, exact, ε = 0) equals the brute force on 30 seeds, two cubicles.
 #[test]
-#[ignore = "on main the exact search at epsilon=0 and the brute force do not finish in time (see the doc comment)"]
 fn config4_astar_equals_brute_force_with_two_cubicles() {
     check(&problem("c2c3", &["c2", "c3"]));
 }
 
 /// As [`config4_astar_equals_brute_force_with_two_cubicles`], with three cubicles.
 #[test]
-#[ignore = "on main the exact search at epsilon=0 and the brute force do not finish in time"]
 fn config4_astar_equals_brute_force_with_three_cubicles() {
     check(&problem("c1c2c3", &["c1", "c2", "c3"]));
 }
@@ -613,7 +634,8 @@ fn config4_plan_costs_are_the_step_ekf_costs_of_their_walks() {
         let model = brute
             .evaluate(&prm_scenario::start_belief(&scenario), &walks)
             .map(|c| c + COLLECT_COST * problem.cubicles.len() as f64);
-        let agree = model.is_some_and(|m| close(m, cost));
+        let fixed = COLLECT_COST * problem.cubicles.len() as f64;
+        let agree = model.is_some_and(|m| close(m - fixed, cost - fixed));
         failures += usize::from(!agree);
         writeln!(
             table,
@@ -648,7 +670,8 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
             seed,
             &[("epsilon", "0.5"), ("eta", "10"), ("dominance", "off")],
         );
-        let ok = exact <= bfs * (1.0 + 1e-9) && close(exact, off);
+        let fixed = COLLECT_COST * problem.cubicles.len() as f64;
+        let ok = exact - fixed <= (bfs - fixed) * (1.0 + 1e-9) && close(exact - fixed, off - fixed);
         failures += usize::from(!ok);
         writeln!(
             table,

@@ -60,9 +60,6 @@ use tmpnav_world::{Connection, Scenario};
 
 /// Roadmap seeds (the plugin parameter `seed`).
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=30;
-/// Seeds of the plan-level exact/bfs/dominance check (three A* runs each, 1–5 s a seed in
-/// the debug profile).
-const PLAN_LEVEL_SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
 /// Samples per m² of free space.
 const DENSITY: f64 = 0.3;
 /// Connection radius (m).
@@ -650,26 +647,19 @@ fn config4_plan_costs_are_the_step_ekf_costs_of_their_walks() {
     );
 }
 
-/// Issue 12's plan-level checks on the same roadmaps, at ε = 0.5 (the default 0.1 takes up
-/// to 49 s a seed) and η = 10 (so that bfs finds a plan on every seed):
-/// A* over `search=exact` is never above A* over `search=bfs` (the exact search starts from
-/// the bfs answers), and switching the task-level dominance off (`dominance=off`) never
-/// finds a cheaper plan than the default.
+/// Issue 12's plan-level checks on the same roadmaps and parameters (exact, ε = 0), with
+/// two cubicles: A* over `search=exact` is never above A* over `search=bfs`, and A* with
+/// the task-level dominance off (`dominance=off`) costs the same as with the default.
 #[test]
 fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
     let problem = problem("c2c3-exact", &["c2", "c3"]);
     let mut table = String::new();
     let mut failures = 0;
-    for seed in PLAN_LEVEL_SEEDS {
+    for seed in SEEDS {
         let clock = Instant::now();
-        let relaxed = [("epsilon", "0.5"), ("eta", "10")];
-        let (exact, _, _) = astar(&problem, seed, &relaxed);
-        let (bfs, _, _) = astar(&problem, seed, &[("search", "bfs"), ("eta", "10")]);
-        let (off, _, _) = astar(
-            &problem,
-            seed,
-            &[("epsilon", "0.5"), ("eta", "10"), ("dominance", "off")],
-        );
+        let (exact, _, _) = astar(&problem, seed, &[]);
+        let (bfs, _, _) = astar(&problem, seed, &[("search", "bfs")]);
+        let (off, _, _) = astar(&problem, seed, &[("dominance", "off")]);
         let fixed = COLLECT_COST * problem.cubicles.len() as f64;
         let ok = exact - fixed <= (bfs - fixed) * (1.0 + 1e-9) && close(exact - fixed, off - fixed);
         failures += usize::from(!ok);

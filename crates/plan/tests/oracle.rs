@@ -34,16 +34,16 @@
 //! and has one feasibility check fewer, so the orders of the required regions suffice.
 //!
 //! Walk length. No fixed cap: the search is branch and bound on cost, exhaustive below the
-//! incumbent. Every edge e adds trace(Σ) on arrival, and that is at least `floor[e]`, the
-//! trace after driving e straight from a zero covariance (EKF prediction and the
-//! Joseph-form update with the optimal gain are monotone in the Loewner order when the
-//! readings are maximum likelihood, so the means follow the nominal path; the turn only
-//! adds noise). So a walk below a bound U has fewer than U / min(floor) edges: the set
-//! of walks it enumerates is finite, and every walk cheaper than U is in it. U starts at
-//! the collects plus 1.1 times the lower bound of the motions, and its motion part grows
-//! by 10% until a plan is found below it (then that plan is the optimum: every cheaper
-//! one was enumerated).
-//! Each arrival checks its trace against its floor, so a wrong floor fails the test.
+//! incumbent. Every edge e adds trace(Σ) on arrival, and that is at least `floor[e] > 0`
+//! ([`edge_floors`]: EKF prediction and the Joseph-form update with the optimal gain are
+//! monotone in the Loewner order when the readings are maximum likelihood, since the means
+//! then follow the nominal path, and the turn only adds noise). So a walk below a bound U
+//! has fewer than U / min(floor) edges: the set of walks it enumerates is finite, and every
+//! walk cheaper than U is in it. U starts at the collects plus 1.1 times the lower bound of
+//! the motions, and its motion part grows by 10% until a plan is found below it (then that
+//! plan is the optimum: every cheaper one was enumerated). Each arrival checks its trace
+//! against its floor, so a wrong floor fails the test. (On these roadmaps the optimal
+//! plans' walks have 2 to 5 edges.)
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::BinaryHeap;
@@ -601,7 +601,10 @@ fn check(problem: &Problem) {
     assert_eq!(failures, 0, "A* differs from the brute force:\n{table}");
 }
 
-/// A* (config4, exact, ε = 0) equals the brute force on 30 seeds, two cubicles.
+/// A* (config4, exact, ε = 0) equals the brute force on 30 seeds, two cubicles. On main,
+/// where a navigation action has one answer (the cheapest walk for its start belief), A*
+/// is above the brute force on 9 of the 30 seeds (17 of 30 with three cubicles): there the
+/// optimum takes a costlier leg whose goal belief makes a later leg cheaper.
 #[test]
 fn config4_astar_equals_brute_force_with_two_cubicles() {
     check(&problem("c2c3", &["c2", "c3"]));

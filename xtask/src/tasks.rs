@@ -59,33 +59,25 @@ pub fn test(args: &[String]) -> Result<()> {
         }
     };
 
-    let mut clippy = cargo();
-    clippy.args([
-        "clippy",
-        "--workspace",
-        "--all-targets",
-        "--",
-        "-D",
-        "warnings",
-    ]);
-    timed(
-        "cargo clippy --workspace --all-targets -- -D warnings",
-        clippy,
-    )?;
-
-    // Plugins are cdylibs that tests load at run time, so they must exist before the
-    // tests. `--all-targets` builds them together with every test target, with the same
-    // features (dev-dependencies included) that `cargo test` uses, so the test step
-    // below builds nothing again.
+    // One compilation serves clippy and the tests: `cargo build` with clippy's driver as
+    // the workspace's rustc wrapper (what `cargo clippy` does for `cargo check`) lints
+    // every workspace target while it compiles it, so the crates are not compiled once to
+    // check and once to test (dependencies are built by plain rustc either way). Plugins
+    // are cdylibs that tests load at run time, so they must exist before the tests;
+    // `--all-targets` builds them with every test target and the features `cargo test`
+    // uses, and the test step, with the same wrapper, builds nothing again.
+    let lint = ClippyWrapper::find()?;
     let mut build = cargo();
     build.args(["build", "--workspace", "--all-targets"]);
+    lint.apply(&mut build);
     timed(
-        "cargo build --workspace --all-targets (plugins included)",
+        "cargo build --workspace --all-targets, linted by clippy -D warnings (plugins included)",
         build,
     )?;
 
     let mut tests = cargo();
     tests.args(["test", "--workspace"]);
+    lint.apply(&mut tests);
     if let Some(dir) = &val_bin {
         tests.env("VAL_BIN", dir);
     }
@@ -95,6 +87,43 @@ pub fn test(args: &[String]) -> Result<()> {
         clock.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// Clippy's driver as `RUSTC_WORKSPACE_WRAPPER`, with `-D warnings`.
+struct ClippyWrapper {
+    driver: PathBuf,
+}
+
+impl ClippyWrapper {
+    /// The `clippy-driver` of the active toolchain (in its sysroot's `bin`).
+    fn find() -> Result<Self> {
+        let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".to_owned());
+        let out = Command::new(&rustc)
+            .args(["--print", "sysroot"])
+            .output()
+            .with_context(|| format!("could not run `{rustc} --print sysroot`"))?;
+        let sysroot = String::from_utf8(out.stdout).context("sysroot path is not UTF-8")?;
+        let driver = Path::new(sysroot.trim())
+            .join("bin")
+            .join(format!("clippy-driver{}", std::env::consts::EXE_SUFFIX));
+        if !driver.is_file() {
+            bail!(
+                "clippy is not installed for this toolchain ({} missing): `rustup component add clippy`",
+                driver.display()
+            );
+        }
+        Ok(Self { driver })
+    }
+
+    /// Makes `cmd`'s compilations of workspace crates go through clippy, failing on any
+    /// warning (clippy's driver reads its own arguments from `CLIPPY_ARGS`, separated as
+    /// `cargo clippy` separates them).
+    fn apply(&self, cmd: &mut Command) {
+        cmd.env("RUSTC_WORKSPACE_WRAPPER", &self.driver).env(
+            "CLIPPY_ARGS",
+            "-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__",
+        );
+    }
 }
 
 /// [`run_step`], then the step's wall-clock time.

@@ -248,6 +248,8 @@ pub mod belief_defaults {
     pub const SEARCH: &str = "bfs";
     /// `epsilon` of the exact search.
     pub const EPSILON: f64 = 0.1;
+    /// `pareto_ceiling`: walks up to twice the action's cheapest one.
+    pub const PARETO_CEILING: f64 = 2.0;
 }
 
 /// What an optimum that A* proves over a plugin's answers ranges over: each navigation
@@ -372,11 +374,27 @@ impl Session {
             .param("epsilon")
             .and_then(|v| v.parse::<f64>().ok())
             .unwrap_or(belief_defaults::EPSILON);
-        (epsilon > 0.0).then(|| {
+        let ceiling = match self.param("pareto_ceiling") {
+            Some("inf") => f64::INFINITY,
+            Some(v) => v.parse::<f64>().unwrap_or(belief_defaults::PARETO_CEILING),
+            None => belief_defaults::PARETO_CEILING,
+        };
+        let over = if ceiling.is_finite() {
             format!(
-                "{name}'s exact search prunes within ε = {epsilon}: the plan is proven within a factor (1 + ε)^H of the optimum on the roadmap, H the optimal plan's roadmap edges, among plans whose walks end within η / (1 + ε)^H; pass `--param epsilon=0` for a proven optimum (slower)"
+                "among plans whose every walk costs at most {ceiling} times its action's cheapest walk (`pareto_ceiling`)"
             )
-        })
+        } else {
+            "among all plans on the roadmap".to_owned()
+        };
+        match (epsilon > 0.0, ceiling.is_finite()) {
+            (false, false) => None,
+            (false, true) => Some(format!(
+                "{name} offers each action its Pareto walks up to a ceiling: the plan is proven optimal {over}; pass `--param pareto_ceiling=inf` for the optimum on the roadmap (slower)"
+            )),
+            (true, _) => Some(format!(
+                "{name}'s exact search prunes within ε = {epsilon}: the plan is proven within a factor (1 + ε)^H of the optimum {over} whose walks end within η / (1 + ε)^H, H the optimal plan's roadmap edges; pass `--param epsilon=0` (and `pareto_ceiling=inf`) for a proven optimum (slower)"
+            )),
+        }
     }
 
     /// Whether an optimum A* proves here ranges over every roadmap walk (config3/config4

@@ -62,9 +62,9 @@
 //! default of `search=exact`, configurations 3 and 4) it has one per walk of the target
 //! region's Pareto front ([`tmpnav_prm::pareto_with`]): every feasible walk that no other
 //! walk *dominates* (same goal node, no costlier, and a covariance no larger after the turn
-//! onto every outgoing edge and without one), cheapest first. The host's
-//! `tmpnav_request.ceiling` bounds the weighted cost of the walks returned (they are then
-//! complete up to it); without one the front is complete up to the label cap. A capped
+//! onto every outgoing edge and without one), cheapest first, among the walks that cost
+//! at most `pareto_ceiling` (default 2) times the action's cheapest walk: those are the
+//! action's outcomes. The host's `tmpnav_request.ceiling` can lower that bound. A capped
 //! search warns on stderr, and its front is then the best found.
 //!
 //! # Dominance (`dominates`, `dominance_key`), and why it is sound where it is given
@@ -79,8 +79,9 @@
 //! - config3 and config4, maximum-likelihood observations, `dominance=1`: same node, same
 //!   mean and `Σ_a ⪯ Σ_b` (Loewner order).
 //!
-//!   **Theorem (sound with Pareto alternatives).** With `alternatives=pareto`, ε = 0, no
-//!   collision budget and no capped search, if the task states `A` and `B` have equal
+//!   **Theorem (sound with Pareto alternatives).** With `alternatives=pareto`,
+//!   `pareto_ceiling=inf`, ε = 0, no collision budget and no capped search, if the task
+//!   states `A` and `B` have equal
 //!   facts and fluents, `g_A ≤ g_B`, and attachment states `a`, `b` as above, then for
 //!   every plan suffix from `B` there is one from `A` that is applicable, feasible and no
 //!   costlier. *Proof.* (1) For a fixed walk, the EKF's prediction `Σ ↦ FΣFᵀ + Q`, an
@@ -104,8 +105,10 @@
 //!   so the argument gives a plan within `(1 + ε)^H` of the optimum, `H` the optimal
 //!   plan's roadmap edges, among plans whose walks end within `η / (1 + ε)^H`; with a
 //!   collision budget the exact search's risk allowance lets a label dominate a riskier
-//!   one, and nothing is proven. `tmpnav plan` reports `optimal` only in the case of the
-//!   theorem.
+//!   one, and nothing is proven. With a finite `pareto_ceiling` κ the same proof runs
+//!   over the plans whose every walk costs at most κ times its action's cheapest walk
+//!   (the outcomes offered), so A*'s optimum is over those. `tmpnav plan` reports
+//!   `optimal` only in the case of the theorem, and says what is proven otherwise.
 //!
 //!   **With one alternative per action** (`alternatives=cheapest`, e.g. `search=bfs`) the
 //!   same rule is only proven for the *next* action, and is a heuristic: from `a` the
@@ -329,21 +332,46 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         };
         let to = self.engine.region(to)?;
         let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
-        // The host weighs `external` and `bound`; the ceiling bounds the motion cost when
-        // only `external` carries weight (our domains), else every walk is returned.
-        let ceiling = match request.cost_weights.as_slice() {
-            [w, b] if *w > 0.0 && *b == 0.0 && request.ceiling.is_finite() => request.ceiling / w,
-            _ => f64::INFINITY,
+        let cheapest = match self.engine.answer(&start, to)? {
+            Ok(m) => m,
+            why @ Err(_) => {
+                return Ok(Alternatives::single(
+                    infeasible_answer(&why, call.state),
+                    None,
+                ));
+            }
         };
-        let front = self.engine.front(&start, to, ceiling)?;
-        if front.motions.is_empty() {
-            return Ok(Alternatives::single(
-                infeasible_answer(&front.cheapest, call.state),
-                None,
-            ));
+        // The walks offered cost at most `pareto_ceiling` times the cheapest one; the
+        // host's ceiling, when it weighs `external` alone (our domains), can lower that.
+        let mut ceiling = self.engine.params.pareto_ceiling * cheapest.cost;
+        if let [w, b] = request.cost_weights.as_slice()
+            && *w > 0.0
+            && *b == 0.0
+            && request.ceiling.is_finite()
+        {
+            ceiling = ceiling.min(request.ceiling / w);
         }
-        let items = front
-            .motions
+        // Rounding must not drop the cheapest walk itself.
+        let ceiling = ceiling.max(cheapest.cost) * (1.0 + 1e-12);
+        let front = self.engine.front(&start, to, ceiling)?;
+        let mut motions = front.motions.clone();
+        // The cheapest walk is an alternative unless a front walk at its node is no
+        // costlier with a covariance no larger (ε > 0 fronts may have lost it).
+        let covered = motions.iter().any(|m| {
+            m.goal == cheapest.goal
+                && m.cost <= cheapest.cost
+                && m.beliefs
+                    .last()
+                    .zip(cheapest.beliefs.last())
+                    .is_some_and(|(x, y)| {
+                        x.mean == y.mean && tmpnav_prm::loewner_le(&x.cov, &y.cov, 0.0)
+                    })
+        });
+        if !covered {
+            let at = motions.partition_point(|m| m.cost <= cheapest.cost);
+            motions.insert(at, cheapest);
+        }
+        let items = motions
             .iter()
             .filter(|m| request.wants(&[m.cost, m.goal_trace]))
             .map(|m| -> Result<Alternative, String> {

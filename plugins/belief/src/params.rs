@@ -55,6 +55,9 @@ pub struct Params {
     /// (`alternatives=cheapest|pareto`; default: `pareto` with `search=exact`, else
     /// `cheapest`).
     pub alternatives: AlternativesMode,
+    /// `alternatives=pareto`: the walks offered cost at most this many times the
+    /// action's cheapest walk (`pareto_ceiling`, ≥ 1, `inf` for no limit).
+    pub pareto_ceiling: f64,
     /// `exact`: the relative pruning slack ε (`tmpnav_prm::ExactOptions::epsilon`).
     pub epsilon: f64,
     /// `exact`: stop a search after this many labels (answers are then not proven optimal).
@@ -84,6 +87,12 @@ pub const DEFAULT_LABEL_CAP: usize = 200_000;
 /// `optimal` (crates/plan knows these defaults, and a test checks that they agree).
 pub const DEFAULT_DOMINANCE: &str = "1";
 
+/// Default `pareto_ceiling`: a navigation action offers the non-dominated walks that cost
+/// at most twice its cheapest one. Without a ceiling a front search explores every walk
+/// whose covariance keeps improving (office, d = 0.5, ε = 0.1: no answer from the start
+/// within 60 s); with it, what A* proves is stated relative to it (crates/plan).
+pub const DEFAULT_PARETO_CEILING: f64 = 2.0;
+
 /// The keys [`Params::parse`] accepts, for messages and documentation.
 pub const KEYS: &[&str] = &[
     "density",
@@ -101,6 +110,7 @@ pub const KEYS: &[&str] = &[
     "label_cap",
     "dominance",
     "alternatives",
+    "pareto_ceiling",
     "scenario_dir",
     "log",
 ];
@@ -140,6 +150,7 @@ impl Params {
         let mut log = false;
         let mut dominance = DEFAULT_DOMINANCE == "1";
         let mut alternatives = None;
+        let mut pareto_ceiling = DEFAULT_PARETO_CEILING;
         let mut epsilon = DEFAULT_EPSILON;
         let mut label_cap = DEFAULT_LABEL_CAP;
         let mut seen: Vec<&str> = Vec::new();
@@ -238,6 +249,19 @@ impl Params {
                         }
                     }
                 }
+                "pareto_ceiling" => {
+                    let c: f64 = if value.trim() == "inf" {
+                        f64::INFINITY
+                    } else {
+                        number(key, value, "a number or `inf`")?
+                    };
+                    if c.is_nan() || c < 1.0 {
+                        return Err(format!(
+                            "parameter `pareto_ceiling`: must be >= 1 (a multiple of the cheapest walk) or `inf`, got `{value}`"
+                        ));
+                    }
+                    pareto_ceiling = c;
+                }
                 "alternatives" => {
                     alternatives = Some(match value {
                         "cheapest" => AlternativesMode::Cheapest,
@@ -286,6 +310,7 @@ impl Params {
             log,
             dominance,
             alternatives,
+            pareto_ceiling,
             epsilon,
             label_cap,
         })

@@ -470,7 +470,7 @@ fn our_plugins_answer_a_self_move_with_the_same_state() {
     );
 }
 
-/// "optimal" only where proven: config4's default next-action dominance makes an A* plan
+/// "optimal" only where proven: config4's default belief dominance with one walk per action (bfs) makes an A* plan
 /// `solved` with the reason; with `dominance=off` the plan is `optimal` among the plans
 /// whose navigation actions take the plugin's motion, and costs no more.
 #[test]
@@ -488,7 +488,7 @@ fn optimal_is_reported_only_without_the_next_action_dominance() {
     assert_eq!(heuristic["status"], "solved", "{heuristic:#}");
     assert!(heuristic["optimal_among"].is_null());
     let why = heuristic["optimality_not_proven"].as_str().unwrap();
-    assert!(why.contains("dominance=next-action"), "{why}");
+    assert!(why.contains("dominance=1"), "{why}");
     assert!(stderr.contains("optimality is not proven"), "{stderr}");
 
     let (proven, stderr) = run(&["--param", "dominance=off"]);

@@ -282,14 +282,19 @@ fn check_exact(
 /// with an infeasible target can need many labels before the search proves it).
 const SEEDS: std::ops::Range<u64> = 0..40;
 
+/// The random case of `seed`, updating at nodes for even seeds and at steps for odd ones.
+fn seeded_case(seed: u64) -> Case {
+    let update_at = if seed.is_multiple_of(2) {
+        UpdateAt::Nodes
+    } else {
+        UpdateAt::Steps
+    };
+    random_case(seed, update_at)
+}
+
 fn check_all(cost: &impl MotionCost) {
     for seed in SEEDS {
-        let update_at = if seed % 2 == 0 {
-            UpdateAt::Nodes
-        } else {
-            UpdateAt::Steps
-        };
-        let case = random_case(seed, update_at);
+        let case = seeded_case(seed);
         if let Err(e) = check_case(&case, cost) {
             panic!("seed {seed}: {e}");
         }
@@ -607,12 +612,7 @@ fn check_epsilon(case: &Case, cost: &impl MotionCost, epsilon: f64) -> Result<()
 #[test]
 fn epsilon_stays_within_its_proven_bound() {
     for seed in SEEDS {
-        let update_at = if seed % 2 == 0 {
-            UpdateAt::Nodes
-        } else {
-            UpdateAt::Steps
-        };
-        let case = random_case(seed, update_at);
+        let case = seeded_case(seed);
         // 0.1 is the belief plugins' default.
         for epsilon in [0.05, 0.1, 0.3] {
             if let Err(e) = check_epsilon(&case, &Uncertainty, epsilon) {
@@ -816,12 +816,7 @@ fn check_pareto(
 fn pareto_fronts_dominate_every_walk() {
     let mut checked = [0usize; 2];
     for seed in SEEDS {
-        let update_at = if seed % 2 == 0 {
-            UpdateAt::Nodes
-        } else {
-            UpdateAt::Steps
-        };
-        let case = random_case(seed, update_at);
+        let case = seeded_case(seed);
         if std::env::var_os("PARETO_LOG").is_some() {
             eprintln!("seed {seed}");
         }

@@ -196,7 +196,8 @@ impl<C: Configuration> BeliefPlugin<C> {
         })
     }
 
-    fn motion(&self, call: &Call<'_>) -> Result<(BeliefState, Result<Motion, NoMotion>), String> {
+    /// The start belief and the target region of a navigation call.
+    fn call_target(&self, call: &Call<'_>) -> Result<(BeliefState, usize), String> {
         let [_, to] = call.trigger_args else {
             return Err(format!(
                 "`{}`: the trigger fluent must have two arguments (from, to), got {}",
@@ -206,8 +207,13 @@ impl<C: Configuration> BeliefPlugin<C> {
         };
         let to = self.engine.region(to)?;
         let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
-        let motion = self.engine.answer(&start, to)?;
-        Ok((start, motion))
+        Ok((start, to))
+    }
+
+    /// The cheapest motion of a navigation call.
+    fn motion(&self, call: &Call<'_>) -> Result<Result<Motion, NoMotion>, String> {
+        let (start, to) = self.call_target(call)?;
+        self.engine.answer(&start, to)
     }
 
     /// Whether the motion searches carry a collision budget.
@@ -244,7 +250,7 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
     }
 
     fn evaluate(&self, call: &Call<'_>) -> Result<Answer, String> {
-        let (_, motion) = self.motion(call)?;
+        let motion = self.motion(call)?;
         match &motion {
             Ok(m) => feasible_answer(m),
             Err(_) => Ok(infeasible_answer(&motion, call.state)),
@@ -323,15 +329,7 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
             };
             return Ok(Alternatives::single(answer, plan));
         }
-        let [_, to] = call.trigger_args else {
-            return Err(format!(
-                "`{}`: the trigger fluent must have two arguments (from, to), got {}",
-                call.action,
-                call.trigger_args.len()
-            ));
-        };
-        let to = self.engine.region(to)?;
-        let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
+        let (start, to) = self.call_target(call)?;
         let cheapest = match self.engine.answer(&start, to)? {
             Ok(m) => m,
             why @ Err(_) => {
@@ -358,14 +356,10 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         // The cheapest walk is an alternative unless a front walk at its node is no
         // costlier with a covariance no larger (ε > 0 fronts may have lost it).
         let covered = motions.iter().any(|m| {
-            m.goal == cheapest.goal
-                && m.cost <= cheapest.cost
-                && m.beliefs
-                    .last()
-                    .zip(cheapest.beliefs.last())
-                    .is_some_and(|(x, y)| {
-                        x.mean == y.mean && tmpnav_prm::loewner_le(&x.cov, &y.cov, 0.0)
-                    })
+            tmpnav_prm::search::walk_covers(
+                (m.goal, m.cost, m.beliefs.last()),
+                (cheapest.goal, cheapest.cost, cheapest.beliefs.last()),
+            )
         });
         if !covered {
             let at = motions.partition_point(|m| m.cost <= cheapest.cost);
@@ -392,7 +386,7 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
     }
 
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, String> {
-        let (_, motion) = self.motion(call)?;
+        let motion = self.motion(call)?;
         let Ok(m) = motion else {
             return Ok(None);
         };

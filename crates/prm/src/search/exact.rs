@@ -315,14 +315,10 @@ pub fn pareto_with<E: Estimator>(
         // directly, which only keeps more).
         if let RegionOutcome::Feasible(a) = &seeded {
             let covered = fronts[r].iter().any(|f| {
-                f.goal == a.goal
-                    && f.cost <= a.cost
-                    && f.beliefs
-                        .last()
-                        .zip(a.beliefs.last())
-                        .is_some_and(|(x, y)| {
-                            x.mean == y.mean && super::loewner_le(&x.cov, &y.cov, 0.0)
-                        })
+                super::walk_covers(
+                    (f.goal, f.cost, f.beliefs.last()),
+                    (a.goal, a.cost, a.beliefs.last()),
+                )
             });
             if !covered && a.cost <= ceiling && run.board.wanted[r] {
                 let at = fronts[r].partition_point(|f| f.cost <= a.cost);
@@ -353,14 +349,11 @@ fn walk_dominates(
     if total_a > total_b {
         return false;
     }
-    let as_g = |label: &Label, g: f64| Label {
-        g,
-        belief: label.belief,
-        ..*label
-    };
+    // The whole costs were compared; the labels' g must not decide again.
+    let without_g = |label: &Label| Label { g: 0.0, ..*label };
     label_dominates(
-        &as_g(la, 0.0),
-        &as_g(lb, 0.0),
+        &without_g(la),
+        &without_g(lb),
         run.turns.of(la.arrival),
         run.turns.of(lb.arrival),
         (1.0, 0.0),

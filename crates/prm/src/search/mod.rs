@@ -367,6 +367,20 @@ impl Ord for Open {
     }
 }
 
+/// Whether walk `a` (goal node, cost, belief at the goal) makes walk `b` redundant as an
+/// alternative: same goal node and mean, no costlier, and a covariance no larger (compared
+/// directly, which keeps more walks than the turn-aware test of the label search).
+pub fn walk_covers(
+    (goal_a, cost_a, end_a): (NodeId, f64, Option<&Belief>),
+    (goal_b, cost_b, end_b): (NodeId, f64, Option<&Belief>),
+) -> bool {
+    goal_a == goal_b
+        && cost_a <= cost_b
+        && end_a
+            .zip(end_b)
+            .is_some_and(|(x, y)| x.mean == y.mean && loewner_le(&x.cov, &y.cov, 0.0))
+}
+
 /// The better of two outcomes for one region: the cheaper feasible answer (the first on a
 /// tie), else a walk within η that was too risky (the least risk), else the least goal
 /// trace seen.

@@ -507,7 +507,7 @@ fn cost_floors_never_exceed_any_walk() {
     check(&UncertaintyAndDistance);
 }
 
-/// The bound the search docs prove for ε > 0: the returned cost is at most `(1 + ε)^h·C*`,
+/// The bound the search docs prove for ε > 0: the returned cost is at most `(1 + ε)^(h+1)·C*`,
 /// where `C*` is the least cost of a walk of `h` edges whose goal trace is at most
 /// `η / (1 + ε)^h` (found here by the search at the default ε = 1e-9 and that tighter η, the
 /// default itself being checked against brute force above), and never below that search's
@@ -592,13 +592,15 @@ fn check_epsilon(case: &Case, cost: &impl MotionCost, epsilon: f64) -> Result<()
         }
         // The bound against the optimum at the tighter η of each walk length h.
         for (h, (factor, tighter)) in tighter.iter().enumerate().map(|(i, t)| (i + 1, t)) {
-            let factor = *factor;
+            // One more factor 1 + ε than the η side: the cheapest search drops a label
+            // once (1 + ε) times its lower bound reaches the best cost found.
+            let factor = *factor * (1.0 + epsilon);
             if let Some(t) = tighter.outcomes[r].answer()
                 && t.path.len() - 1 <= h
             {
                 ensure!(
                     found.cost <= factor * t.cost * (1.0 + 1e-7),
-                    "region {r}: ε = {epsilon} gives {} above (1+ε)^{h}·{} = {}",
+                    "region {r}: ε = {epsilon} gives {} above (1+ε)^({h}+1)·{} = {}",
                     found.cost,
                     t.cost,
                     factor * t.cost

@@ -40,7 +40,7 @@ const PAPER_TABLE1: &[PaperRow] = &[
 ];
 
 /// Relative pruning slack ε of the exact search in this benchmark (its cost is within
-/// `(1 + ε)^h` of the optimum over walks of h edges ending within `η / (1 + ε)^h`).
+/// `(1 + ε)^(h+1)` of the optimum over walks of h edges ending within `η / (1 + ε)^h`).
 const EXACT_EPSILON: f64 = 0.1;
 /// The weight of the satisficing task search.
 const WASTAR_WEIGHT: f64 = 2.0;

@@ -7,12 +7,16 @@
 //! outgoing edge `e` (and `Σ_a ⪯ s·Σ_b` for ending here; with the same arrival edge the
 //! turns are equal and the last test implies the others, as `(s − 1)·T ⪰ 0`).
 //!
+//! The cheapest-walk search ([`exact_with`]) also drops a label once `(1 + ε)·(g + h)`
+//! reaches the best cost found for every region it could still improve (`h` its cost
+//! floor to go): a weighted-A* style cut, worth most where the floors are loose.
+//!
 //! **Theorem.** Let the costs be non-decreasing in Σ (Loewner order) and subhomogeneous,
 //! `c(αΣ) ≤ α·c(Σ)` for α ≥ 1 (the traces and trace-plus-length of [`crate::cost`] are),
 //! and the observations maximum-likelihood (means follow the nominal walk). If the label cap
-//! is not reached, the returned cost of a region is at most `(1 + ε)^h · C*`, where `C*` is
-//! the least cost of a walk of `h` edges to it whose goal trace is at most `η / (1 + ε)^h`.
-//! With ε = 0: the least-cost feasible walk on the roadmap.
+//! is not reached, the returned cost of a region is at most `(1 + ε)^(h+1) · C*`, where `C*`
+//! is the least cost of a walk of `h` edges to it whose goal trace is at most
+//! `η / (1 + ε)^h`. With ε = 0: the least-cost feasible walk on the roadmap.
 //!
 //! *Proof.* (i) One EKF step keeps a scaled order: if `X ⪯ αY`, α ≥ 1, then the prediction
 //! `FXFᵀ + Q ⪯ α(FYFᵀ + Q)` (as `Q ⪰ 0`), an additive turn likewise, and the update
@@ -26,9 +30,11 @@
 //! extending the representative along the next edge of `w` creates a label unless it is
 //! pruned there, at most once per edge. So some created label at the goal represents `w`
 //! within `s^h`: its cost is at most `s^h·C*` and its goal trace at most `s^h·` w's, hence
-//! at most η. (iii) A representative dropped by the limit test had `g + to_go ≥ limit`, and
-//! `to_go` is a lower bound of its continuation along `w`, so the limit (a found cost) was
-//! already at most `s^h·C*`. ∎
+//! at most η. (iii) A representative dropped by the limit test had `s·(g + to_go) ≥ limit`,
+//! and `g + to_go` is at most its cost continued along `w`, itself at most `s^h·C*` by (i)
+//! and (ii), so the limit (a found cost) was already at most `s^(h+1)·C*`. (The same holds
+//! for a representative left in the queue when the search ends: its key `g + to_go` was at
+//! least the largest limit over `s`.) ∎
 //!
 //! A reached label cap voids the bound (the answer is then the best found, never above
 //! bfs, and [`SearchStats::cap_reached`] says so). With sampled observations the mean
@@ -67,7 +73,7 @@ use crate::{NodeId, PrmError, cost::MotionCost, roadmap::Prepared, roadmap::Road
 pub struct ExactOptions {
     /// Relative pruning slack ε ≥ 0: a kept label prunes a new one when it is no costlier
     /// than `(1 + ε)·` its cost and its covariance (after each turn) is `⪯ (1 + ε)·` the
-    /// new one's. Zero is exact; the module docs prove the bound `(1 + ε)^h` for ε > 0.
+    /// new one's. Zero is exact; the module docs prove the bound `(1 + ε)^(h+1)` for ε > 0.
     pub epsilon: f64,
     /// Stop after creating this many labels (reported in [`SearchStats::cap_reached`]).
     pub label_cap: usize,
@@ -109,6 +115,34 @@ struct Label {
     alive: bool,
 }
 
+/// What the dominance test reads of a label, kept beside the node's kept set so that a
+/// candidate's scan over that set reads one contiguous array instead of the label arena
+/// (office, d = 1, config4: the scan's cache misses were a third of the search's cycles).
+#[derive(Debug, Clone, Copy)]
+struct Mark {
+    g: f64,
+    risk: f64,
+    cov: Matrix3<f64>,
+    /// The largest entry of `cov` in magnitude (the scale of the rounding allowance).
+    cov_amax: f64,
+    arrival: usize,
+    /// The label's index in the arena.
+    id: usize,
+}
+
+impl Label {
+    fn mark(&self, id: usize) -> Mark {
+        Mark {
+            g: self.g,
+            risk: self.risk,
+            cov: self.belief.cov,
+            cov_amax: self.belief.cov.amax(),
+            arrival: self.arrival,
+            id,
+        }
+    }
+}
+
 /// Whether label `a` dominates label `b` at the same node for every continuation, within
 /// the factor `scale = 1 + ε` (1 for exact dominance): `g_a ≤ scale·g_b` and
 /// `Σ_a + T_a ⪯ scale·(Σ_b + T_b)` after the turn onto each outgoing edge (the turn is the
@@ -116,8 +150,8 @@ struct Label {
 /// that ends here). Labels over the same edge compare covariances directly (the module
 /// docs say why that suffices).
 fn label_dominates(
-    a: &Label,
-    b: &Label,
+    a: &Mark,
+    b: &Mark,
     turns_a: Option<&[Matrix3<f64>]>,
     turns_b: Option<&[Matrix3<f64>]>,
     (scale, risk_allowance): (f64, f64),
@@ -125,13 +159,18 @@ fn label_dominates(
     if a.g > scale * b.g || a.risk > b.risk + risk_allowance {
         return false;
     }
+    let (sa, sb) = (&a.cov, &b.cov);
+    // Rounding noise of covariances reached by different walks (see `loewner_le`).
+    let allowance = 1e-12 * a.cov_amax.max(b.cov_amax);
+    // A necessary condition, before any matrix is formed: most pairs fail on a diagonal
+    // entry of the difference.
+    if (0..3).any(|i| scale * sb[(i, i)] - sa[(i, i)] < -allowance) {
+        return false;
+    }
     // loewner_le's test, with the difference formed once for the node and then shifted
     // by each edge's turn difference: s(Σb + Tb) − (Σa + Ta) = (sΣb − Σa) + (sTb − Ta).
-    let (sa, sb) = (&a.belief.cov, &b.belief.cov);
     let d = sb * scale - sa;
     let d = (d + d.transpose()) * 0.5;
-    // Rounding noise of covariances reached by different walks (see `loewner_le`).
-    let allowance = 1e-12 * sa.amax().max(sb.amax());
     if !psd_within(&d, allowance) {
         return false;
     }
@@ -271,7 +310,8 @@ pub fn pareto_with<E: Estimator>(
             let position = roadmap.nodes[v].position;
             let here: Vec<(f64, usize)> = run.kept[v]
                 .iter()
-                .map(|&l| {
+                .map(|k| k.id)
+                .map(|l| {
                     let label = &run.labels[l];
                     (
                         label.g + cost.terminal(&start_pos, &position, &label.belief),
@@ -350,10 +390,13 @@ fn walk_dominates(
         return false;
     }
     // The whole costs were compared; the labels' g must not decide again.
-    let without_g = |label: &Label| Label { g: 0.0, ..*label };
+    let without_g = |label: &Label, id: usize| Mark {
+        g: 0.0,
+        ..label.mark(id)
+    };
     label_dominates(
-        &without_g(la),
-        &without_g(lb),
+        &without_g(la, a),
+        &without_g(lb, b),
         run.turns.of(la.arrival),
         run.turns.of(lb.arrival),
         (1.0, 0.0),
@@ -400,7 +443,7 @@ impl Turns<'_> {
 /// best answers, the breadth-first seed and the counters.
 struct LabelRun<'f> {
     labels: Vec<Label>,
-    kept: Vec<Vec<usize>>,
+    kept: Vec<Vec<Mark>>,
     board: Board<'f>,
     seed: SearchResult,
     turns: Turns<'f>,
@@ -484,6 +527,9 @@ fn label_search<'f, E: Estimator>(
             }
         }
         Goal::Cheapest => {
+            // Proof part (iii): a label whose (1 + ε)-fold lower bound reaches the best
+            // cost found cannot bring it below 1/(1 + ε) of that cost.
+            board.slack = scale;
             for (r, outcome) in seed.outcomes.iter().enumerate() {
                 if let Some(a) = outcome.answer() {
                     board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
@@ -540,7 +586,7 @@ fn label_search<'f, E: Estimator>(
     // Kept labels per node, whatever edge they arrived over: with additive turns
     // (`floors.turns`) a label can dominate one that arrived over another edge; without,
     // only labels over the same edge compare.
-    let mut kept: Vec<Vec<usize>> = vec![Vec::new(); roadmap.nodes.len()];
+    let mut kept: Vec<Vec<Mark>> = vec![Vec::new(); roadmap.nodes.len()];
     let mut labels = vec![Label {
         node: query.start,
         arrival: start_key,
@@ -550,7 +596,7 @@ fn label_search<'f, E: Estimator>(
         parent: usize::MAX,
         alive: true,
     }];
-    kept[query.start].push(0);
+    kept[query.start].push(labels[0].mark(0));
     for &r in &regions_of[query.start] {
         let total = cost.terminal(&start_pos, &start_pos, &query.belief);
         board.offer(r, (total, query.belief.trace(), 0.0), query, 0);
@@ -587,7 +633,7 @@ fn label_search<'f, E: Estimator>(
         // improve any region once the least key reaches the largest limit. (Whether this
         // label's g could help is decided per region by `useful_at`: regions have
         // different terminal floors, so no test on g alone may end the search.)
-        if f >= largest_limit {
+        if f * board.slack >= largest_limit {
             cut |= largest_limit.is_finite();
             break;
         }
@@ -627,20 +673,23 @@ fn label_search<'f, E: Estimator>(
                 parent: id,
                 alive: true,
             };
+            let nid = labels.len();
+            let mark = candidate.mark(nid);
             // The kept labels of a node are in order of cost: only those before the
             // candidate's place can dominate it, only those after can be superseded.
             let set = &mut kept[edge.to];
-            let place = set.partition_point(|&k| labels[k].g <= gv);
+            let place = set.partition_point(|k| k.g <= gv);
             // At an instantiation, a kept label over η does not ε-prune a candidate within
             // it: the candidate's walk may end here, feasibly, and its representative
             // would not (the ε-bound's η caveat, closed where it costs least).
             let ends_here = !regions_of[edge.to].is_empty() && bv.trace() <= query.eta;
-            if set[..place].iter().any(|&k| {
-                !(ends_here && scale > 1.0 && labels[k].belief.trace() > query.eta)
+            let guard_eta = ends_here && scale > 1.0;
+            if set[..place].iter().any(|k| {
+                !(guard_eta && k.cov.trace() > query.eta)
                     && label_dominates(
-                        &labels[k],
-                        &candidate,
-                        turns_of(labels[k].arrival),
+                        k,
+                        &mark,
+                        turns_of(k.arrival),
                         turns_of(e),
                         (scale, risk_allowance),
                     )
@@ -651,15 +700,10 @@ fn label_search<'f, E: Estimator>(
             let mut kept_to = place;
             for read in place..set.len() {
                 let k = set[read];
-                let beaten = label_dominates(
-                    &candidate,
-                    &labels[k],
-                    turns_of(e),
-                    turns_of(labels[k].arrival),
-                    (1.0, 0.0),
-                );
+                let beaten =
+                    label_dominates(&mark, &k, turns_of(e), turns_of(k.arrival), (1.0, 0.0));
                 if beaten {
-                    labels[k].alive = false;
+                    labels[k.id].alive = false;
                     stats.superseded += 1;
                 } else {
                     set[kept_to] = k;
@@ -667,9 +711,8 @@ fn label_search<'f, E: Estimator>(
                 }
             }
             set.truncate(kept_to);
-            let nid = labels.len();
             labels.push(candidate);
-            set.insert(place, nid);
+            set.insert(place, mark);
             for &r in &regions_of[edge.to] {
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
                 board.offer(r, (total, bv.trace(), risk), query, nid);

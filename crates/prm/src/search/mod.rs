@@ -260,6 +260,10 @@ struct Board<'f> {
     /// Whether each region's limit is its ceiling alone (a Pareto search keeps walks
     /// costlier than the best found).
     pareto: bool,
+    /// A label is worth continuing only if this multiple of its cost plus its cost to go
+    /// is below a limit: 1 for a search that must find every walk under the limit, `1 + ε`
+    /// for the exact search's cheapest walks (what that does to the bound: `exact.rs`).
+    slack: f64,
 }
 
 impl<'f> Board<'f> {
@@ -274,6 +278,7 @@ impl<'f> Board<'f> {
             ceiling: vec![f64::INFINITY; n],
             floors: None,
             pareto: false,
+            slack: 1.0,
         }
     }
 
@@ -298,7 +303,8 @@ impl<'f> Board<'f> {
 
     /// Whether a label of cost `g` can still improve some wanted region (costs only grow).
     fn useful(&self, g: f64) -> bool {
-        (0..self.best.len()).any(|r| self.wanted[r] && g + self.terminal_floor[r] < self.limit(r))
+        (0..self.best.len())
+            .any(|r| self.wanted[r] && (g + self.terminal_floor[r]) * self.slack < self.limit(r))
     }
 
     /// Whether a label of cost `g` at node `v` can still improve some wanted region by
@@ -307,7 +313,8 @@ impl<'f> Board<'f> {
         let Some(floors) = self.floors else {
             return self.useful(g);
         };
-        (0..self.best.len()).any(|r| self.wanted[r] && g + self.to_go(floors, r, v) < self.limit(r))
+        (0..self.best.len())
+            .any(|r| self.wanted[r] && (g + self.to_go(floors, r, v)) * self.slack < self.limit(r))
     }
 
     /// A lower bound of the cost of continuing from `v` along at least one edge to region

@@ -174,9 +174,10 @@ fn searches_keep_the_collision_budget() {
         collision_budget: budget,
         ..free.clone()
     };
+    let constrained = exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap();
     for result in [
-        exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap(),
-        bfs(&roadmap, &prepared, &Uncertainty, &query).unwrap(),
+        &constrained,
+        &bfs(&roadmap, &prepared, &Uncertainty, &query).unwrap(),
     ] {
         for (r, outcome) in result.outcomes.iter().enumerate() {
             let Some(a) = outcome.answer() else { continue };
@@ -197,7 +198,6 @@ fn searches_keep_the_collision_budget() {
             );
         }
     }
-    let constrained = exact(&roadmap, &prepared, &Uncertainty, &query, &options).unwrap();
     for (r, outcome) in unconstrained.outcomes.iter().enumerate() {
         let Some(a) = outcome.answer() else { continue };
         if a.risk > budget {

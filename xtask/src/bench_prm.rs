@@ -23,12 +23,12 @@ pub fn bench_prm(args: &[String]) -> Result<()> {
         "-p",
         "tmpnav-prm",
         "--example",
-        "bench_office",
+        "bench_prm_office",
         "--",
     ]);
     cmd.args(args);
     run_step(
-        "bench_office (release): the office roadmap build and searches",
+        "bench_prm_office (release): the office roadmap build and searches",
         cmd,
     )
 }

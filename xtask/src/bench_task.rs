@@ -23,12 +23,12 @@ pub fn bench_task(args: &[String]) -> Result<()> {
         "-p",
         "tmpnav-task",
         "--example",
-        "bench_office",
+        "bench_task_office",
         "--",
     ]);
     cmd.args(args);
     run_step(
-        "bench_office (release): A* on the 9-cubicle static office problem",
+        "bench_task_office (release): A* on the 9-cubicle static office problem",
         cmd,
     )
 }

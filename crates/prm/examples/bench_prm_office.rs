@@ -5,7 +5,7 @@
 //! (config-4 costs) from the start to every region next to the paper's BFS, and transfer
 //! propagation against the step-by-step EKF over every edge.
 //!
-//! Usage: `bench_office [SCENARIO] [DENSITY ...]` (defaults: scenarios/office.json, 1 1.5 2);
+//! Usage: `bench_prm_office [SCENARIO] [DENSITY ...]` (defaults: scenarios/office.json, 1 1.5 2);
 //! `BENCH_ROUNDS` (default 9) sets the builds per density, `BENCH_EPSILON` (default
 //! 1e-9) and `BENCH_LABEL_CAP` (default 300000) the exact search's relative pruning slack
 //! ε and label cap.
@@ -315,7 +315,7 @@ fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("bench_office: error: {e}");
+            eprintln!("bench_prm_office: error: {e}");
             ExitCode::FAILURE
         }
     }

@@ -3,7 +3,7 @@
 //! cubicles requested, solved optimally with each admissible heuristic and checked against
 //! the brute-force optimum over the 9! visiting orders.
 //!
-//! Usage: `bench_office [SEED]` (default seed 9).
+//! Usage: `bench_task_office [SEED]` (default seed 9).
 
 #[path = "../tests/common/mod.rs"]
 mod common;

@@ -58,10 +58,9 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use nalgebra::Matrix3;
 use tmpnav_ekf::{Belief, Estimator};
 
-use super::loewner::psd_within;
+use super::loewner::Sym3;
 use super::{
     Board, CostFloors, Open, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
     better_outcome, bfs, drop_unreachable, outcomes, regions_of_nodes, validate,
@@ -122,7 +121,7 @@ struct Label {
 struct Mark {
     g: f64,
     risk: f64,
-    cov: Matrix3<f64>,
+    cov: Sym3,
     /// The largest entry of `cov` in magnitude (the scale of the rounding allowance).
     cov_amax: f64,
     arrival: usize,
@@ -132,11 +131,12 @@ struct Mark {
 
 impl Label {
     fn mark(&self, id: usize) -> Mark {
+        let cov = Sym3::upper(&self.belief.cov);
         Mark {
             g: self.g,
             risk: self.risk,
-            cov: self.belief.cov,
-            cov_amax: self.belief.cov.amax(),
+            cov,
+            cov_amax: cov.amax(),
             arrival: self.arrival,
             id,
         }
@@ -152,26 +152,25 @@ impl Label {
 fn label_dominates(
     a: &Mark,
     b: &Mark,
-    turns_a: Option<&[Matrix3<f64>]>,
-    turns_b: Option<&[Matrix3<f64>]>,
+    turns_a: Option<&[Sym3]>,
+    turns_b: Option<&[Sym3]>,
     (scale, risk_allowance): (f64, f64),
 ) -> bool {
     if a.g > scale * b.g || a.risk > b.risk + risk_allowance {
         return false;
     }
-    let (sa, sb) = (&a.cov, &b.cov);
     // Rounding noise of covariances reached by different walks (see `loewner_le`).
     let allowance = 1e-12 * a.cov_amax.max(b.cov_amax);
-    // A necessary condition, before any matrix is formed: most pairs fail on a diagonal
-    // entry of the difference.
-    if (0..3).any(|i| scale * sb[(i, i)] - sa[(i, i)] < -allowance) {
+    // A necessary condition, before the difference is formed: most pairs fail on a
+    // diagonal entry of it.
+    let (da, db) = (a.cov.diagonal(), b.cov.diagonal());
+    if (0..3).any(|i| scale * db[i] - da[i] < -allowance) {
         return false;
     }
     // loewner_le's test, with the difference formed once for the node and then shifted
     // by each edge's turn difference: s(Σb + Tb) − (Σa + Ta) = (sΣb − Σa) + (sTb − Ta).
-    let d = sb * scale - sa;
-    let d = (d + d.transpose()) * 0.5;
-    if !psd_within(&d, allowance) {
+    let d = b.cov.scaled_minus(scale, &a.cov);
+    if !d.psd_within(allowance) {
         return false;
     }
     if a.arrival == b.arrival {
@@ -181,7 +180,7 @@ fn label_dominates(
         (Some(ta), Some(tb)) if ta.len() == tb.len() => ta
             .iter()
             .zip(tb)
-            .all(|(x, y)| psd_within(&(d + (y * scale - x)), allowance)),
+            .all(|(x, y)| d.plus_scaled_minus(scale, y, x).psd_within(allowance)),
         _ => false,
     }
 }
@@ -421,12 +420,12 @@ enum Goal {
 /// own heading).
 struct Turns<'f> {
     floors: &'f CostFloors,
-    start: Option<Vec<Matrix3<f64>>>,
+    start: Option<Vec<Sym3>>,
     start_key: usize,
 }
 
 impl Turns<'_> {
-    fn of(&self, arrival: usize) -> Option<&[Matrix3<f64>]> {
+    fn of(&self, arrival: usize) -> Option<&[Sym3]> {
         if arrival == self.start_key {
             self.start.as_deref()
         } else {
@@ -576,6 +575,7 @@ fn label_search<'f, E: Estimator>(
                     prepared
                         .estimator
                         .turn_noise(query.belief.mean.z, &roadmap.edges[o].drive)
+                        .map(|t| Sym3::upper(&t))
                 })
                 .collect()
         }),
@@ -684,8 +684,11 @@ fn label_search<'f, E: Estimator>(
             // would not (the ε-bound's η caveat, closed where it costs least).
             let ends_here = !regions_of[edge.to].is_empty() && bv.trace() <= query.eta;
             let guard_eta = ends_here && scale > 1.0;
-            if set[..place].iter().any(|k| {
-                !(guard_eta && k.cov.trace() > query.eta)
+            // Nearest in cost first: kept labels much cheaper than the candidate tend to
+            // carry larger covariances (the set is a front), so a dominator, when there is
+            // one, is usually found among the last few (most candidates are dominated).
+            if set[..place].iter().rev().any(|k| {
+                !(guard_eta && k.cov.diagonal().iter().sum::<f64>() > query.eta)
                     && label_dominates(
                         k,
                         &mark,

@@ -8,6 +8,7 @@ use nalgebra::Matrix3;
 use tmpnav_ekf::{Belief, Estimator};
 
 use super::Open;
+use super::loewner::Sym3;
 use crate::{NodeId, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
 
 /// Lower bounds of the cost to go that hold from *any* start belief, per region and node,
@@ -30,7 +31,7 @@ pub struct CostFloors {
     /// outgoing edge of its head, when the estimator gives turns as additive noise
     /// ([`Estimator::turn_noise`]); with it the exact search compares labels that arrived
     /// at a node over different edges.
-    pub(super) turns: Option<Vec<Vec<Matrix3<f64>>>>,
+    pub(super) turns: Option<Vec<Vec<Sym3>>>,
 }
 
 impl CostFloors {
@@ -106,6 +107,7 @@ impl CostFloors {
                         prepared
                             .estimator
                             .turn_noise(e.drive.heading, &roadmap.edges[o].drive)
+                            .map(|t| Sym3::upper(&t))
                     })
                     .collect::<Option<Vec<_>>>()
             })

@@ -2,20 +2,68 @@
 
 use nalgebra::Matrix3;
 
+/// A symmetric 3×3 matrix by its upper triangle `[xx, xy, xθ, yy, yθ, θθ]`: the exact
+/// search compares covariances pairwise millions of times per query, and six entries are
+/// all a symmetric comparison needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Sym3(pub(super) [f64; 6]);
+
+impl Sym3 {
+    /// The upper triangle of `m` (a covariance, symmetric up to rounding).
+    pub(super) fn upper(m: &Matrix3<f64>) -> Self {
+        Self([
+            m[(0, 0)],
+            m[(0, 1)],
+            m[(0, 2)],
+            m[(1, 1)],
+            m[(1, 2)],
+            m[(2, 2)],
+        ])
+    }
+
+    /// `scale·self − other`.
+    pub(super) fn scaled_minus(&self, scale: f64, other: &Self) -> Self {
+        Self(std::array::from_fn(|i| scale * self.0[i] - other.0[i]))
+    }
+
+    /// `self + scale·b − a`.
+    pub(super) fn plus_scaled_minus(&self, scale: f64, b: &Self, a: &Self) -> Self {
+        Self(std::array::from_fn(|i| self.0[i] + scale * b.0[i] - a.0[i]))
+    }
+
+    /// The largest entry in magnitude.
+    pub(super) fn amax(&self) -> f64 {
+        self.0.iter().fold(0.0, |m, x| m.max(x.abs()))
+    }
+
+    /// The diagonal `[xx, yy, θθ]`.
+    pub(super) fn diagonal(&self) -> [f64; 3] {
+        [self.0[0], self.0[3], self.0[5]]
+    }
+
+    /// Whether this matrix is positive semidefinite up to `allowance` (`self + allowance·I`
+    /// positive definite).
+    pub(super) fn psd_within(&self, allowance: f64) -> bool {
+        let [xx, xy, xt, yy, yt, tt] = self.0;
+        // Cheap necessary conditions first: most non-dominated pairs fail on a diagonal
+        // entry.
+        if xx < -allowance || yy < -allowance || tt < -allowance {
+            return false;
+        }
+        // D + aI positive definite ⇔ every eigenvalue of D above −a ⇔ (Sylvester) its
+        // leading principal minors are positive; in closed form.
+        let a = allowance.max(f64::MIN_POSITIVE);
+        let (s00, s11, s22) = (xx + a, yy + a, tt + a);
+        let m2 = s00 * s11 - xy * xy;
+        let det =
+            s00 * (s11 * s22 - yt * yt) - xy * (xy * s22 - yt * xt) + xt * (xy * yt - s11 * xt);
+        s00 > 0.0 && m2 > 0.0 && det > 0.0
+    }
+}
+
 /// Whether `d` (symmetric) is positive semidefinite up to `allowance`.
 pub(super) fn psd_within(d: &Matrix3<f64>, allowance: f64) -> bool {
-    // Cheap necessary conditions first: most non-dominated pairs fail on a diagonal entry.
-    if d[(0, 0)] < -allowance || d[(1, 1)] < -allowance || d[(2, 2)] < -allowance {
-        return false;
-    }
-    // D + aI positive definite ⇔ every eigenvalue of D above −a ⇔ (Sylvester) its leading
-    // principal minors are positive; in closed form, since this runs once per pair of
-    // labels an exact search compares.
-    let a = allowance.max(f64::MIN_POSITIVE);
-    let s = d + Matrix3::identity() * a;
-    let m1 = s[(0, 0)];
-    let m2 = m1 * s[(1, 1)] - s[(0, 1)] * s[(1, 0)];
-    m1 > 0.0 && m2 > 0.0 && s.determinant() > 0.0
+    Sym3::upper(d).psd_within(allowance)
 }
 
 /// Whether `a ⪯ b + tolerance·I` in the Loewner order (`b − a` positive semidefinite up

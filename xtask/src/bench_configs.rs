@@ -1,6 +1,6 @@
 //! `cargo xtask bench-configs [--quick]`: the paper's §5 experiments (DESIGN.md §7) on our
 //! scenarios. Builds the four configuration plugins in release, then runs the in-process
-//! benchmark binary of `tmpnav-plan` (it loads the plugins one after another through
+//! benchmark binary of `tmpnav-bench` (it loads the plugins one after another through
 //! `tmpnav-host`): markdown on stdout, JSON and SVG under `target/bench/`.
 
 use crate::tasks::{run_step, workspace_root};
@@ -30,7 +30,7 @@ pub fn bench_configs(args: &[String]) -> Result<()> {
         "--release",
         "--quiet",
         "--package",
-        "tmpnav-plan",
+        "tmpnav-bench",
         "--bin",
         "bench_configs",
         "--",

@@ -33,7 +33,7 @@ pub(crate) fn execution_row(
     let runs = if settings.quick { 200 } else { EXECUTION_RUNS };
     let _ = writeln!(
         report,
-        "\n## Execution: office c3 c4 c6 c9 then L, d = {d}, exact motion search (ε = {EXACT_EPSILON}), wA* (w = {WASTAR_WEIGHT}), {runs} runs each (seed 1, sensing at every step)\n"
+        "\n## Execution: office c3 c4 c6 c9 then L, d = {d}, exact motion search (ε = {EXACT_EPSILON}, one walk per action: `alternatives=cheapest`), wA* (w = {WASTAR_WEIGHT}), {runs} runs each (seed 1, sensing at every step)\n"
     );
     let _ = writeln!(
         report,
@@ -46,6 +46,9 @@ pub(crate) fn execution_row(
             ("search", "exact".to_owned()),
             ("epsilon", EXACT_EPSILON.to_string()),
             ("label_cap", EXACT_LABEL_CAP.to_string()),
+            // This row is about executing a plan; A* over Pareto fronts (the default with
+            // `exact`) does not finish on the office (Table 1's exact A* cells).
+            ("alternatives", "cheapest".to_owned()),
         ];
         let (m, run) = plan_with(
             plugin,

@@ -30,7 +30,7 @@ pub(crate) fn run(bench: &mut Bench) -> Result<()> {
     let mut routes = Vec::new();
     let _ = writeln!(
         report,
-        "## config1 vs config4: office, collect c5 then L, d = {d}, search exact (config4: ε = {EXACT_EPSILON})\n"
+        "## config1 vs config4: office, collect c5 then L, d = {d}, search exact (config4: ε = {EXACT_EPSILON}), one walk per action (`alternatives=cheapest`)\n"
     );
     let _ = writeln!(
         report,
@@ -39,7 +39,13 @@ pub(crate) fn run(bench: &mut Bench) -> Result<()> {
     // The paper's BFS builds one path tree whatever the cost, so under `bfs` both
     // configurations choose among the same routes; `exact` lets each find its own.
     for plugin in ["config1", "config4"] {
-        let mut params = vec![("density", d.to_string()), ("search", "exact".to_owned())];
+        // The routes each cost chooses, not the task-level optimum: one walk per action
+        // (A* over Pareto fronts does not finish on the office; Table 1's exact A* cells).
+        let mut params = vec![
+            ("density", d.to_string()),
+            ("search", "exact".to_owned()),
+            ("alternatives", "cheapest".to_owned()),
+        ];
         if plugin == "config4" {
             params.push(("epsilon", EXACT_EPSILON.to_string()));
             params.push(("label_cap", EXACT_LABEL_CAP.to_string()));

@@ -27,9 +27,9 @@ pub use roadmap::{
     BuildTimings, Connection, Edge, Node, NodeKind, Prepared, Roadmap, RoadmapConfig,
 };
 pub use search::{
-    BfsTree, CostFloors, DEFAULT_EPSILON, ExactOptions, ParetoResult, Query, RegionAnswer,
-    RegionOutcome, SearchResult, SearchStats, bfs, bfs_on_tree, exact, exact_with, loewner_le,
-    pareto_with, shortest_length,
+    BfsTree, CostFloors, DEFAULT_EPSILON, ExactOptions, FrontCeiling, ParetoResult, Query,
+    RegionAnswer, RegionOutcome, SearchResult, SearchStats, bfs, bfs_on_tree, exact, exact_with,
+    loewner_le, pareto_with, shortest_length,
 };
 pub use space::{OpenField, Space};
 

@@ -735,7 +735,7 @@ fn check_pareto(
             &floors,
             &query,
             &options,
-            ceiling,
+            tmpnav_prm::FrontCeiling::absolute(ceiling),
         )
         .unwrap();
         if std::env::var_os("PARETO_LOG").is_some() {
@@ -842,4 +842,89 @@ fn pareto_fronts_dominate_every_walk() {
         checked[0] >= 150 && checked[1] >= 150,
         "regions checked (ε = 0, ε = 0.1): {checked:?}"
     );
+}
+
+/// A relative ceiling κ (the cheapest walk found by the front's own search) gives the front
+/// an absolute ceiling of κ times the cheapest walk gives: the same walks in the same
+/// order, and the same cheapest answer as the cheapest-walk search, at ε = 0 and ε = 0.1.
+#[test]
+fn a_relative_front_ceiling_is_the_absolute_one_over_the_cheapest_walk() {
+    let mut compared = 0;
+    for seed in SEEDS {
+        let case = seeded_case(seed);
+        let floors = CostFloors::new(&case.roadmap, &case.prepared, &Uncertainty)
+            .with_turns(&case.roadmap, &case.prepared);
+        for (epsilon, kappa) in [(0.0, 1.1), (0.1, 2.0)] {
+            let options = ExactOptions {
+                epsilon,
+                label_cap: 5_000,
+            };
+            for region in 0..case.roadmap.instances.len() {
+                let query = Query {
+                    targets: Some(vec![region]),
+                    ..case.query.clone()
+                };
+                let front = |ceiling| {
+                    pareto_with(
+                        &case.roadmap,
+                        &case.prepared,
+                        &Uncertainty,
+                        &floors,
+                        &query,
+                        &options,
+                        ceiling,
+                    )
+                    .unwrap()
+                };
+                let relative = front(tmpnav_prm::FrontCeiling {
+                    relative: kappa,
+                    absolute: f64::INFINITY,
+                });
+                let Some(cheapest) = relative.outcomes[region].answer().map(|a| a.cost) else {
+                    continue;
+                };
+                let absolute = front(tmpnav_prm::FrontCeiling::absolute(kappa * cheapest));
+                if relative.stats.cap_reached || absolute.stats.cap_reached {
+                    continue;
+                }
+                let walks = |r: &tmpnav_prm::ParetoResult| -> Vec<(Vec<usize>, f64)> {
+                    r.fronts[region]
+                        .iter()
+                        .map(|a| (a.path.clone(), a.cost))
+                        .collect()
+                };
+                assert_eq!(
+                    walks(&relative),
+                    walks(&absolute),
+                    "seed {seed}, ε = {epsilon}, region {region}"
+                );
+                if epsilon == 0.0 {
+                    // At ε = 0 the front's cheapest is the cheapest walk's cost.
+                    let exact = tmpnav_prm::exact_with(
+                        &case.roadmap,
+                        &case.prepared,
+                        &Uncertainty,
+                        &floors,
+                        &query,
+                        &ExactOptions {
+                            epsilon: 0.0,
+                            label_cap: 200_000,
+                        },
+                    )
+                    .unwrap();
+                    if let Some(e) = exact.outcomes[region].answer()
+                        && !exact.stats.cap_reached
+                    {
+                        assert!(
+                            (e.cost - cheapest).abs() <= 1e-9 * (1.0 + e.cost),
+                            "seed {seed}, region {region}: front's cheapest {cheapest}, exact {}",
+                            e.cost
+                        );
+                    }
+                }
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared >= 150, "regions compared: {compared}");
 }

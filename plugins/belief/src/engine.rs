@@ -554,15 +554,16 @@ impl Engine {
         Ok(result.outcomes.into_iter().map(motion_of).collect())
     }
 
-    /// The non-dominated motions from `start` to region `to` that cost at most `ceiling`
-    /// (`f64::INFINITY`: all), searched once per (belief, region, ceiling) and cached.
+    /// The non-dominated motions from `start` to region `to` within `ceiling` (relative
+    /// to the cheapest motion, which the same search finds, and absolute), searched once
+    /// per (belief, region, ceiling) and cached.
     /// Only for the exact search of configurations 3 and 4 with maximum-likelihood
     /// observations (the engine refuses `exact` otherwise for them).
     pub fn front(
         &self,
         start: &BeliefState,
         to: usize,
-        ceiling: f64,
+        ceiling: tmpnav_prm::FrontCeiling,
     ) -> Result<Arc<Front>, String> {
         let Propagator::Transfer(prepared) = &self.propagator else {
             return Err(
@@ -578,7 +579,8 @@ impl Engine {
         };
         let mut key = start.encode();
         key.extend_from_slice(&(to as u64).to_le_bytes());
-        key.extend_from_slice(&ceiling.to_bits().to_le_bytes());
+        key.extend_from_slice(&ceiling.relative.to_bits().to_le_bytes());
+        key.extend_from_slice(&ceiling.absolute.to_bits().to_le_bytes());
         let slot: FrontSlot = {
             let mut fronts = self
                 .fronts

@@ -64,8 +64,10 @@
 //! walk *dominates* (same goal node, no costlier, and a covariance no larger after the turn
 //! onto every outgoing edge and without one), cheapest first, among the walks that cost
 //! at most `pareto_ceiling` (default 2) times the action's cheapest walk: those are the
-//! action's outcomes. The host's `tmpnav_request.ceiling` can lower that bound. A capped
-//! search warns on stderr, and its front is then the best found.
+//! action's outcomes. One label search finds both the cheapest walk and the front (its
+//! limit is `pareto_ceiling` times the cheapest found so far, which only falls:
+//! [`tmpnav_prm::FrontCeiling`]). The host's `tmpnav_request.ceiling` can lower that
+//! bound. A capped search warns on stderr, and its front is then the best found.
 //!
 //! # Dominance (`dominates`, `dominance_key`), and why it is sound where it is given
 //!
@@ -330,28 +332,31 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
             return Ok(Alternatives::single(answer, plan));
         }
         let (start, to) = self.call_target(call)?;
-        let cheapest = match self.engine.answer(&start, to)? {
-            Ok(m) => m,
-            why @ Err(_) => {
-                return Ok(Alternatives::single(
-                    infeasible_answer(&why, call.state),
-                    None,
-                ));
-            }
-        };
-        // The walks offered cost at most `pareto_ceiling` times the cheapest one; the
-        // host's ceiling, when it weighs `external` alone (our domains), can lower that.
-        let mut ceiling = self.engine.params.pareto_ceiling * cheapest.cost;
+        // The walks offered cost at most `pareto_ceiling` times the cheapest one (which the
+        // front's own search finds); the host's ceiling, when it weighs `external` alone
+        // (our domains), can lower that.
+        let mut absolute = f64::INFINITY;
         if let [w, b] = request.cost_weights.as_slice()
             && *w > 0.0
             && *b == 0.0
             && request.ceiling.is_finite()
         {
-            ceiling = ceiling.min(request.ceiling / w);
+            absolute = request.ceiling / w;
         }
-        // Rounding must not drop the cheapest walk itself.
-        let ceiling = ceiling.max(cheapest.cost) * (1.0 + 1e-12);
+        let ceiling = tmpnav_prm::FrontCeiling {
+            relative: self.engine.params.pareto_ceiling,
+            absolute,
+        };
         let front = self.engine.front(&start, to, ceiling)?;
+        let cheapest = match &front.cheapest {
+            Ok(m) => m.clone(),
+            Err(why) => {
+                return Ok(Alternatives::single(
+                    infeasible_answer(&Err(why.clone()), call.state),
+                    None,
+                ));
+            }
+        };
         let mut motions = front.motions.clone();
         // The cheapest walk is an alternative unless a front walk at its node is no
         // costlier with a covariance no larger (ε > 0 fronts may have lost it).

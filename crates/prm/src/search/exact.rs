@@ -234,6 +234,28 @@ pub fn exact_with<E: Estimator>(
     Ok(SearchResult { outcomes, stats })
 }
 
+/// How costly a walk a Pareto front keeps ([`pareto_with`]): at most `absolute`, and at
+/// most `relative` times the cheapest feasible walk to its region. The cheapest walk is
+/// found by the same search (its limit falls as cheaper walks are found), so a relative
+/// ceiling costs no search of its own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrontCeiling {
+    /// The factor over the region's cheapest walk, ≥ 1 (∞: no relative bound).
+    pub relative: f64,
+    /// The cost bound, ≥ 0 (∞: none).
+    pub absolute: f64,
+}
+
+impl FrontCeiling {
+    /// Walks of cost at most `cost`.
+    pub fn absolute(cost: f64) -> Self {
+        Self {
+            relative: f64::INFINITY,
+            absolute: cost,
+        }
+    }
+}
+
 /// The non-dominated feasible walks to each wanted region ([`pareto_with`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParetoResult {
@@ -253,7 +275,8 @@ pub struct ParetoResult {
 }
 
 /// Every feasible walk from the query's belief to each wanted region whose cost is at
-/// most `ceiling` and which no other walk dominates, for the task planner's alternatives.
+/// most the `ceiling` ([`FrontCeiling`]: absolute, and relative to the region's cheapest
+/// walk) and which no other walk dominates, for the task planner's alternatives.
 ///
 /// Walk `a` *dominates* walk `b` when both end at the same node, `a` costs no more, and
 /// `Σ_a + T_a(e) ⪯ Σ_b + T_b(e)` after the turn onto every outgoing edge `e` of that node
@@ -261,11 +284,13 @@ pub struct ParetoResult {
 /// with the walk's whole cost, terminal cost included, in place of `g`): every
 /// continuation from `a` is then feasible when it is from `b` and costs no more (module
 /// docs, part (i) of the proof). The search is [`exact_with`]'s, with the region's limit
-/// fixed at `ceiling` instead of the best cost found, so labels costlier than the cheapest
-/// walk are kept when their covariance is smaller.
+/// the ceiling instead of the best cost found, so labels costlier than the cheapest walk
+/// are kept when their covariance is smaller. The relative part is applied to the best
+/// cost found so far (and, at the end, to the cheapest answer reported): a label it drops
+/// is dropped by the final relative ceiling too, since the best cost only falls.
 ///
 /// **What is proven.** With ε = 0, no collision budget and [`ParetoResult::complete`],
-/// every feasible walk of cost at most `ceiling` to a region is dominated by a walk of
+/// every feasible walk of cost at most the ceiling to a region is dominated by a walk of
 /// that region's front (the label search prunes only by exact dominance, and a pruned
 /// label's continuations are dominated by the pruning label's; part (ii) of the proof).
 /// With ε > 0 the domination holds within `(1 + ε)^h` in cost and covariance for a walk
@@ -278,12 +303,19 @@ pub fn pareto_with<E: Estimator>(
     floors: &CostFloors,
     query: &Query,
     options: &ExactOptions,
-    ceiling: f64,
+    ceiling: FrontCeiling,
 ) -> Result<ParetoResult, PrmError> {
     let clock = Instant::now();
-    if ceiling.is_nan() || ceiling < 0.0 {
+    if ceiling.absolute.is_nan() || ceiling.absolute < 0.0 {
         return Err(PrmError::InvalidQuery(format!(
-            "the ceiling of a Pareto search must be >= 0 (got {ceiling})"
+            "the ceiling of a Pareto search must be >= 0 (got {})",
+            ceiling.absolute
+        )));
+    }
+    if ceiling.relative.is_nan() || ceiling.relative < 1.0 {
+        return Err(PrmError::InvalidQuery(format!(
+            "the relative ceiling of a Pareto search must be >= 1 (got {})",
+            ceiling.relative
         )));
     }
     let run = label_search(
@@ -293,8 +325,27 @@ pub fn pareto_with<E: Estimator>(
         floors,
         query,
         options,
-        Goal::Pareto { ceiling },
+        Goal::Pareto {
+            ceiling: ceiling.absolute,
+            relative: ceiling.relative,
+        },
     )?;
+    let mut outcomes = outcomes(&run.board, |region, cost, label| {
+        run.answer(region, cost, label)
+    });
+    for (r, seeded) in run.seed.outcomes.iter().enumerate() {
+        let mine = std::mem::replace(&mut outcomes[r], RegionOutcome::Unreached);
+        outcomes[r] = better_outcome(mine, seeded.clone());
+    }
+    // Per region, the most a front walk may cost: the absolute ceiling, and the relative
+    // one over the cheapest answer (never above bfs). Ties at it are kept.
+    let limit_of = |r: usize| {
+        let relative = outcomes[r]
+            .answer()
+            .map_or(f64::INFINITY, |a| ceiling.relative * a.cost);
+        let limit = relative.min(ceiling.absolute);
+        limit + 1e-12 * (1.0 + limit.abs())
+    };
     let start_pos = roadmap.nodes[query.start].position;
     let budget = query.collision_budget;
     let mut fronts = vec![Vec::new(); roadmap.instances.len()];
@@ -302,6 +353,7 @@ pub fn pareto_with<E: Estimator>(
         if !run.board.wanted[r] {
             continue;
         }
+        let limit = limit_of(r);
         // Candidates per goal node: the kept labels there that meet η, the budget and the
         // ceiling, with the whole walk's cost.
         let mut candidates: Vec<(f64, usize)> = Vec::new();
@@ -319,7 +371,7 @@ pub fn pareto_with<E: Estimator>(
                 })
                 .filter(|&(total, l)| {
                     let label = &run.labels[l];
-                    label.belief.trace() <= query.eta && label.risk <= budget && total <= ceiling
+                    label.belief.trace() <= query.eta && label.risk <= budget && total <= limit
                 })
                 .collect();
             // Keep those no other candidate at the node dominates (whole cost in place of
@@ -345,27 +397,22 @@ pub fn pareto_with<E: Estimator>(
             .map(|(total, l)| run.answer(r, total, l))
             .collect();
     }
-    let mut outcomes = outcomes(&run.board, |region, cost, label| {
-        run.answer(region, cost, label)
-    });
-    for (r, seeded) in run.seed.outcomes.into_iter().enumerate() {
+    for (r, seeded) in run.seed.outcomes.iter().enumerate() {
         // The breadth-first walk joins the front unless a front walk at its node is no
         // costlier with a covariance no larger (same arrival heading or not: compared
         // directly, which only keeps more).
-        if let RegionOutcome::Feasible(a) = &seeded {
+        if let RegionOutcome::Feasible(a) = seeded {
             let covered = fronts[r].iter().any(|f| {
                 super::walk_covers(
                     (f.goal, f.cost, f.beliefs.last()),
                     (a.goal, a.cost, a.beliefs.last()),
                 )
             });
-            if !covered && a.cost <= ceiling && run.board.wanted[r] {
+            if !covered && a.cost <= limit_of(r) && run.board.wanted[r] {
                 let at = fronts[r].partition_point(|f| f.cost <= a.cost);
                 fronts[r].insert(at, a.clone());
             }
         }
-        let mine = std::mem::replace(&mut outcomes[r], RegionOutcome::Unreached);
-        outcomes[r] = better_outcome(mine, seeded);
     }
     let mut stats = run.stats;
     stats.elapsed = clock.elapsed();
@@ -413,6 +460,8 @@ enum Goal {
     Pareto {
         /// The most a returned walk may cost.
         ceiling: f64,
+        /// And at most this many times the region's cheapest walk.
+        relative: f64,
     },
 }
 
@@ -518,11 +567,17 @@ fn label_search<'f, E: Estimator>(
     // propagation per node; with it, and with costs to go, most labels are never created.
     let seed = bfs(roadmap, prepared, cost, query)?;
     match goal {
-        Goal::Pareto { ceiling } => {
+        Goal::Pareto { ceiling, relative } => {
             board.pareto = true;
-            for r in 0..board.ceiling.len() {
+            board.relative = relative;
+            for (r, outcome) in seed.outcomes.iter().enumerate() {
+                // The breadth-first walk is achievable, so the cheapest costs no more and
+                // the relative ceiling is at most `relative` times it.
+                let bound = outcome
+                    .answer()
+                    .map_or(ceiling, |a| ceiling.min(relative * a.cost));
                 // Ties at the ceiling are wanted (`limit` is compared with `<`).
-                board.ceiling[r] = ceiling + 1e-12 * (1.0 + ceiling.abs());
+                board.ceiling[r] = bound + 1e-12 * (1.0 + bound.abs());
             }
         }
         Goal::Cheapest => {

@@ -44,8 +44,8 @@ mod shortest;
 
 pub use bfs::{BfsTree, bfs, bfs_on_tree};
 pub use exact::{
-    DEFAULT_EPSILON, ExactOptions, ParetoResult, RISK_ALLOWANCE, RISKY_CEILING, exact, exact_with,
-    pareto_with,
+    DEFAULT_EPSILON, ExactOptions, FrontCeiling, ParetoResult, RISK_ALLOWANCE, RISKY_CEILING,
+    exact, exact_with, pareto_with,
 };
 pub use floors::CostFloors;
 pub use loewner::loewner_le;
@@ -257,9 +257,11 @@ struct Board<'f> {
     /// Start-independent lower bounds of the cost to go (absent for the searches that do
     /// not prune with them).
     floors: Option<&'f CostFloors>,
-    /// Whether each region's limit is its ceiling alone (a Pareto search keeps walks
-    /// costlier than the best found).
+    /// Whether each region's limit is its ceiling (and `relative` times the best found)
+    /// rather than the best found: a Pareto search keeps walks costlier than the best.
     pareto: bool,
+    /// A Pareto search's relative ceiling (∞: none).
+    relative: f64,
     /// A label is worth continuing only if this multiple of its cost plus its cost to go
     /// is below a limit: 1 for a search that must find every walk under the limit, `1 + ε`
     /// for the exact search's cheapest walks (what that does to the bound: `exact.rs`).
@@ -278,6 +280,7 @@ impl<'f> Board<'f> {
             ceiling: vec![f64::INFINITY; n],
             floors: None,
             pareto: false,
+            relative: f64::INFINITY,
             slack: 1.0,
         }
     }
@@ -296,7 +299,11 @@ impl<'f> Board<'f> {
 
     fn limit(&self, r: usize) -> f64 {
         if self.pareto {
-            return self.ceiling[r];
+            // The ceiling, and at most `relative` times the cheapest walk found so far
+            // (which only falls, so what this drops the final limit drops too).
+            return self.best[r].map_or(self.ceiling[r], |(c, _)| {
+                (self.relative * c).max(c).min(self.ceiling[r])
+            });
         }
         self.best[r].map_or(self.ceiling[r], |(c, _)| c.min(self.ceiling[r]))
     }

@@ -23,7 +23,7 @@ commands:
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
   bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle static office problem vs brute force
   bench-prm   office roadmap build phases at d=1,1.5,2; exact vs BFS search, transfer vs EKF (release)
-  bench-configs  the paper's section 5 experiments with the four plugins (--quick: under 2 min)
+  bench-configs  the paper's section 5 experiments with the four plugins (--quick: one seed, c = 2, d = 1 and 1.5)
   help     this text
 ";
 

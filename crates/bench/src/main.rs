@@ -34,14 +34,14 @@ pub(crate) const EXACT_EPSILON: f64 = 0.1;
 /// 10^3–10^4 beliefs there and each needs its own exact search, so those runs mostly
 /// show how far that combination is from practical.
 pub(crate) const EXACT_ASTAR_LIMIT: Duration = Duration::from_secs(20);
-/// The same limit in `--quick`, which must finish in under two minutes.
+/// The same limit in `--quick` (one seed, c = 2, d = 1 and 1.5).
 pub(crate) const QUICK_EXACT_ASTAR_LIMIT: Duration = Duration::from_secs(4);
 /// Label cap of the exact search in this benchmark.
 pub(crate) const EXACT_LABEL_CAP: usize = 50_000;
 
 /// What `--quick` or the full run measures.
 pub(crate) struct Settings {
-    /// Whether this is the `--quick` run (under two minutes).
+    /// Whether this is the `--quick` run (one seed, fewer cells, shorter limits).
     pub(crate) quick: bool,
     /// Roadmap seeds of each Table 1 cell.
     pub(crate) seeds: Vec<u64>,

@@ -185,7 +185,7 @@ fn close(a: f64, b: f64) -> bool {
 
 fn check_case(case: &Case, cost: &impl MotionCost) -> Result<(), String> {
     let (walks, simple) = brute_force(case, cost, WALK_EDGES);
-    // The default ε (1e-9): the least-cost feasible walk up to a factor (1 + 1e-9)^h,
+    // The default ε (1e-9): the least-cost feasible walk up to a factor (1 + 1e-9)^(h+1),
     // checked against every walk of up to WALK_EDGES edges. ε = 0 can run into the cap
     // where a target has no walk within η (see DEFAULT_EPSILON); the cap must not be
     // reached here.

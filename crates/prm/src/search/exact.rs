@@ -7,8 +7,8 @@
 //! outgoing edge `e` (and `Σ_a ⪯ s·Σ_b` for ending here; with the same arrival edge the
 //! turns are equal and the last test implies the others, as `(s − 1)·T ⪰ 0`).
 //!
-//! The cheapest-walk search ([`exact_with`]) also drops a label once `(1 + ε)·(g + h)`
-//! reaches the best cost found for every region it could still improve (`h` its cost
+//! The cheapest-walk search ([`exact_with`]) also drops a label once `(1 + ε)·(g + to_go)`
+//! reaches the best cost found for every region it could still improve (`to_go` its cost
 //! floor to go): a weighted-A* style cut, worth most where the floors are loose.
 //!
 //! **Theorem.** Let the costs be non-decreasing in Σ (Loewner order) and subhomogeneous,
@@ -79,7 +79,7 @@ pub struct ExactOptions {
 }
 
 /// The default ε of [`ExactOptions`]: far below any difference that matters (a returned
-/// cost is within a factor `(1 + 1e-9)^h` of the optimum), yet it ends the ever smaller
+/// cost is within a factor `(1 + 1e-9)^(h+1)` of the optimum), yet it ends the ever smaller
 /// improvements of going round a loop once more, which with ε = 0 can keep a search for a
 /// target with no walk within η creating labels for minutes on a ten-node roadmap.
 pub const DEFAULT_EPSILON: f64 = 1e-9;
@@ -340,9 +340,10 @@ pub fn pareto_with<E: Estimator>(
     // Per region, the most a front walk may cost: the absolute ceiling, and the relative
     // one over the cheapest answer (never above bfs). Ties at it are kept.
     let limit_of = |r: usize| {
-        let relative = outcomes[r]
-            .answer()
-            .map_or(f64::INFINITY, |a| ceiling.relative * a.cost);
+        let relative = match outcomes[r].answer() {
+            Some(a) if ceiling.relative.is_finite() => ceiling.relative * a.cost,
+            _ => f64::INFINITY,
+        };
         let limit = relative.min(ceiling.absolute);
         limit + 1e-12 * (1.0 + limit.abs())
     };
@@ -566,6 +567,20 @@ fn label_search<'f, E: Estimator>(
     // The paper's search gives an achievable cost per region at the price of one
     // propagation per node; with it, and with costs to go, most labels are never created.
     let seed = bfs(roadmap, prepared, cost, query)?;
+    // For a region whose breadth-first walk meets η but not the collision budget, the cost
+    // of the unconstrained one: without a bound nothing would stop the search for a walk
+    // within the budget, which then runs into the label cap (seconds per search); so one
+    // is looked for only up to RISKY_CEILING times that cost.
+    let risky_bound = |r: usize| -> Result<Option<f64>, PrmError> {
+        let free = Query {
+            collision_budget: f64::INFINITY,
+            targets: Some(vec![r]),
+            ..query.clone()
+        };
+        Ok(bfs(roadmap, prepared, cost, &free)?.outcomes[r]
+            .answer()
+            .map(|a| RISKY_CEILING * a.cost))
+    };
     match goal {
         Goal::Pareto { ceiling, relative } => {
             board.pareto = true;
@@ -573,9 +588,15 @@ fn label_search<'f, E: Estimator>(
             for (r, outcome) in seed.outcomes.iter().enumerate() {
                 // The breadth-first walk is achievable, so the cheapest costs no more and
                 // the relative ceiling is at most `relative` times it.
-                let bound = outcome
-                    .answer()
-                    .map_or(ceiling, |a| ceiling.min(relative * a.cost));
+                let cheapest_bound = match outcome {
+                    RegionOutcome::Feasible(a) => Some(a.cost),
+                    RegionOutcome::TooRisky { .. } => risky_bound(r)?,
+                    _ => None,
+                };
+                let bound = match cheapest_bound {
+                    Some(c) if relative.is_finite() => ceiling.min(relative * c),
+                    _ => ceiling,
+                };
                 // Ties at the ceiling are wanted (`limit` is compared with `<`).
                 board.ceiling[r] = bound + 1e-12 * (1.0 + bound.abs());
             }
@@ -587,19 +608,10 @@ fn label_search<'f, E: Estimator>(
             for (r, outcome) in seed.outcomes.iter().enumerate() {
                 if let Some(a) = outcome.answer() {
                     board.ceiling[r] = a.cost + 1e-9 * (1.0 + a.cost.abs());
-                } else if let RegionOutcome::TooRisky { .. } = outcome {
-                    // The breadth-first walk meets η but not the collision budget. Without a
-                    // ceiling nothing would bound the search for this region, which then runs
-                    // into the label cap (seconds per search); so a walk within the budget is
-                    // looked for only up to RISKY_CEILING times the cost of the unconstrained one.
-                    let free = Query {
-                        collision_budget: f64::INFINITY,
-                        targets: Some(vec![r]),
-                        ..query.clone()
-                    };
-                    if let Some(a) = bfs(roadmap, prepared, cost, &free)?.outcomes[r].answer() {
-                        board.ceiling[r] = RISKY_CEILING * a.cost + 1e-9 * (1.0 + a.cost.abs());
-                    }
+                } else if let RegionOutcome::TooRisky { .. } = outcome
+                    && let Some(bound) = risky_bound(r)?
+                {
+                    board.ceiling[r] = bound + 1e-9 * (1.0 + bound.abs());
                 }
             }
         }

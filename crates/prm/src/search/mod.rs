@@ -300,10 +300,15 @@ impl<'f> Board<'f> {
     fn limit(&self, r: usize) -> f64 {
         if self.pareto {
             // The ceiling, and at most `relative` times the cheapest walk found so far
-            // (which only falls, so what this drops the final limit drops too).
-            return self.best[r].map_or(self.ceiling[r], |(c, _)| {
-                (self.relative * c).max(c).min(self.ceiling[r])
-            });
+            // (which only falls, so what this drops the final limit drops too); ties at
+            // it are wanted, as at the ceiling (`limit` is compared with `<`).
+            return match self.best[r] {
+                Some((c, _)) if self.relative.is_finite() => {
+                    let relative = self.relative * c;
+                    (relative + 1e-12 * (1.0 + relative.abs())).min(self.ceiling[r])
+                }
+                _ => self.ceiling[r],
+            };
         }
         self.best[r].map_or(self.ceiling[r], |(c, _)| c.min(self.ceiling[r]))
     }

@@ -219,16 +219,7 @@ pub fn exact_with<E: Estimator>(
         options,
         Goal::Cheapest,
     )?;
-    let mut outcomes = outcomes(&run.board, |region, cost, label| {
-        run.answer(region, cost, label)
-    });
-    // Never above the paper's search: with ε > 0, the risk allowance or a reached cap the
-    // labels may have lost the breadth-first walk, whose answer then stands; and walks over
-    // the budget are never labelled, so a region reached only by them shows no risk here
-    // while the breadth-first seed saw one.
-    for (mine, seeded) in outcomes.iter_mut().zip(run.seed.outcomes) {
-        *mine = better_outcome(std::mem::replace(mine, RegionOutcome::Unreached), seeded);
-    }
+    let outcomes = run.cheapest_outcomes();
     let mut stats = run.stats;
     stats.elapsed = clock.elapsed();
     Ok(SearchResult { outcomes, stats })
@@ -330,13 +321,7 @@ pub fn pareto_with<E: Estimator>(
             relative: ceiling.relative,
         },
     )?;
-    let mut outcomes = outcomes(&run.board, |region, cost, label| {
-        run.answer(region, cost, label)
-    });
-    for (r, seeded) in run.seed.outcomes.iter().enumerate() {
-        let mine = std::mem::replace(&mut outcomes[r], RegionOutcome::Unreached);
-        outcomes[r] = better_outcome(mine, seeded.clone());
-    }
+    let outcomes = run.cheapest_outcomes();
     // Per region, the most a front walk may cost: the absolute ceiling, and the relative
     // one over the cheapest answer (never above bfs). Ties at it are kept.
     let limit_of = |r: usize| {
@@ -503,6 +488,20 @@ struct LabelRun<'f> {
 }
 
 impl LabelRun<'_> {
+    /// Per region, the cheapest answer, never above the paper's search: with ε > 0, the
+    /// risk allowance or a reached cap the labels may have lost the breadth-first walk,
+    /// whose answer then stands; and walks over the budget are never labelled, so a region
+    /// reached only by them shows no risk here while the breadth-first seed saw one.
+    fn cheapest_outcomes(&self) -> Vec<RegionOutcome> {
+        outcomes(&self.board, |region, cost, label| {
+            self.answer(region, cost, label)
+        })
+        .into_iter()
+        .zip(&self.seed.outcomes)
+        .map(|(mine, seeded)| better_outcome(mine, seeded.clone()))
+        .collect()
+    }
+
     /// The walk ending in `label`, as the answer for `region` at `cost`.
     fn answer(&self, region: usize, cost: f64, label: usize) -> RegionAnswer {
         let mut chain = vec![label];

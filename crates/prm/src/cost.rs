@@ -8,7 +8,8 @@ use nalgebra::Point2;
 use tmpnav_ekf::Belief;
 
 /// A motion cost, additive over the nodes of a plan.
-pub trait MotionCost {
+/// `Sync`: the exact search's history floors price edges on several threads.
+pub trait MotionCost: Sync {
     /// Cost of arriving at a node over an edge of `length` (m) with posterior `belief`.
     fn arrival(&self, length: f64, belief: &Belief) -> f64;
     /// Cost added when the plan ends at `goal`, having started at `start`.

@@ -468,7 +468,7 @@ const MIN_ITEMS_PER_THREAD: usize = 512;
 /// chunks joined in order, so the result does not depend on the thread count. Scoped
 /// threads, not a pool: the roadmap is built inside plugins that may be unloaded, and no
 /// thread may outlive the call.
-fn parallel_map<T: Sync, R: Send>(
+pub(crate) fn parallel_map<T: Sync, R: Send>(
     items: &[T],
     threads: usize,
     f: impl Fn(&T) -> R + Sync,

@@ -507,6 +507,74 @@ fn cost_floors_never_exceed_any_walk() {
     check(&UncertaintyAndDistance);
 }
 
+/// The history floors (a walk's last edge and length known) are lower bounds too: for every
+/// walk of up to 5 edges from the start (start Σ as given and zero), and every prefix of it
+/// of at least one edge, the floor after that prefix is at most what the rest of the walk
+/// costs, checked by enumeration with the filter alone.
+#[test]
+fn history_floors_never_exceed_the_rest_of_any_walk() {
+    fn check(cost: &impl MotionCost) -> usize {
+        let mut checked = 0;
+        for seed in SEEDS {
+            let mut case = random_case(seed, UpdateAt::Nodes);
+            let floors = CostFloors::new(&case.roadmap, &case.prepared, cost).with_history(
+                &case.roadmap,
+                &case.prepared,
+                cost,
+                2,
+            );
+            for scale in [0.0, 1.0] {
+                case.query.belief.cov *= scale;
+                let start = case.query.start;
+                let from = case.roadmap.nodes[start].position;
+                // (node, belief, g, prefixes: (edges, node, arrival edge, g) of the walk).
+                let mut stack = vec![(
+                    start,
+                    case.query.belief,
+                    0.0,
+                    Vec::<(usize, usize, usize, f64)>::new(),
+                )];
+                while let Some((u, b, g, prefixes)) = stack.pop() {
+                    for (r, list) in case.roadmap.instances.iter().enumerate() {
+                        if !list.contains(&u) {
+                            continue;
+                        }
+                        let total = g + cost.terminal(&from, &case.roadmap.nodes[u].position, &b);
+                        let terminal_floor =
+                            cost.terminal_lower_bound(&from, &case.roadmap.nodes[u].position);
+                        // Every prefix but the whole walk: the rest has at least one edge.
+                        for &(edges, node, arrival, g_prefix) in
+                            &prefixes[..prefixes.len().saturating_sub(1)]
+                        {
+                            let floor = floors.to_go_after(r, node, arrival, edges);
+                            let rest = total - g_prefix - terminal_floor;
+                            assert!(
+                                floor <= rest + 1e-12 * (1.0 + rest.abs()),
+                                "seed {seed} scale {scale} region {r}: floor {floor} after {edges} edges above the rest {rest}"
+                            );
+                            checked += 1;
+                        }
+                    }
+                    if prefixes.len() >= 5 {
+                        continue;
+                    }
+                    for &e in &case.roadmap.outgoing[u] {
+                        let next = case.prepared.propagate(&case.roadmap, &b, e);
+                        let edge = &case.roadmap.edges[e];
+                        let gv = g + cost.arrival(edge.length(), &next);
+                        let mut p = prefixes.clone();
+                        p.push((prefixes.len() + 1, edge.to, e, gv));
+                        stack.push((edge.to, next, gv, p));
+                    }
+                }
+            }
+        }
+        checked
+    }
+    assert!(check(&Uncertainty) > 1000);
+    assert!(check(&UncertaintyAndDistance) > 1000);
+}
+
 /// The bound the search docs prove for ε > 0: the returned cost is at most `(1 + ε)^(h+1)·C*`,
 /// where `C*` is the least cost of a walk of `h` edges whose goal trace is at most
 /// `η / (1 + ε)^h` (found here by the search at the default ε = 1e-9 and that tighter η, the

@@ -393,7 +393,23 @@ impl Engine {
             CostKind::StraightLine => None,
         }
         .map(|floors| match self.params.search {
-            SearchMode::Exact => floors.with_turns(&self.roadmap, prepared),
+            // The exact search also prunes with the floors that know a walk's last edge.
+            SearchMode::Exact => {
+                let floors = floors.with_turns(&self.roadmap, prepared);
+                let threads = tmpnav_prm::roadmap::default_threads();
+                match self.kind {
+                    CostKind::DistanceAndUncertainty => floors.with_history(
+                        &self.roadmap,
+                        prepared,
+                        &UncertaintyAndDistance,
+                        threads,
+                    ),
+                    CostKind::Uncertainty => {
+                        floors.with_history(&self.roadmap, prepared, &Uncertainty, threads)
+                    }
+                    CostKind::PathLength | CostKind::StraightLine => floors,
+                }
+            }
             SearchMode::Bfs => floors,
         }))
     }
@@ -695,7 +711,7 @@ impl Engine {
         }
     }
 
-    fn run<E: Estimator>(
+    fn run<E: Estimator + Sync>(
         &self,
         prepared: &Prepared<E>,
         query: &Query,
@@ -730,7 +746,7 @@ impl Engine {
 
     /// A roadmap search of a covariance-dependent cost in the configured mode, with the
     /// shared breadth-first trees and cost floors.
-    fn search_with<E: Estimator>(
+    fn search_with<E: Estimator + Sync>(
         &self,
         prepared: &Prepared<E>,
         cost: &impl MotionCost,

@@ -110,6 +110,9 @@ struct Label {
     belief: Belief,
     /// The summed collision risk of the walk so far (0 when the query has no budget).
     risk: f64,
+    /// The number of edges of its walk, counted up to the history floors' top level
+    /// ([`CostFloors::with_history`]), which is what those floors need.
+    edges: usize,
     parent: usize,
     alive: bool,
 }
@@ -188,14 +191,16 @@ fn label_dominates(
 /// The exact label-correcting search (see the module docs). Computes the cost floors
 /// first; callers that search one roadmap many times compute them once and call
 /// [`exact_with`].
-pub fn exact<E: Estimator>(
+pub fn exact<E: Estimator + Sync>(
     roadmap: &Roadmap,
     prepared: &Prepared<E>,
     cost: &impl MotionCost,
     query: &Query,
     options: &ExactOptions,
 ) -> Result<SearchResult, PrmError> {
-    let floors = CostFloors::new(roadmap, prepared, cost).with_turns(roadmap, prepared);
+    let floors = CostFloors::new(roadmap, prepared, cost)
+        .with_turns(roadmap, prepared)
+        .with_history(roadmap, prepared, cost, crate::roadmap::default_threads());
     exact_with(roadmap, prepared, cost, &floors, query, options)
 }
 
@@ -659,6 +664,7 @@ fn label_search<'f, E: Estimator>(
         g: 0.0,
         belief: query.belief,
         risk: 0.0,
+        edges: 0,
         parent: usize::MAX,
         alive: true,
     }];
@@ -678,14 +684,35 @@ fn label_search<'f, E: Estimator>(
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
-    let key = |g: f64, v: NodeId| {
-        if least_to_go[v].is_finite() {
-            g + least_to_go[v]
+    // The same per (walk length, arrival edge) with the history floors.
+    let top_level = floors.history.as_ref().map_or(0, |h| h.levels());
+    let least_after: Vec<Vec<f64>> = (1..=top_level)
+        .map(|level| {
+            (0..roadmap.edges.len())
+                .map(|e| {
+                    (0..board.best.len())
+                        .filter(|&r| board.wanted[r])
+                        .map(|r| {
+                            floors.to_go_after(r, roadmap.edges[e].to, e, level)
+                                + board.terminal_floor[r]
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect()
+        })
+        .collect();
+    let least = |v: NodeId, arrival: usize, edges: usize| {
+        if edges >= 1 && top_level >= 1 {
+            least_after[edges.min(top_level) - 1][arrival]
         } else {
-            g
+            least_to_go[v]
         }
     };
-    let mut open = BinaryHeap::from([Reverse(Open(key(0.0, query.start), 0))]);
+    let key = |g: f64, v: NodeId, arrival: usize, edges: usize| {
+        let to_go = least(v, arrival, edges);
+        if to_go.is_finite() { g + to_go } else { g }
+    };
+    let mut open = BinaryHeap::from([Reverse(Open(key(0.0, query.start, start_key, 0), 0))]);
     'search: while let Some(Reverse(Open(f, id))) = open.pop() {
         if !labels[id].alive {
             continue;
@@ -703,10 +730,12 @@ fn label_search<'f, E: Estimator>(
             cut |= largest_limit.is_finite();
             break;
         }
-        if !board.useful_at(g, labels[id].node) {
-            cut |= least_to_go[labels[id].node].is_finite();
+        let (here, arrived, edges) = (labels[id].node, labels[id].arrival, labels[id].edges);
+        if !board.useful_after(g, here, arrived, edges) {
+            cut |= least(here, arrived, edges).is_finite();
             continue;
         }
+        let child_edges = (edges + 1).min(top_level.max(1));
         stats.expansions += 1;
         let (u, bu) = (labels[id].node, labels[id].belief);
         for &e in &roadmap.outgoing[u] {
@@ -726,8 +755,8 @@ fn label_search<'f, E: Estimator>(
                 gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv)
                     < board.limit(r)
             });
-            if !improves_here && !board.useful_at(gv, edge.to) {
-                cut |= least_to_go[edge.to].is_finite();
+            if !improves_here && !board.useful_after(gv, edge.to, e, child_edges) {
+                cut |= least(edge.to, e, child_edges).is_finite();
                 continue;
             }
             let candidate = Label {
@@ -736,6 +765,7 @@ fn label_search<'f, E: Estimator>(
                 g: gv,
                 belief: bv,
                 risk,
+                edges: child_edges,
                 parent: id,
                 alive: true,
             };
@@ -786,7 +816,7 @@ fn label_search<'f, E: Estimator>(
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
                 board.offer(r, (total, bv.trace(), risk), query, nid);
             }
-            open.push(Reverse(Open(key(gv, edge.to), nid)));
+            open.push(Reverse(Open(key(gv, edge.to, e, child_edges), nid)));
             if labels.len() >= options.label_cap {
                 stats.cap_reached = true;
                 break 'search;

@@ -8,6 +8,7 @@ use nalgebra::Matrix3;
 use tmpnav_ekf::{Belief, Estimator};
 
 use super::Open;
+use super::history::{HISTORY_LEVELS, HistoryFloors};
 use super::loewner::Sym3;
 use crate::{NodeId, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
 
@@ -32,6 +33,9 @@ pub struct CostFloors {
     /// ([`Estimator::turn_noise`]); with it the exact search compares labels that arrived
     /// at a node over different edges.
     pub(super) turns: Option<Vec<Vec<Sym3>>>,
+    /// Tighter floors for walks of at least one edge, per arrival edge and number of edges
+    /// ([`CostFloors::with_history`]); absent, every label uses `to_go`.
+    pub(super) history: Option<HistoryFloors>,
 }
 
 impl CostFloors {
@@ -89,7 +93,11 @@ impl CostFloors {
                 to_go
             })
             .collect();
-        Self { to_go, turns: None }
+        Self {
+            to_go,
+            turns: None,
+            history: None,
+        }
     }
 
     /// These floors with the turn noise of every pair of consecutive edges, which lets
@@ -113,6 +121,48 @@ impl CostFloors {
             })
             .collect::<Option<Vec<_>>>();
         self
+    }
+
+    /// These floors with the tighter ones that know a walk's last edge and its number of
+    /// edges (module `history.rs`: a walk's covariance is never back at zero), which the
+    /// exact search prunes and orders its labels with. They cost a few propagations per
+    /// pair of consecutive edges (computed on `threads` threads), so only callers of the
+    /// exact search should ask for them; a cost that does not depend on Σ gains nothing.
+    pub fn with_history<E: Estimator + Sync>(
+        mut self,
+        roadmap: &Roadmap,
+        prepared: &Prepared<E>,
+        cost: &impl MotionCost,
+        threads: usize,
+    ) -> Self {
+        if cost.depends_on_covariance() {
+            self.history = Some(HistoryFloors::new(
+                roadmap,
+                prepared,
+                cost,
+                HISTORY_LEVELS,
+                threads,
+            ));
+        }
+        self
+    }
+
+    /// A lower bound of the belief-dependent cost of continuing, along at least one edge
+    /// to `region`, a walk of `edges` edges (0: the start, whose `arrival` is then not
+    /// read) whose last edge is `arrival`, from node `node` (its head), whatever its
+    /// belief: the history floors when computed ([`CostFloors::with_history`]), else
+    /// [`CostFloors::to_go`].
+    pub fn to_go_after(
+        &self,
+        region: usize,
+        node: NodeId,
+        arrival: crate::EdgeId,
+        edges: usize,
+    ) -> f64 {
+        match &self.history {
+            Some(history) if edges >= 1 => history.to_go(edges, region, arrival),
+            _ => self.to_go(region, node),
+        }
     }
 
     /// A lower bound of the belief-dependent cost of continuing from `node` along at least

@@ -21,7 +21,9 @@
 //!   headings make. Pruning: a lower bound of the cost to go per (region, node) comes from
 //!   propagating Σ = 0 over each edge (monotone Riccati map) and a Dijkstra on the
 //!   reversed roadmap ([`CostFloors`], independent of the start, so computed once per
-//!   roadmap and cost by callers of [`exact_with`]); a label that cannot beat any region's
+//!   roadmap and cost by callers of [`exact_with`]); tighter ones per (arrival edge,
+//!   number of edges so far) bound the covariance a walk carries into each edge
+//!   ([`CostFloors::with_history`], `history.rs`); a label that cannot beat any region's
 //!   limit is dropped. Labels are expanded in order of g + least cost to go (A* fashion)
 //!   and the search stops when that key reaches the largest limit. It explores walks, not
 //!   only simple paths: a detour past a landmark and back can pay for itself. The search
@@ -33,12 +35,14 @@
 //!
 //! One file per search: [`bfs`](bfs()) in `bfs.rs`, [`exact`] (and its error bound) in
 //! `exact.rs`, [`shortest_length`] in `shortest.rs`; the start-independent cost floors in
-//! `floors.rs` and the Loewner-order test in `loewner.rs`. This file holds what they share:
+//! `floors.rs` (those that know a walk's last edges in `history.rs`) and the Loewner-order
+//! test in `loewner.rs`. This file holds what they share:
 //! the query, the answers and the board of best answers per region.
 
 mod bfs;
 mod exact;
 mod floors;
+mod history;
 mod loewner;
 mod shortest;
 
@@ -319,14 +323,19 @@ impl<'f> Board<'f> {
             .any(|r| self.wanted[r] && (g + self.terminal_floor[r]) * self.slack < self.limit(r))
     }
 
-    /// Whether a label of cost `g` at node `v` can still improve some wanted region by
-    /// continuing along at least one edge.
-    fn useful_at(&self, g: f64, v: NodeId) -> bool {
+    /// Whether a label of cost `g` at node `v`, whose walk has `edges` edges the last of
+    /// which is `arrival`, can still improve some wanted region by continuing along at
+    /// least one edge.
+    fn useful_after(&self, g: f64, v: NodeId, arrival: crate::EdgeId, edges: usize) -> bool {
         let Some(floors) = self.floors else {
             return self.useful(g);
         };
-        (0..self.best.len())
-            .any(|r| self.wanted[r] && (g + self.to_go(floors, r, v)) * self.slack < self.limit(r))
+        (0..self.best.len()).any(|r| {
+            self.wanted[r]
+                && (g + floors.to_go_after(r, v, arrival, edges) + self.terminal_floor[r])
+                    * self.slack
+                    < self.limit(r)
+        })
     }
 
     /// A lower bound of the cost of continuing from `v` along at least one edge to region

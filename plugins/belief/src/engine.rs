@@ -420,7 +420,7 @@ impl Engine {
     fn floor_from(&self, sources: &[NodeId], to: usize) -> f64 {
         match (&self.floors, self.kind) {
             (Some(floors), CostKind::DistanceAndUncertainty | CostKind::Uncertainty) => {
-                floors.from_sources(&self.roadmap, sources, to)
+                floors.from_sources_after(&self.roadmap, sources, to, self.roadmap.start)
             }
             _ => 0.0,
         }

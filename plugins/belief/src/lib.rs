@@ -48,8 +48,13 @@
 //!   and the turn onto the edge only adds noise), so `c_Σ + c_Σg` of any walk is at least
 //!   the sum of those floors' traces; the bound is the least such sum over walks from a
 //!   source to an instantiation (a multi-source Dijkstra on the reversed roadmap), and 0
-//!   when a source is itself an instantiation of `to`. With sampled readings: 0, since
-//!   `c_Σ + c_Σg ≥ 0`.
+//!   when a source is itself an instantiation of `to`. With `search=exact` the floors
+//!   also know the edge a belief arrived over ([`tmpnav_prm::CostFloors::with_history`]):
+//!   the robot's trajectory runs on through every motion, so a call's start belief at a
+//!   source other than the initial belief's node arrived over one of that node's incoming
+//!   edges, after at least one edge, and the bound there is the least history floor over
+//!   those edges ([`tmpnav_prm::CostFloors::from_sources_after`]); at the initial node, the
+//!   per-node floor. With sampled readings: 0, since `c_Σ + c_Σg ≥ 0`.
 //! - config3: the Euclidean minimum above plus config4's bound: the cost is the distance
 //!   plus `c_Σ + c_Σg`, and a sum of two terms is at least the sum of their separate
 //!   minima.

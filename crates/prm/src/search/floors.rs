@@ -194,6 +194,44 @@ impl CostFloors {
             })
             .fold(f64::INFINITY, f64::min)
     }
+    /// [`CostFloors::from_sources`] for a motion that continues a robot's trajectory: at
+    /// every source but `first` (the node of the initial belief) the belief arrived over
+    /// one of the node's incoming edges, so the history floors of a walk of at least one
+    /// edge apply there (the least over those edges); at `first`, the per-node floor.
+    /// Without history floors, the same as [`CostFloors::from_sources`].
+    pub fn from_sources_after(
+        &self,
+        roadmap: &Roadmap,
+        sources: &[NodeId],
+        region: usize,
+        first: NodeId,
+    ) -> f64 {
+        if self.history.is_none() {
+            return self.from_sources(roadmap, sources, region);
+        }
+        sources
+            .iter()
+            .map(|&s| {
+                if roadmap
+                    .instances
+                    .get(region)
+                    .is_some_and(|l| l.contains(&s))
+                {
+                    0.0
+                } else if s == first {
+                    self.to_go(region, s)
+                } else {
+                    roadmap
+                        .edges
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, e)| e.to == s)
+                        .map(|(id, _)| self.to_go_after(region, s, id, 1))
+                        .fold(f64::INFINITY, f64::min)
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
 }
 
 /// The belief on arrival over edge `id` when leaving with Σ = 0 on the edge's own heading:

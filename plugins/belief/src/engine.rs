@@ -86,7 +86,15 @@ pub struct Front {
 }
 
 type Slot = Arc<OnceLock<Result<Arc<Answers>, String>>>;
-type FrontSlot = Arc<OnceLock<Result<Arc<Front>, String>>>;
+type FrontSlot = Arc<OnceLock<Result<Arc<FrontSet>, String>>>;
+
+/// The fronts one Pareto search found: of regions `first ..` in order (every region, or
+/// the one region a search with an absolute ceiling was for).
+#[derive(Debug)]
+struct FrontSet {
+    first: usize,
+    fronts: Vec<Arc<Front>>,
+}
 
 /// Counters the engine keeps, for reports and tests.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -572,7 +580,12 @@ impl Engine {
 
     /// The non-dominated motions from `start` to region `to` within `ceiling` (relative
     /// to the cheapest motion, which the same search finds, and absolute), searched once
-    /// per (belief, region, ceiling) and cached.
+    /// and cached. Without an absolute ceiling one search answers every region: a task
+    /// state's expansion asks each region from the same belief, and a search for all of
+    /// them costs little more than one for the farthest (office, d = 0.5, config4, from S,
+    /// κ = 2: 98k labels and 5.2 s, against 573k and 33.8 s for the eleven regions
+    /// searched one by one). A search with an absolute ceiling is for `to` alone (the
+    /// ceiling is the calling action's).
     /// Only for the exact search of configurations 3 and 4 with maximum-likelihood
     /// observations (the engine refuses `exact` otherwise for them).
     pub fn front(
@@ -581,6 +594,22 @@ impl Engine {
         to: usize,
         ceiling: tmpnav_prm::FrontCeiling,
     ) -> Result<Arc<Front>, String> {
+        let target = ceiling.absolute.is_finite().then_some(to);
+        let set = self.front_set(start, target, ceiling)?;
+        to.checked_sub(set.first)
+            .and_then(|i| set.fronts.get(i))
+            .cloned()
+            .ok_or_else(|| format!("no front for region {to}"))
+    }
+
+    /// The fronts from `start` to `target` (every region when `None`), searched once per
+    /// (belief, target, ceiling) and cached.
+    fn front_set(
+        &self,
+        start: &BeliefState,
+        target: Option<usize>,
+        ceiling: tmpnav_prm::FrontCeiling,
+    ) -> Result<Arc<FrontSet>, String> {
         let Propagator::Transfer(prepared) = &self.propagator else {
             return Err(
                 "not supported: Pareto alternatives without maximum-likelihood observations"
@@ -594,7 +623,7 @@ impl Engine {
             ));
         };
         let mut key = start.encode();
-        key.extend_from_slice(&(to as u64).to_le_bytes());
+        key.extend_from_slice(&target.map_or(u64::MAX, |t| t as u64).to_le_bytes());
         key.extend_from_slice(&ceiling.relative.to_bits().to_le_bytes());
         key.extend_from_slice(&ceiling.absolute.to_bits().to_le_bytes());
         let slot: FrontSlot = {
@@ -622,7 +651,7 @@ impl Engine {
                 start: start.node,
                 belief: start.belief,
                 eta: self.params.planner.eta,
-                targets: Some(vec![to]),
+                targets: target.map(|t| vec![t]),
                 collision_budget: collision_budget(self.kind, &self.params),
             };
             let options = ExactOptions {
@@ -664,21 +693,36 @@ impl Engine {
             if result.stats.cap_reached {
                 self.note_capped(start, result.stats.labels);
             }
+            let complete = !result.stats.cap_reached;
+            let regions = match target {
+                Some(t) => t..t + 1,
+                None => 0..result.fronts.len(),
+            };
             let mut fronts = result.fronts;
-            let motions = std::mem::take(&mut fronts[to])
-                .into_iter()
-                .map(|a| motion_of(RegionOutcome::Feasible(a)))
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|_| "a front walk without an answer".to_owned())?;
-            let cheapest = result
-                .outcomes
-                .into_iter()
-                .nth(to)
-                .map_or(Err(NoMotion::Unreachable), motion_of);
-            Ok(Arc::new(Front {
-                motions,
-                cheapest,
-                complete: !result.stats.cap_reached,
+            let mut outcomes = result.outcomes;
+            let mut set = Vec::with_capacity(regions.len());
+            for r in regions.clone() {
+                let motions = fronts
+                    .get_mut(r)
+                    .map(std::mem::take)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(|a| motion_of(RegionOutcome::Feasible(a)))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|_| "a front walk without an answer".to_owned())?;
+                let cheapest = outcomes
+                    .get_mut(r)
+                    .map(|o| std::mem::replace(o, RegionOutcome::Unreached))
+                    .map_or(Err(NoMotion::Unreachable), motion_of);
+                set.push(Arc::new(Front {
+                    motions,
+                    cheapest,
+                    complete,
+                }));
+            }
+            Ok(Arc::new(FrontSet {
+                first: regions.start,
+                fronts: set,
             }))
         })
         .clone()

@@ -996,3 +996,66 @@ fn a_relative_front_ceiling_is_the_absolute_one_over_the_cheapest_walk() {
     }
     assert!(compared >= 150, "regions compared: {compared}");
 }
+
+/// One Pareto search for every region (what the belief plugins run for a task state) gives
+/// each region the front that a search for it alone gives, at ε = 0: the same walks, in the
+/// same order, and the same cheapest walk.
+#[test]
+fn a_search_for_every_region_gives_each_the_front_of_its_own_search() {
+    let mut compared = 0;
+    // A third of the seeds: each costs a search per region in a debug build.
+    for seed in 0..14 {
+        let case = seeded_case(seed);
+        let floors = CostFloors::new(&case.roadmap, &case.prepared, &Uncertainty)
+            .with_turns(&case.roadmap, &case.prepared)
+            .with_history(&case.roadmap, &case.prepared, &Uncertainty, 1);
+        let options = ExactOptions {
+            epsilon: 0.0,
+            label_cap: 20_000,
+        };
+        let ceiling = tmpnav_prm::FrontCeiling {
+            relative: 1.1,
+            absolute: f64::INFINITY,
+        };
+        let search = |targets: Option<Vec<usize>>| {
+            let query = Query {
+                targets,
+                ..case.query.clone()
+            };
+            pareto_with(
+                &case.roadmap,
+                &case.prepared,
+                &Uncertainty,
+                &floors,
+                &query,
+                &options,
+                ceiling,
+            )
+            .unwrap()
+        };
+        let all = search(None);
+        if all.stats.cap_reached {
+            continue;
+        }
+        for region in 0..case.roadmap.instances.len() {
+            let alone = search(Some(vec![region]));
+            if alone.stats.cap_reached {
+                continue;
+            }
+            let walks = |r: &tmpnav_prm::ParetoResult| -> Vec<(Vec<usize>, f64)> {
+                r.fronts[region]
+                    .iter()
+                    .map(|a| (a.path.clone(), a.cost))
+                    .collect()
+            };
+            assert_eq!(walks(&all), walks(&alone), "seed {seed}, region {region}");
+            assert_eq!(
+                all.outcomes[region].answer().map(|a| a.cost),
+                alone.outcomes[region].answer().map(|a| a.cost),
+                "seed {seed}, region {region}: cheapest"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared >= 25, "regions compared: {compared}");
+}

@@ -483,8 +483,9 @@ fn cost_floors_never_exceed_any_walk() {
             let mut case = random_case(seed, UpdateAt::Nodes);
             case.query.eta = f64::INFINITY;
             let floors = CostFloors::new(&case.roadmap, &case.prepared, cost);
-            for scale in [0.0, 1.0] {
-                case.query.belief.cov *= scale;
+            let given = case.query.belief.cov;
+            for scale in [1.0, 0.0] {
+                case.query.belief.cov = given * scale;
                 let (walks, _) = brute_force(&case, cost, 5);
                 let start = case.query.start;
                 let from = case.roadmap.nodes[start].position;
@@ -523,8 +524,9 @@ fn history_floors_never_exceed_the_rest_of_any_walk() {
                 cost,
                 2,
             );
-            for scale in [0.0, 1.0] {
-                case.query.belief.cov *= scale;
+            let given = case.query.belief.cov;
+            for scale in [1.0, 0.0] {
+                case.query.belief.cov = given * scale;
                 let start = case.query.start;
                 let from = case.roadmap.nodes[start].position;
                 // (node, belief, g, prefixes: (edges, node, arrival edge, g) of the walk).

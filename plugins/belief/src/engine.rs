@@ -88,12 +88,10 @@ pub struct Front {
 type Slot = Arc<OnceLock<Result<Arc<Answers>, String>>>;
 type FrontSlot = Arc<OnceLock<Result<Arc<FrontSet>, String>>>;
 
-/// The fronts one Pareto search found: of regions `first ..` in order (every region, or
-/// the one region a search with an absolute ceiling was for).
+/// The fronts one Pareto search found, per region (`None` for the regions it was not for).
 #[derive(Debug)]
 struct FrontSet {
-    first: usize,
-    fronts: Vec<Arc<Front>>,
+    fronts: Vec<Option<Arc<Front>>>,
 }
 
 /// Counters the engine keeps, for reports and tests.
@@ -580,11 +578,13 @@ impl Engine {
 
     /// The non-dominated motions from `start` to region `to` within `ceiling` (relative
     /// to the cheapest motion, which the same search finds, and absolute), searched once
-    /// and cached. Without an absolute ceiling one search answers every region: a task
-    /// state's expansion asks each region from the same belief, and a search for all of
-    /// them costs little more than one for the farthest (office, d = 0.5, config4, from S,
-    /// κ = 2: 98k labels and 5.2 s, against 573k and 33.8 s for the eleven regions
-    /// searched one by one). A search with an absolute ceiling is for `to` alone (the
+    /// and cached. Without an absolute ceiling one search answers every region that has a
+    /// breadth-first walk: a task state's expansion asks each region from the same belief,
+    /// and a search for all of them costs little more than one for the farthest (office,
+    /// d = 0.5, config4, from S, κ = 2: 98k labels and 5.2 s, against 573k and 33.8 s for
+    /// the eleven regions searched one by one). A region without one (none within η, or
+    /// unreachable) has no finite ceiling, which would keep a shared search running for
+    /// it alone, so it is searched alone, as is every call with an absolute ceiling (the
     /// ceiling is the calling action's).
     /// Only for the exact search of configurations 3 and 4 with maximum-likelihood
     /// observations (the engine refuses `exact` otherwise for them).
@@ -594,16 +594,26 @@ impl Engine {
         to: usize,
         ceiling: tmpnav_prm::FrontCeiling,
     ) -> Result<Arc<Front>, String> {
-        let target = ceiling.absolute.is_finite().then_some(to);
-        let set = self.front_set(start, target, ceiling)?;
-        to.checked_sub(set.first)
-            .and_then(|i| set.fronts.get(i))
+        if ceiling.absolute.is_infinite()
+            && let Some(front) = self
+                .front_set(start, None, ceiling)?
+                .fronts
+                .get(to)
+                .cloned()
+                .flatten()
+        {
+            return Ok(front);
+        }
+        self.front_set(start, Some(to), ceiling)?
+            .fronts
+            .get(to)
             .cloned()
+            .flatten()
             .ok_or_else(|| format!("no front for region {to}"))
     }
 
-    /// The fronts from `start` to `target` (every region when `None`), searched once per
-    /// (belief, target, ceiling) and cached.
+    /// The fronts from `start` to `target` (every region with a breadth-first walk when
+    /// `None`), searched once per (belief, target, ceiling) and cached.
     fn front_set(
         &self,
         start: &BeliefState,
@@ -647,13 +657,40 @@ impl Engine {
         };
         slot.get_or_init(|| {
             let clock = Instant::now();
-            let query = Query {
+            let mut query = Query {
                 start: start.node,
                 belief: start.belief,
                 eta: self.params.planner.eta,
                 targets: target.map(|t| vec![t]),
                 collision_budget: collision_budget(self.kind, &self.params),
             };
+            if target.is_none() {
+                let seed = match self.kind {
+                    CostKind::DistanceAndUncertainty => {
+                        tmpnav_prm::bfs(&self.roadmap, prepared, &UncertaintyAndDistance, &query)
+                    }
+                    _ => tmpnav_prm::bfs(&self.roadmap, prepared, &Uncertainty, &query),
+                }
+                .map_err(|e| format!("motion search: {e}"))?;
+                let with_walks: Vec<usize> = seed
+                    .outcomes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, o)| {
+                        matches!(
+                            o,
+                            RegionOutcome::Feasible(_) | RegionOutcome::TooRisky { .. }
+                        )
+                    })
+                    .map(|(r, _)| r)
+                    .collect();
+                if with_walks.is_empty() {
+                    return Ok(Arc::new(FrontSet {
+                        fronts: vec![None; self.roadmap.instances.len()],
+                    }));
+                }
+                query.targets = Some(with_walks);
+            }
             let options = ExactOptions {
                 epsilon: self.params.epsilon,
                 label_cap: self.params.label_cap,
@@ -694,14 +731,11 @@ impl Engine {
                 self.note_capped(start, result.stats.labels);
             }
             let complete = !result.stats.cap_reached;
-            let regions = match target {
-                Some(t) => t..t + 1,
-                None => 0..result.fronts.len(),
-            };
+            let regions = query.targets.unwrap_or_default();
             let mut fronts = result.fronts;
             let mut outcomes = result.outcomes;
-            let mut set = Vec::with_capacity(regions.len());
-            for r in regions.clone() {
+            let mut set = vec![None; self.roadmap.instances.len()];
+            for r in regions {
                 let motions = fronts
                     .get_mut(r)
                     .map(std::mem::take)
@@ -714,16 +748,15 @@ impl Engine {
                     .get_mut(r)
                     .map(|o| std::mem::replace(o, RegionOutcome::Unreached))
                     .map_or(Err(NoMotion::Unreachable), motion_of);
-                set.push(Arc::new(Front {
-                    motions,
-                    cheapest,
-                    complete,
-                }));
+                if let Some(slot) = set.get_mut(r) {
+                    *slot = Some(Arc::new(Front {
+                        motions,
+                        cheapest,
+                        complete,
+                    }));
+                }
             }
-            Ok(Arc::new(FrontSet {
-                first: regions.start,
-                fronts: set,
-            }))
+            Ok(Arc::new(FrontSet { fronts: set }))
         })
         .clone()
     }

@@ -680,7 +680,7 @@ fn label_search<'f, E: Estimator>(
         .map(|v| {
             (0..board.best.len())
                 .filter(|&r| board.wanted[r])
-                .map(|r| board.to_go(floors, r, v))
+                .map(|r| floors.to_go_after(r, v, start_key, 0) + board.terminal_floor[r])
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
@@ -724,7 +724,7 @@ fn label_search<'f, E: Estimator>(
             .fold(f64::NEG_INFINITY, f64::max);
         // Keys only grow from here (the floors are consistent), so no open label can
         // improve any region once the least key reaches the largest limit. (Whether this
-        // label's g could help is decided per region by `useful_at`: regions have
+        // label's g could help is decided per region by `useful_after`: regions have
         // different terminal floors, so no test on g alone may end the search.)
         if f * board.slack >= largest_limit {
             cut |= largest_limit.is_finite();

@@ -8,7 +8,7 @@ use nalgebra::Matrix3;
 use tmpnav_ekf::{Belief, Estimator};
 
 use super::Open;
-use super::history::{HISTORY_LEVELS, HistoryFloors};
+use super::history::{HISTORY_LEVELS, HistoryFloors, ROUNDING};
 use super::loewner::Sym3;
 use crate::{NodeId, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
 
@@ -161,7 +161,10 @@ impl CostFloors {
     ) -> f64 {
         match &self.history {
             Some(history) if edges >= 1 => history.to_go(edges, region, arrival),
-            _ => self.to_go(region, node),
+            // Lowered as the history floors are, so that a key never falls from the start
+            // label to its children (the exact search's A*-order stop needs it).
+            Some(_) => self.to_go(region, node) * (1.0 - ROUNDING),
+            None => self.to_go(region, node),
         }
     }
 

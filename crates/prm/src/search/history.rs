@@ -41,7 +41,7 @@ pub(super) const HISTORY_LEVELS: usize = 2;
 
 /// Rounding allowance: every floor is lowered by this relative amount, so that the
 /// eigen-decompositions and propagations behind it can never lift it above a true cost.
-const ROUNDING: f64 = 1e-9;
+pub(super) const ROUNDING: f64 = 1e-9;
 
 /// Floors of the cost to go per (level, region, arrival edge); see the module docs.
 #[derive(Debug, Clone, PartialEq)]
@@ -216,6 +216,11 @@ impl HistoryFloors {
 /// is above `x − y` and above 0) when it is PSD; else the larger in trace of `c·x` and
 /// `c'·y` scaled down until below the other; else zero.
 fn meet(x: &Matrix3<f64>, y: &Matrix3<f64>) -> Matrix3<f64> {
+    // A non-finite covariance (never one of the filter's) would keep the eigen-solver
+    // iterating; zero is below every covariance.
+    if !(x.iter().chain(y.iter()).all(|v| v.is_finite())) {
+        return Matrix3::zeros();
+    }
     let difference = (x - y).symmetric_eigen();
     let values = difference.eigenvalues;
     if values.iter().all(|&v| v >= 0.0) {

@@ -338,12 +338,6 @@ impl<'f> Board<'f> {
         })
     }
 
-    /// A lower bound of the cost of continuing from `v` along at least one edge to region
-    /// `r`: the belief part from the floors plus the start-dependent terminal part.
-    fn to_go(&self, floors: &CostFloors, r: usize, v: NodeId) -> f64 {
-        floors.to_go[r][v] + self.terminal_floor[r]
-    }
-
     /// Offers a walk to `region`: feasible when `trace ≤ query.eta` and `risk ≤
     /// query.collision_budget`.
     fn offer(

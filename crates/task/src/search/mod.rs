@@ -1,0 +1,355 @@
+//! Forward state-space search: A*, weighted A*, greedy best-first, each optionally anytime.
+//!
+//! A search node holds a [`State`] (facts and numeric fluents) and the attachment state;
+//! duplicates are detected on all three (the attachment state through
+//! [`Attachment::state_key`]). A node reached again more cheaply is reopened, which keeps
+//! A* optimal with admissible but inconsistent heuristics (LM-cut is not consistent) and
+//! keeps the proven bound of every mode valid: while the search runs, some open node lies
+//! on an optimal path with its optimal g, so `min over open (g + h_admissible)` never
+//! exceeds the optimum (`h_admissible` = the heuristic when it is admissible, else 0).
+//!
+//! Applying an operator that reads an indirect fluent calls
+//! [`Attachment::evaluate_alternatives`] (through [`crate::outcomes::gather`], every
+//! alternative) with the trigger arguments the operator raised at start; the answer is
+//! cached by (operator, state key). **Every feasible alternative is a successor** of its
+//! own, with its own indirect values, cost and attachment state: the operator is a choice
+//! among the outcomes the attachment found, and since each is a search node like any
+//! other, A*'s optimum (and every bound below) is over all of them. The node records
+//! which alternative it took (its position), so that the plan can show that alternative's
+//! motion. An attachment without alternatives answers with its one
+//! [`Attachment::evaluate`] answer. An infeasible alternative prunes only itself. When the
+//! attachment is [`Attachment::thread_safe`], the uncached calls of one expansion run on
+//! several threads (`std::thread::scope`), unless its calls turn out quicker than a thread
+//! costs to start.
+//!
+//! **Dominance pruning.** When the attachment answers [`Attachment::dominates`], a new node
+//! whose facts and fluents equal those of an existing node `m` with `g(m) ≤ g(new)` and
+//! whose attachment state is dominated by `m`'s is dropped. Only nodes of the same
+//! [`Attachment::dominance_key`] are compared (the attachment promises that states of
+//! different keys never dominate each other), so a new node is tested against its class,
+//! not against every node of its facts. That is sound: the facts and
+//! fluents being equal, every operator sequence applicable after the new node is applicable
+//! after `m` (the attachment promises that a continuation feasible from the dominated state
+//! is feasible from the dominating one, at no greater cost), so the best solution through
+//! `m` costs no more than the best through the new node, and `m` is never dropped itself.
+//!
+//! **Anytime.** With [`Options::anytime`] a search does not stop at its first plan: goal
+//! nodes are kept as the incumbent and not expanded, and every node popped whose
+//! `g + h_admissible` is not below the incumbent's g is dropped (action costs are
+//! non-negative, so nothing beyond it can be cheaper). Each better plan is reported to
+//! [`Options::on_plan`] as soon as it is generated. When the open list runs dry the
+//! incumbent is optimal: every dropped node was bounded by it, was a dead end, or was
+//! dominated. A limit or Ctrl-C returns the incumbent as the best plan so far. A* with an
+//! admissible heuristic is optimal at its first plan, so there it changes nothing.
+//!
+//! The search is split by concern: the open list ([`open_list`]), the node registry with
+//! its duplicate and dominance index ([`registry`]), the successor generator
+//! ([`successors`]), the heuristic cache ([`heuristic_cache`]), the attachment-call cache
+//! ([`attachment_calls`]), the expansion of one node ([`expansion`]), the driver that pops,
+//! checks limits and ends the search ([`driver`]), and the replay of a path into a plan
+//! ([`plan_extraction`]).
+
+mod attachment_calls;
+mod driver;
+mod expansion;
+mod heuristic_cache;
+mod open_list;
+mod plan_extraction;
+mod registry;
+mod successors;
+
+pub use driver::search;
+pub use plan_extraction::round_to_grid;
+
+use crate::attachment::{AttachmentError, AttachmentState};
+use crate::heuristic::HeuristicKind;
+use crate::task::OpId;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// Which search algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchKind {
+    /// A*: optimal with an admissible heuristic. Ties on f are broken on lower h.
+    AStar,
+    /// Weighted A* (f = g + w·h); with an admissible heuristic the cost is within w of
+    /// the optimum. Uses preferred operators when the heuristic gives them.
+    WeightedAStar,
+    /// Greedy best-first on h (ties on lower g), with preferred operators.
+    Greedy,
+}
+
+impl std::str::FromStr for SearchKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "astar" => Ok(SearchKind::AStar),
+            "wastar" => Ok(SearchKind::WeightedAStar),
+            "gbfs" => Ok(SearchKind::Greedy),
+            other => Err(format!(
+                "unknown search `{other}` (expected astar, wastar or gbfs)"
+            )),
+        }
+    }
+}
+
+/// Limits that stop a search cleanly.
+#[derive(Debug, Clone, Default)]
+pub struct Limits {
+    /// Maximum number of expanded nodes.
+    pub max_nodes: Option<u64>,
+    /// Maximum wall-clock time.
+    pub time_limit: Option<Duration>,
+    /// Maximum (estimated) memory of the search space in bytes.
+    pub max_memory: Option<u64>,
+    /// Set from outside (e.g. a Ctrl-C handler) to stop the search.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// Search options.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The algorithm.
+    pub search: SearchKind,
+    /// The heuristic.
+    pub heuristic: HeuristicKind,
+    /// The weight of weighted A* (ignored otherwise).
+    pub weight: f64,
+    /// Limits.
+    pub limits: Limits,
+    /// Threads for attachment calls (1 = serial); used only when the attachment is
+    /// thread-safe.
+    pub threads: usize,
+    /// Keep searching after the first plan, for better ones, until the incumbent is proven
+    /// optimal or a limit stops the search (see the module docs).
+    pub anytime: bool,
+    /// Called whenever the best plan in hand improves (in every mode; with
+    /// [`Options::anytime`] once per improvement until the search ends).
+    pub on_plan: Option<PlanHook>,
+}
+
+/// The function behind a [`PlanHook`].
+pub type PlanCallback = dyn Fn(&Plan, &Stats) + Send + Sync;
+
+/// A callback for [`Options::on_plan`]: the new best plan and the counters so far.
+#[derive(Clone)]
+pub struct PlanHook(pub Arc<PlanCallback>);
+
+impl std::fmt::Debug for PlanHook {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PlanHook")
+    }
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            search: SearchKind::AStar,
+            heuristic: HeuristicKind::LmCut,
+            weight: 2.0,
+            limits: Limits::default(),
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            anytime: false,
+            on_plan: None,
+        }
+    }
+}
+
+/// One action of a plan in the sequential schedule.
+#[derive(Debug, Clone)]
+pub struct PlanStep {
+    /// The ground operator.
+    pub op: OpId,
+    /// Start time.
+    pub start: f64,
+    /// Duration (0 for an instantaneous action).
+    pub duration: f64,
+    /// The attachment state before the step (for asking the attachment for the motion
+    /// plan behind it), when an attachment was called.
+    pub attachment_state: Option<AttachmentState>,
+    /// The indirect values the attachment answered for this step.
+    pub indirect_values: Option<Vec<f64>>,
+    /// Which of the call's alternatives the step took: its position among every
+    /// alternative [`crate::outcomes::gather`] returns for the step's call (0 for an
+    /// attachment without alternatives).
+    pub alternative: Option<usize>,
+}
+
+/// A plan with its cost.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The steps, in order; successive actions are [`crate::task::EPSILON`] apart.
+    pub steps: Vec<PlanStep>,
+    /// The metric's value at the end of the plan, as PDDL states it (not negated).
+    pub metric: f64,
+    /// The end time of the last action.
+    pub makespan: f64,
+}
+
+/// Which limit stopped a search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limit {
+    /// `max_nodes`.
+    Nodes,
+    /// `time_limit`.
+    Time,
+    /// `max_memory`.
+    Memory,
+    /// The stop flag.
+    Interrupted,
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Limit::Nodes => "node limit",
+            Limit::Time => "time limit",
+            Limit::Memory => "memory limit",
+            Limit::Interrupted => "interrupted",
+        })
+    }
+}
+
+/// How a search ended.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// A plan was found.
+    Solved {
+        /// The plan.
+        plan: Plan,
+        /// Whether it is proven optimal (A* with an admissible heuristic).
+        optimal: bool,
+    },
+    /// The search space was exhausted: no plan exists (given the attachment's answers).
+    Unsolvable,
+    /// A limit was reached.
+    LimitReached {
+        /// Which.
+        limit: Limit,
+        /// The best plan seen so far (a goal node generated but not yet expanded).
+        best: Option<Plan>,
+    },
+}
+
+/// Counters of a search.
+#[derive(Debug, Clone, Default)]
+pub struct Stats {
+    /// Nodes expanded.
+    pub expanded: u64,
+    /// Nodes generated (successors created, duplicates included).
+    pub generated: u64,
+    /// Heuristic evaluations.
+    pub evaluated: u64,
+    /// Attachment calls made (cache misses).
+    pub attachment_calls: u64,
+    /// Attachment answers served from the cache.
+    pub cache_hits: u64,
+    /// Feasible alternatives over all attachment calls (cache misses): each a successor.
+    pub alternatives: u64,
+    /// The most feasible alternatives one call answered.
+    pub max_alternatives: u64,
+    /// `alternatives_per_call[n]`: how many calls answered `n` feasible alternatives.
+    pub alternatives_per_call: Vec<u64>,
+    /// Successors pruned because the attachment said infeasible.
+    pub pruned_infeasible: u64,
+    /// Successors pruned by attachment-state dominance.
+    pub pruned_dominated: u64,
+    /// Dead ends recognised by the heuristic.
+    pub dead_ends: u64,
+    /// Estimated peak memory of the search space, bytes.
+    pub memory_bytes: u64,
+    /// Wall-clock time.
+    pub time: Duration,
+}
+
+/// The result of a search.
+#[derive(Debug, Clone)]
+pub struct SearchResult {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// A proven lower bound on the optimal metric value (in the minimised sense: for a
+    /// `maximize` metric, the bound on its negation), when one is known.
+    pub bound: Option<f64>,
+    /// Counters.
+    pub stats: Stats,
+    /// Name of the heuristic used.
+    pub heuristic: &'static str,
+    /// Heuristic value of the initial state (`None`: dead end).
+    pub initial_h: Option<f64>,
+}
+
+/// A search that could not be carried out.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// The attachment failed.
+    #[error(transparent)]
+    Attachment(#[from] AttachmentError),
+    /// A step decreased the metric being minimised.
+    #[error(
+        "not supported: `{action}` lowers the metric being minimised by {amount} (negative action costs)"
+    )]
+    NegativeCost {
+        /// The action.
+        action: String,
+        /// By how much.
+        amount: f64,
+    },
+    /// The metric is undefined in the initial state.
+    #[error("the metric is undefined in the initial state (a fluent it reads has no value)")]
+    UndefinedMetric,
+    /// The attachment answered NaN or an infinity for a feasible motion.
+    #[error(
+        "attachment `{attachment}` answered non-finite values {values:?} for `{action}` (an infeasible motion must be answered as infeasible)"
+    )]
+    NonFiniteAnswer {
+        /// Attachment name.
+        attachment: String,
+        /// The action.
+        action: String,
+        /// The values received.
+        values: Vec<f64>,
+    },
+    /// The attachment answered with the wrong number of values.
+    #[error(
+        "attachment `{attachment}` answered {got} values for `{action}`, expected {expected} (one per indirect fluent)"
+    )]
+    BadAnswer {
+        /// Attachment name.
+        attachment: String,
+        /// The action.
+        action: String,
+        /// Values received.
+        got: usize,
+        /// Values expected.
+        expected: usize,
+    },
+}
+
+impl Stats {
+    /// The median number of feasible alternatives per attachment call (the lower median;
+    /// `None` without calls).
+    pub fn median_alternatives(&self) -> Option<u64> {
+        let calls: u64 = self.alternatives_per_call.iter().sum();
+        let middle = calls.checked_sub(1)? / 2;
+        let mut seen = 0;
+        for (n, &count) in self.alternatives_per_call.iter().enumerate() {
+            seen += count;
+            if seen > middle {
+                return Some(n as u64);
+            }
+        }
+        None
+    }
+}
+
+impl Options {
+    fn heuristic_name(&self) -> &'static str {
+        match self.heuristic {
+            HeuristicKind::Blind => "blind",
+            HeuristicKind::HMax => "hmax",
+            HeuristicKind::LmCut => "lmcut",
+            HeuristicKind::Ff => "ff",
+        }
+    }
+}

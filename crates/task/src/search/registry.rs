@@ -1,0 +1,171 @@
+//! The node registry: every node generated, the duplicate index over (state, attachment
+//! state key) and the dominance classes over (state, dominance key).
+
+use crate::attachment::AttachmentState;
+use crate::task::{OpId, State};
+use std::collections::HashMap;
+use std::hash::{BuildHasher, RandomState};
+
+/// One search node.
+pub(super) struct Node {
+    pub(super) state: State,
+    pub(super) att: AttachmentState,
+    pub(super) att_key: Vec<u8>,
+    pub(super) parent: usize,
+    pub(super) op: OpId,
+    pub(super) g: f64,
+    pub(super) h: f64,
+    pub(super) time: f64,
+    pub(super) length: u32,
+    pub(super) duration: f64,
+    pub(super) indirect: Option<Vec<f64>>,
+    pub(super) alternative: Option<usize>,
+    /// [`crate::attachment::Attachment::dominance_key`] of `att` (empty while dominance pruning is off).
+    pub(super) dominance_key: Vec<u8>,
+    pub(super) open: bool,
+}
+
+/// The parent of the initial node.
+pub(super) const NO_PARENT: usize = usize::MAX;
+/// Estimated bytes of a node besides its state and keys.
+pub(super) const NODE_OVERHEAD: u64 = 160;
+
+fn node_hash(hasher: &RandomState, state: &State, key: &[u8]) -> u64 {
+    hasher.hash_one((state, key))
+}
+
+/// The hash of a dominance class: the state (facts and fluents) and the dominance key,
+/// so that finding a new node's class costs one lookup however many classes its facts
+/// have.
+fn core_hash(hasher: &RandomState, state: &State, dominance_key: &[u8]) -> u64 {
+    hasher.hash_one((state, dominance_key))
+}
+
+/// The nodes of one state (facts and fluents) and one [`crate::attachment::Attachment::dominance_key`], for
+/// dominance tests: a representative node of that class, and every node of it with its
+/// cost `g` when it was stored, in
+/// order of that cost, so that a new node is compared only with those no costlier than
+/// itself. (A node reopened at a lower cost keeps its old place: it is then compared a
+/// little less often, which loses pruning, never soundness.)
+struct DominanceGroup {
+    representative: usize,
+    by_cost: Vec<(f64, usize)>,
+}
+
+impl DominanceGroup {
+    fn insert(&mut self, g: f64, id: usize) {
+        let at = self.by_cost.partition_point(|&(other, _)| other <= g);
+        self.by_cost.insert(at, (g, id));
+    }
+
+    /// The nodes stored with a cost of at most `g`.
+    fn no_costlier_than(&self, g: f64) -> impl Iterator<Item = usize> + '_ {
+        self.by_cost
+            .iter()
+            .take_while(move |&&(other, _)| other <= g)
+            .map(|&(_, id)| id)
+    }
+}
+
+/// The group of `state` and dominance key `key` among the groups of one state hash.
+fn same_state<'g>(
+    groups: &'g mut [DominanceGroup],
+    nodes: &[Node],
+    state: &State,
+    key: &[u8],
+) -> Option<&'g mut DominanceGroup> {
+    groups.iter_mut().find(|g| {
+        let n = &nodes[g.representative];
+        n.state == *state && n.dominance_key == key
+    })
+}
+
+/// `min over open (g + h_admissible)`, and the incumbent's g: a lower bound on the optimum
+/// in the minimised sense, without the initial metric value added.
+pub(super) fn open_bound(
+    nodes: &[Node],
+    admissible: bool,
+    incumbent: Option<usize>,
+) -> Option<f64> {
+    let mut bound = f64::INFINITY;
+    for n in nodes.iter().filter(|n| n.open) {
+        bound = bound.min(n.g + if admissible { n.h } else { 0.0 });
+    }
+    if let Some(i) = incumbent {
+        bound = bound.min(nodes[i].g);
+    }
+    bound.is_finite().then_some(bound)
+}
+
+/// Every node generated, indexed for duplicate detection and for dominance tests.
+pub(super) struct Registry {
+    /// The nodes, by id (the initial node is 0).
+    pub(super) nodes: Vec<Node>,
+    hasher: RandomState,
+    index: HashMap<u64, Vec<usize>>,
+    // Nodes grouped by exact state (facts and fluents) and dominance key, for dominance:
+    // one lookup and equality test find the group, then only attachment states are
+    // compared.
+    by_core: HashMap<u64, Vec<DominanceGroup>>,
+}
+
+impl Registry {
+    pub(super) fn new() -> Self {
+        Registry {
+            nodes: Vec::new(),
+            hasher: RandomState::new(),
+            index: HashMap::new(),
+            by_core: HashMap::new(),
+        }
+    }
+
+    /// The node of `state` and attachment state key `key`, if one was generated.
+    pub(super) fn find(&self, state: &State, key: &[u8]) -> Option<usize> {
+        let hash = node_hash(&self.hasher, state, key);
+        self.index.get(&hash).and_then(|ids| {
+            ids.iter()
+                .copied()
+                .find(|&i| self.nodes[i].state == *state && self.nodes[i].att_key == key)
+        })
+    }
+
+    /// The stored nodes of `state` and dominance class `class` whose cost was at most `g`
+    /// when they were stored, cheapest first.
+    pub(super) fn no_costlier_than(&self, state: &State, class: &[u8], g: f64) -> Vec<usize> {
+        let core = core_hash(&self.hasher, state, class);
+        self.by_core
+            .get(&core)
+            .and_then(|groups| {
+                groups.iter().find(|grp| {
+                    let n = &self.nodes[grp.representative];
+                    n.state == *state && n.dominance_key == class
+                })
+            })
+            .map(|group| group.no_costlier_than(g).collect())
+            .unwrap_or_default()
+    }
+
+    /// Store a new node (not a duplicate) and index it; returns its id.
+    pub(super) fn insert(&mut self, node: Node) -> usize {
+        let new_id = self.nodes.len();
+        let g = node.g;
+        let hash = node_hash(&self.hasher, &node.state, &node.att_key);
+        let core = core_hash(&self.hasher, &node.state, &node.dominance_key);
+        self.nodes.push(node);
+        self.index.entry(hash).or_default().push(new_id);
+        let groups = self.by_core.entry(core).or_default();
+        match same_state(
+            groups,
+            &self.nodes,
+            &self.nodes[new_id].state,
+            &self.nodes[new_id].dominance_key,
+        ) {
+            Some(group) => group.insert(g, new_id),
+            None => groups.push(DominanceGroup {
+                representative: new_id,
+                by_cost: vec![(g, new_id)],
+            }),
+        }
+        new_id
+    }
+}

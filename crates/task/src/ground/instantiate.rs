@@ -9,12 +9,15 @@ impl Grounder<'_> {
     pub(super) fn instantiate(&mut self) -> Result<(HashSet<FactId>, Vec<Operator>), GroundError> {
         // Relaxed reachability fixpoint.
         let mut reached: HashSet<FactId> = HashSet::new();
-        let init_list: Vec<(String, Vec<String>)> = self
+        let mut init_list: Vec<(String, Vec<String>)> = self
             .init_facts
             .iter()
             .filter(|(p, _)| !self.static_preds.contains(p))
             .cloned()
             .collect();
+        // Numbered in a fixed order, not the hash set's: fact numbers decide ties in the
+        // heuristics and the search, so that a run is reproducible.
+        init_list.sort_unstable();
         for (p, args) in init_list {
             let id = self.fact_id(&p, args);
             reached.insert(id);

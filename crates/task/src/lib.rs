@@ -22,6 +22,7 @@ pub mod ground;
 pub mod heuristic;
 pub mod outcomes;
 pub mod plan_output;
+pub mod schedule;
 pub mod search;
 pub mod task;
 

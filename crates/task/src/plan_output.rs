@@ -1,7 +1,9 @@
 //! Plans in the IPC temporal format (`0.000: (goto_region r s c4) [100.000]`).
 //!
 //! Successive actions of the sequential schedule start [`crate::task::EPSILON`] after the
-//! previous one ends, which is what VAL accepts with `-t 0.001`. Instantaneous actions are
+//! previous one ends, which is what VAL accepts with `-t 0.001`; a concurrent schedule
+//! ([`crate::schedule`]) keeps ε between the happenings it orders. Lines are written in
+//! order of start time (ties in the plan's order). Instantaneous actions are
 //! written without a duration. The text is produced by the PDDL crate's plan writer.
 
 use crate::search::Plan;
@@ -11,10 +13,11 @@ use tmpnav_pddl::{Name, PlanFormat, PlanStep, Span};
 /// The plan as a [`tmpnav_pddl::Plan`] (times, durations, `cost` = the metric).
 pub fn to_pddl_plan(task: &Task, plan: &Plan) -> tmpnav_pddl::Plan {
     let name = |s: &str| Name::new(s, Span::new(0, 0));
+    let mut order: Vec<&crate::search::PlanStep> = plan.steps.iter().collect();
+    order.sort_by(|a, b| a.start.total_cmp(&b.start));
     tmpnav_pddl::Plan {
-        steps: plan
-            .steps
-            .iter()
+        steps: order
+            .into_iter()
             .map(|step| {
                 let op = &task.operators[step.op];
                 PlanStep {

@@ -14,5 +14,7 @@ mod attachment;
 mod corpus;
 #[path = "office.rs"]
 mod office;
+#[path = "schedule.rs"]
+mod schedule;
 #[path = "semantics.rs"]
 mod semantics;

@@ -218,6 +218,20 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
         search::Outcome::LimitReached { limit, .. } => Some(limit.to_string()),
         _ => None,
     };
+    // The sequential plan lifted to a partial order and scheduled at earliest start
+    // times (tasks without durative actions keep their plan): what is printed and written.
+    let scheduled = match plan
+        .map(|p| tmpnav_task::schedule::schedule(task, p))
+        .transpose()
+    {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: internal: the plan found does not replay: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let sequential = plan;
+    let plan = scheduled.as_ref().map(|s| &s.plan);
     // The search runs durative actions one after another, so an optimum it proves is one
     // among sequential schedules: a concurrent plan may be cheaper (shorter, with a
     // `total-time` metric) and is never considered. Say so wherever that is what holds.
@@ -254,6 +268,8 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             "limit": limit,
             "metric": plan.map(|p| p.metric),
             "makespan": plan.map(|p| p.makespan),
+            "sequential_metric": sequential.map(|p| p.metric),
+            "sequential_makespan": sequential.map(|p| p.makespan),
             "bound": result.bound,
             "heuristic": result.heuristic,
             "initial_h": result.initial_h,
@@ -283,19 +299,35 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             None => {}
         }
         match plan {
-            Some(p) => line.push_str(&format!(
-                " cost {} makespan {:.3} actions {};",
-                format_number(p.metric),
-                p.makespan,
-                p.steps.len()
-            )),
+            Some(p) => {
+                line.push_str(&format!(
+                    " cost {} makespan {:.3} actions {};",
+                    format_number(p.metric),
+                    p.makespan,
+                    p.steps.len()
+                ));
+                if let Some(seq) = sequential.filter(|_| task.has_durative_actions()) {
+                    line.push_str(&format!(
+                        " sequential cost {} makespan {:.3};",
+                        format_number(seq.metric),
+                        seq.makespan
+                    ));
+                }
+            }
             None if matches!(outcome, Outcome::LimitReached | Outcome::Interrupted) => {
                 line.push_str(" no plan yet;")
             }
             None => line.push_str(" no plan exists;"),
         }
         if let Some(b) = result.bound {
-            line.push_str(&format!(" proven bound {};", format_number(b)));
+            // A concurrent schedule of a `total-time` metric may beat a bound proven over
+            // sequential schedules.
+            let scope = if task.has_durative_actions() && task.metric_uses_time() {
+                " among sequential schedules"
+            } else {
+                ""
+            };
+            line.push_str(&format!(" proven bound {}{scope};", format_number(b)));
         }
         line.push_str(&format!(
             " expanded {} generated {} heuristic {} time {:.3}s",

@@ -36,3 +36,57 @@ impl SuccessorGenerator {
         out.retain(|&o| task.operators[o].pre_start.holds(state, 0.0));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    /// The generator against testing every operator, on the states of random walks through
+    /// IPC-2002 tasks (numeric and temporal: comparisons, negative conditions).
+    #[test]
+    fn the_generator_finds_exactly_the_operators_whose_start_condition_holds() {
+        let corpus =
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../pddl/tests/corpus");
+        for (dir, instance) in [
+            ("ipc-2002/depots-numeric-automatic", "instance-4"),
+            ("ipc-2002/satellite-time-automatic", "instance-5"),
+            ("ipc-2002/rovers-numeric-automatic", "instance-4"),
+            ("ipc-2002/zenotravel-time-automatic", "instance-4"),
+        ] {
+            let d = std::fs::read_to_string(corpus.join(dir).join("domain.pddl")).unwrap();
+            let p =
+                std::fs::read_to_string(corpus.join(dir).join(format!("{instance}.pddl"))).unwrap();
+            let domain = tmpnav_pddl::parse_domain(&d, "domain.pddl").unwrap();
+            let problem = tmpnav_pddl::parse_problem(&p, "problem.pddl").unwrap();
+            let task = crate::ground::ground(&domain, &problem, None).unwrap();
+            let generator = SuccessorGenerator::new(&task);
+            let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+            let mut out = Vec::new();
+            let mut checked = 0;
+            for _walk in 0..20 {
+                let mut state = task.init.clone();
+                for _step in 0..30 {
+                    let all: Vec<OpId> = (0..task.operators.len())
+                        .filter(|&o| task.operators[o].pre_start.holds(&state, 0.0))
+                        .collect();
+                    generator.applicable(&task, &state, &mut out);
+                    assert_eq!(out, all, "{dir} {instance}");
+                    checked += 1;
+                    let next: Vec<_> = all
+                        .iter()
+                        .filter_map(|&o| task.apply(&task.operators[o], &state, None).ok())
+                        .collect();
+                    if next.is_empty() {
+                        break;
+                    }
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    state = next[(seed % next.len() as u64) as usize].state.clone();
+                }
+            }
+            assert!(checked > 100, "{dir}: only {checked} states");
+        }
+    }
+}

@@ -36,6 +36,8 @@ pub enum Heuristic {
     Hmax,
     /// h_FF with helpful actions (not admissible).
     Ff,
+    /// h_FF with every action cost plus one: guides where costs are zero (not admissible).
+    FfPlusOne,
     /// 0 everywhere (admissible).
     Blind,
 }
@@ -46,6 +48,7 @@ impl From<Heuristic> for HeuristicKind {
             Heuristic::Lmcut => HeuristicKind::LmCut,
             Heuristic::Hmax => HeuristicKind::HMax,
             Heuristic::Ff => HeuristicKind::Ff,
+            Heuristic::FfPlusOne => HeuristicKind::FfPlusOne,
             Heuristic::Blind => HeuristicKind::Blind,
         }
     }

@@ -1,14 +1,16 @@
 //! Benchmark of the task planner on the IPC-2002 instances the repository ships (run by
 //! `cargo xtask bench-task`): every instance of `crates/pddl/tests/corpus/ipc-2002`, with
-//! A* (LM-cut) and greedy best-first search (h_FF, preferred operators), a time limit per
+//! A* (LM-cut) and greedy best-first search (h_FF, or h_FF over costs plus one, with
+//! preferred operators), a time limit per
 //! instance and search. For each: solved or not, wall time (grounding and search), nodes
 //! expanded, the scheduled plan's cost and makespan (and the sequential makespan), and
 //! VAL's verdict on the scheduled plan (`Validate -t 0.001`) when VAL is installed; beside
 //! them, LPG-td's first plan (`lpg -n 1`) as measured for this repository
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
-//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING] [--search astar|gbfs]`
-//! (default: 10 s, every domain, both searches).
+//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING] [--search astar|gbfs]
+//! [--gbfs-heuristic ff|ff-plus-one]` (default: 10 s, every domain, both searches, GBFS
+//! with h_FF).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -72,6 +74,7 @@ struct Total {
 }
 
 struct Args {
+    gbfs_heuristic: HeuristicKind,
     time_limit: Duration,
     domain: Option<String>,
     searches: Vec<SearchKind>,
@@ -79,6 +82,7 @@ struct Args {
 
 fn parse_args() -> Result<Args, String> {
     let mut args = Args {
+        gbfs_heuristic: HeuristicKind::Ff,
         time_limit: Duration::from_secs(10),
         domain: None,
         searches: vec![SearchKind::AStar, SearchKind::Greedy],
@@ -99,6 +103,18 @@ fn parse_args() -> Result<Args, String> {
                 args.time_limit = Duration::from_secs_f64(s);
             }
             "--domain" => args.domain = Some(value("--domain")?),
+            "--gbfs-heuristic" => {
+                let v = value("--gbfs-heuristic")?;
+                args.gbfs_heuristic = match v.as_str() {
+                    "ff" => HeuristicKind::Ff,
+                    "ff-plus-one" => HeuristicKind::FfPlusOne,
+                    _ => {
+                        return Err(format!(
+                            "--gbfs-heuristic must be ff or ff-plus-one (got `{v}`)"
+                        ));
+                    }
+                };
+            }
             "--search" => {
                 let v = value("--search")?;
                 args.searches = match v.as_str() {
@@ -130,6 +146,7 @@ fn run_one(
     domain_text: &str,
     problem_text: &str,
     search: SearchKind,
+    gbfs_heuristic: HeuristicKind,
     time_limit: Duration,
     val: Option<&Path>,
     name: &str,
@@ -142,7 +159,7 @@ fn run_one(
         search,
         heuristic: match search {
             SearchKind::AStar => HeuristicKind::LmCut,
-            _ => HeuristicKind::Ff,
+            _ => gbfs_heuristic,
         },
         limits: Limits {
             time_limit: Some(time_limit),
@@ -312,6 +329,7 @@ fn main() -> ExitCode {
                     &domain_text,
                     &problem_text,
                     search,
+                    args.gbfs_heuristic,
                     args.time_limit,
                     val.as_deref(),
                     &name,
@@ -377,8 +395,10 @@ fn main() -> ExitCode {
     {
         let sname = if *search == SearchKind::AStar {
             "A* (LM-cut)"
-        } else {
+        } else if args.gbfs_heuristic == HeuristicKind::Ff {
             "GBFS (h_FF)"
+        } else {
+            "GBFS (h_FF, costs + 1)"
         };
         let med = median(times.clone());
         let max_ratio = ratios.iter().copied().fold(f64::NAN, f64::max);

@@ -308,6 +308,10 @@ pub enum HeuristicKind {
     LmCut,
     /// The relaxed-plan heuristic with helpful actions (Hoffmann & Nebel 2001), cost-based.
     Ff,
+    /// h_FF with every action cost plus one (Fast Downward's `plusone` cost type, LAMA's
+    /// first search): it counts actions as well as their costs, so it still guides where
+    /// the costs are zero or dwarf one another. Not admissible.
+    FfPlusOne,
 }
 
 impl std::str::FromStr for HeuristicKind {
@@ -318,8 +322,9 @@ impl std::str::FromStr for HeuristicKind {
             "hmax" => Ok(HeuristicKind::HMax),
             "lmcut" => Ok(HeuristicKind::LmCut),
             "ff" => Ok(HeuristicKind::Ff),
+            "ff-plus-one" => Ok(HeuristicKind::FfPlusOne),
             other => Err(format!(
-                "unknown heuristic `{other}` (expected blind, hmax, lmcut or ff)"
+                "unknown heuristic `{other}` (expected blind, hmax, lmcut, ff or ff-plus-one)"
             )),
         }
     }
@@ -332,7 +337,14 @@ impl HeuristicKind {
             HeuristicKind::Blind => Box::new(Blind::new(relaxed)),
             HeuristicKind::HMax => Box::new(HMax { relaxed }),
             HeuristicKind::LmCut => Box::new(LmCut { relaxed }),
-            HeuristicKind::Ff => Box::new(Ff { relaxed }),
+            HeuristicKind::Ff => Box::new(Ff {
+                relaxed,
+                plus_one: false,
+            }),
+            HeuristicKind::FfPlusOne => Box::new(Ff {
+                relaxed,
+                plus_one: true,
+            }),
         }
     }
 }
@@ -614,22 +626,25 @@ impl Heuristic for LmCut {
     }
 }
 
-/// The cost-based relaxed-plan heuristic (h_FF over h_add best supporters).
+/// The cost-based relaxed-plan heuristic (h_FF over h_add best supporters), optionally
+/// with every cost plus one ([`HeuristicKind::FfPlusOne`]).
 #[derive(Debug)]
 pub struct Ff {
     relaxed: RelaxedTask,
+    plus_one: bool,
 }
 
 impl Heuristic for Ff {
     fn name(&self) -> &'static str {
-        "ff"
+        if self.plus_one { "ff-plus-one" } else { "ff" }
     }
     fn admissible(&self) -> bool {
         false
     }
     fn evaluate(&mut self, state: &State, preferred: Option<&mut Vec<OpId>>) -> Option<f64> {
         let rt = &self.relaxed;
-        let costs: Vec<f64> = rt.ops.iter().map(|o| o.cost).collect();
+        let extra = if self.plus_one { 1.0 } else { 0.0 };
+        let costs: Vec<f64> = rt.ops.iter().map(|o| o.cost + extra).collect();
         let e = explore(rt, state, &costs, Combine::Sum);
         if !goal_value(rt, &e.dist, Combine::Sum).is_finite() {
             return None;
@@ -650,7 +665,7 @@ impl Heuristic for Ff {
                 continue;
             }
             marked[o] = true;
-            h += rt.ops[o].cost;
+            h += costs[o];
             plan.push(o);
             stack.extend_from_slice(&rt.ops[o].pre);
         }

@@ -49,7 +49,8 @@ const LANDMARKS_P: &str = "(define (problem lm1) (:domain lm) (:init (= (total-c
 #[test]
 fn heuristic_values_on_a_hand_computed_task() {
     // h* = 3 + 4 + 1 = 8; h_max = max(3, 4) + 1 = 5; LM-cut finds the three landmarks
-    // {finish} (1), {get-a} (3), {get-b} (4): 8; the relaxed plan costs 8.
+    // {finish} (1), {get-a} (3), {get-b} (4): 8; the relaxed plan costs 8, and 8 + 3 with
+    // every cost plus one.
     let task = ground(LANDMARKS, LANDMARKS_P).unwrap();
     let costs = tmpnav_task::costs::lower_bounds(&task, None).unwrap();
     let mut sorted = costs.clone();
@@ -60,6 +61,7 @@ fn heuristic_values_on_a_hand_computed_task() {
         (HeuristicKind::HMax, 5.0),
         (HeuristicKind::LmCut, 8.0),
         (HeuristicKind::Ff, 8.0),
+        (HeuristicKind::FfPlusOne, 11.0),
     ] {
         let mut h = kind.build(RelaxedTask::new(&task, &costs));
         assert_eq!(h.evaluate(&task.init, None), Some(expected), "{kind:?}");

@@ -350,6 +350,7 @@ impl Options {
             HeuristicKind::HMax => "hmax",
             HeuristicKind::LmCut => "lmcut",
             HeuristicKind::Ff => "ff",
+            HeuristicKind::FfPlusOne => "ff-plus-one",
         }
     }
 }

@@ -9,7 +9,8 @@ use anyhow::{Result, bail};
 use std::process::Command;
 
 /// Run the benchmark. Arguments: an optional seed (office), then `--time-limit SECS`,
-/// `--domain SUBSTRING`, `--search astar|gbfs` (IPC-2002), `--skip-office`, `--skip-ipc`.
+/// `--domain SUBSTRING`, `--search astar|gbfs`, `--gbfs-heuristic ff|ff-plus-one` (IPC-2002),
+/// `--skip-office`, `--skip-ipc`.
 pub fn bench_task(args: &[String]) -> Result<()> {
     let mut seed: Option<&String> = None;
     let mut ipc_args: Vec<String> = Vec::new();
@@ -19,7 +20,7 @@ pub fn bench_task(args: &[String]) -> Result<()> {
         match a.as_str() {
             "--skip-office" => office = false,
             "--skip-ipc" => ipc = false,
-            "--time-limit" | "--domain" | "--search" => {
+            "--time-limit" | "--domain" | "--search" | "--gbfs-heuristic" => {
                 let Some(v) = it.next() else {
                     bail!("`{a}` needs a value");
                 };
@@ -28,8 +29,8 @@ pub fn bench_task(args: &[String]) -> Result<()> {
             s if seed.is_none() && s.parse::<u64>().is_ok() => seed = Some(a),
             other => bail!(
                 "`cargo xtask bench-task` takes [SEED] [--time-limit SECS] [--domain SUBSTRING] \
-                 [--search astar|gbfs] [--skip-office] [--skip-ipc] (got `{other}`; the seed \
-                 must be a non-negative integer)"
+                 [--search astar|gbfs] [--gbfs-heuristic ff|ff-plus-one] [--skip-office] \
+                 [--skip-ipc] (got `{other}`; the seed must be a non-negative integer)"
             ),
         }
     }

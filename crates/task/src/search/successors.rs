@@ -1,0 +1,92 @@
+//! The successor generator: which operators' start conditions hold in a state.
+
+use crate::task::{OpId, State, Task};
+
+/// Finds the operators whose start conditions hold without testing every operator: each
+/// operator is filed under one fact its start condition needs (a conjunct), and only the
+/// operators filed under facts of the state, and those needing no fact, are tested.
+pub(super) struct SuccessorGenerator {
+    by_fact: Vec<Vec<OpId>>,
+    always: Vec<OpId>,
+}
+
+impl SuccessorGenerator {
+    pub(super) fn new(task: &Task) -> Self {
+        let mut by_fact = vec![Vec::new(); task.facts.len()];
+        let mut always = Vec::new();
+        for (id, op) in task.operators.iter().enumerate() {
+            let mut needed = Vec::new();
+            op.pre_start.relaxed_facts(&mut needed);
+            match needed.first() {
+                Some(&f) => by_fact[f].push(id),
+                None => always.push(id),
+            }
+        }
+        SuccessorGenerator { by_fact, always }
+    }
+
+    pub(super) fn applicable(&self, task: &Task, state: &State, out: &mut Vec<OpId>) {
+        out.clear();
+        out.extend_from_slice(&self.always);
+        for f in state.facts() {
+            out.extend_from_slice(&self.by_fact[f]);
+        }
+        // Operator order decides ties between equal successors: keep it the task's order.
+        out.sort_unstable();
+        out.retain(|&o| task.operators[o].pre_start.holds(state, 0.0));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    /// The generator against testing every operator, on the states of random walks through
+    /// IPC-2002 tasks (numeric and temporal: comparisons, negative conditions).
+    #[test]
+    fn the_generator_finds_exactly_the_operators_whose_start_condition_holds() {
+        let corpus =
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../pddl/tests/corpus");
+        for (dir, instance) in [
+            ("ipc-2002/depots-numeric-automatic", "instance-4"),
+            ("ipc-2002/satellite-time-automatic", "instance-5"),
+            ("ipc-2002/rovers-numeric-automatic", "instance-4"),
+            ("ipc-2002/zenotravel-time-automatic", "instance-4"),
+        ] {
+            let d = std::fs::read_to_string(corpus.join(dir).join("domain.pddl")).unwrap();
+            let p =
+                std::fs::read_to_string(corpus.join(dir).join(format!("{instance}.pddl"))).unwrap();
+            let domain = tmpnav_pddl::parse_domain(&d, "domain.pddl").unwrap();
+            let problem = tmpnav_pddl::parse_problem(&p, "problem.pddl").unwrap();
+            let task = crate::ground::ground(&domain, &problem, None).unwrap();
+            let generator = SuccessorGenerator::new(&task);
+            let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+            let mut out = Vec::new();
+            let mut checked = 0;
+            for _walk in 0..20 {
+                let mut state = task.init.clone();
+                for _step in 0..30 {
+                    let all: Vec<OpId> = (0..task.operators.len())
+                        .filter(|&o| task.operators[o].pre_start.holds(&state, 0.0))
+                        .collect();
+                    generator.applicable(&task, &state, &mut out);
+                    assert_eq!(out, all, "{dir} {instance}");
+                    checked += 1;
+                    let next: Vec<_> = all
+                        .iter()
+                        .filter_map(|&o| task.apply(&task.operators[o], &state, None).ok())
+                        .collect();
+                    if next.is_empty() {
+                        break;
+                    }
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    state = next[(seed % next.len() as u64) as usize].state.clone();
+                }
+            }
+            assert!(checked > 100, "{dir}: only {checked} states");
+        }
+    }
+}

@@ -1,8 +1,9 @@
 //! The probabilistic roadmap of tmpnav and its belief-space searches.
 //!
-//! Owns: sampling roadmap nodes with a density per m² of free space and pose
-//! instantiations inside regions ([`roadmap`]), connecting them by k nearest or radius with
-//! collision-checked edges, describing each directed edge as the filters drive it, and
+//! Owns: sampling roadmap nodes with a density per m² of free space, pose instantiations
+//! inside regions and passage nodes at door centres and corridor axes ([`sampling`]),
+//! connecting them by k nearest or radius with collision-checked edges that cross doors
+//! near their centres, describing each directed edge as the filters drive it, and
 //! preparing the per-edge estimator data ([`Prepared`], e.g. the Belief Roadmap transfer);
 //! the searches from a start belief to every instantiation of every region at once
 //! ([`search`]): the paper's breadth-first search, an exact label-correcting search over
@@ -14,18 +15,22 @@
 //! [`tmpnav_world::Scenario`] ([`scenario`]) and for a simple [`OpenField`] used by tests.
 //! Searches are generic over an [`tmpnav_ekf::Estimator`] and a [`cost::MotionCost`].
 
+mod connect;
 pub mod cost;
+mod parallel;
+mod prepared;
 pub mod risk;
 pub mod roadmap;
+pub mod sampling;
 pub mod scenario;
 pub mod search;
 pub mod space;
 
 pub use cost::{MotionCost, PathLength, Uncertainty, UncertaintyAndDistance};
+pub use prepared::Prepared;
 pub use risk::RiskModel;
-pub use roadmap::{
-    BuildTimings, Connection, Edge, Node, NodeKind, Prepared, Roadmap, RoadmapConfig,
-};
+pub use roadmap::{BuildTimings, Connection, Edge, Node, NodeKind, Roadmap, RoadmapConfig};
+pub use sampling::{Passage, PassageKind};
 pub use search::{
     BfsTree, CostFloors, DEFAULT_EPSILON, ExactOptions, FrontCeiling, ParetoResult, Query,
     RegionAnswer, RegionOutcome, SearchResult, SearchStats, bfs, bfs_on_tree, exact, exact_with,

@@ -128,6 +128,7 @@ pub fn roadmap_config(scenario: &Scenario) -> RoadmapConfig {
             tmpnav_world::UpdateAt::Steps => UpdateAt::Steps,
         },
         seed: p.seed,
+        passage_width: p.passage_width,
     }
 }
 

@@ -27,6 +27,7 @@ fn config() -> RoadmapConfig {
         step_length: 0.5,
         update_at: UpdateAt::Nodes,
         seed: 7,
+        passage_width: 0.0,
     }
 }
 

@@ -8,6 +8,8 @@
 mod instantiations;
 #[path = "oracle.rs"]
 mod oracle;
+#[path = "passages.rs"]
+mod passages;
 #[path = "risk.rs"]
 mod risk;
 #[path = "roadmap.rs"]

@@ -45,6 +45,8 @@ pub const GOAL_MARGIN: f64 = 0.5;
 /// `planner.collision_probability` is absent (config1 and the `bfs` search have none
 /// unless given).
 pub const COLLISION_PROBABILITY: f64 = 0.2;
+/// `planner.passage_width` when absent (m): 0, uniform samples only (the paper's roadmap).
+pub const PASSAGE_WIDTH: f64 = 0.0;
 /// Map `mode` of a ROS map_server YAML when absent.
 pub const MAP_MODE: &str = "trinary";
 /// Map `negate` when absent.
@@ -72,6 +74,9 @@ pub mod limits {
     /// Largest accepted connection `radius` (m): with the density cap, a larger radius
     /// connects nearly every pair of a floor's nodes (billions of swept-disc checks).
     pub const MAX_RADIUS: f64 = 100.0;
+    /// Largest accepted `planner.passage_width` (m): passages are doors and narrow
+    /// corridors; a wider "passage" would put bridge-test nodes across whole rooms.
+    pub const MAX_PASSAGE_WIDTH: f64 = 10.0;
     /// Smallest clearance between a landmark and a wall (m): a landmark on a wall line would
     /// make line-of-sight tests depend on rounding.
     pub const LANDMARK_WALL_CLEARANCE: f64 = 0.01;
@@ -154,6 +159,11 @@ pub const DEFAULTS: &[DefaultRow] = &[
         "planner.collision_probability",
         "none",
         "bound on each motion's collision-risk sum, in (0, 1]; none: 0.2 for config3/config4 with search=exact, else off",
+    ),
+    row(
+        "planner.passage_width",
+        "0.0",
+        "gaps up to this wide (m) get passage nodes (door centres, corridor axes); 0: uniform samples only",
     ),
     row("landmarks[i].label", "the id", "text shown in pictures"),
     row(

@@ -166,6 +166,11 @@ pub struct Planner {
     /// ([`crate::defaults::COLLISION_PROBABILITY`] for the uncertainty-aware ones with the
     /// exact search, off for `bfs` and for path length).
     pub collision_probability: Option<f64>,
+    /// Gaps between walls up to this wide (m, wall to wall) get passage nodes: a node at
+    /// each door's centre and on its axis either side, nodes along narrow corridors' axes,
+    /// and roadmap edges cross a door only near its centre (`tmpnav_prm::sampling`);
+    /// 0: uniform samples only, as the paper's roadmap.
+    pub passage_width: f64,
 }
 
 impl Planner {
@@ -229,6 +234,17 @@ impl Planner {
             return Err(ScenarioError::invalid(
                 "planner.collision_probability",
                 format!("must be in (0, 1] (got {p})"),
+            ));
+        }
+        check_non_negative("planner.passage_width", self.passage_width)?;
+        if self.passage_width > limits::MAX_PASSAGE_WIDTH {
+            return Err(ScenarioError::invalid(
+                "planner.passage_width",
+                format!(
+                    "{} m is beyond the limit of {} m (a passage is a door or a narrow corridor)",
+                    self.passage_width,
+                    limits::MAX_PASSAGE_WIDTH
+                ),
             ));
         }
         Ok(())
@@ -601,6 +617,7 @@ impl Scenario {
             observations: ps.observations,
             seed: ps.seed,
             collision_probability: ps.collision_probability,
+            passage_width: ps.passage_width,
         };
         planner.validate()?;
         if ps.step_length > bounds.width().max(bounds.height()) {

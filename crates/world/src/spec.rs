@@ -244,6 +244,9 @@ pub struct PlannerSpec {
     /// default (see `Planner::collision_probability`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub collision_probability: Option<f64>,
+    /// Gaps up to this wide (m) get passage nodes; 0: uniform samples only.
+    #[serde(default = "passage_width")]
+    pub passage_width: f64,
 }
 
 impl Default for PlannerSpec {
@@ -261,10 +264,14 @@ impl Default for PlannerSpec {
             clearance: d::CLEARANCE,
             goal_margin: d::GOAL_MARGIN,
             collision_probability: None,
+            passage_width: d::PASSAGE_WIDTH,
         }
     }
 }
 
+fn passage_width() -> f64 {
+    d::PASSAGE_WIDTH
+}
 fn robot_radius() -> f64 {
     d::ROBOT_RADIUS
 }

@@ -479,6 +479,16 @@ fn every_planner_limit_is_enforced_with_the_field_named() {
             "planner.collision_probability: must be in (0, 1] (got 1.01)",
         ),
         (
+            "passage_width",
+            json!(-0.5),
+            "planner.passage_width: must not be negative",
+        ),
+        (
+            "passage_width",
+            json!(25.0),
+            "planner.passage_width: 25 m is beyond the limit of 10 m",
+        ),
+        (
             "clearance",
             json!(-0.1),
             "planner.clearance: must not be negative",

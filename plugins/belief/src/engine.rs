@@ -824,6 +824,7 @@ impl Engine {
             }
             Some(NodeKind::Start) => "start".to_owned(),
             Some(NodeKind::Sample) => format!("node{node}"),
+            Some(NodeKind::Passage) => format!("passage{node}"),
             None => format!("node{node}?"),
         }
     }

@@ -102,6 +102,7 @@ pub const KEYS: &[&str] = &[
     "step_length",
     "eta",
     "collision_probability",
+    "passage_width",
     "search",
     "update_at",
     "observations",
@@ -182,6 +183,8 @@ impl Params {
                 "collision_probability" => {
                     planner.collision_probability = Some(number(key, value, "a number")?)
                 }
+                // Any number: the range is the world's check, below.
+                "passage_width" => planner.passage_width = number(key, value, "a number")?,
                 "search" => {
                     search = match value {
                         "bfs" => SearchMode::Bfs,
@@ -332,6 +335,7 @@ mod tests {
             observations: Observations::Ml,
             seed: 7,
             collision_probability: None,
+            passage_width: 0.0,
         }
     }
 
@@ -421,6 +425,21 @@ mod tests {
                 "collision_probability",
                 "NaN",
                 "parameter `collision_probability`: must be in (0, 1] (got NaN)",
+            ),
+            (
+                "passage_width",
+                "-1",
+                "parameter `passage_width`: must not be negative",
+            ),
+            (
+                "passage_width",
+                "11",
+                "parameter `passage_width`: 11 m is beyond the limit of 10 m",
+            ),
+            (
+                "passage_width",
+                "wide",
+                "parameter `passage_width`: expected a number, got `wide`",
             ),
         ] {
             let err = Params::parse(&[(key, value)], &planner()).unwrap_err();

@@ -8,7 +8,7 @@ use tmpnav_ekf::{Belief, Estimator};
 use super::{
     Board, Query, RegionAnswer, SearchResult, SearchStats, outcomes, regions_of_nodes, validate,
 };
-use crate::{NodeId, PrmError, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
 /// The paper's breadth-first search (see the module docs for exactly what it does).
 /// Builds the tree first; callers that search from one node many times (with other

@@ -65,7 +65,7 @@ use super::{
     Board, CostFloors, Open, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
     better_outcome, bfs, drop_unreachable, outcomes, regions_of_nodes, validate,
 };
-use crate::{NodeId, PrmError, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
 /// Options of [`exact`].
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -9,7 +9,7 @@ use tmpnav_ekf::{Belief, Estimator};
 
 use super::Open;
 use super::loewner::Sym3;
-use crate::{NodeId, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+use crate::{NodeId, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
 /// Lower bounds of the cost to go that hold from *any* start belief, per region and node,
 /// for a monotone estimator and cost; built once per roadmap and cost and shared by every

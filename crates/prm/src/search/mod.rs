@@ -56,7 +56,7 @@ use std::time::Duration;
 
 use tmpnav_ekf::{Belief, Estimator};
 
-use crate::{NodeId, PrmError, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
 /// Where a search starts and what it must satisfy.
 #[derive(Debug, Clone, PartialEq)]

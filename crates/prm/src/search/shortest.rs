@@ -7,7 +7,7 @@ use std::time::Instant;
 use tmpnav_ekf::{Belief, Estimator};
 
 use super::{Board, Open, Query, RegionAnswer, SearchResult, SearchStats, outcomes, validate};
-use crate::{NodeId, PrmError, roadmap::Prepared, roadmap::Roadmap};
+use crate::{NodeId, PrmError, prepared::Prepared, roadmap::Roadmap};
 
 /// Dijkstra on edge length from the start; each region takes its shortest feasible
 /// instantiation, with beliefs propagated along that path. The cost is the path length.

@@ -96,6 +96,9 @@ pub(crate) fn run(bench: &mut Bench) -> Result<(f64, String)> {
                         bar.set_message(label.clone());
                         let mut params = vec![
                             ("density", d.to_string()),
+                            // The paper's Table 1 grid: uniform samples at density d only,
+                            // whatever the scenario's passage_width.
+                            ("passage_width", "0".to_owned()),
                             ("seed", seed.to_string()),
                             ("search", search.to_owned()),
                         ];

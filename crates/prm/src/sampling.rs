@@ -47,6 +47,10 @@ const CLEARANCE_SLACK: f64 = 1e-6;
 const DOOR_WIDENING: f64 = 1.05;
 /// An edge may cross a door's gap at most this share of the gap's width from its centre.
 pub const DOOR_TOLERANCE: f64 = 0.05;
+/// An edge that crosses (or ends on) a door's gap must run within this angle (rad, 30°)
+/// of the door's axis, so that the robot passes a door straight rather than at a slant
+/// that brings a jamb within its position error.
+pub const DOOR_ANGLE: f64 = std::f64::consts::FRAC_PI_6;
 
 /// Draws a point uniformly in the rectangle `lo`–`hi`.
 pub(crate) fn draw(rng: &mut ChaCha8Rng, lo: &Point2<f64>, hi: &Point2<f64>) -> Point2<f64> {
@@ -148,8 +152,9 @@ impl Passage {
         Vector2::new(-d.y, d.x)
     }
 
-    /// Whether the straight edge `a`–`b` crosses this passage's gap farther than
-    /// [`DOOR_TOLERANCE`] × width from its centre (only doors constrain edges).
+    /// Whether the straight edge `a`–`b` crosses (or touches) this passage's gap farther
+    /// than [`DOOR_TOLERANCE`] × width from its centre, or more than [`DOOR_ANGLE`] off
+    /// its axis (only doors constrain edges).
     pub(crate) fn bars(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
         if self.kind != PassageKind::Door {
             return false;
@@ -159,7 +164,8 @@ impl Passage {
             return false;
         };
         let x = p + (q - p) * t;
-        (x - self.centre).norm() > DOOR_TOLERANCE * self.width()
+        let along = (b - a).normalize().dot(&self.axis()).abs();
+        (x - self.centre).norm() > DOOR_TOLERANCE * self.width() || along < DOOR_ANGLE.cos()
     }
 }
 

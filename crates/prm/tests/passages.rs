@@ -12,13 +12,21 @@ use tmpnav_prm::{
 };
 use tmpnav_world::Scenario;
 
-/// The office's passage width: its 2 m doors, not its 4 m corridors.
+/// A passage width that takes the office's 2 m doors but not its 4 m corridors.
 const WIDTH: f64 = 2.5;
 
+/// The office at `density` with its own `planner.passage_width` (4.5 m: doors and
+/// corridors).
 fn office(density: f64) -> Scenario {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut office = Scenario::load(&root.join("scenarios/office.json")).unwrap();
+    assert_eq!(office.planner.passage_width, 4.5, "the shipped office");
     office.planner.density = density;
+    office
+}
+
+fn doors_only(density: f64) -> Scenario {
+    let mut office = office(density);
     office.planner.passage_width = WIDTH;
     office
 }
@@ -116,9 +124,16 @@ fn the_oracle_finds_the_ten_office_doors() {
 
 #[test]
 fn every_office_door_has_a_passage_node_at_its_centre() {
-    for density in [0.5, 1.5] {
-        let s = office(density);
+    for (s, doors_alone) in [
+        (doors_only(0.5), true),
+        (doors_only(1.5), true),
+        (office(1.5), false),
+    ] {
         let roadmap = build(&s, 2);
+        let what = format!(
+            "d = {}, width {}",
+            s.planner.density, s.planner.passage_width
+        );
         for door in doors(&s.wall_segments()) {
             let c = door.centre();
             let nearest = roadmap
@@ -129,17 +144,39 @@ fn every_office_door_has_a_passage_node_at_its_centre() {
                 .fold(f64::INFINITY, f64::min);
             assert!(
                 nearest <= 0.1,
-                "d = {density}: door at {c:?}: nearest passage node {nearest} m away"
+                "{what}: door at {c:?}: nearest passage node {nearest} m away"
             );
             let passage = roadmap
                 .passages
                 .iter()
                 .find(|p| (p.centre - c).norm() <= 0.1)
                 .expect("a passage at the door");
-            assert_eq!(passage.kind, PassageKind::Door, "{c:?}");
+            assert_eq!(passage.kind, PassageKind::Door, "{what}: {c:?}");
         }
-        // The office's corridors are 4 m wide: no passage but its doors.
-        assert_eq!(roadmap.passages.len(), 10, "{:?}", roadmap.passages);
+        let doors_found = roadmap
+            .passages
+            .iter()
+            .filter(|p| p.kind == PassageKind::Door)
+            .count();
+        assert_eq!(doors_found, 10, "{what}: {:?}", roadmap.passages);
+        if doors_alone {
+            // The office's corridors are 4 m wide: no passage but its doors.
+            assert_eq!(roadmap.passages.len(), 10, "{what}: {:?}", roadmap.passages);
+        } else {
+            // With 4.5 m the north and south corridors get axis points (y = 17 and 8).
+            let corridor: Vec<_> = roadmap
+                .passages
+                .iter()
+                .filter(|p| p.kind == PassageKind::Corridor)
+                .collect();
+            assert!(corridor.len() > 10, "{what}: {corridor:?}");
+            for axis in [8.0, 17.0] {
+                assert!(
+                    corridor.iter().any(|p| (p.centre.y - axis).abs() < 1e-6),
+                    "{what}: no point of the corridor axis y = {axis}"
+                );
+            }
+        }
     }
 }
 
@@ -179,10 +216,12 @@ fn passage_centres_are_free_and_centred_in_their_gaps() {
 }
 
 /// For every edge of `roadmap` that crosses one of `doors` (an independent crossing test:
-/// the edge's ends on either side of the door's line, and where it meets the line), how
-/// far from the door's centre it crosses; and the crossings per door.
-fn door_crossings(roadmap: &Roadmap, doors: &[Door]) -> (Vec<f64>, Vec<usize>) {
+/// the edge's ends on either side of the door's line or on it, and where it meets the
+/// line), how far from the door's centre it crosses and its angle off the door's axis
+/// (rad); and the crossings per door.
+fn door_crossings(roadmap: &Roadmap, doors: &[Door]) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
     let mut offsets = Vec::new();
+    let mut angles = Vec::new();
     let mut per_door = vec![0usize; doors.len()];
     for e in &roadmap.edges {
         let (a, b) = (roadmap.nodes[e.from].position, roadmap.nodes[e.to].position);
@@ -205,21 +244,34 @@ fn door_crossings(roadmap: &Roadmap, doors: &[Door]) -> (Vec<f64>, Vec<usize>) {
             if inside {
                 per_door[i] += 1;
                 offsets.push((x - door.centre()).norm());
+                // The angle to the door's line, from the edge's own components.
+                let (along, across) = if p.y == q.y {
+                    ((b.x - a.x).abs(), (b.y - a.y).abs())
+                } else {
+                    ((b.y - a.y).abs(), (b.x - a.x).abs())
+                };
+                angles.push(along.atan2(across));
             }
         }
     }
-    (offsets, per_door)
+    (offsets, angles, per_door)
 }
 
 #[test]
-fn edges_cross_office_doors_only_near_their_centres() {
+fn edges_cross_office_doors_only_near_their_centres_and_straight() {
     let s = office(1.5);
     let doors = doors(&s.wall_segments());
-    let (offsets, per_door) = door_crossings(&build(&s, 2), &doors);
+    let (offsets, angles, per_door) = door_crossings(&build(&s, 2), &doors);
     let worst = offsets.iter().copied().fold(0.0, f64::max);
     assert!(
         worst <= 0.1 + 1e-9,
         "an edge crosses a door {worst} m from its centre"
+    );
+    let steepest = angles.iter().copied().fold(0.0, f64::max);
+    assert!(
+        steepest <= 30f64.to_radians() + 1e-9,
+        "an edge crosses a door {}° off its axis",
+        steepest.to_degrees()
     );
     // Every cubicle door is used by some edge (each cubicle is reachable only through it).
     for (door, n) in doors.iter().zip(&per_door) {
@@ -228,7 +280,8 @@ fn edges_cross_office_doors_only_near_their_centres() {
     // The uniform sampler's edges graze the jambs: the check above can fail.
     let mut uniform = s.clone();
     uniform.planner.passage_width = 0.0;
-    let (offsets, _) = door_crossings(&build(&uniform, 2), &doors);
+    let (offsets, angles, _) = door_crossings(&build(&uniform, 2), &doors);
+    assert!(angles.iter().any(|&a| a > 30f64.to_radians()));
     let off_centre = offsets.iter().filter(|&&o| o > 0.1).count();
     assert!(
         off_centre > offsets.len() / 2,
@@ -266,7 +319,7 @@ fn the_same_seed_gives_the_same_roadmap_at_any_thread_count() {
 
 #[test]
 fn passages_add_nodes_and_leave_the_uniform_samples_as_they_were() {
-    let with = office(1.0);
+    let with = doors_only(1.0);
     let mut without = with.clone();
     without.planner.passage_width = 0.0;
     let (a, b) = (build(&with, 2), build(&without, 2));

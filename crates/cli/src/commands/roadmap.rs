@@ -1,5 +1,5 @@
-//! `tmpnav roadmap`: build a scenario's belief roadmap (samples, instantiations, collision-
-//! checked edges, per-edge drives and Belief Roadmap transfer matrices), print its size, the
+//! `tmpnav roadmap`: build a scenario's belief roadmap (samples, instantiations, passage
+//! nodes, collision-checked edges, per-edge drives and Belief Roadmap transfer matrices), print its size, the
 //! free area and the build times, and optionally draw it as SVG.
 
 use crate::exit::Outcome;
@@ -19,6 +19,10 @@ pub struct Args {
     /// Samples per m² of free space (overrides `planner.density`).
     #[arg(long, allow_negative_numbers = true)]
     pub density: Option<f64>,
+    /// Gaps up to this wide (m) get passage nodes; 0: uniform samples only (overrides
+    /// `planner.passage_width`).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub passage_width: Option<f64>,
     /// Sampling seed (overrides `planner.seed`).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -47,6 +51,22 @@ pub fn run(args: Args, verbosity: crate::output::Verbosity) -> Outcome {
         let reason = reason.strip_prefix("planner.density: ").unwrap_or(&reason);
         eprintln!("error: --density: {reason}");
         return Outcome::Usage;
+    }
+    if let Some(width) = args.passage_width {
+        let planner = tmpnav_world::Planner {
+            passage_width: width,
+            ..scenario.planner
+        };
+        // The one parameter check, as for the scenario file and --param.
+        if let Err(e) = planner.validate() {
+            let reason = e.to_string();
+            let reason = reason
+                .strip_prefix("planner.passage_width: ")
+                .unwrap_or(&reason);
+            eprintln!("error: --passage-width: {reason}");
+            return Outcome::Usage;
+        }
+        scenario.planner = planner;
     }
     if let Some(seed) = args.seed {
         scenario.planner.seed = seed;
@@ -88,6 +108,16 @@ pub fn run(args: Args, verbosity: crate::output::Verbosity) -> Outcome {
         .iter()
         .filter(|n| matches!(n.kind, NodeKind::Instance(_)))
         .count();
+    let passage_nodes = roadmap
+        .nodes
+        .iter()
+        .filter(|n| n.kind == NodeKind::Passage)
+        .count();
+    let doors = roadmap
+        .passages
+        .iter()
+        .filter(|p| p.kind == tmpnav_prm::PassageKind::Door)
+        .count();
     // Samples in closed-off pockets (a room without a door) cost time and area but can never
     // be used; say how many there are.
     let reachable = roadmap
@@ -119,6 +149,10 @@ pub fn run(args: Args, verbosity: crate::output::Verbosity) -> Outcome {
             "nodes": roadmap.nodes.len(),
             "samples": samples,
             "instantiations": instantiations,
+            "passage_width": scenario.planner.passage_width,
+            "passage_nodes": passage_nodes,
+            "passages": roadmap.passages.len(),
+            "doors": doors,
             "regions": roadmap.region_names.len(),
             "reachable_nodes": reachable,
             "directed_edges": roadmap.edges.len(),
@@ -145,10 +179,18 @@ pub fn run(args: Args, verbosity: crate::output::Verbosity) -> Outcome {
             scenario.planner.density, scenario.planner.seed
         );
         println!(
-            "nodes       {}: 1 start, {samples} samples, {instantiations} instantiations of {} regions",
+            "nodes       {}: 1 start, {samples} samples, {instantiations} instantiations of {} regions, {passage_nodes} passage nodes",
             roadmap.nodes.len(),
             roadmap.region_names.len()
         );
+        if scenario.planner.passage_width > 0.0 {
+            println!(
+                "passages    {} no wider than {} m: {doors} doors, {} corridor points",
+                roadmap.passages.len(),
+                scenario.planner.passage_width,
+                roadmap.passages.len() - doors
+            );
+        }
         println!(
             "reachable   {reachable} of {} nodes from the start",
             roadmap.nodes.len()
@@ -203,5 +245,18 @@ fn picture(scenario: &Scenario, roadmap: &Roadmap) -> Picture {
         .map(|&n| roadmap.nodes[n].position)
         .collect();
     picture.add_points("region instantiations", &instances, Palette::colour(1));
+    let passages: Vec<_> = roadmap
+        .nodes
+        .iter()
+        .filter(|n| n.kind == NodeKind::Passage)
+        .map(|n| n.position)
+        .collect();
+    if !passages.is_empty() {
+        picture.add_points(
+            "passage nodes (door centres and axes, corridor axes)",
+            &passages,
+            Palette::colour(2),
+        );
+    }
     picture
 }

@@ -305,9 +305,16 @@ fn the_same_seed_gives_the_same_roadmap_at_any_thread_count() {
     reseeded.planner.seed = 2;
     let reseeded = build(&reseeded, 2);
     assert_ne!(one.nodes, reseeded.nodes);
-    // The centres are found from the geometry: another seed finds the same doors.
-    let mut a: Vec<_> = one.passages.iter().map(|p| p.centre).collect();
-    let mut b: Vec<_> = reseeded.passages.iter().map(|p| p.centre).collect();
+    // Door centres are found from the geometry: another seed finds the same doors
+    // (corridor points lie on the same axes, but where along them depends on the draws).
+    let doors = |r: &Roadmap| -> Vec<Point2<f64>> {
+        r.passages
+            .iter()
+            .filter(|p| p.kind == PassageKind::Door)
+            .map(|p| p.centre)
+            .collect()
+    };
+    let (mut a, mut b) = (doors(&one), doors(&reseeded));
     let key = |p: &Point2<f64>| (p.x, p.y);
     a.sort_by(|p, q| key(p).partial_cmp(&key(q)).unwrap());
     b.sort_by(|p, q| key(p).partial_cmp(&key(q)).unwrap());

@@ -1,10 +1,13 @@
 //! Where roadmap nodes go: uniform samples at a density per m² of free space, pose
 //! instantiations inside regions, and passage nodes where the free space is narrow.
 //!
-//! Passage nodes follow the bridge test of Hsu et al. (2003) as OMPL's
-//! `BridgeTestValidStateSampler` does it: draw a configuration in collision, a second one a
-//! Gaussian step away, and keep the midpoint when both ends collide and the midpoint is
-//! free. A midpoint is then *centred* in its gap: it moves to the midpoint of its nearest
+//! Passage nodes follow the bridge test of Hsu et al. (2003), OMPL's
+//! `BridgeTestValidStateSampler`: a configuration in collision, a second one a Gaussian
+//! step away (σ = `passage_width` / 2), and the midpoint kept when both ends collide and
+//! the midpoint is free. Here the first end is drawn uniformly along the walls (a point on
+//! a wall collides for any disc), which spends no draws on free space or solid interiors:
+//! [`BRIDGE_TESTS_PER_M`] tests per metre of wall find every office door dozens of times.
+//! A midpoint is then *centred* in its gap: it moves to the midpoint of its nearest
 //! wall point and the nearest wall point on the opposite side, until it stays put, which
 //! puts it on the medial axis between the two walls, with the largest clearance across the
 //! gap. A centred point whose gap (wall to wall) is at most `passage_width` and whose
@@ -12,7 +15,9 @@
 //! on both sides of it along the passage (a bottleneck, e.g. a door in a wall), otherwise a
 //! point of a *corridor* axis. Centres closer than half their gap to an earlier one are
 //! merged, so a door gets one node at its centre and a corridor nodes along its axis; each
-//! door also gets a node on its axis on each side, half a gap width out, where free.
+//! door also gets a node on its axis on each side, half a gap width out, where free. The
+//! roadmap's connection then drops every edge that crosses a door's gap away from its
+//! centre or at a slant ([`Passage::bars`]), so walks pass doors through their centres.
 //!
 //! Everything is seeded and sequential except the centring, which is a pure function of
 //! each midpoint computed over threads and joined in draw order, so the nodes are the same
@@ -30,10 +35,11 @@ const DRAWS_PER_SAMPLE: usize = 200;
 /// Draws allowed per region instantiation (regions are small; a region the disc cannot
 /// fit in should fail fast with a clear message, not loop).
 const DRAWS_PER_INSTANTIATION: usize = 20_000;
-/// Bridge tests per metre of wall.
-const BRIDGE_TESTS_PER_M: f64 = 1000.0;
+/// Bridge tests per metre of wall (office: 408 000 tests, 0.2 s; each door is found by
+/// about 17 of them at 2.5 m, so missing one is very unlikely for any seed).
+pub const BRIDGE_TESTS_PER_M: f64 = 1000.0;
 /// Side (m) of the cells in which bridge midpoints count as repeats (only the first of a
-/// cell is centred: they all settle on the same passage).
+/// cell is centred: the others would settle on (nearly) the same point).
 const MIDPOINT_CELL: f64 = 0.1;
 /// Most centring moves before a midpoint is given up as not settling.
 const CENTRING_ROUNDS: usize = 3;
@@ -155,7 +161,7 @@ impl Passage {
     /// Whether the straight edge `a`–`b` crosses (or touches) this passage's gap farther
     /// than [`DOOR_TOLERANCE`] × width from its centre, or more than [`DOOR_ANGLE`] off
     /// its axis (only doors constrain edges).
-    pub(crate) fn bars(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
+    pub fn bars(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
         if self.kind != PassageKind::Door {
             return false;
         }
@@ -345,7 +351,6 @@ pub fn passages<S: Space + ?Sized>(
     let centred = parallel_map(&midpoints, threads, |&m| {
         let (c, ends) = walls.centre(m)?;
         let gap = (ends[1] - ends[0]).norm();
-
         if gap > width || walls.clearance(&c) < gap / 2.0 * (1.0 - CLEARANCE_SLACK) {
             return None;
         }

@@ -365,3 +365,91 @@ fn a_negative_passage_width_is_refused_naming_it() {
     );
     assert!(sampling::passages(&s, 0.0, 1, 1).is_empty());
 }
+
+/// Distance from `p` to the segment `a`–`b`.
+fn to_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    let ab = b - a;
+    let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+    (a + ab * t - p).norm()
+}
+
+#[test]
+fn shortest_walks_into_every_cubicle_pass_its_door_centre() {
+    let s = office(1.0);
+    let (walks, worst) = shortest_walks_past_doors(&s);
+    assert_eq!(walks, 9 * 5, "nine cubicles, five instantiations each");
+    assert!(
+        worst <= 0.1,
+        "a shortest walk passes {worst} m from its door's centre"
+    );
+    // On the uniform roadmap they do not: the check can fail.
+    let mut uniform = s.clone();
+    uniform.planner.passage_width = 0.0;
+    let (_, worst) = shortest_walks_past_doors(&uniform);
+    assert!(worst > 0.1, "{worst}");
+}
+
+/// The number of shortest walks (by length) from the start to every cubicle
+/// instantiation, and the farthest any of them passes from its cubicle's door centre.
+fn shortest_walks_past_doors(s: &Scenario) -> (usize, f64) {
+    let roadmap = build(s, 2);
+    // Dijkstra on edge length from the start, written out here (not the crate's search).
+    let n = roadmap.nodes.len();
+    let (mut dist, mut parent) = (vec![f64::INFINITY; n], vec![usize::MAX; n]);
+    let mut done = vec![false; n];
+    dist[roadmap.start] = 0.0;
+    for _ in 0..n {
+        let Some(u) = (0..n)
+            .filter(|&i| !done[i] && dist[i].is_finite())
+            .min_by(|&i, &j| dist[i].total_cmp(&dist[j]))
+        else {
+            break;
+        };
+        done[u] = true;
+        for &e in &roadmap.outgoing[u] {
+            let edge = &roadmap.edges[e];
+            let d = dist[u] + (roadmap.nodes[edge.to].position - roadmap.nodes[u].position).norm();
+            if d < dist[edge.to] {
+                dist[edge.to] = d;
+                parent[edge.to] = u;
+            }
+        }
+    }
+    let doors = doors(&s.wall_segments());
+    let (mut walks, mut worst) = (0, 0.0_f64);
+    for (r, list) in roadmap.instances.iter().enumerate() {
+        let region = &s.regions[r];
+        if region.kind != tmpnav_world::RegionKind::Cubicle {
+            continue;
+        }
+        // The region's door: the one whose centre is nearest the region's centroid.
+        let centroid = region.centroid();
+        let door = doors
+            .iter()
+            .min_by(|a, b| {
+                (a.centre() - centroid)
+                    .norm()
+                    .total_cmp(&(b.centre() - centroid).norm())
+            })
+            .expect("doors");
+        for &goal in list {
+            let mut walk = vec![goal];
+            while *walk.last().expect("a node") != roadmap.start {
+                walk.push(parent[*walk.last().expect("a node")]);
+            }
+            let nearest = walk
+                .windows(2)
+                .map(|w| {
+                    to_segment(
+                        &door.centre(),
+                        &roadmap.nodes[w[0]].position,
+                        &roadmap.nodes[w[1]].position,
+                    )
+                })
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(nearest);
+            walks += 1;
+        }
+    }
+    (walks, worst)
+}

@@ -125,6 +125,36 @@ fn counts_are_consistent_and_the_density_is_honoured() {
     assert!(parts <= seconds("total") + 1e-6, "{v:#}");
 }
 
+#[test]
+fn the_office_roadmap_has_passage_nodes_and_the_flag_turns_them_off() {
+    let v = json_summary(&["--scenario", "scenarios/office.json", "--density", "0.5"]);
+    assert_eq!(
+        v["passage_width"].as_f64(),
+        Some(4.5),
+        "the office's own setting"
+    );
+    assert_eq!(v["doors"].as_u64(), Some(10), "{v:#}");
+    let count = |v: &serde_json::Value, key: &str| v[key].as_u64().unwrap();
+    let passage_nodes = count(&v, "passage_nodes");
+    // A centre and two axis nodes per door, and the corridor points.
+    assert!(passage_nodes >= 30, "{v:#}");
+    assert_eq!(
+        1 + count(&v, "samples") + count(&v, "instantiations") + passage_nodes,
+        count(&v, "nodes")
+    );
+    let uniform = json_summary(&[
+        "--scenario",
+        "scenarios/office.json",
+        "--density",
+        "0.5",
+        "--passage-width",
+        "0",
+    ]);
+    assert_eq!(count(&uniform, "passage_nodes"), 0);
+    assert_eq!(count(&uniform, "samples"), count(&v, "samples"));
+    assert_eq!(count(&uniform, "nodes") + passage_nodes, count(&v, "nodes"));
+}
+
 /// The free area the density multiplies, against hand geometry: a 10 × 8 m room with two
 /// walls from the outer wall (x = 5, y in [0, 3] and [5, 8]) and a robot of radius 0.2.
 /// The centre keeps 0.2 m from the outer walls, a (10 − 0.4) × (8 − 0.4) = 72.96 m²
@@ -248,6 +278,20 @@ fn bad_flags_are_usage_errors() {
         "-2",
     ]);
     assert_eq!(out.status.code(), Some(2));
+    for (width, message) in [
+        ("-1", "--passage-width: must not be negative (got -1)"),
+        ("20", "--passage-width: 20 m is beyond the limit of 10 m"),
+    ] {
+        let out = tmpnav(&[
+            "roadmap",
+            "--scenario",
+            "scenarios/lab.json",
+            "--passage-width",
+            width,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{width}");
+        assert!(text(&out.stderr).contains(message), "{}", text(&out.stderr));
+    }
     let out = tmpnav(&["roadmap", "--scenario", "scenarios/lab.json", "--seed", "x"]);
     assert_eq!(out.status.code(), Some(2));
     let out = tmpnav(&["roadmap"]);

@@ -32,7 +32,7 @@ use nalgebra::{Matrix3, Vector3};
 use tmpnav_ekf::{Belief, Estimator};
 
 use super::Open;
-use crate::{EdgeId, cost::MotionCost, roadmap::Prepared, roadmap::Roadmap};
+use crate::{EdgeId, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
 /// The number of levels. Office, d = 0.5, config4, cheapest walks from the start to each
 /// region (ε = 0.1): one level leaves 1.2–1.8× the labels of two on half the regions;
@@ -269,7 +269,7 @@ fn scale_below(x: &Matrix3<f64>, y: &Matrix3<f64>) -> f64 {
 /// parallel map).
 fn parallel_map<T: Send>(n: usize, threads: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
     let ids: Vec<usize> = (0..n).collect();
-    crate::roadmap::parallel_map(&ids, threads, |&i| f(i))
+    crate::parallel::parallel_map(&ids, threads, |&i| f(i))
 }
 
 #[cfg(test)]

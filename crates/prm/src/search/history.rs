@@ -20,10 +20,11 @@
 //! consistent (a label's key never falls along an edge), so the exact search keeps its
 //! A*-order stop and its error bound with them (whose proof needs only that `to_go` is a
 //! lower bound of each label's own continuation, and the stop that keys never fall).
-//! On the office at d = 0.5 the floor from the start to a region rises from 7–43 % of the
-//! cheapest walk's cost to 15–78 %, and the cheapest-walk searches create 1.1–4.5× fewer
-//! labels (c1: 30,001 → 14,792; c6–c9, behind dark stretches the floors cannot see: about
-//! 1.1×).
+//! On the office at d = 0.5 (ε = 0.1) the cheapest-walk searches from the start create
+//! 1.1–5.4× fewer labels with them (c1: 30,001 → 14,792; c3: 5,052 → 928; c6–c9, behind
+//! dark stretches the floors cannot see: about 1.1×); a prototype of the same bound with
+//! three to six levels raised the floor from the start from 7–43 % of the cheapest walk's
+//! cost to 15–78 %.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -35,8 +36,10 @@ use super::Open;
 use crate::{EdgeId, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
 /// The number of levels. Office, d = 0.5, config4, cheapest walks from the start to each
-/// region (ε = 0.1): one level leaves 1.2–1.8× the labels of two on half the regions;
-/// three or eight give within 5 % of two's counts, for 1.3× and 6× the computing time.
+/// region (ε = 0.1): one level leaves 1.2–1.8× the labels of two on five of the eleven
+/// regions; three or eight give counts within 25 % of two's, lower on some regions and
+/// higher on others (ε-pruning depends on the order labels come), for 1.3× and 6× the
+/// computing time.
 pub(super) const HISTORY_LEVELS: usize = 2;
 
 /// Rounding allowance: every floor is lowered by this relative amount, so that the

@@ -914,6 +914,14 @@ fn pareto_fronts_dominate_every_walk() {
     );
 }
 
+/// A region's front as (walk, cost) pairs, in the front's order.
+fn front_walks(result: &tmpnav_prm::ParetoResult, region: usize) -> Vec<(Vec<usize>, f64)> {
+    result.fronts[region]
+        .iter()
+        .map(|a| (a.path.clone(), a.cost))
+        .collect()
+}
+
 /// A relative ceiling κ (the cheapest walk found by the front's own search) gives the front
 /// an absolute ceiling of κ times the cheapest walk gives: the same walks in the same
 /// order, and the same cheapest answer as the cheapest-walk search, at ε = 0 and ε = 0.1.
@@ -957,12 +965,7 @@ fn a_relative_front_ceiling_is_the_absolute_one_over_the_cheapest_walk() {
                 if relative.stats.cap_reached || absolute.stats.cap_reached {
                     continue;
                 }
-                let walks = |r: &tmpnav_prm::ParetoResult| -> Vec<(Vec<usize>, f64)> {
-                    r.fronts[region]
-                        .iter()
-                        .map(|a| (a.path.clone(), a.cost))
-                        .collect()
-                };
+                let walks = |r: &tmpnav_prm::ParetoResult| front_walks(r, region);
                 assert_eq!(
                     walks(&relative),
                     walks(&absolute),
@@ -1044,12 +1047,7 @@ fn a_search_for_every_region_gives_each_the_front_of_its_own_search() {
             if alone.stats.cap_reached {
                 continue;
             }
-            let walks = |r: &tmpnav_prm::ParetoResult| -> Vec<(Vec<usize>, f64)> {
-                r.fronts[region]
-                    .iter()
-                    .map(|a| (a.path.clone(), a.cost))
-                    .collect()
-            };
+            let walks = |r: &tmpnav_prm::ParetoResult| front_walks(r, region);
             assert_eq!(walks(&all), walks(&alone), "seed {seed}, region {region}");
             assert_eq!(
                 all.outcomes[region].answer().map(|a| a.cost),

@@ -182,21 +182,9 @@ impl CostFloors {
     /// `region` (zero when a source is an instantiation of it: the motion may be empty),
     /// from any start belief.
     pub fn from_sources(&self, roadmap: &Roadmap, sources: &[NodeId], region: usize) -> f64 {
-        sources
-            .iter()
-            .map(|&s| {
-                if roadmap
-                    .instances
-                    .get(region)
-                    .is_some_and(|l| l.contains(&s))
-                {
-                    0.0
-                } else {
-                    self.to_go(region, s)
-                }
-            })
-            .fold(f64::INFINITY, f64::min)
+        least_over_sources(roadmap, sources, region, |s| self.to_go(region, s))
     }
+
     /// [`CostFloors::from_sources`] for a motion that continues a robot's trajectory: at
     /// every source but `first` (the node of the initial belief) the belief arrived over
     /// one of the node's incoming edges, so the history floors of a walk of at least one
@@ -209,32 +197,41 @@ impl CostFloors {
         region: usize,
         first: NodeId,
     ) -> f64 {
-        if self.history.is_none() {
+        let Some(history) = &self.history else {
             return self.from_sources(roadmap, sources, region);
-        }
-        sources
-            .iter()
-            .map(|&s| {
-                if roadmap
-                    .instances
-                    .get(region)
-                    .is_some_and(|l| l.contains(&s))
-                {
-                    0.0
-                } else if s == first {
-                    self.to_go(region, s)
-                } else {
-                    roadmap
-                        .edges
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, e)| e.to == s)
-                        .map(|(id, _)| self.to_go_after(region, s, id, 1))
-                        .fold(f64::INFINITY, f64::min)
-                }
-            })
-            .fold(f64::INFINITY, f64::min)
+        };
+        least_over_sources(roadmap, sources, region, |s| {
+            if s == first {
+                self.to_go(region, s)
+            } else {
+                history.to_go_arrived(region, s)
+            }
+        })
     }
+}
+
+/// The least of `floor` over `sources`, zero at a source that is an instantiation of
+/// `region` (the motion may be empty).
+fn least_over_sources(
+    roadmap: &Roadmap,
+    sources: &[NodeId],
+    region: usize,
+    floor: impl Fn(NodeId) -> f64,
+) -> f64 {
+    sources
+        .iter()
+        .map(|&s| {
+            if roadmap
+                .instances
+                .get(region)
+                .is_some_and(|l| l.contains(&s))
+            {
+                0.0
+            } else {
+                floor(s)
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The belief on arrival over edge `id` when leaving with Σ = 0 on the edge's own heading:

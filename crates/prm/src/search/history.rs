@@ -53,6 +53,9 @@ pub(super) struct HistoryFloors {
     /// for a walk of at least `j` edges (exactly `j` below the top level) that arrived
     /// over `e`.
     to_go: Vec<Vec<Vec<f64>>>,
+    /// `arrived[r][v]`: the least level-1 floor to region `r` over the edges into `v`,
+    /// what any belief that reached `v` over an edge has at least to go.
+    arrived: Vec<Vec<f64>>,
 }
 
 impl HistoryFloors {
@@ -67,6 +70,16 @@ impl HistoryFloors {
         self.to_go[level - 1]
             .get(r)
             .and_then(|row| row.get(edge))
+            .copied()
+            .unwrap_or(f64::INFINITY)
+    }
+
+    /// The least floor to region `r` of a walk of at least one edge that ends at `node`
+    /// (over any of its incoming edges).
+    pub(super) fn to_go_arrived(&self, r: usize, node: crate::NodeId) -> f64 {
+        self.arrived
+            .get(r)
+            .and_then(|row| row.get(node))
             .copied()
             .unwrap_or(f64::INFINITY)
     }
@@ -210,7 +223,18 @@ impl HistoryFloors {
         for row in to_go.iter_mut().flatten().flatten() {
             *row *= 1.0 - ROUNDING;
         }
-        Self { to_go }
+        let arrived = to_go[0]
+            .iter()
+            .map(|row| {
+                let mut least = vec![f64::INFINITY; roadmap.nodes.len()];
+                for (e, &floor) in row.iter().enumerate() {
+                    let head = roadmap.edges[e].to;
+                    least[head] = least[head].min(floor);
+                }
+                least
+            })
+            .collect();
+        Self { to_go, arrived }
     }
 }
 

@@ -15,6 +15,8 @@ pub enum TaskSearch {
     Wastar,
     /// Greedy best-first search on h.
     Gbfs,
+    /// Greedy best-first search with deferred evaluation and boosted preferred operators.
+    LazyGbfs,
 }
 
 impl From<TaskSearch> for SearchKind {
@@ -23,6 +25,7 @@ impl From<TaskSearch> for SearchKind {
             TaskSearch::Astar => SearchKind::AStar,
             TaskSearch::Wastar => SearchKind::WeightedAStar,
             TaskSearch::Gbfs => SearchKind::Greedy,
+            TaskSearch::LazyGbfs => SearchKind::LazyGreedy,
         }
     }
 }

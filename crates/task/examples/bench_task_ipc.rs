@@ -1,16 +1,17 @@
 //! Benchmark of the task planner on the IPC-2002 instances the repository ships (run by
 //! `cargo xtask bench-task`): every instance of `crates/pddl/tests/corpus/ipc-2002`, with
-//! A* (LM-cut) and greedy best-first search (h_FF, or h_FF over costs plus one, with
-//! preferred operators), a time limit per
+//! A* (LM-cut), greedy best-first search (h_FF, or h_FF over costs plus one, with
+//! preferred operators) and its lazy variant (deferred evaluation, boosted preferred
+//! operators), a time limit per
 //! instance and search. For each: solved or not, wall time (grounding and search), nodes
 //! expanded, the scheduled plan's cost and makespan (and the sequential makespan), and
 //! VAL's verdict on the scheduled plan (`Validate -t 0.001`) when VAL is installed; beside
 //! them, LPG-td's first plan (`lpg -n 1`) as measured for this repository
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
-//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING] [--search astar|gbfs]
-//! [--gbfs-heuristic ff|ff-plus-one]` (default: 10 s, every domain, both searches, GBFS
-//! with h_FF).
+//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING]
+//! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one]` (default: 10 s, every
+//! domain, all three searches, the greedy ones with h_FF).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -85,7 +86,11 @@ fn parse_args() -> Result<Args, String> {
         gbfs_heuristic: HeuristicKind::Ff,
         time_limit: Duration::from_secs(10),
         domain: None,
-        searches: vec![SearchKind::AStar, SearchKind::Greedy],
+        searches: vec![
+            SearchKind::AStar,
+            SearchKind::Greedy,
+            SearchKind::LazyGreedy,
+        ],
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -120,7 +125,12 @@ fn parse_args() -> Result<Args, String> {
                 args.searches = match v.as_str() {
                     "astar" => vec![SearchKind::AStar],
                     "gbfs" => vec![SearchKind::Greedy],
-                    _ => return Err(format!("--search must be astar or gbfs (got `{v}`)")),
+                    "lazy-gbfs" => vec![SearchKind::LazyGreedy],
+                    _ => {
+                        return Err(format!(
+                            "--search must be astar, gbfs or lazy-gbfs (got `{v}`)"
+                        ));
+                    }
                 };
             }
             other => return Err(format!("unknown argument `{other}`")),
@@ -341,10 +351,10 @@ fn main() -> ExitCode {
                         continue;
                     }
                 };
-                let sname = if search == SearchKind::AStar {
-                    "astar"
-                } else {
-                    "gbfs"
+                let sname = match search {
+                    SearchKind::AStar => "astar",
+                    SearchKind::LazyGreedy => "lazy",
+                    _ => "gbfs",
                 };
                 println!(
                     "{:<28} {:<11} {:<5} | {:>6} {:>8.3} {:>9} {:>10} {:>9} {:>9} {:<7} | {:>7} {:>9} {:>9}",
@@ -393,12 +403,15 @@ fn main() -> ExitCode {
         ratios,
     } in &totals
     {
-        let sname = if *search == SearchKind::AStar {
-            "A* (LM-cut)"
-        } else if args.gbfs_heuristic == HeuristicKind::Ff {
-            "GBFS (h_FF)"
+        let costs = if args.gbfs_heuristic == HeuristicKind::Ff {
+            "h_FF"
         } else {
-            "GBFS (h_FF, costs + 1)"
+            "h_FF, costs + 1"
+        };
+        let sname = match search {
+            SearchKind::AStar => "A* (LM-cut)".to_owned(),
+            SearchKind::LazyGreedy => format!("lazy GBFS ({costs})"),
+            _ => format!("GBFS ({costs})"),
         };
         let med = median(times.clone());
         let max_ratio = ratios.iter().copied().fold(f64::NAN, f64::max);

@@ -96,7 +96,11 @@ fn satisficing_plans_validate_and_are_no_better_than_optimal() {
         ("gripper", "p01", 11.0),
         ("logistics", "p01", 20.0),
     ] {
-        for search in [SearchKind::Greedy, SearchKind::WeightedAStar] {
+        for search in [
+            SearchKind::Greedy,
+            SearchKind::LazyGreedy,
+            SearchKind::WeightedAStar,
+        ] {
             let got = solve_and_validate(dir, problem, search, HeuristicKind::Ff);
             assert!(got >= optimum, "{dir}/{problem} {search:?}: {got}");
         }

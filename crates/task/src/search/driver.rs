@@ -10,7 +10,6 @@ use super::successors::SuccessorGenerator;
 use super::{Limit, Options, Outcome, SearchError, SearchKind, SearchResult, Stats};
 use crate::attachment::{Attachment, AttachmentState};
 use crate::costs;
-use crate::heuristic::RelaxedTask;
 use crate::task::{EPSILON, OpId, Task};
 use std::collections::HashMap;
 use std::sync::atomic::Ordering;
@@ -27,6 +26,8 @@ pub(super) struct Search<'a> {
     pub(super) parallel: bool,
     pub(super) use_dominance: bool,
     pub(super) use_preferred: bool,
+    /// Deferred evaluation ([`SearchKind::LazyGreedy`]).
+    pub(super) lazy: bool,
     weight: f64,
     pub(super) successors: SuccessorGenerator,
     pub(super) h_cache: HeuristicCache,
@@ -45,6 +46,7 @@ impl Search<'_> {
     pub(super) fn priority(&self, g: f64, h: f64) -> (Key, Key) {
         match self.options.search {
             SearchKind::Greedy => (Key(h), Key(g)),
+            SearchKind::LazyGreedy => (Key(h), Key(0.0)),
             _ => (Key(g + self.weight * h), Key(h)),
         }
     }
@@ -89,13 +91,15 @@ pub fn search(
     let started = Instant::now();
     let attachment = attachment.filter(|_| task.operators.iter().any(|o| o.calls_attachment));
     let lower = costs::lower_bounds(task, attachment)?;
-    let heuristic = options.heuristic.build(RelaxedTask::new(task, &lower));
+    let heuristic = options
+        .heuristic
+        .build(options.heuristic.relax(task, &lower));
     let admissible = heuristic.admissible();
     let use_preferred = options.search != SearchKind::AStar;
     let weight = match options.search {
         SearchKind::AStar => 1.0,
         SearchKind::WeightedAStar => options.weight.max(1.0),
-        SearchKind::Greedy => 0.0,
+        SearchKind::Greedy | SearchKind::LazyGreedy => 0.0,
     };
     let calls = attachment.map(|a| AttachmentCalls {
         attachment: a,
@@ -142,6 +146,7 @@ pub fn search(
         parallel,
         use_dominance: attachment.is_some(),
         use_preferred,
+        lazy: options.search == SearchKind::LazyGreedy,
         weight,
         successors: SuccessorGenerator::new(task),
         h_cache: HeuristicCache {
@@ -182,6 +187,7 @@ pub fn search(
         op: 0,
         g: 0.0,
         h: h0,
+        h_known: true,
         time: 0.0,
         length: 0,
         duration: 0.0,
@@ -194,6 +200,8 @@ pub fn search(
     s.open.push_initial(p0);
     let proven_at_first_plan = admissible && options.search == SearchKind::AStar;
     let anytime = options.anytime && !proven_at_first_plan;
+    // The best h a lazy search has popped: a lower one is progress, and boosts.
+    let mut best_h = h0;
     if task.is_goal(&task.init) {
         s.incumbent = Some(0);
         s.report(0)?;
@@ -240,6 +248,23 @@ pub fn search(
             continue;
         }
         nodes[id].open = false;
+        if !nodes[id].h_known {
+            let h = s
+                .h_cache
+                .evaluate(&s.registry.nodes[id].state, &mut s.stats);
+            let n = &mut s.registry.nodes[id];
+            n.h_known = true;
+            n.h = h.unwrap_or(f64::INFINITY);
+            let Some(h) = h else {
+                s.stats.dead_ends += 1;
+                continue;
+            };
+            if h < best_h {
+                best_h = h;
+                s.open.boost(super::PREFERRED_BOOST);
+            }
+        }
+        let nodes = &mut s.registry.nodes;
         if let (true, Some(best)) = (anytime, s.incumbent) {
             let n = &nodes[id];
             let h_admissible = if admissible { n.h } else { 0.0 };

@@ -189,7 +189,13 @@ impl Search<'_> {
                                 continue;
                             }
                         }
-                        let h = self.h_cache.evaluate(&child_state, &mut self.stats);
+                        // A lazy search evaluates the child when it is popped; until then
+                        // it stands at its parent's h.
+                        let h = if self.lazy {
+                            Some(self.registry.nodes[id].h)
+                        } else {
+                            self.h_cache.evaluate(&child_state, &mut self.stats)
+                        };
                         self.memory += child_state.heap_bytes() as u64
                             + NODE_OVERHEAD
                             + child_key.len() as u64
@@ -202,6 +208,7 @@ impl Search<'_> {
                             op: op_id,
                             g: child_g,
                             h: h.unwrap_or(f64::INFINITY),
+                            h_known: !self.lazy,
                             time: child_time,
                             length: length + 1,
                             duration,

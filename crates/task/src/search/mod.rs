@@ -33,6 +33,15 @@
 //! is feasible from the dominating one, at no greater cost), so the best solution through
 //! `m` costs no more than the best through the new node, and `m` is never dropped itself.
 //!
+//! **Deferred evaluation** ([`SearchKind::LazyGreedy`]). A successor is generated (and its
+//! attachment called) as in the other modes, but its heuristic is not: it enters the open
+//! list at its parent's h, and is evaluated when it is popped, before it is expanded (a
+//! dead end is then dropped). Most successors of a greedy search are never popped, so
+//! most evaluations are saved, at the price of a less informed order among siblings; the
+//! preferred operators of the parent decide which of them go to the preferred queue,
+//! which gets [`PREFERRED_BOOST`] extra pops whenever a popped node improves on the best h
+//! so far (Richter & Helmert 2009). Nothing is claimed of the plan's cost.
+//!
 //! **Anytime.** With [`Options::anytime`] a search does not stop at its first plan: goal
 //! nodes are kept as the incumbent and not expanded, and every node popped whose
 //! `g + h_admissible` is not below the incumbent's g is dropped (action costs are
@@ -78,7 +87,16 @@ pub enum SearchKind {
     WeightedAStar,
     /// Greedy best-first on h (ties on lower g), with preferred operators.
     Greedy,
+    /// Greedy best-first with deferred evaluation (Fast Downward's `lazy_greedy`): a
+    /// successor enters the open list at its parent's h and is evaluated only when it is
+    /// popped; preferred successors have a queue of their own, boosted for
+    /// [`PREFERRED_BOOST`] pops whenever a new best h is reached.
+    LazyGreedy,
 }
+
+/// Pops of the preferred queue granted to a lazy greedy search on each new best h
+/// (Fast Downward's and LAMA's `boost=1000`).
+pub const PREFERRED_BOOST: u32 = 1000;
 
 impl std::str::FromStr for SearchKind {
     type Err = String;
@@ -87,8 +105,9 @@ impl std::str::FromStr for SearchKind {
             "astar" => Ok(SearchKind::AStar),
             "wastar" => Ok(SearchKind::WeightedAStar),
             "gbfs" => Ok(SearchKind::Greedy),
+            "lazy-gbfs" => Ok(SearchKind::LazyGreedy),
             other => Err(format!(
-                "unknown search `{other}` (expected astar, wastar or gbfs)"
+                "unknown search `{other}` (expected astar, wastar, gbfs or lazy-gbfs)"
             )),
         }
     }

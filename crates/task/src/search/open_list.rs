@@ -28,6 +28,8 @@ pub(super) struct OpenList {
     counter: u64,
     pick_preferred: bool,
     use_preferred: bool,
+    /// Pops still owed to the preferred queue before alternation resumes.
+    boost: u32,
 }
 
 impl OpenList {
@@ -39,6 +41,7 @@ impl OpenList {
             counter: 0,
             pick_preferred: false,
             use_preferred,
+            boost: 0,
         }
     }
 
@@ -60,8 +63,21 @@ impl OpenList {
         }
     }
 
+    /// Grant the preferred queue `pops` pops in a row (on progress, Fast Downward's
+    /// boosting); they accumulate, and are forfeited while that queue is empty.
+    pub(super) fn boost(&mut self, pops: u32) {
+        if self.use_preferred {
+            self.boost = self.boost.saturating_add(pops);
+        }
+    }
+
     /// The next node to expand (possibly one already closed: the caller skips those).
     pub(super) fn pop(&mut self) -> Option<usize> {
+        if self.boost > 0 && !self.preferred.is_empty() {
+            self.boost -= 1;
+            return self.preferred.pop().map(|Reverse((_, _, _, id))| id);
+        }
+        self.boost = 0;
         let from_preferred =
             self.use_preferred && self.pick_preferred && !self.preferred.is_empty();
         self.pick_preferred = !self.pick_preferred;

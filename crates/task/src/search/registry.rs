@@ -15,6 +15,9 @@ pub(super) struct Node {
     pub(super) op: OpId,
     pub(super) g: f64,
     pub(super) h: f64,
+    /// Whether `h` is the node's own value; a lazy search's successors carry their
+    /// parent's until they are popped.
+    pub(super) h_known: bool,
     pub(super) time: f64,
     pub(super) length: u32,
     pub(super) duration: f64,
@@ -89,7 +92,7 @@ pub(super) fn open_bound(
 ) -> Option<f64> {
     let mut bound = f64::INFINITY;
     for n in nodes.iter().filter(|n| n.open) {
-        bound = bound.min(n.g + if admissible { n.h } else { 0.0 });
+        bound = bound.min(n.g + if admissible && n.h_known { n.h } else { 0.0 });
     }
     if let Some(i) = incumbent {
         bound = bound.min(nodes[i].g);

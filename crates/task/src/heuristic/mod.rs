@@ -12,7 +12,9 @@
 //! [`RelaxedTask::new`]). Every part of that is a relaxation (fewer conditions, more
 //! effects, no deletes), so any real plan is also a relaxed plan: h_max and LM-cut stay
 //! admissible, and a dead end they report (goal unreachable in the relaxation) is a real
-//! dead end.
+//! dead end. h_FF keeps more: every linear numeric comparison becomes a relaxed fact of its
+//! own, added by the operators that can raise its left side ([`numeric`]), which tells it
+//! of resources to renew and of resources spent for good.
 //!
 //! Operator costs are *lower bounds* of what the operator can cost in any state (see
 //! [`crate::costs`]): exact for constant action costs, the attachment's
@@ -20,7 +22,10 @@
 //! when nothing better is known. With lower-bound costs the admissible heuristics stay
 //! admissible for the real costs.
 
+mod numeric;
+
 use crate::task::{Condition, Expr, FactId, FluentId, NumericOp, OpId, State, Task};
+use numeric::NumericAtoms;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -53,6 +58,9 @@ pub struct RelaxedTask {
     value_facts: Vec<(FluentId, f64)>,
     num_task_facts: usize,
     achievers: Vec<Vec<usize>>,
+    /// Linear numeric conditions as relaxed facts (h_FF only, see [`numeric`]); their ids
+    /// follow the value facts.
+    numeric: NumericAtoms,
 }
 
 fn dedup(mut v: Vec<FactId>) -> Vec<FactId> {
@@ -140,7 +148,24 @@ impl RelaxedTask {
     /// that assign it. A comparison that only one of those values satisfies needs that
     /// fact. Every real value is one of them, so this is still a relaxation.
     pub fn new(task: &Task, costs: &[f64]) -> RelaxedTask {
+        Self::build(task, costs, false)
+    }
+
+    /// [`RelaxedTask::new`], and every linear numeric comparison of an operator's
+    /// conditions or of the goal besides becomes a relaxed fact (h_FF's relaxation; see
+    /// [`numeric`]).
+    pub fn with_numeric_conditions(task: &Task, costs: &[f64]) -> RelaxedTask {
+        Self::build(task, costs, true)
+    }
+
+    fn build(task: &Task, costs: &[f64], with_numeric: bool) -> RelaxedTask {
+        let mut numeric = NumericAtoms::none();
+        // Atom ids each relaxed operator needs, numbered as facts once the value facts are.
+        let mut op_atoms: Vec<Vec<usize>> = Vec::new();
+        let mut goal_atoms: Vec<usize> = Vec::new();
         let domains = finite_domain_fluents(task);
+        // Comparisons of a numeric flag are value facts already.
+        let is_flag = |c: &Condition| single_value(c, &domains).is_some();
         let num_task_facts = task.facts.len();
         let mut value_facts: Vec<(FluentId, f64)> = Vec::new();
         let value_fact =
@@ -207,6 +232,27 @@ impl RelaxedTask {
             if pre.contains(&usize::MAX) {
                 continue;
             }
+            if with_numeric {
+                let mut atoms = Vec::new();
+                numeric.needs(&op.pre_start, is_flag, &mut atoms);
+                for c in [&op.over_all, &op.pre_end] {
+                    let mut later = Vec::new();
+                    numeric.needs(
+                        c,
+                        |part| {
+                            let mut read = Vec::new();
+                            if let Condition::Compare(_, a, b) = part {
+                                a.fluents_read(&mut read);
+                                b.fluents_read(&mut read);
+                            }
+                            is_flag(part) || read.iter().any(|f| start_assigned.contains(f))
+                        },
+                        &mut later,
+                    );
+                    atoms.extend(later);
+                }
+                op_atoms.push(atoms);
+            }
             let mut add = start_adds;
             for e in &op.eff_end {
                 add.extend_from_slice(&e.adds);
@@ -232,8 +278,23 @@ impl RelaxedTask {
             // The goal can never hold: a goal fact nothing adds makes every state a dead end.
             None => goal.push(usize::MAX),
         }
+        if with_numeric {
+            numeric.needs(&task.goal, is_flag, &mut goal_atoms);
+            numeric.number_from(num_task_facts + value_facts.len());
+            for (op, atoms) in ops.iter_mut().zip(&op_atoms) {
+                op.pre.extend(atoms.iter().map(|&i| numeric.fact(i)));
+                op.pre = dedup(std::mem::take(&mut op.pre));
+            }
+            goal.extend(goal_atoms.iter().map(|&i| numeric.fact(i)));
+            let ground: Vec<usize> = ops.iter().map(|o| o.op).collect();
+            for (op, adds) in ops.iter_mut().zip(numeric.find_achievers(task, &ground)) {
+                op.add.extend(adds);
+                op.add = dedup(std::mem::take(&mut op.add));
+            }
+        }
         let unreachable_goal = goal.contains(&usize::MAX);
-        let num_facts = num_task_facts + value_facts.len() + usize::from(unreachable_goal);
+        let num_facts =
+            num_task_facts + value_facts.len() + numeric.len() + usize::from(unreachable_goal);
         if unreachable_goal {
             goal.retain(|&g| g != usize::MAX);
             goal.push(num_facts - 1);
@@ -263,6 +324,7 @@ impl RelaxedTask {
             no_pre,
             value_facts,
             num_task_facts,
+            numeric,
         }
     }
 
@@ -274,6 +336,7 @@ impl RelaxedTask {
                 out.push(self.num_task_facts + i);
             }
         }
+        self.numeric.holding(state, &mut out);
         out
     }
 
@@ -331,6 +394,18 @@ impl std::str::FromStr for HeuristicKind {
 }
 
 impl HeuristicKind {
+    /// The relaxation this heuristic is meant for: h_FF's keeps linear numeric
+    /// conditions ([`RelaxedTask::with_numeric_conditions`]), the admissible ones drop
+    /// them ([`RelaxedTask::new`]).
+    pub fn relax(self, task: &Task, costs: &[f64]) -> RelaxedTask {
+        match self {
+            HeuristicKind::Ff | HeuristicKind::FfPlusOne => {
+                RelaxedTask::with_numeric_conditions(task, costs)
+            }
+            _ => RelaxedTask::new(task, costs),
+        }
+    }
+
     /// Build the heuristic for `relaxed`.
     pub fn build(self, relaxed: RelaxedTask) -> Box<dyn Heuristic> {
         match self {
@@ -668,6 +743,19 @@ impl Heuristic for Ff {
             h += costs[o];
             plan.push(o);
             stack.extend_from_slice(&rt.ops[o].pre);
+        }
+        // A numeric atom's supporter runs as often as the gap needs (see [`numeric`]).
+        let mut runs = vec![1.0f64; rt.ops.len()];
+        for (f, &done) in fact_done.iter().enumerate() {
+            if let (true, Some(i)) = (done, rt.numeric.atom_of(f)) {
+                let o = e.supporter[f];
+                if o != NONE {
+                    runs[o] = runs[o].max(rt.numeric.repetitions(i, o, state));
+                }
+            }
+        }
+        for &o in &plan {
+            h += (runs[o] - 1.0) * costs[o];
         }
         if let Some(preferred) = preferred {
             for o in plan {

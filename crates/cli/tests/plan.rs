@@ -113,7 +113,10 @@ fn an_unmeetable_eta_exits_3_naming_the_action_and_the_reason() {
     assert_eq!(result.status.code(), Some(3));
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert!(
-        stderr.contains("(goto_region r s a)") && stderr.contains("η = 0.0001 cannot be met"),
+        // Which action is named depends on the search's order (s → a, or s → l): any
+        // navigation from the start is infeasible at this η.
+        (stderr.contains("(goto_region r s a)") || stderr.contains("(goto_region r s l)"))
+            && stderr.contains("η = 0.0001 cannot be met"),
         "{stderr}"
     );
     assert!(result.stdout.is_empty(), "no plan presented");

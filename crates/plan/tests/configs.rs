@@ -247,7 +247,9 @@ fn an_unmeetable_eta_is_infeasible_and_the_planner_says_why() {
     assert_eq!(err.exit_code(), 3);
     let message = err.to_string();
     assert!(
-        message.contains("(goto_region r s a)") && message.contains("η = 0.0001"),
+        // The action named depends on the search's order: every navigation from s fails.
+        (message.contains("(goto_region r s a)") || message.contains("(goto_region r s l)"))
+            && message.contains("η = 0.0001"),
         "{message}"
     );
 }

@@ -578,7 +578,7 @@ impl Engine {
 
     /// The non-dominated motions from `start` to region `to` within `ceiling` (relative
     /// to the cheapest motion, which the same search finds, and absolute), searched once
-    /// and cached. Without an absolute ceiling one search answers every region that has a
+    /// and cached. With `shared_fronts=1` and without an absolute ceiling, one search answers every region that has a
     /// breadth-first walk: a task state's expansion asks each region from the same belief,
     /// and a search for all of them costs little more than one for the farthest (office,
     /// d = 0.5, config4, from S, κ = 2: 98k labels and 5.2 s, against 573k and 33.8 s for
@@ -594,7 +594,8 @@ impl Engine {
         to: usize,
         ceiling: tmpnav_prm::FrontCeiling,
     ) -> Result<Arc<Front>, String> {
-        if ceiling.absolute.is_infinite()
+        if self.params.shared_fronts
+            && ceiling.absolute.is_infinite()
             && let Some(front) = self
                 .front_set(start, None, ceiling)?
                 .fronts

@@ -62,7 +62,15 @@ pub struct Params {
     pub epsilon: f64,
     /// `exact`: stop a search after this many labels (answers are then not proven optimal).
     pub label_cap: usize,
+    /// `alternatives=pareto`: answer a call by one label search for every region from
+    /// the call's belief (`shared_fronts=1`), cached for the calls that follow from that
+    /// belief, or by one for the called region alone (`0`, the default: the task search
+    /// defers its calls, so few regions are asked from each belief).
+    pub shared_fronts: bool,
 }
+
+/// Default `shared_fronts`: one search per called region.
+pub const DEFAULT_SHARED_FRONTS: bool = false;
 
 /// Default `search`: the paper's BFS. The exact search is opt-in (`search=exact`): on the
 /// office roadmap one can take minutes (README: what the searches cost), and a task plan
@@ -112,6 +120,7 @@ pub const KEYS: &[&str] = &[
     "dominance",
     "alternatives",
     "pareto_ceiling",
+    "shared_fronts",
     "scenario_dir",
     "log",
 ];
@@ -150,6 +159,7 @@ impl Params {
         let mut scenario_dir = ".".to_owned();
         let mut log = false;
         let mut dominance = DEFAULT_DOMINANCE == "1";
+        let mut shared_fronts = DEFAULT_SHARED_FRONTS;
         let mut alternatives = None;
         let mut pareto_ceiling = DEFAULT_PARETO_CEILING;
         let mut epsilon = DEFAULT_EPSILON;
@@ -241,6 +251,7 @@ impl Params {
                 }
                 "scenario_dir" => scenario_dir = value.to_owned(),
                 "log" => log = flag(key, value)?,
+                "shared_fronts" => shared_fronts = flag(key, value)?,
                 "dominance" => {
                     dominance = match value {
                         "1" | "on" | "true" | "next-action" => true,
@@ -316,6 +327,7 @@ impl Params {
             pareto_ceiling,
             epsilon,
             label_cap,
+            shared_fronts,
         })
     }
 }

@@ -61,6 +61,11 @@ pub struct Args {
     /// limit or Ctrl-C stops it; each improvement is reported on stderr.
     #[arg(long)]
     pub anytime: bool,
+    /// Call the plugin for every successor when it is generated, instead of when the
+    /// search pops it (calls are deferred by default: a successor waits on the plugin's
+    /// lower bound). For comparisons; the plan's cost is the same under A*.
+    #[arg(long)]
+    pub eager_calls: bool,
     /// Stop the task search after this many seconds.
     #[arg(long, value_name = "SECS", value_parser = crate::values::positive_seconds)]
     pub time_limit: Option<Duration>,
@@ -172,6 +177,7 @@ fn plan(
         heuristic: args.heuristic.into(),
         weight: args.weight,
         anytime: args.anytime,
+        lazy_calls: !args.eager_calls,
         on_plan: verbosity
             .informs()
             .then(|| super::solve::plan_progress(bar.clone())),

@@ -47,6 +47,11 @@ pub struct Args {
     /// far; each improvement is reported on stderr.
     #[arg(long)]
     pub anytime: bool,
+    /// Call the plugin for every successor when it is generated, instead of when the
+    /// search pops it (calls are deferred by default: a successor waits on the plugin's
+    /// lower bound). For comparisons; the plan's cost is the same under A*.
+    #[arg(long)]
+    pub eager_calls: bool,
     /// Print the result as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -155,6 +160,7 @@ pub fn run_with_attachment(
             stop: Some(stop),
         },
         anytime: args.anytime,
+        lazy_calls: !args.eager_calls,
         on_plan: verbosity.informs().then(|| plan_progress(bar.clone())),
         ..Options::default()
     };

@@ -60,6 +60,11 @@ impl AttachmentCalls<'_> {
         Ok(outcomes)
     }
 
+    /// Whether the answer of `op` from the state of key `key` is cached.
+    pub(super) fn is_cached(&self, op: OpId, key: &[u8]) -> bool {
+        self.lock().contains_key(&(op, key.to_vec()))
+    }
+
     fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<(OpId, Vec<u8>), CachedAnswer>> {
         // A poisoned lock only means another thread panicked; the map itself is intact.
         self.cache.lock().unwrap_or_else(|e| e.into_inner())

@@ -2,6 +2,7 @@
 //! search with a plan, a proof of unsolvability or the limit that stopped it.
 
 use super::attachment_calls::AttachmentCalls;
+use super::deferred_calls::{PENDING, Pending, deferrable_operators};
 use super::heuristic_cache::HeuristicCache;
 use super::open_list::{Key, OpenList};
 use super::plan_extraction::{extract_plan, plan_minimised, time_weight};
@@ -28,6 +29,12 @@ pub(super) struct Search<'a> {
     pub(super) use_preferred: bool,
     /// Deferred evaluation ([`SearchKind::LazyGreedy`]).
     pub(super) lazy: bool,
+    /// Deferred attachment calls ([`Options::lazy_calls`], [`super::deferred_calls`]).
+    pub(super) lazy_calls: bool,
+    /// Per operator, the values that bound its deferred successors (`None`: never deferred).
+    pub(super) deferrable: Vec<Option<Vec<f64>>>,
+    /// The deferred operator applications, by pending index.
+    pub(super) pending: Vec<Pending>,
     weight: f64,
     pub(super) successors: SuccessorGenerator,
     pub(super) h_cache: HeuristicCache,
@@ -118,6 +125,10 @@ pub fn search(
             .collect(),
     });
     let parallel = attachment.is_some_and(|a| a.thread_safe()) && options.threads > 1;
+    let deferrable = match (attachment, options.lazy_calls) {
+        (Some(a), true) => deferrable_operators(task, a)?,
+        _ => Vec::new(),
+    };
 
     let init_att: AttachmentState = match attachment {
         Some(a) => a.initial_state()?,
@@ -147,6 +158,9 @@ pub fn search(
         use_dominance: attachment.is_some(),
         use_preferred,
         lazy: options.search == SearchKind::LazyGreedy,
+        lazy_calls: options.lazy_calls && !deferrable.is_empty(),
+        deferrable,
+        pending: Vec::new(),
         weight,
         successors: SuccessorGenerator::new(task),
         h_cache: HeuristicCache {
@@ -210,7 +224,8 @@ pub fn search(
     loop {
         if let Some(limit) = s.limit_reached(started) {
             s.stats.memory_bytes = s.memory;
-            let bound = open_bound(&s.registry.nodes, admissible, s.incumbent).map(to_metric);
+            let bound =
+                open_bound(&s.registry.nodes, &s.pending, admissible, s.incumbent).map(to_metric);
             let best = match s.incumbent {
                 Some(i) => Some(extract_plan(task, &s.registry.nodes, i)?),
                 None => None,
@@ -243,6 +258,22 @@ pub fn search(
                 None => finish(Outcome::Unsolvable, None, s.stats),
             });
         };
+        if id & PENDING != 0 {
+            let index = id & !PENDING;
+            let p = &s.pending[index];
+            if !p.open {
+                continue;
+            }
+            if let (true, Some(best)) = (anytime, s.incumbent) {
+                let h_admissible = if admissible { p.h } else { 0.0 };
+                if p.g + h_admissible >= s.registry.nodes[best].g - 1e-9 {
+                    s.pending[index].open = false;
+                    continue;
+                }
+            }
+            s.resolve(index)?;
+            continue;
+        }
         let nodes = &mut s.registry.nodes;
         if !nodes[id].open {
             continue;
@@ -283,7 +314,7 @@ pub fn search(
             let bound = if optimal {
                 Some(plan_minimised(task, &plan))
             } else {
-                open_bound(&s.registry.nodes, admissible, Some(id))
+                open_bound(&s.registry.nodes, &s.pending, admissible, Some(id))
                     .map(|b| to_metric(b).min(plan_minimised(task, &plan)))
             };
             return Ok(finish(Outcome::Solved { plan, optimal }, bound, s.stats));

@@ -39,7 +39,11 @@ impl Search<'_> {
                 .copied()
                 .filter(|&o| {
                     let op = &task.operators[o];
-                    op.calls_attachment && task.apply_start(op, &parent_state).is_ok()
+                    op.calls_attachment
+                        && task.apply_start(op, &parent_state).is_ok()
+                        && !(self.lazy_calls
+                            && self.deferrable.get(o).is_some_and(|d| d.is_some())
+                            && !calls.is_cached(o, &parent_key))
                 })
                 .collect();
             calls.prefetch(
@@ -61,14 +65,17 @@ impl Search<'_> {
             g,
             time,
             length,
+            self.lazy_calls,
         );
         self.applicable = applicable;
         result
     }
 
-    /// The successors of node `id` by the operators `applicable`.
+    /// The successors of node `id` by the operators `applicable`; with `defer`, the
+    /// operators whose attachment calls may wait are queued on their bounds instead
+    /// ([`super::deferred_calls`]).
     #[allow(clippy::too_many_arguments)]
-    fn generate(
+    pub(super) fn generate(
         &mut self,
         id: usize,
         applicable: &[OpId],
@@ -78,6 +85,7 @@ impl Search<'_> {
         g: f64,
         time: f64,
         length: u32,
+        defer: bool,
     ) -> Result<(), SearchError> {
         let task = self.task;
         let attachment = self.attachment;
@@ -87,6 +95,20 @@ impl Search<'_> {
                 Ok(x) => x,
                 Err(_) => continue,
             };
+            if defer
+                && op.calls_attachment
+                && self.defer(
+                    id,
+                    op_id,
+                    parent_state,
+                    parent_key,
+                    (&mid, duration, start_cost),
+                    (g, time, length),
+                    self.use_preferred && self.preferred_here.contains(&op_id),
+                )?
+            {
+                continue;
+            }
             // One successor per feasible alternative (one without an attachment call).
             let outcomes: Vec<(Option<usize>, Option<Vec<f64>>, AttachmentState)> =
                 match (&self.calls, op.calls_attachment) {

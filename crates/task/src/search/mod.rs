@@ -22,6 +22,13 @@
 //! several threads (`std::thread::scope`), unless its calls turn out quicker than a thread
 //! costs to start.
 //!
+//! **Deferred calls** ([`Options::lazy_calls`], on by default). A successor by an operator
+//! that calls the attachment, whose state does not depend on the attachment's values and
+//! whose cost grows with them, enters the open list on the bound of the attachment's
+//! `lower_bound` values, and the call is made when that entry is popped (see
+//! `deferred_calls.rs` for why A* stays optimal). Most such entries of an A* search are
+//! never popped: their bound already exceeds the optimum.
+//!
 //! **Dominance pruning.** When the attachment answers [`Attachment::dominates`], a new node
 //! whose facts and fluents equal those of an existing node `m` with `g(m) ≤ g(new)` and
 //! whose attachment state is dominated by `m`'s is dropped. Only nodes of the same
@@ -59,6 +66,7 @@
 //! ([`plan_extraction`]).
 
 mod attachment_calls;
+mod deferred_calls;
 mod driver;
 mod expansion;
 mod heuristic_cache;
@@ -146,6 +154,9 @@ pub struct Options {
     /// Called whenever the best plan in hand improves (in every mode; with
     /// [`Options::anytime`] once per improvement until the search ends).
     pub on_plan: Option<PlanHook>,
+    /// Defer attachment calls: queue a successor on a lower bound of its alternatives'
+    /// costs and call the attachment only when it is popped (see the module docs).
+    pub lazy_calls: bool,
 }
 
 /// The function behind a [`PlanHook`].
@@ -171,6 +182,7 @@ impl Default for Options {
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             anytime: false,
             on_plan: None,
+            lazy_calls: true,
         }
     }
 }
@@ -264,6 +276,11 @@ pub struct Stats {
     pub attachment_calls: u64,
     /// Attachment answers served from the cache.
     pub cache_hits: u64,
+    /// Successors queued on a bound with their attachment call deferred.
+    pub deferred_calls: u64,
+    /// Deferred entries popped, whose attachment call was then made (or served from the
+    /// cache).
+    pub resolved_calls: u64,
     /// Feasible alternatives over all attachment calls (cache misses): each a successor.
     pub alternatives: u64,
     /// The most feasible alternatives one call answered.

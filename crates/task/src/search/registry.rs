@@ -83,16 +83,20 @@ fn same_state<'g>(
     })
 }
 
-/// `min over open (g + h_admissible)`, and the incumbent's g: a lower bound on the optimum
+/// `min over open (g + h_admissible)` (deferred entries included), and the incumbent's g: a lower bound on the optimum
 /// in the minimised sense, without the initial metric value added.
 pub(super) fn open_bound(
     nodes: &[Node],
+    pending: &[super::deferred_calls::Pending],
     admissible: bool,
     incumbent: Option<usize>,
 ) -> Option<f64> {
     let mut bound = f64::INFINITY;
     for n in nodes.iter().filter(|n| n.open) {
         bound = bound.min(n.g + if admissible && n.h_known { n.h } else { 0.0 });
+    }
+    for p in pending.iter().filter(|p| p.open) {
+        bound = bound.min(p.g + if admissible { p.h } else { 0.0 });
     }
     if let Some(i) = incumbent {
         bound = bound.min(nodes[i].g);

@@ -13,7 +13,8 @@
 //!
 //! The pieces follow Fast Downward's split: grounding (the translator) produces a
 //! [`task::Task`]; heuristics see only its delete relaxation; the search sees only the
-//! task, a heuristic and, optionally, an attachment. [`solve`] runs the three.
+//! task, a heuristic and, optionally, an attachment. [`solve`] runs the three, and drops
+//! the actions a plan not proven optimal does not need ([`plan_improvement`]).
 
 pub mod attachment;
 pub mod binding;
@@ -21,6 +22,7 @@ pub mod costs;
 pub mod ground;
 pub mod heuristic;
 pub mod outcomes;
+pub mod plan_improvement;
 pub mod plan_output;
 pub mod schedule;
 pub mod search;
@@ -49,6 +51,22 @@ pub fn solve(
     options: &search::Options,
 ) -> Result<(task::Task, search::SearchResult), SolveError> {
     let task = ground::ground(domain, problem, attachment)?;
-    let result = search::search(&task, attachment, options)?;
+    let mut result = search::search(&task, attachment, options)?;
+    // A plan not proven optimal may carry actions it does not need.
+    let unproven = match &mut result.outcome {
+        search::Outcome::Solved {
+            plan,
+            optimal: false,
+        } => Some(plan),
+        search::Outcome::LimitReached {
+            best: Some(plan), ..
+        } => Some(plan),
+        _ => None,
+    };
+    if let Some(plan) = unproven {
+        let (shorter, removed) = plan_improvement::eliminate_redundant_actions(&task, plan);
+        *plan = shorter;
+        result.stats.eliminated_actions = removed as u64;
+    }
     Ok((task, result))
 }

@@ -16,6 +16,8 @@ mod corpus;
 mod numeric_heuristic;
 #[path = "office.rs"]
 mod office;
+#[path = "plan_improvement.rs"]
+mod plan_improvement;
 #[path = "schedule.rs"]
 mod schedule;
 #[path = "semantics.rs"]

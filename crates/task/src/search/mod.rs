@@ -295,6 +295,9 @@ pub struct Stats {
     pub dead_ends: u64,
     /// Estimated peak memory of the search space, bytes.
     pub memory_bytes: u64,
+    /// Actions [`crate::solve`] removed from the plan as redundant
+    /// ([`crate::plan_improvement`]).
+    pub eliminated_actions: u64,
     /// Wall-clock time.
     pub time: Duration,
 }

@@ -282,7 +282,9 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             "expanded": s.expanded,
             "generated": s.generated,
             "evaluated": s.evaluated,
+            "eliminated_actions": s.eliminated_actions,
             "attachment_calls": s.attachment_calls,
+            "attachment_deferred_calls": s.deferred_calls,
             "attachment_cache_hits": s.cache_hits,
             "attachment_alternatives": s.alternatives,
             "attachment_max_alternatives": s.max_alternatives,
@@ -342,6 +344,12 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             result.heuristic,
             s.time.as_secs_f64()
         ));
+        if s.eliminated_actions > 0 {
+            line.push_str(&format!(
+                "; {} redundant actions eliminated",
+                s.eliminated_actions
+            ));
+        }
         if s.attachment_calls + s.cache_hits > 0 {
             line.push_str(&format!(
                 "; attachment calls {} (cache hits {}, feasible alternatives {}, median {} and at \

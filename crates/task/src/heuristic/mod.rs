@@ -234,10 +234,11 @@ impl RelaxedTask {
             }
             if with_numeric {
                 let mut atoms = Vec::new();
-                numeric.needs(&op.pre_start, is_flag, &mut atoms);
+                numeric.needs(task, &op.pre_start, is_flag, &mut atoms);
                 for c in [&op.over_all, &op.pre_end] {
                     let mut later = Vec::new();
                     numeric.needs(
+                        task,
                         c,
                         |part| {
                             let mut read = Vec::new();
@@ -279,7 +280,7 @@ impl RelaxedTask {
             None => goal.push(usize::MAX),
         }
         if with_numeric {
-            numeric.needs(&task.goal, is_flag, &mut goal_atoms);
+            numeric.needs(task, &task.goal, is_flag, &mut goal_atoms);
             numeric.number_from(num_task_facts + value_facts.len());
             for (op, atoms) in ops.iter_mut().zip(&op_atoms) {
                 op.pre.extend(atoms.iter().map(|&i| numeric.fact(i)));

@@ -12,10 +12,12 @@
 //! **Why a dead end reported here is real.** A condition `E ≥ 0` (or `> 0`) that fails in
 //! a state can only hold later if some operator of the plan raises `E`: one whose constant
 //! effects on `E`'s fluents sum to a positive change, or whose change is not constant (it
-//! reads fluents or `?duration`), or which assigns or scales one of them. Every such
+//! reads fluents or `?duration`), or which assigns or scales one of them, or updates one
+//! that is undefined at the start (the update then starts from 0). Every such
 //! operator is an achiever of the atom here, whatever its change in the state at hand, and
 //! the relaxation never deletes an atom once reached. So if the goal is unreachable in the
-//! relaxation, it is in the task.
+//! relaxation, it is in the task. Comparisons of indirect fluents (written by an attachment,
+//! never by an operator) are left out, as are `=` comparisons.
 
 use super::{conjuncts, dedup};
 use crate::task::{
@@ -133,11 +135,16 @@ impl NumericAtoms {
 
     /// The atom id (not yet numbered as a fact) of comparison `c`, interned; `None` when
     /// `c` is no linear comparison.
-    fn intern(&mut self, c: &Condition) -> Option<usize> {
+    fn intern(&mut self, c: &Condition, indirect: &[FluentId]) -> Option<usize> {
         let Condition::Compare(cmp, a, b) = c else {
             return None;
         };
         let atom = Atom::of(*cmp, a, b)?;
+        // An attachment writes indirect fluents, no operator does: such an atom would
+        // have no achiever, so it is left out (ignored, as before).
+        if atom.terms.iter().any(|(f, _)| indirect.contains(f)) {
+            return None;
+        }
         Some(match self.atoms.iter().position(|x| *x == atom) {
             Some(i) => i,
             None => {
@@ -153,13 +160,14 @@ impl NumericAtoms {
     /// numbered.
     pub(super) fn needs(
         &mut self,
+        task: &Task,
         c: &Condition,
         skip: impl Fn(&Condition) -> bool,
         out: &mut Vec<usize>,
     ) {
         for part in conjuncts(c) {
             if !skip(part)
-                && let Some(i) = self.intern(part)
+                && let Some(i) = self.intern(part, &task.indirect)
             {
                 out.push(i);
             }
@@ -178,7 +186,7 @@ impl NumericAtoms {
         for (k, &o) in ops.iter().enumerate() {
             let op = &task.operators[o];
             for (i, atom) in self.atoms.iter().enumerate() {
-                if let Some(change) = change_of(op, atom) {
+                if let Some(change) = change_of(op, atom, &task.init.fluents) {
                     let duration = match (&op.duration, op.duration_constraints.is_empty()) {
                         (Some(d), true) => Some(d.clone()),
                         (None, true) => Some(Expr::Const(0.0)),
@@ -259,7 +267,7 @@ impl NumericAtoms {
 }
 
 /// How `op` changes `atom`'s left side, if it can raise it (see the module docs).
-fn change_of(op: &Operator, atom: &Atom) -> Option<Change> {
+fn change_of(op: &Operator, atom: &Atom, initial: &[f64]) -> Option<Change> {
     let mut constant = 0.0;
     let mut varying: Vec<(f64, Expr)> = Vec::new();
     let mut unknowable = false;
@@ -270,6 +278,12 @@ fn change_of(op: &Operator, atom: &Atom) -> Option<Change> {
                 continue;
             };
             touches = true;
+            if initial.get(n.fluent).is_none_or(|v| v.is_nan()) {
+                // An update of an undefined fluent starts from 0, which may raise the side
+                // whatever the update's sign.
+                unknowable = true;
+                continue;
+            }
             let sign = match n.op {
                 NumericOp::Increase => coef,
                 NumericOp::Decrease => -coef,

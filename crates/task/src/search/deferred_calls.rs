@@ -4,12 +4,13 @@
 //! popped, when its alternatives become successors at their true costs.
 //!
 //! **Why A* stays optimal.** An operator is deferred only when its successor's state does
-//! not depend on the attachment's values (no kept fluent is updated from an indirect one
-//! and no condition reads one: the weights of [`crate::costs::indirect_weights`] exist and
-//! the conditions read none) and its cost is a non-negative combination of them. Every
-//! alternative then has the same state, so the same h, and a step cost no less than the
-//! one computed with the attachment's [`crate::attachment::Attachment::lower_bound`]
-//! values; the entry's `g + h` is at most every alternative's. It stands on the open list
+//! not depend on the attachment's values (no numeric effect reads an indirect fluent and no
+//! condition does) and its cost is a non-negative combination of them (the weights of
+//! [`crate::costs::indirect_weights`] exist), and when the attachment's
+//! [`crate::attachment::Attachment::lower_bound`] gives a finite bound of every value that
+//! weighs. Every alternative then has the same state, so the same h, and a step cost no
+//! less than the one computed with those bounds; the entry's `g + h` is at most every
+//! alternative's. It stands on the open list
 //! for them until they are generated, so `min over open (g + h)` still never exceeds the
 //! optimum and A* pops a goal only when no entry promises less.
 
@@ -49,8 +50,19 @@ pub(super) fn deferrable_operators(
             condition_fluents(c, &mut read);
             read.iter().any(|f| task.indirect.contains(f))
         };
+        // The state must not depend on the values: no kept fluent is updated from them
+        // (whatever the metric: `indirect_weights` does not look under a plan-length one).
+        let updates_from_indirect = op.eff_start.iter().chain(&op.eff_end).any(|e| {
+            e.numeric.iter().any(|n| {
+                let mut read = Vec::new();
+                n.expr.fluents_read(&mut read);
+                read.iter().any(|f| task.indirect.contains(f))
+            })
+        });
+        let weights = crate::costs::indirect_weights(task, op);
         let eligible = op.calls_attachment
-            && !crate::costs::indirect_weights(task, op).is_empty()
+            && !weights.is_empty()
+            && !updates_from_indirect
             && !reads_indirect(&op.over_all)
             && !reads_indirect(&op.pre_end)
             && !op
@@ -68,16 +80,22 @@ pub(super) fn deferrable_operators(
             .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
             .unwrap_or_default();
         let bounds = attachment.lower_bound(&op.name, &args, &trigger_args)?;
-        let values: Vec<f64> = (0..task.indirect.len())
+        // A value that weighs in the cost needs a finite bound (kept as it is, negative or
+        // not); one that does not weigh can be anything.
+        let values: Option<Vec<f64>> = (0..task.indirect.len())
             .map(|i| {
-                bounds
+                let bound = bounds
                     .as_ref()
                     .and_then(|b| b.get(i).copied())
-                    .filter(|v| v.is_finite() && *v >= 0.0)
-                    .unwrap_or(0.0)
+                    .filter(|v| v.is_finite());
+                match (bound, weights.get(i).copied().unwrap_or(0.0) > 0.0) {
+                    (Some(v), _) => Some(v),
+                    (None, false) => Some(0.0),
+                    (None, true) => None,
+                }
             })
             .collect();
-        out.push(Some(values));
+        out.push(values);
     }
     Ok(out)
 }
@@ -122,8 +140,8 @@ impl Search<'_> {
         }
         let op = &task.operators[op_id];
         let Ok((state, end_cost)) = task.apply_end(op, mid.clone(), duration, Some(values)) else {
-            // Inapplicable whatever the values (no condition reads them): nothing to call.
-            return Ok(true);
+            // Let the call decide, with its real values, rather than judge on the bounds.
+            return Ok(false);
         };
         let transition = crate::task::Transition {
             state,
@@ -164,6 +182,11 @@ impl Search<'_> {
         let (parent, op, g, time, length) =
             (p.parent, p.op, p.parent_g, p.parent_time, p.parent_length);
         let n = &self.registry.nodes[parent];
+        if n.g < g - 1e-12 {
+            // The parent was reached more cheaply since, and reopened: its new expansion
+            // queues this operator again at the lower cost.
+            return Ok(());
+        }
         let (state, att, key) = (n.state.clone(), n.att.clone(), n.att_key.clone());
         self.stats.resolved_calls += 1;
         self.preferred_here.clear();

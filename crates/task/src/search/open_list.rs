@@ -64,7 +64,7 @@ impl OpenList {
     }
 
     /// Grant the preferred queue `pops` pops in a row (on progress, Fast Downward's
-    /// boosting); they accumulate, and are forfeited while that queue is empty.
+    /// boosting); they accumulate, and wait while that queue is empty.
     pub(super) fn boost(&mut self, pops: u32) {
         if self.use_preferred {
             self.boost = self.boost.saturating_add(pops);
@@ -77,7 +77,6 @@ impl OpenList {
             self.boost -= 1;
             return self.preferred.pop().map(|Reverse((_, _, _, id))| id);
         }
-        self.boost = 0;
         let from_preferred =
             self.use_preferred && self.pick_preferred && !self.preferred.is_empty();
         self.pick_preferred = !self.pick_preferred;

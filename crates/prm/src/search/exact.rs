@@ -60,6 +60,7 @@ use std::time::Instant;
 
 use tmpnav_ekf::{Belief, Estimator};
 
+use super::dominance::{KeptSet, Mark, Rule, Turns, label_dominates};
 use super::loewner::Sym3;
 use super::{
     Board, CostFloors, Open, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
@@ -117,21 +118,6 @@ struct Label {
     alive: bool,
 }
 
-/// What the dominance test reads of a label, kept beside the node's kept set so that a
-/// candidate's scan over that set reads one contiguous array instead of the label arena
-/// (office, d = 1, config4: the scan's cache misses were a third of the search's cycles).
-#[derive(Debug, Clone, Copy)]
-struct Mark {
-    g: f64,
-    risk: f64,
-    cov: Sym3,
-    /// The largest entry of `cov` in magnitude (the scale of the rounding allowance).
-    cov_amax: f64,
-    arrival: usize,
-    /// The label's index in the arena.
-    id: usize,
-}
-
 impl Label {
     fn mark(&self, id: usize) -> Mark {
         let cov = Sym3::upper(&self.belief.cov);
@@ -143,48 +129,6 @@ impl Label {
             arrival: self.arrival,
             id,
         }
-    }
-}
-
-/// Whether label `a` dominates label `b` at the same node for every continuation, within
-/// the factor `scale = 1 + ε` (1 for exact dominance): `g_a ≤ scale·g_b` and
-/// `Σ_a + T_a ⪯ scale·(Σ_b + T_b)` after the turn onto each outgoing edge (the turn is the
-/// only part of the future that depends on the arrival heading) and before any (for a plan
-/// that ends here). Labels over the same edge compare covariances directly (the module
-/// docs say why that suffices).
-fn label_dominates(
-    a: &Mark,
-    b: &Mark,
-    turns_a: Option<&[Sym3]>,
-    turns_b: Option<&[Sym3]>,
-    (scale, risk_allowance): (f64, f64),
-) -> bool {
-    if a.g > scale * b.g || a.risk > b.risk + risk_allowance {
-        return false;
-    }
-    // Rounding noise of covariances reached by different walks (see `loewner_le`).
-    let allowance = 1e-12 * a.cov_amax.max(b.cov_amax);
-    // A necessary condition, before the difference is formed: most pairs fail on a
-    // diagonal entry of it.
-    let (da, db) = (a.cov.diagonal(), b.cov.diagonal());
-    if (0..3).any(|i| scale * db[i] - da[i] < -allowance) {
-        return false;
-    }
-    // loewner_le's test, with the difference formed once for the node and then shifted
-    // by each edge's turn difference: s(Σb + Tb) − (Σa + Ta) = (sΣb − Σa) + (sTb − Ta).
-    let d = b.cov.scaled_minus(scale, &a.cov);
-    if !d.psd_within(allowance) {
-        return false;
-    }
-    if a.arrival == b.arrival {
-        return true;
-    }
-    match (turns_a, turns_b) {
-        (Some(ta), Some(tb)) if ta.len() == tb.len() => ta
-            .iter()
-            .zip(tb)
-            .all(|(x, y)| d.plus_scaled_minus(scale, y, x).psd_within(allowance)),
-        _ => false,
     }
 }
 
@@ -351,6 +295,7 @@ pub fn pareto_with<E: Estimator>(
         for &v in &roadmap.instances[r] {
             let position = roadmap.nodes[v].position;
             let here: Vec<(f64, usize)> = run.kept[v]
+                .marks()
                 .iter()
                 .map(|k| k.id)
                 .map(|l| {
@@ -456,33 +401,11 @@ enum Goal {
     },
 }
 
-/// The turn noise onto each outgoing edge, per arrival edge (the start label's from its
-/// own heading).
-struct Turns<'f> {
-    floors: &'f CostFloors,
-    start: Option<Vec<Sym3>>,
-    start_key: usize,
-}
-
-impl Turns<'_> {
-    fn of(&self, arrival: usize) -> Option<&[Sym3]> {
-        if arrival == self.start_key {
-            self.start.as_deref()
-        } else {
-            self.floors
-                .turns
-                .as_ref()
-                .and_then(|t| t.get(arrival))
-                .map(Vec::as_slice)
-        }
-    }
-}
-
 /// A finished label search: every label created, the kept ones per node, the board of
 /// best answers, the breadth-first seed and the counters.
 struct LabelRun<'f> {
     labels: Vec<Label>,
-    kept: Vec<Vec<Mark>>,
+    kept: Vec<KeptSet>,
     board: Board<'f>,
     seed: SearchResult,
     turns: Turns<'f>,
@@ -652,12 +575,11 @@ fn label_search<'f, E: Estimator>(
         }),
         start_key,
     };
-    let turns_of = |arrival: usize| turns.of(arrival);
     let mut cut = false;
     // Kept labels per node, whatever edge they arrived over: with additive turns
     // (`floors.turns`) a label can dominate one that arrived over another edge; without,
     // only labels over the same edge compare.
-    let mut kept: Vec<Vec<Mark>> = vec![Vec::new(); roadmap.nodes.len()];
+    let mut kept: Vec<KeptSet> = vec![KeptSet::default(); roadmap.nodes.len()];
     let mut labels = vec![Label {
         node: query.start,
         arrival: start_key,
@@ -771,47 +693,28 @@ fn label_search<'f, E: Estimator>(
             };
             let nid = labels.len();
             let mark = candidate.mark(nid);
-            // The kept labels of a node are in order of cost: only those before the
-            // candidate's place can dominate it, only those after can be superseded.
-            let set = &mut kept[edge.to];
-            let place = set.partition_point(|k| k.g <= gv);
             // At an instantiation, a kept label over η does not ε-prune a candidate within
             // it: the candidate's walk may end here, feasibly, and its representative
             // would not (the ε-bound's η caveat, closed where it costs least).
             let ends_here = !regions_of[edge.to].is_empty() && bv.trace() <= query.eta;
-            let guard_eta = ends_here && scale > 1.0;
-            // Nearest in cost first: kept labels much cheaper than the candidate tend to
-            // carry larger covariances (the set is a front), so a dominator, when there is
-            // one, is usually found among the last few (most candidates are dominated).
-            if set[..place].iter().rev().any(|k| {
-                !(guard_eta && k.cov.diagonal().iter().sum::<f64>() > query.eta)
-                    && label_dominates(
-                        k,
-                        &mark,
-                        turns_of(k.arrival),
-                        turns_of(e),
-                        (scale, risk_allowance),
-                    )
-            }) {
+            let rule = Rule {
+                scale,
+                risk_allowance,
+                guard_trace: if ends_here && scale > 1.0 {
+                    query.eta
+                } else {
+                    f64::INFINITY
+                },
+            };
+            let fresh = kept[edge.to].offer(mark, rule, &turns, |id| {
+                labels[id].alive = false;
+                stats.superseded += 1;
+            });
+            if !fresh {
                 stats.dominated += 1;
                 continue;
             }
-            let mut kept_to = place;
-            for read in place..set.len() {
-                let k = set[read];
-                let beaten =
-                    label_dominates(&mark, &k, turns_of(e), turns_of(k.arrival), (1.0, 0.0));
-                if beaten {
-                    labels[k.id].alive = false;
-                    stats.superseded += 1;
-                } else {
-                    set[kept_to] = k;
-                    kept_to += 1;
-                }
-            }
-            set.truncate(kept_to);
             labels.push(candidate);
-            set.insert(place, mark);
             for &r in &regions_of[edge.to] {
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
                 board.offer(r, (total, bv.trace(), risk), query, nid);

@@ -10,6 +10,7 @@ pub(super) struct Sym3(pub(super) [f64; 6]);
 
 impl Sym3 {
     /// The upper triangle of `m` (a covariance, symmetric up to rounding).
+    #[inline]
     pub(super) fn upper(m: &Matrix3<f64>) -> Self {
         Self([
             m[(0, 0)],
@@ -22,27 +23,26 @@ impl Sym3 {
     }
 
     /// `scale·self − other`.
+    #[inline]
     pub(super) fn scaled_minus(&self, scale: f64, other: &Self) -> Self {
         Self(std::array::from_fn(|i| scale * self.0[i] - other.0[i]))
     }
 
     /// `self + scale·b − a`.
+    #[inline]
     pub(super) fn plus_scaled_minus(&self, scale: f64, b: &Self, a: &Self) -> Self {
         Self(std::array::from_fn(|i| self.0[i] + scale * b.0[i] - a.0[i]))
     }
 
     /// The largest entry in magnitude.
+    #[inline]
     pub(super) fn amax(&self) -> f64 {
         self.0.iter().fold(0.0, |m, x| m.max(x.abs()))
     }
 
-    /// The diagonal `[xx, yy, θθ]`.
-    pub(super) fn diagonal(&self) -> [f64; 3] {
-        [self.0[0], self.0[3], self.0[5]]
-    }
-
     /// Whether this matrix is positive semidefinite up to `allowance` (`self + allowance·I`
     /// positive definite).
+    #[inline]
     pub(super) fn psd_within(&self, allowance: f64) -> bool {
         let [xx, xy, xt, yy, yt, tt] = self.0;
         // Cheap necessary conditions first: most non-dominated pairs fail on a diagonal

@@ -40,6 +40,7 @@
 //! the query, the answers and the board of best answers per region.
 
 mod bfs;
+mod dominance;
 mod exact;
 mod floors;
 mod history;

@@ -27,7 +27,7 @@ pub mod search;
 pub mod space;
 
 pub use cost::{MotionCost, PathLength, Uncertainty, UncertaintyAndDistance};
-pub use prepared::Prepared;
+pub use prepared::{EdgeRisk, Prepared};
 pub use risk::RiskModel;
 pub use roadmap::{BuildTimings, Connection, Edge, Node, NodeKind, Roadmap, RoadmapConfig};
 pub use sampling::{Passage, PassageKind};

@@ -9,6 +9,38 @@ use crate::{
     EdgeId, PrmError, parallel::default_threads, parallel::parallel_map, roadmap::Roadmap,
 };
 
+/// The collision risk of one edge from one belief ([`Prepared::risk_bounded`]): an upper
+/// bound now, the value on demand.
+#[derive(Debug, Clone, Copy)]
+pub struct EdgeRisk<'a> {
+    /// At least [`Self::exact`].
+    pub bound: f64,
+    /// What the value is computed from, when it was not computed yet.
+    lazy: Option<(
+        &'a crate::risk::RiskModel,
+        &'a Roadmap,
+        nalgebra::Matrix3<f64>,
+        EdgeId,
+    )>,
+}
+
+impl EdgeRisk<'_> {
+    fn known(value: f64) -> Self {
+        Self {
+            bound: value,
+            lazy: None,
+        }
+    }
+
+    /// The risk: [`Prepared::risk`] of the same belief and edge, bit for bit.
+    pub fn exact(&self) -> f64 {
+        match &self.lazy {
+            Some((model, roadmap, turned, id)) => model.edge_risk_turned(roadmap, turned, *id),
+            None => self.bound,
+        }
+    }
+}
+
 /// One edge's prepared data, or why the estimator refused the edge.
 type Slot<E> = Result<<E as Estimator>::Edge, tmpnav_ekf::EkfError>;
 
@@ -53,6 +85,31 @@ impl<E: Estimator> Prepared<E> {
         self.risk
             .as_ref()
             .map_or(0.0, |r| r.edge_risk(roadmap, belief, id))
+    }
+
+    /// [`Self::risk`] in two parts: an upper bound, from a table for most beliefs
+    /// ([`crate::risk::RiskModel::edge_risk_bound`]), and the value itself when asked
+    /// ([`EdgeRisk::exact`], the same bits as [`Self::risk`]), for a search that needs the
+    /// value only for some of the edges it prices.
+    pub fn risk_bounded<'a>(
+        &'a self,
+        roadmap: &'a Roadmap,
+        belief: &tmpnav_ekf::Belief,
+        id: EdgeId,
+    ) -> EdgeRisk<'a> {
+        let Some(model) = self.risk.as_deref() else {
+            return EdgeRisk::known(0.0);
+        };
+        let Some(turned) = model.turned(roadmap, belief, id) else {
+            return EdgeRisk::known(model.edge_risk(roadmap, belief, id));
+        };
+        match model.edge_risk_bound(roadmap, &turned, id) {
+            Some(bound) => EdgeRisk {
+                bound,
+                lazy: Some((model, roadmap, turned, id)),
+            },
+            None => EdgeRisk::known(model.edge_risk_turned(roadmap, &turned, id)),
+        }
     }
 
     /// Number of edges (prepared or not).

@@ -35,6 +35,7 @@
 //! loose by about the number of steps a wall stays close.
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2};
 use tmpnav_ekf::{Belief, EdgeDrive, Models, TransferEstimator, filter::symmetrise};
@@ -57,7 +58,7 @@ struct WallSide {
 }
 
 /// What the risk of one edge needs besides the start covariance.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 struct EdgeData {
     f: Matrix3<f64>,
     r: Matrix3<f64>,
@@ -65,7 +66,21 @@ struct EdgeData {
     walls: Vec<Vec<WallSide>>,
     /// Per step, the least margin of the walls not listed (∞ when every wall is listed).
     far: Vec<f64>,
+    /// Per level `j`, [`bound_at`]'s bound from `BOUND_BASE·2^(j/2)·diag(1, 1,
+    /// BOUND_HEADING)` (the bits of an `f64`; NaN until computed).
+    bounds: Vec<AtomicU64>,
 }
+
+/// The least level of the bound table ([`RiskModel::edge_risk_bound`]), m².
+const BOUND_BASE: f64 = 1e-6;
+/// Levels of the bound table, `√2` apart: `BOUND_BASE` to `BOUND_BASE·2^(LEVELS/2)` (1e-6
+/// to about 1e3 m²).
+const BOUND_LEVELS: usize = 60;
+/// The heading variance of the table's covariances per unit of position variance (rad²
+/// per m²; the default start belief's ratio is 0.25).
+const BOUND_HEADING: f64 = 0.25;
+/// The relative slack of the bound for rounding and the tail's approximation error.
+const BOUND_SLACK: f64 = 1e-6;
 
 /// The walls, the robot radius and the filter models the risk of an edge is computed from,
 /// with each edge's belief-independent part (step factors, nearby walls per step) prepared
@@ -159,6 +174,40 @@ fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
     sum
 }
 
+/// The upper bound of the risk of `data`'s edge from any start covariance below `start`
+/// (see [`RiskModel::edge_risk_bound`]).
+fn bound_at(data: &EdgeData, start: &Matrix3<f64>) -> f64 {
+    let raise = 1.0 + 1e-9;
+    let mut cov = *start;
+    let mut total = 0.0;
+    for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
+        cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
+        let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
+        for w in walls {
+            let var = (w.normal.transpose() * cov_xy * w.normal)[(0, 0)].max(0.0) * raise;
+            total += if w.margin <= 0.0 {
+                1.0
+            } else if var > 0.0 {
+                (normal_tail(w.margin / var.sqrt()) * (1.0 + BOUND_SLACK)).max(1e-15)
+            } else {
+                1e-15
+            };
+        }
+        if far.is_finite() {
+            let (a, b, c) = (cov_xy[(0, 0)], cov_xy[(0, 1)], cov_xy[(1, 1)]);
+            let largest =
+                (0.5 * (a + c) + (0.25 * (a - c) * (a - c) + b * b).sqrt()).max(0.0) * raise;
+            total += if largest > 0.0 {
+                ((-(far * far) / (2.0 * largest)).exp() * raise).max(2.4e-16)
+            } else {
+                2.4e-16
+            };
+        }
+        cov = information_update(&cov, m);
+    }
+    total * (1.0 + BOUND_SLACK)
+}
+
 impl RiskModel {
     /// The risk model of `roadmap`'s edges among `segments` for a disc of `radius` (the
     /// bare robot radius: what the simulator counts as a collision), with the filter's
@@ -214,6 +263,9 @@ impl RiskModel {
                 information,
                 walls,
                 far,
+                bounds: (0..BOUND_LEVELS)
+                    .map(|_| AtomicU64::new(f64::NAN.to_bits()))
+                    .collect(),
             }
         }))
     }
@@ -223,13 +275,16 @@ impl RiskModel {
     /// edge, which is applied here as the estimators apply it). An edge id out of range
     /// is certain collision (1): the caller passed another roadmap's edge.
     pub fn edge_risk(&self, roadmap: &Roadmap, belief: &Belief, id: EdgeId) -> f64 {
-        let Some(edge) = roadmap.edges.get(id) else {
-            return 1.0;
-        };
-        let drive = &edge.drive;
-        let Some(data) = self.data(drive, id) else {
-            return 1.0;
-        };
+        match self.turned(roadmap, belief, id) {
+            Some(cov) => self.edge_risk_turned(roadmap, &cov, id),
+            None => 1.0,
+        }
+    }
+
+    /// The covariance [`Self::edge_risk`] starts edge `id`'s steps from: `belief`'s after
+    /// the turn onto the edge (`None` for an edge id out of range).
+    pub fn turned(&self, roadmap: &Roadmap, belief: &Belief, id: EdgeId) -> Option<Matrix3<f64>> {
+        let drive = &roadmap.edges.get(id)?.drive;
         let mut cov = belief.cov;
         if let Some(turn) = drive.turn_from(belief.mean.z) {
             cov += tmpnav_ekf::models::process_noise(
@@ -238,6 +293,19 @@ impl RiskModel {
                 &self.estimator.models.motion,
             );
         }
+        Some(cov)
+    }
+
+    /// [`Self::edge_risk`] from the covariance after the turn ([`Self::turned`]): the same
+    /// value, bit for bit.
+    pub fn edge_risk_turned(&self, roadmap: &Roadmap, turned: &Matrix3<f64>, id: EdgeId) -> f64 {
+        let Some(edge) = roadmap.edges.get(id) else {
+            return 1.0;
+        };
+        let Some(data) = self.data(&edge.drive, id) else {
+            return 1.0;
+        };
+        let mut cov = *turned;
         let mut total = 0.0;
         for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
@@ -246,6 +314,62 @@ impl RiskModel {
             cov = information_update(&cov, m);
         }
         total
+    }
+
+    /// An upper bound of [`Self::edge_risk_turned`] from `turned`, from a table per edge:
+    /// `None` when `turned` is beyond the table (or not finite) or the edge id out of
+    /// range.
+    ///
+    /// *Why it bounds.* Let `r_i = Σ_j max(|C_ij|, |C_ji|)` for `C = turned` and `c` the
+    /// least level `BOUND_BASE·2^(j/2)` with `c ≥ max(r_x, r_y, r_θ / BOUND_HEADING)`.
+    /// Then `B = c·diag(1, 1, BOUND_HEADING) ⪰ diag(r) ⪰ C` (the symmetric part; `diag(r)
+    /// − C` is diagonally dominant with a non-negative diagonal, so positive semidefinite).
+    /// The steps' prior covariances are monotone in the start covariance (module docs), so
+    /// each step's `σ_n²` and `λ_max` from `C` are at most those from `B`; the table entry
+    /// takes them from `B`, raised by a relative 1e-9 for rounding, and per wall with a
+    /// positive margin the tail at the smaller `z`, raised by [`BOUND_SLACK`] (the tail
+    /// is within a relative 4e-7 of the exact `Q`, which decreases in `z`), and never
+    /// below the 1e-15 `step_bound` counts for `z > 8`; a wall the nominal disc overlaps
+    /// counts 1 (`step_bound`'s at most), the far term likewise from the larger `λ_max`
+    /// and never below its 2.4e-16. The sum is raised by `BOUND_SLACK` again.
+    pub fn edge_risk_bound(
+        &self,
+        roadmap: &Roadmap,
+        turned: &Matrix3<f64>,
+        id: EdgeId,
+    ) -> Option<f64> {
+        let edge = roadmap.edges.get(id)?;
+        let data = self.data(&edge.drive, id)?;
+        let row = |i: usize| {
+            (0..3)
+                .map(|j| turned[(i, j)].abs().max(turned[(j, i)].abs()))
+                .sum::<f64>()
+        };
+        let need = row(0).max(row(1)).max(row(2) / BOUND_HEADING) * (1.0 + 1e-12);
+        if !need.is_finite() {
+            return None;
+        }
+        let level = if need <= BOUND_BASE {
+            0
+        } else {
+            // The least j with BOUND_BASE·2^(j/2) ≥ need; one up for the logarithm's
+            // rounding.
+            (2.0 * (need / BOUND_BASE).log2()).ceil() as usize + 1
+        };
+        let slot = data.bounds.get(level)?;
+        let bits = slot.load(Ordering::Relaxed);
+        let cached = f64::from_bits(bits);
+        if !cached.is_nan() {
+            return Some(cached);
+        }
+        let c = BOUND_BASE * 2f64.powf(level as f64 / 2.0);
+        let value = bound_at(
+            data,
+            &Matrix3::from_diagonal(&nalgebra::Vector3::new(c, c, c * BOUND_HEADING)),
+        );
+        debug_assert!(c >= need);
+        slot.store(value.to_bits(), Ordering::Relaxed);
+        Some(value)
     }
 
     /// The per-step bounds and nominal positions of edge `id` from `belief` (for tests and

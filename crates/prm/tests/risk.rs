@@ -211,3 +211,68 @@ fn searches_keep_the_collision_budget() {
         }
     }
 }
+
+/// A random covariance: `A·Aᵀ` scaled per axis (m², m², rad²), often nearly singular.
+fn random_cov(rng: &mut ChaCha8Rng, scale: f64) -> Matrix3<f64> {
+    let a = Matrix3::from_fn(|_, _| rng.random::<f64>() - 0.5);
+    let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.3 * rng.random::<f64>()));
+    let m = s * a * a.transpose() * s * scale;
+    (m + m.transpose()) * 0.5
+}
+
+/// The table bound the exact search settles budgets with is never below the risk, over
+/// every office edge from random beliefs of every size and heading (arrivals that turn
+/// and that do not); and the value `risk_bounded` computes on demand is `risk`'s, bit for
+/// bit (the search's answers depend on it).
+#[test]
+fn table_bound_is_never_below_the_risk_and_the_lazy_value_is_the_risk() {
+    let (sc, roadmap, risk) = office();
+    let prepared = tmpnav_prm::Prepared::new(
+        tmpnav_ekf::TransferEstimator::new(scenario::models(&sc)).unwrap(),
+        &roadmap,
+    )
+    .unwrap()
+    .with_risk(Arc::clone(&risk));
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut bounded, mut tight) = (0usize, 0usize);
+    for edge in 0..roadmap.edges.len() {
+        let d = &roadmap.edges[edge].drive;
+        for _ in 0..4 {
+            let scale = 10f64.powf(rng.random::<f64>() * 5.0 - 4.0);
+            let heading = if rng.random::<bool>() {
+                d.heading
+            } else {
+                (rng.random::<f64>() - 0.5) * std::f64::consts::TAU
+            };
+            let belief = Belief::new(
+                Vector3::new(d.from.x, d.from.y, heading),
+                random_cov(&mut rng, scale),
+            );
+            let value = prepared.risk(&roadmap, &belief, edge);
+            let lazy = prepared.risk_bounded(&roadmap, &belief, edge);
+            assert_eq!(
+                lazy.exact().to_bits(),
+                value.to_bits(),
+                "edge {edge}: lazy {} != {value}",
+                lazy.exact()
+            );
+            assert!(
+                lazy.bound >= value,
+                "edge {edge}, cov {}: bound {} < risk {value}",
+                belief.cov,
+                lazy.bound
+            );
+            let turned = risk.turned(&roadmap, &belief, edge).unwrap();
+            if let Some(b) = risk.edge_risk_bound(&roadmap, &turned, edge) {
+                bounded += 1;
+                assert_eq!(b.to_bits(), lazy.bound.to_bits());
+                tight += usize::from(b <= 10.0 * value.max(1e-6));
+            }
+        }
+    }
+    // The table covers these beliefs and is mostly within a factor 10 (it is worth
+    // looking up).
+    let total = 4 * roadmap.edges.len();
+    assert!(bounded * 10 >= total * 9, "{bounded} of {total} bounded");
+    assert!(tight * 2 >= bounded, "{tight} of {bounded} within 10x");
+}

@@ -90,14 +90,11 @@ impl Entry {
     }
 }
 
-/// The checks of [`label_dominates`] after the costs' and before the covariance
-/// difference is formed, as it makes them: `None` when they refute `a` dominating `b`,
-/// else the rounding allowance.
+/// The checks of [`label_dominates`] after the costs' and the risks' and before the
+/// covariance difference is formed, as it makes them: `None` when they refute `a`
+/// dominating `b`, else the rounding allowance.
 #[inline(always)]
-fn screen(a: &Entry, b: &Entry, scale: f64, risk_allowance: f64) -> Option<f64> {
-    if a.risk > b.risk + risk_allowance {
-        return None;
-    }
+fn screen(a: &Entry, b: &Entry, scale: f64) -> Option<f64> {
     // Rounding noise of covariances reached by different walks (see `loewner_le`).
     let allowance = 1e-12 * a.amax.max(b.amax);
     // A necessary condition, before the difference is formed: most pairs fail on a
@@ -108,6 +105,75 @@ fn screen(a: &Entry, b: &Entry, scale: f64, risk_allowance: f64) -> Option<f64> 
         return None;
     }
     Some(allowance)
+}
+
+/// `a > b` (so that its negation reads as the test's, NaN included).
+fn greater(a: f64, b: f64) -> bool {
+    a > b
+}
+
+/// A candidate's summed collision risk, known to lie between two bounds until a
+/// comparison needs more (most candidates are pruned, and a bound mostly settles their
+/// comparisons): the search computes the risk of an edge only for them.
+pub(super) struct CandidateRisk<'f> {
+    /// At most the risk (the label's before the edge).
+    pub(super) lower: f64,
+    /// At least the risk.
+    pub(super) upper: f64,
+    value: Cell<Option<f64>>,
+    exact: &'f dyn Fn() -> f64,
+}
+
+impl<'f> CandidateRisk<'f> {
+    /// A risk between `lower` and `upper` (each the same sum, `parent + x`, as the risk
+    /// with a smaller and a larger `x`, so rounding keeps the order), computed by `exact`.
+    pub(super) fn between(lower: f64, upper: f64, exact: &'f dyn Fn() -> f64) -> Self {
+        Self {
+            lower,
+            upper,
+            value: Cell::new(None),
+            exact,
+        }
+    }
+
+    /// The risk itself.
+    pub(super) fn get(&self) -> f64 {
+        if self.lower == self.upper {
+            return self.lower;
+        }
+        if let Some(v) = self.value.get() {
+            return v;
+        }
+        let v = (self.exact)();
+        self.value.set(Some(v));
+        v
+    }
+
+    /// `kept > risk + allowance`, the test's refutation of a kept label pruning the
+    /// candidate: decided by the bounds when they can (`x ↦ x + allowance` is monotone
+    /// in floating point too), `None` otherwise.
+    fn below(&self, kept: f64, allowance: f64) -> Option<bool> {
+        if kept <= self.lower + allowance {
+            Some(false)
+        } else if kept > self.upper + allowance {
+            Some(true)
+        } else {
+            None
+        }
+    }
+
+    /// `risk > kept + 0`, the test's refutation of the candidate dominating a kept label,
+    /// likewise.
+    fn above(&self, kept: f64) -> Option<bool> {
+        let kept = kept + 0.0;
+        if self.lower > kept {
+            Some(true)
+        } else if self.upper <= kept {
+            Some(false)
+        } else {
+            None
+        }
+    }
 }
 
 /// The rest of [`label_dominates`], for a pair [`screen`] did not refute: `turns` gives
@@ -165,10 +231,10 @@ pub(super) fn label_dominates(
     turns_b: Option<&[Sym3]>,
     (scale, risk_allowance): (f64, f64),
 ) -> bool {
-    if a.g > scale * b.g {
+    if a.g > scale * b.g || a.risk > b.risk + risk_allowance {
         return false;
     }
-    screen(&Entry::of(a), &Entry::of(b), scale, risk_allowance).is_some_and(|allowance| {
+    screen(&Entry::of(a), &Entry::of(b), scale).is_some_and(|allowance| {
         confirm(
             (&a.cov, &b.cov),
             a.arrival == b.arrival,
@@ -214,12 +280,14 @@ impl KeptSet {
         &self.marks
     }
 
-    /// Offers `mark` (the candidate, arriving over `mark.arrival`): `false` when a kept
-    /// label prunes it under `rule`; else every kept label it dominates exactly is
-    /// removed (its id passed to `superseded`) and it is kept.
+    /// Offers `mark` (the candidate, arriving over `mark.arrival`, with the summed risk
+    /// `risk`; `mark.risk` is not read): `false` when a kept label prunes it under
+    /// `rule`; else every kept label it dominates exactly is removed (its id passed to
+    /// `superseded`) and it is kept, with `risk.get()` as its risk.
     pub(super) fn offer(
         &mut self,
-        mark: Mark,
+        mut mark: Mark,
+        risk: &CandidateRisk<'_>,
         rule: Rule,
         turns: &Turns<'_>,
         mut superseded: impl FnMut(usize),
@@ -247,15 +315,19 @@ impl KeptSet {
                     return false;
                 }
             }
-            screen(k, &candidate, rule.scale, rule.risk_allowance).is_some_and(|allowance| {
-                confirm(
+            let Some(allowance) = screen(k, &candidate, rule.scale) else {
+                return false;
+            };
+            let refuted = risk.below(k.risk, rule.risk_allowance);
+            refuted != Some(true)
+                && confirm(
                     (&k.cov, &candidate.cov),
                     arrival == own,
                     || (turns.of(arrival), mine()),
                     (rule.scale, allowance),
                     hint,
                 )
-            })
+                && !refuted.unwrap_or_else(|| greater(k.risk, risk.get() + rule.risk_allowance))
         };
         // Some kept label of cost at most g_v prunes the candidate: the recent pruners
         // first, then (nearest in cost first: kept labels much cheaper than the
@@ -287,14 +359,17 @@ impl KeptSet {
             let arrival = self.arrivals[read];
             let costlier = !cost_decided && gv > self.g[read];
             let beaten = !costlier
-                && screen(&candidate, k, 1.0, 0.0).is_some_and(|allowance| {
-                    confirm(
-                        (&candidate.cov, &k.cov),
-                        arrival == own,
-                        || (mine(), turns.of(arrival)),
-                        (1.0, allowance),
-                        hint,
-                    )
+                && screen(&candidate, k, 1.0).is_some_and(|allowance| {
+                    let refuted = risk.above(k.risk);
+                    refuted != Some(true)
+                        && confirm(
+                            (&candidate.cov, &k.cov),
+                            arrival == own,
+                            || (mine(), turns.of(arrival)),
+                            (1.0, allowance),
+                            hint,
+                        )
+                        && !refuted.unwrap_or_else(|| greater(risk.get(), k.risk + 0.0))
                 });
             if beaten {
                 let id = self.marks[read].id;
@@ -312,6 +387,7 @@ impl KeptSet {
         self.arrivals.truncate(kept_to);
         self.entries.truncate(kept_to);
         self.marks.truncate(kept_to);
+        mark.risk = risk.get();
         self.insert_at(place, mark);
         true
     }

@@ -53,6 +53,12 @@
 //! [`RegionOutcome::TooRisky`], not infeasible); the exact search's labels carry the sum
 //! and a label dominates another only if its risk is no larger too (the risk is monotone
 //! in Σ, so this keeps the dominance sound).
+//!
+//! The exact search prices an edge first by an upper bound of its risk
+//! ([`Prepared::risk_bounded`], a table lookup): when the bound keeps the walk within
+//! the budget, the risk itself is computed only if a comparison the bounds cannot settle,
+//! or keeping the label, needs it (`dominance::CandidateRisk`). Every decision is the one
+//! the risk itself gives, so the labels are the same as with the risk computed per edge.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -60,7 +66,7 @@ use std::time::Instant;
 
 use tmpnav_ekf::{Belief, Estimator};
 
-use super::dominance::{KeptSet, Mark, Rule, Turns, label_dominates};
+use super::dominance::{CandidateRisk, KeptSet, Mark, Rule, Turns, label_dominates};
 use super::loewner::Sym3;
 use super::{
     Board, CostFloors, Open, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
@@ -662,14 +668,31 @@ fn label_search<'f, E: Estimator>(
         let (u, bu) = (labels[id].node, labels[id].belief);
         for &e in &roadmap.outgoing[u] {
             let edge = &roadmap.edges[e];
-            let risk = if query.collision_budget.is_finite() {
-                labels[id].risk + prepared.risk(roadmap, &bu, e)
-            } else {
-                0.0
+            // The walk's risk with this edge, known to lie in [lower, upper]: an upper
+            // bound of the edge's (a table lookup) settles the budget for most edges, and
+            // most candidates are pruned with no more than the bounds (see
+            // `dominance::CandidateRisk`); the value is computed only when needed.
+            let parent_risk = labels[id].risk;
+            let priced = query
+                .collision_budget
+                .is_finite()
+                .then(|| prepared.risk_bounded(roadmap, &bu, e));
+            let exact_risk = || priced.as_ref().map_or(0.0, |p| parent_risk + p.exact());
+            let (lower, upper) = match &priced {
+                None => (0.0, 0.0),
+                Some(p) => {
+                    let upper = parent_risk + p.bound;
+                    if upper > query.collision_budget {
+                        let risk = exact_risk();
+                        if risk > query.collision_budget {
+                            continue; // too risky: no continuation can lower the risk
+                        }
+                        (risk, risk)
+                    } else {
+                        (parent_risk, upper)
+                    }
+                }
             };
-            if risk > query.collision_budget {
-                continue; // too risky: no continuation can lower the risk
-            }
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             let gv = g + cost.arrival(edge.length(), &bv);
@@ -686,7 +709,7 @@ fn label_search<'f, E: Estimator>(
                 arrival: e,
                 g: gv,
                 belief: bv,
-                risk,
+                risk: lower,
                 edges: child_edges,
                 parent: id,
                 alive: true,
@@ -706,7 +729,9 @@ fn label_search<'f, E: Estimator>(
                     f64::INFINITY
                 },
             };
-            let fresh = kept[edge.to].offer(mark, rule, &turns, |id| {
+            let exact_risk: &dyn Fn() -> f64 = &exact_risk;
+            let risk = CandidateRisk::between(lower, upper, exact_risk);
+            let fresh = kept[edge.to].offer(mark, &risk, rule, &turns, |id| {
                 labels[id].alive = false;
                 stats.superseded += 1;
             });
@@ -714,7 +739,8 @@ fn label_search<'f, E: Estimator>(
                 stats.dominated += 1;
                 continue;
             }
-            labels.push(candidate);
+            let risk = if lower == upper { lower } else { risk.get() };
+            labels.push(Label { risk, ..candidate });
             for &r in &regions_of[edge.to] {
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
                 board.offer(r, (total, bv.trace(), risk), query, nid);

@@ -66,9 +66,6 @@ struct EdgeData {
     walls: Vec<Vec<WallSide>>,
     /// Per step, the least margin of the walls not listed (∞ when every wall is listed).
     far: Vec<f64>,
-    /// Per level `j`, [`bound_at`]'s bound from `BOUND_BASE·2^(j/2)·diag(1, 1,
-    /// BOUND_HEADING)` (the bits of an `f64`; NaN until computed).
-    bounds: Vec<AtomicU64>,
 }
 
 /// The least level of the bound table ([`RiskModel::edge_risk_bound`]), m².
@@ -91,6 +88,11 @@ pub struct RiskModel {
     segments: Vec<Segment>,
     estimator: TransferEstimator,
     edges: Vec<OnceLock<EdgeData>>,
+    /// Per edge and level `j` (`BOUND_LEVELS` a row), [`bound_at`]'s bound from
+    /// `BOUND_BASE·2^(j/2)·diag(1, 1, BOUND_HEADING)`: the bits of an `f64`, NaN until
+    /// computed. One flat table, so that a lookup that finds its entry reads one cache
+    /// line and not the edge's data.
+    bounds: Vec<AtomicU64>,
 }
 
 /// The standard normal upper tail `Q(z) = P(N(0, 1) > z)`, from the complementary error
@@ -174,6 +176,29 @@ fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
     sum
 }
 
+/// At least the largest eigenvalue of the symmetric matrix `[a, b, c; b, d, e; c, e, f]`
+/// (its upper triangle `[a, b, c, d, e, f]`): the closed form (the trigonometric solution
+/// of the characteristic cubic) raised by 1e-9 of the matrix's scale, which is far above
+/// its rounding error; NaN or ∞ when an entry is not finite.
+fn largest_eigenvalue([a, b, c, d, e, f]: [f64; 6]) -> f64 {
+    let q = (a + d + f) / 3.0;
+    let off = b * b + c * c + e * e;
+    let spread = (a - q) * (a - q) + (d - q) * (d - q) + (f - q) * (f - q) + 2.0 * off;
+    let p = (spread / 6.0).sqrt();
+    let scale = a.abs().max(d.abs()).max(f.abs()) + b.abs().max(c.abs()).max(e.abs());
+    let largest = if p <= 0.0 {
+        a.max(d).max(f)
+    } else {
+        // det((A − qI)/p) / 2, in [−1, 1] up to rounding.
+        let (a1, d1, f1) = ((a - q) / p, (d - q) / p, (f - q) / p);
+        let (b1, c1, e1) = (b / p, c / p, e / p);
+        let det = a1 * (d1 * f1 - e1 * e1) - b1 * (b1 * f1 - e1 * c1) + c1 * (b1 * e1 - d1 * c1);
+        let phi = (0.5 * det).clamp(-1.0, 1.0).acos() / 3.0;
+        q + 2.0 * p * phi.cos()
+    };
+    largest + 1e-9 * scale
+}
+
 /// The upper bound of the risk of `data`'s edge from any start covariance below `start`
 /// (see [`RiskModel::edge_risk_bound`]).
 fn bound_at(data: &EdgeData, start: &Matrix3<f64>) -> f64 {
@@ -218,6 +243,9 @@ impl RiskModel {
             segments,
             estimator: TransferEstimator { models },
             edges: (0..roadmap.edges.len()).map(|_| OnceLock::new()).collect(),
+            bounds: (0..roadmap.edges.len() * BOUND_LEVELS)
+                .map(|_| AtomicU64::new(f64::NAN.to_bits()))
+                .collect(),
         }
     }
 
@@ -263,9 +291,6 @@ impl RiskModel {
                 information,
                 walls,
                 far,
-                bounds: (0..BOUND_LEVELS)
-                    .map(|_| AtomicU64::new(f64::NAN.to_bits()))
-                    .collect(),
             }
         }))
     }
@@ -320,32 +345,43 @@ impl RiskModel {
     /// `None` when `turned` is beyond the table (or not finite) or the edge id out of
     /// range.
     ///
-    /// *Why it bounds.* Let `r_i = Σ_j max(|C_ij|, |C_ji|)` for `C = turned` and `c` the
-    /// least level `BOUND_BASE·2^(j/2)` with `c ≥ max(r_x, r_y, r_θ / BOUND_HEADING)`.
-    /// Then `B = c·diag(1, 1, BOUND_HEADING) ⪰ diag(r) ⪰ C` (the symmetric part; `diag(r)
-    /// − C` is diagonally dominant with a non-negative diagonal, so positive semidefinite).
-    /// The steps' prior covariances are monotone in the start covariance (module docs), so
-    /// each step's `σ_n²` and `λ_max` from `C` are at most those from `B`; the table entry
-    /// takes them from `B`, raised by a relative 1e-9 for rounding, and per wall with a
-    /// positive margin the tail at the smaller `z`, raised by [`BOUND_SLACK`] (the tail
-    /// is within a relative 4e-7 of the exact `Q`, which decreases in `z`), and never
-    /// below the 1e-15 `step_bound` counts for `z > 8`; a wall the nominal disc overlaps
-    /// counts 1 (`step_bound`'s at most), the far term likewise from the larger `λ_max`
-    /// and never below its 2.4e-16. The sum is raised by `BOUND_SLACK` again.
+    /// *Why it bounds.* Let `D = diag(1, 1, BOUND_HEADING)`, `C` the symmetric part of
+    /// `turned` and `c` the least level `BOUND_BASE·2^(j/2)` at or above the lesser of two
+    /// bounds of the least `γ` with `C ⪯ γD`: `max(r_x, r_y, r_θ / BOUND_HEADING)` with
+    /// `r_i = Σ_j |C_ij|` (`diag(r) − C` is diagonally dominant with a non-negative
+    /// diagonal, so positive semidefinite), and the largest eigenvalue of `D^(-1/2) C
+    /// D^(-1/2)` in closed form, raised by 1e-9 of the matrix's scale for rounding. Then
+    /// `B = cD ⪰ C`. The steps' prior covariances are monotone in the start covariance
+    /// (module docs), so each step's `σ_n²` and `λ_max` from `C` are at most those from
+    /// `B`; the table entry takes them from `B`, raised by a relative 1e-9 for rounding,
+    /// and per wall with a positive margin the tail at the smaller `z`, raised by a
+    /// relative 1e-6 (the tail is within a relative 4e-7 of the exact `Q`, which
+    /// decreases in `z`), and never below the 1e-15 `step_bound` counts for `z > 8`; a
+    /// wall the nominal disc overlaps counts 1 (`step_bound`'s at most), the far term
+    /// likewise from the larger `λ_max` and never below its 2.4e-16. The sum is raised by
+    /// 1e-6 again.
     pub fn edge_risk_bound(
         &self,
         roadmap: &Roadmap,
         turned: &Matrix3<f64>,
         id: EdgeId,
     ) -> Option<f64> {
-        let edge = roadmap.edges.get(id)?;
-        let data = self.data(&edge.drive, id)?;
-        let row = |i: usize| {
-            (0..3)
-                .map(|j| turned[(i, j)].abs().max(turned[(j, i)].abs()))
-                .sum::<f64>()
-        };
-        let need = row(0).max(row(1)).max(row(2) / BOUND_HEADING) * (1.0 + 1e-12);
+        if id >= roadmap.edges.len() {
+            return None;
+        }
+        let sym = |i: usize, j: usize| 0.5 * (turned[(i, j)] + turned[(j, i)]);
+        let row = |i: usize| (0..3).map(|j| sym(i, j).abs()).sum::<f64>();
+        let dominant = row(0).max(row(1)).max(row(2) / BOUND_HEADING);
+        let h = BOUND_HEADING.sqrt();
+        let eigen = largest_eigenvalue([
+            sym(0, 0),
+            sym(0, 1),
+            sym(0, 2) / h,
+            sym(1, 1),
+            sym(1, 2) / h,
+            sym(2, 2) / BOUND_HEADING,
+        ]);
+        let need = dominant.min(eigen) * (1.0 + 1e-12);
         if !need.is_finite() {
             return None;
         }
@@ -356,12 +392,15 @@ impl RiskModel {
             // rounding.
             (2.0 * (need / BOUND_BASE).log2()).ceil() as usize + 1
         };
-        let slot = data.bounds.get(level)?;
-        let bits = slot.load(Ordering::Relaxed);
-        let cached = f64::from_bits(bits);
+        if level >= BOUND_LEVELS {
+            return None;
+        }
+        let slot = &self.bounds[id * BOUND_LEVELS + level];
+        let cached = f64::from_bits(slot.load(Ordering::Relaxed));
         if !cached.is_nan() {
             return Some(cached);
         }
+        let data = self.data(&roadmap.edges[id].drive, id)?;
         let c = BOUND_BASE * 2f64.powf(level as f64 / 2.0);
         let value = bound_at(
             data,
@@ -437,6 +476,38 @@ mod tests {
                 (got - q).abs() <= 1e-6 * q.max(1e-3),
                 "Q({z}) = {got}, expected {q}"
             );
+        }
+    }
+
+    /// The closed form is never below nalgebra's eigenvalues and close to them, on random
+    /// symmetric matrices (definite, indefinite, near-degenerate, diagonal).
+    #[test]
+    fn largest_eigenvalue_is_at_least_and_near_the_largest() {
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for i in 0..20_000 {
+            let a = Matrix3::from_fn(|_, _| next());
+            let m = match i % 4 {
+                0 => a * a.transpose(),
+                1 => a + a.transpose(),
+                2 => Matrix3::identity() * 0.3 + (a + a.transpose()) * 1e-9,
+                _ => Matrix3::from_diagonal(&a.diagonal()),
+            } * 10f64.powi((i % 7) as i32 - 4);
+            let want = m.symmetric_eigenvalues().max();
+            let got = largest_eigenvalue([
+                m[(0, 0)],
+                m[(0, 1)],
+                m[(0, 2)],
+                m[(1, 1)],
+                m[(1, 2)],
+                m[(2, 2)],
+            ]);
+            let scale = m.amax();
+            assert!(got >= want, "{m}: {got} < {want}");
+            assert!(got - want <= 1e-8 * scale, "{m}: {got} far above {want}");
         }
     }
 

@@ -488,14 +488,14 @@ mod tests {
             state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        for i in 0..20_000 {
+        for i in 0..20_000i32 {
             let a = Matrix3::from_fn(|_, _| next());
             let m = match i % 4 {
                 0 => a * a.transpose(),
                 1 => a + a.transpose(),
                 2 => Matrix3::identity() * 0.3 + (a + a.transpose()) * 1e-9,
                 _ => Matrix3::from_diagonal(&a.diagonal()),
-            } * 10f64.powi((i % 7) as i32 - 4);
+            } * 10f64.powi(i % 7 - 4);
             let want = m.symmetric_eigenvalues().max();
             let got = largest_eigenvalue([
                 m[(0, 0)],

@@ -70,9 +70,9 @@ struct EdgeData {
 
 /// The least level of the bound table ([`RiskModel::edge_risk_bound`]), m².
 const BOUND_BASE: f64 = 1e-6;
-/// Levels of the bound table, `√2` apart: `BOUND_BASE` to `BOUND_BASE·2^(LEVELS/2)` (1e-6
-/// to about 1e3 m²).
-const BOUND_LEVELS: usize = 60;
+/// Levels of the bound table, `2^(1/4)` apart: `BOUND_BASE` to `BOUND_BASE·2^(LEVELS/4)`
+/// (1e-6 to about 17 m²; a finer table settles more budgets without the risk itself).
+const BOUND_LEVELS: usize = 96;
 /// The heading variance of the table's covariances per unit of position variance (rad²
 /// per m²; the default start belief's ratio is 0.25).
 const BOUND_HEADING: f64 = 0.25;
@@ -89,10 +89,11 @@ pub struct RiskModel {
     estimator: TransferEstimator,
     edges: Vec<OnceLock<EdgeData>>,
     /// Per edge and level `j` (`BOUND_LEVELS` a row), [`bound_at`]'s bound from
-    /// `BOUND_BASE·2^(j/2)·diag(1, 1, BOUND_HEADING)`: the bits of an `f64`, NaN until
+    /// `BOUND_BASE·2^(j/4)·diag(1, 1, BOUND_HEADING)`: the bits of an `f64`, NaN until
     /// computed. One flat table, so that a lookup that finds its entry reads one cache
-    /// line and not the edge's data.
-    bounds: Vec<AtomicU64>,
+    /// line and not the edge's data; allocated at the first lookup (768 bytes an edge),
+    /// so that only the exact search pays for it.
+    bounds: OnceLock<Vec<AtomicU64>>,
 }
 
 /// The standard normal upper tail `Q(z) = P(N(0, 1) > z)`, from the complementary error
@@ -243,9 +244,7 @@ impl RiskModel {
             segments,
             estimator: TransferEstimator { models },
             edges: (0..roadmap.edges.len()).map(|_| OnceLock::new()).collect(),
-            bounds: (0..roadmap.edges.len() * BOUND_LEVELS)
-                .map(|_| AtomicU64::new(f64::NAN.to_bits()))
-                .collect(),
+            bounds: OnceLock::new(),
         }
     }
 
@@ -346,7 +345,7 @@ impl RiskModel {
     /// range.
     ///
     /// *Why it bounds.* Let `D = diag(1, 1, BOUND_HEADING)`, `C` the symmetric part of
-    /// `turned` and `c` the least level `BOUND_BASE·2^(j/2)` at or above the lesser of two
+    /// `turned` and `c` the least level `BOUND_BASE·2^(j/4)` at or above the lesser of two
     /// bounds of the least `γ` with `C ⪯ γD`: `max(r_x, r_y, r_θ / BOUND_HEADING)` with
     /// `r_i = Σ_j |C_ij|` (`diag(r) − C` is diagonally dominant with a non-negative
     /// diagonal, so positive semidefinite), and the largest eigenvalue of `D^(-1/2) C
@@ -388,20 +387,25 @@ impl RiskModel {
         let level = if need <= BOUND_BASE {
             0
         } else {
-            // The least j with BOUND_BASE·2^(j/2) ≥ need; one up for the logarithm's
+            // The least j with BOUND_BASE·2^(j/4) ≥ need; one up for the logarithm's
             // rounding.
-            (2.0 * (need / BOUND_BASE).log2()).ceil() as usize + 1
+            (4.0 * (need / BOUND_BASE).log2()).ceil() as usize + 1
         };
         if level >= BOUND_LEVELS {
             return None;
         }
-        let slot = &self.bounds[id * BOUND_LEVELS + level];
+        let table = self.bounds.get_or_init(|| {
+            (0..self.edges.len() * BOUND_LEVELS)
+                .map(|_| AtomicU64::new(f64::NAN.to_bits()))
+                .collect()
+        });
+        let slot = table.get(id * BOUND_LEVELS + level)?;
         let cached = f64::from_bits(slot.load(Ordering::Relaxed));
         if !cached.is_nan() {
             return Some(cached);
         }
         let data = self.data(&roadmap.edges[id].drive, id)?;
-        let c = BOUND_BASE * 2f64.powf(level as f64 / 2.0);
+        let c = BOUND_BASE * 2f64.powf(level as f64 / 4.0);
         let value = bound_at(
             data,
             &Matrix3::from_diagonal(&nalgebra::Vector3::new(c, c, c * BOUND_HEADING)),
@@ -485,7 +489,9 @@ mod tests {
     fn largest_eigenvalue_is_at_least_and_near_the_largest() {
         let mut state = 7u64;
         let mut next = || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         for i in 0..20_000i32 {

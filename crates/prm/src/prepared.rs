@@ -88,14 +88,16 @@ impl<E: Estimator> Prepared<E> {
     }
 
     /// [`Self::risk`] in two parts: an upper bound, from a table for most beliefs
-    /// ([`crate::risk::RiskModel::edge_risk_bound`]), and the value itself when asked
-    /// ([`EdgeRisk::exact`], the same bits as [`Self::risk`]), for a search that needs the
-    /// value only for some of the edges it prices.
+    /// ([`crate::risk::RiskModel::edge_risk_bound`], which tries a tighter one when
+    /// `fits` refuses the first), and the value itself when asked ([`EdgeRisk::exact`],
+    /// the same bits as [`Self::risk`]), for a search that needs the value only for some
+    /// of the edges it prices.
     pub fn risk_bounded<'a>(
         &'a self,
         roadmap: &'a Roadmap,
         belief: &tmpnav_ekf::Belief,
         id: EdgeId,
+        fits: impl Fn(f64) -> bool,
     ) -> EdgeRisk<'a> {
         let Some(model) = self.risk.as_deref() else {
             return EdgeRisk::known(0.0);
@@ -103,7 +105,7 @@ impl<E: Estimator> Prepared<E> {
         let Some(turned) = model.turned(roadmap, belief, id) else {
             return EdgeRisk::known(model.edge_risk(roadmap, belief, id));
         };
-        match model.edge_risk_bound(roadmap, &turned, id) {
+        match model.edge_risk_bound(roadmap, &turned, id, fits) {
             Some(bound) => EdgeRisk {
                 bound,
                 lazy: Some((model, roadmap, turned, id)),

@@ -341,11 +341,11 @@ impl RiskModel {
     }
 
     /// An upper bound of [`Self::edge_risk_turned`] from `turned`, from a table per edge:
-    /// `None` when `turned` is beyond the table (or not finite) or the edge id out of
-    /// range.
+    /// the cheaper of two when `fits` accepts it, else the lesser of both; `None` when
+    /// `turned` is beyond the table (or not finite) or the edge id out of range.
     ///
     /// *Why it bounds.* Let `D = diag(1, 1, BOUND_HEADING)`, `C` the symmetric part of
-    /// `turned` and `c` the least level `BOUND_BASE·2^(j/4)` at or above the lesser of two
+    /// `turned` and `c` the least level `BOUND_BASE·2^(j/4)` at or above either of two
     /// bounds of the least `γ` with `C ⪯ γD`: `max(r_x, r_y, r_θ / BOUND_HEADING)` with
     /// `r_i = Σ_j |C_ij|` (`diag(r) − C` is diagonally dominant with a non-negative
     /// diagonal, so positive semidefinite), and the largest eigenvalue of `D^(-1/2) C
@@ -364,6 +364,7 @@ impl RiskModel {
         roadmap: &Roadmap,
         turned: &Matrix3<f64>,
         id: EdgeId,
+        fits: impl Fn(f64) -> bool,
     ) -> Option<f64> {
         if id >= roadmap.edges.len() {
             return None;
@@ -371,6 +372,12 @@ impl RiskModel {
         let sym = |i: usize, j: usize| 0.5 * (turned[(i, j)] + turned[(j, i)]);
         let row = |i: usize| (0..3).map(|j| sym(i, j).abs()).sum::<f64>();
         let dominant = row(0).max(row(1)).max(row(2) / BOUND_HEADING);
+        // The cheap bound first; the eigenvalue (an arccosine and a cosine) only when
+        // that one's entry does not fit.
+        let first = self.bound_for(roadmap, id, dominant);
+        if first.is_some_and(&fits) {
+            return first;
+        }
         let h = BOUND_HEADING.sqrt();
         let eigen = largest_eigenvalue([
             sym(0, 0),
@@ -380,7 +387,20 @@ impl RiskModel {
             sym(1, 2) / h,
             sym(2, 2) / BOUND_HEADING,
         ]);
-        let need = dominant.min(eigen) * (1.0 + 1e-12);
+        if eigen.is_finite() && eigen < dominant {
+            let second = self.bound_for(roadmap, id, eigen);
+            if let (Some(a), Some(b)) = (first, second) {
+                return Some(a.min(b));
+            }
+            return first.or(second);
+        }
+        first
+    }
+
+    /// The table entry of edge `id` at the least level at or above `gamma` (computed on
+    /// first use), if `gamma` is finite and within the table.
+    fn bound_for(&self, roadmap: &Roadmap, id: EdgeId, gamma: f64) -> Option<f64> {
+        let need = gamma * (1.0 + 1e-12);
         if !need.is_finite() {
             return None;
         }
@@ -404,7 +424,7 @@ impl RiskModel {
         if !cached.is_nan() {
             return Some(cached);
         }
-        let data = self.data(&roadmap.edges[id].drive, id)?;
+        let data = self.data(&roadmap.edges.get(id)?.drive, id)?;
         let c = BOUND_BASE * 2f64.powf(level as f64 / 4.0);
         let value = bound_at(
             data,

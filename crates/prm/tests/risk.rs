@@ -249,7 +249,9 @@ fn table_bound_is_never_below_the_risk_and_the_lazy_value_is_the_risk() {
                 random_cov(&mut rng, scale),
             );
             let value = prepared.risk(&roadmap, &belief, edge);
-            let lazy = prepared.risk_bounded(&roadmap, &belief, edge);
+            // Half the time the first bound is refused, so that both are checked.
+            let refuse = rng.random::<bool>();
+            let lazy = prepared.risk_bounded(&roadmap, &belief, edge, |_| !refuse);
             assert_eq!(
                 lazy.exact().to_bits(),
                 value.to_bits(),
@@ -263,7 +265,7 @@ fn table_bound_is_never_below_the_risk_and_the_lazy_value_is_the_risk() {
                 lazy.bound
             );
             let turned = risk.turned(&roadmap, &belief, edge).unwrap();
-            if let Some(b) = risk.edge_risk_bound(&roadmap, &turned, edge) {
+            if let Some(b) = risk.edge_risk_bound(&roadmap, &turned, edge, |_| !refuse) {
                 bounded += 1;
                 assert_eq!(b.to_bits(), lazy.bound.to_bits());
                 tight += usize::from(b <= 10.0 * value.max(1e-6));

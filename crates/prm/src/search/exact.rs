@@ -673,10 +673,11 @@ fn label_search<'f, E: Estimator>(
             // most candidates are pruned with no more than the bounds (see
             // `dominance::CandidateRisk`); the value is computed only when needed.
             let parent_risk = labels[id].risk;
-            let priced = query
-                .collision_budget
-                .is_finite()
-                .then(|| prepared.risk_bounded(roadmap, &bu, e));
+            let priced = query.collision_budget.is_finite().then(|| {
+                prepared.risk_bounded(roadmap, &bu, e, |bound| {
+                    parent_risk + bound <= query.collision_budget
+                })
+            });
             let exact_risk = || priced.as_ref().map_or(0.0, |p| parent_risk + p.exact());
             let (lower, upper) = match &priced {
                 None => (0.0, 0.0),

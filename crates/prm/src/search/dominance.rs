@@ -257,6 +257,16 @@ pub(super) struct Rule {
     pub(super) guard_trace: f64,
 }
 
+/// Where a label of cost `g` goes among the ascending `costs`: after every cost at most
+/// `g`. A candidate is mostly the dearest label at its node (labels are expanded in order
+/// of cost plus cost to go), so the last cost is looked at before a binary search.
+fn place_of(costs: &[f64], g: f64) -> usize {
+    match costs.last() {
+        Some(&last) if last <= g => costs.len(),
+        _ => costs.partition_point(|&k| k <= g),
+    }
+}
+
 /// How many recent pruners a [`KeptSet`] tries before its scans.
 const RECENT: usize = 4;
 
@@ -295,7 +305,7 @@ impl KeptSet {
         let gv = mark.g;
         // Only the kept labels before the candidate's place can dominate it, only those
         // after can be superseded.
-        let place = self.g.partition_point(|&g| g <= gv);
+        let place = place_of(&self.g, gv);
         // Before its place every g_k ≤ g_v; then g_k ≤ scale·g_v too when g_v ≥ 0 and
         // scale ≥ 1 (a rounded product is no less than the exact one's lower neighbour,
         // and g_v is representable), so the test's cost comparison is decided.
@@ -394,7 +404,7 @@ impl KeptSet {
 
     /// Keeps `mark` without comparing (the start label, into an empty set).
     pub(super) fn push(&mut self, mark: Mark) {
-        let place = self.g.partition_point(|&g| g <= mark.g);
+        let place = place_of(&self.g, mark.g);
         self.insert_at(place, mark);
     }
 

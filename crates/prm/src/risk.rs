@@ -35,6 +35,7 @@
 //! loose by about the number of steps a wall stays close.
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2};
 use tmpnav_ekf::{Belief, EdgeDrive, Models, TransferEstimator, filter::symmetrise};
@@ -57,7 +58,7 @@ struct WallSide {
 }
 
 /// What the risk of one edge needs besides the start covariance.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 struct EdgeData {
     f: Matrix3<f64>,
     r: Matrix3<f64>,
@@ -66,6 +67,17 @@ struct EdgeData {
     /// Per step, the least margin of the walls not listed (∞ when every wall is listed).
     far: Vec<f64>,
 }
+
+/// The least level of the bound table ([`RiskModel::edge_risk_bound`]), m².
+const BOUND_BASE: f64 = 1e-6;
+/// Levels of the bound table, `2^(1/4)` apart: `BOUND_BASE` to `BOUND_BASE·2^(LEVELS/4)`
+/// (1e-6 to about 17 m²; a finer table settles more budgets without the risk itself).
+const BOUND_LEVELS: usize = 96;
+/// The heading variance of the table's covariances per unit of position variance (rad²
+/// per m²; the default start belief's ratio is 0.25).
+const BOUND_HEADING: f64 = 0.25;
+/// The relative slack of the bound for rounding and the tail's approximation error.
+const BOUND_SLACK: f64 = 1e-6;
 
 /// The walls, the robot radius and the filter models the risk of an edge is computed from,
 /// with each edge's belief-independent part (step factors, nearby walls per step) prepared
@@ -76,6 +88,12 @@ pub struct RiskModel {
     segments: Vec<Segment>,
     estimator: TransferEstimator,
     edges: Vec<OnceLock<EdgeData>>,
+    /// Per edge and level `j` (`BOUND_LEVELS` a row), [`bound_at`]'s bound from
+    /// `BOUND_BASE·2^(j/4)·diag(1, 1, BOUND_HEADING)`: the bits of an `f64`, NaN until
+    /// computed. One flat table, so that a lookup that finds its entry reads one cache
+    /// line and not the edge's data; allocated at the first lookup (768 bytes an edge),
+    /// so that only the exact search pays for it.
+    bounds: OnceLock<Vec<AtomicU64>>,
 }
 
 /// The standard normal upper tail `Q(z) = P(N(0, 1) > z)`, from the complementary error
@@ -159,6 +177,63 @@ fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
     sum
 }
 
+/// At least the largest eigenvalue of the symmetric matrix `[a, b, c; b, d, e; c, e, f]`
+/// (its upper triangle `[a, b, c, d, e, f]`): the closed form (the trigonometric solution
+/// of the characteristic cubic) raised by 1e-9 of the matrix's scale, which is far above
+/// its rounding error; NaN or ∞ when an entry is not finite.
+fn largest_eigenvalue([a, b, c, d, e, f]: [f64; 6]) -> f64 {
+    let q = (a + d + f) / 3.0;
+    let off = b * b + c * c + e * e;
+    let spread = (a - q) * (a - q) + (d - q) * (d - q) + (f - q) * (f - q) + 2.0 * off;
+    let p = (spread / 6.0).sqrt();
+    let scale = a.abs().max(d.abs()).max(f.abs()) + b.abs().max(c.abs()).max(e.abs());
+    let largest = if p <= 0.0 {
+        a.max(d).max(f)
+    } else {
+        // det((A − qI)/p) / 2, in [−1, 1] up to rounding.
+        let (a1, d1, f1) = ((a - q) / p, (d - q) / p, (f - q) / p);
+        let (b1, c1, e1) = (b / p, c / p, e / p);
+        let det = a1 * (d1 * f1 - e1 * e1) - b1 * (b1 * f1 - e1 * c1) + c1 * (b1 * e1 - d1 * c1);
+        let phi = (0.5 * det).clamp(-1.0, 1.0).acos() / 3.0;
+        q + 2.0 * p * phi.cos()
+    };
+    largest + 1e-9 * scale
+}
+
+/// The upper bound of the risk of `data`'s edge from any start covariance below `start`
+/// (see [`RiskModel::edge_risk_bound`]).
+fn bound_at(data: &EdgeData, start: &Matrix3<f64>) -> f64 {
+    let raise = 1.0 + 1e-9;
+    let mut cov = *start;
+    let mut total = 0.0;
+    for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
+        cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
+        let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
+        for w in walls {
+            let var = (w.normal.transpose() * cov_xy * w.normal)[(0, 0)].max(0.0) * raise;
+            total += if w.margin <= 0.0 {
+                1.0
+            } else if var > 0.0 {
+                (normal_tail(w.margin / var.sqrt()) * (1.0 + BOUND_SLACK)).max(1e-15)
+            } else {
+                1e-15
+            };
+        }
+        if far.is_finite() {
+            let (a, b, c) = (cov_xy[(0, 0)], cov_xy[(0, 1)], cov_xy[(1, 1)]);
+            let largest =
+                (0.5 * (a + c) + (0.25 * (a - c) * (a - c) + b * b).sqrt()).max(0.0) * raise;
+            total += if largest > 0.0 {
+                ((-(far * far) / (2.0 * largest)).exp() * raise).max(2.4e-16)
+            } else {
+                2.4e-16
+            };
+        }
+        cov = information_update(&cov, m);
+    }
+    total * (1.0 + BOUND_SLACK)
+}
+
 impl RiskModel {
     /// The risk model of `roadmap`'s edges among `segments` for a disc of `radius` (the
     /// bare robot radius: what the simulator counts as a collision), with the filter's
@@ -169,6 +244,7 @@ impl RiskModel {
             segments,
             estimator: TransferEstimator { models },
             edges: (0..roadmap.edges.len()).map(|_| OnceLock::new()).collect(),
+            bounds: OnceLock::new(),
         }
     }
 
@@ -223,13 +299,16 @@ impl RiskModel {
     /// edge, which is applied here as the estimators apply it). An edge id out of range
     /// is certain collision (1): the caller passed another roadmap's edge.
     pub fn edge_risk(&self, roadmap: &Roadmap, belief: &Belief, id: EdgeId) -> f64 {
-        let Some(edge) = roadmap.edges.get(id) else {
-            return 1.0;
-        };
-        let drive = &edge.drive;
-        let Some(data) = self.data(drive, id) else {
-            return 1.0;
-        };
+        match self.turned(roadmap, belief, id) {
+            Some(cov) => self.edge_risk_turned(roadmap, &cov, id),
+            None => 1.0,
+        }
+    }
+
+    /// The covariance [`Self::edge_risk`] starts edge `id`'s steps from: `belief`'s after
+    /// the turn onto the edge (`None` for an edge id out of range).
+    pub fn turned(&self, roadmap: &Roadmap, belief: &Belief, id: EdgeId) -> Option<Matrix3<f64>> {
+        let drive = &roadmap.edges.get(id)?.drive;
         let mut cov = belief.cov;
         if let Some(turn) = drive.turn_from(belief.mean.z) {
             cov += tmpnav_ekf::models::process_noise(
@@ -238,6 +317,19 @@ impl RiskModel {
                 &self.estimator.models.motion,
             );
         }
+        Some(cov)
+    }
+
+    /// [`Self::edge_risk`] from the covariance after the turn ([`Self::turned`]): the same
+    /// value, bit for bit.
+    pub fn edge_risk_turned(&self, roadmap: &Roadmap, turned: &Matrix3<f64>, id: EdgeId) -> f64 {
+        let Some(edge) = roadmap.edges.get(id) else {
+            return 1.0;
+        };
+        let Some(data) = self.data(&edge.drive, id) else {
+            return 1.0;
+        };
+        let mut cov = *turned;
         let mut total = 0.0;
         for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
@@ -246,6 +338,101 @@ impl RiskModel {
             cov = information_update(&cov, m);
         }
         total
+    }
+
+    /// An upper bound of [`Self::edge_risk_turned`] from `turned`, from a table per edge:
+    /// the cheaper of two when `fits` accepts it, else the lesser of both; `None` when
+    /// `turned` is beyond the table (or not finite) or the edge id out of range.
+    ///
+    /// *Why it bounds.* Let `D = diag(1, 1, BOUND_HEADING)`, `C` the symmetric part of
+    /// `turned` and `c` the least level `BOUND_BASE·2^(j/4)` at or above either of two
+    /// bounds of the least `γ` with `C ⪯ γD`: `max(r_x, r_y, r_θ / BOUND_HEADING)` with
+    /// `r_i = Σ_j |C_ij|` (`diag(r) − C` is diagonally dominant with a non-negative
+    /// diagonal, so positive semidefinite), and the largest eigenvalue of `D^(-1/2) C
+    /// D^(-1/2)` in closed form, raised by 1e-9 of the matrix's scale for rounding. Then
+    /// `B = cD ⪰ C`. The steps' prior covariances are monotone in the start covariance
+    /// (module docs), so each step's `σ_n²` and `λ_max` from `C` are at most those from
+    /// `B`; the table entry takes them from `B`, raised by a relative 1e-9 for rounding,
+    /// and per wall with a positive margin the tail at the smaller `z`, raised by a
+    /// relative 1e-6 (the tail is within a relative 4e-7 of the exact `Q`, which
+    /// decreases in `z`), and never below the 1e-15 `step_bound` counts for `z > 8`; a
+    /// wall the nominal disc overlaps counts 1 (`step_bound`'s at most), the far term
+    /// likewise from the larger `λ_max` and never below its 2.4e-16. The sum is raised by
+    /// 1e-6 again.
+    pub fn edge_risk_bound(
+        &self,
+        roadmap: &Roadmap,
+        turned: &Matrix3<f64>,
+        id: EdgeId,
+        fits: impl Fn(f64) -> bool,
+    ) -> Option<f64> {
+        if id >= roadmap.edges.len() {
+            return None;
+        }
+        let sym = |i: usize, j: usize| 0.5 * (turned[(i, j)] + turned[(j, i)]);
+        let row = |i: usize| (0..3).map(|j| sym(i, j).abs()).sum::<f64>();
+        let dominant = row(0).max(row(1)).max(row(2) / BOUND_HEADING);
+        // The cheap bound first; the eigenvalue (an arccosine and a cosine) only when
+        // that one's entry does not fit.
+        let first = self.bound_for(roadmap, id, dominant);
+        if first.is_some_and(&fits) {
+            return first;
+        }
+        let h = BOUND_HEADING.sqrt();
+        let eigen = largest_eigenvalue([
+            sym(0, 0),
+            sym(0, 1),
+            sym(0, 2) / h,
+            sym(1, 1),
+            sym(1, 2) / h,
+            sym(2, 2) / BOUND_HEADING,
+        ]);
+        if eigen.is_finite() && eigen < dominant {
+            let second = self.bound_for(roadmap, id, eigen);
+            if let (Some(a), Some(b)) = (first, second) {
+                return Some(a.min(b));
+            }
+            return first.or(second);
+        }
+        first
+    }
+
+    /// The table entry of edge `id` at the least level at or above `gamma` (computed on
+    /// first use), if `gamma` is finite and within the table.
+    fn bound_for(&self, roadmap: &Roadmap, id: EdgeId, gamma: f64) -> Option<f64> {
+        let need = gamma * (1.0 + 1e-12);
+        if !need.is_finite() {
+            return None;
+        }
+        let level = if need <= BOUND_BASE {
+            0
+        } else {
+            // The least j with BOUND_BASE·2^(j/4) ≥ need; one up for the logarithm's
+            // rounding.
+            (4.0 * (need / BOUND_BASE).log2()).ceil() as usize + 1
+        };
+        if level >= BOUND_LEVELS {
+            return None;
+        }
+        let table = self.bounds.get_or_init(|| {
+            (0..self.edges.len() * BOUND_LEVELS)
+                .map(|_| AtomicU64::new(f64::NAN.to_bits()))
+                .collect()
+        });
+        let slot = table.get(id * BOUND_LEVELS + level)?;
+        let cached = f64::from_bits(slot.load(Ordering::Relaxed));
+        if !cached.is_nan() {
+            return Some(cached);
+        }
+        let data = self.data(&roadmap.edges.get(id)?.drive, id)?;
+        let c = BOUND_BASE * 2f64.powf(level as f64 / 4.0);
+        let value = bound_at(
+            data,
+            &Matrix3::from_diagonal(&nalgebra::Vector3::new(c, c, c * BOUND_HEADING)),
+        );
+        debug_assert!(c >= need);
+        slot.store(value.to_bits(), Ordering::Relaxed);
+        Some(value)
     }
 
     /// The per-step bounds and nominal positions of edge `id` from `belief` (for tests and
@@ -313,6 +500,40 @@ mod tests {
                 (got - q).abs() <= 1e-6 * q.max(1e-3),
                 "Q({z}) = {got}, expected {q}"
             );
+        }
+    }
+
+    /// The closed form is never below nalgebra's eigenvalues and close to them, on random
+    /// symmetric matrices (definite, indefinite, near-degenerate, diagonal).
+    #[test]
+    fn largest_eigenvalue_is_at_least_and_near_the_largest() {
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for i in 0..20_000i32 {
+            let a = Matrix3::from_fn(|_, _| next());
+            let m = match i % 4 {
+                0 => a * a.transpose(),
+                1 => a + a.transpose(),
+                2 => Matrix3::identity() * 0.3 + (a + a.transpose()) * 1e-9,
+                _ => Matrix3::from_diagonal(&a.diagonal()),
+            } * 10f64.powi(i % 7 - 4);
+            let want = m.symmetric_eigenvalues().max();
+            let got = largest_eigenvalue([
+                m[(0, 0)],
+                m[(0, 1)],
+                m[(0, 2)],
+                m[(1, 1)],
+                m[(1, 2)],
+                m[(2, 2)],
+            ]);
+            let scale = m.amax();
+            assert!(got >= want, "{m}: {got} < {want}");
+            assert!(got - want <= 1e-8 * scale, "{m}: {got} far above {want}");
         }
     }
 

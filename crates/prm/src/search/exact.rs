@@ -53,6 +53,12 @@
 //! [`RegionOutcome::TooRisky`], not infeasible); the exact search's labels carry the sum
 //! and a label dominates another only if its risk is no larger too (the risk is monotone
 //! in Σ, so this keeps the dominance sound).
+//!
+//! The exact search prices an edge first by an upper bound of its risk
+//! ([`Prepared::risk_bounded`], a table lookup): when the bound keeps the walk within
+//! the budget, the risk itself is computed only if a comparison the bounds cannot settle,
+//! or keeping the label, needs it (`dominance::CandidateRisk`). Every decision is the one
+//! the risk itself gives, so the labels are the same as with the risk computed per edge.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -60,6 +66,7 @@ use std::time::Instant;
 
 use tmpnav_ekf::{Belief, Estimator};
 
+use super::dominance::{CandidateRisk, KeptSet, Mark, Rule, Turns, label_dominates};
 use super::loewner::Sym3;
 use super::{
     Board, CostFloors, Open, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
@@ -117,21 +124,6 @@ struct Label {
     alive: bool,
 }
 
-/// What the dominance test reads of a label, kept beside the node's kept set so that a
-/// candidate's scan over that set reads one contiguous array instead of the label arena
-/// (office, d = 1, config4: the scan's cache misses were a third of the search's cycles).
-#[derive(Debug, Clone, Copy)]
-struct Mark {
-    g: f64,
-    risk: f64,
-    cov: Sym3,
-    /// The largest entry of `cov` in magnitude (the scale of the rounding allowance).
-    cov_amax: f64,
-    arrival: usize,
-    /// The label's index in the arena.
-    id: usize,
-}
-
 impl Label {
     fn mark(&self, id: usize) -> Mark {
         let cov = Sym3::upper(&self.belief.cov);
@@ -143,48 +135,6 @@ impl Label {
             arrival: self.arrival,
             id,
         }
-    }
-}
-
-/// Whether label `a` dominates label `b` at the same node for every continuation, within
-/// the factor `scale = 1 + ε` (1 for exact dominance): `g_a ≤ scale·g_b` and
-/// `Σ_a + T_a ⪯ scale·(Σ_b + T_b)` after the turn onto each outgoing edge (the turn is the
-/// only part of the future that depends on the arrival heading) and before any (for a plan
-/// that ends here). Labels over the same edge compare covariances directly (the module
-/// docs say why that suffices).
-fn label_dominates(
-    a: &Mark,
-    b: &Mark,
-    turns_a: Option<&[Sym3]>,
-    turns_b: Option<&[Sym3]>,
-    (scale, risk_allowance): (f64, f64),
-) -> bool {
-    if a.g > scale * b.g || a.risk > b.risk + risk_allowance {
-        return false;
-    }
-    // Rounding noise of covariances reached by different walks (see `loewner_le`).
-    let allowance = 1e-12 * a.cov_amax.max(b.cov_amax);
-    // A necessary condition, before the difference is formed: most pairs fail on a
-    // diagonal entry of it.
-    let (da, db) = (a.cov.diagonal(), b.cov.diagonal());
-    if (0..3).any(|i| scale * db[i] - da[i] < -allowance) {
-        return false;
-    }
-    // loewner_le's test, with the difference formed once for the node and then shifted
-    // by each edge's turn difference: s(Σb + Tb) − (Σa + Ta) = (sΣb − Σa) + (sTb − Ta).
-    let d = b.cov.scaled_minus(scale, &a.cov);
-    if !d.psd_within(allowance) {
-        return false;
-    }
-    if a.arrival == b.arrival {
-        return true;
-    }
-    match (turns_a, turns_b) {
-        (Some(ta), Some(tb)) if ta.len() == tb.len() => ta
-            .iter()
-            .zip(tb)
-            .all(|(x, y)| d.plus_scaled_minus(scale, y, x).psd_within(allowance)),
-        _ => false,
     }
 }
 
@@ -351,6 +301,7 @@ pub fn pareto_with<E: Estimator>(
         for &v in &roadmap.instances[r] {
             let position = roadmap.nodes[v].position;
             let here: Vec<(f64, usize)> = run.kept[v]
+                .marks()
                 .iter()
                 .map(|k| k.id)
                 .map(|l| {
@@ -456,33 +407,11 @@ enum Goal {
     },
 }
 
-/// The turn noise onto each outgoing edge, per arrival edge (the start label's from its
-/// own heading).
-struct Turns<'f> {
-    floors: &'f CostFloors,
-    start: Option<Vec<Sym3>>,
-    start_key: usize,
-}
-
-impl Turns<'_> {
-    fn of(&self, arrival: usize) -> Option<&[Sym3]> {
-        if arrival == self.start_key {
-            self.start.as_deref()
-        } else {
-            self.floors
-                .turns
-                .as_ref()
-                .and_then(|t| t.get(arrival))
-                .map(Vec::as_slice)
-        }
-    }
-}
-
 /// A finished label search: every label created, the kept ones per node, the board of
 /// best answers, the breadth-first seed and the counters.
 struct LabelRun<'f> {
     labels: Vec<Label>,
-    kept: Vec<Vec<Mark>>,
+    kept: Vec<KeptSet>,
     board: Board<'f>,
     seed: SearchResult,
     turns: Turns<'f>,
@@ -652,12 +581,11 @@ fn label_search<'f, E: Estimator>(
         }),
         start_key,
     };
-    let turns_of = |arrival: usize| turns.of(arrival);
     let mut cut = false;
     // Kept labels per node, whatever edge they arrived over: with additive turns
     // (`floors.turns`) a label can dominate one that arrived over another edge; without,
     // only labels over the same edge compare.
-    let mut kept: Vec<Vec<Mark>> = vec![Vec::new(); roadmap.nodes.len()];
+    let mut kept: Vec<KeptSet> = vec![KeptSet::default(); roadmap.nodes.len()];
     let mut labels = vec![Label {
         node: query.start,
         arrival: start_key,
@@ -740,14 +668,32 @@ fn label_search<'f, E: Estimator>(
         let (u, bu) = (labels[id].node, labels[id].belief);
         for &e in &roadmap.outgoing[u] {
             let edge = &roadmap.edges[e];
-            let risk = if query.collision_budget.is_finite() {
-                labels[id].risk + prepared.risk(roadmap, &bu, e)
-            } else {
-                0.0
+            // The walk's risk with this edge, known to lie in [lower, upper]: an upper
+            // bound of the edge's (a table lookup) settles the budget for most edges, and
+            // most candidates are pruned with no more than the bounds (see
+            // `dominance::CandidateRisk`); the value is computed only when needed.
+            let parent_risk = labels[id].risk;
+            let priced = query.collision_budget.is_finite().then(|| {
+                prepared.risk_bounded(roadmap, &bu, e, |bound| {
+                    parent_risk + bound <= query.collision_budget
+                })
+            });
+            let exact_risk = || priced.as_ref().map_or(0.0, |p| parent_risk + p.exact());
+            let (lower, upper) = match &priced {
+                None => (0.0, 0.0),
+                Some(p) => {
+                    let upper = parent_risk + p.bound;
+                    if upper > query.collision_budget {
+                        let risk = exact_risk();
+                        if risk > query.collision_budget {
+                            continue; // too risky: no continuation can lower the risk
+                        }
+                        (risk, risk)
+                    } else {
+                        (parent_risk, upper)
+                    }
+                }
             };
-            if risk > query.collision_budget {
-                continue; // too risky: no continuation can lower the risk
-            }
             let bv = prepared.propagate(roadmap, &bu, e);
             stats.propagations += 1;
             let gv = g + cost.arrival(edge.length(), &bv);
@@ -764,54 +710,38 @@ fn label_search<'f, E: Estimator>(
                 arrival: e,
                 g: gv,
                 belief: bv,
-                risk,
+                risk: lower,
                 edges: child_edges,
                 parent: id,
                 alive: true,
             };
             let nid = labels.len();
             let mark = candidate.mark(nid);
-            // The kept labels of a node are in order of cost: only those before the
-            // candidate's place can dominate it, only those after can be superseded.
-            let set = &mut kept[edge.to];
-            let place = set.partition_point(|k| k.g <= gv);
             // At an instantiation, a kept label over η does not ε-prune a candidate within
             // it: the candidate's walk may end here, feasibly, and its representative
             // would not (the ε-bound's η caveat, closed where it costs least).
             let ends_here = !regions_of[edge.to].is_empty() && bv.trace() <= query.eta;
-            let guard_eta = ends_here && scale > 1.0;
-            // Nearest in cost first: kept labels much cheaper than the candidate tend to
-            // carry larger covariances (the set is a front), so a dominator, when there is
-            // one, is usually found among the last few (most candidates are dominated).
-            if set[..place].iter().rev().any(|k| {
-                !(guard_eta && k.cov.diagonal().iter().sum::<f64>() > query.eta)
-                    && label_dominates(
-                        k,
-                        &mark,
-                        turns_of(k.arrival),
-                        turns_of(e),
-                        (scale, risk_allowance),
-                    )
-            }) {
+            let rule = Rule {
+                scale,
+                risk_allowance,
+                guard_trace: if ends_here && scale > 1.0 {
+                    query.eta
+                } else {
+                    f64::INFINITY
+                },
+            };
+            let exact_risk: &dyn Fn() -> f64 = &exact_risk;
+            let risk = CandidateRisk::between(lower, upper, exact_risk);
+            let fresh = kept[edge.to].offer(mark, &risk, rule, &turns, |id| {
+                labels[id].alive = false;
+                stats.superseded += 1;
+            });
+            if !fresh {
                 stats.dominated += 1;
                 continue;
             }
-            let mut kept_to = place;
-            for read in place..set.len() {
-                let k = set[read];
-                let beaten =
-                    label_dominates(&mark, &k, turns_of(e), turns_of(k.arrival), (1.0, 0.0));
-                if beaten {
-                    labels[k.id].alive = false;
-                    stats.superseded += 1;
-                } else {
-                    set[kept_to] = k;
-                    kept_to += 1;
-                }
-            }
-            set.truncate(kept_to);
-            labels.push(candidate);
-            set.insert(place, mark);
+            let risk = if lower == upper { lower } else { risk.get() };
+            labels.push(Label { risk, ..candidate });
             for &r in &regions_of[edge.to] {
                 let total = gv + cost.terminal(&start_pos, &roadmap.nodes[edge.to].position, &bv);
                 board.offer(r, (total, bv.trace(), risk), query, nid);

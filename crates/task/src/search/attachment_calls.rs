@@ -1,10 +1,10 @@
 //! The attachment calls of one search, cached by (operator, state key), and their
 //! prefetch on several threads.
 
+use super::FastMap;
 use super::{SearchError, Stats};
 use crate::attachment::{Alternative, Attachment, AttachmentError, AttachmentState, Call};
 use crate::task::{OpId, Task};
-use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 /// must not depend on the thread count.
 pub(super) struct AttachmentCalls<'a> {
     pub(super) attachment: &'a dyn Attachment,
-    pub(super) cache: Mutex<HashMap<(OpId, Vec<u8>), CachedAnswer>>,
+    pub(super) cache: Mutex<FastMap<(OpId, Vec<u8>), CachedAnswer>>,
     pub(super) arity: usize,
     /// Per operator, the weights of the indirect fluents in its cost (the request's).
     pub(super) weights: Vec<Vec<f64>>,
@@ -65,7 +65,7 @@ impl AttachmentCalls<'_> {
         self.lock().contains_key(&(op, key.to_vec()))
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<(OpId, Vec<u8>), CachedAnswer>> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, FastMap<(OpId, Vec<u8>), CachedAnswer>> {
         // A poisoned lock only means another thread panicked; the map itself is intact.
         self.cache.lock().unwrap_or_else(|e| e.into_inner())
     }

@@ -1,6 +1,7 @@
 //! The search driver: sets the search up, pops nodes, checks the limits, and ends the
 //! search with a plan, a proof of unsolvability or the limit that stopped it.
 
+use super::FastMap;
 use super::attachment_calls::AttachmentCalls;
 use super::deferred_calls::{PENDING, Pending, deferrable_operators};
 use super::heuristic_cache::HeuristicCache;
@@ -12,7 +13,6 @@ use super::{Limit, Options, Outcome, SearchError, SearchKind, SearchResult, Stat
 use crate::attachment::{Attachment, AttachmentState};
 use crate::costs;
 use crate::task::{EPSILON, OpId, Task};
-use std::collections::HashMap;
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -110,7 +110,7 @@ pub fn search(
     };
     let calls = attachment.map(|a| AttachmentCalls {
         attachment: a,
-        cache: Mutex::new(HashMap::new()),
+        cache: Mutex::new(FastMap::default()),
         arity: a.indirect_fluents().len(),
         weights: task
             .operators
@@ -165,7 +165,7 @@ pub fn search(
         successors: SuccessorGenerator::new(task),
         h_cache: HeuristicCache {
             heuristic,
-            cache: HashMap::new(),
+            cache: FastMap::default(),
             use_preferred,
         },
         registry: Registry::new(),

@@ -1,15 +1,15 @@
 //! Heuristic values and preferred operators, cached by state.
 
+use super::FastMap;
 use super::Stats;
 use crate::heuristic::Heuristic;
 use crate::task::{OpId, State};
-use std::collections::HashMap;
 
 /// Heuristic values (and preferred operators) by state (facts and fluents; numeric flags
 /// enter the relaxation), shared by nodes that differ only in their attachment state.
 pub(super) struct HeuristicCache {
     pub(super) heuristic: Box<dyn Heuristic>,
-    pub(super) cache: HashMap<State, (Option<f64>, Vec<OpId>)>,
+    pub(super) cache: FastMap<State, (Option<f64>, Vec<OpId>)>,
     pub(super) use_preferred: bool,
 }
 

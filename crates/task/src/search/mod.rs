@@ -76,6 +76,11 @@ mod registry;
 mod successors;
 
 pub use driver::search;
+
+/// The maps of one search hash states and keys millions of times: foldhash's fast hasher
+/// (hashbrown's default) rather than SipHash, which a search needs no protection from
+/// (measured: SipHash was 12 % of the office demo's time).
+pub(super) type FastMap<K, V> = std::collections::HashMap<K, V, foldhash::fast::RandomState>;
 pub use plan_extraction::round_to_grid;
 
 use crate::attachment::{AttachmentError, AttachmentState};

@@ -1,10 +1,11 @@
 //! The node registry: every node generated, the duplicate index over (state, attachment
 //! state key) and the dominance classes over (state, dominance key).
 
+use super::FastMap;
 use crate::attachment::AttachmentState;
 use crate::task::{OpId, State};
-use std::collections::HashMap;
-use std::hash::{BuildHasher, RandomState};
+use foldhash::fast::RandomState;
+use std::hash::BuildHasher;
 
 /// One search node.
 pub(super) struct Node {
@@ -109,20 +110,20 @@ pub(super) struct Registry {
     /// The nodes, by id (the initial node is 0).
     pub(super) nodes: Vec<Node>,
     hasher: RandomState,
-    index: HashMap<u64, Vec<usize>>,
+    index: FastMap<u64, Vec<usize>>,
     // Nodes grouped by exact state (facts and fluents) and dominance key, for dominance:
     // one lookup and equality test find the group, then only attachment states are
     // compared.
-    by_core: HashMap<u64, Vec<DominanceGroup>>,
+    by_core: FastMap<u64, Vec<DominanceGroup>>,
 }
 
 impl Registry {
     pub(super) fn new() -> Self {
         Registry {
             nodes: Vec::new(),
-            hasher: RandomState::new(),
-            index: HashMap::new(),
-            by_core: HashMap::new(),
+            hasher: RandomState::default(),
+            index: FastMap::default(),
+            by_core: FastMap::default(),
         }
     }
 

@@ -263,7 +263,9 @@ typedef struct tmpnav_plugin_table {
                                to the working directory, which the plugin shares)
          tmpnav.scenario_dir   its directory ("." for a bare file name): resolve the
                                scenario's relative paths, e.g. an occupancy map, here
-       Both are absent without --scenario. */
+         tmpnav.threads        the thread count the user gave with --threads (a whole
+                               number >= 1): use at most that many threads of your own
+       The first two are absent without --scenario, the last without --threads. */
     int32_t (*create)(const tmpnav_param *params, size_t n_params, const char *scenario,
                       size_t scenario_len, void **ctx_out, char **error_out);
     /* Required. Release a context; called once, after every other call on it. */

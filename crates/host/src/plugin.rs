@@ -49,6 +49,9 @@ pub struct PluginOptions {
     /// plugin is not called again, and its context and library are leaked until the
     /// process exits. With a limit, each call costs a thread start (tens of µs).
     pub call_timeout: Option<Duration>,
+    /// The most threads the plugin's own work should use, passed as the reserved
+    /// parameter `tmpnav.threads` by the callers that start sessions; `None`: not said.
+    pub threads: Option<usize>,
 }
 
 /// A loaded, checked plugin library. Cheap to clone; the library stays loaded while a

@@ -4,9 +4,11 @@
 //! - `tmpnav.scenario_path`: the scenario file as given on the command line (relative to
 //!   the working directory, which the plugin shares);
 //! - `tmpnav.scenario_dir`: its directory (`.` for a bare file name), against which a
-//!   scenario's relative paths (an occupancy map) resolve.
+//!   scenario's relative paths (an occupancy map) resolve;
+//! - `tmpnav.threads`: the thread count the user gave (`--threads`), which a plugin's own
+//!   work (a roadmap build) should not exceed; absent when the user gave none.
 //!
-//! Both are absent when no `--scenario` is given (`create` then gets an empty scenario
+//! The first two are absent when no `--scenario` is given (`create` then gets an empty scenario
 //! text). A plugin must accept keys with the prefix that it does not know (later versions
 //! may add some), and a user cannot pass them with `--param`.
 
@@ -18,6 +20,13 @@ pub const RESERVED_PREFIX: &str = "tmpnav.";
 pub const SCENARIO_PATH: &str = "tmpnav.scenario_path";
 /// The scenario file's directory.
 pub const SCENARIO_DIR: &str = "tmpnav.scenario_dir";
+/// The most threads the plugin's own work should use.
+pub const THREADS: &str = "tmpnav.threads";
+
+/// The reserved parameter that passes the user's thread count.
+pub fn threads_param(threads: usize) -> (String, String) {
+    (THREADS.to_owned(), threads.to_string())
+}
 
 /// The reserved parameters for a run on `scenario` (none without one).
 pub fn scenario_params(scenario: Option<&Path>) -> Vec<(String, String)> {
@@ -39,7 +48,7 @@ pub fn check_user_params(params: &[(String, String)]) -> Result<(), String> {
     match params.iter().find(|(k, _)| k.starts_with(RESERVED_PREFIX)) {
         Some((key, _)) => Err(format!(
             "parameter `{key}`: keys beginning with `{RESERVED_PREFIX}` are reserved for \
-             what tmpnav itself passes to plugins ({SCENARIO_PATH}, {SCENARIO_DIR})"
+             what tmpnav itself passes to plugins ({SCENARIO_PATH}, {SCENARIO_DIR}, {THREADS})"
         )),
         None => Ok(()),
     }
@@ -81,5 +90,12 @@ mod tests {
         assert!(scenario_params(None).is_empty());
         let refused = with_reserved(&[(SCENARIO_DIR.to_owned(), "/x".to_owned())], None);
         assert!(refused.unwrap_err().contains("reserved"));
+    }
+
+    #[test]
+    fn the_thread_count_is_reserved_and_passed_as_a_number() {
+        assert_eq!(threads_param(3), (THREADS.to_owned(), "3".to_owned()));
+        let refused = with_reserved(&[(THREADS.to_owned(), "8".to_owned())], None);
+        assert!(refused.unwrap_err().contains(THREADS));
     }
 }

@@ -41,6 +41,7 @@ fn start(path: &Path, timeout: Option<Duration>) -> PluginAttachment {
             "{}",
             &PluginOptions {
                 call_timeout: timeout,
+                threads: None,
             },
         )
         .unwrap()

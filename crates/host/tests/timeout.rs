@@ -26,6 +26,7 @@ fn start(path: &Path, params: &[(&str, &str)], limit: f64) -> PluginAttachment {
         .collect();
     let options = PluginOptions {
         call_timeout: Some(Duration::from_secs_f64(limit)),
+        threads: None,
     };
     Plugin::load_path(path)
         .unwrap()
@@ -105,6 +106,7 @@ fn a_create_past_the_limit_fails_with_the_call_named() {
     ];
     let options = PluginOptions {
         call_timeout: Some(Duration::from_millis(200)),
+        threads: None,
     };
     let error = Plugin::load_path(&path)
         .unwrap()

@@ -182,7 +182,14 @@ pub fn plan_json(
             "name": session.info.name,
             "version": session.info.version,
             "path": session.info.path.display().to_string(),
-            "params": session.params.iter().map(|(k, v)| json!([k, v])).collect::<Vec<_>>(),
+            // What the plugin was given, but for the thread count: plan.json does not
+            // depend on `--threads`.
+            "params": session
+                .params
+                .iter()
+                .filter(|(k, _)| k != tmpnav_host::reserved::THREADS)
+                .map(|(k, v)| json!([k, v]))
+                .collect::<Vec<_>>(),
         },
         "parameters": parameters(session),
         "seed": parameters(session).get("seed").cloned(),

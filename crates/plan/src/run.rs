@@ -300,6 +300,9 @@ impl Session {
         // `tmpnav.scenario_dir`), so it can resolve the scenario's relative map file.
         let mut params = tmpnav_host::reserved::with_reserved(params, Some(scenario_path))
             .map_err(PlanError::Input)?;
+        if let Some(threads) = options.threads {
+            params.push(tmpnav_host::reserved::threads_param(threads));
+        }
         if verbose
             && OUR_PLUGINS.contains(&info.name.as_str())
             && !params.iter().any(|(k, _)| k == "log")

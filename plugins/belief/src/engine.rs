@@ -184,6 +184,9 @@ pub struct Engine {
     cache: Mutex<HashMap<Vec<u8>, Slot>>,
     fronts: Mutex<HashMap<Vec<u8>, FrontSlot>>,
     stats: Mutex<EngineStats>,
+    /// Threads of the engine's own parallel work (roadmap build, edge preparation, cost
+    /// floors): the host's `tmpnav.threads`, else every core. Results do not depend on it.
+    threads: usize,
 }
 
 impl Engine {
@@ -216,11 +219,21 @@ impl Engine {
                 kind.name()
             ));
         }
+        // The host's `--threads` (reserved `tmpnav.threads`) bounds the build's threads.
+        let threads = match value("tmpnav.threads") {
+            Some(v) => v.parse::<usize>().ok().filter(|&n| n >= 1).ok_or_else(|| {
+                format!(
+                    "parameter `tmpnav.threads`: expected a whole number of at least 1, got `{v}`"
+                )
+            })?,
+            None => tmpnav_prm::roadmap::default_threads(),
+        };
         let clock = Instant::now();
-        let roadmap = Roadmap::build(
+        let roadmap = Roadmap::build_with_threads(
             &scenario,
             &prm_scenario::roadmap_config(&scenario),
             prm_scenario::start_position(&scenario),
+            threads,
         )
         .map_err(|e| format!("roadmap: {e}"))?;
         let models = prm_scenario::models(&scenario);
@@ -274,6 +287,7 @@ impl Engine {
             cache: Mutex::new(HashMap::new()),
             fronts: Mutex::new(HashMap::new()),
             stats: Mutex::new(EngineStats::default()),
+            threads,
         };
         engine.floors = engine.cost_floors()?;
         engine.lower = engine.lower_bounds();
@@ -386,7 +400,7 @@ impl Engine {
         // The floors propagate over every edge: prepare them all first, on every core
         // (config1 and config2 touch few edges and keep the lazy preparation).
         prepared
-            .prepare_all(&self.roadmap)
+            .prepare_all_with_threads(&self.roadmap, self.threads)
             .map_err(|e| format!("roadmap: {e}"))?;
         Ok(match self.kind {
             CostKind::DistanceAndUncertainty => Some(CostFloors::new(
@@ -402,7 +416,7 @@ impl Engine {
             // The exact search also prunes with the floors that know a walk's last edge.
             SearchMode::Exact => {
                 let floors = floors.with_turns(&self.roadmap, prepared);
-                let threads = tmpnav_prm::roadmap::default_threads();
+                let threads = self.threads;
                 match self.kind {
                     CostKind::DistanceAndUncertainty => floors.with_history(
                         &self.roadmap,

@@ -132,6 +132,7 @@ pub fn run(args: Args, verbosity: Verbosity) -> Outcome {
     };
     let plugin_options = tmpnav_host::PluginOptions {
         call_timeout: args.plugin_timeout,
+        threads: args.threads.map(usize::from),
     };
     match plan(&args, &params, &plugin_options, verbosity) {
         Ok(Status::LimitReached) => Outcome::LimitReached,

@@ -117,6 +117,7 @@ pub fn plan_progress(bar: Option<ProgressBar>) -> PlanHook {
 pub fn run(args: Args, verbosity: Verbosity) -> Outcome {
     let options = tmpnav_host::PluginOptions {
         call_timeout: args.plugin_timeout,
+        ..Default::default()
     };
     match super::plugins::attachment_from_args(
         args.plugin.as_deref(),

@@ -73,6 +73,7 @@ pub fn run(args: Args) -> Outcome {
     };
     let options = tmpnav_host::PluginOptions {
         call_timeout: args.plugin_timeout,
+        ..Default::default()
     };
     let attachment = match super::plugins::attachment_from_args(
         args.plugin.as_deref(),

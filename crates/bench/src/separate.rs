@@ -132,8 +132,8 @@ fn cost_afterwards(run: &PlanRun, motion: &dyn Attachment) -> Result<f64, String
     for (length, step) in run.plan.steps.iter().enumerate() {
         let op = &task.operators[step.op];
         let mut values = None;
-        if let Some(trigger) = op.attachment_trigger.filter(|_| op.calls_attachment) {
-            let (args, trigger_args) = tmpnav_plan::call_arguments(task, op, trigger);
+        if op.attachment_trigger.is_some() && op.calls_attachment {
+            let (args, trigger_args) = task.call_arguments(op);
             let answer = motion
                 .evaluate(&Call {
                     action: &op.name,

@@ -15,6 +15,5 @@ mod run;
 pub use json::{PLAN_FORMAT, plan_json};
 pub use picture::{draw_plan, draw_routes};
 pub use run::{
-    Metered, NavStep, PlanError, PlanRun, Segment, Session, Status, Timings, call_arguments,
-    load_problem,
+    Metered, NavStep, PlanError, PlanRun, Segment, Session, Status, Timings, load_problem,
 };

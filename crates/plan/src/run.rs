@@ -10,7 +10,7 @@ use tmpnav_task::attachment::{
     Waypoint,
 };
 use tmpnav_task::search::{Options, Outcome, Plan, SearchResult};
-use tmpnav_task::task::{FluentId, Operator, Task};
+use tmpnav_task::task::{Operator, Task};
 use tmpnav_world::Scenario;
 
 /// Why a run produced no plan, with the exit code `tmpnav` uses for it.
@@ -519,13 +519,13 @@ impl Session {
         step: &tmpnav_task::search::PlanStep,
     ) -> Result<Option<NavStep>, PlanError> {
         let op = &task.operators[step.op];
-        let (Some(trigger), Some(state)) = (op.attachment_trigger, &step.attachment_state) else {
+        let (Some(_), Some(state)) = (op.attachment_trigger, &step.attachment_state) else {
             return Ok(None);
         };
         if !op.calls_attachment {
             return Ok(None);
         }
-        let (args, trigger_args) = call_arguments(task, op, trigger);
+        let (args, trigger_args) = task.call_arguments(op);
         let call = Call {
             action: &op.name,
             args: &args,
@@ -631,11 +631,10 @@ impl Session {
             .unwrap_or(self.scenario.planner.eta);
         for step in &plan.steps {
             let op = &task.operators[step.op];
-            let (Some(trigger), Some(state)) = (op.attachment_trigger, &step.attachment_state)
-            else {
+            let (Some(_), Some(state)) = (op.attachment_trigger, &step.attachment_state) else {
                 continue;
             };
-            let (args, trigger_args) = call_arguments(&task, op, trigger);
+            let (args, trigger_args) = task.call_arguments(op);
             let call = Call {
                 action: &op.name,
                 args: &args,
@@ -862,20 +861,4 @@ impl PlanRun {
             .last()
             .and_then(NavStep::goal_trace)
     }
-}
-
-/// The arguments of an attachment call for `op`: the operator's own and those of its
-/// trigger fluent `trigger` (the `(from, to)` of `triggered`), as [`Call`] borrows them.
-pub fn call_arguments<'t>(
-    task: &'t Task,
-    op: &'t Operator,
-    trigger: FluentId,
-) -> (Vec<&'t str>, Vec<&'t str>) {
-    let args = op.args.iter().map(String::as_str).collect();
-    let trigger_args = task.fluents[trigger]
-        .args
-        .iter()
-        .map(String::as_str)
-        .collect();
-    (args, trigger_args)
 }

@@ -42,17 +42,9 @@ fn operator_lower_bound(
         None => Some(0.0),
         Some(e) => e.as_const(),
     };
-    let indirect_bounds = match (attachment, op.calls_attachment, op.attachment_trigger) {
-        (Some(att), true, Some(trigger)) => {
-            let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
-            let targs: Vec<&str> = task.fluents[trigger]
-                .args
-                .iter()
-                .map(String::as_str)
-                .collect();
-            att.lower_bound(&op.name, &args, &targs)?
-        }
-        _ => None,
+    let indirect_bounds = match attachment {
+        Some(att) => indirect_lower_bounds(task, op, att)?,
+        None => None,
     };
     let mut total = 0.0f64;
     for effect in op.eff_start.iter().chain(&op.eff_end) {
@@ -102,6 +94,20 @@ fn operator_lower_bound(
         }
     }
     Ok(if total.is_nan() { 0.0 } else { total.max(0.0) })
+}
+
+/// The attachment's [`Attachment::lower_bound`] of each indirect value of `op`'s call, from
+/// any state; `None` when the operator calls no attachment or the attachment gives none.
+pub fn indirect_lower_bounds(
+    task: &Task,
+    op: &Operator,
+    attachment: &dyn Attachment,
+) -> Result<Option<Vec<f64>>, AttachmentError> {
+    if !op.calls_attachment || op.attachment_trigger.is_none() {
+        return Ok(None);
+    }
+    let (args, trigger_args) = task.call_arguments(op);
+    attachment.lower_bound(&op.name, &args, &trigger_args)
 }
 
 fn modifies(op: &Operator, fluent: usize) -> bool {

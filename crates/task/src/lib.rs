@@ -27,6 +27,7 @@ pub mod plan_output;
 pub mod schedule;
 pub mod search;
 pub mod task;
+mod total_order;
 
 use attachment::Attachment;
 

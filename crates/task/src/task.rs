@@ -842,6 +842,17 @@ impl Task {
         }
     }
 
+    /// The arguments of an attachment call by `op`: the action's, and the trigger
+    /// fluent's (empty when the operator raises none).
+    pub fn call_arguments<'t>(&'t self, op: &'t Operator) -> (Vec<&'t str>, Vec<&'t str>) {
+        let args = op.args.iter().map(String::as_str).collect();
+        let trigger_args = op
+            .attachment_trigger
+            .map(|t| self.fluents[t].args.iter().map(String::as_str).collect())
+            .unwrap_or_default();
+        (args, trigger_args)
+    }
+
     /// `total-time` after `plan_length` actions ending at `makespan`: the makespan, or the
     /// number of actions when no operator is durative (see [`Task::steps_are_time_units`]).
     pub fn total_time(&self, makespan: f64, plan_length: usize) -> f64 {

@@ -335,11 +335,7 @@ fn feasible_alternatives(
     state: &AttachmentState,
 ) -> Result<Vec<Alternative>, String> {
     let op = &task.operators[op];
-    let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
-    let trigger_args: Vec<&str> = op
-        .attachment_trigger
-        .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
-        .unwrap_or_default();
+    let (args, trigger_args) = task.call_arguments(op);
     let call = Call {
         action: &op.name,
         args: &args,

@@ -25,6 +25,7 @@
 mod numeric;
 
 use crate::task::{Condition, Expr, FactId, FluentId, NumericOp, OpId, State, Task};
+use crate::total_order::Key;
 use numeric::NumericAtoms;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -479,20 +480,6 @@ struct Exploration {
 
 const NONE: usize = usize::MAX;
 
-#[derive(PartialEq)]
-struct Key(f64);
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
-}
-
 /// Generalised Dijkstra over the relaxed task (h_max with `Max`, h_add with `Sum`).
 fn explore(rt: &RelaxedTask, state: &State, costs: &[f64], combine: Combine) -> Exploration {
     let mut dist = vec![f64::INFINITY; rt.num_facts];
@@ -747,12 +734,11 @@ impl Heuristic for Ff {
         }
         // A numeric atom's supporter runs as often as the gap needs (see [`numeric`]).
         let mut runs = vec![1.0f64; rt.ops.len()];
-        for (f, &done) in fact_done.iter().enumerate() {
-            if let (true, Some(i)) = (done, rt.numeric.atom_of(f)) {
-                let o = e.supporter[f];
-                if o != NONE {
-                    runs[o] = runs[o].max(rt.numeric.repetitions(i, o, state));
-                }
+        for i in 0..rt.numeric.len() {
+            let f = rt.numeric.fact(i);
+            let o = e.supporter[f];
+            if fact_done[f] && o != NONE {
+                runs[o] = runs[o].max(rt.numeric.repetitions(i, o, state));
             }
         }
         for &o in &plan {

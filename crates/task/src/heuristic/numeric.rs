@@ -213,12 +213,6 @@ impl NumericAtoms {
         }
     }
 
-    /// Whether relaxed fact `f` is an atom; its index if so.
-    pub(super) fn atom_of(&self, f: FactId) -> Option<usize> {
-        (f >= self.first_fact && f < self.first_fact + self.atoms.len())
-            .then(|| f - self.first_fact)
-    }
-
     /// How often relaxed operator `relaxed_op` must run from `state` to make atom `i`
     /// hold (at least 1): the gap over its change there, rounded up; 1 when the change is
     /// not known to be positive there.

@@ -77,11 +77,7 @@ impl AttachmentCalls<'_> {
         state: &AttachmentState,
     ) -> Result<Outcomes, SearchError> {
         let op = &task.operators[op_id];
-        let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
-        let trigger_args: Vec<&str> = op
-            .attachment_trigger
-            .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
-            .unwrap_or_default();
+        let (args, trigger_args) = task.call_arguments(op);
         let call = Call {
             action: &op.name,
             args: &args,

@@ -74,12 +74,7 @@ pub(super) fn deferrable_operators(
             out.push(None);
             continue;
         }
-        let args: Vec<&str> = op.args.iter().map(String::as_str).collect();
-        let trigger_args: Vec<&str> = op
-            .attachment_trigger
-            .map(|t| task.fluents[t].args.iter().map(String::as_str).collect())
-            .unwrap_or_default();
-        let bounds = attachment.lower_bound(&op.name, &args, &trigger_args)?;
+        let bounds = crate::costs::indirect_lower_bounds(task, op, attachment)?;
         // A value that weighs in the cost needs a finite bound (kept as it is, negative or
         // not); one that does not weigh can be anything.
         let values: Option<Vec<f64>> = (0..task.indirect.len())

@@ -4,20 +4,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// A priority component, ordered by `f64::total_cmp`.
-#[derive(PartialEq)]
-pub(super) struct Key(pub(super) f64);
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
-}
+pub(super) use crate::total_order::Key;
 
 type Entry = Reverse<(Key, Key, u64, usize)>;
 

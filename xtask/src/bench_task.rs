@@ -20,6 +20,7 @@ pub fn bench_task(args: &[String]) -> Result<()> {
         match a.as_str() {
             "--skip-office" => office = false,
             "--skip-ipc" => ipc = false,
+            "--no-exploration" => ipc_args.push(a.clone()),
             "--time-limit" | "--domain" | "--search" | "--gbfs-heuristic" => {
                 let Some(v) = it.next() else {
                     bail!("`{a}` needs a value");
@@ -29,8 +30,8 @@ pub fn bench_task(args: &[String]) -> Result<()> {
             s if seed.is_none() && s.parse::<u64>().is_ok() => seed = Some(a),
             other => bail!(
                 "`cargo xtask bench-task` takes [SEED] [--time-limit SECS] [--domain SUBSTRING] \
-                 [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one] [--skip-office] \
-                 [--skip-ipc] (got `{other}`; the seed must be a non-negative integer)"
+                 [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one] [--no-exploration] \
+                 [--skip-office] [--skip-ipc] (got `{other}`; the seed must be a non-negative integer)"
             ),
         }
     }

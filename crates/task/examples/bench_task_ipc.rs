@@ -10,8 +10,9 @@
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
 //! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING]
-//! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one]` (default: 10 s, every
-//! domain, all three searches, the greedy ones with h_FF).
+//! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one] [--no-exploration]`
+//! (default: 10 s, every domain, all three searches, the greedy ones with h_FF and
+//! type-based exploration; `--no-exploration` turns the latter off, for comparison).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -79,6 +80,8 @@ struct Args {
     time_limit: Duration,
     domain: Option<String>,
     searches: Vec<SearchKind>,
+    /// The greedy searches' type-based exploration queue (`--no-exploration`: off).
+    exploration: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -91,6 +94,7 @@ fn parse_args() -> Result<Args, String> {
             SearchKind::Greedy,
             SearchKind::LazyGreedy,
         ],
+        exploration: true,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -108,6 +112,7 @@ fn parse_args() -> Result<Args, String> {
                 args.time_limit = Duration::from_secs_f64(s);
             }
             "--domain" => args.domain = Some(value("--domain")?),
+            "--no-exploration" => args.exploration = false,
             "--gbfs-heuristic" => {
                 let v = value("--gbfs-heuristic")?;
                 args.gbfs_heuristic = match v.as_str() {
@@ -156,8 +161,7 @@ fn run_one(
     domain_text: &str,
     problem_text: &str,
     search: SearchKind,
-    gbfs_heuristic: HeuristicKind,
-    time_limit: Duration,
+    args: &Args,
     val: Option<&Path>,
     name: &str,
 ) -> Result<Row, String> {
@@ -169,14 +173,15 @@ fn run_one(
         search,
         heuristic: match search {
             SearchKind::AStar => HeuristicKind::LmCut,
-            _ => gbfs_heuristic,
+            _ => args.gbfs_heuristic,
         },
         limits: Limits {
-            time_limit: Some(time_limit),
+            time_limit: Some(args.time_limit),
             max_memory: Some(2 << 30),
             ..Limits::default()
         },
         threads: 1,
+        exploration: args.exploration.then_some(0),
         ..Options::default()
     };
     let clock = Instant::now();
@@ -339,8 +344,7 @@ fn main() -> ExitCode {
                     &domain_text,
                     &problem_text,
                     search,
-                    args.gbfs_heuristic,
-                    args.time_limit,
+                    &args,
                     val.as_deref(),
                     &name,
                 ) {

@@ -66,6 +66,11 @@ pub struct Args {
     /// lower bound). For comparisons; the plan's cost is the same under A*.
     #[arg(long)]
     pub eager_calls: bool,
+    /// With `--search gbfs` or `lazy-gbfs`: do not pop from the type-based exploration
+    /// queue (by default every third pop draws a random node of a random (h, g) type,
+    /// seeded, so the search stays deterministic). For comparisons.
+    #[arg(long)]
+    pub no_exploration: bool,
     /// Stop the task search after this many seconds.
     #[arg(long, value_name = "SECS", value_parser = crate::values::positive_seconds)]
     pub time_limit: Option<Duration>,
@@ -179,6 +184,7 @@ fn plan(
         weight: args.weight,
         anytime: args.anytime,
         lazy_calls: !args.eager_calls,
+        exploration: (!args.no_exploration).then_some(0),
         on_plan: verbosity
             .informs()
             .then(|| super::solve::plan_progress(bar.clone())),

@@ -52,6 +52,11 @@ pub struct Args {
     /// lower bound). For comparisons; the plan's cost is the same under A*.
     #[arg(long)]
     pub eager_calls: bool,
+    /// With `--search gbfs` or `lazy-gbfs`: do not pop from the type-based exploration
+    /// queue (by default every third pop draws a random node of a random (h, g) type,
+    /// seeded, so the search stays deterministic). For comparisons.
+    #[arg(long)]
+    pub no_exploration: bool,
     /// Print the result as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -162,6 +167,7 @@ pub fn run_with_attachment(
         },
         anytime: args.anytime,
         lazy_calls: !args.eager_calls,
+        exploration: (!args.no_exploration).then_some(0),
         on_plan: verbosity.informs().then(|| plan_progress(bar.clone())),
         ..Options::default()
     };

@@ -164,7 +164,8 @@ impl Search<'_> {
         });
         self.stats.deferred_calls += 1;
         let priority = self.priority(bound_g, h);
-        self.open.push(priority, index | PENDING, is_preferred);
+        self.open
+            .push(priority, index | PENDING, is_preferred, (h, bound_g));
         self.memory += 96;
         Ok(true)
     }

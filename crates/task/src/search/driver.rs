@@ -169,7 +169,12 @@ pub fn search(
             use_preferred,
         },
         registry: Registry::new(),
-        open: OpenList::new(use_preferred),
+        open: OpenList::new(
+            use_preferred,
+            options
+                .exploration
+                .filter(|_| matches!(options.search, SearchKind::Greedy | SearchKind::LazyGreedy)),
+        ),
         stats: Stats::default(),
         memory: 0,
         incumbent: None,

@@ -259,7 +259,7 @@ impl Search<'_> {
                 }
                 let n = &self.registry.nodes[child_id];
                 let priority = self.priority(n.g, n.h);
-                self.open.push(priority, child_id, is_preferred);
+                self.open.push(priority, child_id, is_preferred, (n.h, n.g));
                 self.memory += 48;
             }
         }

@@ -49,6 +49,14 @@
 //! which gets [`PREFERRED_BOOST`] extra pops whenever a popped node improves on the best h
 //! so far (Richter & Helmert 2009). Nothing is claimed of the plan's cost.
 //!
+//! **Type-based exploration** ([`Options::exploration`], on by default for the greedy
+//! searches). Besides the heap on h and the preferred operators' heap, the open list keeps
+//! every node in a bucket of its type `(h, g)`, and every third pop takes a random node
+//! of a random bucket (Xie, Müller, Holte & Imai, AAAI 2014), from a seeded generator, so
+//! a search is still deterministic. It reaches nodes outside the plateau or local minimum
+//! the heap is stuck in. It changes only which plan a greedy search finds first; A* and
+//! weighted A* never use it.
+//!
 //! **Anytime.** With [`Options::anytime`] a search does not stop at its first plan: goal
 //! nodes are kept as the incumbent and not expanded, and every node popped whose
 //! `g + h_admissible` is not below the incumbent's g is dropped (action costs are
@@ -162,6 +170,9 @@ pub struct Options {
     /// Defer attachment calls: queue a successor on a lower bound of its alternatives'
     /// costs and call the attachment only when it is popped (see the module docs).
     pub lazy_calls: bool,
+    /// The satisficing searches (GBFS, lazy GBFS) also pop from a type-based exploration
+    /// queue (Xie et al.'s type-based exploration over `(h, g)`), drawn with this seed; `None`: they do not.
+    pub exploration: Option<u64>,
 }
 
 /// The function behind a [`PlanHook`].
@@ -188,6 +199,7 @@ impl Default for Options {
             anytime: false,
             on_plan: None,
             lazy_calls: true,
+            exploration: Some(0),
         }
     }
 }

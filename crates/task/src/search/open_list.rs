@@ -1,9 +1,22 @@
-//! The open list: a heap ordered on the search's priority, and a second heap of the
-//! nodes reached by preferred operators, popped in alternation with the first.
+//! The open list: a heap ordered on the search's priority, a second heap of the nodes
+//! reached by preferred operators, and, for the satisficing searches, a type-based
+//! exploration queue; pops go round the queues in turn.
+//!
+//! The exploration queue is Xie, Müller, Holte and Imai's type-based exploration (AAAI
+//! 2014): nodes are bucketed by their type `(h, g)`, and a pop takes a uniformly random
+//! entry of a uniformly random non-empty bucket. Greedy search stalls on plateaus and in
+//! local minima of h_FF, where it expands the nodes of one low-h region in order; the
+//! random pick among types reaches nodes of other depths and heuristic values that the
+//! heap would only reach after the whole region. It draws from a seeded generator, so a
+//! search is deterministic.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::FastMap;
 pub(super) use crate::total_order::Key;
 
 type Entry = Reverse<(Key, Key, u64, usize)>;
@@ -12,21 +25,83 @@ type Entry = Reverse<(Key, Key, u64, usize)>;
 pub(super) struct OpenList {
     all: BinaryHeap<Entry>,
     preferred: BinaryHeap<Entry>,
+    types: Option<TypeBuckets>,
     counter: u64,
-    pick_preferred: bool,
+    /// The queue the next pop takes from, in the round all → preferred → types.
+    turn: u8,
     use_preferred: bool,
     /// Pops still owed to the preferred queue before alternation resumes.
     boost: u32,
 }
 
+/// The type-based exploration queue: entries bucketed by type, drawn at random.
+struct TypeBuckets {
+    index: FastMap<(u64, u64), usize>,
+    buckets: Vec<Vec<usize>>,
+    /// The buckets that hold an entry, and each bucket's place in this list.
+    non_empty: Vec<usize>,
+    place: Vec<usize>,
+    rng: ChaCha8Rng,
+}
+
+impl TypeBuckets {
+    fn new(seed: u64) -> Self {
+        TypeBuckets {
+            index: FastMap::default(),
+            buckets: Vec::new(),
+            non_empty: Vec::new(),
+            place: Vec::new(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    fn push(&mut self, (h, g): (f64, f64), id: usize) {
+        let next = self.buckets.len();
+        let b = *self.index.entry((h.to_bits(), g.to_bits())).or_insert(next);
+        if b == next {
+            self.buckets.push(Vec::new());
+            self.place.push(usize::MAX);
+        }
+        if self.buckets[b].is_empty() {
+            self.place[b] = self.non_empty.len();
+            self.non_empty.push(b);
+        }
+        self.buckets[b].push(id);
+    }
+
+    fn pop(&mut self) -> Option<usize> {
+        if self.non_empty.is_empty() {
+            return None;
+        }
+        let at = self.rng.random_range(0..self.non_empty.len());
+        let b = self.non_empty[at];
+        let bucket = &mut self.buckets[b];
+        let id = bucket.swap_remove(self.rng.random_range(0..bucket.len()));
+        if bucket.is_empty() {
+            self.non_empty.swap_remove(at);
+            if let Some(&moved) = self.non_empty.get(at) {
+                self.place[moved] = at;
+            }
+            self.place[b] = usize::MAX;
+        }
+        Some(id)
+    }
+
+    fn is_empty(&self) -> bool {
+        self.non_empty.is_empty()
+    }
+}
+
 impl OpenList {
-    /// An empty open list; with `use_preferred`, pops alternate with the preferred queue.
-    pub(super) fn new(use_preferred: bool) -> Self {
+    /// An empty open list; with `use_preferred`, pops alternate with the preferred queue,
+    /// and with `exploration` (a seed) with a type-based exploration queue too.
+    pub(super) fn new(use_preferred: bool, exploration: Option<u64>) -> Self {
         OpenList {
             all: BinaryHeap::new(),
             preferred: BinaryHeap::new(),
+            types: exploration.map(TypeBuckets::new),
             counter: 0,
-            pick_preferred: false,
+            turn: 0,
             use_preferred,
             boost: 0,
         }
@@ -38,8 +113,15 @@ impl OpenList {
     }
 
     /// Push node `id` at priority `(p, s)`, into the preferred queue too when it was
-    /// reached by a preferred operator.
-    pub(super) fn push(&mut self, (p, s): (Key, Key), id: usize, is_preferred: bool) {
+    /// reached by a preferred operator, and into the exploration queue under its type
+    /// `(h, g)`.
+    pub(super) fn push(
+        &mut self,
+        (p, s): (Key, Key),
+        id: usize,
+        is_preferred: bool,
+        node_type: (f64, f64),
+    ) {
         self.counter += 1;
         // Later entries first among equals: depth-first among ties.
         self.all
@@ -47,6 +129,9 @@ impl OpenList {
         if is_preferred {
             self.preferred
                 .push(Reverse((p, s, u64::MAX - self.counter, id)));
+        }
+        if let Some(types) = &mut self.types {
+            types.push(node_type, id);
         }
     }
 
@@ -64,14 +149,78 @@ impl OpenList {
             self.boost -= 1;
             return self.preferred.pop().map(|Reverse((_, _, _, id))| id);
         }
-        let from_preferred =
-            self.use_preferred && self.pick_preferred && !self.preferred.is_empty();
-        self.pick_preferred = !self.pick_preferred;
-        let entry = if from_preferred {
-            self.preferred.pop()
-        } else {
-            self.all.pop().or_else(|| self.preferred.pop())
+        let turn = self.turn;
+        let rounds = if self.types.is_some() { 3 } else { 2 };
+        self.turn = (self.turn + 1) % rounds;
+        if turn == 1 && self.use_preferred && !self.preferred.is_empty() {
+            return self.preferred.pop().map(|Reverse((_, _, _, id))| id);
+        }
+        if turn == 2
+            && let Some(types) = self.types.as_mut().filter(|t| !t.is_empty())
+        {
+            return types.pop();
+        }
+        let entry = self.all.pop().or_else(|| self.preferred.pop());
+        match entry {
+            Some(Reverse((_, _, _, id))) => Some(id),
+            None => self.types.as_mut().and_then(TypeBuckets::pop),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every id pushed comes out of the exploration queue exactly once, whatever the mix
+    /// of types, and the same seed draws the same order.
+    #[test]
+    fn type_buckets_pop_every_entry_once_in_a_seeded_order() {
+        let draw = |seed: u64| {
+            let mut types = TypeBuckets::new(seed);
+            let mut popped = Vec::new();
+            for id in 0..500usize {
+                types.push(((id % 7) as f64, (id % 3) as f64 * 0.5), id);
+                if id % 4 == 3 {
+                    popped.extend(types.pop());
+                }
+            }
+            while let Some(id) = types.pop() {
+                popped.push(id);
+            }
+            assert!(types.is_empty());
+            popped
         };
-        entry.map(|Reverse((_, _, _, id))| id)
+        let order = draw(1);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..500).collect::<Vec<_>>());
+        assert_eq!(order, draw(1));
+        assert_ne!(order, draw(2));
+    }
+
+    /// Without exploration the queues alternate as before: all, preferred, all, ...
+    #[test]
+    fn without_exploration_pops_alternate_between_two_queues() {
+        let mut open = OpenList::new(true, None);
+        for id in 1..=4usize {
+            open.push((Key(id as f64), Key(0.0)), id, id > 2, (0.0, 0.0));
+        }
+        // all: 1 2 3 4 by priority; preferred: 3 4.
+        let pops: Vec<usize> = std::iter::from_fn(|| open.pop()).take(4).collect();
+        assert_eq!(pops, vec![1, 3, 2, 4]);
+    }
+
+    /// With exploration every third pop is a random draw from the types.
+    #[test]
+    fn with_exploration_every_third_pop_draws_a_type() {
+        let mut open = OpenList::new(true, Some(0));
+        for id in 1..=9usize {
+            open.push((Key(id as f64), Key(0.0)), id, false, (id as f64, 0.0));
+        }
+        let pops: Vec<usize> = std::iter::from_fn(|| open.pop()).take(3).collect();
+        // all gives 1, preferred is empty so all gives 2, then the draw (any id).
+        assert_eq!(&pops[..2], &[1, 2]);
+        assert!((1..=9).contains(&pops[2]));
     }
 }

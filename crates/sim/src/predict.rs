@@ -57,6 +57,9 @@ pub struct Prediction {
     pub success: f64,
     /// The predicted probability of a collision before the plan ends.
     pub collision: f64,
+    /// Per navigation action, in order: the predicted probability that the first collision
+    /// happens during it (a share of all trajectories; these sum to `collision`).
+    pub collisions: Vec<f64>,
     /// Trajectories drawn.
     pub samples: usize,
 }
@@ -221,12 +224,18 @@ pub fn predict(
     let mut errors: Vec<Vector3<f64>> = (0..samples)
         .map(|_| draw3(&mission.start.cov, &mut rng))
         .collect();
+    // Every trajectory's true position less the nominal one, where the next straight
+    // step starts from: the prior error after a step with readings (the readings move the
+    // estimate, not the robot), the posterior one after a re-acquisition.
+    let mut truth: Vec<Vector3<f64>> = errors.clone();
     let mut alive = vec![true; samples];
     let mut collided = vec![false; samples];
     let mut p = mission.start.cov;
     let mut actions = Vec::with_capacity(legs.len());
+    let mut collisions = Vec::with_capacity(legs.len());
     for (leg, region) in legs.iter().zip(&regions) {
         let before = alive.iter().filter(|a| **a).count();
+        let collided_before = collided.iter().filter(|c| **c).count();
         for step in leg {
             let (f, v) = motion_jacobians(&step.before, &step.control);
             let m = models.motion.control_covariance(&step.control);
@@ -240,7 +249,8 @@ pub fn predict(
                 let old = errors[i];
                 let prior = f * old + draw3(&process, &mut rng);
                 if step.straight {
-                    let a = Point2::new(step.before.x + old.x, step.before.y + old.y);
+                    let from = truth[i];
+                    let a = Point2::new(step.before.x + from.x, step.before.y + from.y);
                     let b = Point2::new(step.after.x + prior.x, step.after.y + prior.y);
                     if !scenario.robot_path_free(&a, &b) {
                         alive[i] = false;
@@ -260,26 +270,35 @@ pub fn predict(
                     }
                     None => prior,
                 };
+                truth[i] = prior;
             }
             if let Some((_, _, post)) = update {
                 p = post;
             }
         }
-        // The action ends with the estimate re-acquired on its last node: the truth is
-        // the node plus the posterior error.
+        // The action ends with the estimate re-acquired on its last node: the robot drives
+        // from where it is (the node plus the prior error) by what the readings moved the
+        // estimate, so the truth ends at the node plus the posterior error.
         let end = leg.last().map(|s| s.after);
         for i in 0..samples {
             if !alive[i] {
                 continue;
             }
             if let Some(end) = end {
+                let from = Point2::new(end.x + truth[i].x, end.y + truth[i].y);
                 let at = Point2::new(end.x + errors[i].x, end.y + errors[i].y);
-                if !region.contains(&at) {
+                if from != at && !scenario.robot_path_free(&from, &at) {
+                    alive[i] = false;
+                    collided[i] = true;
+                } else if !region.contains(&at) {
                     alive[i] = false;
                 }
             }
+            truth[i] = errors[i];
         }
         let after = alive.iter().filter(|a| **a).count();
+        let collided_after = collided.iter().filter(|c| **c).count();
+        collisions.push((collided_after - collided_before) as f64 / samples as f64);
         actions.push(if before == 0 {
             0.0
         } else {
@@ -292,6 +311,7 @@ pub fn predict(
         actions,
         success,
         collision,
+        collisions,
         samples,
     })
 }

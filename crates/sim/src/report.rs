@@ -30,6 +30,10 @@ pub struct RegionRate {
     pub region: String,
     /// Fraction of runs that reached it.
     pub reached_rate: f64,
+    /// Fraction of runs still on plan after this leg: every goal region up to and
+    /// including this one reached, and no collision so far (the measured counterpart of
+    /// the prediction's product of per-action probabilities up to this action).
+    pub on_plan_rate: f64,
     /// Fraction of runs whose first collision happened during this leg (where the runs
     /// that fail are lost, as opposed to missing the goal region without a collision).
     pub collision_rate: f64,
@@ -108,6 +112,13 @@ impl Summary {
         let regions = (0..leg_count)
             .map(|leg| {
                 let reached = records.iter().filter(|r| r.legs[leg].reached).count();
+                let on_plan = records
+                    .iter()
+                    .filter(|r| {
+                        r.legs[..=leg].iter().all(|l| l.reached)
+                            && r.collision.as_ref().is_none_or(|c| c.leg > leg)
+                    })
+                    .count();
                 let collided = records
                     .iter()
                     .filter(|r| r.collision.as_ref().is_some_and(|c| c.leg == leg))
@@ -123,6 +134,7 @@ impl Summary {
                         .map(|r| r.legs[leg].region.clone())
                         .unwrap_or_default(),
                     reached_rate: rate(reached, n),
+                    on_plan_rate: rate(on_plan, n),
                     collision_rate: rate(collided, n),
                     door_rate: (!entries.is_empty())
                         .then(|| rate(entries.iter().filter(|&&d| d).count(), entries.len())),

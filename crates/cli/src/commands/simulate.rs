@@ -273,9 +273,14 @@ fn print_summary(
             .map(|d| format!(", through the door {d:.3}"))
             .unwrap_or_default();
         predicted *= prediction.actions.get(r.leg).copied().unwrap_or(f64::NAN);
+        let predicted_collision = prediction
+            .collisions
+            .get(r.leg)
+            .copied()
+            .unwrap_or(f64::NAN);
         println!(
-            "  leg {:>2} → {:<8} reached {:.3} (predicted {predicted:.3}), collided {:.3}{door}",
-            r.leg, r.region, r.reached_rate, r.collision_rate
+            "  leg {:>2} → {:<8} on plan {:.3} (predicted {predicted:.3}), collided {:.3} (predicted {predicted_collision:.3}), reached {:.3}{door}",
+            r.leg, r.region, r.on_plan_rate, r.collision_rate, r.reached_rate
         );
     }
     println!(

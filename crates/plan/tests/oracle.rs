@@ -705,3 +705,73 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
     }
     assert_eq!(failures, 0, "{table}");
 }
+
+/// The mission search (`tmpnav_prm::mission`, one label search over visited cubicles,
+/// node, arrival edge and Σ) at ε = 0 equals the brute force, and its walks re-priced by
+/// the brute force's step-by-step EKF cost what it says: two cubicles on seeds 1 to 12 and
+/// 24 (whose optimum lies beyond the task search's Pareto ceiling; the mission search has
+/// none), three on seeds 1 and 2. (All 30 and 10 seeds agreed when run: 116 s in release,
+/// up to 28 s for one three-cubicle seed, too long for every `cargo xtask test`.)
+#[test]
+fn mission_search_equals_brute_force() {
+    let two: Vec<u64> = (1..=12).chain([24]).collect();
+    for (name, cubicles, seeds) in [
+        ("c2c3", vec!["c2", "c3"], two),
+        ("c1c2c3", vec!["c1", "c2", "c3"], vec![1, 2]),
+    ] {
+        let mut table = String::new();
+        let mut failures = 0;
+        for seed in seeds {
+            let (scenario, map) = roadmap(seed);
+            let region = |name: &str| map.region_index(name).unwrap();
+            let targets: Vec<usize> = cubicles.iter().map(|c| region(c)).collect();
+            let start = prm_scenario::start_belief(&scenario);
+            let mut brute = BruteForce::new(&scenario, &map);
+            let best = brute.solve(&start, &targets, region("l"));
+            let prepared = tmpnav_prm::Prepared::new(
+                tmpnav_ekf::TransferEstimator::new(prm_scenario::models(&scenario)).unwrap(),
+                &map,
+            )
+            .unwrap();
+            let query = tmpnav_prm::MissionQuery {
+                start: map.start,
+                belief: start,
+                eta: scenario.planner.eta,
+                targets,
+                last: region("l"),
+            };
+            let options = tmpnav_prm::MissionOptions {
+                epsilon: 0.0,
+                ..tmpnav_prm::MissionOptions::default()
+            };
+            let found =
+                tmpnav_prm::mission(&map, &prepared, &tmpnav_prm::Uncertainty, &query, &options)
+                    .unwrap();
+            assert!(!found.stats.cap_reached, "{name} seed {seed}: label cap");
+            let fixed = COLLECT_COST * cubicles.len() as f64;
+            let motion = found.cost.expect("a feasible mission");
+            let walks: Vec<Vec<usize>> = found.legs.iter().map(|l| l.path.clone()).collect();
+            let repriced = brute.evaluate(&start, &walks);
+            let agree =
+                close(best.cost - fixed, motion) && repriced.is_some_and(|r| close(r, motion));
+            failures += usize::from(!agree);
+            writeln!(
+                table,
+                "{name} seed {seed:2}: brute {:.9} {:?} | mission {:.9} re-priced {:?}, {} labels, {:.3} s | {}",
+                best.cost - fixed,
+                best.order,
+                motion,
+                repriced,
+                found.stats.labels,
+                found.stats.elapsed.as_secs_f64(),
+                if agree { "agree" } else { "DIFFER" }
+            )
+            .unwrap();
+        }
+        eprintln!("{table}");
+        assert_eq!(
+            failures, 0,
+            "the mission search differs from the brute force:\n{table}"
+        );
+    }
+}

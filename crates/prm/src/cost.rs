@@ -27,6 +27,11 @@ pub trait MotionCost: Sync {
     fn terminal_belief_floor(&self, _belief: &Belief) -> f64 {
         0.0
     }
+    /// Whether [`MotionCost::terminal`] depends on where the plan started (the mission
+    /// search compares labels of different leg starts only when it does not).
+    fn terminal_depends_on_start(&self) -> bool {
+        true
+    }
     /// Whether the cost depends on the covariance at all (if not, Dijkstra on the
     /// arrival costs alone is exact).
     fn depends_on_covariance(&self) -> bool;
@@ -39,6 +44,9 @@ pub trait MotionCost: Sync {
 pub struct PathLength;
 
 impl MotionCost for PathLength {
+    fn terminal_depends_on_start(&self) -> bool {
+        false
+    }
     fn arrival(&self, length: f64, _belief: &Belief) -> f64 {
         length
     }
@@ -84,6 +92,9 @@ impl MotionCost for UncertaintyAndDistance {
 pub struct Uncertainty;
 
 impl MotionCost for Uncertainty {
+    fn terminal_depends_on_start(&self) -> bool {
+        false
+    }
     fn arrival(&self, _length: f64, belief: &Belief) -> f64 {
         belief.trace()
     }

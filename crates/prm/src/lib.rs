@@ -32,9 +32,9 @@ pub use risk::RiskModel;
 pub use roadmap::{BuildTimings, Connection, Edge, Node, NodeKind, Roadmap, RoadmapConfig};
 pub use sampling::{Passage, PassageKind};
 pub use search::{
-    BfsTree, CostFloors, DEFAULT_EPSILON, ExactOptions, FrontCeiling, ParetoResult, Query,
-    RegionAnswer, RegionOutcome, SearchResult, SearchStats, bfs, bfs_on_tree, exact, exact_with,
-    loewner_le, pareto_with, shortest_length,
+    BfsTree, CostFloors, DEFAULT_EPSILON, ExactOptions, FrontCeiling, MissionOptions, MissionQuery,
+    MissionResult, ParetoResult, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
+    bfs, bfs_on_tree, exact, exact_with, loewner_le, mission, pareto_with, shortest_length,
 };
 pub use space::{OpenField, Space};
 

@@ -6,6 +6,8 @@
 
 #[path = "instantiations.rs"]
 mod instantiations;
+#[path = "mission.rs"]
+mod mission;
 #[path = "oracle.rs"]
 mod oracle;
 #[path = "passages.rs"]

@@ -45,6 +45,7 @@ mod exact;
 mod floors;
 mod history;
 mod loewner;
+mod mission;
 mod shortest;
 
 pub use bfs::{BfsTree, bfs, bfs_on_tree};
@@ -54,6 +55,7 @@ pub use exact::{
 };
 pub use floors::CostFloors;
 pub use loewner::loewner_le;
+pub use mission::{MissionOptions, MissionQuery, MissionResult, mission};
 pub use shortest::shortest_length;
 
 use std::cmp::Ordering;

@@ -1,0 +1,119 @@
+//! The mission search ([`tmpnav_prm::mission`]) on a scenario: the cheapest walk sequence
+//! that visits the given target regions in any order and ends in the last one, with
+//! config-4 costs, no collision budget (as `search=bfs` plans), at each ε given; each leg
+//! is re-priced by `evaluate_walk` as a check. Compare the motion cost with the sum of a
+//! `tmpnav plan` run's "motion cost" lines on the same roadmap.
+//!
+//! Usage: `mission SCENARIO DENSITY EPSILONS TARGET... LAST`, EPSILONS comma-separated,
+//! e.g. `mission scenarios/office.json 0.5 0.5,0.1 c3 c6 l`.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use tmpnav_ekf::TransferEstimator;
+use tmpnav_prm::{
+    MissionOptions, MissionQuery, Prepared, Roadmap, Uncertainty, mission, scenario,
+    search::evaluate_walk,
+};
+use tmpnav_world::Scenario;
+
+fn run(args: &[String]) -> Result<(), String> {
+    let [path, density, epsilons, goals @ ..] = args else {
+        return Err("usage: mission SCENARIO DENSITY EPSILONS TARGET... LAST".to_owned());
+    };
+    let Some((last, targets)) = goals.split_last() else {
+        return Err("name the last region".to_owned());
+    };
+    let density: f64 = density.parse().map_err(|e| format!("DENSITY: {e}"))?;
+    let epsilons: Vec<f64> = epsilons
+        .split(',')
+        .map(|e| e.parse().map_err(|e| format!("EPSILONS: {e}")))
+        .collect::<Result<_, _>>()?;
+    let mut sc = Scenario::load(Path::new(path)).map_err(|e| e.to_string())?;
+    sc.planner.set_density(density).map_err(|e| e.to_string())?;
+    let roadmap = Roadmap::build(
+        &sc,
+        &scenario::roadmap_config(&sc),
+        scenario::start_position(&sc),
+    )
+    .map_err(|e| e.to_string())?;
+    let prepared = Prepared::new(
+        TransferEstimator::new(scenario::models(&sc)).map_err(|e| e.to_string())?,
+        &roadmap,
+    )
+    .map_err(|e| e.to_string())?;
+    let region = |name: &String| {
+        roadmap
+            .region_names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| format!("no region `{name}`"))
+    };
+    let query = MissionQuery {
+        start: roadmap.start,
+        belief: scenario::start_belief(&sc),
+        eta: sc.planner.eta,
+        targets: targets.iter().map(region).collect::<Result<_, _>>()?,
+        last: region(last)?,
+    };
+    println!(
+        "{path}, density {density}: {} nodes, {} edges; visit {} then {last}",
+        roadmap.nodes.len(),
+        roadmap.edges.len(),
+        targets.join(" ")
+    );
+    for epsilon in epsilons {
+        let options = MissionOptions {
+            epsilon,
+            ..MissionOptions::default()
+        };
+        let result = mission(&roadmap, &prepared, &Uncertainty, &query, &options)
+            .map_err(|e| e.to_string())?;
+        let s = &result.stats;
+        let Some(cost) = result.cost else {
+            println!(
+                "epsilon {epsilon}: no mission ({} labels{}, {:.3} s)",
+                s.labels,
+                if s.cap_reached { ", cap" } else { "" },
+                s.elapsed.as_secs_f64()
+            );
+            continue;
+        };
+        println!(
+            "epsilon {epsilon}: motion cost {cost:.6}; {} labels, {} expanded, {} dominated, {} superseded, {:.3} s",
+            s.labels,
+            s.expansions,
+            s.dominated,
+            s.superseded,
+            s.elapsed.as_secs_f64()
+        );
+        let mut belief = query.belief;
+        let mut repriced = 0.0;
+        for leg in &result.legs {
+            let (c, beliefs) = evaluate_walk(&roadmap, &prepared, &Uncertainty, &belief, &leg.path)
+                .ok_or("a leg that is not a walk on the roadmap")?;
+            repriced += c;
+            belief = *beliefs.last().ok_or("an empty leg")?;
+            println!(
+                "  → {:<4} cost {:.6} (re-priced {c:.6}), goal trace {:.4}, {} edges",
+                roadmap.region_names[leg.region],
+                leg.cost,
+                leg.goal_trace,
+                leg.path.len() - 1
+            );
+        }
+        println!("  re-priced total {repriced:.6}");
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

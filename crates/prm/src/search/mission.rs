@@ -47,7 +47,7 @@
 //!
 //! This search is what the task planner's A* over per-action Pareto alternatives computes
 //! for these missions, without repeating a label search per task state: on the office at
-//! d = 0.5 (config4, c3 and c6 then the lift) it ends in 0.4 s at ε = 0.5 and 9 s at
+//! d = 0.5 (config4, c3 and c6 then the lift) it ends in 0.4 s at ε = 0.5 and 10 s at
 //! ε = 0.1 where the task search over alternatives finds no plan in 240 s (README). It is
 //! not yet reachable from `tmpnav plan`, whose task planner drives one navigation action
 //! at a time.
@@ -198,7 +198,8 @@ pub fn mission<E: Estimator>(
     let mut open: BinaryHeap<Reverse<(Key, usize)>> = BinaryHeap::new();
     let mut stats = SearchStats::default();
 
-    // Keeps `label` unless a kept one dominates it; returns whether it was kept.
+    // Keeps `label` (and queues it) unless a kept one dominates it; drops the kept ones it
+    // dominates exactly.
     let mut offer = |label: Label,
                      labels: &mut Vec<Label>,
                      open: &mut BinaryHeap<Reverse<(Key, usize)>>,

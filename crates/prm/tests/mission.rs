@@ -88,6 +88,12 @@ fn bad_queries_are_refused_naming_what_is_wrong() {
         &o,
         "at most 16",
     );
+    let mut nan = good.clone();
+    nan.belief.cov[(0, 0)] = f64::NAN;
+    refuse(&nan, &o, "start belief");
+    let mut indefinite = good.clone();
+    indefinite.belief.cov[(1, 1)] = -1.0;
+    refuse(&indefinite, &o, "start belief");
     refuse(&good, &MissionOptions { epsilon: -1.0, ..o }, "epsilon");
     refuse(
         &good,

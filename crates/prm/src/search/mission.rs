@@ -25,25 +25,31 @@
 //! `g_a ≤ (1 + ε)·g_b` and `Σ_a ⪯ (1 + ε)·Σ_b`. A new label that dominates a kept one
 //! exactly (`g ≤`, `Σ ⪯`) supersedes it.
 //!
-//! **Theorem.** With maximum-likelihood observations and costs that are non-negative,
-//! non-decreasing in Σ and subhomogeneous (`c(αΣ) ≤ α·c(Σ)`, α ≥ 1; configuration 4's
-//! traces are), and if the label cap is not reached, the returned cost is at most
-//! `(1 + ε)^h · C*`, where `C*` is the least cost of a mission of `h` edges whose leg
-//! ends all have trace(Σ) ≤ η / (1 + ε)^h. With ε = 0: the least-cost feasible mission on
-//! the roadmap.
+//! **Theorem.** With maximum-likelihood observations (the caller's to ensure, as for the
+//! exact search: with sampled readings the mean depends on Σ and nothing is claimed) and
+//! costs that are non-negative, non-decreasing in Σ and subhomogeneous
+//! (`c(αΣ) ≤ α·c(Σ)`, α ≥ 1; configuration 4's traces are), and if the label cap is not
+//! reached, the returned cost is at most `(1 + ε)^(h+k) · C*`, where `C*` is the least
+//! cost of a mission of `h` edges and `k` legs before the last (one per target) whose leg
+//! ends all have trace(Σ) ≤ η / (1 + ε)^(h+k). With ε = 0: the least-cost feasible
+//! mission on the roadmap (up to the relative 1e-12 with which [`loewner_le`] absorbs
+//! rounding). Collision risk is not priced: there is no collision budget.
 //!
 //! *Proof.* The argument of the exact search's bound (`exact.rs`, parts (i) and (ii))
 //! carries over, with leg ends as moves whose cost (a terminal term) is monotone and
 //! subhomogeneous in Σ like an arrival's: (i) one EKF step, and so a fixed sequence of
 //! moves, keeps `Σ_a ⪯ s·Σ_b` (`s = 1 + ε`), and costs then differ by at most the factor
-//! `s`; the same arrival edge makes the turns equal, and the same visited set the
-//! remaining goals equal. (ii) Follow an optimal mission: each time the label
-//! representing its prefix is pruned, the pruning label represents it within one more
-//! factor `s`, at most once per edge; so a label representing the whole mission within
-//! `s^h` is created, its leg ends feasible by the trace condition, and Dijkstra order pops
-//! a final end no costlier than it. Pruned-and-superseded chains only lower the factor.
-//! Labels are never reached through a zero-edge leg except at a region shared by two
-//! goals, which [`mission`] refuses. ∎
+//! `s`; the same arrival edge makes the means and the turns equal (the transfer ends every
+//! edge on its nominal end pose), and the same visited set the remaining goals equal.
+//! (ii) Follow an optimal mission: each time the label representing its prefix is pruned,
+//! the pruning label represents it within one more factor `s`, at most once per move
+//! that creates a compared label (each edge, and each of the `k` leg ends before the last;
+//! the final end is never compared); so a label representing the whole mission within
+//! `s^(h+k)` is created, its leg ends feasible by the trace condition, and since `h`
+//! is admissible A* pops a final end no costlier than it. A label superseded by an exact
+//! dominator adds no factor. Labels are never reached through a zero-edge leg, since the
+//! start label may not end a leg and [`mission`] refuses goals that share an
+//! instantiation. ∎
 //!
 //! This search is what the task planner's A* over per-action Pareto alternatives computes
 //! for these missions, without repeating a label search per task state: on the office at
@@ -62,7 +68,8 @@ use super::loewner::loewner_le;
 use super::{CostFloors, RegionAnswer, SearchStats};
 use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
-/// A cost as a heap key (costs are never NaN: sums of non-negative finite terms).
+/// A cost as a heap key (ordered totally, so that even a NaN from a bad cost cannot break
+/// the heap).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Key(f64);
 
@@ -100,7 +107,8 @@ pub struct MissionQuery {
 pub struct MissionOptions {
     /// Relative pruning slack ε ≥ 0 (see the module docs for the bound it gives).
     pub epsilon: f64,
-    /// Stop after creating this many labels ([`SearchStats::cap_reached`]).
+    /// Stop once this many labels are created, checked before each expansion (one
+    /// expansion may add its out-degree beyond it; [`SearchStats::cap_reached`]).
     pub label_cap: usize,
 }
 
@@ -427,6 +435,20 @@ fn validate<E: Estimator>(
     }
     if query.eta.is_nan() {
         return invalid("η is NaN".to_owned());
+    }
+    let belief = &query.belief;
+    if !belief
+        .mean
+        .iter()
+        .chain(belief.cov.iter())
+        .all(|x| x.is_finite())
+        || !loewner_le(&nalgebra::Matrix3::zeros(), &belief.cov, 0.0)
+    {
+        return invalid(
+            "the start belief must have a finite mean and a finite positive semidefinite \
+             covariance"
+                .to_owned(),
+        );
     }
     if query.targets.len() > 16 {
         return invalid(format!(

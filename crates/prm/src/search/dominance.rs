@@ -26,8 +26,11 @@
 
 use std::cell::Cell;
 
+use tmpnav_ekf::{Belief, Estimator};
+
 use super::CostFloors;
 use super::loewner::Sym3;
+use crate::{NodeId, prepared::Prepared, roadmap::Roadmap};
 
 /// What the dominance test reads of a label, kept in the node's set so that a scan reads
 /// the set rather than the label arena.
@@ -55,7 +58,34 @@ pub(super) struct Turns<'f> {
     pub(super) start_key: usize,
 }
 
-impl Turns<'_> {
+impl<'f> Turns<'f> {
+    /// The turns of a search from `belief` at node `start`: its start label's onto that
+    /// node's edges from its own heading (keyed by the number of edges), every other
+    /// label's from `floors`.
+    pub(super) fn at_start<E: Estimator>(
+        floors: &'f CostFloors,
+        roadmap: &Roadmap,
+        prepared: &Prepared<E>,
+        start: NodeId,
+        belief: &Belief,
+    ) -> Self {
+        Turns {
+            floors,
+            start: floors.turns.as_ref().and_then(|_| {
+                roadmap.outgoing[start]
+                    .iter()
+                    .map(|&o| {
+                        prepared
+                            .estimator
+                            .turn_noise(belief.mean.z, &roadmap.edges[o].drive)
+                            .map(|t| Sym3::upper(&t))
+                    })
+                    .collect()
+            }),
+            start_key: roadmap.edges.len(),
+        }
+    }
+
     /// The turn noises after arriving over `arrival`, one per outgoing edge of its head.
     pub(super) fn of(&self, arrival: usize) -> Option<&[Sym3]> {
         if arrival == self.start_key {

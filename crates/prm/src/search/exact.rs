@@ -565,22 +565,7 @@ fn label_search<'f, E: Estimator>(
         0.0
     };
     let start_key = roadmap.edges.len();
-    // The start label's turns onto its node's edges, from its own heading.
-    let turns = Turns {
-        floors,
-        start: floors.turns.as_ref().and_then(|_| {
-            roadmap.outgoing[query.start]
-                .iter()
-                .map(|&o| {
-                    prepared
-                        .estimator
-                        .turn_noise(query.belief.mean.z, &roadmap.edges[o].drive)
-                        .map(|t| Sym3::upper(&t))
-                })
-                .collect()
-        }),
-        start_key,
-    };
+    let turns = Turns::at_start(floors, roadmap, prepared, query.start, &query.belief);
     let mut cut = false;
     // Kept labels per node, whatever edge they arrived over: with additive turns
     // (`floors.turns`) a label can dominate one that arrived over another edge; without,

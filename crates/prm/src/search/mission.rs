@@ -13,17 +13,22 @@
 //! goals still ahead (unvisited targets and the final region) of the start-independent
 //! cost floor from the label's node to that goal ([`CostFloors`]; 0 for a goal the node is
 //! an instantiation of), an admissible bound; so the first final-region end popped is the
-//! cheapest mission found. Nothing else enters: a leg ending in a region that is neither
+//! cheapest mission found. (A bound over the orders of the goals ahead, Held–Karp on the
+//! floors between regions, was tried: 1–2 % fewer labels on the office, not kept; the
+//! floors from Σ = 0 are what is weak.) Nothing else enters: a leg ending in a region that is neither
 //! a target nor the final one (a detour through S, say) costs its terminal term and adds
 //! a goal test, while continuing the walk through that region does neither, so such ends
 //! never pay and are not generated.
 //!
-//! **Dominance.** A new label `b` is pruned by a kept label `a` with the same visited set,
-//! the same arrival edge (so the same heading, and the same turn onto every next edge)
-//! and, when the cost's terminal term depends on where a leg started
-//! ([`MotionCost::terminal_depends_on_start`]), the same leg start, when
-//! `g_a ≤ (1 + ε)·g_b` and `Σ_a ⪯ (1 + ε)·Σ_b`. A new label that dominates a kept one
-//! exactly (`g ≤`, `Σ ⪯`) supersedes it.
+//! **Dominance.** The exact search's ([`super::dominance`], `exact.rs`): a new label `b`
+//! is pruned by a kept label `a` with the same visited set at the same node (and the same
+//! leg start, when the cost's terminal term depends on where a leg started,
+//! [`MotionCost::terminal_depends_on_start`]) when `g_a ≤ (1 + ε)·g_b` and
+//! `Σ_a + T_a(e) ⪯ (1 + ε)·(Σ_b + T_b(e))` after the turn onto every outgoing edge `e`
+//! and `Σ_a ⪯ (1 + ε)·Σ_b` without one (for a leg that ends here); labels over the same
+//! arrival edge compare covariances directly. Without additive turn noise
+//! ([`tmpnav_ekf::Estimator::turn_noise`]) only labels over the same edge compare. A new
+//! label that dominates a kept one exactly supersedes it.
 //!
 //! **Theorem.** With maximum-likelihood observations (the caller's to ensure, as for the
 //! exact search: with sampled readings the mean depends on Σ and nothing is claimed) and
@@ -53,7 +58,7 @@
 //!
 //! This search is what the task planner's A* over per-action Pareto alternatives computes
 //! for these missions, without repeating a label search per task state: on the office at
-//! d = 0.5 (config4, c3 and c6 then the lift) it ends in 0.4 s at ε = 0.5 and 10 s at
+//! d = 0.5 (config4, c3 and c6 then the lift) it ends in 0.4 s at ε = 0.5 and 7 s at
 //! ε = 0.1 where the task search over alternatives finds no plan in 240 s (README). It is
 //! not yet reachable from `tmpnav plan`, whose task planner drives one navigation action
 //! at a time.
@@ -64,28 +69,10 @@ use std::time::Instant;
 
 use tmpnav_ekf::{Belief, Estimator};
 
-use super::loewner::loewner_le;
-use super::{CostFloors, RegionAnswer, SearchStats};
+use super::dominance::{CandidateRisk, KeptSet, Mark, Rule, Turns};
+use super::loewner::{Sym3, loewner_le};
+use super::{CostFloors, Open, RegionAnswer, SearchStats};
 use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
-
-/// A cost as a heap key (ordered totally, so that even a NaN from a bad cost cannot break
-/// the heap).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Key(f64);
-
-impl Eq for Key {}
-
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
-}
 
 /// A mission: where it starts, the regions it must visit, and where it ends.
 #[derive(Debug, Clone, PartialEq)]
@@ -179,7 +166,16 @@ pub fn mission<E: Estimator>(
         u32::MAX >> (32 - query.targets.len())
     };
     let by_start = cost.terminal_depends_on_start();
-    let floors = CostFloors::new(roadmap, prepared, cost);
+    let floors = CostFloors::new(roadmap, prepared, cost).with_turns(roadmap, prepared);
+    let turns = Turns::at_start(&floors, roadmap, prepared, query.start, &query.belief);
+    let cross_arrival = floors.turns.is_some();
+    let rule = Rule {
+        scale,
+        risk_allowance: 0.0,
+        guard_trace: f64::INFINITY,
+    };
+    let no_risk = || 0.0;
+    let no_risk: &dyn Fn() -> f64 = &no_risk;
     // The floor from node v to goal r (0 where v can end a leg in r).
     let floor_to = |r: usize, v: NodeId| -> f64 {
         if roadmap.instances[r].contains(&v) {
@@ -202,54 +198,63 @@ pub fn mission<E: Estimator>(
     let start_key = roadmap.edges.len();
 
     let mut labels: Vec<Label> = Vec::new();
-    let mut kept: HashMap<(u32, usize, NodeId), Vec<usize>> = HashMap::new();
-    let mut open: BinaryHeap<Reverse<(Key, usize)>> = BinaryHeap::new();
+    let mut kept: HashMap<(u32, usize, NodeId), KeptSet> = HashMap::new();
+    let mut open: BinaryHeap<Reverse<Open>> = BinaryHeap::new();
     let mut stats = SearchStats::default();
 
     // Keeps `label` (and queues it) unless a kept one dominates it; drops the kept ones it
     // dominates exactly.
     let mut offer = |label: Label,
                      labels: &mut Vec<Label>,
-                     open: &mut BinaryHeap<Reverse<(Key, usize)>>,
+                     open: &mut BinaryHeap<Reverse<Open>>,
                      stats: &mut SearchStats| {
         if !label.done {
+            // With additive turns a label can dominate one that arrived over another edge,
+            // so a set holds a node's labels; without, only labels over one edge compare.
             let key = (
                 label.visited,
-                label.arrival,
+                if cross_arrival {
+                    label.node
+                } else {
+                    label.arrival
+                },
                 if by_start { label.leg_start } else { 0 },
             );
-            let set = kept.entry(key).or_default();
-            let scaled = label.belief.cov * scale;
-            if set.iter().any(|&k| {
-                let a = &labels[k];
-                a.g <= scale * label.g && loewner_le(&a.belief.cov, &scaled, 0.0)
-            }) {
+            let id = labels.len();
+            let cov = Sym3::upper(&label.belief.cov);
+            let mark = Mark {
+                g: label.g,
+                risk: 0.0,
+                cov,
+                cov_amax: cov.amax(),
+                arrival: label.arrival,
+                id,
+            };
+            let fresh = kept.entry(key).or_default().offer(
+                mark,
+                &CandidateRisk::between(0.0, 0.0, no_risk),
+                rule,
+                &turns,
+                |k| {
+                    if let Some(l) = labels.get_mut(k) {
+                        l.alive = false;
+                    }
+                    stats.superseded += 1;
+                },
+            );
+            if !fresh {
                 stats.dominated += 1;
                 return;
             }
-            let mut beaten = Vec::new();
-            set.retain(|&k| {
-                let a = &labels[k];
-                let dominated = label.g <= a.g && loewner_le(&label.belief.cov, &a.belief.cov, 0.0);
-                if dominated {
-                    beaten.push(k);
-                }
-                !dominated
-            });
-            for k in beaten {
-                labels[k].alive = false;
-                stats.superseded += 1;
-            }
-            let id = labels.len();
-            set.push(id);
+
             let f = label.g + heuristic(label.visited, label.node);
             if f.is_finite() {
-                open.push(Reverse((Key(f), id)));
+                open.push(Reverse(Open(f, id)));
             }
             labels.push(label);
         } else {
             let id = labels.len();
-            open.push(Reverse((Key(label.g), id)));
+            open.push(Reverse(Open(label.g, id)));
             labels.push(label);
         }
         stats.labels += 1;
@@ -273,7 +278,7 @@ pub fn mission<E: Estimator>(
     );
     let start_pos = |v: NodeId| roadmap.nodes[v].position;
     let mut found = None;
-    while let Some(Reverse((_, id))) = open.pop() {
+    while let Some(Reverse(Open(_, id))) = open.pop() {
         let g = labels[id].g;
         if labels[id].done {
             found = Some(id);
@@ -295,43 +300,25 @@ pub fn mission<E: Estimator>(
         if arrival != start_key && belief.trace() <= query.eta {
             let terminal = cost.terminal(&start_pos(leg_start), &start_pos(node), &belief);
             let fresh = target_bits[node] & !visited;
+            let end_here = |visited: u32, done: bool| Label {
+                node,
+                arrival,
+                visited,
+                leg_start: node,
+                g: g + terminal,
+                belief,
+                parent: id,
+                done,
+                alive: true,
+            };
             for i in 0..query.targets.len() {
                 if fresh & (1 << i) != 0 {
-                    offer(
-                        Label {
-                            node,
-                            arrival,
-                            visited: visited | (1 << i),
-                            leg_start: node,
-                            g: g + terminal,
-                            belief,
-                            parent: id,
-                            done: false,
-                            alive: true,
-                        },
-                        &mut labels,
-                        &mut open,
-                        &mut stats,
-                    );
+                    let label = end_here(visited | (1 << i), false);
+                    offer(label, &mut labels, &mut open, &mut stats);
                 }
             }
             if visited == all && is_last[node] {
-                offer(
-                    Label {
-                        node,
-                        arrival,
-                        visited,
-                        leg_start: node,
-                        g: g + terminal,
-                        belief,
-                        parent: id,
-                        done: true,
-                        alive: true,
-                    },
-                    &mut labels,
-                    &mut open,
-                    &mut stats,
-                );
+                offer(end_here(visited, true), &mut labels, &mut open, &mut stats);
             }
         }
         for &e in &roadmap.outgoing[node] {

@@ -70,7 +70,7 @@ use super::dominance::{CandidateRisk, KeptSet, Mark, Rule, Turns, label_dominate
 use super::loewner::Sym3;
 use super::{
     Board, CostFloors, Open, Query, RegionAnswer, RegionOutcome, SearchResult, SearchStats,
-    better_outcome, bfs, drop_unreachable, outcomes, regions_of_nodes, validate,
+    better_outcome, bfs, drop_unreachable, outcomes, regions_of_nodes, validate, validate_slack,
 };
 use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
@@ -479,18 +479,7 @@ fn label_search<'f, E: Estimator>(
             "cost floors were computed for another roadmap".to_owned(),
         ));
     }
-    if !(options.epsilon.is_finite() && options.epsilon >= 0.0) {
-        return Err(PrmError::InvalidParameter {
-            name: "epsilon",
-            reason: format!("must be a finite number >= 0, got {}", options.epsilon),
-        });
-    }
-    if options.label_cap == 0 {
-        return Err(PrmError::InvalidParameter {
-            name: "label_cap",
-            reason: "must be at least 1".to_owned(),
-        });
-    }
+    validate_slack(options.epsilon, options.label_cap)?;
     let scale = 1.0 + options.epsilon;
     let mut wanted = validate(roadmap, prepared, query)?;
     drop_unreachable(roadmap, query.start, &mut wanted);

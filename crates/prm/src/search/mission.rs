@@ -71,7 +71,7 @@ use tmpnav_ekf::{Belief, Estimator};
 
 use super::dominance::{CandidateRisk, KeptSet, Mark, Rule, Turns};
 use super::loewner::{Sym3, loewner_le};
-use super::{CostFloors, Open, RegionAnswer, SearchStats};
+use super::{CostFloors, Open, RegionAnswer, SearchStats, validate_slack};
 use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
 /// A mission: where it starts, the regions it must visit, and where it ends.
@@ -477,17 +477,6 @@ fn validate<E: Estimator>(
             }
         }
     }
-    if !(options.epsilon.is_finite() && options.epsilon >= 0.0) {
-        return Err(PrmError::InvalidParameter {
-            name: "epsilon",
-            reason: format!("must be a finite number >= 0, got {}", options.epsilon),
-        });
-    }
-    if options.label_cap == 0 {
-        return Err(PrmError::InvalidParameter {
-            name: "label_cap",
-            reason: "must be at least 1".to_owned(),
-        });
-    }
+    validate_slack(options.epsilon, options.label_cap)?;
     Ok(())
 }

@@ -195,6 +195,24 @@ fn validate<E: Estimator>(
     Ok(wanted)
 }
 
+/// The options every label search shares: a finite pruning slack ε ≥ 0 and a label cap of
+/// at least 1.
+fn validate_slack(epsilon: f64, label_cap: usize) -> Result<(), PrmError> {
+    if !(epsilon.is_finite() && epsilon >= 0.0) {
+        return Err(PrmError::InvalidParameter {
+            name: "epsilon",
+            reason: format!("must be a finite number >= 0, got {epsilon}"),
+        });
+    }
+    if label_cap == 0 {
+        return Err(PrmError::InvalidParameter {
+            name: "label_cap",
+            reason: "must be at least 1".to_owned(),
+        });
+    }
+    Ok(())
+}
+
 /// For each node, the wanted regions it instantiates.
 /// Drops from `wanted` the regions with no instantiation reachable from `start`: nothing
 /// can improve them, so they must not keep the search's bound open.

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use tmpnav_ekf::{TransferEstimator, UpdateAt};
-use tmpnav_prm::{MissionOptions, MissionQuery, Prepared, Roadmap, Uncertainty, mission, scenario};
+use tmpnav_prm::{MissionOptions, MissionQuery, Prepared, Uncertainty, mission, scenario};
 use tmpnav_sim::{Leg, Mission, MonteCarlo, PlannedNode, SimOptions, Simulator};
 use tmpnav_world::Scenario;
 
@@ -29,11 +29,7 @@ fn run(args: &[String]) -> Result<()> {
     let seed: u64 = seed.parse().context("SEED")?;
     let mut sc = Scenario::load(Path::new(path))?;
     sc.planner.set_density(density)?;
-    let roadmap = Roadmap::build(
-        &sc,
-        &scenario::roadmap_config(&sc),
-        scenario::start_position(&sc),
-    )?;
+    let roadmap = scenario::roadmap(&sc)?;
     let prepared = Prepared::new(TransferEstimator::new(scenario::models(&sc))?, &roadmap)?;
     let region = |name: &String| {
         roadmap

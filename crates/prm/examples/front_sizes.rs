@@ -18,27 +18,17 @@ use std::time::Instant;
 
 use tmpnav_ekf::TransferEstimator;
 use tmpnav_prm::{
-    CostFloors, ExactOptions, FrontCeiling, Prepared, Query, RiskModel, Roadmap, Space,
-    Uncertainty, exact_with, pareto_with, scenario,
+    CostFloors, ExactOptions, FrontCeiling, Prepared, Query, Uncertainty, exact_with, pareto_with,
+    scenario,
 };
 use tmpnav_world::Scenario;
 
 fn run(path: &Path, density: f64, epsilons: &[f64]) -> Result<(), String> {
     let mut sc = Scenario::load(path).map_err(|e| e.to_string())?;
     sc.planner.set_density(density).map_err(|e| e.to_string())?;
-    let roadmap = Roadmap::build(
-        &sc,
-        &scenario::roadmap_config(&sc),
-        scenario::start_position(&sc),
-    )
-    .map_err(|e| e.to_string())?;
+    let roadmap = scenario::roadmap(&sc).map_err(|e| e.to_string())?;
     let models = scenario::models(&sc);
-    let risk = Arc::new(RiskModel::new(
-        &roadmap,
-        sc.wall_segments(),
-        sc.robot_radius(),
-        models,
-    ));
+    let risk = Arc::new(scenario::risk_model(&sc, &roadmap));
     let prepared = Prepared::new(
         TransferEstimator::new(models).map_err(|e| e.to_string())?,
         &roadmap,

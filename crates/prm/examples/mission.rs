@@ -12,8 +12,7 @@ use std::process::ExitCode;
 
 use tmpnav_ekf::TransferEstimator;
 use tmpnav_prm::{
-    MissionOptions, MissionQuery, Prepared, Roadmap, Uncertainty, mission, scenario,
-    search::evaluate_walk,
+    MissionOptions, MissionQuery, Prepared, Uncertainty, mission, scenario, search::evaluate_walk,
 };
 use tmpnav_world::Scenario;
 
@@ -31,12 +30,7 @@ fn run(args: &[String]) -> Result<(), String> {
         .collect::<Result<_, _>>()?;
     let mut sc = Scenario::load(Path::new(path)).map_err(|e| e.to_string())?;
     sc.planner.set_density(density).map_err(|e| e.to_string())?;
-    let roadmap = Roadmap::build(
-        &sc,
-        &scenario::roadmap_config(&sc),
-        scenario::start_position(&sc),
-    )
-    .map_err(|e| e.to_string())?;
+    let roadmap = scenario::roadmap(&sc).map_err(|e| e.to_string())?;
     let prepared = Prepared::new(
         TransferEstimator::new(scenario::models(&sc)).map_err(|e| e.to_string())?,
         &roadmap,

@@ -10,8 +10,8 @@ use std::sync::Arc;
 
 use tmpnav_ekf::TransferEstimator;
 use tmpnav_prm::{
-    ExactOptions, Prepared, Query, RegionOutcome, RiskModel, Roadmap, SearchResult, Space,
-    Uncertainty, bfs, exact, scenario,
+    ExactOptions, Prepared, Query, RegionOutcome, Roadmap, SearchResult, Uncertainty, bfs, exact,
+    scenario,
 };
 use tmpnav_world::Scenario;
 
@@ -53,19 +53,9 @@ fn main() -> ExitCode {
     let budget: f64 = args.get(1).and_then(|b| b.parse().ok()).unwrap_or(0.1);
     let run = || -> Result<(), String> {
         let sc = Scenario::load(Path::new(path)).map_err(|e| e.to_string())?;
-        let roadmap = Roadmap::build(
-            &sc,
-            &scenario::roadmap_config(&sc),
-            scenario::start_position(&sc),
-        )
-        .map_err(|e| e.to_string())?;
+        let roadmap = scenario::roadmap(&sc).map_err(|e| e.to_string())?;
         let models = scenario::models(&sc);
-        let risk = Arc::new(RiskModel::new(
-            &roadmap,
-            sc.wall_segments(),
-            sc.robot_radius(),
-            models,
-        ));
+        let risk = Arc::new(scenario::risk_model(&sc, &roadmap));
         let prepared = Prepared::new(
             TransferEstimator::new(models).map_err(|e| e.to_string())?,
             &roadmap,

@@ -6,7 +6,9 @@ use tmpnav_ekf::{Belief, Models, MotionNoise, Observations, SensorNoise, UpdateA
 use tmpnav_world::Scenario;
 
 use crate::{
-    roadmap::{Connection, RoadmapConfig},
+    PrmError,
+    risk::RiskModel,
+    roadmap::{Connection, Roadmap, RoadmapConfig},
     space::Space,
 };
 
@@ -140,4 +142,25 @@ pub fn start_belief(scenario: &Scenario) -> Belief {
 /// The start position of the scenario (where the roadmap's start node goes).
 pub fn start_position(scenario: &Scenario) -> Point2<f64> {
     Point2::new(scenario.start.mean.x, scenario.start.mean.y)
+}
+
+/// The scenario's roadmap: [`Roadmap::build`] with its planner section
+/// ([`roadmap_config`]) from its start ([`start_position`]), on every core.
+pub fn roadmap(scenario: &Scenario) -> Result<Roadmap, PrmError> {
+    Roadmap::build(
+        scenario,
+        &roadmap_config(scenario),
+        start_position(scenario),
+    )
+}
+
+/// The collision-risk model of the scenario's walls, bare robot radius and filter models
+/// on `roadmap`.
+pub fn risk_model(scenario: &Scenario, roadmap: &Roadmap) -> RiskModel {
+    RiskModel::new(
+        roadmap,
+        scenario.wall_segments(),
+        scenario.robot_radius(),
+        models(scenario),
+    )
 }

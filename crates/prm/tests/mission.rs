@@ -14,12 +14,7 @@ fn office() -> (Scenario, Roadmap, Prepared<TransferEstimator>) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/office.json");
     let mut sc = Scenario::load(&path).unwrap();
     sc.planner.set_density(0.3).unwrap();
-    let roadmap = Roadmap::build(
-        &sc,
-        &scenario::roadmap_config(&sc),
-        scenario::start_position(&sc),
-    )
-    .unwrap();
+    let roadmap = scenario::roadmap(&sc).unwrap();
     let prepared = Prepared::new(
         TransferEstimator::new(scenario::models(&sc)).unwrap(),
         &roadmap,

@@ -10,25 +10,15 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use tmpnav_ekf::Belief;
-use tmpnav_prm::{RiskModel, Roadmap, Space, scenario};
+use tmpnav_prm::{RiskModel, Roadmap, scenario};
 use tmpnav_world::Scenario;
 
 fn office() -> (Scenario, Roadmap, Arc<RiskModel>) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/office.json");
     let mut sc = Scenario::load(&path).unwrap();
     sc.planner.set_density(0.5).unwrap();
-    let roadmap = Roadmap::build(
-        &sc,
-        &scenario::roadmap_config(&sc),
-        scenario::start_position(&sc),
-    )
-    .unwrap();
-    let risk = Arc::new(RiskModel::new(
-        &roadmap,
-        sc.wall_segments(),
-        sc.robot_radius(),
-        scenario::models(&sc),
-    ));
+    let roadmap = scenario::roadmap(&sc).unwrap();
+    let risk = Arc::new(scenario::risk_model(&sc, &roadmap));
     (sc, roadmap, risk)
 }
 

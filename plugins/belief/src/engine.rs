@@ -12,7 +12,7 @@ use tmpnav_ekf::{
 };
 use tmpnav_prm::{
     BfsTree, CostFloors, ExactOptions, MotionCost, NodeId, NodeKind, PathLength, Prepared, Query,
-    RegionOutcome, RiskModel, Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance,
+    RegionOutcome, Roadmap, SearchResult, Space, Uncertainty, UncertaintyAndDistance,
     scenario as prm_scenario,
 };
 use tmpnav_world::{Observations as ObservationMode, RegionKind, Scenario};
@@ -238,14 +238,9 @@ impl Engine {
         .map_err(|e| format!("roadmap: {e}"))?;
         let models = prm_scenario::models(&scenario);
         let budget = collision_budget(kind, &params);
-        let risk = budget.is_finite().then(|| {
-            Arc::new(RiskModel::new(
-                &roadmap,
-                Space::wall_segments(&scenario),
-                Space::robot_radius(&scenario),
-                models,
-            ))
-        });
+        let risk = budget
+            .is_finite()
+            .then(|| Arc::new(prm_scenario::risk_model(&scenario, &roadmap)));
         let with_risk = |p: Prepared<_>| match &risk {
             Some(r) => p.with_risk(Arc::clone(r)),
             None => p,

@@ -176,24 +176,20 @@ pub fn mission<E: Estimator>(
     };
     let no_risk = || 0.0;
     let no_risk: &dyn Fn() -> f64 = &no_risk;
-    // The floor from node v to goal r (0 where v can end a leg in r).
-    let floor_to = |r: usize, v: NodeId| -> f64 {
-        if roadmap.instances[r].contains(&v) {
-            0.0
-        } else {
-            floors.to_go[r][v]
-        }
-    };
+    // The floor from node v to each goal still ahead (0 where v can end a leg in it).
     let heuristic = |visited: u32, v: NodeId| -> f64 {
-        let ahead = query
+        let targets = query
             .targets
             .iter()
             .enumerate()
-            .filter(|(i, _)| visited & (1 << i) == 0)
-            .map(|(_, &r)| floor_to(r, v));
-        ahead
-            .chain(std::iter::once(floor_to(query.last, v)))
-            .fold(0.0, f64::max)
+            .filter(|&(i, _)| visited & (1 << i) == 0 && target_bits[v] & (1 << i) == 0)
+            .map(|(_, &r)| floors.to_go[r][v]);
+        let last = if is_last[v] {
+            0.0
+        } else {
+            floors.to_go[query.last][v]
+        };
+        targets.fold(last, f64::max)
     };
     let start_key = roadmap.edges.len();
 
@@ -414,15 +410,18 @@ fn validate<E: Estimator>(
     options: &MissionOptions,
 ) -> Result<(), PrmError> {
     let invalid = |m: String| Err(PrmError::InvalidQuery(m));
-    if query.start >= roadmap.nodes.len() {
-        return invalid(format!("start node {} is not on the roadmap", query.start));
-    }
-    if prepared.len() != roadmap.edges.len() {
-        return invalid("the prepared edges belong to another roadmap".to_owned());
-    }
-    if query.eta.is_nan() {
-        return invalid("η is NaN".to_owned());
-    }
+    // The start node, the prepared edges and η, as every search checks them.
+    super::validate(
+        roadmap,
+        prepared,
+        &super::Query {
+            start: query.start,
+            belief: query.belief,
+            eta: query.eta,
+            targets: None,
+            collision_budget: f64::INFINITY,
+        },
+    )?;
     let belief = &query.belief;
     if !belief
         .mean

@@ -38,9 +38,8 @@ pub(super) struct OpenList {
 struct TypeBuckets {
     index: FastMap<(u64, u64), usize>,
     buckets: Vec<Vec<usize>>,
-    /// The buckets that hold an entry, and each bucket's place in this list.
+    /// The buckets that hold an entry.
     non_empty: Vec<usize>,
-    place: Vec<usize>,
     rng: ChaCha8Rng,
 }
 
@@ -50,7 +49,6 @@ impl TypeBuckets {
             index: FastMap::default(),
             buckets: Vec::new(),
             non_empty: Vec::new(),
-            place: Vec::new(),
             rng: ChaCha8Rng::seed_from_u64(seed),
         }
     }
@@ -60,10 +58,8 @@ impl TypeBuckets {
         let b = *self.index.entry((h.to_bits(), g.to_bits())).or_insert(next);
         if b == next {
             self.buckets.push(Vec::new());
-            self.place.push(usize::MAX);
         }
         if self.buckets[b].is_empty() {
-            self.place[b] = self.non_empty.len();
             self.non_empty.push(b);
         }
         self.buckets[b].push(id);
@@ -79,10 +75,6 @@ impl TypeBuckets {
         let id = bucket.swap_remove(self.rng.random_range(0..bucket.len()));
         if bucket.is_empty() {
             self.non_empty.swap_remove(at);
-            if let Some(&moved) = self.non_empty.get(at) {
-                self.place[moved] = at;
-            }
-            self.place[b] = usize::MAX;
         }
         Some(id)
     }

@@ -152,7 +152,7 @@ pub mod layout_fixture;
 pub mod sdk;
 
 pub use sdk::{
-    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Waypoint,
+    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Step, Waypoint,
 };
 
 /// Path of the C header, for tools that compile C plugins against this build.

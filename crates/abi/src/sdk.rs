@@ -148,6 +148,28 @@ impl Alternatives {
     }
 }
 
+/// One step of an action planned stepwise (ABI 1.2, `tmpnav_step`; see
+/// [`MotionCostPlugin::evaluate_steps`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// False when this step is not possible (the host skips it).
+    pub feasible: bool,
+    /// One value per indirect fluent: a finished step's are what the action's effects
+    /// read; in progress, what they would read so far (the weighted cost so far, which a
+    /// step never lowers). Finite and non-negative when feasible.
+    pub values: Vec<f64>,
+    /// The state after the step: the successor's when finished, else the state the
+    /// action continues from (the next call's state).
+    pub state: Vec<u8>,
+    /// The motion of this step alone (needed when the request asks for motion plans).
+    pub motion_plan: Option<MotionPlan>,
+    /// An admissible lower bound on the weighted cost the action still adds after this
+    /// step (0 when finished).
+    pub remaining_bound: f64,
+    /// Whether the action ends with this step.
+    pub finished: bool,
+}
+
 /// A motion-cost plugin, written in safe Rust. Export it with
 /// [`export_plugin!`](crate::export_plugin).
 ///
@@ -221,6 +243,19 @@ pub trait MotionCostPlugin: Sized + Send + Sync + 'static {
             None
         };
         Ok(Alternatives::single(answer, plan))
+    }
+    /// The next steps of `call`'s action (ABI 1.2), or `None` (the default) when this
+    /// call is not planned stepwise: the host then asks [`Self::evaluate_alternatives`].
+    /// The call's state is the one the action starts from or an in-progress step's state
+    /// this plugin returned for the same call; answer every in-progress state of a call
+    /// stepwise once its start is.
+    fn evaluate_steps(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Option<Vec<Step>>, String> {
+        let _ = (call, request);
+        Ok(None)
     }
 }
 

@@ -150,6 +150,30 @@ impl Alternatives {
     }
 }
 
+/// One step of an action the attachment plans stepwise ([`Attachment::evaluate_steps`],
+/// ABI 1.2): either the action still in progress (for a navigation action: one roadmap
+/// edge further), or its end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// False when this step is not possible (it is skipped).
+    pub feasible: bool,
+    /// Values of the indirect fluents, aligned with [`Attachment::indirect_fluents`]:
+    /// for a finished step what the action's effects read; in progress, what they would
+    /// read so far (their weighted cost is the cost so far, which a step never lowers).
+    pub values: Vec<f64>,
+    /// The attachment state after the step: the successor's when finished, else the state
+    /// the action continues from (the next call's `state`).
+    pub state: AttachmentState,
+    /// The motion of this step alone, when the request asked for motion plans (a finished
+    /// step's names the goal instantiation and may have no waypoint beyond its start).
+    pub motion_plan: Option<MotionPlan>,
+    /// A lower bound on the weighted cost the action still adds after this step (0 when
+    /// finished): admissible, the search's heuristic counts on it.
+    pub remaining_bound: f64,
+    /// Whether the action ends with this step.
+    pub finished: bool,
+}
+
 /// A failure inside an attachment. Distinct from an infeasible answer: an error is a
 /// fault (a plugin bug, a bad parameter) and stops the planner with a report.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -252,6 +276,25 @@ pub trait Attachment: Send + Sync {
             None
         };
         Ok(Alternatives::single(answer, plan))
+    }
+
+    /// The next steps of `call`'s action (ABI 1.2), or `None` when the attachment does not
+    /// plan this call stepwise (the planner then asks [`Attachment::evaluate_alternatives`]).
+    ///
+    /// `call.state` is the state the action starts from, or the state of an in-progress
+    /// [`Step`] this attachment returned for the same action and arguments. The planner
+    /// makes every feasible step a search node: a finished one applies the action with the
+    /// step's values; one in progress is a node whose only successors are the next steps
+    /// of the same call, compared with other in-progress nodes of the same facts and
+    /// action through [`Attachment::dominance_key`] and [`Attachment::dominates`]. An
+    /// attachment that answers a call stepwise must answer every in-progress state of it
+    /// stepwise, and the same call the same way, in the same order.
+    fn evaluate_steps(
+        &self,
+        _call: &Call<'_>,
+        _request: &Request,
+    ) -> Result<Option<Vec<Step>>, AttachmentError> {
+        Ok(None)
     }
 
     /// Whether calls may be made concurrently from several threads.

@@ -80,6 +80,7 @@ fn replay(task: &Task, ops: &[OpId], skip: Option<usize>) -> Option<Plan> {
             attachment_state: None,
             indirect_values: None,
             alternative: None,
+            steps: Vec::new(),
         });
         t = round_to_grid(t + printed + EPSILON);
     }

@@ -33,6 +33,7 @@ fn plan_of(task: &Task, names: &[&str]) -> Plan {
             attachment_state: None,
             indirect_values: None,
             alternative: None,
+            steps: Vec::new(),
         })
         .collect();
     Plan {

@@ -22,3 +22,5 @@ mod plan_improvement;
 mod schedule;
 #[path = "semantics.rs"]
 mod semantics;
+#[path = "stepwise.rs"]
+mod stepwise;

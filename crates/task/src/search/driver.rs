@@ -26,6 +26,10 @@ pub(super) struct Search<'a> {
     /// Whether attachment calls of one expansion run on several threads.
     pub(super) parallel: bool,
     pub(super) use_dominance: bool,
+    /// Dominance among the in-progress nodes of stepwise actions ([`super::stepwise`]).
+    pub(super) use_step_dominance: bool,
+    /// Per operator: whether the attachment plans it stepwise (`None`: not asked yet).
+    pub(super) stepwise: Vec<Option<bool>>,
     pub(super) use_preferred: bool,
     /// Deferred evaluation ([`SearchKind::LazyGreedy`]).
     pub(super) lazy: bool,
@@ -156,6 +160,8 @@ pub fn search(
         calls,
         parallel,
         use_dominance: attachment.is_some(),
+        use_step_dominance: attachment.is_some(),
+        stepwise: vec![None; task.operators.len()],
         use_preferred,
         lazy: options.search == SearchKind::LazyGreedy,
         lazy_calls: options.lazy_calls && !deferrable.is_empty(),
@@ -214,6 +220,8 @@ pub fn search(
         alternative: None,
         dominance_key: init_dominance_key,
         open: true,
+        progress: None,
+        via: None,
     });
     let p0 = s.priority(0.0, h0);
     s.open.push_initial(p0);
@@ -307,6 +315,11 @@ pub fn search(
             if n.g + h_admissible >= nodes[best].g - 1e-9 {
                 continue;
             }
+        }
+        if nodes[id].progress.is_some() {
+            s.stats.expanded += 1;
+            s.expand_progress(id)?;
+            continue;
         }
         if task.is_goal(&nodes[id].state) {
             if anytime {

@@ -40,6 +40,7 @@ impl Search<'_> {
                 .filter(|&o| {
                     let op = &task.operators[o];
                     op.calls_attachment
+                        && self.stepwise[o] == Some(false)
                         && task.apply_start(op, &parent_state).is_ok()
                         && !(self.lazy_calls
                             && self.deferrable.get(o).is_some_and(|d| d.is_some())
@@ -88,7 +89,6 @@ impl Search<'_> {
         defer: bool,
     ) -> Result<(), SearchError> {
         let task = self.task;
-        let attachment = self.attachment;
         for &op_id in applicable {
             let op = &task.operators[op_id];
             let (mid, duration, start_cost) = match task.apply_start(op, parent_state) {
@@ -107,6 +107,24 @@ impl Search<'_> {
                     self.use_preferred && self.preferred_here.contains(&op_id),
                 )?
             {
+                continue;
+            }
+            let applied = Applied {
+                from: id,
+                op: op_id,
+                parent_state,
+                mid: &mid,
+                duration,
+                start_cost,
+                g,
+                time,
+                length,
+                preferred: self.use_preferred && self.preferred_here.contains(&op_id),
+            };
+            if op.calls_attachment
+                && let Some(steps) = self.steps_of(op_id, parent_att)?
+            {
+                self.start_steps(&applied, &steps)?;
                 continue;
             }
             // One successor per feasible alternative (one without an attachment call).
@@ -130,139 +148,200 @@ impl Search<'_> {
                     _ => vec![(None, None, parent_att.clone())],
                 };
             for (alternative, answer_values, child_att) in outcomes {
-                let (child_state, end_cost) =
-                    match task.apply_end(op, mid.clone(), duration, answer_values.as_deref()) {
-                        Ok(x) => x,
-                        Err(_) => continue,
-                    };
-                self.stats.generated += 1;
-                let transition = crate::task::Transition {
-                    state: child_state,
-                    duration,
-                    cost_terms: start_cost + end_cost,
-                };
-                let Some(step) = task.step_cost(parent_state, time, length as usize, &transition)
-                else {
-                    continue;
-                };
-                if step < -1e-9 {
-                    return Err(SearchError::NegativeCost {
-                        action: op.display_name(),
-                        amount: -step,
-                    });
-                }
-                let child_g = g + step.max(0.0);
-                let child_key = match (attachment, op.calls_attachment) {
-                    (Some(a), true) => a.state_key(&child_att)?,
-                    _ => parent_key.to_vec(),
-                };
-                // The dominance class, asked only for new attachment states and only while
-                // dominance pruning is on.
-                let child_class = match (attachment, op.calls_attachment && self.use_dominance) {
-                    (Some(a), true) => a.dominance_key(&child_att)?,
-                    _ if self.use_dominance => self.registry.nodes[id].dominance_key.clone(),
-                    _ => Vec::new(),
-                };
-                let child_state = transition.state;
-                let existing = self.registry.find(&child_state, &child_key);
-                let child_time = time + duration + EPSILON;
-                let is_preferred = self.use_preferred && self.preferred_here.contains(&op_id);
-                let child_id = match existing {
-                    Some(i) => {
-                        let n = &mut self.registry.nodes[i];
-                        if child_g >= n.g - 1e-12 || n.h.is_infinite() {
-                            continue;
-                        }
-                        n.g = child_g;
-                        n.parent = id;
-                        n.op = op_id;
-                        n.time = child_time;
-                        n.length = length + 1;
-                        n.duration = duration;
-                        n.indirect = answer_values;
-                        n.alternative = alternative;
-                        n.att = child_att;
-                        n.open = true;
-                        i
-                    }
-                    None => {
-                        if let (true, Some(a)) = (self.use_dominance, attachment) {
-                            let mut dominated = false;
-                            for m in
-                                self.registry
-                                    .no_costlier_than(&child_state, &child_class, child_g)
-                            {
-                                if self.registry.nodes[m].g <= child_g {
-                                    match a.dominates(&self.registry.nodes[m].att, &child_att)? {
-                                        Some(true) => {
-                                            dominated = true;
-                                            break;
-                                        }
-                                        Some(false) => {}
-                                        None => {
-                                            self.use_dominance = false;
-                                            break;
-                                        }
-                                    }
-                                }
-                            }
-                            if dominated {
-                                self.stats.pruned_dominated += 1;
-                                continue;
-                            }
-                        }
-                        // A lazy search evaluates the child when it is popped; until then
-                        // it stands at its parent's h.
-                        let h = if self.lazy {
-                            Some(self.registry.nodes[id].h)
-                        } else {
-                            self.h_cache.evaluate(&child_state, &mut self.stats)
-                        };
-                        self.memory += child_state.heap_bytes() as u64
-                            + NODE_OVERHEAD
-                            + child_key.len() as u64
-                            + child_att.len() as u64;
-                        let new_id = self.registry.insert(Node {
-                            state: child_state,
-                            att: child_att,
-                            att_key: child_key,
-                            parent: id,
-                            op: op_id,
-                            g: child_g,
-                            h: h.unwrap_or(f64::INFINITY),
-                            h_known: !self.lazy,
-                            time: child_time,
-                            length: length + 1,
-                            duration,
-                            indirect: answer_values,
-                            alternative,
-                            dominance_key: child_class,
-                            open: h.is_some(),
-                        });
-                        if h.is_none() {
-                            self.stats.dead_ends += 1;
-                            continue;
-                        }
-                        new_id
-                    }
-                };
-                let nodes = &self.registry.nodes;
-                let n = &nodes[child_id];
-                // The incumbent itself reaches here only when it was reopened more cheaply.
-                if task.is_goal(&n.state)
-                    && self
-                        .incumbent
-                        .is_none_or(|b| b == child_id || nodes[b].g > n.g)
-                {
-                    self.incumbent = Some(child_id);
-                    self.report(child_id)?;
-                }
-                let n = &self.registry.nodes[child_id];
-                let priority = self.priority(n.g, n.h);
-                self.open.push(priority, child_id, is_preferred, (n.h, n.g));
-                self.memory += 48;
+                self.add_successor(&applied, alternative, answer_values, child_att, None)?;
             }
         }
         Ok(())
     }
+
+    /// The successor of `applied` with the indirect values `answer_values` (an attachment's
+    /// alternative or step `alternative`, `None` without a call) and attachment state
+    /// `child_att`: duplicate detection and reopening, dominance pruning, the heuristic,
+    /// the goal test and the push. `via`: the node whose steps ended a stepwise action.
+    pub(super) fn add_successor(
+        &mut self,
+        applied: &Applied<'_>,
+        alternative: Option<usize>,
+        answer_values: Option<Vec<f64>>,
+        child_att: AttachmentState,
+        via: Option<usize>,
+    ) -> Result<(), SearchError> {
+        let task = self.task;
+        let attachment = self.attachment;
+        let op_id = applied.op;
+        let op = &task.operators[op_id];
+        let (g, time, length, duration) =
+            (applied.g, applied.time, applied.length, applied.duration);
+        let id = applied.from;
+        let (child_state, end_cost) =
+            match task.apply_end(op, applied.mid.clone(), duration, answer_values.as_deref()) {
+                Ok(x) => x,
+                Err(_) => return Ok(()),
+            };
+        self.stats.generated += 1;
+        let transition = crate::task::Transition {
+            state: child_state,
+            duration,
+            cost_terms: applied.start_cost + end_cost,
+        };
+        let Some(step) = task.step_cost(applied.parent_state, time, length as usize, &transition)
+        else {
+            return Ok(());
+        };
+        if step < -1e-9 {
+            return Err(SearchError::NegativeCost {
+                action: op.display_name(),
+                amount: -step,
+            });
+        }
+        let child_g = g + step.max(0.0);
+        let child_key = match (attachment, op.calls_attachment) {
+            (Some(a), true) => a.state_key(&child_att)?,
+            _ => self.registry.nodes[id].att_key.clone(),
+        };
+        // The dominance class, asked only for new attachment states and only while
+        // dominance pruning is on.
+        let child_class = match (attachment, op.calls_attachment && self.use_dominance) {
+            (Some(a), true) => a.dominance_key(&child_att)?,
+            _ if self.use_dominance => self.registry.nodes[id].dominance_key.clone(),
+            _ => Vec::new(),
+        };
+        let child_state = transition.state;
+        let existing = self.registry.find(&child_state, &child_key);
+        let child_time = time + duration + EPSILON;
+        let child_id = match existing {
+            Some(i) => {
+                let n = &mut self.registry.nodes[i];
+                if child_g >= n.g - 1e-12 || n.h.is_infinite() {
+                    return Ok(());
+                }
+                n.g = child_g;
+                n.parent = id;
+                n.op = op_id;
+                n.time = child_time;
+                n.length = length + 1;
+                n.duration = duration;
+                n.indirect = answer_values;
+                n.alternative = alternative;
+                n.att = child_att;
+                n.via = via;
+                n.open = true;
+                i
+            }
+            None => {
+                if self.use_dominance
+                    && self.dominated(&child_state, &child_class, child_g, &child_att, false)?
+                {
+                    self.stats.pruned_dominated += 1;
+                    return Ok(());
+                }
+                // A lazy search evaluates the child when it is popped; until then
+                // it stands at its parent's h.
+                let h = if self.lazy {
+                    Some(self.registry.nodes[id].h)
+                } else {
+                    self.h_cache.evaluate(&child_state, &mut self.stats)
+                };
+                self.memory += child_state.heap_bytes() as u64
+                    + NODE_OVERHEAD
+                    + child_key.len() as u64
+                    + child_att.len() as u64;
+                let new_id = self.registry.insert(Node {
+                    state: child_state,
+                    att: child_att,
+                    att_key: child_key,
+                    parent: id,
+                    op: op_id,
+                    g: child_g,
+                    h: h.unwrap_or(f64::INFINITY),
+                    h_known: !self.lazy,
+                    time: child_time,
+                    length: length + 1,
+                    duration,
+                    indirect: answer_values,
+                    alternative,
+                    dominance_key: child_class,
+                    open: h.is_some(),
+                    progress: None,
+                    via,
+                });
+                if h.is_none() {
+                    self.stats.dead_ends += 1;
+                    return Ok(());
+                }
+                new_id
+            }
+        };
+        let nodes = &self.registry.nodes;
+        let n = &nodes[child_id];
+        // The incumbent itself reaches here only when it was reopened more cheaply.
+        if task.is_goal(&n.state)
+            && self
+                .incumbent
+                .is_none_or(|b| b == child_id || nodes[b].g > n.g)
+        {
+            self.incumbent = Some(child_id);
+            self.report(child_id)?;
+        }
+        let n = &self.registry.nodes[child_id];
+        let priority = self.priority(n.g, n.h);
+        self.open
+            .push(priority, child_id, applied.preferred, (n.h, n.g));
+        self.memory += 48;
+        Ok(())
+    }
+
+    /// Whether a stored node of `state` and dominance class `class`, no costlier than
+    /// `g`, has an attachment state that dominates `att` (`in_progress`: among the nodes
+    /// of a stepwise action, whose dominance is switched off on its own). The first "cannot
+    /// tell" switches that dominance off.
+    pub(super) fn dominated(
+        &mut self,
+        state: &crate::task::State,
+        class: &[u8],
+        g: f64,
+        att: &[u8],
+        in_progress: bool,
+    ) -> Result<bool, SearchError> {
+        let Some(a) = self.attachment else {
+            return Ok(false);
+        };
+        for m in self.registry.no_costlier_than(state, class, g) {
+            let other = &self.registry.nodes[m];
+            if other.g <= g && other.progress.is_some() == in_progress {
+                match a.dominates(&other.att, att)? {
+                    Some(true) => return Ok(true),
+                    Some(false) => {}
+                    None => {
+                        if in_progress {
+                            self.use_step_dominance = false;
+                        } else {
+                            self.use_dominance = false;
+                        }
+                        return Ok(false);
+                    }
+                }
+            }
+        }
+        Ok(false)
+    }
+}
+
+/// An operator applied at a node, its start half done: what every successor of the
+/// application shares.
+pub(super) struct Applied<'s> {
+    /// The node it is applied at.
+    pub(super) from: usize,
+    pub(super) op: OpId,
+    pub(super) parent_state: &'s crate::task::State,
+    /// The state after the start effects.
+    pub(super) mid: &'s crate::task::State,
+    pub(super) duration: f64,
+    pub(super) start_cost: f64,
+    /// The g, time and plan length of `from`.
+    pub(super) g: f64,
+    pub(super) time: f64,
+    pub(super) length: u32,
+    /// Whether the operator is preferred at `from`.
+    pub(super) preferred: bool,
 }

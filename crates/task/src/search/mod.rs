@@ -81,6 +81,7 @@ mod heuristic_cache;
 mod open_list;
 mod plan_extraction;
 mod registry;
+mod stepwise;
 mod successors;
 
 pub use driver::search;
@@ -222,6 +223,20 @@ pub struct PlanStep {
     /// alternative [`crate::outcomes::gather`] returns for the step's call (0 for an
     /// attachment without alternatives).
     pub alternative: Option<usize>,
+    /// For an action planned stepwise ([`crate::attachment::Attachment::evaluate_steps`]):
+    /// its steps in order, the last the one that finished it (then `alternative` is that
+    /// step's position); empty otherwise.
+    pub steps: Vec<StepTaken>,
+}
+
+/// One step of a stepwise action in a plan.
+#[derive(Debug, Clone)]
+pub struct StepTaken {
+    /// The attachment state the step was asked from (the action's start state for the
+    /// first step).
+    pub state: AttachmentState,
+    /// The step's position among the steps the attachment answered from that state.
+    pub index: usize,
 }
 
 /// A plan with its cost.
@@ -304,6 +319,11 @@ pub struct Stats {
     pub max_alternatives: u64,
     /// `alternatives_per_call[n]`: how many calls answered `n` feasible alternatives.
     pub alternatives_per_call: Vec<u64>,
+    /// Calls of [`crate::attachment::Attachment::evaluate_steps`] that answered stepwise.
+    pub step_calls: u64,
+    /// In-progress nodes of stepwise actions created (not counted in `generated`'s
+    /// successors of whole actions, but in `generated`).
+    pub in_progress_nodes: u64,
     /// Successors pruned because the attachment said infeasible.
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.
@@ -365,6 +385,18 @@ pub enum SearchError {
         action: String,
         /// The values received.
         values: Vec<f64>,
+    },
+    /// The attachment answered a step of a stepwise action wrongly.
+    #[error(
+        "attachment `{attachment}` answered `{action}` stepwise (evaluate_steps) with {message}"
+    )]
+    BadStep {
+        /// Attachment name.
+        attachment: String,
+        /// The action.
+        action: String,
+        /// What was wrong.
+        message: String,
     },
     /// The attachment answered with the wrong number of values.
     #[error(

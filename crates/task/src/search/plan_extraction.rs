@@ -2,7 +2,7 @@
 //! helpers the driver needs.
 
 use super::registry::{NO_PARENT, Node};
-use super::{Plan, PlanStep, SearchError};
+use super::{Plan, PlanStep, SearchError, StepTaken};
 use crate::task::{EPSILON, LinearVar, Metric, Sense, Task};
 
 /// The weight of `total-time` in the minimised metric (0 when it does not appear).
@@ -77,6 +77,7 @@ pub(super) fn extract_plan(task: &Task, nodes: &[Node], goal: usize) -> Result<P
             attachment_state: n.indirect.as_ref().map(|_| parent.att.clone()),
             indirect_values: n.indirect.clone(),
             alternative: n.alternative,
+            steps: walk_of(nodes, c),
         });
         t = round_to_grid(t + printed + EPSILON);
     }
@@ -97,4 +98,29 @@ pub(super) fn extract_plan(task: &Task, nodes: &[Node], goal: usize) -> Result<P
         metric,
         makespan,
     })
+}
+
+/// The steps of the stepwise action that ended in node `end` (empty for any other node):
+/// back from the node whose steps finished it, through the in-progress nodes, to the
+/// action's start.
+fn walk_of(nodes: &[Node], end: usize) -> Vec<StepTaken> {
+    let Some(via) = nodes[end].via else {
+        return Vec::new();
+    };
+    let mut walk = Vec::new();
+    let mut index = nodes[end].alternative.unwrap_or(0);
+    let mut at = via;
+    loop {
+        walk.push(StepTaken {
+            state: nodes[at].att.clone(),
+            index,
+        });
+        if nodes[at].progress.is_none() {
+            break;
+        }
+        index = nodes[at].alternative.unwrap_or(0);
+        at = nodes[at].parent;
+    }
+    walk.reverse();
+    walk
 }

@@ -27,6 +27,34 @@ pub(super) struct Node {
     /// [`crate::attachment::Attachment::dominance_key`] of `att` (empty while dominance pruning is off).
     pub(super) dominance_key: Vec<u8>,
     pub(super) open: bool,
+    /// Set on a node inside an action planned stepwise ([`super::stepwise`]): its state is
+    /// the action's mid state (start effects applied) and its only successors are the
+    /// action's next steps.
+    pub(super) progress: Option<Progress>,
+    /// On a node that ended a stepwise action: the node whose steps ended it (the last
+    /// in-progress node of the action, or the node the action started from), from which
+    /// the plan recovers the action's steps.
+    pub(super) via: Option<usize>,
+}
+
+/// What an in-progress node of a stepwise action remembers of the action.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Progress {
+    /// The operator.
+    pub(super) op: crate::task::OpId,
+    /// The node the action started from, and its g, time and plan length then.
+    pub(super) start: usize,
+    pub(super) g: f64,
+    pub(super) time: f64,
+    pub(super) length: u32,
+    /// The action's duration and the cost terms of its start effects.
+    pub(super) duration: f64,
+    pub(super) start_cost: f64,
+    /// The heuristic value of the state the action ends in (its facts do not depend on
+    /// the step), to which each in-progress node adds its step's remaining bound.
+    pub(super) h_after: f64,
+    /// Whether the operator was preferred where the action started.
+    pub(super) preferred: bool,
 }
 
 /// The parent of the initial node.

@@ -1,0 +1,366 @@
+//! Actions planned stepwise (ABI 1.2 steps): a hand-written "lantern" attachment answers
+//! every trip one graph edge at a time. Walking tires the robot (each edge costs its length
+//! times `1 + 0.25·fatigue`, and adds one unit of fatigue, up to a cap), and lanterns at
+//! some nodes reset the fatigue, so the cheapest walk of a trip depends on the fatigue the
+//! robot carries in, and may detour by a lantern: the same structure as a belief (a
+//! covariance that grows with every edge and shrinks at landmarks). The search must find
+//! the optimum over visiting orders × walks, which a Dijkstra over (collected cubicles,
+//! node, fatigue) written here, sharing no code with the search, computes.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{Office, Rng, domain_path};
+use std::collections::{BinaryHeap, HashMap};
+use std::sync::Arc;
+use tmpnav_task::attachment::{
+    Answer, Attachment, AttachmentError, AttachmentState, Call, Request, Step,
+};
+use tmpnav_task::heuristic::HeuristicKind;
+use tmpnav_task::search::{Options, Outcome, Plan, SearchKind};
+use tmpnav_task::task::Task;
+
+/// Fatigue never exceeds this.
+const MAX_FATIGUE: u32 = 6;
+/// Extra cost per unit of fatigue, per metre.
+const PER_FATIGUE: f64 = 0.25;
+/// Edges join nodes closer than this (m).
+const REACH: f64 = 11.0;
+
+/// The graph the lantern attachment walks: the office's regions (node `i` is region `i`)
+/// and extra nodes, some with lanterns.
+struct Graph {
+    lantern: Vec<bool>,
+    /// `out[v]`: (head, length), in a fixed order.
+    out: Vec<Vec<(usize, f64)>>,
+}
+
+impl Graph {
+    fn new(office: &Office, seed: u64) -> Graph {
+        let mut rng = Rng::new(seed ^ 0x5eed);
+        let mut points = office.coords.clone();
+        let regions = points.len();
+        for _ in 0..10 {
+            points.push((rng.unit() * 36.0, rng.unit() * 25.0));
+        }
+        let lantern = (0..points.len())
+            .map(|v| v >= regions && v % 3 == 0)
+            .collect();
+        let dist = |a: usize, b: usize| {
+            let ((x1, y1), (x2, y2)) = (points[a], points[b]);
+            (((x1 - x2).powi(2) + (y1 - y2).powi(2)).sqrt() * 1000.0).round() / 1000.0
+        };
+        let n = points.len();
+        let mut out = vec![Vec::new(); n];
+        for a in 0..n {
+            // Each node's 3 nearest, and every node within reach: connected in practice,
+            // and checked below.
+            let mut by_distance: Vec<usize> = (0..n).filter(|&b| b != a).collect();
+            by_distance.sort_by(|&x, &y| dist(a, x).total_cmp(&dist(a, y)));
+            for (i, &b) in by_distance.iter().enumerate() {
+                if i < 3 || dist(a, b) < REACH {
+                    for (u, v) in [(a, b), (b, a)] {
+                        if !out[u].iter().any(|&(w, _)| w == v) {
+                            out[u].push((v, dist(u, v)));
+                        }
+                    }
+                }
+            }
+        }
+        for list in &mut out {
+            list.sort_by_key(|&(v, _)| v);
+        }
+        Graph { lantern, out }
+    }
+
+    /// The cost of an edge of `length` at `fatigue`, and the fatigue on arrival at `to`.
+    fn drive(&self, length: f64, fatigue: u32, to: usize) -> (f64, u32) {
+        let cost = length * (1.0 + PER_FATIGUE * fatigue as f64);
+        let after = if self.lantern[to] {
+            0
+        } else {
+            (fatigue + 1).min(MAX_FATIGUE)
+        };
+        (cost, after)
+    }
+}
+
+/// A state: the node and the fatigue (8 bytes) when between actions; in progress, also the
+/// cost so far (16 bytes).
+fn encode(node: usize, fatigue: u32, so_far: Option<f64>) -> AttachmentState {
+    let mut bytes = (node as u32).to_le_bytes().to_vec();
+    bytes.extend_from_slice(&fatigue.to_le_bytes());
+    if let Some(c) = so_far {
+        bytes.extend_from_slice(&c.to_le_bytes());
+    }
+    Arc::from(bytes)
+}
+
+fn decode(state: &[u8]) -> (usize, u32, Option<f64>) {
+    let word = |i: usize| u32::from_le_bytes(state[4 * i..4 * i + 4].try_into().unwrap());
+    let so_far = (state.len() == 16).then(|| f64::from_le_bytes(state[8..16].try_into().unwrap()));
+    (word(0) as usize, word(1), so_far)
+}
+
+struct Lantern {
+    office: Office,
+    graph: Graph,
+    indirect: Vec<String>,
+    dominance: bool,
+    /// The least edge length, for the remaining bound (one more edge at least, unless at
+    /// the target).
+    shortest: f64,
+}
+
+impl Lantern {
+    fn new(seed: u64, k: usize) -> Lantern {
+        let office = Office::random(seed, k);
+        let graph = Graph::new(&office, seed);
+        let shortest = graph
+            .out
+            .iter()
+            .flatten()
+            .map(|&(_, l)| l)
+            .fold(f64::INFINITY, f64::min);
+        Lantern {
+            office,
+            graph,
+            indirect: vec!["external".to_owned(), "bound".to_owned()],
+            dominance: true,
+            shortest,
+        }
+    }
+
+    fn region(&self, name: &str) -> usize {
+        self.office.names.iter().position(|n| n == name).unwrap()
+    }
+}
+
+impl Attachment for Lantern {
+    fn name(&self) -> &str {
+        "lantern"
+    }
+    fn indirect_fluents(&self) -> &[String] {
+        &self.indirect
+    }
+    fn trigger_fluent(&self) -> &str {
+        "triggered"
+    }
+    fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
+        Ok(encode(0, 0, None))
+    }
+    fn evaluate(&self, _call: &Call<'_>) -> Result<Answer, AttachmentError> {
+        panic!("a stepwise action must be asked for steps, not evaluate");
+    }
+    fn evaluate_steps(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Option<Vec<Step>>, AttachmentError> {
+        assert_eq!(request.cost_weights, [1.0, 0.0]);
+        let to = self.region(call.trigger_args[1]);
+        let (node, fatigue, so_far) = decode(call.state);
+        let cost = so_far.unwrap_or(0.0);
+        let mut steps = Vec::new();
+        if so_far.is_some() && node == to {
+            steps.push(Step {
+                feasible: true,
+                values: vec![cost, fatigue as f64],
+                state: encode(node, fatigue, None),
+                motion_plan: None,
+                remaining_bound: 0.0,
+                finished: true,
+            });
+        }
+        for &(v, length) in &self.graph.out[node] {
+            let (c, after) = self.graph.drive(length, fatigue, v);
+            steps.push(Step {
+                feasible: true,
+                values: vec![cost + c, 0.0],
+                state: encode(v, after, Some(cost + c)),
+                motion_plan: None,
+                remaining_bound: if v == to { 0.0 } else { self.shortest },
+                finished: false,
+            });
+        }
+        Ok(Some(steps))
+    }
+    fn lower_bound(
+        &self,
+        _action: &str,
+        _args: &[&str],
+        _trigger_args: &[&str],
+    ) -> Result<Option<Vec<f64>>, AttachmentError> {
+        // Every trip drives at least one edge.
+        Ok(Some(vec![self.shortest, 0.0]))
+    }
+    fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        // The cost so far is the planner's g, not part of what the future depends on.
+        Ok(state[..8]
+            .iter()
+            .copied()
+            .chain([state.len() as u8])
+            .collect())
+    }
+    fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
+        Ok(state[..4]
+            .iter()
+            .copied()
+            .chain([state.len() as u8])
+            .collect())
+    }
+    fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, AttachmentError> {
+        // Less fatigue at the same node makes every continuation no dearer.
+        let ((na, fa, _), (nb, fb, _)) = (decode(a), decode(b));
+        Ok(self.dominance.then_some(na == nb && fa <= fb))
+    }
+}
+
+/// The optimum by Dijkstra over (collected cubicles, node, fatigue, moved since the last
+/// stop): a trip drives at least one edge and ends at its region's node; each requested
+/// cubicle costs 4 to collect; the plan ends at the lift.
+fn brute_force(att: &Lantern) -> f64 {
+    #[derive(PartialEq)]
+    struct Entry(f64, (u32, usize, u32, bool));
+    impl Eq for Entry {}
+    impl PartialOrd for Entry {
+        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(other))
+        }
+    }
+    impl Ord for Entry {
+        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+            other.0.total_cmp(&self.0)
+        }
+    }
+    let requested = &att.office.requested;
+    let all = (1u32 << requested.len()) - 1;
+    let lift = att.office.lift();
+    let mut best: HashMap<(u32, usize, u32, bool), f64> = HashMap::new();
+    let mut heap = BinaryHeap::new();
+    heap.push(Entry(0.0, (0, 0, 0, false)));
+    while let Some(Entry(cost, key)) = heap.pop() {
+        if best.contains_key(&key) {
+            continue;
+        }
+        best.insert(key, cost);
+        let (mask, node, fatigue, moved) = key;
+        if moved && mask == all && node == lift {
+            return cost;
+        }
+        if moved {
+            for (i, &c) in requested.iter().enumerate() {
+                if c == node && mask & (1 << i) == 0 {
+                    heap.push(Entry(cost + 4.0, (mask | (1 << i), node, fatigue, false)));
+                }
+            }
+        }
+        for &(v, length) in &att.graph.out[node] {
+            let (c, after) = att.graph.drive(length, fatigue, v);
+            heap.push(Entry(cost + c, (mask, v, after, true)));
+        }
+    }
+    f64::INFINITY
+}
+
+fn solve(att: &Lantern, search: SearchKind) -> (Task, Plan, bool) {
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
+    let options = Options {
+        search,
+        heuristic: HeuristicKind::LmCut,
+        threads: 1,
+        ..Options::default()
+    };
+    let (task, result) = tmpnav_task::solve(&domain, &problem, Some(att), &options).unwrap();
+    assert!(
+        result.stats.step_calls > 0,
+        "the actions were planned stepwise"
+    );
+    match result.outcome {
+        Outcome::Solved { plan, optimal } => (task, plan, optimal),
+        other => panic!("not solved: {other:?}"),
+    }
+}
+
+#[test]
+fn a_star_over_steps_equals_the_dijkstra_over_walks() {
+    let mut detoured = 0;
+    for seed in 0..8u64 {
+        let k = 2 + (seed as usize % 2);
+        let mut att = Lantern::new(seed, k);
+        let expected = brute_force(&att);
+        assert!(expected.is_finite(), "seed {seed}: the graph is connected");
+        for dominance in [true, false] {
+            att.dominance = dominance;
+            let (task, plan, optimal) = solve(&att, SearchKind::AStar);
+            assert!(optimal);
+            assert!(
+                (plan.metric - expected).abs() < 1e-6,
+                "seed {seed} k {k} dominance {dominance}: {} vs the Dijkstra's {expected}",
+                plan.metric
+            );
+            detoured += check_walks(&att, &task, &plan);
+        }
+    }
+    // The test is about walks: some optimal trips must leave the direct edge.
+    assert!(detoured > 0, "no optimal trip took more than one edge");
+}
+
+/// Each navigation step records its walk; asked again, every step of it is answered the
+/// same way, the last finishes with the step's values, and the walk's edges add up to its
+/// cost. Returns how many trips drove more than one edge.
+fn check_walks(att: &Lantern, task: &Task, plan: &Plan) -> usize {
+    let mut longer = 0;
+    for step in &plan.steps {
+        let op = &task.operators[step.op];
+        let Some(values) = &step.indirect_values else {
+            assert!(step.steps.is_empty());
+            continue;
+        };
+        assert!(!step.steps.is_empty(), "{}: a walk", op.display_name());
+        assert_eq!(
+            step.attachment_state.as_deref(),
+            Some(&*step.steps[0].state),
+            "the walk starts from the step's state"
+        );
+        let (args, trigger_args) = task.call_arguments(op);
+        let request = Request::everything(vec![1.0, 0.0]);
+        for (i, taken) in step.steps.iter().enumerate() {
+            let call = Call {
+                action: &op.name,
+                args: &args,
+                trigger_args: &trigger_args,
+                state: &taken.state,
+                is_heuristic: false,
+            };
+            let steps = att.evaluate_steps(&call, &request).unwrap().unwrap();
+            let answer = &steps[taken.index];
+            let last = i + 1 == step.steps.len();
+            assert_eq!(answer.finished, last);
+            if last {
+                assert_eq!(&answer.values, values);
+            } else {
+                assert_eq!(answer.state, step.steps[i + 1].state);
+            }
+        }
+        if step.steps.len() > 2 {
+            longer += 1;
+        }
+    }
+    longer
+}
+
+#[test]
+fn weighted_a_star_over_steps_stays_within_its_weight() {
+    for seed in 0..4u64 {
+        let att = Lantern::new(seed, 2);
+        let expected = brute_force(&att);
+        let (_, plan, _) = solve(&att, SearchKind::WeightedAStar);
+        assert!(
+            plan.metric <= 2.0 * expected + 1e-6 && plan.metric >= expected - 1e-6,
+            "seed {seed}: {} against the optimum {expected}",
+            plan.metric
+        );
+    }
+}

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use tmpnav_host::{Plugin, PluginAttachment, PluginInfo, PluginOptions};
 use tmpnav_task::attachment::{
     Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Request,
-    Waypoint,
+    Step, Waypoint,
 };
 use tmpnav_task::search::{Options, Outcome, Plan, SearchResult};
 use tmpnav_task::task::{Operator, Task};
@@ -150,6 +150,18 @@ impl Attachment for Metered<'_> {
         self.nanos.fetch_add(nanos, Ordering::Relaxed);
         self.calls.fetch_add(1, Ordering::Relaxed);
         set
+    }
+    fn evaluate_steps(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Option<Vec<Step>>, AttachmentError> {
+        let clock = Instant::now();
+        let steps = self.inner.evaluate_steps(call, request);
+        let nanos = u64::try_from(clock.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.nanos.fetch_add(nanos, Ordering::Relaxed);
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        steps
     }
     fn thread_safe(&self) -> bool {
         self.inner.thread_safe()
@@ -535,7 +547,11 @@ impl Session {
         };
         let names = self.attachment.indirect_fluents();
         let values = step.indirect_values.clone().unwrap_or_default();
-        let plan = self.motion_of_step(task, op, &call, step.alternative, &values)?;
+        let plan = if step.steps.is_empty() {
+            self.motion_of_step(task, op, &call, step.alternative, &values)?
+        } else {
+            self.motion_of_steps(task, op, &call, &step.steps, &values)?
+        };
         let value_of = |name: &str| {
             names
                 .iter()
@@ -599,6 +615,66 @@ impl Session {
             )));
         }
         Ok(taken.motion_plan.clone())
+    }
+
+    /// The motion plan of a stepwise action: each of its steps asked again, now with
+    /// motion plans, and the motions of the steps taken joined (a step's first waypoint is
+    /// the previous step's last). The last step's values must be the ones the search used.
+    fn motion_of_steps(
+        &self,
+        task: &Task,
+        op: &Operator,
+        call: &Call<'_>,
+        taken: &[tmpnav_task::search::StepTaken],
+        values: &[f64],
+    ) -> Result<Option<MotionPlan>, PlanError> {
+        let plugin_error = |e: AttachmentError| PlanError::Plugin(e.to_string());
+        let weights = tmpnav_task::costs::indirect_weights(task, op);
+        let request = Request {
+            want_motion_plans: true,
+            ..Request::everything(weights)
+        };
+        let mut joined = MotionPlan::default();
+        for (k, t) in taken.iter().enumerate() {
+            let asked = Call {
+                state: &t.state,
+                ..*call
+            };
+            let steps = self
+                .attachment
+                .evaluate_steps(&asked, &request)
+                .map_err(plugin_error)?;
+            let differently = |what: String| {
+                PlanError::Plugin(format!(
+                    "plugin `{}` answered {} stepwise differently when asked for the motion plans ({what}): a plugin must answer the same call the same way",
+                    self.info.name,
+                    op.display_name()
+                ))
+            };
+            let Some(step) = steps.as_ref().and_then(|s| s.get(t.index)) else {
+                return Err(differently(format!(
+                    "step {} of call {k} is missing",
+                    t.index
+                )));
+            };
+            let last = k + 1 == taken.len();
+            if !step.feasible || step.finished != last || (last && step.values != values) {
+                return Err(differently(format!(
+                    "step {} of call {k}: feasible {}, finished {}, values {:?}; the search had values {values:?}",
+                    t.index, step.feasible, step.finished, step.values
+                )));
+            }
+            if let Some(plan) = &step.motion_plan {
+                let skip = usize::from(!joined.waypoints.is_empty());
+                joined
+                    .waypoints
+                    .extend(plan.waypoints.iter().skip(skip).cloned());
+                if last {
+                    joined.instantiation.clone_from(&plan.instantiation);
+                }
+            }
+        }
+        Ok((!joined.waypoints.is_empty()).then_some(joined))
     }
 
     /// Why no plan exists: plan again with every infeasible answer accepted, then name

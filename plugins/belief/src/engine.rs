@@ -914,6 +914,48 @@ impl Engine {
         }))
     }
 
+    /// The steps of a navigation call towards region `target` from attachment state
+    /// `state` (`alternatives=steps`, [`crate::steps`]), weighed with the request's
+    /// `weights`, with motion plans when `plans`; `None` where steps do not apply (a cost
+    /// that does not depend on Σ, or sampled observations, which have no transfer).
+    pub fn steps(
+        &self,
+        state: &[u8],
+        target: usize,
+        weights: &[f64],
+        plans: bool,
+    ) -> Result<Option<Vec<tmpnav_abi::Step>>, String> {
+        let (Propagator::Transfer(prepared), Some(floors)) = (&self.propagator, &self.floors)
+        else {
+            return Ok(None);
+        };
+        let context = crate::steps::StepContext {
+            roadmap: &self.roadmap,
+            prepared,
+            floors,
+            eta: self.params.planner.eta,
+            budget: collision_budget(self.kind, &self.params),
+        };
+        let label = |v: NodeId| self.node_label(v);
+        match self.kind {
+            CostKind::Uncertainty => {
+                crate::steps::steps(&context, &Uncertainty, state, target, weights, plans, label)
+                    .map(Some)
+            }
+            CostKind::DistanceAndUncertainty => crate::steps::steps(
+                &context,
+                &UncertaintyAndDistance,
+                state,
+                target,
+                weights,
+                plans,
+                label,
+            )
+            .map(Some),
+            CostKind::PathLength | CostKind::StraightLine => Ok(None),
+        }
+    }
+
     /// A label for a node: `c4#2` for the second instantiation of `c4`.
     pub fn node_label(&self, node: NodeId) -> String {
         match self.roadmap.nodes.get(node).map(|n| &n.kind) {

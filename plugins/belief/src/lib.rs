@@ -131,19 +131,20 @@
 pub mod engine;
 pub mod params;
 pub mod state;
+pub mod steps;
 
 use std::ffi::CStr;
 use std::marker::PhantomData;
 
 use tmpnav_abi::{
-    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Waypoint,
+    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Step, Waypoint,
 };
 use tmpnav_world::Observations;
 
 pub use engine::{Engine, EngineStats, Motion, NoMotion};
 pub use params::{AlternativesMode, Params, SearchMode};
 pub use state::BeliefState;
-use state::{PLACE_LEN, STATE_LEN};
+use state::{InProgress, PLACE_LEN, STATE_LEN, STEP_STATE_LEN};
 
 /// Which of the paper's four cost configurations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -277,6 +278,9 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
 
     fn dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, String> {
         let n = self.engine.roadmap.nodes.len();
+        if a.len() == STEP_STATE_LEN || b.len() == STEP_STATE_LEN {
+            return self.walk_dominates(a, b);
+        }
         // Most pairs a task search compares are at different places; the node and the mean
         // are the first bytes, so that is decided before decoding (unequal bytes can only
         // hide equal values as 0.0 against -0.0, and "no" is always a sound answer).
@@ -317,9 +321,60 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
 
     fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
         // The node and the mean (the first bytes of a state): `dominates` says yes only
-        // for states that share them.
+        // for states that share them (in progress: and the walk's start, when the cost's
+        // terminal term reads it).
         BeliefState::check_node(state, self.engine.roadmap.nodes.len())?;
-        Ok(state[..PLACE_LEN].to_vec())
+        let mut key = state[..PLACE_LEN].to_vec();
+        if state.len() == STEP_STATE_LEN {
+            key.push(1);
+            if self.terminal_reads_start() {
+                key.extend_from_slice(&state[STATE_LEN + 8..STATE_LEN + 16]);
+            }
+        }
+        Ok(key)
+    }
+
+    fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
+        // An in-progress state's future depends on its belief, its walk's start when the
+        // terminal term reads it, and its risk so far under a budget; not on its cost so
+        // far (the planner's g) or its arrival edge and edge count (the remaining bound's
+        // only), so those are left out and equal walks merge.
+        if state.len() != STEP_STATE_LEN {
+            return Ok(state.to_vec());
+        }
+        let mut key = state[..STATE_LEN].to_vec();
+        key.push(1);
+        if self.terminal_reads_start() {
+            key.extend_from_slice(&state[STATE_LEN + 8..STATE_LEN + 16]);
+        }
+        if self.budgeted() {
+            key.extend_from_slice(&state[STATE_LEN + 32..STATE_LEN + 40]);
+        }
+        Ok(key)
+    }
+
+    fn evaluate_steps(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Option<Vec<Step>>, String> {
+        if !self.stepwise() {
+            return Ok(None);
+        }
+        let [_, to] = call.trigger_args else {
+            return Err(format!(
+                "`{}`: the trigger fluent must have two arguments (from, to), got {}",
+                call.action,
+                call.trigger_args.len()
+            ));
+        };
+        let to = self.engine.region(to)?;
+        self.engine.steps(
+            call.state,
+            to,
+            &request.cost_weights,
+            request.want_motion_plans,
+        )
     }
 
     fn evaluate_alternatives(
@@ -405,13 +460,55 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
 }
 
 impl<C: Configuration> BeliefPlugin<C> {
-    /// Whether navigation actions answer with their Pareto fronts.
-    fn pareto(&self) -> bool {
-        self.engine.params.alternatives == AlternativesMode::Pareto
+    /// Whether navigation actions answer stepwise (`alternatives=steps`, the default of
+    /// `search=exact` for configurations 3 and 4).
+    fn stepwise(&self) -> bool {
+        self.engine.params.alternatives == AlternativesMode::Steps
             && matches!(
                 C::KIND,
                 CostKind::DistanceAndUncertainty | CostKind::Uncertainty
             )
+    }
+
+    /// Whether the cost's terminal term depends on where a walk started (configuration
+    /// 3's distance); then walks from different starts neither merge nor compare.
+    fn terminal_reads_start(&self) -> bool {
+        C::KIND == CostKind::DistanceAndUncertainty
+    }
+
+    /// Dominance between in-progress walks (`alternatives=steps`): the same node, mean
+    /// (and start, where the terminal term reads it), a risk so far no larger, and
+    /// `Σ_a ⪯ (1 + ε)·Σ_b`. Offered whatever `dominance` says: it is the motion search's
+    /// own pruning (the exact search's, without its cross-arrival comparison), which
+    /// `dominance` never switched off. A completed state never dominates an in-progress
+    /// one or the reverse (the planner does not compare them).
+    fn walk_dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, String> {
+        let road = &self.engine.roadmap;
+        let (n, e) = (road.nodes.len(), road.edges.len());
+        if a.len() != b.len() {
+            return Ok(Some(false));
+        }
+        let (a, b) = (InProgress::decode(a, n, e)?, InProgress::decode(b, n, e)?);
+        let same_place = a.at.node == b.at.node
+            && a.at.belief.mean == b.at.belief.mean
+            && (!self.terminal_reads_start() || a.leg_start == b.leg_start);
+        if !same_place || a.risk > b.risk {
+            return Ok(Some(false));
+        }
+        let scaled = b.at.belief.cov * (1.0 + self.engine.params.epsilon);
+        Ok(Some(tmpnav_prm::loewner_le(&a.at.belief.cov, &scaled, 0.0)))
+    }
+
+    /// Whether navigation actions answer with their Pareto fronts (also the answer of
+    /// `alternatives=steps` to a host that does not ask for steps).
+    fn pareto(&self) -> bool {
+        matches!(
+            self.engine.params.alternatives,
+            AlternativesMode::Pareto | AlternativesMode::Steps
+        ) && matches!(
+            C::KIND,
+            CostKind::DistanceAndUncertainty | CostKind::Uncertainty
+        )
     }
 
     /// The waypoints of a motion.

@@ -33,6 +33,12 @@ pub enum AlternativesMode {
     /// Every feasible walk to the target region that no other dominates (`exact` only):
     /// with them the task search's belief dominance is sound (see the crate docs).
     Pareto,
+    /// No walk at all: the action is answered one roadmap edge at a time (ABI 1.2 steps,
+    /// `exact` only), so the task search runs the motion search itself, with one open
+    /// list, duplicate detection and dominance across every action (the crate docs,
+    /// "Steps"). The default of `search=exact`; a host older than ABI 1.2 does not ask
+    /// for steps and gets the Pareto alternatives instead.
+    Steps,
 }
 
 /// The parameters a plugin instance runs with, after defaults were applied.
@@ -51,8 +57,8 @@ pub struct Params {
     /// default) or none (`dominance=0`). Sound with Pareto alternatives; with one
     /// alternative per action only for the next action (a heuristic, see the crate docs).
     pub dominance: bool,
-    /// config3/config4: one alternative per navigation action or the Pareto set
-    /// (`alternatives=cheapest|pareto`; default: `pareto` with `search=exact`, else
+    /// config3/config4: one alternative per navigation action, the Pareto set, or steps
+    /// (`alternatives=cheapest|pareto|steps`; default: `steps` with `search=exact`, else
     /// `cheapest`).
     pub alternatives: AlternativesMode,
     /// `alternatives=pareto`: the walks offered cost at most this many times the
@@ -280,9 +286,10 @@ impl Params {
                     alternatives = Some(match value {
                         "cheapest" => AlternativesMode::Cheapest,
                         "pareto" => AlternativesMode::Pareto,
+                        "steps" => AlternativesMode::Steps,
                         other => {
                             return Err(format!(
-                                "parameter `alternatives`: expected `cheapest` or `pareto`, got `{other}`"
+                                "parameter `alternatives`: expected `cheapest`, `pareto` or `steps`, got `{other}`"
                             ));
                         }
                     })
@@ -302,8 +309,11 @@ impl Params {
             (Some(AlternativesMode::Pareto), SearchMode::Bfs) => {
                 return Err("parameter `alternatives`: not supported: `pareto` with `search=bfs` (the paper's search finds one walk per region); use `search=exact`".to_owned());
             }
+            (Some(AlternativesMode::Steps), SearchMode::Bfs) => {
+                return Err("parameter `alternatives`: not supported: `steps` with `search=bfs` (the paper's breadth-first walk is not a search the task planner can run edge by edge); use `search=exact`".to_owned());
+            }
             (Some(mode), _) => mode,
-            (None, SearchMode::Exact) => AlternativesMode::Pareto,
+            (None, SearchMode::Exact) => AlternativesMode::Steps,
             (None, SearchMode::Bfs) => AlternativesMode::Cheapest,
         };
         if seen.contains(&"k") && seen.contains(&"radius") {

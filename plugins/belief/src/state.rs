@@ -84,6 +84,92 @@ impl BeliefState {
     }
 }
 
+/// Bytes of an encoded in-progress state ([`InProgress`]).
+pub const STEP_STATE_LEN: usize = STATE_LEN + 5 * 8;
+
+/// The state of a navigation action in progress (`alternatives=steps`): the belief at the
+/// node the walk has reached, and what the rest of the action needs of the walk so far.
+///
+/// Layout (little endian, [`STEP_STATE_LEN`] bytes): the [`BeliefState`] bytes, then the
+/// arrival edge, the node the walk started at and the number of edges driven as `u64`, and
+/// the cost and the collision risk so far as `f64`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InProgress {
+    /// Where the walk is, and the belief there.
+    pub at: BeliefState,
+    /// The edge it arrived over.
+    pub arrival: usize,
+    /// The node the walk started at (the terminal cost of configuration 3 reads it).
+    pub leg_start: usize,
+    /// Edges driven so far (at least 1).
+    pub edges: u64,
+    /// The motion cost so far (arrival costs, no terminal term yet).
+    pub cost: f64,
+    /// The summed collision risk of the edges driven (0 without a collision budget).
+    pub risk: f64,
+}
+
+impl InProgress {
+    /// The bytes the planner stores.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut out = self.at.encode();
+        out.reserve(STEP_STATE_LEN - STATE_LEN);
+        out.extend_from_slice(&(self.arrival as u64).to_le_bytes());
+        out.extend_from_slice(&(self.leg_start as u64).to_le_bytes());
+        out.extend_from_slice(&self.edges.to_le_bytes());
+        out.extend_from_slice(&self.cost.to_le_bytes());
+        out.extend_from_slice(&self.risk.to_le_bytes());
+        out
+    }
+
+    /// Reads bytes written by [`InProgress::encode`] on a roadmap of `nodes` nodes and
+    /// `edges` edges.
+    pub fn decode(bytes: &[u8], nodes: usize, edges: usize) -> Result<InProgress, String> {
+        if bytes.len() != STEP_STATE_LEN {
+            return Err(format!(
+                "in-progress attachment state of {} bytes, expected {STEP_STATE_LEN}",
+                bytes.len()
+            ));
+        }
+        let at = BeliefState::decode(&bytes[..STATE_LEN], nodes)?;
+        let word = |i: usize| {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&bytes[STATE_LEN + 8 * i..STATE_LEN + 8 * i + 8]);
+            b
+        };
+        let index = |i: usize, limit: usize, what: &str| {
+            let v = u64::from_le_bytes(word(i));
+            usize::try_from(v)
+                .ok()
+                .filter(|&v| v < limit)
+                .ok_or_else(|| {
+                    format!(
+                        "in-progress attachment state names {what} {v}, the roadmap has {limit}"
+                    )
+                })
+        };
+        let arrival = index(0, edges, "edge")?;
+        let leg_start = index(1, nodes, "node")?;
+        let driven = u64::from_le_bytes(word(2));
+        let cost = f64::from_le_bytes(word(3));
+        let risk = f64::from_le_bytes(word(4));
+        if !(cost.is_finite() && risk.is_finite()) || driven == 0 {
+            return Err(
+                "in-progress attachment state with a non-finite cost or risk, or no edge driven"
+                    .to_owned(),
+            );
+        }
+        Ok(InProgress {
+            at,
+            arrival,
+            leg_start,
+            edges: driven,
+            cost,
+            risk,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -102,5 +188,18 @@ mod tests {
         assert_eq!(BeliefState::decode(&bytes, 43).unwrap(), state);
         assert!(BeliefState::decode(&bytes, 42).is_err());
         assert!(BeliefState::decode(&bytes[1..], 43).is_err());
+        let walk = InProgress {
+            at: state,
+            arrival: 7,
+            leg_start: 3,
+            edges: 2,
+            cost: 1.25,
+            risk: 0.01,
+        };
+        let bytes = walk.encode();
+        assert_eq!(bytes.len(), STEP_STATE_LEN);
+        assert_eq!(InProgress::decode(&bytes, 43, 8).unwrap(), walk);
+        assert!(InProgress::decode(&bytes, 43, 7).is_err());
+        assert!(InProgress::decode(&bytes[..STATE_LEN], 43, 8).is_err());
     }
 }

@@ -1,0 +1,151 @@
+//! Navigation actions answered one roadmap edge at a time (`alternatives=steps`, ABI 1.2
+//! `evaluate_steps`): the task search then runs the motion search itself.
+//!
+//! From a belief at node `v` (an action's start state, or an in-progress state), the
+//! steps are, in this order:
+//! - when at least one edge was driven, `v` is an instantiation of the target region and
+//!   trace(Σ) ≤ η: the *finished* step, whose values are the walk's cost with the
+//!   terminal term (`external`) and trace(Σ) (`bound`), and whose state is the belief at
+//!   `v`, as an alternative of the per-action searches would answer;
+//! - for every outgoing edge `e` of `v` (roadmap order) whose summed collision risk stays
+//!   within the budget: the walk one edge further, in progress, with the belief propagated
+//!   over `e`, the cost so far plus `e`'s arrival cost as `external` (and 0 as `bound`),
+//!   and as remaining bound the cost floor from `e`'s head to the region
+//!   ([`CostFloors::to_go_after`], 0 at an instantiation), weighted by the request.
+//!
+//! These are exactly the moves of the exact search's labels (`tmpnav_prm`'s `exact.rs`),
+//! so the walks a stepwise action can take are every walk of at least one edge that ends
+//! at an instantiation within η and within the budget, each at the cost the exact search
+//! gives it.
+
+use tmpnav_ekf::Belief;
+use tmpnav_prm::{CostFloors, MotionCost, NodeId, Prepared, Roadmap};
+
+use crate::state::{BeliefState, InProgress, STATE_LEN};
+use tmpnav_abi::{MotionPlan, Step, Waypoint};
+
+/// What the steps of one call need of the engine.
+pub struct StepContext<'a, E: tmpnav_ekf::Estimator> {
+    /// The roadmap.
+    pub roadmap: &'a Roadmap,
+    /// Its prepared edges (maximum-likelihood transfer).
+    pub prepared: &'a Prepared<E>,
+    /// The cost floors (with history when the exact search has them).
+    pub floors: &'a CostFloors,
+    /// Bound η on the goal trace.
+    pub eta: f64,
+    /// The collision budget per action (∞ for none).
+    pub budget: f64,
+}
+
+/// The steps from `state` (an action's start state or an in-progress one) towards region
+/// `target`, weighed with `weights` (the request's: `external`, `bound`), with motion
+/// plans when `plans`; `label` names a node for motion plans.
+pub fn steps<E: tmpnav_ekf::Estimator>(
+    context: &StepContext<'_, E>,
+    cost: &impl MotionCost,
+    state: &[u8],
+    target: usize,
+    weights: &[f64],
+    plans: bool,
+    label: impl Fn(NodeId) -> String,
+) -> Result<Vec<Step>, String> {
+    let roadmap = context.roadmap;
+    let (nodes, edges) = (roadmap.nodes.len(), roadmap.edges.len());
+    let walk = if state.len() == STATE_LEN {
+        let at = BeliefState::decode(state, nodes)?;
+        InProgress {
+            at,
+            arrival: 0,
+            leg_start: at.node,
+            edges: 0,
+            cost: 0.0,
+            risk: 0.0,
+        }
+    } else {
+        InProgress::decode(state, nodes, edges)?
+    };
+    let instances = roadmap
+        .instances
+        .get(target)
+        .ok_or_else(|| format!("region {target} is not on the roadmap"))?;
+    // The remaining bound weighs `external` only (`bound`'s least value is 0); a negative
+    // weight would make it unsound, so it then claims nothing.
+    let weight = match weights {
+        [w, b] if *w >= 0.0 && *b >= 0.0 => *w,
+        _ => 0.0,
+    };
+    let node = walk.at.node;
+    let belief = walk.at.belief;
+    let here = waypoint(node, &belief);
+    let mut out = Vec::with_capacity(roadmap.outgoing[node].len() + 1);
+    if walk.edges >= 1 && instances.contains(&node) && belief.trace() <= context.eta {
+        let position = |v: NodeId| roadmap.nodes[v].position;
+        let terminal = cost.terminal(&position(walk.leg_start), &position(node), &belief);
+        out.push(Step {
+            feasible: true,
+            values: vec![walk.cost + terminal, belief.trace()],
+            state: walk.at.encode(),
+            motion_plan: plans.then(|| MotionPlan {
+                instantiation: label(node),
+                waypoints: vec![here.clone()],
+            }),
+            remaining_bound: 0.0,
+            finished: true,
+        });
+    }
+    for &e in &roadmap.outgoing[node] {
+        let edge = &roadmap.edges[e];
+        let risk = if context.budget.is_finite() {
+            walk.risk + context.prepared.risk(roadmap, &belief, e)
+        } else {
+            0.0
+        };
+        if risk > context.budget {
+            continue; // no continuation lowers the risk
+        }
+        let driven = walk.edges + 1;
+        let floor = if instances.contains(&edge.to) {
+            0.0
+        } else {
+            let level = usize::try_from(driven).unwrap_or(usize::MAX);
+            context.floors.to_go_after(target, edge.to, e, level)
+        };
+        if !floor.is_finite() {
+            continue; // the region cannot be reached from there
+        }
+        let next = context.prepared.propagate(roadmap, &belief, e);
+        let so_far = walk.cost + cost.arrival(edge.length(), &next);
+        let reached = InProgress {
+            at: BeliefState {
+                node: edge.to,
+                belief: next,
+            },
+            arrival: e,
+            leg_start: walk.leg_start,
+            edges: driven,
+            cost: so_far,
+            risk,
+        };
+        out.push(Step {
+            feasible: true,
+            values: vec![so_far, 0.0],
+            state: reached.encode(),
+            motion_plan: plans.then(|| MotionPlan {
+                instantiation: String::new(),
+                waypoints: vec![here.clone(), waypoint(edge.to, &next)],
+            }),
+            remaining_bound: weight * floor.max(0.0),
+            finished: false,
+        });
+    }
+    Ok(out)
+}
+
+fn waypoint(node: NodeId, belief: &Belief) -> Waypoint {
+    Waypoint {
+        pose: [belief.mean.x, belief.mean.y, belief.mean.z],
+        covariance: std::array::from_fn(|i| belief.cov[(i / 3, i % 3)]),
+        node: Some(node as u64),
+    }
+}

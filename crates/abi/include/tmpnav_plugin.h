@@ -1,5 +1,5 @@
 /*
- * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.1.
+ * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.2.
  *
  * A plugin is a shared object exporting one function:
  *
@@ -38,22 +38,29 @@
  * Versions. TMPNAV_ABI_MAJOR and TMPNAV_ABI_MINOR below are what this header builds; the
  * table's first two fields say which version a plugin was built for, and its third the
  * table's size. The rules a host follows (tmpnav's does):
- *   - It reads a table of its own major and of any minor up to its own: a 1.1 host runs
- *     1.0 and 1.1 plugins unchanged. A newer minor (1.2 on a 1.1 host) is refused with a
- *     message naming both versions ("built for ABI 1.2, this tmpnav reads up to 1.1").
+ *   - It reads a table of its own major and of any minor up to its own: a 1.2 host runs
+ *     1.0, 1.1 and 1.2 plugins unchanged. A newer minor (1.3 on a 1.2 host) is refused
+ *     with a message naming both versions ("ABI version 1.3 is too new: this tmpnav
+ *     supports ABI 1.0 to 1.2").
  *   - A different major is refused the same way; a new major also has a new entry
  *     symbol (tmpnav_plugin_v2), so a v1 host does not even find it.
  *   - A table of minor m has exactly the size of minor m's table; size_of_table and
  *     every size_of_* field the table of minor m has are checked against the host's
  *     view, and any difference is refused naming the struct. Entries added after minor
- *     m are absent: a 1.0 table (shorter than 1.1's, exactly 1.0's size) is read as 1.0,
- *     its calls answered through evaluate() alone.
+ *     m are absent: a 1.0 table (exactly 1.0's size) is read as 1.0, its calls answered
+ *     through evaluate() alone; a 1.1 table (exactly 1.1's size, shorter than 1.2's) is
+ *     read as 1.1, its 1.2 entries absent, so no call of it is planned stepwise.
  *   - A later minor only appends fields to the end of the table and adds new structs;
  *     it never changes a field or struct an earlier minor has.
- * Source compatibility: compiling against this header builds a 1.1 table, which must
- * fill the 1.1 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after free_motion_plan (then
- * evaluate_alternatives, free_answer_set and dominance_key, or NULL). A plugin compiled against the 1.0
- * header keeps working without being recompiled.
+ * Source compatibility: compiling against this header builds a 1.2 table, which must
+ * fill the 1.1 and the 1.2 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after
+ * free_motion_plan (then evaluate_alternatives, free_answer_set and dominance_key, or
+ * NULL), and TMPNAV_PLUGIN_TABLE_SIZES_1_2 after dominance_key (then evaluate_steps and
+ * free_step_set, or NULL). A 1.1 source gains the 1.2 part by adding
+ * "TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL" at the end of its table; recompiled
+ * without it, its 1.2 size words are zero-initialised and the host refuses it, naming
+ * the macro. A plugin compiled against the 1.0 or 1.1 header keeps working without
+ * being recompiled.
  *
  * What 1.1 adds: alternatives. evaluate_alternatives() may answer one call with several
  * outcomes (tmpnav_alternative), each with its own indirect values, feasibility,
@@ -61,16 +68,37 @@
  * of the action, and its optimum is over all of them. Without evaluate_alternatives the
  * one answer of evaluate() is the only alternative.
  *
+ * What 1.2 adds: stepwise actions. evaluate_steps() may answer a call with the next steps
+ * of its action (tmpnav_step; for a navigation action, one roadmap edge further) instead
+ * of its outcomes, so that the task search explores the action step by step instead of
+ * the plugin searching all of it per call. The call's state is the state the action
+ * starts from, or the state of an in-progress step this plugin returned for the same
+ * call (same action and arguments). The host makes every feasible step a search node: a
+ * finished step applies the action with the step's values (its end effects read them);
+ * a step in progress is a node whose only successors are the next steps of the same call,
+ * from the step's state, and which is compared with other in-progress nodes of the same
+ * facts and action through dominance_key() and dominates(). The weighted cost of the
+ * values (the request's weights) is the cost so far and never decreases from a step to
+ * the next; remaining_bound bounds what is still to come from below (admissibly: the
+ * search's heuristic counts on it). The same call gives the same steps in the same order,
+ * with or without motion plans asked for. With want_motion_plans each step
+ * carries the motion of that step alone, which the host concatenates along the plan. A
+ * plugin that answers a call stepwise (stepwise = 1) answers every in-progress state of
+ * it stepwise; one that answers stepwise = 0 sends the host to evaluate_alternatives()
+ * or evaluate() for that call. Without evaluate_steps no call is stepwise.
+ *
  * These types are the C view of the Rust crate tmpnav-abi (module ffi); a test compiles
- * this header and compares every sizeof and offsetof with the Rust side, and another
- * compiles a copy of the 1.0 header and compares it with the frozen 1.0 table (ffi::v1_0).
+ * this header and compares every sizeof and offsetof with the Rust side, and others
+ * compile copies of the 1.0 and 1.1 headers and compare them with the frozen 1.0 and 1.1
+ * tables (ffi::v1_0, ffi::v1_1).
  *
  * Ownership, used on every pointer below:
  *   host-owned        allocated by the host, valid for the duration of the one call it
  *                     is passed to; copy what you keep.
  *   plugin-owned,     allocated by the plugin and handed to the host, which releases it
  *   freed by host     exactly once with the matching free function of the table
- *                     (free_buffer, free_error, free_motion_plan).
+ *                     (free_buffer, free_error, free_motion_plan, free_answer_set,
+ *                     free_step_set).
  *   plugin-owned,     valid until the library is unloaded (static) or until
  *   static/context    destroy(ctx) (context); the host never frees it.
  *
@@ -96,7 +124,7 @@ extern "C" {
 #endif
 
 #define TMPNAV_ABI_MAJOR 1u
-#define TMPNAV_ABI_MINOR 1u
+#define TMPNAV_ABI_MINOR 2u
 
 /* Name of the entry symbol, for hosts that look it up with dlsym. */
 #define TMPNAV_PLUGIN_ENTRY_SYMBOL "tmpnav_plugin_v1"
@@ -233,6 +261,35 @@ typedef struct tmpnav_answer_set {
                                          bookkeeping; the host never reads it */
 } tmpnav_answer_set;
 
+/* ABI 1.2. One step of an action the plugin plans stepwise (see evaluate_steps). */
+typedef struct tmpnav_step {
+    tmpnav_alternative outcome;  /* values, state, motion plan and feasibility, as an
+                                    alternative's (released with the set): finished: the
+                                    values the action's end effects read and the
+                                    successor's state; in progress: the values so far
+                                    (their weighted cost never decreases from a step to
+                                    the next) and the state the action continues from.
+                                    With want_motion_plans, the motion of this step alone */
+    double remaining_bound;      /* admissible lower bound on the weighted cost (request's
+                                    weights) the action still adds after this step; 0
+                                    when finished; finite and non-negative */
+    uint8_t finished;            /* 1: the action ends with this step; 0: it continues
+                                    from outcome.state */
+} tmpnav_step;
+
+/* ABI 1.2. The answer to evaluate_steps(). Host-owned struct, zeroed by the host; what it
+   points to is plugin-owned and released by the host exactly once with
+   free_step_set(set), also after an error. */
+typedef struct tmpnav_step_set {
+    tmpnav_step *steps;   /* plugin-owned: n_steps entries */
+    size_t n_steps;
+    uint8_t stepwise;     /* 1: the call is answered stepwise (steps may be empty: no step
+                             is possible); 0: not stepwise (n_steps 0): the host asks
+                             evaluate_alternatives()/evaluate() */
+    void *plugin_data;    /* plugin-owned, opaque: for free_step_set's bookkeeping; the
+                             host never reads it */
+} tmpnav_step_set;
+
 /* The table returned by tmpnav_plugin_v1(): plugin-owned, static. */
 typedef struct tmpnav_plugin_table {
     uint32_t abi_major;           /* TMPNAV_ABI_MAJOR; first field in every version */
@@ -329,6 +386,22 @@ typedef struct tmpnav_plugin_table {
        arrival heading). Into *key_out (plugin-owned, freed by host with free_buffer). */
     int32_t (*dominance_key)(void *ctx, const uint8_t *state, size_t state_len,
                              tmpnav_buffer *key_out, char **error_out);
+
+    /* ABI 1.2: absent in a table of minor 0 or 1. Fill the two words with
+       TMPNAV_PLUGIN_TABLE_SIZES_1_2. */
+    uint32_t size_of_step;        /* sizeof(tmpnav_step) */
+    uint32_t size_of_step_set;    /* sizeof(tmpnav_step_set) */
+    /* Optional (NULL: no call is planned stepwise). The next steps of the call's action
+       into *set_out (host-owned, zeroed): see "What 1.2 adds" above, tmpnav_step and
+       tmpnav_step_set. The request is as for evaluate_alternatives(), but its floor and
+       ceiling leave no step out: return every step. Set stepwise = 0 (and no steps) for
+       a call the plugin does not plan stepwise. */
+    int32_t (*evaluate_steps)(void *ctx, const tmpnav_call *call,
+                              const tmpnav_request *request, tmpnav_step_set *set_out,
+                              char **error_out);
+    /* Required when evaluate_steps is set. Release everything *set points to (the steps,
+       their values, states and motion plans), not the struct itself. */
+    void (*free_step_set)(tmpnav_step_set *set);
 } tmpnav_plugin_table;
 
 /* Marks the entry point exported even when a plugin is built with -fvisibility=hidden. */
@@ -344,7 +417,8 @@ TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
 
 /* Initialise the constant part of a table: use as the first initialisers of a static
    tmpnav_plugin_table, followed by the flags, the strings and the 1.0 entry points, then
-   TMPNAV_PLUGIN_TABLE_SIZES_1_1 and the 1.1 entry points. */
+   TMPNAV_PLUGIN_TABLE_SIZES_1_1 and the 1.1 entry points, then
+   TMPNAV_PLUGIN_TABLE_SIZES_1_2 and the 1.2 entry points. */
 #define TMPNAV_PLUGIN_TABLE_HEADER                                                      \
     TMPNAV_ABI_MAJOR, TMPNAV_ABI_MINOR, (uint32_t)sizeof(tmpnav_plugin_table),          \
         (uint32_t)sizeof(tmpnav_param), (uint32_t)sizeof(tmpnav_buffer),                \
@@ -356,6 +430,10 @@ TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
 #define TMPNAV_PLUGIN_TABLE_SIZES_1_1                                                   \
     (uint32_t)sizeof(tmpnav_request), (uint32_t)sizeof(tmpnav_alternative),             \
         (uint32_t)sizeof(tmpnav_answer_set), 0u
+
+/* The 1.2 size words of a table: use right after the dominance_key initialiser. */
+#define TMPNAV_PLUGIN_TABLE_SIZES_1_2                                                   \
+    (uint32_t)sizeof(tmpnav_step), (uint32_t)sizeof(tmpnav_step_set)
 
 #ifdef __cplusplus
 }

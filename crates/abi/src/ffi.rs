@@ -1,7 +1,7 @@
-//! The `#[repr(C)]` types of ABI 1.1, field for field the types of
+//! The `#[repr(C)]` types of ABI 1.2, field for field the types of
 //! `include/tmpnav_plugin.h` (a test compiles the header and compares every `sizeof` and
-//! `offsetof` with these), and in [`v1_0`] the table of ABI 1.0, frozen, which the host
-//! still reads (a test compares it with a copy of the 1.0 header).
+//! `offsetof` with these), and in [`v1_0`] and [`v1_1`] the tables of ABI 1.0 and 1.1,
+//! frozen, which the host still reads (a test compares each with a copy of its header).
 //!
 //! ABI 1.1 adds *alternatives*: `evaluate_alternatives` answers a call with an
 //! [`AnswerSet`], several [`Alternative`]s each with its own indirect values,
@@ -10,6 +10,13 @@
 //! in the action's cost, a floor and a ceiling on that weighted cost); the set says a
 //! lower bound on the weighted cost of whatever it left out (`omitted_bound`) and whether
 //! it left out nothing (`complete`).
+//!
+//! ABI 1.2 adds *stepwise actions*: `evaluate_steps` answers a call with a [`StepSet`],
+//! the next [`Step`]s of the action (for a navigation action: one roadmap edge further),
+//! each an outcome as an alternative is, plus a lower bound on the weighted cost still to
+//! come and whether the action ends with it. The task search makes every feasible step a
+//! node; one in progress continues only the same call, from the step's state. A set that
+//! says it is not stepwise sends the host to `evaluate_alternatives` / `evaluate`.
 //!
 //! Version rules (also written in the header): a host reads tables of its own major and
 //! of any minor up to its own; a table of minor `m` has exactly the size of minor `m`'s
@@ -31,13 +38,14 @@ use abi_stable::StableAbi;
 use std::ffi::{c_char, c_void};
 
 pub mod v1_0;
+pub mod v1_1;
 
 /// Major version of the ABI. A host refuses a plugin whose major differs: a new major
 /// is a new entry symbol (`tmpnav_plugin_v2`) and may change anything.
 pub const ABI_MAJOR: u32 = 1;
 /// Minor version of the ABI. A later minor only appends fields at the end of
 /// [`PluginTable`]; a host accepts plugins whose minor is at most its own.
-pub const ABI_MINOR: u32 = 1;
+pub const ABI_MINOR: u32 = 2;
 
 /// Name of the one symbol every plugin exports: `const tmpnav_plugin_table
 /// *tmpnav_plugin_v1(void)`, returning a pointer to a static table.
@@ -236,6 +244,46 @@ pub struct AnswerSet {
     pub plugin_data: *mut c_void,
 }
 
+/// One step of an action the plugin plans stepwise (ABI 1.2): an element of a
+/// [`StepSet`].
+///
+/// Everything it points to belongs to the step set and is released with it by
+/// `free_step_set`; the host releases nothing of it one by one.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct Step {
+    /// Values, state, motion plan and feasibility, as an [`Alternative`]'s (released with
+    /// the set). A finished step's values are what the action's end effects read; a step
+    /// in progress has the values so far, whose weighted cost (the request's weights) is
+    /// the cost so far and never decreases from one step to the next. The state is the
+    /// successor's when finished, else the state the action continues from (the next
+    /// call's state). With `want_motion_plans` the motion plan is this step's motion alone
+    /// (the host concatenates them).
+    pub outcome: Alternative,
+    /// An admissible lower bound on the weighted cost (the request's weights) the action
+    /// still adds after this step; 0 when finished. Finite and non-negative.
+    pub remaining_bound: f64,
+    /// 1: the action ends with this step; 0: it continues from `outcome.state`.
+    pub finished: u8,
+}
+
+/// The answer to `evaluate_steps` (ABI 1.2). The struct is host-owned and zeroed by the
+/// host; what it points to is plugin-owned and released by the host, exactly once, with
+/// `free_step_set(set)` (also after an error return).
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct StepSet {
+    /// Plugin-owned (released with `free_step_set`) array of `n_steps` steps.
+    pub steps: *mut Step,
+    /// Number of steps.
+    pub n_steps: usize,
+    /// 1: the call is answered stepwise (`steps` may be empty: no step is possible); 0:
+    /// not stepwise (`n_steps` 0), the host asks `evaluate_alternatives` / `evaluate`.
+    pub stepwise: u8,
+    /// Plugin-owned, opaque: whatever `free_step_set` needs (the host never reads it).
+    pub plugin_data: *mut c_void,
+}
+
 /// `create`: build a context from parameters and the scenario text.
 pub type CreateFn = unsafe extern "C" fn(
     params: *const Param,
@@ -311,6 +359,17 @@ pub type EvaluateAlternativesFn = unsafe extern "C" fn(
 pub type FreeAnswerSetFn = unsafe extern "C" fn(set: *mut AnswerSet);
 /// `dominance_key` (ABI 1.1): the class of states `dominates` compares a state with.
 pub type DominanceKeyFn = StateKeyFn;
+/// `evaluate_steps` (ABI 1.2): the next steps of a call's action.
+pub type EvaluateStepsFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    call: *const Call,
+    request: *const Request,
+    set_out: *mut StepSet,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `free_step_set` (ABI 1.2): release what a [`StepSet`] points to (not the struct
+/// itself, which the host owns).
+pub type FreeStepSetFn = unsafe extern "C" fn(set: *mut StepSet);
 /// `free_buffer`: release a [`Buffer`]'s data.
 pub type FreeBufferFn = unsafe extern "C" fn(data: *mut u8, len: usize);
 /// `free_error`: release an error message.
@@ -483,6 +542,25 @@ pub struct PluginTable {
             error_out: *mut *mut c_char,
         ) -> i32,
     >,
+
+    // ABI 1.2: appended, absent (read as null) in a table of minor 0 or 1.
+    /// `sizeof(tmpnav_step)` (1.2).
+    pub size_of_step: u32,
+    /// `sizeof(tmpnav_step_set)` (1.2).
+    pub size_of_step_set: u32,
+    /// Optional (1.2; null: no call is planned stepwise). The next steps of the call's
+    /// action into `*set_out` (host-owned, zeroed): see [`Step`] and [`StepSet`].
+    pub evaluate_steps: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            call: *const Call,
+            request: *const Request,
+            set_out: *mut StepSet,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Optional, required when `evaluate_steps` is set (1.2).
+    pub free_step_set: Option<unsafe extern "C" fn(set: *mut StepSet)>,
 }
 
 // SAFETY: the table is immutable after construction and holds only function pointers and
@@ -491,25 +569,27 @@ unsafe impl Sync for PluginTable {}
 
 impl PluginTable {
     /// The size fields as this build of the SDK sees them, in the order of the table.
-    pub const fn expected_sizes() -> [(&'static str, u32); 11] {
-        let v1_0 = v1_0::PluginTable::expected_sizes();
+    pub const fn expected_sizes() -> [(&'static str, u32); 13] {
+        let v1_1 = v1_1::PluginTable::expected_sizes();
         [
             ("tmpnav_plugin_table", size_u32::<PluginTable>()),
-            v1_0[1],
-            v1_0[2],
-            v1_0[3],
-            v1_0[4],
-            v1_0[5],
-            v1_0[6],
-            v1_0[7],
-            ("tmpnav_request", size_u32::<Request>()),
-            ("tmpnav_alternative", size_u32::<Alternative>()),
-            ("tmpnav_answer_set", size_u32::<AnswerSet>()),
+            v1_1[1],
+            v1_1[2],
+            v1_1[3],
+            v1_1[4],
+            v1_1[5],
+            v1_1[6],
+            v1_1[7],
+            v1_1[8],
+            v1_1[9],
+            v1_1[10],
+            ("tmpnav_step", size_u32::<Step>()),
+            ("tmpnav_step_set", size_u32::<StepSet>()),
         ]
     }
 
     /// The size fields as this table declares them, aligned with [`Self::expected_sizes`].
-    pub const fn declared_sizes(&self) -> [u32; 11] {
+    pub const fn declared_sizes(&self) -> [u32; 13] {
         [
             self.size_of_table,
             self.size_of_param,
@@ -522,10 +602,12 @@ impl PluginTable {
             self.size_of_request,
             self.size_of_alternative,
             self.size_of_answer_set,
+            self.size_of_step,
+            self.size_of_step_set,
         ]
     }
 
-    /// A 1.0 table as this version's table: the 1.1 entries absent, their sizes 0.
+    /// A 1.0 table as this version's table: the 1.1 and 1.2 entries absent, their sizes 0.
     pub const fn from_v1_0(old: &v1_0::PluginTable) -> PluginTable {
         PluginTable {
             abi_major: old.abi_major,
@@ -562,6 +644,54 @@ impl PluginTable {
             evaluate_alternatives: None,
             free_answer_set: None,
             dominance_key: None,
+            size_of_step: 0,
+            size_of_step_set: 0,
+            evaluate_steps: None,
+            free_step_set: None,
+        }
+    }
+
+    /// A 1.1 table as this version's table: the 1.2 entries absent, their sizes 0.
+    pub const fn from_v1_1(old: &v1_1::PluginTable) -> PluginTable {
+        PluginTable {
+            abi_major: old.abi_major,
+            abi_minor: old.abi_minor,
+            size_of_table: old.size_of_table,
+            size_of_param: old.size_of_param,
+            size_of_buffer: old.size_of_buffer,
+            size_of_fluents: old.size_of_fluents,
+            size_of_call: old.size_of_call,
+            size_of_answer: old.size_of_answer,
+            size_of_waypoint: old.size_of_waypoint,
+            size_of_motion_plan: old.size_of_motion_plan,
+            flags: old.flags,
+            reserved: old.reserved,
+            name: old.name,
+            version: old.version,
+            description: old.description,
+            create: old.create,
+            destroy: old.destroy,
+            fluents: old.fluents,
+            initial_state: old.initial_state,
+            evaluate: old.evaluate,
+            lower_bound: old.lower_bound,
+            dominates: old.dominates,
+            state_key: old.state_key,
+            motion_plan: old.motion_plan,
+            free_buffer: old.free_buffer,
+            free_error: old.free_error,
+            free_motion_plan: old.free_motion_plan,
+            size_of_request: old.size_of_request,
+            size_of_alternative: old.size_of_alternative,
+            size_of_answer_set: old.size_of_answer_set,
+            reserved_1_1: old.reserved_1_1,
+            evaluate_alternatives: old.evaluate_alternatives,
+            free_answer_set: old.free_answer_set,
+            dominance_key: old.dominance_key,
+            size_of_step: 0,
+            size_of_step_set: 0,
+            evaluate_steps: None,
+            free_step_set: None,
         }
     }
 }

@@ -6,7 +6,7 @@
 //! abi_stable's layout check can tell. A host that called such a plugin would call
 //! `dominates` with `lower_bound`'s arguments.
 
-use crate::ffi::{Answer, AnswerSet, Buffer, Call, Fluents, MotionPlan, Param, Request};
+use crate::ffi::{Answer, AnswerSet, Buffer, Call, Fluents, MotionPlan, Param, Request, StepSet};
 use abi_stable::StableAbi;
 use std::ffi::{c_char, c_void};
 
@@ -128,6 +128,18 @@ pub struct PluginTable {
             error_out: *mut *mut c_char,
         ) -> i32,
     >,
+    pub size_of_step: u32,
+    pub size_of_step_set: u32,
+    pub evaluate_steps: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            call: *const Call,
+            request: *const Request,
+            set_out: *mut StepSet,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    pub free_step_set: Option<unsafe extern "C" fn(set: *mut StepSet)>,
 }
 
 /// The [`crate::ffi::RustLayout`] describing the skewed table.

@@ -25,8 +25,9 @@
 //! | `dominance_key(ctx, state)` (1.1) | no | for every new state, when dominance pruning is on: `dominates` is asked only between states of equal keys |
 //! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the returned plan (`tmpnav plan`), for 1.0 plugins and 1.1 plugins without `evaluate_alternatives` |
 //! | `evaluate_alternatives(ctx, call, request, set)` (1.1) | no | instead of `evaluate`, when set: every outcome of the action, each a successor; again with motion plans asked for, once per navigation step of the returned plan |
+//! | `evaluate_steps(ctx, call, request, set)` (1.2) | no | before `evaluate_alternatives`, when set: the next steps of the action, each a search node (in progress or finished), or "not stepwise" for this call |
 //! | `destroy(ctx)` | yes | once, when the planner is done with the context |
-//! | `free_buffer`, `free_error`, `free_motion_plan`, `free_answer_set` (1.1) | yes (`free_motion_plan` if `motion_plan`, `free_answer_set` if `evaluate_alternatives`) | for every buffer the plugin handed out, exactly once |
+//! | `free_buffer`, `free_error`, `free_motion_plan`, `free_answer_set` (1.1), `free_step_set` (1.2) | yes (`free_motion_plan` if `motion_plan`, `free_answer_set` if `evaluate_alternatives`, `free_step_set` if `evaluate_steps`) | for every buffer the plugin handed out, exactly once |
 //!
 //! Every fallible entry point returns [`ffi::STATUS_OK`] or [`ffi::STATUS_ERROR`]; on
 //! error it may store a message (freed by the host with `free_error`) in `*error_out`.
@@ -63,12 +64,12 @@
 //! The entry symbol carries the major version (`tmpnav_plugin_v1`), and the table starts,
 //! in every version, with `abi_major`, `abi_minor` and `size_of_table`. The host reads
 //! those three words first and accepts the plugin only with its own major and a minor no
-//! greater than its own (this is 1.1: 1.0 and 1.1 plugins load); the table must then have
-//! exactly the size of its minor's table, and every struct size it declares must be ours.
-//! A later minor may only append fields to the end of the table (and add structs); the
-//! entries a shorter, older table lacks are absent. Anything else is a new major version
-//! and a new entry symbol. [`ffi::v1_0`] keeps the 1.0 table, and a test keeps the 1.0
-//! header beside it as a fixture.
+//! greater than its own (this is 1.2: 1.0, 1.1 and 1.2 plugins load); the table must then
+//! have exactly the size of its minor's table, and every struct size it declares must be
+//! ours. A later minor may only append fields to the end of the table (and add structs);
+//! the entries a shorter, older table lacks are absent. Anything else is a new major
+//! version and a new entry symbol. [`ffi::v1_0`] and [`ffi::v1_1`] keep the 1.0 and 1.1
+//! tables, and a test keeps the 1.0 and 1.1 headers beside them as fixtures.
 //!
 //! 1.1 adds *alternatives*: [`MotionCostPlugin::evaluate_alternatives`] (C:
 //! `evaluate_alternatives` and `free_answer_set`) answers a call with several outcomes
@@ -76,6 +77,15 @@
 //! and motion plan; the task planner makes each feasible one a successor. Its default is
 //! [`Alternatives::single`] of [`MotionCostPlugin::evaluate`], so a Rust plugin that
 //! does not override it answers exactly as under 1.0.
+//!
+//! 1.2 adds *stepwise actions*: [`MotionCostPlugin::evaluate_steps`] (C: `evaluate_steps`
+//! and `free_step_set`) answers a call with the next [`Step`]s of its action instead of
+//! its outcomes: each step in progress (the values so far, the state the action continues
+//! from, a lower bound on the cost still to come) or finished (the action's values and
+//! successor state); the task planner makes each feasible one a search node and asks
+//! again from an in-progress step's state. Its default, `None`, is "not stepwise": the
+//! host then asks `evaluate_alternatives`, so a plugin that does not override it answers
+//! exactly as under 1.1.
 
 //! # What abi_stable does here, and what it does not
 //!

@@ -287,6 +287,8 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         size_of_alternative: sizes[9].1,
         size_of_answer_set: sizes[10].1,
         reserved_1_1: 0,
+        size_of_step: sizes[11].1,
+        size_of_step_set: sizes[12].1,
         flags: if P::THREAD_SAFE {
             ffi::FLAG_THREAD_SAFE
         } else {
@@ -311,6 +313,8 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         evaluate_alternatives: Some(evaluate_alternatives::<P>),
         free_answer_set: Some(free_answer_set),
         dominance_key: Some(dominance_key::<P>),
+        evaluate_steps: Some(evaluate_steps::<P>),
+        free_step_set: Some(free_step_set),
     }
 }
 
@@ -819,18 +823,7 @@ unsafe extern "C" fn evaluate_alternatives<P: MotionCostPlugin>(
         let alternatives: Box<[ffi::Alternative]> = set
             .items
             .into_iter()
-            .map(|a| {
-                let values = Box::into_raw(a.values.into_boxed_slice()).cast::<f64>();
-                ffi::Alternative {
-                    values,
-                    n_values: n_indirect,
-                    state: into_buffer(a.state),
-                    motion_plan: a
-                        .motion_plan
-                        .map_or_else(empty_motion_plan, into_ffi_motion_plan),
-                    feasible: u8::from(a.feasible),
-                }
-            })
+            .map(|a| into_ffi_alternative(a.feasible, a.values, a.state, a.motion_plan))
             .collect();
         let n_alternatives = alternatives.len();
         let complete = set.complete;
@@ -869,20 +862,128 @@ unsafe extern "C" fn free_answer_set(set: *mut ffi::AnswerSet) {
         ))
     };
     for mut a in alternatives {
-        if !a.values.is_null() {
-            // SAFETY: from a boxed slice of exactly `n_values` doubles.
-            drop(unsafe {
-                Box::from_raw(std::ptr::slice_from_raw_parts_mut(a.values, a.n_values))
-            });
-        }
-        // SAFETY: from `into_buffer` and `into_ffi_motion_plan`, released once here.
-        unsafe {
-            free_buffer(a.state.data, a.state.len);
-            free_motion_plan(&mut a.motion_plan);
-        }
+        // SAFETY: from `into_ffi_alternative`, released once here.
+        unsafe { free_alternative(&mut a) };
     }
     set.alternatives = std::ptr::null_mut();
     set.n_alternatives = 0;
+}
+
+/// An outcome as the C ABI hands it out: every pointer a boxed allocation of this SDK,
+/// released by [`free_alternative`]. `values` has one entry per indirect fluent (checked
+/// by the caller).
+fn into_ffi_alternative(
+    feasible: bool,
+    values: Vec<f64>,
+    state: Vec<u8>,
+    motion_plan: Option<MotionPlan>,
+) -> ffi::Alternative {
+    let n_values = values.len();
+    ffi::Alternative {
+        values: Box::into_raw(values.into_boxed_slice()).cast::<f64>(),
+        n_values,
+        state: into_buffer(state),
+        motion_plan: motion_plan.map_or_else(empty_motion_plan, into_ffi_motion_plan),
+        feasible: u8::from(feasible),
+    }
+}
+
+/// Release what [`into_ffi_alternative`] allocated.
+///
+/// # Safety
+/// `a` came from [`into_ffi_alternative`] and is released once.
+unsafe fn free_alternative(a: &mut ffi::Alternative) {
+    if !a.values.is_null() {
+        // SAFETY: from a boxed slice of exactly `n_values` doubles.
+        drop(unsafe { Box::from_raw(std::ptr::slice_from_raw_parts_mut(a.values, a.n_values)) });
+        a.values = std::ptr::null_mut();
+    }
+    // SAFETY: from `into_buffer` and `into_ffi_motion_plan`, released once here.
+    unsafe {
+        free_buffer(a.state.data, a.state.len);
+        free_motion_plan(&mut a.motion_plan);
+    }
+    a.state = ffi::Buffer {
+        data: std::ptr::null_mut(),
+        len: 0,
+    };
+}
+
+unsafe extern "C" fn evaluate_steps<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    call: *const ffi::Call,
+    request: *const ffi::Request,
+    set_out: *mut ffi::StepSet,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context and a request valid during the call.
+        let (context, request) = unsafe { (context::<P>(ctx)?, request_arg(request)?) };
+        if set_out.is_null() {
+            return Err("the host passed a null step set".to_owned());
+        }
+        // SAFETY: the call is valid during this function.
+        let steps =
+            unsafe { with_call(call, |call| context.plugin.evaluate_steps(call, &request))? };
+        let Some(steps) = steps else {
+            return write_out(
+                set_out,
+                ffi::StepSet {
+                    steps: std::ptr::null_mut(),
+                    n_steps: 0,
+                    stepwise: 0,
+                    plugin_data: std::ptr::null_mut(),
+                },
+                "step set",
+            );
+        };
+        let n_indirect = context.indirect.len();
+        if let Some(bad) = steps.iter().find(|s| s.values.len() != n_indirect) {
+            return Err(format!(
+                "evaluate_steps returned a step of {} values for {n_indirect} indirect fluents",
+                bad.values.len()
+            ));
+        }
+        let steps: Box<[ffi::Step]> = steps
+            .into_iter()
+            .map(|s| ffi::Step {
+                outcome: into_ffi_alternative(s.feasible, s.values, s.state, s.motion_plan),
+                remaining_bound: s.remaining_bound,
+                finished: u8::from(s.finished),
+            })
+            .collect();
+        let n_steps = steps.len();
+        write_out(
+            set_out,
+            ffi::StepSet {
+                steps: Box::into_raw(steps).cast::<ffi::Step>(),
+                n_steps,
+                stepwise: 1,
+                plugin_data: std::ptr::null_mut(),
+            },
+            "step set",
+        )
+    })
+}
+
+unsafe extern "C" fn free_step_set(set: *mut ffi::StepSet) {
+    if set.is_null() {
+        return;
+    }
+    // SAFETY: the host passes back the set `evaluate_steps` filled, exactly once.
+    let set = unsafe { &mut *set };
+    if set.steps.is_null() {
+        return;
+    }
+    // SAFETY: from a boxed slice of exactly `n_steps` entries.
+    let steps =
+        unsafe { Box::from_raw(std::ptr::slice_from_raw_parts_mut(set.steps, set.n_steps)) };
+    for mut step in steps {
+        // SAFETY: from `into_ffi_alternative`, released once here.
+        unsafe { free_alternative(&mut step.outcome) };
+    }
+    set.steps = std::ptr::null_mut();
+    set.n_steps = 0;
 }
 
 unsafe extern "C" fn free_buffer(data: *mut u8, len: usize) {

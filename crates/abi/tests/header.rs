@@ -1,7 +1,9 @@
 //! The C header and the Rust types are one ABI: compile the header with the system C
-//! compiler and compare every `sizeof` and `offsetof` with the Rust side; and the copy of
+//! compiler and compare every `sizeof` and `offsetof` with the Rust side; the copy of
 //! the 1.0 header (`tests/fixtures/tmpnav_plugin_1_0.h`, taken before 1.1 was written)
-//! with the frozen 1.0 table `ffi::v1_0`, whose fields are the first fields of 1.1's.
+//! with the frozen 1.0 table `ffi::v1_0`, whose fields are the first fields of 1.1's; and
+//! the copy of the 1.1 header (`tests/fixtures/tmpnav_plugin_1_1.h`, taken before 1.2 was
+//! written) with the frozen 1.1 table `ffi::v1_1`, whose fields are the first of 1.2's.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::mem::{offset_of, size_of};
@@ -15,9 +17,16 @@ fn include_dir() -> PathBuf {
 
 /// A directory holding the 1.0 header under the name `tmpnav_plugin.h`.
 fn include_dir_1_0(scratch: &Path) -> PathBuf {
-    let dir = scratch.join("include-1.0");
+    include_dir_old(scratch, "1_0")
+}
+
+/// A directory holding the header fixture `tmpnav_plugin_<version>.h` under the name
+/// `tmpnav_plugin.h`.
+fn include_dir_old(scratch: &Path, version: &str) -> PathBuf {
+    let dir = scratch.join(format!("include-{version}"));
     std::fs::create_dir_all(&dir).unwrap();
-    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tmpnav_plugin_1_0.h");
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("tests/fixtures/tmpnav_plugin_{version}.h"));
     std::fs::copy(fixture, dir.join("tmpnav_plugin.h")).unwrap();
     dir
 }
@@ -137,7 +146,11 @@ fn layout_facts() -> Vec<(String, usize)> {
             reserved_1_1,
             evaluate_alternatives,
             free_answer_set,
-            dominance_key
+            dominance_key,
+            size_of_step,
+            size_of_step_set,
+            evaluate_steps,
+            free_step_set
         ]
     );
     sized!(
@@ -161,6 +174,101 @@ fn layout_facts() -> Vec<(String, usize)> {
             plugin_data
         ]
     );
+    sized!(
+        "tmpnav_step",
+        ffi::Step,
+        [outcome, remaining_bound, finished]
+    );
+    sized!(
+        "tmpnav_step_set",
+        ffi::StepSet,
+        [steps, n_steps, stepwise, plugin_data]
+    );
+    facts
+}
+
+/// The facts of [`layout_facts`] about the structs named in `names` (not the table).
+fn struct_facts(names: &[&str]) -> Vec<(String, usize)> {
+    layout_facts()
+        .into_iter()
+        .filter(|(expr, _)| {
+            let struct_name = expr
+                .trim_start_matches("sizeof(")
+                .trim_start_matches("offsetof(")
+                .split([',', ')'])
+                .next()
+                .unwrap_or_default();
+            names.contains(&struct_name)
+        })
+        .collect()
+}
+
+/// The structs of ABI 1.0 besides the table.
+const STRUCTS_1_0: [&str; 7] = [
+    "tmpnav_param",
+    "tmpnav_buffer",
+    "tmpnav_fluents",
+    "tmpnav_call",
+    "tmpnav_answer",
+    "tmpnav_waypoint",
+    "tmpnav_motion_plan",
+];
+
+/// `(C expression, Rust value)` for every size and offset of the 1.1 table, and of the
+/// structs 1.1 declares (unchanged in 1.2, so compared with the current Rust types).
+fn layout_facts_1_1() -> Vec<(String, usize)> {
+    let mut facts = Vec::new();
+    macro_rules! table {
+        ([$($field:ident),* $(,)?]) => {
+            facts.push((
+                "sizeof(tmpnav_plugin_table)".to_owned(),
+                size_of::<ffi::v1_1::PluginTable>(),
+            ));
+            $(facts.push((
+                format!("offsetof(tmpnav_plugin_table, {})", stringify!($field)),
+                offset_of!(ffi::v1_1::PluginTable, $field),
+            ));)*
+        };
+    }
+    table!([
+        abi_major,
+        abi_minor,
+        size_of_table,
+        size_of_param,
+        size_of_buffer,
+        size_of_fluents,
+        size_of_call,
+        size_of_answer,
+        size_of_waypoint,
+        size_of_motion_plan,
+        flags,
+        reserved,
+        name,
+        version,
+        description,
+        create,
+        destroy,
+        fluents,
+        initial_state,
+        evaluate,
+        lower_bound,
+        dominates,
+        state_key,
+        motion_plan,
+        free_buffer,
+        free_error,
+        free_motion_plan,
+        size_of_request,
+        size_of_alternative,
+        size_of_answer_set,
+        reserved_1_1,
+        evaluate_alternatives,
+        free_answer_set,
+        dominance_key
+    ]);
+    let mut structs = STRUCTS_1_0.to_vec();
+    structs.extend(["tmpnav_request", "tmpnav_alternative", "tmpnav_answer_set"]);
+    facts.extend(struct_facts(&structs));
     facts
 }
 
@@ -208,29 +316,9 @@ fn layout_facts_1_0() -> Vec<(String, usize)> {
         free_error,
         free_motion_plan
     ]);
-    // The structs 1.0 declares did not change in 1.1: the 1.0 header must agree with the
-    // current Rust types on every one of them.
-    for (expr, value) in layout_facts() {
-        let struct_name = expr
-            .trim_start_matches("sizeof(")
-            .trim_start_matches("offsetof(")
-            .split([',', ')'])
-            .next()
-            .unwrap_or_default()
-            .to_owned();
-        let in_1_0 = [
-            "tmpnav_param",
-            "tmpnav_buffer",
-            "tmpnav_fluents",
-            "tmpnav_call",
-            "tmpnav_answer",
-            "tmpnav_waypoint",
-            "tmpnav_motion_plan",
-        ];
-        if in_1_0.contains(&struct_name.as_str()) {
-            facts.push((expr, value));
-        }
-    }
+    // The structs 1.0 declares did not change in 1.1 or 1.2: the 1.0 header must agree
+    // with the current Rust types on every one of them.
+    facts.extend(struct_facts(&STRUCTS_1_0));
     facts
 }
 
@@ -277,9 +365,89 @@ fn the_1_0_header_matches_the_frozen_1_0_table_and_the_unchanged_structs() {
 }
 
 #[test]
-fn the_1_1_table_starts_with_the_1_0_table() {
+fn the_1_1_header_matches_the_frozen_1_1_table_and_the_unchanged_structs() {
+    let scratch = scratch_dir("layout-1.1");
+    let include = include_dir_old(&scratch, "1_1");
+    let facts = layout_facts_1_1();
+    // The table (34 fields) and all ten 1.1 structs, each with its size and every field.
+    assert_eq!(facts.len(), 35 + 3 + 3 + 4 + 9 + 5 + 4 + 4 + 6 + 6 + 6);
+    let wrong = mismatches(&include, &facts, "probe-1.1");
+    assert!(wrong.is_empty(), "1.1 layout mismatches:\n{wrong:#?}");
+    std::fs::remove_dir_all(scratch).ok();
+}
+
+#[test]
+fn the_1_1_header_says_minor_1_and_fills_the_1_1_sizes() {
+    let scratch = scratch_dir("macro-1.1");
+    let include = include_dir_old(&scratch, "1_1");
+    let exe = scratch.join("probe");
+    let source = "#include <stdio.h>\n#include \"tmpnav_plugin.h\"\n\
+        static const tmpnav_plugin_table table = { TMPNAV_PLUGIN_TABLE_HEADER, 0u, 0u,\n\
+        \"probe\", \"0\", \"probe\", NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL,\n\
+        NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL, NULL };\n\
+        int main(void) {\n\
+        printf(\"%u %u %u %u %u %u %u %u %u %u %u %u %u\\n\", table.abi_minor,\n\
+        table.size_of_table, table.size_of_param,\n\
+        table.size_of_buffer, table.size_of_fluents, table.size_of_call,\n\
+        table.size_of_answer, table.size_of_waypoint, table.size_of_motion_plan,\n\
+        table.size_of_request, table.size_of_alternative, table.size_of_answer_set,\n\
+        table.reserved_1_1);\n\
+        return 0;\n}\n";
+    compile_with(&include, source, &exe, &[]).unwrap();
+    let output = String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap();
+    let mut expected = vec![ffi::v1_1::ABI_MINOR.to_string()];
+    expected.extend(
+        ffi::v1_1::PluginTable::expected_sizes()
+            .iter()
+            .map(|(_, size)| size.to_string()),
+    );
+    expected.push("0".to_owned());
+    assert_eq!(output.trim(), expected.join(" "));
+    std::fs::remove_dir_all(scratch).ok();
+}
+
+#[test]
+fn the_1_2_table_starts_with_the_1_1_table() {
     use ffi::PluginTable as New;
+    use ffi::v1_1::PluginTable as Old;
+    assert!(size_of::<New>() > size_of::<Old>());
+    assert_eq!(offset_of!(New, size_of_step), size_of::<Old>());
+    for (old, new) in [
+        (offset_of!(Old, abi_major), offset_of!(New, abi_major)),
+        (
+            offset_of!(Old, size_of_table),
+            offset_of!(New, size_of_table),
+        ),
+        (offset_of!(Old, evaluate), offset_of!(New, evaluate)),
+        (
+            offset_of!(Old, free_motion_plan),
+            offset_of!(New, free_motion_plan),
+        ),
+        (
+            offset_of!(Old, size_of_request),
+            offset_of!(New, size_of_request),
+        ),
+        (
+            offset_of!(Old, evaluate_alternatives),
+            offset_of!(New, evaluate_alternatives),
+        ),
+        (
+            offset_of!(Old, dominance_key),
+            offset_of!(New, dominance_key),
+        ),
+    ] {
+        assert_eq!(old, new);
+    }
+    let sizes_1_1 = Old::expected_sizes();
+    let sizes_1_2 = New::expected_sizes();
+    assert_eq!(sizes_1_1[1..], sizes_1_2[1..11]);
+    assert_ne!(sizes_1_1[0], sizes_1_2[0]);
+}
+
+#[test]
+fn the_1_1_table_starts_with_the_1_0_table() {
     use ffi::v1_0::PluginTable as Old;
+    use ffi::v1_1::PluginTable as New;
     assert!(size_of::<New>() > size_of::<Old>());
     assert_eq!(offset_of!(New, size_of_request), size_of::<Old>());
     for (old, new) in [
@@ -353,13 +521,15 @@ fn the_table_header_macro_fills_the_sizes_the_rust_side_expects() {
     let source = "#include <stdio.h>\n#include \"tmpnav_plugin.h\"\n\
         static const tmpnav_plugin_table table = { TMPNAV_PLUGIN_TABLE_HEADER, 0u, 0u,\n\
         \"probe\", \"0\", \"probe\", NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL,\n\
-        NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL, NULL };\n\
+        NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL, NULL,\n\
+        TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL };\n\
         int main(void) {\n\
-        printf(\"%u %u %u %u %u %u %u %u %u %u %u %u\\n\", table.size_of_table, table.size_of_param,\n\
+        printf(\"%u %u %u %u %u %u %u %u %u %u %u %u %u %u\\n\", table.size_of_table,\n\
+        table.size_of_param,\n\
         table.size_of_buffer, table.size_of_fluents, table.size_of_call,\n\
         table.size_of_answer, table.size_of_waypoint, table.size_of_motion_plan,\n\
         table.size_of_request, table.size_of_alternative, table.size_of_answer_set,\n\
-        table.reserved_1_1);\n\
+        table.size_of_step, table.size_of_step_set, table.reserved_1_1);\n\
         return 0;\n}\n";
     compile(source, &exe, &[]).unwrap();
     let output = String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap();

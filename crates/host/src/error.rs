@@ -119,9 +119,8 @@ pub enum LoadError {
     /// A table declares a minor version but leaves that version's size fields at 0 (a
     /// C plugin recompiled against a newer header without filling the new sizes).
     #[error(
-        "{}: the table declares ABI {}.{} but its size field for {type_name} is 0: fill the \
-         1.1 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_1 right after free_motion_plan",
-        path.display(), ffi::ABI_MAJOR, minor
+        "{}: the table declares ABI {}.{} but its size field for {type_name} is 0: {}",
+        path.display(), ffi::ABI_MAJOR, minor, missing_sizes_hint(type_name)
     )]
     MissingSizes {
         /// The plugin file.
@@ -193,5 +192,15 @@ fn missing_entry_reason(other_major: Option<u32>) -> String {
             ffi::ABI_MAJOR,
             ffi::ABI_MINOR
         ),
+    }
+}
+
+/// Which macro fills the size word of `type_name`, and where it goes in the table.
+fn missing_sizes_hint(type_name: &str) -> &'static str {
+    match type_name {
+        "tmpnav_step" | "tmpnav_step_set" => {
+            "fill the 1.2 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_2 right after dominance_key"
+        }
+        _ => "fill the 1.1 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_1 right after free_motion_plan",
     }
 }

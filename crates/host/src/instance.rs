@@ -13,7 +13,7 @@ use std::time::Duration;
 use tmpnav_abi::ffi;
 use tmpnav_task::attachment::{
     Alternative, Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call,
-    MotionPlan, Request, Waypoint,
+    MotionPlan, Request, Step, Waypoint,
 };
 
 /// A plugin context: what `create` returned, with the fluent names it declared.
@@ -350,6 +350,21 @@ impl PluginAttachment {
         Ok(())
     }
 
+    /// The request's weights are none or one per indirect fluent.
+    fn check_weights(&self, call: &str, request: &Request) -> Result<(), AttachmentError> {
+        if !request.cost_weights.is_empty() && request.cost_weights.len() != self.indirect.len() {
+            return Err(self.error(
+                call,
+                format!(
+                    "the planner passed {} cost weights for {} indirect fluents",
+                    request.cost_weights.len(),
+                    self.indirect.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn raw_call(
         &self,
         call_name: &str,
@@ -451,58 +466,14 @@ impl PluginAttachment {
             "list of alternatives",
         )
         .map_err(fail)?;
-        let n_indirect = self.indirect.len();
         let mut items = Vec::with_capacity(raw.len());
         for (i, alt) in raw.iter().enumerate() {
-            let at = |message: String| fail(format!("alternative {i}: {message}"));
-            if alt.n_values != n_indirect {
-                return Err(at(format!(
-                    "has {} values for {n_indirect} indirect fluents",
-                    alt.n_values
-                )));
-            }
-            let values = guarded::read_slice(
+            items.push(self.read_outcome(
+                CALL,
                 &report,
-                alt.values.cast_const(),
-                alt.n_values,
-                limits::MAX_FLUENTS,
-                "value array",
-            )
-            .map_err(at)?;
-            if alt.state.data.is_null() && alt.state.len != 0 {
-                return Err(at(format!(
-                    "returned a null state pointer with a length of {} bytes",
-                    alt.state.len
-                )));
-            }
-            let state = guarded::read_slice(
-                &report,
-                alt.state.data.cast_const(),
-                alt.state.len,
-                limits::MAX_STATE_BYTES,
-                "state",
-            )
-            .map_err(at)?;
-            let plan = &alt.motion_plan;
-            let motion_plan = if plan.instantiation.is_null() && plan.n_waypoints == 0 {
-                None
-            } else {
-                Some(self.waypoints(CALL, plan, &format!("{context}: alternative {i}"))?)
-            };
-            let feasible = match alt.feasible {
-                0 => false,
-                1 => true,
-                other => return Err(at(format!("has the feasible flag {other} (0 or 1)"))),
-            };
-            if feasible {
-                self.check_values(CALL, &format!("{context}: alternative {i}"), &values)?;
-            }
-            items.push(Alternative {
-                feasible,
-                values,
-                state: Arc::from(state),
-                motion_plan,
-            });
+                alt,
+                &format!("{context}: alternative {i}"),
+            )?);
         }
         let complete = match set.complete {
             0 => false,
@@ -526,6 +497,166 @@ impl PluginAttachment {
             omitted_bound,
             complete,
         })
+    }
+
+    /// Copy and check one outcome the plugin handed out inside a set (an alternative, or
+    /// a step's outcome); `context` names it in errors (`(goto_region s a): alternative 0`).
+    fn read_outcome(
+        &self,
+        call: &str,
+        report: &CallReport,
+        alt: &ffi::Alternative,
+        context: &str,
+    ) -> Result<Alternative, AttachmentError> {
+        let at = |message: String| self.error(call, format!("{context}: {message}"));
+        let n_indirect = self.indirect.len();
+        if alt.n_values != n_indirect {
+            return Err(at(format!(
+                "has {} values for {n_indirect} indirect fluents",
+                alt.n_values
+            )));
+        }
+        let values = guarded::read_slice(
+            report,
+            alt.values.cast_const(),
+            alt.n_values,
+            limits::MAX_FLUENTS,
+            "value array",
+        )
+        .map_err(at)?;
+        if alt.state.data.is_null() && alt.state.len != 0 {
+            return Err(at(format!(
+                "returned a null state pointer with a length of {} bytes",
+                alt.state.len
+            )));
+        }
+        let state = guarded::read_slice(
+            report,
+            alt.state.data.cast_const(),
+            alt.state.len,
+            limits::MAX_STATE_BYTES,
+            "state",
+        )
+        .map_err(at)?;
+        let plan = &alt.motion_plan;
+        let motion_plan = if plan.instantiation.is_null() && plan.n_waypoints == 0 {
+            None
+        } else {
+            Some(self.waypoints(call, plan, context)?)
+        };
+        let feasible = match alt.feasible {
+            0 => false,
+            1 => true,
+            other => return Err(at(format!("has the feasible flag {other} (0 or 1)"))),
+        };
+        if feasible {
+            self.check_values(call, context, &values)?;
+        }
+        Ok(Alternative {
+            feasible,
+            values,
+            state: Arc::from(state),
+            motion_plan,
+        })
+    }
+
+    /// Copy a step set the plugin filled (every read guarded, every length capped) and
+    /// check it; the caller releases it with `free_step_set` whatever this returns.
+    fn read_step_set(
+        &self,
+        set: &ffi::StepSet,
+        context: &str,
+    ) -> Result<Option<Vec<Step>>, AttachmentError> {
+        const CALL: &str = "evaluate_steps";
+        let fail = |message: String| self.error(CALL, format!("{context}: {message}"));
+        match set.stepwise {
+            0 if set.n_steps == 0 => return Ok(None),
+            0 => {
+                return Err(fail(format!(
+                    "answered not stepwise (stepwise = 0) with {} steps, which must be none",
+                    set.n_steps
+                )));
+            }
+            1 => {}
+            other => return Err(fail(format!("has the stepwise flag {other} (0 or 1)"))),
+        }
+        let report = CallReport::new(self.name(), "reading a step set");
+        let raw = guarded::read_slice(
+            &report,
+            set.steps.cast_const(),
+            set.n_steps,
+            limits::MAX_STEPS,
+            "list of steps",
+        )
+        .map_err(fail)?;
+        let mut steps = Vec::with_capacity(raw.len());
+        for (i, step) in raw.iter().enumerate() {
+            let here = format!("{context}: step {i}");
+            let at = |message: String| self.error(CALL, format!("{here}: {message}"));
+            let outcome = self.read_outcome(CALL, &report, &step.outcome, &here)?;
+            let finished = match step.finished {
+                0 => false,
+                1 => true,
+                other => return Err(at(format!("has the finished flag {other} (0 or 1)"))),
+            };
+            let bound = step.remaining_bound;
+            if outcome.feasible {
+                if !bound.is_finite() || bound < 0.0 {
+                    return Err(at(format!(
+                        "returned remaining_bound = {bound}, which must be finite and \
+                         non-negative"
+                    )));
+                }
+                if finished && bound != 0.0 {
+                    return Err(at(format!(
+                        "is finished but returned remaining_bound = {bound}, which must then be 0"
+                    )));
+                }
+            }
+            steps.push(Step {
+                feasible: outcome.feasible,
+                values: outcome.values,
+                state: outcome.state,
+                motion_plan: outcome.motion_plan,
+                remaining_bound: bound,
+                finished,
+            });
+        }
+        Ok(Some(steps))
+    }
+}
+
+/// A [`Request`] copied into what a call body owns, and its C view (ABI 1.1 and 1.2).
+struct OwnedRequest {
+    weights: Vec<f64>,
+    floor: f64,
+    ceiling: f64,
+    want_motion_plans: u8,
+}
+
+impl OwnedRequest {
+    fn new(request: &Request) -> OwnedRequest {
+        OwnedRequest {
+            weights: request.cost_weights.clone(),
+            floor: request.floor,
+            ceiling: request.ceiling,
+            want_motion_plans: u8::from(request.want_motion_plans),
+        }
+    }
+
+    /// The C request, pointing into `self`'s weights.
+    fn raw(&self) -> ffi::Request {
+        ffi::Request {
+            cost_weights: if self.weights.is_empty() {
+                std::ptr::null()
+            } else {
+                self.weights.as_ptr()
+            },
+            n_weights: self.weights.len(),
+            floor: self.floor,
+            ceiling: self.ceiling,
+            want_motion_plans: self.want_motion_plans,
+        }
     }
 }
 
@@ -908,7 +1039,7 @@ impl Attachment for PluginAttachment {
             self.table().evaluate_alternatives,
             self.table().free_answer_set,
         ) else {
-            // A 1.0 plugin, or a 1.1 plugin without alternatives: its one answer.
+            // A 1.0 plugin, or a later one without alternatives: its one answer.
             let answer = self.evaluate(call)?;
             let plan = if request.want_motion_plans && answer.feasible {
                 self.motion_plan(call)?
@@ -920,23 +1051,12 @@ impl Attachment for PluginAttachment {
         // Held for the call and for freeing what it returned.
         let _guard = self.lock();
         self.usable("evaluate_alternatives")?;
-        if !request.cost_weights.is_empty() && request.cost_weights.len() != self.indirect.len() {
-            return Err(self.error(
-                "evaluate_alternatives",
-                format!(
-                    "the planner passed {} cost weights for {} indirect fluents",
-                    request.cost_weights.len(),
-                    self.indirect.len()
-                ),
-            ));
-        }
+        self.check_weights("evaluate_alternatives", request)?;
         // The call and the request point into copies the body owns: the planner's buffers
         // may be freed while an abandoned call still reads them.
         let state = call.state.to_vec();
         let raw = self.raw_call("evaluate_alternatives", call, &state)?;
-        let weights = request.cost_weights.clone();
-        let (floor, ceiling) = (request.floor, request.ceiling);
-        let want_motion_plans = u8::from(request.want_motion_plans);
+        let owned_request = OwnedRequest::new(request);
         let ctx = Ctx(self.ctx);
         let context = describe(call);
         // SAFETY: the body owns the call, the request and the out-pointers, and captures
@@ -944,17 +1064,7 @@ impl Attachment for PluginAttachment {
         let (status, mut set, error) = {
             let body = move || {
                 let _state = state;
-                let request = ffi::Request {
-                    cost_weights: if weights.is_empty() {
-                        std::ptr::null()
-                    } else {
-                        weights.as_ptr()
-                    },
-                    n_weights: weights.len(),
-                    floor,
-                    ceiling,
-                    want_motion_plans,
-                };
+                let request = owned_request.raw();
                 let mut set = ffi::AnswerSet {
                     alternatives: std::ptr::null_mut(),
                     n_alternatives: 0,
@@ -992,6 +1102,77 @@ impl Attachment for PluginAttachment {
             Some(result) => result,
             None => Err(self.error(
                 "evaluate_alternatives",
+                format!("{context}: returned the unknown status {status}"),
+            )),
+        }
+    }
+
+    fn evaluate_steps(
+        &self,
+        call: &Call<'_>,
+        request: &Request,
+    ) -> Result<Option<Vec<Step>>, AttachmentError> {
+        // A table of minor 0 or 1 has no 1.2 entries (read as null); a 1.2 table may
+        // leave them null too: no call is stepwise.
+        if self.table().abi_minor < 2 {
+            return Ok(None);
+        }
+        let (Some(evaluate_steps), Some(free_step_set)) =
+            (self.table().evaluate_steps, self.table().free_step_set)
+        else {
+            return Ok(None);
+        };
+        // Held for the call and for freeing what it returned.
+        let _guard = self.lock();
+        self.usable("evaluate_steps")?;
+        self.check_weights("evaluate_steps", request)?;
+        // The call and the request point into copies the body owns: the planner's buffers
+        // may be freed while an abandoned call still reads them.
+        let state = call.state.to_vec();
+        let raw = self.raw_call("evaluate_steps", call, &state)?;
+        let owned_request = OwnedRequest::new(request);
+        let ctx = Ctx(self.ctx);
+        let context = describe(call);
+        // SAFETY: the body owns the call, the request and the out-pointers, and captures
+        // only the context besides.
+        let (status, mut set, error) = {
+            let body = move || {
+                let _state = state;
+                let request = owned_request.raw();
+                let mut set = ffi::StepSet {
+                    steps: std::ptr::null_mut(),
+                    n_steps: 0,
+                    stepwise: 0,
+                    plugin_data: std::ptr::null_mut(),
+                };
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the call, the request and the set are owned by
+                // this closure and valid for the duration of the call.
+                let status =
+                    unsafe { evaluate_steps(ctx.get(), &raw.call, &request, &mut set, &mut error) };
+                (status, set, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited("evaluate_steps", &context, body) }?
+        };
+        let error = error.0;
+        let read = if status == ffi::STATUS_OK {
+            Some(self.read_step_set(&set, &context))
+        } else {
+            None
+        };
+        // SAFETY: filled (or left zeroed) by this plugin's `evaluate_steps`, released
+        // exactly once, also after an error return.
+        CallReport::new(self.name(), "free_step_set").during(|| unsafe { free_step_set(&mut set) });
+        self.status("evaluate_steps", status, error)
+            .map_err(|e| AttachmentError {
+                message: format!("{context}: {}", e.message),
+                ..e
+            })?;
+        match read {
+            Some(result) => result,
+            None => Err(self.error(
+                "evaluate_steps",
                 format!("{context}: returned the unknown status {status}"),
             )),
         }

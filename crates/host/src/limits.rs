@@ -14,3 +14,5 @@ pub const MAX_NAME_BYTES: usize = 4096;
 pub const MAX_FLUENTS: usize = 64;
 /// Most alternatives in one answer set (ABI 1.1).
 pub const MAX_ALTERNATIVES: usize = 1 << 16;
+/// Most steps in one step set (ABI 1.2).
+pub const MAX_STEPS: usize = 1 << 16;

@@ -42,8 +42,8 @@ pub struct PluginInfo {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PluginOptions {
     /// Longest one call into the plugin may take (`create`, `initial_state`, `evaluate`,
-    /// `evaluate_alternatives`, `lower_bound`, `dominates`, `state_key`, `dominance_key`,
-    /// `motion_plan`); `None` waits forever.
+    /// `evaluate_alternatives`, `evaluate_steps`, `lower_bound`, `dominates`, `state_key`,
+    /// `dominance_key`, `motion_plan`); `None` waits forever.
     /// A call that exceeds it fails with an error naming the plugin and the call. The
     /// call cannot be stopped, only abandoned: it keeps running on its worker thread, the
     /// plugin is not called again, and its context and library are leaked until the
@@ -372,17 +372,12 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
     // The size of the table comes next: a table of minor m has exactly the size of minor
     // m's table (the entries later minors append are absent from it).
     let table_size = words[2];
-    let (expected, minor_size) = if minor == ffi::v1_0::ABI_MINOR {
-        (
-            ffi::v1_0::PluginTable::expected_sizes().to_vec(),
-            ffi::v1_0::PluginTable::expected_sizes()[0].1,
-        )
-    } else {
-        (
-            ffi::PluginTable::expected_sizes().to_vec(),
-            ffi::PluginTable::expected_sizes()[0].1,
-        )
+    let expected: Vec<(&str, u32)> = match minor {
+        ffi::v1_0::ABI_MINOR => ffi::v1_0::PluginTable::expected_sizes().to_vec(),
+        ffi::v1_1::ABI_MINOR => ffi::v1_1::PluginTable::expected_sizes().to_vec(),
+        _ => ffi::PluginTable::expected_sizes().to_vec(),
     };
+    let minor_size = expected[0].1;
     if table_size != minor_size {
         return Err(LoadError::TableSizeMismatch {
             path: path.to_owned(),
@@ -395,11 +390,16 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
     // layout (for C plugins, as far as sizes can tell; Rust plugins are checked further
     // below). A table shorter than it says faults inside the guard; a misaligned one is
     // read unaligned.
-    let table = if minor == ffi::v1_0::ABI_MINOR {
-        guarded::read_value(&report, table_ptr.cast::<ffi::v1_0::PluginTable>())
-            .map(|old| ffi::PluginTable::from_v1_0(&old))
-    } else {
-        guarded::read_value(&report, table_ptr)
+    let table = match minor {
+        ffi::v1_0::ABI_MINOR => {
+            guarded::read_value(&report, table_ptr.cast::<ffi::v1_0::PluginTable>())
+                .map(|old| ffi::PluginTable::from_v1_0(&old))
+        }
+        ffi::v1_1::ABI_MINOR => {
+            guarded::read_value(&report, table_ptr.cast::<ffi::v1_1::PluginTable>())
+                .map(|old| ffi::PluginTable::from_v1_1(&old))
+        }
+        _ => guarded::read_value(&report, table_ptr),
     };
     let Some(table) = table else {
         return Err(LoadError::NullTable {
@@ -487,10 +487,10 @@ fn check_rust_layout(path: &Path, library: &Library, minor: u32) -> Result<bool,
     // plugin's layout) before returning.
     report
         .during(|| {
-            let ours = if minor == ffi::v1_0::ABI_MINOR {
-                <ffi::v1_0::PluginTable as StableAbi>::LAYOUT
-            } else {
-                <ffi::PluginTable as StableAbi>::LAYOUT
+            let ours = match minor {
+                ffi::v1_0::ABI_MINOR => <ffi::v1_0::PluginTable as StableAbi>::LAYOUT,
+                ffi::v1_1::ABI_MINOR => <ffi::v1_1::PluginTable as StableAbi>::LAYOUT,
+                _ => <ffi::PluginTable as StableAbi>::LAYOUT,
             };
             check_layout_compatibility(ours, plugin_layout)
                 .map_err(|errors| explanation_only(&errors.to_string()))
@@ -560,6 +560,10 @@ fn check_entry_points(path: &Path, table: &ffi::PluginTable) -> Result<(), LoadE
         (
             "free_answer_set (required with evaluate_alternatives)",
             table.evaluate_alternatives.is_none() || table.free_answer_set.is_some(),
+        ),
+        (
+            "free_step_set (required with evaluate_steps)",
+            table.evaluate_steps.is_none() || table.free_step_set.is_some(),
         ),
     ];
     match required.iter().find(|(_, present)| !present) {

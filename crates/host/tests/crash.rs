@@ -96,6 +96,10 @@ fn child_case() {
             let request = tmpnav_task::attachment::Request::everything(vec![1.0]);
             let _ = start(&library, None).evaluate_alternatives(&call(&state), &request);
         }
+        "evaluate_steps" => {
+            let request = tmpnav_task::attachment::Request::everything(vec![1.0]);
+            let _ = start(&library, None).evaluate_steps(&call(&state), &request);
+        }
         "evaluate_on_worker" => {
             let _ = start(&library, Some(Duration::from_secs(30))).evaluate(&call(&state));
         }
@@ -283,7 +287,9 @@ fn a_host_stack_overflow_is_still_reported_by_rust() {
 
 /// A plugin lying about its memory: every read the host makes of it is guarded, so a read
 /// past the plugin's memory is reported like a crash in a call (exit 1, the plugin and
-/// the call named), not a bare SIGSEGV (exit 139, no message).
+/// the call named), not a bare SIGSEGV (exit 139, no message). Faults inside the calls
+/// themselves (an abort in `evaluate`, a null load in `evaluate_steps`) are reported the
+/// same way.
 #[test]
 fn reads_of_lying_plugin_memory_are_reported_not_bare_faults() {
     child_case();
@@ -303,8 +309,14 @@ fn reads_of_lying_plugin_memory_are_reported_not_bare_faults() {
             "evaluate_alternatives",
             "reading an answer set",
         ),
+        ("FAULT_LYING_STEPS", "evaluate_steps", "reading a step set"),
+        ("FAULT_CRASH_STEPS", "evaluate_steps", "evaluate_steps"),
     ] {
-        let library = c_fixture(&dir, &define.to_lowercase(), &["ALTERNATIVES", define]);
+        let library = c_fixture(
+            &dir,
+            &define.to_lowercase(),
+            &["ALTERNATIVES", "STEPS", define],
+        );
         let output = in_child(
             "reads_of_lying_plugin_memory_are_reported_not_bare_faults",
             case,

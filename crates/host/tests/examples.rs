@@ -4,7 +4,9 @@
 
 mod common;
 
-use common::{c_euclid, c_euclid_1_0, c_fixture, compile_c, is_mapped, rust_fixture, scratch};
+use common::{
+    c_euclid, c_euclid_1_0, c_euclid_1_1, c_fixture, compile_c, is_mapped, rust_fixture, scratch,
+};
 use std::path::Path;
 use tmpnav_host::{LoadError, Plugin, PluginAttachment};
 use tmpnav_task::attachment::{Attachment, Call, Request};
@@ -57,11 +59,11 @@ fn c_euclid_costs_are_straight_lines_between_centroids() {
     let dir = scratch("euclid-costs");
     let path = c_euclid(&dir);
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 1));
+    assert_eq!(plugin.info().abi_version, (1, 2));
     check_euclid_answers(&plugin);
 }
 
-/// The 1.0 source of c-euclid, compiled against the 1.0 header, loads on this (1.1) host
+/// The 1.0 source of c-euclid, compiled against the 1.0 header, loads on this (1.2) host
 /// as a 1.0 plugin and answers every call as the current example does, hand-computed.
 #[test]
 fn c_euclid_built_against_the_1_0_header_runs_unchanged() {
@@ -70,10 +72,26 @@ fn c_euclid_built_against_the_1_0_header_runs_unchanged() {
     let plugin = Plugin::load_path(&old).unwrap();
     assert_eq!(plugin.info().abi_version, (1, 0));
     check_euclid_answers(&plugin);
+    answers_as_the_current_build(&plugin, &dir);
+}
 
-    // Call for call, the same answers as the 1.1 build (evaluate, the alternatives the host
-    // makes of it, lower bounds and motion plans), along a chain of states.
-    let new = Plugin::load_path(&c_euclid(&dir)).unwrap();
+/// The 1.1 source of c-euclid, compiled against the 1.1 header, loads on this (1.2) host
+/// as a 1.1 plugin and answers every call as the current example does, hand-computed.
+#[test]
+fn c_euclid_built_against_the_1_1_header_runs_unchanged() {
+    let dir = scratch("euclid-1.1");
+    let old = c_euclid_1_1(&dir);
+    let plugin = Plugin::load_path(&old).unwrap();
+    assert_eq!(plugin.info().abi_version, (1, 1));
+    check_euclid_answers(&plugin);
+    answers_as_the_current_build(&plugin, &dir);
+}
+
+/// Call for call, `plugin` (an older build) answers as the current build: evaluate, the
+/// alternatives the host makes of it, lower bounds, motion plans, and (neither being
+/// stepwise) no steps, along a chain of states.
+fn answers_as_the_current_build(plugin: &Plugin, dir: &Path) {
+    let new = Plugin::load_path(&c_euclid(dir)).unwrap();
     let (old, new) = (
         plugin.create(&[], SCENARIO).unwrap(),
         new.create(&[], SCENARIO).unwrap(),
@@ -114,6 +132,16 @@ fn c_euclid_built_against_the_1_0_header_runs_unchanged() {
         assert_eq!(
             old.lower_bound("goto_region", &hop, &hop).unwrap(),
             new.lower_bound("goto_region", &hop, &hop).unwrap()
+        );
+        assert_eq!(
+            old.evaluate_steps(&motion(&hop, &states.0), &request)
+                .unwrap(),
+            None
+        );
+        assert_eq!(
+            new.evaluate_steps(&motion(&hop, &states.1), &request)
+                .unwrap(),
+            None
         );
         states = (a.state, b.state);
     }
@@ -339,7 +367,7 @@ fn the_listing_shows_plugins_and_refusals_and_skips_other_libraries() {
             euclid.version.as_str(),
             euclid.abi_version
         ),
-        ("c-euclid", "0.1.0", (1, 1))
+        ("c-euclid", "0.1.0", (1, 2))
     );
     assert_eq!(euclid.path, dir.join("libc_euclid.so"));
     assert_eq!(

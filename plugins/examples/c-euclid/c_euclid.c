@@ -699,6 +699,11 @@ static const tmpnav_plugin_table TABLE = {
     NULL, /* evaluate_alternatives */
     NULL, /* free_answer_set */
     NULL, /* dominance_key: no dominates() either */
+    /* ABI 1.2: the sizes of the 1.2 structs, then the 1.2 entry points. A straight line is
+       one step, so nothing is planned stepwise: the host asks evaluate(). */
+    TMPNAV_PLUGIN_TABLE_SIZES_1_2,
+    NULL, /* evaluate_steps */
+    NULL, /* free_step_set */
 };
 
 TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void) { return &TABLE; }

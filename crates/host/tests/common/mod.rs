@@ -34,6 +34,19 @@ pub fn include_dir_1_0(dir: &Path) -> PathBuf {
     include
 }
 
+/// A directory in `dir` holding the copy of the 1.1 header (the abi crate's test fixture)
+/// under the name `tmpnav_plugin.h`, for building plugins as they were built under 1.1.
+pub fn include_dir_1_1(dir: &Path) -> PathBuf {
+    let include = dir.join("include-1.1");
+    std::fs::create_dir_all(&include).unwrap();
+    std::fs::copy(
+        workspace_root().join("crates/abi/tests/fixtures/tmpnav_plugin_1_1.h"),
+        include.join("tmpnav_plugin.h"),
+    )
+    .unwrap();
+    include
+}
+
 /// Compile C `source` into `out` as a shared object (strict warnings).
 pub fn compile_c(source: &Path, defines: &[&str], out: &Path) -> PathBuf {
     compile_c_with(&include_dir(), source, defines, out)
@@ -85,6 +98,26 @@ pub fn c_fixture_1_0(dir: &Path, stem: &str, defines: &[&str]) -> PathBuf {
         defines,
         &dir.join(format!("lib{stem}.so")),
     )
+}
+
+/// `tests/fixtures/broken.c` built against the 1.1 header (a 1.1 plugin).
+pub fn c_fixture_1_1(dir: &Path, stem: &str, defines: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/broken.c");
+    let include = include_dir_1_1(dir);
+    compile_c_with(
+        &include,
+        &source,
+        defines,
+        &dir.join(format!("lib{stem}.so")),
+    )
+}
+
+/// The frozen 1.1 source of c-euclid (`tests/fixtures/c_euclid_1_1.c`) built against the
+/// 1.1 header, as a plugin author built it before ABI 1.2.
+pub fn c_euclid_1_1(dir: &Path) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/c_euclid_1_1.c");
+    let include = include_dir_1_1(dir);
+    compile_c_with(&include, &source, &[], &dir.join("libc_euclid_1_1.so"))
 }
 
 /// The frozen 1.0 source of c-euclid (`tests/fixtures/c_euclid_1_0.c`) built against the

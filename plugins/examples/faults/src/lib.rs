@@ -6,20 +6,25 @@
 //!
 //! | parameter | effect |
 //! |---|---|
-//! | `panic=create\|initial_state\|evaluate` | panics in that entry point |
-//! | `crash=create\|initial_state\|evaluate` | dereferences a null pointer in that entry point (SIGSEGV, like a buggy C plugin; x86-64 and aarch64 only) |
-//! | `fail=create\|initial_state\|evaluate` | returns an error (text from `message=...`) |
+//! | `panic=create\|initial_state\|evaluate\|evaluate_steps` | panics in that entry point |
+//! | `crash=create\|initial_state\|evaluate\|evaluate_steps` | dereferences a null pointer in that entry point (SIGSEGV, like a buggy C plugin; x86-64 and aarch64 only) |
+//! | `fail=create\|initial_state\|evaluate\|evaluate_steps` | returns an error (text from `message=...`) |
 //! | `cost=nan\|inf\|-inf\|negative` | `evaluate` answers that value of `external` |
 //! | `state=null\|oversized` | `evaluate` hands out a null state pointer with a non-zero length, or a state of 2 MiB |
-//! | `sleep_ms=N` (with `sleep_in=create\|initial_state\|evaluate`, default `evaluate`) | sleeps N ms in that entry point |
+//! | `sleep_ms=N` (with `sleep_in=create\|initial_state\|evaluate\|evaluate_steps`, default `evaluate`) | sleeps N ms in that entry point |
 //! | `after=N` | `evaluate` faults only from its (N+1)-th call on (state-based: the fault hits at depth N) |
+//!
+//! `evaluate_steps` (ABI 1.2) answers "not stepwise" (the SDK's default) once it has not
+//! faulted, so the host then asks `evaluate`; a fault placed there strikes in the first
+//! call of a task search that asks for steps (from the first navigation action on, `after`
+//! does not apply to it).
 //!
 //! An unknown parameter or value fails `create`, like any plugin should.
 
 use std::ffi::{CStr, c_char, c_void};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
-use tmpnav_abi::{Answer, Call, MotionCostPlugin, ffi};
+use tmpnav_abi::{Answer, Call, MotionCostPlugin, Request, Step, ffi};
 
 /// Entry points a fault can be placed in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,6 +32,7 @@ enum Entry {
     Create,
     InitialState,
     Evaluate,
+    EvaluateSteps,
 }
 
 impl Entry {
@@ -35,8 +41,9 @@ impl Entry {
             "create" => Ok(Entry::Create),
             "initial_state" => Ok(Entry::InitialState),
             "evaluate" => Ok(Entry::Evaluate),
+            "evaluate_steps" => Ok(Entry::EvaluateSteps),
             other => Err(format!(
-                "{key}={other}: expected create, initial_state or evaluate"
+                "{key}={other}: expected create, initial_state, evaluate or evaluate_steps"
             )),
         }
     }
@@ -113,6 +120,7 @@ fn entry_name(entry: Entry) -> &'static str {
         Entry::Create => "create",
         Entry::InitialState => "initial_state",
         Entry::Evaluate => "evaluate",
+        Entry::EvaluateSteps => "evaluate_steps",
     }
 }
 
@@ -241,11 +249,22 @@ impl MotionCostPlugin for Faults {
             state,
         })
     }
+
+    /// Not stepwise (`None`), after the fault placed in `evaluate_steps`, if any.
+    fn evaluate_steps(
+        &self,
+        _call: &Call<'_>,
+        _request: &Request,
+    ) -> Result<Option<Vec<Step>>, String> {
+        self.strike(Entry::EvaluateSteps)?;
+        Ok(None)
+    }
 }
 
 /// The SDK's table, with `evaluate` wrapped for the one fault the SDK cannot express, and
 /// without the 1.1 `evaluate_alternatives` (which would answer without the wrapper): the
-/// host then asks `evaluate` for the one answer.
+/// host then asks `evaluate` for the one answer. The 1.2 `evaluate_steps` is the SDK's
+/// (it answers "not stepwise" unless a fault strikes there).
 const SDK_TABLE: ffi::PluginTable = tmpnav_abi::sdk::table::<Faults>();
 
 static TABLE: ffi::PluginTable = ffi::PluginTable {
@@ -289,3 +308,50 @@ pub extern "C" fn tmpnav_plugin_v1() -> *const ffi::PluginTable {
 /// abi_stable's description of this plugin's view of the ABI types.
 #[unsafe(no_mangle)]
 pub static tmpnav_plugin_v1_rust_layout: ffi::RustLayout = ffi::RustLayout::CURRENT;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn call(state: &[u8]) -> Call<'_> {
+        Call {
+            action: "goto_region",
+            args: &["r", "s", "a"],
+            trigger_args: &["s", "a"],
+            state,
+            is_heuristic: false,
+        }
+    }
+
+    #[test]
+    fn a_fault_in_evaluate_steps_strikes_there_and_nowhere_else() {
+        let request = Request::everything();
+        let plain = Faults::create(&[], "").expect("no fault");
+        let state = plain.initial_state().expect("a state");
+        assert_eq!(plain.evaluate_steps(&call(&state), &request), Ok(None));
+
+        let failing = Faults::create(&[("fail", "evaluate_steps"), ("message", "no edge")], "")
+            .expect("fails later");
+        assert_eq!(
+            failing.evaluate_steps(&call(&state), &request),
+            Err("no edge".to_owned())
+        );
+        // evaluate is untouched by a fault placed in evaluate_steps.
+        assert!(failing.evaluate(&call(&state)).is_ok());
+
+        let panicking = Faults::create(&[("panic", "evaluate_steps")], "").expect("panics later");
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            panicking.evaluate_steps(&call(&state), &request)
+        }));
+        assert!(caught.is_err(), "panicked");
+        assert!(panicking.evaluate(&call(&state)).is_ok());
+
+        assert_eq!(
+            Faults::create(&[("fail", "lower_bound")], "").err(),
+            Some(
+                "fail=lower_bound: expected create, initial_state, evaluate or evaluate_steps"
+                    .to_owned()
+            )
+        );
+    }
+}

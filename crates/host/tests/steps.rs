@@ -2,7 +2,8 @@
 //! an action step by step, exactly what the host's `evaluate_steps` returns (values,
 //! states, flags, bounds, each step's own motion plan), "not stepwise" as `None`, the
 //! host's checks of a step set, that every step set is freed, and that plugins without
-//! the 1.2 entries (a 1.1 build, a 1.2 table leaving them null) are never stepwise.
+//! the 1.2 entries (C and Rust 1.1 builds, a 1.2 table leaving them null) are never
+//! stepwise.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -243,6 +244,33 @@ fn plugins_without_the_1_2_entries_are_never_stepwise() {
     );
     drop(state);
     assert_eq!(live_allocations(&path), 0);
+}
+
+#[test]
+fn a_rust_plugin_built_for_1_1_is_layout_checked_as_1_1_and_never_stepwise() {
+    let old = Plugin::load_path(&rust_fixture("fixture_rust_1_1")).unwrap();
+    assert_eq!(old.info().abi_version, (1, 1));
+    assert!(old.info().layout_checked);
+    // The plugin's code would answer stepwise, but its 1.1 table has no evaluate_steps.
+    let params = [("steps", "3"), ("alternatives", "3")];
+    let old = start(&old.info().path, &params);
+    let new = start(&rust_fixture("fixture_rust_ok"), &params);
+    let state = old.initial_state().unwrap();
+    let request = with_plans(vec![1.0]);
+    assert_eq!(old.evaluate_steps(&call(&state), &request).unwrap(), None);
+    assert!(
+        new.evaluate_steps(&call(&state), &request)
+            .unwrap()
+            .is_some()
+    );
+    // Its 1.1 entries answer as the 1.2 build's.
+    let alternatives = old.evaluate_alternatives(&call(&state), &request).unwrap();
+    assert_eq!(alternatives.items.len(), 3);
+    assert_eq!(
+        alternatives,
+        new.evaluate_alternatives(&call(&state), &request).unwrap()
+    );
+    assert_eq!(old.dominance_key(b"start").unwrap(), b"s");
 }
 
 #[test]

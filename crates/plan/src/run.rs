@@ -274,6 +274,10 @@ pub const OPTIMAL_AMONG_PLUGIN_ANSWERS: &str =
 /// (ε = 0, no collision budget): every walk on the roadmap.
 pub const OPTIMAL_AMONG_ROADMAP_WALKS: &str = "plans whose navigation actions take any walk on the plugin's roadmap (its exact Pareto fronts)";
 
+/// What it ranges over when config3/config4 answer navigation stepwise (ε = 0, or a
+/// collision budget): every walk on the roadmap within η and the budget.
+pub const OPTIMAL_AMONG_STEPWISE_WALKS: &str = "plans whose navigation actions take any walk of at least one edge on the plugin's roadmap that ends within η (and keeps its summed collision risk within the budget, when one is set), planned edge by edge";
+
 impl Session {
     /// Loads the plugin (a name or a path), reads the scenario and starts the plugin on
     /// it with `params`. With `verbose`, our roadmap plugins print their roadmap's size
@@ -368,6 +372,15 @@ impl Session {
         );
         let exact = self.param("search").unwrap_or(belief_defaults::SEARCH) == "exact";
         let pareto = exact && self.param("alternatives") != Some("cheapest");
+        let budget = self.collision_budget();
+        if self.stepwise() {
+            // Steps (plugins/belief's crate docs, "Steps"): every walk is a path of the task
+            // search; its dominance is exact at ε = 0 and under a collision budget.
+            let epsilon = self.epsilon();
+            return (epsilon > 0.0 && budget >= 1.0).then(|| format!(
+                "{name} answers navigation stepwise with ε = {epsilon}: the plan is proven within a factor (1 + ε)^H of the optimum among plans on the roadmap whose walks end within η / (1 + ε)^H, H the optimal plan's roadmap edges; pass `--param epsilon=0` for a proven optimum (slower)"
+            ));
+        }
         if !pareto {
             return dominance.then(|| {
                 format!(
@@ -375,11 +388,6 @@ impl Session {
                 )
             });
         }
-        let budget = self
-            .param("collision_probability")
-            .and_then(|v| v.parse::<f64>().ok())
-            .or(self.scenario.planner.collision_probability)
-            .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY);
         if budget < 1.0 {
             return Some(format!(
                 "{name}'s exact search runs with a collision budget (collision_probability = {budget}), whose risk allowance lets a label dominate a slightly riskier one, so its Pareto fronts may miss walks; pass `--param collision_probability=1` for a proven optimum"
@@ -412,6 +420,41 @@ impl Session {
         }
     }
 
+    /// Whether our config3/config4 answer navigation stepwise here (`alternatives=steps`,
+    /// the default of `search=exact`).
+    fn stepwise(&self) -> bool {
+        BELIEF_DOMINANCE_PLUGINS.contains(&self.info.name.as_str())
+            && self.param("search").unwrap_or(belief_defaults::SEARCH) == "exact"
+            && !matches!(self.param("alternatives"), Some("cheapest" | "pareto"))
+    }
+
+    /// The `epsilon` the belief plugins run with.
+    fn epsilon(&self) -> f64 {
+        self.param("epsilon")
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(belief_defaults::EPSILON)
+    }
+
+    /// The task search's slack for in-progress dominance ([`Options::step_slack`]): the
+    /// belief plugins' `epsilon` when they answer stepwise (their dominance relaxes Σ by
+    /// the same factor, and their crate docs prove the bound for both together), else 0.
+    pub fn step_slack(&self) -> f64 {
+        if self.stepwise() && self.collision_budget() >= 1.0 {
+            self.epsilon()
+        } else {
+            0.0
+        }
+    }
+
+    /// The belief plugins' collision budget (`collision_probability`, the scenario's, or
+    /// the default of their exact search); 1 or more: none.
+    fn collision_budget(&self) -> f64 {
+        self.param("collision_probability")
+            .and_then(|v| v.parse::<f64>().ok())
+            .or(self.scenario.planner.collision_probability)
+            .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY)
+    }
+
     /// Whether an optimum A* proves here ranges over every roadmap walk (config3/config4
     /// with exact Pareto fronts) rather than over the plugin's one motion per action.
     fn optimal_over_walks(&self) -> bool {
@@ -437,6 +480,10 @@ impl Session {
     ) -> Result<PlanRun, PlanError> {
         let clock = Instant::now();
         let metered = Metered::new(&self.attachment);
+        let options = &Options {
+            step_slack: self.step_slack(),
+            ..options.clone()
+        };
         let solved = tmpnav_task::solve(domain, problem, Some(&metered), options);
         let (task, result) = solved.map_err(|e| match e {
             tmpnav_task::SolveError::Ground(g) => PlanError::Input(g.to_string()),
@@ -492,7 +539,9 @@ impl Session {
             .time
             .saturating_sub(motion.min(result.stats.time));
         let optimal_among = (status == Status::Optimal).then(|| {
-            let over = if self.optimal_over_walks() {
+            let over = if self.optimal_over_walks() && self.stepwise() {
+                OPTIMAL_AMONG_STEPWISE_WALKS
+            } else if self.optimal_over_walks() {
                 OPTIMAL_AMONG_ROADMAP_WALKS
             } else {
                 OPTIMAL_AMONG_PLUGIN_ANSWERS

@@ -15,9 +15,10 @@
 //! (its floors, below, are the beliefs of walks that loop past a landmark first, so they
 //! are 3 to 50 times below what a plan from the start reaches).
 //!
-//! The pipeline runs with `search=exact`, `epsilon=0`, `pareto_ceiling=1.2` (each
-//! navigation action offers its Pareto front of walks up to 1.2 times its cheapest) and
-//! `collision_probability=1`: the collision budget is switched off, so a leg is feasible
+//! The pipeline runs with `search=exact`, `epsilon=0` and navigation answered edge by
+//! edge (`alternatives=steps`, the default; one check also with `alternatives=pareto`,
+//! `pareto_ceiling=1.2`: each navigation action offers its Pareto front of walks up to 1.2
+//! times its cheapest), and `collision_probability=1`: the collision budget is switched off, so a leg is feasible
 //! iff trace(Σ_goal) ≤ η, as in the paper's configuration 4; default task search (A*,
 //! LM-cut, the plugin's sound belief dominance on).
 //!
@@ -541,7 +542,7 @@ fn astar(
     (run.plan.metric, order, walks)
 }
 
-fn run_seed(problem: &Problem, seed: u64) -> Row {
+fn run_seed(problem: &Problem, seed: u64, answers: Answers) -> Row {
     let (scenario, map) = roadmap(seed);
     let region = |name: &str| map.region_index(name).unwrap();
     let cubicles: Vec<usize> = problem.cubicles.iter().map(|c| region(c)).collect();
@@ -557,7 +558,11 @@ fn run_seed(problem: &Problem, seed: u64) -> Row {
     );
 
     let clock = Instant::now();
-    let (cost, astar_order, walks) = astar(problem, seed, &[]);
+    let extra: &[(&str, &str)] = match answers {
+        Answers::Steps => &[],
+        Answers::Pareto => &[("alternatives", "pareto")],
+    };
+    let (cost, astar_order, walks) = astar(problem, seed, extra);
     let astar_secs = clock.elapsed().as_secs_f64();
     let astar_reevaluated = brute
         .evaluate(&start, &walks)
@@ -576,24 +581,36 @@ fn run_seed(problem: &Problem, seed: u64) -> Row {
     }
 }
 
-/// Seeds of the two-cubicle problem whose optimum takes a walk beyond the plugin's
-/// ceiling (measured): seed 24's first leg costs 0.000872660, 1.37 times the cheapest walk
-/// from s to c3 (0.000635731), above `pareto_ceiling` = 1.2. There A* is optimal among the
-/// plans it compares and above the brute force, which the check requires of them.
+/// Seeds of the two-cubicle problem whose optimum takes a walk beyond the Pareto
+/// alternatives' ceiling (measured): seed 24's first leg costs 0.000872660, 1.37 times the
+/// cheapest walk from s to c3 (0.000635731), above `pareto_ceiling` = 1.2. There A* over
+/// Pareto alternatives is optimal among the plans it compares and above the brute force,
+/// which the check requires of them; steps have no ceiling and must agree.
 const BEYOND_CEILING: &[(&str, u64)] = &[("c2c3", 24)];
 
-fn check(problem: &Problem, seeds: std::ops::RangeInclusive<u64>) {
+/// The plugin's navigation answers a check runs with.
+#[derive(Clone, Copy, PartialEq)]
+enum Answers {
+    /// `alternatives=steps` (the default of `search=exact`): edge by edge.
+    Steps,
+    /// `alternatives=pareto`: each action's Pareto front up to `pareto_ceiling`.
+    Pareto,
+}
+
+fn check(problem: &Problem, seeds: impl IntoIterator<Item = u64>, answers: Answers) {
     let mut table = String::new();
     let mut failures = 0;
     for seed in seeds {
-        let row = run_seed(problem, seed);
+        let row = run_seed(problem, seed, answers);
         // The motion parts (the collects are the same in every plan), so that the relative
         // 1e-6 is not diluted by the collects' 4 each.
         let fixed = COLLECT_COST * problem.cubicles.len() as f64;
         let agree = close(row.brute.cost - fixed, row.astar - fixed);
         // A plan is a real plan, so A* is never below the brute force; above it only
         // where the optimum lies beyond the ceiling.
-        let beyond = BEYOND_CEILING.contains(&(problem.name, seed)) && row.astar > row.brute.cost;
+        let beyond = answers == Answers::Pareto
+            && BEYOND_CEILING.contains(&(problem.name, seed))
+            && row.astar > row.brute.cost;
         failures += usize::from(!agree && !beyond);
         writeln!(
             table,
@@ -626,21 +643,37 @@ fn check(problem: &Problem, seeds: std::ops::RangeInclusive<u64>) {
     assert_eq!(failures, 0, "A* differs from the brute force:\n{table}");
 }
 
-/// A* (config4, exact, ε = 0, Pareto alternatives up to 1.2 times the cheapest) equals
-/// the brute force on 30 seeds, two cubicles, except [`BEYOND_CEILING`]. With one answer
-/// per navigation action (the cheapest walk for its start belief, `alternatives=cheapest`)
-/// A* was above the brute force on 9 of the 30 seeds (17 of 30 with three cubicles): there
+/// A* (config4, exact, ε = 0, navigation answered edge by edge: `alternatives=steps`)
+/// equals the brute force on 30 seeds, two cubicles, seed 24 included. With one answer per
+/// navigation action (the cheapest walk for its start belief, `alternatives=cheapest`) A*
+/// was above the brute force on 9 of the 30 seeds (17 of 30 with three cubicles): there
 /// the optimum takes a costlier leg whose goal belief makes a later leg cheaper.
 #[test]
 fn config4_astar_equals_brute_force_with_two_cubicles() {
-    check(&problem("c2c3", &["c2", "c3"]), SEEDS);
+    check(&problem("c2c3", &["c2", "c3"]), SEEDS, Answers::Steps);
 }
 
-/// As [`config4_astar_equals_brute_force_with_two_cubicles`], with three cubicles, on the
-/// first ten seeds (30 took two minutes of `cargo xtask test`; all 30 agreed when run).
+/// As [`config4_astar_equals_brute_force_with_two_cubicles`], with three cubicles, on all
+/// 30 seeds.
 #[test]
 fn config4_astar_equals_brute_force_with_three_cubicles() {
-    check(&problem("c1c2c3", &["c1", "c2", "c3"]), 1..=10);
+    check(
+        &problem("c1c2c3", &["c1", "c2", "c3"]),
+        SEEDS,
+        Answers::Steps,
+    );
+}
+
+/// A* over the Pareto alternatives (`alternatives=pareto`, ε = 0, `pareto_ceiling` 1.2)
+/// equals the brute force except where the optimum lies beyond the ceiling
+/// ([`BEYOND_CEILING`]), on the first ten seeds and seed 24.
+#[test]
+fn config4_astar_over_pareto_alternatives_equals_brute_force_below_the_ceiling() {
+    check(
+        &problem("c2c3", &["c2", "c3"]),
+        (1..=10).chain([24]),
+        Answers::Pareto,
+    );
 }
 
 /// The model half of the oracle, which runs today: on every seed, the cost of A*'s plan
@@ -703,6 +736,44 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
         .unwrap();
         eprintln!("{}", table.lines().last().unwrap_or_default());
     }
+    assert_eq!(failures, 0, "{table}");
+}
+
+/// The default ε (0.1, what `--motion-search exact` ships) stays within its stated bound:
+/// A* over steps at ε = 0.1 (no collision budget, as in the bound) costs at most
+/// `(1.1)^H` times A* at ε = 0, `H` the roadmap edges of the ε = 0 plan, and never less
+/// (both are real plans). With the default collision budget the walks compare exactly
+/// (the plugin docs, "Steps"), so there the default ε must give the ε = 0 cost itself.
+#[test]
+fn config4_default_epsilon_stays_within_its_bound() {
+    let problem = problem("c2c3-eps", &["c2", "c3"]);
+    let fixed = COLLECT_COST * problem.cubicles.len() as f64;
+    let mut table = String::new();
+    let mut failures = 0;
+    for seed in 1..=10u64 {
+        let (exact, _, walks) = astar(&problem, seed, &[]);
+        let edges: usize = walks.iter().map(|w| w.len().saturating_sub(1)).sum();
+        let (relaxed, _, _) = astar(&problem, seed, &[("epsilon", "0.1")]);
+        let (budgeted, _, _) = astar(
+            &problem,
+            seed,
+            &[("epsilon", "0.1"), ("collision_probability", "0.999")],
+        );
+        let (budgeted_exact, _, _) = astar(&problem, seed, &[("collision_probability", "0.999")]);
+        let bound = (exact - fixed) * 1.1f64.powi(edges as i32);
+        let ok = relaxed - fixed >= (exact - fixed) * (1.0 - 1e-9)
+            && relaxed - fixed <= bound * (1.0 + 1e-9)
+            && close(budgeted - fixed, budgeted_exact - fixed);
+        failures += usize::from(!ok);
+        writeln!(
+            table,
+            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges), eps 0.1 {relaxed:.9} (bound {:.9}), with a budget eps 0.1 {budgeted:.9} eps 0 {budgeted_exact:.9}: {}",
+            bound + fixed,
+            if ok { "ok" } else { "FAIL" }
+        )
+        .unwrap();
+    }
+    eprintln!("{table}");
     assert_eq!(failures, 0, "{table}");
 }
 

@@ -19,7 +19,7 @@ use tmpnav_world::{Observations as ObservationMode, RegionKind, Scenario};
 
 use crate::CostKind;
 use crate::params::{Params, SearchMode};
-use crate::state::BeliefState;
+use crate::state::{BeliefState, InProgress};
 
 /// The estimator the searches propagate beliefs with: the Belief Roadmap's edge transfer
 /// for maximum-likelihood observations (one product per edge), the step-by-step EKF for
@@ -954,6 +954,24 @@ impl Engine {
             .map(Some),
             CostKind::PathLength | CostKind::StraightLine => Ok(None),
         }
+    }
+
+    /// Whether in-progress walk `a` dominates `b` at their common node within the factor
+    /// `scale` by their covariances, through the turn onto every outgoing edge when they
+    /// arrived over different edges ([`CostFloors::arrivals_dominate`]); no without the
+    /// floors (steps do not run without them).
+    pub fn walk_dominates(&self, a: &InProgress, b: &InProgress, scale: f64) -> bool {
+        let Some(floors) = &self.floors else {
+            return false;
+        };
+        a.at.node == b.at.node
+            && floors.arrivals_dominate(
+                &self.roadmap,
+                a.at.node,
+                (a.arrival, &a.at.belief.cov),
+                (b.arrival, &b.at.belief.cov),
+                scale,
+            )
     }
 
     /// A label for a node: `c4#2` for the second instantiation of `c4`.

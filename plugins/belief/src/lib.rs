@@ -74,6 +74,58 @@
 //! [`tmpnav_prm::FrontCeiling`]). The host's `tmpnav_request.ceiling` can lower that
 //! bound. A capped search warns on stderr, and its front is then the best found.
 //!
+//! # Steps (`evaluate_steps`, ABI 1.2; `alternatives=steps`, the default of `search=exact`)
+//!
+//! Configurations 3 and 4 answer a navigation action one roadmap edge at a time
+//! ([`steps`]): from the action's start belief, or from an in-progress walk's state
+//! ([`state::InProgress`]: the belief at the walk's node, its arrival edge, start node,
+//! edges driven, cost and collision risk so far), one step per outgoing edge within the
+//! collision budget (the walk one edge further, `external` = the cost so far), and, once
+//! an edge was driven, at an instantiation of the target within η, the step that ends the
+//! action (`external` = the walk's cost with its terminal term, `bound` = trace(Σ)). The
+//! task search makes every step a node, so it runs the motion search itself: one open list
+//! for every action and start belief, with duplicate detection and dominance across them,
+//! where the per-action searches ran one label search per task state and action. A host
+//! older than ABI 1.2 never asks for steps and gets the Pareto alternatives instead.
+//!
+//! In-progress states compare (`dominates`) when they are at the same node (and walk
+//! start, for configuration 3 whose terminal term reads it), with a risk so far no larger,
+//! and `Σ_a ⪯ (1 + ε)·Σ_b`, after the turn onto every outgoing edge when they arrived
+//! over different edges ([`tmpnav_prm::CostFloors::arrivals_dominate`], the exact search's
+//! rule); `tmpnav plan` gives the task search the same ε as its cost slack for these nodes
+//! (`g_a ≤ (1 + ε)·g_b`, `tmpnav_task::search::Options::step_slack`). With a collision
+//! budget both comparisons are exact (ε = 0), for the reason in (3) below. Their state keys
+//! leave out the cost so far (the planner's g), the arrival edge and the edge count (which
+//! only tighten the remaining bound), so equal walks merge.
+//!
+//! **Theorem (steps).** With maximum-likelihood observations and no capped search (steps
+//! have no label cap; the task search's own limits apply), A* over the steps with an
+//! admissible task heuristic returns, at ε = 0, a plan of least cost among all plans whose
+//! navigation actions take any walk of at least one edge on the roadmap that ends within η
+//! (and, with a collision budget, whose every action's summed edge risk is within it); at
+//! ε > 0 without a budget, one within `(1 + ε)^H` of that optimum among plans whose walks
+//! end within `η / (1 + ε)^H`, `H` the optimal plan's roadmap edges. (With a budget the
+//! walks compare exactly, whatever ε: see (3).)
+//! *Proof.* (1) The steps from a state are exactly the moves of the exact search's labels,
+//! so the plans of the stepwise task are the task's plans with one such walk per
+//! navigation action, at the cost the per-action searches give it. (2) An in-progress
+//! node's g is its prefix's cost without the action's end terms, which are non-negative,
+//! and its remaining bound is a start-independent cost floor
+//! ([`tmpnav_prm::CostFloors::to_go_after`], 0 at an instantiation), admissible; the task
+//! search's argument (`tmpnav_task`'s `stepwise.rs`) then keeps A*'s invariant. (3) A
+//! pruned in-progress node `b` has a kept `a` of the same facts and action at the same
+//! node: by the EKF's monotonicity in the Loewner order (part (1) of the dominance theorem
+//! below), every continuation of `b`'s walk and of the plan after it is available from `a`
+//! (after the turn onto its first edge, or ending here), feasible when it is from `b` (η
+//! and the risks are monotone in Σ; `a`'s risk so far is no larger), at no greater cost
+//! when ε = 0. With ε > 0 each pruning costs at most the factor `1 + ε` in g and in Σ,
+//! once per step of the optimal plan (the argument of `tmpnav_prm`'s exact search, part
+//! (ii)). With a collision budget and ε > 0 a representative's risk could exceed the
+//! budget where the pruned walk's did not (the risk is not subhomogeneous in Σ), so walks
+//! then compare exactly (`dominates` ignores ε, and `tmpnav plan` passes no cost slack). (4) Completed states compare as the dominance theorem below says; with steps
+//! every walk of every later action is available from either state, so its part (2) needs
+//! no Pareto front. ∎
+//!
 //! # Dominance (`dominates`, `dominance_key`), and why it is sound where it is given
 //!
 //! `a` dominates `b` means every continuation from `a` is feasible when it is from `b`
@@ -324,14 +376,17 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         // for states that share them (in progress: and the walk's start, when the cost's
         // terminal term reads it).
         BeliefState::check_node(state, self.engine.roadmap.nodes.len())?;
-        let mut key = state[..PLACE_LEN].to_vec();
         if state.len() == STEP_STATE_LEN {
+            // A walk in progress compares with the walks at its node whatever edge they
+            // arrived over (through the turns onto the node's edges).
+            let mut key = state[..8].to_vec();
             key.push(1);
             if self.terminal_reads_start() {
                 key.extend_from_slice(&state[STATE_LEN + 8..STATE_LEN + 16]);
             }
+            return Ok(key);
         }
-        Ok(key)
+        Ok(state[..PLACE_LEN].to_vec())
     }
 
     fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {
@@ -476,10 +531,11 @@ impl<C: Configuration> BeliefPlugin<C> {
         C::KIND == CostKind::DistanceAndUncertainty
     }
 
-    /// Dominance between in-progress walks (`alternatives=steps`): the same node, mean
-    /// (and start, where the terminal term reads it), a risk so far no larger, and
-    /// `Σ_a ⪯ (1 + ε)·Σ_b`. Offered whatever `dominance` says: it is the motion search's
-    /// own pruning (the exact search's, without its cross-arrival comparison), which
+    /// Dominance between in-progress walks (`alternatives=steps`): the same node (and
+    /// start, where the terminal term reads it), a risk so far no larger, and
+    /// `Σ_a ⪯ (1 + ε)·Σ_b`, after the turn onto every outgoing edge when they arrived
+    /// over different edges ([`Engine::walk_dominates`]). Offered whatever `dominance`
+    /// says: it is the motion search's own pruning (the exact search's), which
     /// `dominance` never switched off. A completed state never dominates an in-progress
     /// one or the reverse (the planner does not compare them).
     fn walk_dominates(&self, a: &[u8], b: &[u8]) -> Result<Option<bool>, String> {
@@ -488,15 +544,38 @@ impl<C: Configuration> BeliefPlugin<C> {
         if a.len() != b.len() {
             return Ok(Some(false));
         }
-        let (a, b) = (InProgress::decode(a, n, e)?, InProgress::decode(b, n, e)?);
-        let same_place = a.at.node == b.at.node
-            && a.at.belief.mean == b.at.belief.mean
-            && (!self.terminal_reads_start() || a.leg_start == b.leg_start);
-        if !same_place || a.risk > b.risk {
+        // With a collision budget the walks compare exactly: a representative within ε
+        // could exceed the budget where the walk it pruned did not (the risk is not
+        // subhomogeneous in Σ), so ε would bound nothing (crate docs, "Steps").
+        let scale = if self.budgeted() {
+            1.0
+        } else {
+            1.0 + self.engine.params.epsilon
+        };
+        // The planner asks this millions of times, mostly of walks a trace already tells
+        // apart (trace is monotone in the Loewner order), so that is read off the bytes
+        // first; the full decode, with its checks, is for the pairs that remain.
+        let word = |bytes: &[u8], i: usize| {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(&bytes[8 * i..8 * i + 8]);
+            f64::from_le_bytes(w)
+        };
+        // Covariance entries (0,0), (1,1), (2,2) are words 4, 8 and 12; the risk is the
+        // last word.
+        let trace = |bytes: &[u8]| word(bytes, 4) + word(bytes, 8) + word(bytes, 12);
+        let risk = |bytes: &[u8]| word(bytes, STEP_STATE_LEN / 8 - 1);
+        if a.len() == STEP_STATE_LEN
+            && (a[..8] != b[..8] || trace(a) > scale * trace(b) || risk(a) > risk(b))
+        {
+            BeliefState::check_node(a, n)?;
+            BeliefState::check_node(b, n)?;
             return Ok(Some(false));
         }
-        let scaled = b.at.belief.cov * (1.0 + self.engine.params.epsilon);
-        Ok(Some(tmpnav_prm::loewner_le(&a.at.belief.cov, &scaled, 0.0)))
+        let (a, b) = (InProgress::decode(a, n, e)?, InProgress::decode(b, n, e)?);
+        if (self.terminal_reads_start() && a.leg_start != b.leg_start) || a.risk > b.risk {
+            return Ok(Some(false));
+        }
+        Ok(Some(self.engine.walk_dominates(&a, &b, scale)))
     }
 
     /// Whether navigation actions answer with their Pareto fronts (also the answer of

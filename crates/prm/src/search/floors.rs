@@ -123,6 +123,45 @@ impl CostFloors {
         self
     }
 
+    /// Whether a walk that reached `node` over edge `arrival_a` with covariance `cov_a`
+    /// dominates one that reached it over `arrival_b` with `cov_b`, within the factor
+    /// `scale` ≥ 1: `Σ_a ⪯ scale·Σ_b`, and, when the arrivals differ, also
+    /// `Σ_a + T_a(e) ⪯ scale·(Σ_b + T_b(e))` after the turn onto every outgoing edge `e`
+    /// (the exact search's rule, `exact.rs`: after the turn both walks drive `e` from the
+    /// same pose, so their futures compare). Walks over different edges compare only when
+    /// the turn noises are known ([`CostFloors::with_turns`] with an estimator of additive
+    /// turn noise); otherwise the answer is no.
+    pub fn arrivals_dominate(
+        &self,
+        roadmap: &Roadmap,
+        node: NodeId,
+        (arrival_a, cov_a): (crate::EdgeId, &nalgebra::Matrix3<f64>),
+        (arrival_b, cov_b): (crate::EdgeId, &nalgebra::Matrix3<f64>),
+        scale: f64,
+    ) -> bool {
+        if !super::loewner_le(cov_a, &(cov_b * scale), 0.0) {
+            return false;
+        }
+        if arrival_a == arrival_b {
+            return true;
+        }
+        let Some(turns) = &self.turns else {
+            return false;
+        };
+        let (Some(ta), Some(tb)) = (turns.get(arrival_a), turns.get(arrival_b)) else {
+            return false;
+        };
+        let full = |t: &Sym3| {
+            let [xx, xy, xt, yy, yt, tt] = t.0;
+            nalgebra::Matrix3::new(xx, xy, xt, xy, yy, yt, xt, yt, tt)
+        };
+        roadmap.outgoing[node].len() == ta.len()
+            && ta.len() == tb.len()
+            && ta.iter().zip(tb).all(|(ta, tb)| {
+                super::loewner_le(&(cov_a + full(ta)), &((cov_b + full(tb)) * scale), 0.0)
+            })
+    }
+
     /// These floors with the tighter ones that know a walk's last edge and its number of
     /// edges (module `history.rs`: a walk's covariance is never back at zero), which the
     /// exact search prunes and orders its labels with. They cost a few propagations per

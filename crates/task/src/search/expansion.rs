@@ -292,9 +292,10 @@ impl Search<'_> {
     }
 
     /// Whether a stored node of `state` and dominance class `class`, no costlier than
-    /// `g`, has an attachment state that dominates `att` (`in_progress`: among the nodes
-    /// of a stepwise action, whose dominance is switched off on its own). The first "cannot
-    /// tell" switches that dominance off.
+    /// `g` (in progress: no costlier than `(1 + step_slack)·g`), has an attachment state
+    /// that dominates `att` (`in_progress`: among the nodes of a stepwise action, whose
+    /// dominance is switched off on its own). The first "cannot tell" switches that
+    /// dominance off.
     pub(super) fn dominated(
         &mut self,
         state: &crate::task::State,
@@ -306,11 +307,20 @@ impl Search<'_> {
         let Some(a) = self.attachment else {
             return Ok(false);
         };
-        for m in self.registry.no_costlier_than(state, class, g) {
+        // In-progress nodes compare within the slack (see `Options::step_slack`).
+        let limit = if in_progress {
+            g * (1.0 + self.options.step_slack)
+        } else {
+            g
+        };
+        for m in self.registry.no_costlier_than(state, class, limit) {
             let other = &self.registry.nodes[m];
-            if other.g <= g && other.progress.is_some() == in_progress {
+            if other.g <= limit && other.progress.is_some() == in_progress {
                 match a.dominates(&other.att, att)? {
-                    Some(true) => return Ok(true),
+                    Some(true) => {
+                        self.registry.note_pruner(state, class, m);
+                        return Ok(true);
+                    }
                     Some(false) => {}
                     None => {
                         if in_progress {

@@ -174,6 +174,15 @@ pub struct Options {
     /// The satisficing searches (GBFS, lazy GBFS) also pop from a type-based exploration
     /// queue (Xie et al.'s type-based exploration over `(h, g)`), drawn with this seed; `None`: they do not.
     pub exploration: Option<u64>,
+    /// Relative cost slack of the dominance between in-progress nodes of stepwise actions
+    /// (≥ 0; 0: exact): a stored node prunes a new one when the attachment says its state
+    /// dominates and its g is at most `(1 + step_slack)` times the new one's. Each such
+    /// pruning along an optimal plan costs at most that factor, so with an attachment whose
+    /// own dominance relaxes by the same factor (the belief plugins' `epsilon`) the plan is
+    /// within `(1 + step_slack)^H` of the optimum, `H` the number of steps (the proof is
+    /// the belief plugins' crate docs'). `tmpnav plan` sets it to the belief plugins'
+    /// `epsilon`.
+    pub step_slack: f64,
 }
 
 /// The function behind a [`PlanHook`].
@@ -201,6 +210,7 @@ impl Default for Options {
             on_plan: None,
             lazy_calls: true,
             exploration: Some(0),
+            step_slack: 0.0,
         }
     }
 }

@@ -82,6 +82,9 @@ fn core_hash(hasher: &RandomState, state: &State, dominance_key: &[u8]) -> u64 {
 struct DominanceGroup {
     representative: usize,
     by_cost: Vec<(f64, usize)>,
+    /// The node that pruned a new node of this group most recently: tried first, since
+    /// one good state prunes many (it changes which node prunes, never whether one does).
+    last_pruner: Option<usize>,
 }
 
 impl DominanceGroup {
@@ -177,8 +180,26 @@ impl Registry {
                     n.state == *state && n.dominance_key == class
                 })
             })
-            .map(|group| group.no_costlier_than(g).collect())
+            .map(|group| {
+                let mut ids: Vec<usize> = group.no_costlier_than(g).collect();
+                if let Some(p) = group.last_pruner
+                    && let Some(at) = ids.iter().position(|&i| i == p)
+                {
+                    ids[..=at].rotate_right(1);
+                }
+                ids
+            })
             .unwrap_or_default()
+    }
+
+    /// Remember that `pruner` pruned a new node of `state` and dominance class `class`.
+    pub(super) fn note_pruner(&mut self, state: &State, class: &[u8], pruner: usize) {
+        let core = core_hash(&self.hasher, state, class);
+        if let Some(groups) = self.by_core.get_mut(&core)
+            && let Some(group) = same_state(groups, &self.nodes, state, class)
+        {
+            group.last_pruner = Some(pruner);
+        }
     }
 
     /// Store a new node (not a duplicate) and index it; returns its id.
@@ -200,6 +221,7 @@ impl Registry {
             None => groups.push(DominanceGroup {
                 representative: new_id,
                 by_cost: vec![(g, new_id)],
+                last_pruner: None,
             }),
         }
         new_id

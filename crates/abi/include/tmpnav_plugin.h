@@ -80,8 +80,16 @@
  * facts and action through dominance_key() and dominates(). The weighted cost of the
  * values (the request's weights) is the cost so far and never decreases from a step to
  * the next; remaining_bound bounds what is still to come from below (admissibly: the
- * search's heuristic counts on it). The same call gives the same steps in the same order,
- * with or without motion plans asked for. With want_motion_plans each step
+ * search's heuristic counts on it; INFINITY where the action cannot end from there). The
+ * host shares a walk in progress among the calls of one action from one start that differ
+ * in their target, and among starts whose actions end alike (the office's goto_region
+ * towards c6 from s and from c4): it asks the steps of an in-progress state under any of
+ * those calls, so the steps in progress (their states and values) must not depend on the
+ * call's arguments; only which steps finish, their values and the remaining bounds may
+ * (the host checks that they agree, and keeps what a walk needs of its start in its
+ * state). A plan records a step by its position among the steps of its kind (in progress,
+ * or finished) answered from its state. The same call gives the same steps in the same
+ * order, with or without motion plans asked for. With want_motion_plans each step
  * carries the motion of that step alone, which the host concatenates along the plan. A
  * plugin that answers a call stepwise (stepwise = 1) answers every in-progress state of
  * it stepwise; one that answers stepwise = 0 sends the host to evaluate_alternatives()
@@ -272,7 +280,8 @@ typedef struct tmpnav_step {
                                     With want_motion_plans, the motion of this step alone */
     double remaining_bound;      /* admissible lower bound on the weighted cost (request's
                                     weights) the action still adds after this step; 0
-                                    when finished; finite and non-negative */
+                                    when finished; non-negative, INFINITY where the
+                                    action cannot end from there */
     uint8_t finished;            /* 1: the action ends with this step; 0: it continues
                                     from outcome.state */
 } tmpnav_step;

@@ -164,7 +164,7 @@ pub struct Step {
     /// The motion of this step alone (needed when the request asks for motion plans).
     pub motion_plan: Option<MotionPlan>,
     /// An admissible lower bound on the weighted cost the action still adds after this
-    /// step (0 when finished).
+    /// step (0 when finished; `f64::INFINITY` where the action cannot end from there).
     pub remaining_bound: f64,
     /// Whether the action ends with this step.
     pub finished: bool,
@@ -247,8 +247,11 @@ pub trait MotionCostPlugin: Sized + Send + Sync + 'static {
     /// The next steps of `call`'s action (ABI 1.2), or `None` (the default) when this
     /// call is not planned stepwise: the host then asks [`Self::evaluate_alternatives`].
     /// The call's state is the one the action starts from or an in-progress step's state
-    /// this plugin returned for the same call; answer every in-progress state of a call
-    /// stepwise once its start is.
+    /// this plugin returned for a call of the same action; answer every in-progress state
+    /// of a call stepwise once its start is. The host shares walks between the calls of
+    /// one start towards different targets and between starts whose actions end alike, so
+    /// the steps in progress must not depend on the call's arguments (only the finished
+    /// steps and the remaining bounds may; the header says more).
     fn evaluate_steps(
         &self,
         call: &Call<'_>,

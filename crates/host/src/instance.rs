@@ -601,10 +601,10 @@ impl PluginAttachment {
             };
             let bound = step.remaining_bound;
             if outcome.feasible {
-                if !bound.is_finite() || bound < 0.0 {
+                if bound.is_nan() || bound < 0.0 {
                     return Err(at(format!(
-                        "returned remaining_bound = {bound}, which must be finite and \
-                         non-negative"
+                        "returned remaining_bound = {bound}, which must be non-negative \
+                         (or infinite where the action cannot end)"
                     )));
                 }
                 if finished && bound != 0.0 {

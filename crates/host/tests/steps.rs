@@ -179,7 +179,7 @@ fn broken_step_sets_are_errors_naming_evaluate_steps_and_are_still_freed() {
         ),
         (
             "FAULT_NEGATIVE_REMAINING",
-            "step 0: returned remaining_bound = -1, which must be finite and non-negative",
+            "step 0: returned remaining_bound = -1, which must be non-negative (or infinite where the action cannot end)",
         ),
         (
             "FAULT_FINISHED_REMAINING",
@@ -374,7 +374,7 @@ fn a_rust_plugin_answers_steps_through_the_sdk() {
             .unwrap_err()
             .to_string(),
         "attachment `fixture-rust` failed in `evaluate_steps`: (goto_region s a): step 0: \
-         returned remaining_bound = -0.5, which must be finite and non-negative"
+         returned remaining_bound = -0.5, which must be non-negative (or infinite where the action cannot end)"
     );
 
     // A panic in the new entry point is an error, like in the others.

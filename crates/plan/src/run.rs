@@ -700,13 +700,17 @@ impl Session {
                     op.display_name()
                 ))
             };
-            let Some(step) = steps.as_ref().and_then(|s| s.get(t.index)) else {
+            let last = k + 1 == taken.len();
+            // Positions count among the steps of their kind (`StepTaken::index`).
+            let Some(step) = steps
+                .as_ref()
+                .and_then(|s| s.iter().filter(|s| s.finished == last).nth(t.index))
+            else {
                 return Err(differently(format!(
                     "step {} of call {k} is missing",
                     t.index
                 )));
             };
-            let last = k + 1 == taken.len();
             if !step.feasible || step.finished != last || (last && step.values != values) {
                 return Err(differently(format!(
                     "step {} of call {k}: feasible {}, finished {}, values {:?}; the search had values {values:?}",

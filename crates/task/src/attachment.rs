@@ -168,11 +168,15 @@ pub struct Step {
     /// step's names the goal instantiation and may have no waypoint beyond its start).
     pub motion_plan: Option<MotionPlan>,
     /// A lower bound on the weighted cost the action still adds after this step (0 when
-    /// finished): admissible, the search's heuristic counts on it.
+    /// finished; ∞ where the action cannot end from there): admissible, the search's
+    /// heuristic counts on it.
     pub remaining_bound: f64,
     /// Whether the action ends with this step.
     pub finished: bool,
 }
+
+// A plan records each step by its position among the steps of its kind (in progress, or
+// finished) answered from its state: see `tmpnav_task::search::StepTaken`.
 
 /// A failure inside an attachment. Distinct from an infeasible answer: an error is a
 /// fault (a plugin bug, a bad parameter) and stops the planner with a report.
@@ -282,7 +286,14 @@ pub trait Attachment: Send + Sync {
     /// plan this call stepwise (the planner then asks [`Attachment::evaluate_alternatives`]).
     ///
     /// `call.state` is the state the action starts from, or the state of an in-progress
-    /// [`Step`] this attachment returned for the same action and arguments. The planner
+    /// [`Step`] this attachment returned for a call of the same action from the same
+    /// start: the planner shares a walk in progress among the operators of one action that
+    /// were applicable where it started and differ only in their own trigger (the same
+    /// walk towards every target), and among starts whose actions end alike (a walk towards
+    /// c6 from s and from c4), so the steps in progress (their states and values) must not
+    /// depend on the call's arguments: only which steps finish, their values, and the
+    /// remaining bounds may (the planner checks that they agree). Whether an action is
+    /// stepwise must not depend on the state. The planner
     /// makes every feasible step a search node: a finished one applies the action with the
     /// step's values; one in progress is a node whose only successors are the next steps
     /// of the same call, compared with other in-progress nodes of the same facts and

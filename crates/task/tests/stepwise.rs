@@ -335,8 +335,13 @@ fn check_walks(att: &Lantern, task: &Task, plan: &Plan) -> usize {
                 is_heuristic: false,
             };
             let steps = att.evaluate_steps(&call, &request).unwrap().unwrap();
-            let answer = &steps[taken.index];
             let last = i + 1 == step.steps.len();
+            // Positions count among the steps of their kind.
+            let answer = steps
+                .iter()
+                .filter(|s| s.finished == last)
+                .nth(taken.index)
+                .unwrap();
             assert_eq!(answer.finished, last);
             if last {
                 assert_eq!(&answer.values, values);

@@ -187,7 +187,12 @@ pub struct Engine {
     /// Threads of the engine's own parallel work (roadmap build, edge preparation, cost
     /// floors): the host's `tmpnav.threads`, else every core. Results do not depend on it.
     threads: usize,
+    /// Unique in the process: keys the steps' per-thread cache ([`crate::steps`]).
+    id: u64,
 }
+
+/// The next [`Engine`]'s id.
+static NEXT_ENGINE_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 impl Engine {
     /// Parses the scenario, applies the parameters, builds the roadmap and its estimator
@@ -283,6 +288,7 @@ impl Engine {
             fronts: Mutex::new(HashMap::new()),
             stats: Mutex::new(EngineStats::default()),
             threads,
+            id: NEXT_ENGINE_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         };
         engine.floors = engine.cost_floors()?;
         engine.lower = engine.lower_bounds();
@@ -935,6 +941,7 @@ impl Engine {
             floors,
             eta: self.params.planner.eta,
             budget: collision_budget(self.kind, &self.params),
+            engine_id: self.id,
         };
         let label = |v: NodeId| self.node_label(v);
         match self.kind {

@@ -11,12 +11,18 @@
 //!   within the budget: the walk one edge further, in progress, with the belief propagated
 //!   over `e`, the cost so far plus `e`'s arrival cost as `external` (and 0 as `bound`),
 //!   and as remaining bound the cost floor from `e`'s head to the region
-//!   ([`CostFloors::to_go_after`], 0 at an instantiation), weighted by the request.
+//!   ([`CostFloors::to_go_after`], 0 at an instantiation, ∞ where no walk reaches it),
+//!   weighted by the request. The walks on do not depend on the target (the planner shares
+//!   them between the actions of one start, `tmpnav_task`'s `stepwise.rs`); only the
+//!   finished step and the remaining bounds do.
 //!
 //! These are exactly the moves of the exact search's labels (`tmpnav_prm`'s `exact.rs`),
 //! so the walks a stepwise action can take are every walk of at least one edge that ends
 //! at an instantiation within η and within the budget, each at the cost the exact search
 //! gives it.
+
+use std::cell::RefCell;
+use std::rc::Rc;
 
 use tmpnav_ekf::Belief;
 use tmpnav_prm::{CostFloors, MotionCost, NodeId, Prepared, Roadmap};
@@ -36,6 +42,9 @@ pub struct StepContext<'a, E: tmpnav_ekf::Estimator> {
     pub eta: f64,
     /// The collision budget per action (∞ for none).
     pub budget: f64,
+    /// An id of the engine, unique in the process (the per-thread cache of moves is keyed
+    /// by it).
+    pub engine_id: u64,
 }
 
 /// The steps from `state` (an action's start state or an in-progress one) towards region
@@ -94,13 +103,10 @@ pub fn steps<E: tmpnav_ekf::Estimator>(
             finished: true,
         });
     }
-    for &e in &roadmap.outgoing[node] {
+    let moves = moves_from(context, node, &belief, &state[..STATE_LEN]);
+    for &(e, next, edge_risk) in moves.iter() {
         let edge = &roadmap.edges[e];
-        let risk = if context.budget.is_finite() {
-            walk.risk + context.prepared.risk(roadmap, &belief, e)
-        } else {
-            0.0
-        };
+        let risk = walk.risk + edge_risk;
         if risk > context.budget {
             continue; // no continuation lowers the risk
         }
@@ -111,10 +117,6 @@ pub fn steps<E: tmpnav_ekf::Estimator>(
             let level = usize::try_from(driven).unwrap_or(usize::MAX);
             context.floors.to_go_after(target, edge.to, e, level)
         };
-        if !floor.is_finite() {
-            continue; // the region cannot be reached from there
-        }
-        let next = context.prepared.propagate(roadmap, &belief, e);
         let so_far = walk.cost + cost.arrival(edge.length(), &next);
         let reached = InProgress {
             at: BeliefState {
@@ -135,11 +137,63 @@ pub fn steps<E: tmpnav_ekf::Estimator>(
                 instantiation: String::new(),
                 waypoints: vec![here.clone(), waypoint(edge.to, &next)],
             }),
-            remaining_bound: weight * floor.max(0.0),
+            // ∞ where the region cannot be reached from there; a zero weight claims 0.
+            remaining_bound: if weight == 0.0 {
+                0.0
+            } else {
+                weight * floor.max(0.0)
+            },
             finished: false,
         });
     }
     Ok(out)
+}
+
+/// One edge out of a node: the edge, the belief propagated over it, and its collision
+/// risk from the belief at its tail (0 without a budget).
+type Move = (usize, Belief, f64);
+
+/// The engine's id, a belief's bytes, and the moves from it.
+type CachedMoves = (u64, Vec<u8>, Rc<[Move]>);
+
+thread_local! {
+    /// The moves from the last belief asked on this thread, with the roadmap they belong
+    /// to and the belief's bytes: the planner asks the steps of one in-progress state once
+    /// per action that shares the walk (every target of one start), in a row, and the
+    /// moves do not depend on the target.
+    static LAST_MOVES: RefCell<Option<CachedMoves>> = const { RefCell::new(None) };
+}
+
+/// The moves out of `node` from `belief` (whose encoded bytes are `key`), computed once
+/// for consecutive calls from the same belief.
+fn moves_from<E: tmpnav_ekf::Estimator>(
+    context: &StepContext<'_, E>,
+    node: NodeId,
+    belief: &Belief,
+    key: &[u8],
+) -> Rc<[Move]> {
+    let roadmap = context.roadmap;
+    let map_id = context.engine_id;
+    if let Some(hit) = LAST_MOVES.with_borrow(|last| {
+        last.as_ref()
+            .filter(|(id, bytes, _)| *id == map_id && bytes.as_slice() == key)
+            .map(|(_, _, moves)| Rc::clone(moves))
+    }) {
+        return hit;
+    }
+    let moves: Rc<[Move]> = roadmap.outgoing[node]
+        .iter()
+        .map(|&e| {
+            let risk = if context.budget.is_finite() {
+                context.prepared.risk(roadmap, belief, e)
+            } else {
+                0.0
+            };
+            (e, context.prepared.propagate(roadmap, belief, e), risk)
+        })
+        .collect();
+    LAST_MOVES.with_borrow_mut(|last| *last = Some((map_id, key.to_vec(), Rc::clone(&moves))));
+    moves
 }
 
 fn waypoint(node: NodeId, belief: &Belief) -> Waypoint {

@@ -30,6 +30,9 @@ pub(super) struct Search<'a> {
     pub(super) use_step_dominance: bool,
     /// Per operator: whether the attachment plans it stepwise (`None`: not asked yet).
     pub(super) stepwise: Vec<Option<bool>>,
+    /// Per operator: its end class, which decides the in-progress nodes it shares
+    /// ([`super::stepwise::end_classes`]).
+    pub(super) end_class: Vec<u32>,
     pub(super) use_preferred: bool,
     /// Deferred evaluation ([`SearchKind::LazyGreedy`]).
     pub(super) lazy: bool,
@@ -162,6 +165,7 @@ pub fn search(
         use_dominance: attachment.is_some(),
         use_step_dominance: attachment.is_some(),
         stepwise: vec![None; task.operators.len()],
+        end_class: super::stepwise::end_classes(task),
         use_preferred,
         lazy: options.search == SearchKind::LazyGreedy,
         lazy_calls: options.lazy_calls && !deferrable.is_empty(),
@@ -236,6 +240,20 @@ pub fn search(
 
     loop {
         if let Some(limit) = s.limit_reached(started) {
+            if std::env::var_os("TMPNAV_DEBUG_STATS").is_some() {
+                let mut per_op: std::collections::BTreeMap<String, u64> = Default::default();
+                for n in &s.registry.nodes {
+                    if n.progress.is_some() {
+                        *per_op
+                            .entry(task.operators[n.op].display_name())
+                            .or_default() += 1;
+                    }
+                }
+                eprintln!(
+                    "DEBUG {:?} step_dom {} dom {} per_op {:?}",
+                    s.stats, s.use_step_dominance, s.use_dominance, per_op
+                );
+            }
             s.stats.memory_bytes = s.memory;
             let bound =
                 open_bound(&s.registry.nodes, &s.pending, admissible, s.incumbent).map(to_metric);

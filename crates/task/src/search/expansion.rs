@@ -89,12 +89,42 @@ impl Search<'_> {
         defer: bool,
     ) -> Result<(), SearchError> {
         let task = self.task;
-        for &op_id in applicable {
+        // The mid states of the operators applied here, kept for the stepwise ones, which
+        // start together once every operator is seen (`stepwise.rs`).
+        let mids: Vec<Option<(crate::task::State, f64, f64)>> = applicable
+            .iter()
+            .map(|&o| task.apply_start(&task.operators[o], parent_state).ok())
+            .collect();
+        let mut started = Vec::new();
+        for (&op_id, applied_start) in applicable.iter().zip(&mids) {
             let op = &task.operators[op_id];
-            let (mid, duration, start_cost) = match task.apply_start(op, parent_state) {
-                Ok(x) => x,
-                Err(_) => continue,
+            let Some((mid, duration, start_cost)) = applied_start else {
+                continue;
             };
+            let (duration, start_cost) = (*duration, *start_cost);
+            let preferred = self.use_preferred && self.preferred_here.contains(&op_id);
+            // A stepwise operator starts here, with its family, and is never deferred: its
+            // first steps are what a deferred entry would wait for.
+            if op.calls_attachment
+                && let Some(steps) = self.steps_of(op_id, parent_att)?
+            {
+                started.push((
+                    Applied {
+                        from: id,
+                        op: op_id,
+                        parent_state,
+                        mid,
+                        duration,
+                        start_cost,
+                        g,
+                        time,
+                        length,
+                        preferred,
+                    },
+                    steps,
+                ));
+                continue;
+            }
             if defer
                 && op.calls_attachment
                 && self.defer(
@@ -102,9 +132,9 @@ impl Search<'_> {
                     op_id,
                     parent_state,
                     parent_key,
-                    (&mid, duration, start_cost),
+                    (mid, duration, start_cost),
                     (g, time, length),
-                    self.use_preferred && self.preferred_here.contains(&op_id),
+                    preferred,
                 )?
             {
                 continue;
@@ -113,20 +143,14 @@ impl Search<'_> {
                 from: id,
                 op: op_id,
                 parent_state,
-                mid: &mid,
+                mid,
                 duration,
                 start_cost,
                 g,
                 time,
                 length,
-                preferred: self.use_preferred && self.preferred_here.contains(&op_id),
+                preferred,
             };
-            if op.calls_attachment
-                && let Some(steps) = self.steps_of(op_id, parent_att)?
-            {
-                self.start_steps(&applied, &steps)?;
-                continue;
-            }
             // One successor per feasible alternative (one without an attachment call).
             let outcomes: Vec<(Option<usize>, Option<Vec<f64>>, AttachmentState)> =
                 match (&self.calls, op.calls_attachment) {
@@ -150,6 +174,9 @@ impl Search<'_> {
             for (alternative, answer_values, child_att) in outcomes {
                 self.add_successor(&applied, alternative, answer_values, child_att, None)?;
             }
+        }
+        if !started.is_empty() {
+            self.start_families(started)?;
         }
         Ok(())
     }

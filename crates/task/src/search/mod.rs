@@ -245,7 +245,10 @@ pub struct StepTaken {
     /// The attachment state the step was asked from (the action's start state for the
     /// first step).
     pub state: AttachmentState,
-    /// The step's position among the steps the attachment answered from that state.
+    /// The step's position among the steps of its kind the attachment answered from that
+    /// state for the plan step's operator: among those in progress for every step but the
+    /// last, among the finished ones for the last. (Positions among all steps would depend
+    /// on the operator asked, since a walk is shared by the actions of one start.)
     pub index: usize,
 }
 

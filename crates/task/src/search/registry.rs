@@ -38,10 +38,10 @@ pub(super) struct Node {
 }
 
 /// What an in-progress node of a stepwise action remembers of the action.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(super) struct Progress {
-    /// The operator.
-    pub(super) op: crate::task::OpId,
+    /// The operators the walk may still end as (its family, `stepwise.rs`).
+    pub(super) members: std::sync::Arc<[Member]>,
     /// The node the action started from, and its g, time and plan length then.
     pub(super) start: usize,
     pub(super) g: f64,
@@ -50,11 +50,19 @@ pub(super) struct Progress {
     /// The action's duration and the cost terms of its start effects.
     pub(super) duration: f64,
     pub(super) start_cost: f64,
-    /// The heuristic value of the state the action ends in (its facts do not depend on
-    /// the step), to which each in-progress node adds its step's remaining bound.
-    pub(super) h_after: f64,
-    /// Whether the operator was preferred where the action started.
+    /// Whether an operator of the family was preferred where the action started.
     pub(super) preferred: bool,
+    /// Bytes of the key tag at the end of the node's attachment key (which nodes of the
+    /// action share, `stepwise.rs`).
+    pub(super) tag_len: usize,
+}
+
+/// An operator a walk in progress may end as.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Member {
+    pub(super) op: crate::task::OpId,
+    /// The heuristic value of the state it ends in (its facts do not depend on the walk).
+    pub(super) h_after: f64,
 }
 
 /// The parent of the initial node.

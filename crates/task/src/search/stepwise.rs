@@ -13,6 +13,20 @@
 //! (its facts do not depend on the values). Its only successors are the next steps of the
 //! same call from its attachment state. It is never a goal.
 //!
+//! **Walks shared across starts.** Operators of one action whose end is the same (the
+//! same duration, end and over-all conditions, and end effects, once the reset of each
+//! one's own trigger fluent to 0 is set aside: in the office domain, `goto_region` towards
+//! one region from any region) share their in-progress nodes: a node is keyed by the mid
+//! state with the operator's trigger restored to its value before the action (it must have
+//! been 0, which the reset brings back), the end class ([`end_classes`]), the duration and
+//! the start cost terms. So a walk towards c6 that started at s and one that started at c4
+//! after a detour from s merge when they reach the same belief, and the costlier is
+//! dropped: a detour through a region never costs less than driving through it. The
+//! attachment's contract allows it: an in-progress state's steps may depend on the call's
+//! target, not on where the action started (what a walk needs of its start travels in its
+//! state). Finishing applies the operator of the cheapest path found to the node, from
+//! that path's start.
+//!
 //! **Why A* stays optimal.** Every plan of the stepwise task is the plan of the original
 //! task in which each stepwise action took the walk its steps spell, at the same cost (a
 //! finished step's values are the action's). An in-progress node's `g` is the cost of its
@@ -31,9 +45,14 @@
 use super::SearchError;
 use super::driver::Search;
 use super::expansion::Applied;
-use super::registry::{NODE_OVERHEAD, Node, Progress};
+use super::registry::{Member, NODE_OVERHEAD, Node, Progress};
 use crate::attachment::{AttachmentState, Call, Request, Step};
-use crate::task::{OpId, State};
+use crate::task::{OpId, State, Task};
+use std::sync::Arc;
+
+/// The operators of one family started at a node: the state and key tag their walks are
+/// stored under, each member with its first steps, and the first member's application.
+type Family<'s> = (State, Vec<u8>, Vec<(Member, Vec<Step>)>, Applied<'s>);
 
 impl Search<'_> {
     /// The steps of `op` from attachment state `att`, or `None` when the attachment does
@@ -91,9 +110,9 @@ impl Search<'_> {
                     step.values
                 )));
             }
-            if !(step.remaining_bound.is_finite() && step.remaining_bound >= 0.0) {
+            if step.remaining_bound.is_nan() || step.remaining_bound < 0.0 {
                 return Err(bad(format!(
-                    "a remaining bound of {} (must be finite and >= 0)",
+                    "a remaining bound of {} (must be >= 0, or infinite where the action cannot end)",
                     step.remaining_bound
                 )));
             }
@@ -101,100 +120,212 @@ impl Search<'_> {
         Ok(Some(steps))
     }
 
-    /// Start the stepwise action `applied` from attachment state `att` with its first
-    /// `steps`.
-    pub(super) fn start_steps(
+    /// Start the stepwise operators applied at one node: `started` holds each one's
+    /// application and first steps. Operators of one action whose mid states agree but
+    /// for their own trigger (the same start, towards different targets) form one
+    /// *family* whose walks are shared (see the module docs); any other is a family of its
+    /// own.
+    pub(super) fn start_families(
         &mut self,
-        applied: &Applied<'_>,
-        steps: &[Step],
+        started: Vec<(Applied<'_>, Vec<Step>)>,
     ) -> Result<(), SearchError> {
         let task = self.task;
-        let op = &task.operators[applied.op];
-        // The state the action ends in: its facts do not depend on the values, so any
-        // values give its heuristic (zeros; an end effect that cannot take them leaves 0,
-        // which is admissible).
-        let zeros = vec![0.0; self.calls.as_ref().map_or(0, |c| c.arity)];
-        let h_after = match task.apply_end(op, applied.mid.clone(), applied.duration, Some(&zeros))
-        {
-            Ok((end, _)) => match self.h_cache.evaluate(&end, &mut self.stats) {
-                Some(h) => h,
-                None => {
-                    self.stats.dead_ends += 1;
-                    return Ok(());
+        let arity = self.calls.as_ref().map_or(0, |c| c.arity);
+        let zeros = vec![0.0; arity];
+        // (shared state, tag) → members with their first steps.
+        let mut families: Vec<Family<'_>> = Vec::new();
+        for (applied, steps) in started {
+            let op = &task.operators[applied.op];
+            // The state the action ends in: its facts do not depend on the values, so any
+            // values give its heuristic (zeros; an end effect that cannot take them leaves
+            // 0, which is admissible).
+            let h_after =
+                match task.apply_end(op, applied.mid.clone(), applied.duration, Some(&zeros)) {
+                    Ok((end, _)) => match self.h_cache.evaluate(&end, &mut self.stats) {
+                        Some(h) => h,
+                        None => {
+                            self.stats.dead_ends += 1;
+                            continue;
+                        }
+                    },
+                    Err(_) => 0.0,
+                };
+            let member = Member {
+                op: applied.op,
+                h_after,
+            };
+            let (shared, tag) = self.shared_mid(&applied);
+            match families
+                .iter_mut()
+                .find(|(s, t, _, _)| *t == tag && *s == shared)
+            {
+                Some((_, _, members, first)) => {
+                    first.preferred |= applied.preferred;
+                    members.push((member, steps));
                 }
-            },
-            Err(_) => 0.0,
-        };
-        let progress = Progress {
-            op: applied.op,
-            start: applied.from,
-            g: applied.g,
-            time: applied.time,
-            length: applied.length,
-            duration: applied.duration,
-            start_cost: applied.start_cost,
-            h_after,
-            preferred: applied.preferred,
-        };
-        self.take_steps(progress, applied.from, applied.mid, 0.0, steps)
+                None => families.push((shared, tag, vec![(member, steps)], applied)),
+            }
+        }
+        for (shared, mut tag, members, first) in families {
+            // The family's tag names its members' end classes, so that families of other
+            // starts with the same ends share walks with it.
+            let mut ends: Vec<u32> = members.iter().map(|(m, _)| self.end_class[m.op]).collect();
+            ends.sort_unstable();
+            ends.dedup();
+            for e in &ends {
+                tag.extend_from_slice(&e.to_le_bytes());
+            }
+            let (members, lists): (Vec<Member>, Vec<Vec<Step>>) = members.into_iter().unzip();
+            let progress = Progress {
+                members: Arc::from(members),
+                start: first.from,
+                g: first.g,
+                time: first.time,
+                length: first.length,
+                duration: first.duration,
+                start_cost: first.start_cost,
+                preferred: first.preferred,
+                tag_len: tag.len(),
+            };
+            self.take_steps(&progress, first.from, &shared, &tag, 0.0, &lists)?;
+        }
+        Ok(())
     }
 
-    /// Expand the in-progress node `id`: the next steps of its action.
+    /// The state and key tag under which the in-progress nodes of `applied` are stored:
+    /// its mid state with its trigger restored and its duration and start cost terms (see
+    /// the module docs; [`Search::start_families`] appends the family's end classes), or,
+    /// when the trigger was not 0 before the action, the mid state itself and a tag of the
+    /// operator alone.
+    fn shared_mid(&self, applied: &Applied<'_>) -> (State, Vec<u8>) {
+        let op = &self.task.operators[applied.op];
+        let mut tag = vec![0xff];
+        match op.attachment_trigger {
+            Some(t) if applied.parent_state.fluents.get(t) == Some(&0.0) => {
+                let mut shared = applied.mid.clone();
+                shared.set_fluent(t, 0.0);
+                tag.extend_from_slice(op.name.as_bytes());
+                tag.push(0);
+                tag.extend_from_slice(&applied.duration.to_bits().to_le_bytes());
+                tag.extend_from_slice(&applied.start_cost.to_bits().to_le_bytes());
+                (shared, tag)
+            }
+            _ => {
+                tag.push(0xfe);
+                tag.extend_from_slice(&(applied.op as u64).to_le_bytes());
+                (applied.mid.clone(), tag)
+            }
+        }
+    }
+
+    /// Expand the in-progress node `id`: the next steps of its family's members.
     pub(super) fn expand_progress(&mut self, id: usize) -> Result<(), SearchError> {
-        let (progress, att, op, mid, g) = {
+        let (progress, att, shared, g, tag) = {
             let n = &self.registry.nodes[id];
-            let Some(p) = n.progress else {
+            let Some(p) = &n.progress else {
                 return Ok(());
             };
-            (p, n.att.clone(), n.op, n.state.clone(), n.g)
+            let tag = n.att_key[n.att_key.len() - p.tag_len..].to_vec();
+            (p.clone(), n.att.clone(), n.state.clone(), n.g, tag)
         };
-        let Some(steps) = self.steps_of(op, &att)? else {
-            return Ok(());
-        };
-        self.take_steps(progress, id, &mid, g - progress.g, &steps)
+        let mut lists = Vec::with_capacity(progress.members.len());
+        for m in progress.members.iter() {
+            let Some(steps) = self.steps_of(m.op, &att)? else {
+                return Ok(());
+            };
+            lists.push(steps);
+        }
+        self.take_steps(&progress, id, &shared, &tag, g - progress.g, &lists)
     }
 
-    /// The successors by `steps`, answered from the attachment state of node `asked`
-    /// (the action's start or an in-progress node) whose weighted values so far are
-    /// `so_far`.
+    /// The successors by the steps `lists` (one list per member of the family),
+    /// answered from the attachment state of node `asked` (the action's start or an
+    /// in-progress node) whose weighted values so far are `so_far`: each member's finished
+    /// steps end the action as that member, and the steps in progress, which every member
+    /// must answer alike, continue the family.
     fn take_steps(
         &mut self,
-        progress: Progress,
+        progress: &Progress,
         asked: usize,
-        mid: &State,
+        shared: &State,
+        tag: &[u8],
         so_far: f64,
-        steps: &[Step],
+        lists: &[Vec<Step>],
     ) -> Result<(), SearchError> {
-        let op = progress.op;
+        let task = self.task;
         let start_state = self.registry.nodes[progress.start].state.clone();
-        for (index, step) in steps.iter().enumerate() {
-            if !step.feasible {
-                self.stats.pruned_infeasible += 1;
+        for (member, list) in progress.members.iter().zip(lists) {
+            let op = &task.operators[member.op];
+            let mut finished = list.iter().filter(|s| s.finished).peekable();
+            if finished.peek().is_none() {
                 continue;
             }
-            if step.finished {
-                let applied = Applied {
-                    from: progress.start,
-                    op,
-                    parent_state: &start_state,
-                    mid,
-                    duration: progress.duration,
-                    start_cost: progress.start_cost,
-                    g: progress.g,
-                    time: progress.time,
-                    length: progress.length,
-                    preferred: progress.preferred,
-                };
+            // The operator's own mid state, which its end effects apply to.
+            let Ok((mid, _, _)) = task.apply_start(op, &start_state) else {
+                continue;
+            };
+            let applied = Applied {
+                from: progress.start,
+                op: member.op,
+                parent_state: &start_state,
+                mid: &mid,
+                duration: progress.duration,
+                start_cost: progress.start_cost,
+                g: progress.g,
+                time: progress.time,
+                length: progress.length,
+                preferred: progress.preferred,
+            };
+            for (position, step) in finished.enumerate() {
+                if !step.feasible {
+                    self.stats.pruned_infeasible += 1;
+                    continue;
+                }
                 self.add_successor(
                     &applied,
-                    Some(index),
+                    Some(position),
                     Some(step.values.clone()),
                     step.state.clone(),
                     Some(asked),
                 )?;
-            } else {
-                self.add_in_progress(progress, op, asked, mid, so_far, index, step)?;
             }
+        }
+        // The walks on: alike for every member (checked), each member's remaining bound
+        // its own.
+        let Some(first) = lists.first() else {
+            return Ok(());
+        };
+        let walks: Vec<&Step> = first.iter().filter(|s| !s.finished).collect();
+        let mut bounds: Vec<f64> = vec![f64::INFINITY; walks.len()];
+        for (member, list) in progress.members.iter().zip(lists) {
+            let mine: Vec<&Step> = list.iter().filter(|s| !s.finished).collect();
+            let alike = mine.len() == walks.len()
+                && mine.iter().zip(&walks).all(|(a, b)| {
+                    a.feasible == b.feasible && a.values == b.values && a.state == b.state
+                });
+            if !alike {
+                return Err(SearchError::BadStep {
+                    attachment: self.attachment.map_or("", |a| a.name()).to_owned(),
+                    action: task.operators[member.op].display_name(),
+                    message: format!(
+                        "steps in progress that differ from those of {} from the same state (an action's walk on may depend on its target only through its remaining bound)",
+                        task.operators[progress.members[0].op].display_name()
+                    ),
+                });
+            }
+            for (b, step) in bounds.iter_mut().zip(&mine) {
+                *b = b.min(step.remaining_bound + member.h_after);
+            }
+        }
+        for (position, (step, h)) in walks.into_iter().zip(bounds).enumerate() {
+            if !step.feasible {
+                self.stats.pruned_infeasible += 1;
+                continue;
+            }
+            if !h.is_finite() {
+                continue; // no member can finish from there
+            }
+            self.add_in_progress(progress, asked, shared, tag, so_far, position, step, h)?;
         }
         Ok(())
     }
@@ -203,17 +334,19 @@ impl Search<'_> {
     #[allow(clippy::too_many_arguments)]
     fn add_in_progress(
         &mut self,
-        progress: Progress,
-        op: OpId,
+        progress: &Progress,
         parent: usize,
         mid: &State,
+        tag: &[u8],
         so_far: f64,
         index: usize,
         step: &Step,
+        h_rest: f64,
     ) -> Result<(), SearchError> {
         let (Some(attachment), Some(calls)) = (self.attachment, &self.calls) else {
             return Ok(());
         };
+        let op = progress.members[0].op;
         let weights = &calls.weights[op];
         let weighted: f64 = weights.iter().zip(&step.values).map(|(w, v)| w * v).sum();
         if weighted < so_far - 1e-9 * so_far.abs().max(1.0) {
@@ -225,17 +358,21 @@ impl Search<'_> {
                 ),
             });
         }
-        let remaining = if weights.is_empty() {
-            0.0
-        } else {
-            step.remaining_bound
-        };
         self.stats.generated += 1;
         let g = progress.g + weighted.max(0.0);
-        let h = remaining + progress.h_after;
-        let tag = op_tag(op);
+        // Without weights the remaining bounds say nothing of the cost: the members' end
+        // states' h alone.
+        let h = if weights.is_empty() {
+            progress
+                .members
+                .iter()
+                .map(|m| m.h_after)
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            h_rest
+        };
         let mut key = attachment.state_key(&step.state)?;
-        key.extend_from_slice(&tag);
+        key.extend_from_slice(tag);
         let existing = self.registry.find(mid, &key);
         let id = match existing {
             Some(i) => {
@@ -245,11 +382,12 @@ impl Search<'_> {
                 }
                 n.g = g;
                 n.h = h;
+                n.op = op;
                 n.parent = parent;
                 n.att = step.state.clone();
                 n.indirect = Some(step.values.clone());
                 n.alternative = Some(index);
-                n.progress = Some(progress);
+                n.progress = Some(progress.clone());
                 n.open = true;
                 i
             }
@@ -259,7 +397,7 @@ impl Search<'_> {
                 } else {
                     Vec::new()
                 };
-                class.extend_from_slice(&tag);
+                class.extend_from_slice(tag);
                 if self.use_step_dominance && self.dominated(mid, &class, g, &step.state, true)? {
                     self.stats.pruned_dominated += 1;
                     return Ok(());
@@ -285,7 +423,7 @@ impl Search<'_> {
                     alternative: Some(index),
                     dominance_key: class,
                     open: true,
-                    progress: Some(progress),
+                    progress: Some(progress.clone()),
                     via: None,
                 })
             }
@@ -297,11 +435,60 @@ impl Search<'_> {
     }
 }
 
-/// Bytes appended to an in-progress node's keys, so that nodes of different operators
-/// with the same mid state never merge or compare.
-fn op_tag(op: OpId) -> [u8; 9] {
-    let mut tag = [0u8; 9];
-    tag[0] = 0xff;
-    tag[1..].copy_from_slice(&(op as u64).to_le_bytes());
-    tag
+/// Per operator, its end class: operators of one action with the same duration, end and
+/// over-all conditions and end effects once the reset of their own trigger to 0 is set
+/// aside share a class (see the module docs); any other operator has one of its own.
+pub(super) fn end_classes(task: &Task) -> Vec<u32> {
+    // What an operator's end is, its trigger's reset removed; `None` when the trigger is
+    // not reset to 0 at end (then the operator shares nothing).
+    fn end_of(
+        op: &crate::task::Operator,
+    ) -> Option<(
+        Vec<crate::task::Effect>,
+        &crate::task::Condition,
+        &crate::task::Condition,
+        &Option<crate::task::Expr>,
+    )> {
+        let t = op.attachment_trigger?;
+        let mut resets = 0;
+        let mut effects = op.eff_end.clone();
+        for e in &mut effects {
+            e.numeric.retain(|n| {
+                let reset = n.fluent == t
+                    && n.op == crate::task::NumericOp::Assign
+                    && n.expr == crate::task::Expr::Const(0.0);
+                resets += usize::from(reset);
+                !reset
+            });
+        }
+        let untouched = effects
+            .iter()
+            .all(|e| e.numeric.iter().all(|n| n.fluent != t));
+        (resets == 1 && untouched).then_some((effects, &op.over_all, &op.pre_end, &op.duration))
+    }
+    let mut classes = Vec::with_capacity(task.operators.len());
+    // Representatives of the classes so far, by action name.
+    let mut seen: std::collections::HashMap<&str, Vec<usize>> = Default::default();
+    let mut next = 0u32;
+    let mut class_of: Vec<u32> = Vec::new();
+    for (id, op) in task.operators.iter().enumerate() {
+        let class = match end_of(op) {
+            None => None,
+            Some(end) => seen.get(op.name.as_str()).and_then(|reps| {
+                reps.iter()
+                    .find(|&&r| end_of(&task.operators[r]).as_ref() == Some(&end))
+                    .map(|&r| class_of[r])
+            }),
+        };
+        let class = class.unwrap_or_else(|| {
+            next += 1;
+            if end_of(op).is_some() {
+                seen.entry(op.name.as_str()).or_default().push(id);
+            }
+            next - 1
+        });
+        class_of.push(class);
+        classes.push(class);
+    }
+    classes
 }

@@ -331,7 +331,14 @@ typedef struct tmpnav_plugin_table {
                                scenario's relative paths, e.g. an occupancy map, here
          tmpnav.threads        the thread count the user gave with --threads (a whole
                                number >= 1): use at most that many threads of your own
-       The first two are absent without --scenario, the last without --threads. */
+         tmpnav.step_slack     (1.2) the relative cost slack s >= 0 the host's task search
+                               grants the dominance of walks in progress (a stored walk
+                               prunes one that costs at least 1/(1+s) of it) and accounts
+                               for in what it claims; a plugin may relax its own dominates()
+                               of in-progress states by as much. Absent: the host compares
+                               costs exactly, and dominates() must be exact too
+       The first two are absent without --scenario, threads without --threads, step_slack
+       when the host grants none. */
     int32_t (*create)(const tmpnav_param *params, size_t n_params, const char *scenario,
                       size_t scenario_len, void **ctx_out, char **error_out);
     /* Required. Release a context; called once, after every other call on it. */

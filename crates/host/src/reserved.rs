@@ -6,7 +6,11 @@
 //! - `tmpnav.scenario_dir`: its directory (`.` for a bare file name), against which a
 //!   scenario's relative paths (an occupancy map) resolve;
 //! - `tmpnav.threads`: the thread count the user gave (`--threads`), which a plugin's own
-//!   work (a roadmap build) should not exceed; absent when the user gave none.
+//!   work (a roadmap build) should not exceed; absent when the user gave none;
+//! - `tmpnav.step_slack`: the relative cost slack the task search grants the dominance of
+//!   walks in progress (`tmpnav_task::search::Options::step_slack`), passed by a host that
+//!   accounts for it in what it claims (`tmpnav plan`), so that a plugin may relax its own
+//!   comparison by as much; absent: the host compares exactly, and so must the plugin.
 //!
 //! The first two are absent when no `--scenario` is given (`create` then gets an empty scenario
 //! text). A plugin must accept keys with the prefix that it does not know (later versions
@@ -22,6 +26,14 @@ pub const SCENARIO_PATH: &str = "tmpnav.scenario_path";
 pub const SCENARIO_DIR: &str = "tmpnav.scenario_dir";
 /// The most threads the plugin's own work should use.
 pub const THREADS: &str = "tmpnav.threads";
+
+/// The task search's slack for walks in progress, when the host accounts for one.
+pub const STEP_SLACK: &str = "tmpnav.step_slack";
+
+/// The reserved parameter that passes the task search's slack for walks in progress.
+pub fn step_slack_param(slack: f64) -> (String, String) {
+    (STEP_SLACK.to_owned(), slack.to_string())
+}
 
 /// The reserved parameter that passes the user's thread count.
 pub fn threads_param(threads: usize) -> (String, String) {

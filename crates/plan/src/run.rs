@@ -278,6 +278,31 @@ pub const OPTIMAL_AMONG_ROADMAP_WALKS: &str = "plans whose navigation actions ta
 /// collision budget): every walk on the roadmap within η and the budget.
 pub const OPTIMAL_AMONG_STEPWISE_WALKS: &str = "plans whose navigation actions take any walk of at least one edge on the plugin's roadmap that ends within η (and keeps its summed collision risk within the budget, when one is set), planned edge by edge";
 
+/// [`Session::step_slack`] from a plugin's name, its parameters and the scenario.
+fn step_slack_for(name: &str, params: &[(String, String)], scenario: &Scenario) -> f64 {
+    let param = |key: &str| {
+        params
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    };
+    let stepwise = BELIEF_DOMINANCE_PLUGINS.contains(&name)
+        && param("search").unwrap_or(belief_defaults::SEARCH) == "exact"
+        && !matches!(param("alternatives"), Some("cheapest" | "pareto"));
+    let budget = param("collision_probability")
+        .and_then(|v| v.parse::<f64>().ok())
+        .or(scenario.planner.collision_probability)
+        .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY);
+    let epsilon = param("epsilon")
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(belief_defaults::EPSILON);
+    if stepwise && budget >= 1.0 && epsilon > 0.0 {
+        epsilon
+    } else {
+        0.0
+    }
+}
+
 impl Session {
     /// Loads the plugin (a name or a path), reads the scenario and starts the plugin on
     /// it with `params`. With `verbose`, our roadmap plugins print their roadmap's size
@@ -318,6 +343,12 @@ impl Session {
             .map_err(PlanError::Input)?;
         if let Some(threads) = options.threads {
             params.push(tmpnav_host::reserved::threads_param(threads));
+        }
+        // The task search's slack for walks in progress, which `plan` grants and accounts
+        // for (`Session::step_slack`), told to the plugin so that it relaxes by as much.
+        let slack = step_slack_for(&info.name, &params, &scenario);
+        if slack > 0.0 {
+            params.push(tmpnav_host::reserved::step_slack_param(slack));
         }
         if verbose
             && OUR_PLUGINS.contains(&info.name.as_str())
@@ -436,14 +467,11 @@ impl Session {
     }
 
     /// The task search's slack for in-progress dominance ([`Options::step_slack`]): the
-    /// belief plugins' `epsilon` when they answer stepwise (their dominance relaxes Σ by
-    /// the same factor, and their crate docs prove the bound for both together), else 0.
+    /// belief plugins' `epsilon` when they answer stepwise without a collision budget
+    /// (their dominance relaxes Σ by the same factor, told by `tmpnav.step_slack`, and
+    /// their crate docs prove the bound for both together), else 0.
     pub fn step_slack(&self) -> f64 {
-        if self.stepwise() && self.collision_budget() >= 1.0 {
-            self.epsilon()
-        } else {
-            0.0
-        }
+        step_slack_for(&self.info.name, &self.params, &self.scenario)
     }
 
     /// The belief plugins' collision budget (`collision_probability`, the scenario's, or

@@ -739,20 +739,27 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
     assert_eq!(failures, 0, "{table}");
 }
 
-/// The default ε (0.1, what `--motion-search exact` ships) stays within its stated bound:
-/// A* over steps at ε = 0.1 (no collision budget, as in the bound) costs at most
-/// `(1.1)^H` times A* at ε = 0, `H` the roadmap edges of the ε = 0 plan, and never less
-/// (both are real plans). With the default collision budget the walks compare exactly
-/// (the plugin docs, "Steps"), so there the default ε must give the ε = 0 cost itself.
+/// The default ε (0.1, what `--motion-search exact` ships) stays within its stated bound.
+/// The theorem (plugins/belief, "Steps") bounds A* at ε = 0.1 (no collision budget) by
+/// `1.1^H'` times the optimum among plans whose walks end within `η / 1.1^H'`, `H'` that
+/// optimum's roadmap edges. Where η does not bind (the ε = 0 plan at `η / 1.1^(2H)`, `H`
+/// the ε = 0 plan's edges, costs the same as at η, so the tightened optimum is the plan
+/// itself and `H' = H`), that is `1.1^H` times the ε = 0 cost, which is asserted; never
+/// below it (both are real plans) on every seed. With the default collision budget the
+/// walks compare exactly, so there the default ε must give the ε = 0 cost itself.
 #[test]
 fn config4_default_epsilon_stays_within_its_bound() {
     let problem = problem("c2c3-eps", &["c2", "c3"]);
     let fixed = COLLECT_COST * problem.cubicles.len() as f64;
+    let eta = Scenario::load(&scenario_path()).unwrap().planner.eta;
     let mut table = String::new();
     let mut failures = 0;
+    let mut bounded = 0;
     for seed in 1..=10u64 {
         let (exact, _, walks) = astar(&problem, seed, &[]);
         let edges: usize = walks.iter().map(|w| w.len().saturating_sub(1)).sum();
+        let tight = format!("{}", eta / 1.1f64.powi(2 * edges as i32));
+        let (tightened, _, _) = astar(&problem, seed, &[("eta", &tight)]);
         let (relaxed, _, _) = astar(&problem, seed, &[("epsilon", "0.1")]);
         let (budgeted, _, _) = astar(
             &problem,
@@ -761,13 +768,16 @@ fn config4_default_epsilon_stays_within_its_bound() {
         );
         let (budgeted_exact, _, _) = astar(&problem, seed, &[("collision_probability", "0.999")]);
         let bound = (exact - fixed) * 1.1f64.powi(edges as i32);
+        let eta_free = close(tightened - fixed, exact - fixed);
+        bounded += usize::from(eta_free);
         let ok = relaxed - fixed >= (exact - fixed) * (1.0 - 1e-9)
-            && relaxed - fixed <= bound * (1.0 + 1e-9)
+            && (!eta_free || relaxed - fixed <= bound * (1.0 + 1e-9))
             && close(budgeted - fixed, budgeted_exact - fixed);
         failures += usize::from(!ok);
         writeln!(
             table,
-            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges), eps 0.1 {relaxed:.9} (bound {:.9}), with a budget eps 0.1 {budgeted:.9} eps 0 {budgeted_exact:.9}: {}",
+            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges, eta binds: {}), eps 0.1 {relaxed:.9} (bound {:.9}), with a budget eps 0.1 {budgeted:.9} eps 0 {budgeted_exact:.9}: {}",
+            !eta_free,
             bound + fixed,
             if ok { "ok" } else { "FAIL" }
         )
@@ -775,6 +785,10 @@ fn config4_default_epsilon_stays_within_its_bound() {
     }
     eprintln!("{table}");
     assert_eq!(failures, 0, "{table}");
+    assert!(
+        bounded >= 5,
+        "eta binds on too many seeds to test the bound:\n{table}"
+    );
 }
 
 /// The mission search (`tmpnav_prm::mission`, one label search over visited cubicles,

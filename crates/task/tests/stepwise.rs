@@ -107,6 +107,8 @@ struct Lantern {
     graph: Graph,
     indirect: Vec<String>,
     dominance: bool,
+    /// Whether `evaluate` was asked.
+    evaluated: std::sync::atomic::AtomicBool,
     /// The least edge length, for the remaining bound (one more edge at least, unless at
     /// the target).
     shortest: f64,
@@ -127,6 +129,7 @@ impl Lantern {
             graph,
             indirect: vec!["external".to_owned(), "bound".to_owned()],
             dominance: true,
+            evaluated: std::sync::atomic::AtomicBool::new(false),
             shortest,
         }
     }
@@ -149,8 +152,16 @@ impl Attachment for Lantern {
     fn initial_state(&self) -> Result<AttachmentState, AttachmentError> {
         Ok(encode(0, 0, None))
     }
-    fn evaluate(&self, _call: &Call<'_>) -> Result<Answer, AttachmentError> {
-        panic!("a stepwise action must be asked for steps, not evaluate");
+    fn evaluate(&self, call: &Call<'_>) -> Result<Answer, AttachmentError> {
+        // Only where the planner may not take steps (the values enter the state): no
+        // single answer is offered, so such a plan is infeasible.
+        self.evaluated
+            .store(true, std::sync::atomic::Ordering::Relaxed);
+        Ok(Answer {
+            feasible: false,
+            values: vec![0.0, 0.0],
+            state: Arc::from(call.state),
+        })
     }
     fn evaluate_steps(
         &self,
@@ -264,12 +275,17 @@ fn brute_force(att: &Lantern) -> f64 {
 }
 
 fn solve(att: &Lantern, search: SearchKind) -> (Task, Plan, bool) {
+    solve_with(att, search, false)
+}
+
+fn solve_with(att: &Lantern, search: SearchKind, anytime: bool) -> (Task, Plan, bool) {
     let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
     let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
     let options = Options {
         search,
         heuristic: HeuristicKind::LmCut,
         threads: 1,
+        anytime,
         ..Options::default()
     };
     let (task, result) = tmpnav_task::solve(&domain, &problem, Some(att), &options).unwrap();
@@ -277,6 +293,7 @@ fn solve(att: &Lantern, search: SearchKind) -> (Task, Plan, bool) {
         result.stats.step_calls > 0,
         "the actions were planned stepwise"
     );
+    assert!(!att.evaluated.load(std::sync::atomic::Ordering::Relaxed));
     match result.outcome {
         Outcome::Solved { plan, optimal } => (task, plan, optimal),
         other => panic!("not solved: {other:?}"),
@@ -368,4 +385,77 @@ fn weighted_a_star_over_steps_stays_within_its_weight() {
             plan.metric
         );
     }
+}
+
+/// The greedy and anytime searches, which reach a node again more cheaply after a walk
+/// through it has ended: every plan's recorded walks still replay step by step and add up
+/// to its values (the walk is kept when the action ends, not re-read from nodes that a
+/// cheaper path rewrote since); anytime A*-like searches still end at the optimum.
+#[test]
+fn greedy_and_anytime_searches_over_steps_record_the_walks_they_took() {
+    for seed in 0..11u64 {
+        let att = Lantern::new(seed, 2 + (seed as usize % 2));
+        let expected = brute_force(&att);
+        for (search, anytime) in [
+            (SearchKind::Greedy, false),
+            (SearchKind::Greedy, true),
+            (SearchKind::LazyGreedy, false),
+            (SearchKind::LazyGreedy, true),
+            (SearchKind::WeightedAStar, true),
+        ] {
+            let (task, plan, optimal) = solve_with(&att, search, anytime);
+            check_walks(&att, &task, &plan);
+            assert!(
+                plan.metric >= expected - 1e-6,
+                "seed {seed}: below the optimum"
+            );
+            if anytime {
+                assert!(
+                    optimal,
+                    "seed {seed} {search:?}: an anytime search ends proven"
+                );
+                assert!(
+                    (plan.metric - expected).abs() < 1e-6,
+                    "seed {seed} {search:?} anytime: {} vs {expected}",
+                    plan.metric
+                );
+            }
+        }
+    }
+}
+
+/// An operator whose values enter the state (here a kept fluent `spent` that the goal
+/// reads, increased by `external`) is never planned stepwise, even by an attachment that
+/// offers steps: a walk's values would then decide its end state, which in-progress nodes
+/// do not know. The planner asks for the action's outcomes instead.
+#[test]
+fn values_that_enter_the_state_are_not_planned_stepwise() {
+    let att = Lantern::new(0, 2);
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl"))
+        .unwrap()
+        .replace("(:functions (act-cost)", "(:functions (spent) (act-cost)")
+        .replace(
+            "(at end (increase (act-cost) (external)))",
+            "(at end (increase (act-cost) (external))) (at end (increase (spent) (external)))",
+        );
+    assert!(
+        domain_text.contains("(spent) (external)"),
+        "the domain changed"
+    );
+    let problem = att
+        .office
+        .problem(false)
+        .replace("(= (act-cost) 0)", "(= (act-cost) 0) (= (spent) 0)")
+        .replace(
+            "(:goal (and (reached l)",
+            "(:goal (and (reached l) (<= (spent) 1000000)",
+        );
+    let (domain, problem) = common::parse_checked(&domain_text, &problem);
+    let options = Options {
+        threads: 1,
+        ..Options::default()
+    };
+    let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+    assert_eq!(result.stats.step_calls, 0);
+    assert!(att.evaluated.load(std::sync::atomic::Ordering::Relaxed));
 }

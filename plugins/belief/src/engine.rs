@@ -971,6 +971,17 @@ impl Engine {
         let Some(floors) = &self.floors else {
             return false;
         };
+        // At an instantiation, a walk above η does not prune one within it that may end
+        // here (the exact search's guard: the ε-bound's η caveat, closed where it costs
+        // least).
+        let eta = self.params.planner.eta;
+        let ends_here = matches!(
+            self.roadmap.nodes.get(b.at.node).map(|n| &n.kind),
+            Some(NodeKind::Instance(_))
+        ) && b.at.belief.trace() <= eta;
+        if ends_here && a.at.belief.trace() > eta {
+            return false;
+        }
         a.at.node == b.at.node
             && floors.arrivals_dominate(
                 &self.roadmap,

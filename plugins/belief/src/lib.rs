@@ -93,8 +93,11 @@
 //! and `Σ_a ⪯ (1 + ε)·Σ_b`, after the turn onto every outgoing edge when they arrived
 //! over different edges ([`tmpnav_prm::CostFloors::arrivals_dominate`], the exact search's
 //! rule); `tmpnav plan` gives the task search the same ε as its cost slack for these nodes
-//! (`g_a ≤ (1 + ε)·g_b`, `tmpnav_task::search::Options::step_slack`). With a collision
-//! budget both comparisons are exact (ε = 0), for the reason in (3) below. Their state keys
+//! (`g_a ≤ (1 + ε)·g_b`, `tmpnav_task::search::Options::step_slack`) and tells the plugin
+//! so (reserved `tmpnav.step_slack`): the covariance comparison relaxes by no more than
+//! the host's slack, so a host that compares exactly (`tmpnav solve`, say) gets exact
+//! dominance and may claim its optimum. With a collision budget both comparisons are
+//! exact (ε = 0), for the reason in (3) below. Their state keys
 //! leave out the cost so far (the planner's g), the arrival edge and the edge count (which
 //! only tighten the remaining bound), so equal walks merge.
 //!
@@ -547,10 +550,14 @@ impl<C: Configuration> BeliefPlugin<C> {
         // With a collision budget the walks compare exactly: a representative within ε
         // could exceed the budget where the walk it pruned did not (the risk is not
         // subhomogeneous in Σ), so ε would bound nothing (crate docs, "Steps").
+        // Relaxed only as far as the host's task search relaxes costs and accounts for it
+        // (`tmpnav.step_slack`): a host that compares exactly gets an exact comparison,
+        // whose optimum it may then claim.
+        let params = &self.engine.params;
         let scale = if self.budgeted() {
             1.0
         } else {
-            1.0 + self.engine.params.epsilon
+            1.0 + params.epsilon.min(params.host_step_slack)
         };
         // The planner asks this millions of times, mostly of walks a trace already tells
         // apart (trace is monotone in the Loewner order), so that is read off the bytes

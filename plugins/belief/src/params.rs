@@ -73,6 +73,10 @@ pub struct Params {
     /// belief, or by one for the called region alone (`0`, the default: the task search
     /// defers its calls, so few regions are asked from each belief).
     pub shared_fronts: bool,
+    /// The cost slack the host's task search grants walks in progress and accounts for
+    /// (reserved `tmpnav.step_slack`; 0 when the host passes none): the walks' covariance
+    /// comparison relaxes by at most as much (`alternatives=steps`).
+    pub host_step_slack: f64,
 }
 
 /// Default `shared_fronts`: one search per called region.
@@ -169,6 +173,7 @@ impl Params {
         let mut alternatives = None;
         let mut pareto_ceiling = DEFAULT_PARETO_CEILING;
         let mut epsilon = DEFAULT_EPSILON;
+        let mut host_step_slack = 0.0;
         let mut label_cap = DEFAULT_LABEL_CAP;
         let mut seen: Vec<&str> = Vec::new();
         for &(key, value) in pairs {
@@ -296,6 +301,15 @@ impl Params {
                 }
                 // Passed by the host to every plugin (tmpnav_plugin.h); the directory is
                 // read by the engine before the scenario is parsed.
+                "tmpnav.step_slack" => {
+                    let slack: f64 = number(key, value, "a number >= 0")?;
+                    if !(slack.is_finite() && slack >= 0.0) {
+                        return Err(format!(
+                            "parameter `tmpnav.step_slack`: must be a finite number >= 0, got `{value}`"
+                        ));
+                    }
+                    host_step_slack = slack;
+                }
                 reserved if reserved.starts_with("tmpnav.") => {}
                 other => {
                     return Err(format!(
@@ -338,6 +352,7 @@ impl Params {
             epsilon,
             label_cap,
             shared_fronts,
+            host_step_slack,
         })
     }
 }

@@ -189,8 +189,10 @@ impl CostFloors {
     /// A lower bound of the belief-dependent cost of continuing, along at least one edge
     /// to `region`, a walk of `edges` edges (0: the start, whose `arrival` is then not
     /// read) whose last edge is `arrival`, from node `node` (its head), whatever its
-    /// belief: the history floors when computed ([`CostFloors::with_history`]), else
-    /// [`CostFloors::to_go`].
+    /// belief, as long as that belief arrived over `arrival` after at least `edges` edges
+    /// of propagation from some Σ ⪰ 0 (a robot's history only adds edges, so counting
+    /// from an action's start is sound): the history floors when computed
+    /// ([`CostFloors::with_history`]), else [`CostFloors::to_go`].
     pub fn to_go_after(
         &self,
         region: usize,

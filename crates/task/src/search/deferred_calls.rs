@@ -37,6 +37,40 @@ pub(super) struct Pending {
     pub(super) open: bool,
 }
 
+/// Whether the attachment's values for `op` enter only its cost: the operator calls the
+/// attachment, its cost is a non-negative linear combination of the values (the weights
+/// of [`crate::costs::indirect_weights`] exist), no numeric effect updates a kept fluent
+/// from them, and no over-all, end or effect condition reads them. Then every outcome of
+/// the operator from one state ends in the same state and costs what its weighted values
+/// say: what deferring a call (this module) and planning the operator stepwise
+/// (`stepwise.rs`) both rely on.
+pub(super) fn values_only_cost(task: &Task, op: &crate::task::Operator) -> bool {
+    let reads_indirect = |c: &Condition| {
+        let mut read = Vec::new();
+        condition_fluents(c, &mut read);
+        read.iter().any(|f| task.indirect.contains(f))
+    };
+    // The state must not depend on the values: no kept fluent is updated from them
+    // (whatever the metric: `indirect_weights` does not look under a plan-length one).
+    let updates_from_indirect = op.eff_start.iter().chain(&op.eff_end).any(|e| {
+        e.numeric.iter().any(|n| {
+            let mut read = Vec::new();
+            n.expr.fluents_read(&mut read);
+            read.iter().any(|f| task.indirect.contains(f))
+        })
+    });
+    op.calls_attachment
+        && !crate::costs::indirect_weights(task, op).is_empty()
+        && !updates_from_indirect
+        && !reads_indirect(&op.over_all)
+        && !reads_indirect(&op.pre_end)
+        && !op
+            .eff_start
+            .iter()
+            .chain(&op.eff_end)
+            .any(|e| reads_indirect(&e.condition))
+}
+
 /// Per operator: the indirect values to bound its successors with (the attachment's lower
 /// bounds, 0 where it gives none), when its calls may be deferred (see the module docs).
 pub(super) fn deferrable_operators(
@@ -45,31 +79,8 @@ pub(super) fn deferrable_operators(
 ) -> Result<Vec<Option<Vec<f64>>>, SearchError> {
     let mut out = Vec::with_capacity(task.operators.len());
     for op in &task.operators {
-        let reads_indirect = |c: &Condition| {
-            let mut read = Vec::new();
-            condition_fluents(c, &mut read);
-            read.iter().any(|f| task.indirect.contains(f))
-        };
-        // The state must not depend on the values: no kept fluent is updated from them
-        // (whatever the metric: `indirect_weights` does not look under a plan-length one).
-        let updates_from_indirect = op.eff_start.iter().chain(&op.eff_end).any(|e| {
-            e.numeric.iter().any(|n| {
-                let mut read = Vec::new();
-                n.expr.fluents_read(&mut read);
-                read.iter().any(|f| task.indirect.contains(f))
-            })
-        });
+        let eligible = values_only_cost(task, op);
         let weights = crate::costs::indirect_weights(task, op);
-        let eligible = op.calls_attachment
-            && !weights.is_empty()
-            && !updates_from_indirect
-            && !reads_indirect(&op.over_all)
-            && !reads_indirect(&op.pre_end)
-            && !op
-                .eff_start
-                .iter()
-                .chain(&op.eff_end)
-                .any(|e| reads_indirect(&e.condition));
         if !eligible {
             out.push(None);
             continue;

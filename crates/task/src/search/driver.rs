@@ -225,7 +225,7 @@ pub fn search(
         dominance_key: init_dominance_key,
         open: true,
         progress: None,
-        via: None,
+        walk: None,
     });
     let p0 = s.priority(0.0, h0);
     s.open.push_initial(p0);
@@ -240,20 +240,6 @@ pub fn search(
 
     loop {
         if let Some(limit) = s.limit_reached(started) {
-            if std::env::var_os("TMPNAV_DEBUG_STATS").is_some() {
-                let mut per_op: std::collections::BTreeMap<String, u64> = Default::default();
-                for n in &s.registry.nodes {
-                    if n.progress.is_some() {
-                        *per_op
-                            .entry(task.operators[n.op].display_name())
-                            .or_default() += 1;
-                    }
-                }
-                eprintln!(
-                    "DEBUG {:?} step_dom {} dom {} per_op {:?}",
-                    s.stats, s.use_step_dominance, s.use_dominance, per_op
-                );
-            }
             s.stats.memory_bytes = s.memory;
             let bound =
                 open_bound(&s.registry.nodes, &s.pending, admissible, s.incumbent).map(to_metric);

@@ -184,14 +184,14 @@ impl Search<'_> {
     /// The successor of `applied` with the indirect values `answer_values` (an attachment's
     /// alternative or step `alternative`, `None` without a call) and attachment state
     /// `child_att`: duplicate detection and reopening, dominance pruning, the heuristic,
-    /// the goal test and the push. `via`: the node whose steps ended a stepwise action.
+    /// the goal test and the push. `walk`: the steps of a stepwise action it ends.
     pub(super) fn add_successor(
         &mut self,
         applied: &Applied<'_>,
         alternative: Option<usize>,
         answer_values: Option<Vec<f64>>,
         child_att: AttachmentState,
-        via: Option<usize>,
+        walk: Option<std::sync::Arc<[super::StepTaken]>>,
     ) -> Result<(), SearchError> {
         let task = self.task;
         let attachment = self.attachment;
@@ -234,7 +234,7 @@ impl Search<'_> {
             _ => Vec::new(),
         };
         let child_state = transition.state;
-        let existing = self.registry.find(&child_state, &child_key);
+        let existing = self.registry.find(&child_state, &child_key, false);
         let child_time = time + duration + EPSILON;
         let child_id = match existing {
             Some(i) => {
@@ -251,7 +251,7 @@ impl Search<'_> {
                 n.indirect = answer_values;
                 n.alternative = alternative;
                 n.att = child_att;
-                n.via = via;
+                n.walk = walk;
                 n.open = true;
                 i
             }
@@ -290,7 +290,7 @@ impl Search<'_> {
                     dominance_key: child_class,
                     open: h.is_some(),
                     progress: None,
-                    via,
+                    walk,
                 });
                 if h.is_none() {
                     self.stats.dead_ends += 1;

@@ -77,7 +77,11 @@ pub(super) fn extract_plan(task: &Task, nodes: &[Node], goal: usize) -> Result<P
             attachment_state: n.indirect.as_ref().map(|_| parent.att.clone()),
             indirect_values: n.indirect.clone(),
             alternative: n.alternative,
-            steps: walk_of(nodes, c),
+            steps: n
+                .walk
+                .as_deref()
+                .map(<[StepTaken]>::to_vec)
+                .unwrap_or_default(),
         });
         t = round_to_grid(t + printed + EPSILON);
     }
@@ -98,29 +102,4 @@ pub(super) fn extract_plan(task: &Task, nodes: &[Node], goal: usize) -> Result<P
         metric,
         makespan,
     })
-}
-
-/// The steps of the stepwise action that ended in node `end` (empty for any other node):
-/// back from the node whose steps finished it, through the in-progress nodes, to the
-/// action's start.
-fn walk_of(nodes: &[Node], end: usize) -> Vec<StepTaken> {
-    let Some(via) = nodes[end].via else {
-        return Vec::new();
-    };
-    let mut walk = Vec::new();
-    let mut index = nodes[end].alternative.unwrap_or(0);
-    let mut at = via;
-    loop {
-        walk.push(StepTaken {
-            state: nodes[at].att.clone(),
-            index,
-        });
-        if nodes[at].progress.is_none() {
-            break;
-        }
-        index = nodes[at].alternative.unwrap_or(0);
-        at = nodes[at].parent;
-    }
-    walk.reverse();
-    walk
 }

@@ -31,10 +31,9 @@ pub(super) struct Node {
     /// the action's mid state (start effects applied) and its only successors are the
     /// action's next steps.
     pub(super) progress: Option<Progress>,
-    /// On a node that ended a stepwise action: the node whose steps ended it (the last
-    /// in-progress node of the action, or the node the action started from), from which
-    /// the plan recovers the action's steps.
-    pub(super) via: Option<usize>,
+    /// On a node that ended a stepwise action: the action's steps, recorded when the node
+    /// was reached (an in-progress node may later be rewritten by a cheaper path).
+    pub(super) walk: Option<std::sync::Arc<[super::StepTaken]>>,
 }
 
 /// What an in-progress node of a stepwise action remembers of the action.
@@ -50,6 +49,9 @@ pub(super) struct Progress {
     /// The action's duration and the cost terms of its start effects.
     pub(super) duration: f64,
     pub(super) start_cost: f64,
+    /// The least step cost of a member with zero values (what an in-progress g adds the
+    /// weighted values so far to).
+    pub(super) base: f64,
     /// Whether an operator of the family was preferred where the action started.
     pub(super) preferred: bool,
     /// Bytes of the key tag at the end of the node's attachment key (which nodes of the
@@ -63,6 +65,8 @@ pub(super) struct Member {
     pub(super) op: crate::task::OpId,
     /// The heuristic value of the state it ends in (its facts do not depend on the walk).
     pub(super) h_after: f64,
+    /// Its step cost from the start with zero values.
+    pub(super) base: f64,
 }
 
 /// The parent of the initial node.
@@ -166,13 +170,15 @@ impl Registry {
         }
     }
 
-    /// The node of `state` and attachment state key `key`, if one was generated.
-    pub(super) fn find(&self, state: &State, key: &[u8]) -> Option<usize> {
+    /// The node of `state` and attachment state key `key`, in progress of a stepwise
+    /// action or not as `in_progress` says, if one was generated.
+    pub(super) fn find(&self, state: &State, key: &[u8], in_progress: bool) -> Option<usize> {
         let hash = node_hash(&self.hasher, state, key);
         self.index.get(&hash).and_then(|ids| {
-            ids.iter()
-                .copied()
-                .find(|&i| self.nodes[i].state == *state && self.nodes[i].att_key == key)
+            ids.iter().copied().find(|&i| {
+                let n = &self.nodes[i];
+                n.state == *state && n.att_key == key && n.progress.is_some() == in_progress
+            })
         })
     }
 

@@ -42,10 +42,10 @@
 //! the dominating one at no greater cost). That dominance is switched off on its own when
 //! the attachment cannot tell, without switching off the one between completed nodes.
 
-use super::SearchError;
 use super::driver::Search;
 use super::expansion::Applied;
 use super::registry::{Member, NODE_OVERHEAD, Node, Progress};
+use super::{SearchError, StepTaken};
 use crate::attachment::{AttachmentState, Call, Request, Step};
 use crate::task::{OpId, State, Task};
 use std::sync::Arc;
@@ -71,6 +71,12 @@ impl Search<'_> {
         }
         let task = self.task;
         let op = &task.operators[op_id];
+        // Steps stand for the action's cost alone: an operator whose values enter its
+        // state or conditions, or a cost that is not linear in them, takes alternatives.
+        if !super::deferred_calls::values_only_cost(task, op) {
+            self.stepwise[op_id] = Some(false);
+            return Ok(None);
+        }
         let (args, trigger_args) = task.call_arguments(op);
         let call = Call {
             action: &op.name,
@@ -150,9 +156,30 @@ impl Search<'_> {
                     },
                     Err(_) => 0.0,
                 };
+            // What the action costs with zero values: the in-progress g adds the
+            // weighted values so far to it (the cost is linear in them), so that walks of
+            // different starts compare on their true costs.
+            let base = match task.apply_end(op, applied.mid.clone(), applied.duration, Some(&zeros))
+            {
+                Ok((end, end_cost)) => task
+                    .step_cost(
+                        applied.parent_state,
+                        applied.time,
+                        applied.length as usize,
+                        &crate::task::Transition {
+                            state: end,
+                            duration: applied.duration,
+                            cost_terms: applied.start_cost + end_cost,
+                        },
+                    )
+                    .unwrap_or(0.0)
+                    .max(0.0),
+                Err(_) => 0.0,
+            };
             let member = Member {
                 op: applied.op,
                 h_after,
+                base,
             };
             let (shared, tag) = self.shared_mid(&applied);
             match families
@@ -176,7 +203,9 @@ impl Search<'_> {
                 tag.extend_from_slice(&e.to_le_bytes());
             }
             let (members, lists): (Vec<Member>, Vec<Vec<Step>>) = members.into_iter().unzip();
+            let base = members.iter().map(|m| m.base).fold(f64::INFINITY, f64::min);
             let progress = Progress {
+                base: if base.is_finite() { base } else { 0.0 },
                 members: Arc::from(members),
                 start: first.from,
                 g: first.g,
@@ -235,7 +264,14 @@ impl Search<'_> {
             };
             lists.push(steps);
         }
-        self.take_steps(&progress, id, &shared, &tag, g - progress.g, &lists)
+        self.take_steps(
+            &progress,
+            id,
+            &shared,
+            &tag,
+            g - progress.g - progress.base,
+            &lists,
+        )
     }
 
     /// The successors by the steps `lists` (one list per member of the family),
@@ -276,17 +312,34 @@ impl Search<'_> {
                 length: progress.length,
                 preferred: progress.preferred,
             };
+            let weights = self.calls.as_ref().map(|c| c.weights[member.op].clone());
             for (position, step) in finished.enumerate() {
                 if !step.feasible {
                     self.stats.pruned_infeasible += 1;
                     continue;
                 }
+                let weighted: f64 = weights
+                    .iter()
+                    .flatten()
+                    .zip(&step.values)
+                    .map(|(w, v)| w * v)
+                    .sum();
+                if weighted < so_far - 1e-9 * so_far.abs().max(1.0) {
+                    return Err(SearchError::BadStep {
+                        attachment: self.attachment.map_or("", |a| a.name()).to_owned(),
+                        action: op.display_name(),
+                        message: format!(
+                            "a finished step whose weighted values ({weighted}) are below the cost so far ({so_far})"
+                        ),
+                    });
+                }
+                let walk = self.walk_to(asked, position);
                 self.add_successor(
                     &applied,
                     Some(position),
                     Some(step.values.clone()),
                     step.state.clone(),
-                    Some(asked),
+                    Some(walk),
                 )?;
             }
         }
@@ -330,6 +383,29 @@ impl Search<'_> {
         Ok(())
     }
 
+    /// The steps of a walk that finishes with the finished step at position `last` of
+    /// those asked at node `asked`: back through the in-progress nodes to the action's
+    /// start, as they stand now.
+    fn walk_to(&self, asked: usize, last: usize) -> Arc<[StepTaken]> {
+        let nodes = &self.registry.nodes;
+        let mut walk = Vec::new();
+        let mut index = last;
+        let mut at = asked;
+        loop {
+            walk.push(StepTaken {
+                state: nodes[at].att.clone(),
+                index,
+            });
+            if nodes[at].progress.is_none() {
+                break;
+            }
+            index = nodes[at].alternative.unwrap_or(0);
+            at = nodes[at].parent;
+        }
+        walk.reverse();
+        Arc::from(walk)
+    }
+
     /// The in-progress node of step `index` (of those asked at node `parent`).
     #[allow(clippy::too_many_arguments)]
     fn add_in_progress(
@@ -359,21 +435,11 @@ impl Search<'_> {
             });
         }
         self.stats.generated += 1;
-        let g = progress.g + weighted.max(0.0);
-        // Without weights the remaining bounds say nothing of the cost: the members' end
-        // states' h alone.
-        let h = if weights.is_empty() {
-            progress
-                .members
-                .iter()
-                .map(|m| m.h_after)
-                .fold(f64::INFINITY, f64::min)
-        } else {
-            h_rest
-        };
+        let g = progress.g + progress.base + weighted.max(0.0);
+        let h = h_rest;
         let mut key = attachment.state_key(&step.state)?;
         key.extend_from_slice(tag);
-        let existing = self.registry.find(mid, &key);
+        let existing = self.registry.find(mid, &key, true);
         let id = match existing {
             Some(i) => {
                 let n = &mut self.registry.nodes[i];
@@ -424,7 +490,7 @@ impl Search<'_> {
                     dominance_key: class,
                     open: true,
                     progress: Some(progress.clone()),
-                    via: None,
+                    walk: None,
                 })
             }
         };

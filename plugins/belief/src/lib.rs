@@ -261,6 +261,13 @@ impl<C: Configuration> BeliefPlugin<C> {
 
     /// The start belief and the target region of a navigation call.
     fn call_target(&self, call: &Call<'_>) -> Result<(BeliefState, usize), String> {
+        let to = self.target(call)?;
+        let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
+        Ok((start, to))
+    }
+
+    /// The target region of a navigation call (its trigger's second argument).
+    fn target(&self, call: &Call<'_>) -> Result<usize, String> {
         let [_, to] = call.trigger_args else {
             return Err(format!(
                 "`{}`: the trigger fluent must have two arguments (from, to), got {}",
@@ -268,9 +275,7 @@ impl<C: Configuration> BeliefPlugin<C> {
                 call.trigger_args.len()
             ));
         };
-        let to = self.engine.region(to)?;
-        let start = BeliefState::decode(call.state, self.engine.roadmap.nodes.len())?;
-        Ok((start, to))
+        self.engine.region(to)
     }
 
     /// The cheapest motion of a navigation call.
@@ -419,14 +424,7 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         if !self.stepwise() {
             return Ok(None);
         }
-        let [_, to] = call.trigger_args else {
-            return Err(format!(
-                "`{}`: the trigger fluent must have two arguments (from, to), got {}",
-                call.action,
-                call.trigger_args.len()
-            ));
-        };
-        let to = self.engine.region(to)?;
+        let to = self.target(call)?;
         self.engine.steps(
             call.state,
             to,

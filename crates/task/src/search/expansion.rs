@@ -103,26 +103,24 @@ impl Search<'_> {
             };
             let (duration, start_cost) = (*duration, *start_cost);
             let preferred = self.use_preferred && self.preferred_here.contains(&op_id);
+            let applied = Applied {
+                from: id,
+                op: op_id,
+                parent_state,
+                mid,
+                duration,
+                start_cost,
+                g,
+                time,
+                length,
+                preferred,
+            };
             // A stepwise operator starts here, with its family, and is never deferred: its
             // first steps are what a deferred entry would wait for.
             if op.calls_attachment
                 && let Some(steps) = self.steps_of(op_id, parent_att)?
             {
-                started.push((
-                    Applied {
-                        from: id,
-                        op: op_id,
-                        parent_state,
-                        mid,
-                        duration,
-                        start_cost,
-                        g,
-                        time,
-                        length,
-                        preferred,
-                    },
-                    steps,
-                ));
+                started.push((applied, steps));
                 continue;
             }
             if defer
@@ -139,18 +137,6 @@ impl Search<'_> {
             {
                 continue;
             }
-            let applied = Applied {
-                from: id,
-                op: op_id,
-                parent_state,
-                mid,
-                duration,
-                start_cost,
-                g,
-                time,
-                length,
-                preferred,
-            };
             // One successor per feasible alternative (one without an attachment call).
             let outcomes: Vec<(Option<usize>, Option<Vec<f64>>, AttachmentState)> =
                 match (&self.calls, op.calls_attachment) {

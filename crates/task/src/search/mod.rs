@@ -337,6 +337,9 @@ pub struct Stats {
     /// In-progress nodes of stepwise actions created (not counted in `generated`'s
     /// successors of whole actions, but in `generated`).
     pub in_progress_nodes: u64,
+    /// Stored in-progress nodes closed because a new one dominates them (exact
+    /// comparisons only).
+    pub superseded: u64,
     /// Successors pruned because the attachment said infeasible.
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.

@@ -206,6 +206,36 @@ impl Registry {
             .unwrap_or_default()
     }
 
+    /// The stored nodes of `state` and dominance class `class` whose cost was above `g`
+    /// when they were stored.
+    pub(super) fn costlier_than(&self, state: &State, class: &[u8], g: f64) -> Vec<usize> {
+        let core = core_hash(&self.hasher, state, class);
+        self.by_core
+            .get(&core)
+            .and_then(|groups| {
+                groups.iter().find(|grp| {
+                    let n = &self.nodes[grp.representative];
+                    n.state == *state && n.dominance_key == class
+                })
+            })
+            .map(|group| {
+                let at = group.by_cost.partition_point(|&(other, _)| other <= g);
+                group.by_cost[at..].iter().map(|&(_, id)| id).collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// Take the nodes `gone` out of the dominance class of `state` and `class` (they stay
+    /// nodes; they are only no longer compared with).
+    pub(super) fn forget(&mut self, state: &State, class: &[u8], gone: &[usize]) {
+        let core = core_hash(&self.hasher, state, class);
+        if let Some(groups) = self.by_core.get_mut(&core)
+            && let Some(group) = same_state(groups, &self.nodes, state, class)
+        {
+            group.by_cost.retain(|(_, id)| !gone.contains(id));
+        }
+    }
+
     /// Remember that `pruner` pruned a new node of `state` and dominance class `class`.
     pub(super) fn note_pruner(&mut self, state: &State, class: &[u8], pruner: usize) {
         let core = core_hash(&self.hasher, state, class);

@@ -469,6 +469,34 @@ impl Search<'_> {
                     return Ok(());
                 }
                 self.stats.in_progress_nodes += 1;
+                // With exact comparisons (no slack) the new walk supersedes the costlier
+                // stored ones it dominates, as the exact search's kept sets do: they are
+                // closed and no longer compared with, which keeps the classes small (with
+                // a slack, dominance is not transitive within the bound, so nothing is).
+                if self.use_step_dominance && self.options.step_slack == 0.0 {
+                    let mut gone = Vec::new();
+                    for m in self.registry.costlier_than(mid, &class, g) {
+                        let other = &self.registry.nodes[m];
+                        if other.progress.is_none() || other.g < g {
+                            continue;
+                        }
+                        match attachment.dominates(&step.state, &other.att)? {
+                            Some(true) => gone.push(m),
+                            Some(false) => {}
+                            None => {
+                                self.use_step_dominance = false;
+                                break;
+                            }
+                        }
+                    }
+                    if !gone.is_empty() {
+                        for &m in &gone {
+                            self.registry.nodes[m].open = false;
+                        }
+                        self.stats.superseded += gone.len() as u64;
+                        self.registry.forget(mid, &class, &gone);
+                    }
+                }
                 self.memory += mid.heap_bytes() as u64
                     + NODE_OVERHEAD
                     + key.len() as u64

@@ -278,25 +278,49 @@ pub const OPTIMAL_AMONG_ROADMAP_WALKS: &str = "plans whose navigation actions ta
 /// collision budget): every walk on the roadmap within η and the budget.
 pub const OPTIMAL_AMONG_STEPWISE_WALKS: &str = "plans whose navigation actions take any walk of at least one edge on the plugin's roadmap that ends within η (and keeps its summed collision risk within the budget, when one is set), planned edge by edge";
 
-/// [`Session::step_slack`] from a plugin's name, its parameters and the scenario.
-fn step_slack_for(name: &str, params: &[(String, String)], scenario: &Scenario) -> f64 {
-    let param = |key: &str| {
-        params
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
-    };
-    let stepwise = BELIEF_DOMINANCE_PLUGINS.contains(&name)
-        && param("search").unwrap_or(belief_defaults::SEARCH) == "exact"
-        && !matches!(param("alternatives"), Some("cheapest" | "pareto"));
-    let budget = param("collision_probability")
+/// The value of parameter `key` among `params`, if passed.
+fn param_in<'p>(params: &'p [(String, String)], key: &str) -> Option<&'p str> {
+    params
+        .iter()
+        .find(|(k, _)| k == key)
+        .map(|(_, v)| v.as_str())
+}
+
+/// Whether our config3/config4 `name` answers navigation stepwise with `params`
+/// (`alternatives=steps`, the default of `search=exact`).
+fn stepwise_with(name: &str, params: &[(String, String)]) -> bool {
+    BELIEF_DOMINANCE_PLUGINS.contains(&name)
+        && param_in(params, "search").unwrap_or(belief_defaults::SEARCH) == "exact"
+        && !matches!(
+            param_in(params, "alternatives"),
+            Some("cheapest" | "pareto")
+        )
+}
+
+/// The belief plugins' `epsilon` with `params`.
+fn epsilon_with(params: &[(String, String)]) -> f64 {
+    param_in(params, "epsilon")
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(belief_defaults::EPSILON)
+}
+
+/// The belief plugins' collision budget with `params` on `scenario`
+/// (`collision_probability`, the scenario's, or the default of their exact search); 1 or
+/// more: none.
+fn collision_budget_with(params: &[(String, String)], scenario: &Scenario) -> f64 {
+    param_in(params, "collision_probability")
         .and_then(|v| v.parse::<f64>().ok())
         .or(scenario.planner.collision_probability)
-        .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY);
-    let epsilon = param("epsilon")
-        .and_then(|v| v.parse::<f64>().ok())
-        .unwrap_or(belief_defaults::EPSILON);
-    if stepwise && budget >= 1.0 && epsilon > 0.0 {
+        .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY)
+}
+
+/// [`Session::step_slack`] from a plugin's name, its parameters and the scenario.
+fn step_slack_for(name: &str, params: &[(String, String)], scenario: &Scenario) -> f64 {
+    let epsilon = epsilon_with(params);
+    if stepwise_with(name, params)
+        && collision_budget_with(params, scenario) >= 1.0
+        && epsilon > 0.0
+    {
         epsilon
     } else {
         0.0
@@ -379,10 +403,7 @@ impl Session {
 
     /// The value of parameter `key` as passed, if it was.
     pub fn param(&self, key: &str) -> Option<&str> {
-        self.params
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
+        param_in(&self.params, key)
     }
 
     /// Why A* over this plugin proves no optimum even when it finishes, if it does not,
@@ -424,10 +445,7 @@ impl Session {
                 "{name}'s exact search runs with a collision budget (collision_probability = {budget}), whose risk allowance lets a label dominate a slightly riskier one, so its Pareto fronts may miss walks; pass `--param collision_probability=1` for a proven optimum"
             ));
         }
-        let epsilon = self
-            .param("epsilon")
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(belief_defaults::EPSILON);
+        let epsilon = self.epsilon();
         let ceiling = match self.param("pareto_ceiling") {
             Some("inf") => f64::INFINITY,
             Some(v) => v.parse::<f64>().unwrap_or(belief_defaults::PARETO_CEILING),
@@ -454,16 +472,12 @@ impl Session {
     /// Whether our config3/config4 answer navigation stepwise here (`alternatives=steps`,
     /// the default of `search=exact`).
     fn stepwise(&self) -> bool {
-        BELIEF_DOMINANCE_PLUGINS.contains(&self.info.name.as_str())
-            && self.param("search").unwrap_or(belief_defaults::SEARCH) == "exact"
-            && !matches!(self.param("alternatives"), Some("cheapest" | "pareto"))
+        stepwise_with(&self.info.name, &self.params)
     }
 
     /// The `epsilon` the belief plugins run with.
     fn epsilon(&self) -> f64 {
-        self.param("epsilon")
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(belief_defaults::EPSILON)
+        epsilon_with(&self.params)
     }
 
     /// The task search's slack for in-progress dominance ([`Options::step_slack`]): the
@@ -477,10 +491,7 @@ impl Session {
     /// The belief plugins' collision budget (`collision_probability`, the scenario's, or
     /// the default of their exact search); 1 or more: none.
     fn collision_budget(&self) -> f64 {
-        self.param("collision_probability")
-            .and_then(|v| v.parse::<f64>().ok())
-            .or(self.scenario.planner.collision_probability)
-            .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY)
+        collision_budget_with(&self.params, &self.scenario)
     }
 
     /// Whether an optimum A* proves here ranges over every roadmap walk (config3/config4

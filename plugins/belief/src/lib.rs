@@ -199,7 +199,7 @@ use tmpnav_world::Observations;
 pub use engine::{Engine, EngineStats, Motion, NoMotion};
 pub use params::{AlternativesMode, Params, SearchMode};
 pub use state::BeliefState;
-use state::{InProgress, PLACE_LEN, STATE_LEN, STEP_STATE_LEN};
+use state::{InProgress, PLACE_LEN, STATE_LEN, STEP_STATE_LEN, layout};
 
 /// Which of the paper's four cost configurations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -387,10 +387,10 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         if state.len() == STEP_STATE_LEN {
             // A walk in progress compares with the walks at its node whatever edge they
             // arrived over (through the turns onto the node's edges).
-            let mut key = state[..8].to_vec();
+            let mut key = state[layout::NODE].to_vec();
             key.push(1);
             if self.terminal_reads_start() {
-                key.extend_from_slice(&state[STATE_LEN + 8..STATE_LEN + 16]);
+                key.extend_from_slice(&state[layout::LEG_START]);
             }
             return Ok(key);
         }
@@ -408,10 +408,10 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
         let mut key = state[..STATE_LEN].to_vec();
         key.push(1);
         if self.terminal_reads_start() {
-            key.extend_from_slice(&state[STATE_LEN + 8..STATE_LEN + 16]);
+            key.extend_from_slice(&state[layout::LEG_START]);
         }
         if self.budgeted() {
-            key.extend_from_slice(&state[STATE_LEN + 32..STATE_LEN + 40]);
+            key.extend_from_slice(&state[layout::RISK]);
         }
         Ok(key)
     }
@@ -559,25 +559,19 @@ impl<C: Configuration> BeliefPlugin<C> {
         };
         // The planner asks this millions of times, mostly of walks a trace already tells
         // apart (trace is monotone in the Loewner order), so that is read off the bytes
-        // first; the full decode, with its checks, is for the pairs that remain.
-        let word = |bytes: &[u8], i: usize| {
-            let mut w = [0u8; 8];
-            w.copy_from_slice(&bytes[8 * i..8 * i + 8]);
-            f64::from_le_bytes(w)
-        };
-        // Covariance entries (0,0), (1,1), (2,2) are words 4, 8 and 12; the risk is the
-        // last word.
-        let trace = |bytes: &[u8]| word(bytes, 4) + word(bytes, 8) + word(bytes, 12);
-        let risk = |bytes: &[u8]| word(bytes, STEP_STATE_LEN / 8 - 1);
-        if a.len() == STEP_STATE_LEN
-            && (a[..8] != b[..8] || trace(a) > scale * trace(b) || risk(a) > risk(b))
+        // first; the full decode, with its checks, is for the pairs that remain. (Both
+        // are in progress here: equal lengths, one of them in progress.)
+        let risk = |bytes: &[u8]| layout::number(bytes, layout::RISK);
+        if a[layout::NODE] != b[layout::NODE]
+            || layout::trace(a) > scale * layout::trace(b)
+            || risk(a) > risk(b)
         {
             BeliefState::check_node(a, n)?;
             BeliefState::check_node(b, n)?;
             return Ok(Some(false));
         }
         let (a, b) = (InProgress::decode(a, n, e)?, InProgress::decode(b, n, e)?);
-        if (self.terminal_reads_start() && a.leg_start != b.leg_start) || a.risk > b.risk {
+        if self.terminal_reads_start() && a.leg_start != b.leg_start {
             return Ok(Some(false));
         }
         Ok(Some(self.engine.walk_dominates(&a, &b, scale)))

@@ -109,6 +109,32 @@ pub struct InProgress {
     pub risk: f64,
 }
 
+/// Where the fields of an encoded [`InProgress`] lie, for the keys and the quick tests
+/// that read them off the bytes without decoding.
+pub mod layout {
+    use super::STATE_LEN;
+    /// The node id.
+    pub const NODE: std::ops::Range<usize> = 0..8;
+    /// The node the walk started at.
+    pub const LEG_START: std::ops::Range<usize> = STATE_LEN + 8..STATE_LEN + 16;
+    /// The risk so far.
+    pub const RISK: std::ops::Range<usize> = STATE_LEN + 32..STATE_LEN + 40;
+    /// The diagonal of the covariance (row-major after the node and the mean).
+    pub const DIAGONAL: [std::ops::Range<usize>; 3] = [32..40, 64..72, 96..104];
+
+    /// The `f64` at `range` of an encoded state of the right length.
+    pub fn number(bytes: &[u8], range: std::ops::Range<usize>) -> f64 {
+        let mut word = [0u8; 8];
+        word.copy_from_slice(&bytes[range]);
+        f64::from_le_bytes(word)
+    }
+
+    /// trace(Σ) of an encoded state of the right length.
+    pub fn trace(bytes: &[u8]) -> f64 {
+        DIAGONAL.iter().map(|r| number(bytes, r.clone())).sum()
+    }
+}
+
 impl InProgress {
     /// The bytes the planner stores.
     pub fn encode(&self) -> Vec<u8> {
@@ -199,6 +225,9 @@ mod tests {
         let bytes = walk.encode();
         assert_eq!(bytes.len(), STEP_STATE_LEN);
         assert_eq!(InProgress::decode(&bytes, 43, 8).unwrap(), walk);
+        assert_eq!(layout::number(&bytes, layout::RISK), walk.risk);
+        assert_eq!(layout::trace(&bytes), state.belief.trace());
+        assert_eq!(bytes[layout::LEG_START], 3u64.to_le_bytes());
         assert!(InProgress::decode(&bytes, 43, 7).is_err());
         assert!(InProgress::decode(&bytes[..STATE_LEN], 43, 8).is_err());
     }

@@ -182,18 +182,25 @@ impl Registry {
         })
     }
 
-    /// The stored nodes of `state` and dominance class `class` whose cost was at most `g`
-    /// when they were stored, cheapest first.
-    pub(super) fn no_costlier_than(&self, state: &State, class: &[u8], g: f64) -> Vec<usize> {
+    /// The dominance group of `state` and dominance class `class`, if one was stored.
+    fn group(&self, state: &State, class: &[u8]) -> Option<&DominanceGroup> {
         let core = core_hash(&self.hasher, state, class);
-        self.by_core
-            .get(&core)
-            .and_then(|groups| {
-                groups.iter().find(|grp| {
-                    let n = &self.nodes[grp.representative];
-                    n.state == *state && n.dominance_key == class
-                })
-            })
+        self.by_core.get(&core)?.iter().find(|grp| {
+            let n = &self.nodes[grp.representative];
+            n.state == *state && n.dominance_key == class
+        })
+    }
+
+    /// [`Registry::group`], to change.
+    fn group_mut(&mut self, state: &State, class: &[u8]) -> Option<&mut DominanceGroup> {
+        let core = core_hash(&self.hasher, state, class);
+        same_state(self.by_core.get_mut(&core)?, &self.nodes, state, class)
+    }
+
+    /// The stored nodes of `state` and dominance class `class` whose cost was at most `g`
+    /// when they were stored, cheapest first (the last pruner of the class first of all).
+    pub(super) fn no_costlier_than(&self, state: &State, class: &[u8], g: f64) -> Vec<usize> {
+        self.group(state, class)
             .map(|group| {
                 let mut ids: Vec<usize> = group.no_costlier_than(g).collect();
                 if let Some(p) = group.last_pruner
@@ -209,15 +216,7 @@ impl Registry {
     /// The stored nodes of `state` and dominance class `class` whose cost was above `g`
     /// when they were stored.
     pub(super) fn costlier_than(&self, state: &State, class: &[u8], g: f64) -> Vec<usize> {
-        let core = core_hash(&self.hasher, state, class);
-        self.by_core
-            .get(&core)
-            .and_then(|groups| {
-                groups.iter().find(|grp| {
-                    let n = &self.nodes[grp.representative];
-                    n.state == *state && n.dominance_key == class
-                })
-            })
+        self.group(state, class)
             .map(|group| {
                 let at = group.by_cost.partition_point(|&(other, _)| other <= g);
                 group.by_cost[at..].iter().map(|&(_, id)| id).collect()
@@ -228,20 +227,14 @@ impl Registry {
     /// Take the nodes `gone` out of the dominance class of `state` and `class` (they stay
     /// nodes; they are only no longer compared with).
     pub(super) fn forget(&mut self, state: &State, class: &[u8], gone: &[usize]) {
-        let core = core_hash(&self.hasher, state, class);
-        if let Some(groups) = self.by_core.get_mut(&core)
-            && let Some(group) = same_state(groups, &self.nodes, state, class)
-        {
+        if let Some(group) = self.group_mut(state, class) {
             group.by_cost.retain(|(_, id)| !gone.contains(id));
         }
     }
 
     /// Remember that `pruner` pruned a new node of `state` and dominance class `class`.
     pub(super) fn note_pruner(&mut self, state: &State, class: &[u8], pruner: usize) {
-        let core = core_hash(&self.hasher, state, class);
-        if let Some(groups) = self.by_core.get_mut(&core)
-            && let Some(group) = same_state(groups, &self.nodes, state, class)
-        {
+        if let Some(group) = self.group_mut(state, class) {
             group.last_pruner = Some(pruner);
         }
     }

@@ -8,18 +8,27 @@
 //! state. A finished step ends the action like an alternative: its values feed the end
 //! effects, and the successor is a child of `s` (g, time and plan length counted from
 //! `s`). A step in progress becomes an *in-progress node*: the mid state, the step's
-//! attachment state, `g = g(s) + w·v` (the weighted values so far), and
-//! `h = r + h(t)`, `r` the step's remaining bound and `t` the state the action ends in
-//! (its facts do not depend on the values). Its only successors are the next steps of the
-//! same call from its attachment state. It is never a goal.
+//! attachment state, `g = g(s) + c₀ + w·v` (`c₀` the action's step cost with zero
+//! values, `w·v` the weighted values so far), and `h = r + h(t)`, `r` the step's
+//! remaining bound and `t` the state the action ends in (its facts do not depend on the
+//! values). Its only successors are the next steps of the same walk from its attachment
+//! state. It is never a goal. Only operators whose values enter their cost alone are
+//! stepwise (`deferred_calls::values_only_cost`).
+//!
+//! **Walks shared by the targets of one start.** The stepwise operators of one action
+//! applied at one node whose mid states agree but for their own trigger (`goto_region`
+//! from one region towards every region) form a *family*: one walk serves them all. Each
+//! member is asked for its steps from the walk's state; the steps in progress must agree
+//! (checked), each member's finished steps end the action as that member, and a walk's `h`
+//! is the least over the members of their remaining bound plus `h` after them.
 //!
 //! **Walks shared across starts.** Operators of one action whose end is the same (the
 //! same duration, end and over-all conditions, and end effects, once the reset of each
 //! one's own trigger fluent to 0 is set aside: in the office domain, `goto_region` towards
 //! one region from any region) share their in-progress nodes: a node is keyed by the mid
 //! state with the operator's trigger restored to its value before the action (it must have
-//! been 0, which the reset brings back), the end class ([`end_classes`]), the duration and
-//! the start cost terms. So a walk towards c6 that started at s and one that started at c4
+//! been 0, which the reset brings back), the end classes of its family ([`end_classes`]),
+//! the duration and the start cost terms. So a walk towards c6 that started at s and one that started at c4
 //! after a detour from s merge when they reach the same belief, and the costlier is
 //! dropped: a detour through a region never costs less than driving through it. The
 //! attachment's contract allows it: an in-progress state's steps may depend on the call's
@@ -34,9 +43,10 @@
 //! refuses negative costs, and a step may not lower the weighted values so far), and its
 //! `h` is at most what the action still adds (`r`, admissible by the contract) plus what
 //! follows the action (`h(t)`, admissible): so `g + h` never exceeds the cost of any
-//! completion, A*'s invariant. Duplicates are detected on (mid state, operator,
-//! [`Attachment::state_key`]), and dominance compares in-progress nodes only with those of
-//! the same mid state and operator, through the attachment's
+//! completion, A*'s invariant. Duplicates are detected on (shared mid state, tag,
+//! [`Attachment::state_key`]), the tag naming the action, duration, start cost and the
+//! members' end classes; dominance compares in-progress nodes only with those of the same
+//! shared mid state and tag, through the attachment's
 //! [`Attachment::dominance_key`] and [`Attachment::dominates`] (its promise: every
 //! continuation of the action and of the plan from the dominated state is available from
 //! the dominating one at no greater cost). That dominance is switched off on its own when
@@ -142,40 +152,37 @@ impl Search<'_> {
         let mut families: Vec<Family<'_>> = Vec::new();
         for (applied, steps) in started {
             let op = &task.operators[applied.op];
-            // The state the action ends in: its facts do not depend on the values, so any
-            // values give its heuristic (zeros; an end effect that cannot take them leaves
-            // 0, which is admissible).
-            let h_after =
+            // The state the action ends in with zero values: its facts do not depend on the
+            // values, so it gives the heuristic after the action, and its step cost is what
+            // the in-progress g adds the weighted values so far to (the cost is linear in
+            // them), so that walks of different starts compare on their true costs. An end
+            // effect that cannot take zeros leaves h 0 and no base, which is admissible.
+            let (h_after, base) =
                 match task.apply_end(op, applied.mid.clone(), applied.duration, Some(&zeros)) {
-                    Ok((end, _)) => match self.h_cache.evaluate(&end, &mut self.stats) {
-                        Some(h) => h,
-                        None => {
-                            self.stats.dead_ends += 1;
-                            continue;
+                    Ok((end, end_cost)) => {
+                        let base = task
+                            .step_cost(
+                                applied.parent_state,
+                                applied.time,
+                                applied.length as usize,
+                                &crate::task::Transition {
+                                    state: end.clone(),
+                                    duration: applied.duration,
+                                    cost_terms: applied.start_cost + end_cost,
+                                },
+                            )
+                            .unwrap_or(0.0)
+                            .max(0.0);
+                        match self.h_cache.evaluate(&end, &mut self.stats) {
+                            Some(h) => (h, base),
+                            None => {
+                                self.stats.dead_ends += 1;
+                                continue;
+                            }
                         }
-                    },
-                    Err(_) => 0.0,
+                    }
+                    Err(_) => (0.0, 0.0),
                 };
-            // What the action costs with zero values: the in-progress g adds the
-            // weighted values so far to it (the cost is linear in them), so that walks of
-            // different starts compare on their true costs.
-            let base = match task.apply_end(op, applied.mid.clone(), applied.duration, Some(&zeros))
-            {
-                Ok((end, end_cost)) => task
-                    .step_cost(
-                        applied.parent_state,
-                        applied.time,
-                        applied.length as usize,
-                        &crate::task::Transition {
-                            state: end,
-                            duration: applied.duration,
-                            cost_terms: applied.start_cost + end_cost,
-                        },
-                    )
-                    .unwrap_or(0.0)
-                    .max(0.0),
-                Err(_) => 0.0,
-            };
             let member = Member {
                 op: applied.op,
                 h_after,
@@ -312,27 +319,12 @@ impl Search<'_> {
                 length: progress.length,
                 preferred: progress.preferred,
             };
-            let weights = self.calls.as_ref().map(|c| c.weights[member.op].clone());
             for (position, step) in finished.enumerate() {
                 if !step.feasible {
                     self.stats.pruned_infeasible += 1;
                     continue;
                 }
-                let weighted: f64 = weights
-                    .iter()
-                    .flatten()
-                    .zip(&step.values)
-                    .map(|(w, v)| w * v)
-                    .sum();
-                if weighted < so_far - 1e-9 * so_far.abs().max(1.0) {
-                    return Err(SearchError::BadStep {
-                        attachment: self.attachment.map_or("", |a| a.name()).to_owned(),
-                        action: op.display_name(),
-                        message: format!(
-                            "a finished step whose weighted values ({weighted}) are below the cost so far ({so_far})"
-                        ),
-                    });
-                }
+                self.weighted_not_below(member.op, &step.values, so_far)?;
                 let walk = self.walk_to(asked, position);
                 self.add_successor(
                     &applied,
@@ -357,14 +349,13 @@ impl Search<'_> {
                     a.feasible == b.feasible && a.values == b.values && a.state == b.state
                 });
             if !alike {
-                return Err(SearchError::BadStep {
-                    attachment: self.attachment.map_or("", |a| a.name()).to_owned(),
-                    action: task.operators[member.op].display_name(),
-                    message: format!(
+                return Err(self.bad_step(
+                    member.op,
+                    format!(
                         "steps in progress that differ from those of {} from the same state (an action's walk on may depend on its target only through its remaining bound)",
                         task.operators[progress.members[0].op].display_name()
                     ),
-                });
+                ));
             }
             for (b, step) in bounds.iter_mut().zip(&mine) {
                 *b = b.min(step.remaining_bound + member.h_after);
@@ -381,6 +372,36 @@ impl Search<'_> {
             self.add_in_progress(progress, asked, shared, tag, so_far, position, step, h)?;
         }
         Ok(())
+    }
+
+    /// A step's answer that breaks the contract, as an error naming `op`.
+    fn bad_step(&self, op: OpId, message: String) -> SearchError {
+        SearchError::BadStep {
+            attachment: self.attachment.map_or("", |a| a.name()).to_owned(),
+            action: self.task.operators[op].display_name(),
+            message,
+        }
+    }
+
+    /// The weighted cost of a step's `values` for `op`, refused when it is below the
+    /// walk's cost so far `so_far` (a step never lowers it, in progress or finished).
+    fn weighted_not_below(
+        &self,
+        op: OpId,
+        values: &[f64],
+        so_far: f64,
+    ) -> Result<f64, SearchError> {
+        let weights = self.calls.as_ref().map_or(&[][..], |c| &c.weights[op][..]);
+        let weighted: f64 = weights.iter().zip(values).map(|(w, v)| w * v).sum();
+        if weighted < so_far - 1e-9 * so_far.abs().max(1.0) {
+            return Err(self.bad_step(
+                op,
+                format!(
+                    "a step whose weighted values ({weighted}) are below the cost so far ({so_far})"
+                ),
+            ));
+        }
+        Ok(weighted)
     }
 
     /// The steps of a walk that finishes with the finished step at position `last` of
@@ -417,26 +438,15 @@ impl Search<'_> {
         so_far: f64,
         index: usize,
         step: &Step,
-        h_rest: f64,
+        h: f64,
     ) -> Result<(), SearchError> {
-        let (Some(attachment), Some(calls)) = (self.attachment, &self.calls) else {
+        let Some(attachment) = self.attachment else {
             return Ok(());
         };
         let op = progress.members[0].op;
-        let weights = &calls.weights[op];
-        let weighted: f64 = weights.iter().zip(&step.values).map(|(w, v)| w * v).sum();
-        if weighted < so_far - 1e-9 * so_far.abs().max(1.0) {
-            return Err(SearchError::BadStep {
-                attachment: attachment.name().to_owned(),
-                action: self.task.operators[op].display_name(),
-                message: format!(
-                    "a step lowered the weighted cost so far from {so_far} to {weighted}"
-                ),
-            });
-        }
+        let weighted = self.weighted_not_below(op, &step.values, so_far)?;
         self.stats.generated += 1;
         let g = progress.g + progress.base + weighted.max(0.0);
-        let h = h_rest;
         let mut key = attachment.state_key(&step.state)?;
         key.extend_from_slice(tag);
         let existing = self.registry.find(mid, &key, true);
@@ -560,28 +570,30 @@ pub(super) fn end_classes(task: &Task) -> Vec<u32> {
             .all(|e| e.numeric.iter().all(|n| n.fluent != t));
         (resets == 1 && untouched).then_some((effects, &op.over_all, &op.pre_end, &op.duration))
     }
-    let mut classes = Vec::with_capacity(task.operators.len());
-    // Representatives of the classes so far, by action name.
-    let mut seen: std::collections::HashMap<&str, Vec<usize>> = Default::default();
-    let mut next = 0u32;
-    let mut class_of: Vec<u32> = Vec::new();
+    let ends: Vec<_> = task.operators.iter().map(end_of).collect();
+    let mut classes: Vec<u32> = Vec::with_capacity(task.operators.len());
+    // The first operator of each class, by action name.
+    let mut representatives: std::collections::HashMap<&str, Vec<usize>> = Default::default();
     for (id, op) in task.operators.iter().enumerate() {
-        let class = match end_of(op) {
-            None => None,
-            Some(end) => seen.get(op.name.as_str()).and_then(|reps| {
-                reps.iter()
-                    .find(|&&r| end_of(&task.operators[r]).as_ref() == Some(&end))
-                    .map(|&r| class_of[r])
-            }),
-        };
-        let class = class.unwrap_or_else(|| {
-            next += 1;
-            if end_of(op).is_some() {
-                seen.entry(op.name.as_str()).or_default().push(id);
-            }
-            next - 1
+        let shared = ends[id].as_ref().and_then(|end| {
+            representatives
+                .get(op.name.as_str())?
+                .iter()
+                .find(|&&r| ends[r].as_ref() == Some(end))
+                .map(|&r| classes[r])
         });
-        class_of.push(class);
+        let class = match shared {
+            Some(class) => class,
+            None => {
+                if ends[id].is_some() {
+                    representatives
+                        .entry(op.name.as_str())
+                        .or_default()
+                        .push(id);
+                }
+                u32::try_from(id).unwrap_or(u32::MAX)
+            }
+        };
         classes.push(class);
     }
     classes

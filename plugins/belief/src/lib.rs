@@ -532,6 +532,22 @@ impl<C: Configuration> BeliefPlugin<C> {
         C::KIND == CostKind::DistanceAndUncertainty
     }
 
+    /// The factor `s` of walk dominance, `Σ_a ⪯ s·Σ_b` (and trace, in the quick test).
+    fn walk_scale(&self) -> f64 {
+        // With a collision budget the walks compare exactly: a representative within ε
+        // could exceed the budget where the walk it pruned did not (the risk is not
+        // subhomogeneous in Σ), so ε would bound nothing (crate docs, "Steps").
+        // Relaxed only as far as the host's task search relaxes costs and accounts for it
+        // (`tmpnav.step_slack`): a host that compares exactly gets an exact comparison,
+        // whose optimum it may then claim.
+        let params = &self.engine.params;
+        if self.budgeted() {
+            1.0
+        } else {
+            1.0 + params.epsilon.min(params.host_step_slack)
+        }
+    }
+
     /// Dominance between in-progress walks (`alternatives=steps`): the same node (and
     /// start, where the terminal term reads it), a risk so far no larger, and
     /// `Σ_a ⪯ (1 + ε)·Σ_b`, after the turn onto every outgoing edge when they arrived
@@ -545,18 +561,7 @@ impl<C: Configuration> BeliefPlugin<C> {
         if a.len() != b.len() {
             return Ok(Some(false));
         }
-        // With a collision budget the walks compare exactly: a representative within ε
-        // could exceed the budget where the walk it pruned did not (the risk is not
-        // subhomogeneous in Σ), so ε would bound nothing (crate docs, "Steps").
-        // Relaxed only as far as the host's task search relaxes costs and accounts for it
-        // (`tmpnav.step_slack`): a host that compares exactly gets an exact comparison,
-        // whose optimum it may then claim.
-        let params = &self.engine.params;
-        let scale = if self.budgeted() {
-            1.0
-        } else {
-            1.0 + params.epsilon.min(params.host_step_slack)
-        };
+        let scale = self.walk_scale();
         // The planner asks this millions of times, mostly of walks a trace already tells
         // apart (trace is monotone in the Loewner order), so that is read off the bytes
         // first; the full decode, with its checks, is for the pairs that remain. (Both

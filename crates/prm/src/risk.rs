@@ -94,6 +94,9 @@ pub struct RiskModel {
     /// line and not the edge's data; allocated at the first lookup (768 bytes an edge),
     /// so that only the exact search pays for it.
     bounds: OnceLock<Vec<AtomicU64>>,
+    /// The factor on every position covariance the bounds read (`planner.risk_inflation`,
+    /// at least 1; [`RiskModel::with_inflation`]).
+    inflation: f64,
 }
 
 /// The standard normal upper tail `Q(z) = P(N(0, 1) > z)`, from the complementary error
@@ -148,11 +151,12 @@ fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
     for w in walls {
         let var = (w.normal.transpose() * cov_xy * w.normal)[(0, 0)].max(0.0);
         sum += if var > 0.0 {
-            // Q(z) < 1e-15 beyond z = 8: not worth the exponential.
+            // Q(z) < 1e-15 beyond z = 8: not worth the exponential. The floor applies on
+            // both sides of the cut, so that the bound stays monotone in Σ (Q(8) ≈ 6e-16).
             if w.margin * w.margin > 64.0 * var {
                 1e-15
             } else {
-                normal_tail(w.margin / var.sqrt())
+                normal_tail(w.margin / var.sqrt()).max(1e-15)
             }
         } else if w.margin <= 0.0 {
             1.0
@@ -165,12 +169,13 @@ fn step_bound(walls: &[WallSide], far: f64, cov_xy: &Matrix2<f64>) -> f64 {
         let (a, b, c) = (cov_xy[(0, 0)], cov_xy[(0, 1)], cov_xy[(1, 1)]);
         let largest = (0.5 * (a + c) + (0.25 * (a - c) * (a - c) + b * b).sqrt()).max(0.0);
         if largest > 0.0 {
-            // Below e^-36 ≈ 2e-16 the term is counted as that.
+            // Below e^-36 ≈ 2.3e-16 the term is counted as 2.4e-16, and never less on
+            // this side of the cut either (monotone in Σ).
             let exponent = (far * far) / (2.0 * largest);
             sum += if exponent > 36.0 {
                 2.4e-16
             } else {
-                (-exponent).exp()
+                (-exponent).exp().max(2.4e-16)
             };
         }
     }
@@ -202,13 +207,13 @@ fn largest_eigenvalue([a, b, c, d, e, f]: [f64; 6]) -> f64 {
 
 /// The upper bound of the risk of `data`'s edge from any start covariance below `start`
 /// (see [`RiskModel::edge_risk_bound`]).
-fn bound_at(data: &EdgeData, start: &Matrix3<f64>) -> f64 {
+fn bound_at(data: &EdgeData, start: &Matrix3<f64>, inflation: f64) -> f64 {
     let raise = 1.0 + 1e-9;
     let mut cov = *start;
     let mut total = 0.0;
     for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
         cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
-        let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
+        let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned() * inflation;
         for w in walls {
             let var = (w.normal.transpose() * cov_xy * w.normal)[(0, 0)].max(0.0) * raise;
             total += if w.margin <= 0.0 {
@@ -245,7 +250,22 @@ impl RiskModel {
             estimator: TransferEstimator { models },
             edges: (0..roadmap.edges.len()).map(|_| OnceLock::new()).collect(),
             bounds: OnceLock::new(),
+            inflation: 1.0,
         }
+    }
+
+    /// This model with every position covariance it reads scaled by `inflation`
+    /// (`planner.risk_inflation`, checked to be in [1, 1000] by the world): each step's
+    /// bound is then the one for the covariance `inflation · Σ_xy` at that step, monotone
+    /// in Σ as before, and at least the bound at `Σ_xy`. A factor that is not finite or is
+    /// below 1 leaves the model unchanged (the world refuses such values before).
+    #[must_use]
+    pub fn with_inflation(mut self, inflation: f64) -> Self {
+        if inflation.is_finite() && inflation >= 1.0 {
+            self.inflation = inflation;
+            self.bounds = OnceLock::new();
+        }
+        self
     }
 
     /// The walls within `NEAR` of the disc at `p`, as seen from `p`, and the least margin
@@ -333,7 +353,7 @@ impl RiskModel {
         let mut total = 0.0;
         for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
-            let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned();
+            let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned() * self.inflation;
             total += step_bound(walls, *far, &cov_xy);
             cov = information_update(&cov, m);
         }
@@ -429,6 +449,7 @@ impl RiskModel {
         let value = bound_at(
             data,
             &Matrix3::from_diagonal(&nalgebra::Vector3::new(c, c, c * BOUND_HEADING)),
+            self.inflation,
         );
         debug_assert!(c >= need);
         slot.store(value.to_bits(), Ordering::Relaxed);
@@ -471,7 +492,7 @@ impl RiskModel {
             out.push((
                 drive.step_position(i),
                 cov_xy,
-                step_bound(walls, *far, &cov_xy),
+                step_bound(walls, *far, &(cov_xy * self.inflation)),
             ));
             cov = information_update(&cov, m);
         }

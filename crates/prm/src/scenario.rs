@@ -155,7 +155,7 @@ pub fn roadmap(scenario: &Scenario) -> Result<Roadmap, PrmError> {
 }
 
 /// The collision-risk model of the scenario's walls, bare robot radius and filter models
-/// on `roadmap`.
+/// on `roadmap`, its covariances inflated by `planner.risk_inflation`.
 pub fn risk_model(scenario: &Scenario, roadmap: &Roadmap) -> RiskModel {
     RiskModel::new(
         roadmap,
@@ -163,4 +163,5 @@ pub fn risk_model(scenario: &Scenario, roadmap: &Roadmap) -> RiskModel {
         scenario.robot_radius(),
         models(scenario),
     )
+    .with_inflation(scenario.planner.risk_inflation)
 }

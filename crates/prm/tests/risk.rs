@@ -268,3 +268,48 @@ fn table_bound_is_never_below_the_risk_and_the_lazy_value_is_the_risk() {
     assert!(bounded * 10 >= total * 9, "{bounded} of {total} bounded");
     assert!(tight * 2 >= bounded, "{tight} of {bounded} within 10x");
 }
+
+/// `planner.risk_inflation = κ` prices every step as the covariance `κ·Σ_xy` there: never
+/// below the model at 1 and growing with κ, the steps still report the filter's own
+/// covariance and sum to the edge's inflated risk, and the table bound the exact search
+/// settles budgets with stays above the inflated risk.
+#[test]
+fn inflated_risk_reads_scaled_covariances_and_keeps_its_table_bound() {
+    let (sc, roadmap, plain) = office();
+    let mut inflated_sc = sc.clone();
+    inflated_sc.planner.risk_inflation = 2.0;
+    let inflated = scenario::risk_model(&inflated_sc, &roadmap);
+    let mut more_sc = sc.clone();
+    more_sc.planner.risk_inflation = 4.0;
+    let more = scenario::risk_model(&more_sc, &roadmap);
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut grew = 0usize;
+    for edge in (0..roadmap.edges.len()).step_by(3) {
+        let belief = start_on(&roadmap, edge, random_cov(&mut rng, 0.02));
+        let (at1, at2, at4) = (
+            plain.edge_risk(&roadmap, &belief, edge),
+            inflated.edge_risk(&roadmap, &belief, edge),
+            more.edge_risk(&roadmap, &belief, edge),
+        );
+        assert!(at1 <= at2 && at2 <= at4, "edge {edge}: {at1} {at2} {at4}");
+        grew += usize::from(at2 > at1 * (1.0 + 1e-9));
+        // The steps report the filter's own covariance, and their bounds sum to the
+        // edge's risk at the model's inflation.
+        let steps = inflated.edge_steps(&roadmap, &belief, edge);
+        let plain_steps = plain.edge_steps(&roadmap, &belief, edge);
+        assert_eq!(steps.len(), plain_steps.len());
+        for ((_, cov, _), (_, plain_cov, _)) in steps.iter().zip(&plain_steps) {
+            assert_eq!(cov, plain_cov, "edge {edge}: reported covariances differ");
+        }
+        let sum: f64 = steps.iter().map(|s| s.2).sum();
+        assert!(
+            (sum - at2).abs() <= 1e-12 * at2.max(1e-12),
+            "edge {edge}: steps {sum} != edge {at2}"
+        );
+        let turned = inflated.turned(&roadmap, &belief, edge).unwrap();
+        if let Some(b) = inflated.edge_risk_bound(&roadmap, &turned, edge, |_| true) {
+            assert!(b >= at2, "edge {edge}: table {b} < inflated risk {at2}");
+        }
+    }
+    assert!(grew >= 20, "inflation raised the risk on only {grew} edges");
+}

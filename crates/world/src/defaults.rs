@@ -45,6 +45,9 @@ pub const GOAL_MARGIN: f64 = 0.5;
 /// `planner.collision_probability` is absent (config1 and the `bfs` search have none
 /// unless given).
 pub const COLLISION_PROBABILITY: f64 = 0.2;
+/// `planner.risk_inflation` when absent: the collision-risk model reads the filter's own
+/// covariances.
+pub const RISK_INFLATION: f64 = 1.0;
 /// `planner.passage_width` when absent (m): 0, uniform samples only (the paper's roadmap).
 pub const PASSAGE_WIDTH: f64 = 0.0;
 /// Map `mode` of a ROS map_server YAML when absent.
@@ -77,6 +80,9 @@ pub mod limits {
     /// Largest accepted `planner.passage_width` (m): passages are doors and narrow
     /// corridors; a wider "passage" would put bridge-test nodes across whole rooms.
     pub const MAX_PASSAGE_WIDTH: f64 = 10.0;
+    /// Largest `planner.risk_inflation`: beyond it every step near a wall is certain
+    /// collision anyway.
+    pub const MAX_RISK_INFLATION: f64 = 1000.0;
     /// Smallest clearance between a landmark and a wall (m): a landmark on a wall line would
     /// make line-of-sight tests depend on rounding.
     pub const LANDMARK_WALL_CLEARANCE: f64 = 0.01;
@@ -159,6 +165,11 @@ pub const DEFAULTS: &[DefaultRow] = &[
         "planner.collision_probability",
         "none",
         "bound on each motion's collision-risk sum, in (0, 1]; none: 0.2 for config3/config4 with search=exact, else off",
+    ),
+    row(
+        "planner.risk_inflation",
+        "1.0",
+        "factor in [1, 1000] on the covariances the collision-risk model reads; 1: the filter's own",
     ),
     row(
         "planner.passage_width",

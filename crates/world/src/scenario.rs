@@ -166,6 +166,11 @@ pub struct Planner {
     /// ([`crate::defaults::COLLISION_PROBABILITY`] for the uncertainty-aware ones with the
     /// exact search, off for `bfs` and for path length).
     pub collision_probability: Option<f64>,
+    /// Factor (at least 1) on every position covariance the collision-risk model reads
+    /// (`tmpnav_prm::risk`): 1 prices risk with the filter's own covariance, more plans as
+    /// if the robot were that much less certain (a safety margin on the risk model; also
+    /// what the belief plugins' stepwise bound at ε > 0 under a budget is stated against).
+    pub risk_inflation: f64,
     /// Gaps between walls up to this wide (m, wall to wall) get passage nodes: a node at
     /// each door's centre and on its axis either side, nodes along narrow corridors' axes,
     /// and roadmap edges cross a door only near its centre (`tmpnav_prm::sampling`);
@@ -234,6 +239,18 @@ impl Planner {
             return Err(ScenarioError::invalid(
                 "planner.collision_probability",
                 format!("must be in (0, 1] (got {p})"),
+            ));
+        }
+        if !(self.risk_inflation.is_finite()
+            && (1.0..=limits::MAX_RISK_INFLATION).contains(&self.risk_inflation))
+        {
+            return Err(ScenarioError::invalid(
+                "planner.risk_inflation",
+                format!(
+                    "must be in [1, {}] (got {})",
+                    limits::MAX_RISK_INFLATION,
+                    self.risk_inflation
+                ),
             ));
         }
         check_non_negative("planner.passage_width", self.passage_width)?;
@@ -617,6 +634,7 @@ impl Scenario {
             observations: ps.observations,
             seed: ps.seed,
             collision_probability: ps.collision_probability,
+            risk_inflation: ps.risk_inflation,
             passage_width: ps.passage_width,
         };
         planner.validate()?;

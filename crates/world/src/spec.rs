@@ -244,6 +244,9 @@ pub struct PlannerSpec {
     /// default (see `Planner::collision_probability`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub collision_probability: Option<f64>,
+    /// Factor (≥ 1) on the covariances the collision-risk model reads.
+    #[serde(default = "risk_inflation")]
+    pub risk_inflation: f64,
     /// Gaps up to this wide (m) get passage nodes; 0: uniform samples only.
     #[serde(default = "passage_width")]
     pub passage_width: f64,
@@ -264,11 +267,15 @@ impl Default for PlannerSpec {
             clearance: d::CLEARANCE,
             goal_margin: d::GOAL_MARGIN,
             collision_probability: None,
+            risk_inflation: d::RISK_INFLATION,
             passage_width: d::PASSAGE_WIDTH,
         }
     }
 }
 
+fn risk_inflation() -> f64 {
+    d::RISK_INFLATION
+}
 fn passage_width() -> f64 {
     d::PASSAGE_WIDTH
 }

@@ -479,6 +479,16 @@ fn every_planner_limit_is_enforced_with_the_field_named() {
             "planner.collision_probability: must be in (0, 1] (got 1.01)",
         ),
         (
+            "risk_inflation",
+            json!(0.5),
+            "planner.risk_inflation: must be in [1, 1000] (got 0.5)",
+        ),
+        (
+            "risk_inflation",
+            json!(1e4),
+            "planner.risk_inflation: must be in [1, 1000] (got 10000)",
+        ),
+        (
             "passage_width",
             json!(-0.5),
             "planner.passage_width: must not be negative",

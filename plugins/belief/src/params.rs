@@ -120,6 +120,7 @@ pub const KEYS: &[&str] = &[
     "step_length",
     "eta",
     "collision_probability",
+    "risk_inflation",
     "passage_width",
     "search",
     "update_at",
@@ -204,6 +205,8 @@ impl Params {
                 "collision_probability" => {
                     planner.collision_probability = Some(number(key, value, "a number")?)
                 }
+                // Any number: the range is the world's check, below.
+                "risk_inflation" => planner.risk_inflation = number(key, value, "a number")?,
                 // Any number: the range is the world's check, below.
                 "passage_width" => planner.passage_width = number(key, value, "a number")?,
                 "search" => {
@@ -372,6 +375,7 @@ mod tests {
             observations: Observations::Ml,
             seed: 7,
             collision_probability: None,
+            risk_inflation: 1.0,
             passage_width: 0.0,
         }
     }

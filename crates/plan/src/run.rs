@@ -274,8 +274,8 @@ pub const OPTIMAL_AMONG_PLUGIN_ANSWERS: &str =
 /// (ε = 0, no collision budget): every walk on the roadmap.
 pub const OPTIMAL_AMONG_ROADMAP_WALKS: &str = "plans whose navigation actions take any walk on the plugin's roadmap (its exact Pareto fronts)";
 
-/// What it ranges over when config3/config4 answer navigation stepwise (ε = 0, or a
-/// collision budget): every walk on the roadmap within η and the budget.
+/// What it ranges over when config3/config4 answer navigation stepwise at ε = 0: every
+/// walk on the roadmap within η and the budget.
 pub const OPTIMAL_AMONG_STEPWISE_WALKS: &str = "plans whose navigation actions take any walk of at least one edge on the plugin's roadmap that ends within η (and keeps its summed collision risk within the budget, when one is set), planned edge by edge";
 
 /// The value of parameter `key` among `params`, if passed.
@@ -315,12 +315,9 @@ fn collision_budget_with(params: &[(String, String)], scenario: &Scenario) -> f6
 }
 
 /// [`Session::step_slack`] from a plugin's name, its parameters and the scenario.
-fn step_slack_for(name: &str, params: &[(String, String)], scenario: &Scenario) -> f64 {
+fn step_slack_for(name: &str, params: &[(String, String)]) -> f64 {
     let epsilon = epsilon_with(params);
-    if stepwise_with(name, params)
-        && collision_budget_with(params, scenario) >= 1.0
-        && epsilon > 0.0
-    {
+    if stepwise_with(name, params) && epsilon > 0.0 {
         epsilon
     } else {
         0.0
@@ -370,7 +367,7 @@ impl Session {
         }
         // The task search's slack for walks in progress, which `plan` grants and accounts
         // for (`Session::step_slack`), told to the plugin so that it relaxes by as much.
-        let slack = step_slack_for(&info.name, &params, &scenario);
+        let slack = step_slack_for(&info.name, &params);
         if slack > 0.0 {
             params.push(tmpnav_host::reserved::step_slack_param(slack));
         }
@@ -427,10 +424,17 @@ impl Session {
         let budget = self.collision_budget();
         if self.stepwise() {
             // Steps (plugins/belief's crate docs, "Steps"): every walk is a path of the task
-            // search; its dominance is exact at ε = 0 and under a collision budget.
+            // search; its dominance is exact at ε = 0.
             let epsilon = self.epsilon();
-            return (epsilon > 0.0 && budget >= 1.0).then(|| format!(
-                "{name} answers navigation stepwise with ε = {epsilon}: the plan is proven within a factor (1 + ε)^H of the optimum among plans on the roadmap whose walks end within η / (1 + ε)^H, H the optimal plan's roadmap edges; pass `--param epsilon=0` for a proven optimum (slower)"
+            let within_budget = if budget < 1.0 {
+                format!(
+                    " and keep the collision budget ({budget}) when every covariance the risk model reads is inflated by a further (1 + ε)^H"
+                )
+            } else {
+                String::new()
+            };
+            return (epsilon > 0.0).then(|| format!(
+                "{name} answers navigation stepwise with ε = {epsilon}: the plan (itself within η and the budget) is proven within a factor (1 + ε)^H of the optimum among plans on the roadmap whose walks end within η / (1 + ε)^H{within_budget}, H the roadmap edges of that optimum; pass `--param epsilon=0` for a proven optimum (slower)"
             ));
         }
         if !pareto {
@@ -481,11 +485,11 @@ impl Session {
     }
 
     /// The task search's slack for in-progress dominance ([`Options::step_slack`]): the
-    /// belief plugins' `epsilon` when they answer stepwise without a collision budget
-    /// (their dominance relaxes Σ by the same factor, told by `tmpnav.step_slack`, and
-    /// their crate docs prove the bound for both together), else 0.
+    /// belief plugins' `epsilon` when they answer stepwise (their dominance relaxes Σ by
+    /// the same factor, told by `tmpnav.step_slack`, and their crate docs prove the bound
+    /// for both together, under a collision budget against inflated risks), else 0.
     pub fn step_slack(&self) -> f64 {
-        step_slack_for(&self.info.name, &self.params, &self.scenario)
+        step_slack_for(&self.info.name, &self.params)
     }
 
     /// The belief plugins' collision budget (`collision_probability`, the scenario's, or

@@ -519,12 +519,25 @@ fn astar(
     seed: u64,
     extra: &[(&str, &str)],
 ) -> (f64, Vec<String>, Vec<Vec<usize>>) {
+    try_astar(problem, seed, extra)
+        .unwrap_or_else(|e| panic!("{} seed {seed} {extra:?}: {e}", problem.name))
+}
+
+/// [`astar`], or why no plan was found (an infeasible problem: no walk within η and the
+/// collision budget).
+fn try_astar(
+    problem: &Problem,
+    seed: u64,
+    extra: &[(&str, &str)],
+) -> Result<(f64, Vec<String>, Vec<Vec<usize>>), String> {
     let (d, p) = load_problem(&root().join("domains/office.pddl"), &problem.path).unwrap();
     let session = Session::start("config4", &scenario_path(), &params(seed, extra), false)
         .unwrap_or_else(|e| {
             panic!("{e}\n(build the plugin first: cargo build -p tmpnav-plugin-config4)")
         });
-    let run = session.plan(&d, &p, &Options::default()).unwrap();
+    let run = session
+        .plan(&d, &p, &Options::default())
+        .map_err(|e| e.to_string())?;
     let walks = run
         .navigation()
         .map(|(_, step)| {
@@ -539,7 +552,7 @@ fn astar(
         .navigation()
         .map(|(_, step)| format!("{} {:.9}", step.to, step.external.unwrap_or(f64::NAN)))
         .collect();
-    (run.plan.metric, order, walks)
+    Ok((run.plan.metric, order, walks))
 }
 
 fn run_seed(problem: &Problem, seed: u64, answers: Answers) -> Row {
@@ -740,48 +753,94 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
 }
 
 /// The default ε (0.1, what `--motion-search exact` ships) stays within its stated bound.
-/// The theorem (plugins/belief, "Steps") bounds A* at ε = 0.1 (no collision budget) by
-/// `1.1^H'` times the optimum among plans whose walks end within `η / 1.1^H'`, `H'` that
-/// optimum's roadmap edges. Where η does not bind (the ε = 0 plan at `η / 1.1^(2H)`, `H`
-/// the ε = 0 plan's edges, costs the same as at η, so the tightened optimum is the plan
-/// itself and `H' = H`), that is `1.1^H` times the ε = 0 cost, which is asserted; never
-/// below it (both are real plans) on every seed. With the default collision budget the
-/// walks compare exactly, so there the default ε must give the ε = 0 cost itself.
+/// The theorem (plugins/belief, "Steps") bounds A* at ε = 0.1 by `1.1^H'` times the cost
+/// of any plan `P*` whose walks end within `η / 1.1^H'` and, under a collision budget,
+/// keep it when the risk model's covariances are inflated by `1.1^H'`, `H'` that plan's
+/// roadmap edges.
+/// - Without a budget: where η does not bind (the ε = 0 plan at `η / 1.1^(2H)`, `H` the
+///   ε = 0 plan's edges, costs the same as at η, so the tightened optimum is the plan
+///   itself and `H' = H`), that is `1.1^H` times the ε = 0 cost, which is asserted (on the
+///   whole cost, as proven: the cost slack multiplies g, collects included).
+/// - Under the shipped default budget (0.2) and a tight one (0.02): `P*` is the ε = 0
+///   plan with `planner.risk_inflation = 1.1^H` and η / 1.1^H, `H` the edges of the ε = 0
+///   plan under the budget; when its own edges `H'` are at most `H` it is a valid
+///   reference (it keeps the budget at the smaller inflation `1.1^H'` and ends within the
+///   larger `η / 1.1^H'`), and `cost ≤ 1.1^H' · cost(P*)` is asserted.
+/// - Never below the ε = 0 cost (both are real plans, and ε = 0 is optimal) on every seed
+///   and budget.
 #[test]
 fn config4_default_epsilon_stays_within_its_bound() {
     let problem = problem("c2c3-eps", &["c2", "c3"]);
     let fixed = COLLECT_COST * problem.cubicles.len() as f64;
     let eta = Scenario::load(&scenario_path()).unwrap().planner.eta;
+    let edges_of =
+        |walks: &[Vec<usize>]| -> usize { walks.iter().map(|w| w.len().saturating_sub(1)).sum() };
     let mut table = String::new();
     let mut failures = 0;
     let mut bounded = 0;
+    // Per budget: seeds with a valid reference, and seeds where the budget binds (its
+    // ε = 0 optimum costs more than the unbudgeted one).
+    let budgets = ["0.2", "0.02"];
+    let mut referenced = [0usize; 2];
+    let mut binds = [0usize; 2];
     for seed in 1..=10u64 {
         let (exact, _, walks) = astar(&problem, seed, &[]);
-        let edges: usize = walks.iter().map(|w| w.len().saturating_sub(1)).sum();
+        let edges = edges_of(&walks);
         let tight = format!("{}", eta / 1.1f64.powi(2 * edges as i32));
         let (tightened, _, _) = astar(&problem, seed, &[("eta", &tight)]);
         let (relaxed, _, _) = astar(&problem, seed, &[("epsilon", "0.1")]);
-        let (budgeted, _, _) = astar(
-            &problem,
-            seed,
-            &[("epsilon", "0.1"), ("collision_probability", "0.999")],
-        );
-        let (budgeted_exact, _, _) = astar(&problem, seed, &[("collision_probability", "0.999")]);
-        let bound = (exact - fixed) * 1.1f64.powi(edges as i32);
+        // The theorem bounds the whole cost (the cost slack multiplies g, collects
+        // included).
+        let bound = exact * 1.1f64.powi(edges as i32);
         let eta_free = close(tightened - fixed, exact - fixed);
         bounded += usize::from(eta_free);
-        let ok = relaxed - fixed >= (exact - fixed) * (1.0 - 1e-9)
-            && (!eta_free || relaxed - fixed <= bound * (1.0 + 1e-9))
-            && close(budgeted - fixed, budgeted_exact - fixed);
-        failures += usize::from(!ok);
-        writeln!(
-            table,
-            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges, eta binds: {}), eps 0.1 {relaxed:.9} (bound {:.9}), with a budget eps 0.1 {budgeted:.9} eps 0 {budgeted_exact:.9}: {}",
+        let mut ok = relaxed - fixed >= (exact - fixed) * (1.0 - 1e-9)
+            && (!eta_free || relaxed <= bound * (1.0 + 1e-9));
+        let mut line = format!(
+            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges, eta binds: {}), eps 0.1 {relaxed:.9} (bound {:.9})",
             !eta_free,
-            bound + fixed,
-            if ok { "ok" } else { "FAIL" }
-        )
-        .unwrap();
+            bound
+        );
+        for (b, budget) in budgets.iter().enumerate() {
+            let cp = ("collision_probability", *budget);
+            let Ok((b_exact, _, b_walks)) = try_astar(&problem, seed, &[cp]) else {
+                // Infeasible at ε = 0 is infeasible at every ε (the same walks exist).
+                let relaxed_too = try_astar(&problem, seed, &[cp, ("epsilon", "0.1")]).is_err();
+                ok &= relaxed_too;
+                line += &format!("; budget {budget}: infeasible");
+                continue;
+            };
+            binds[b] += usize::from(!close(b_exact, exact));
+            let (b_relaxed, _, _) = astar(&problem, seed, &[cp, ("epsilon", "0.1")]);
+            ok &= b_relaxed >= b_exact * (1.0 - 1e-9);
+            let h = edges_of(&b_walks);
+            let inflation = format!("{}", 1.1f64.powi(h as i32));
+            let reference_eta = format!("{}", eta / 1.1f64.powi(h as i32));
+            let reference = try_astar(
+                &problem,
+                seed,
+                &[cp, ("risk_inflation", &inflation), ("eta", &reference_eta)],
+            );
+            line += &format!("; budget {budget}: eps 0 {b_exact:.9}, eps 0.1 {b_relaxed:.9}");
+            match reference {
+                Ok((r, _, r_walks)) if edges_of(&r_walks) <= h => {
+                    let h_ref = edges_of(&r_walks);
+                    let limit = r * 1.1f64.powi(h_ref as i32);
+                    referenced[b] += 1;
+                    ok &= b_relaxed <= limit * (1.0 + 1e-9);
+                    line += &format!(" (reference {r:.9}, {h_ref} edges, bound {limit:.9})");
+                }
+                Ok((r, _, r_walks)) => {
+                    line += &format!(
+                        " (reference {r:.9} of {} edges > {h}: not a reference)",
+                        edges_of(&r_walks)
+                    );
+                }
+                Err(_) => line += " (no reference: infeasible inflated)",
+            }
+        }
+        failures += usize::from(!ok);
+        writeln!(table, "{line}: {}", if ok { "ok" } else { "FAIL" }).unwrap();
     }
     eprintln!("{table}");
     assert_eq!(failures, 0, "{table}");
@@ -789,6 +848,14 @@ fn config4_default_epsilon_stays_within_its_bound() {
         bounded >= 5,
         "eta binds on too many seeds to test the bound:\n{table}"
     );
+    for (b, budget) in budgets.iter().enumerate() {
+        assert!(
+            referenced[b] >= 5,
+            "budget {budget}: a valid reference on {} seeds only:\n{table}",
+            referenced[b]
+        );
+    }
+    eprintln!("the budget binds (0.2, 0.02): {binds:?} of 10 seeds");
 }
 
 /// The mission search (`tmpnav_prm::mission`, one label search over visited cubicles,

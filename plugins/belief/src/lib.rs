@@ -96,8 +96,7 @@
 //! (`g_a ≤ (1 + ε)·g_b`, `tmpnav_task::search::Options::step_slack`) and tells the plugin
 //! so (reserved `tmpnav.step_slack`): the covariance comparison relaxes by no more than
 //! the host's slack, so a host that compares exactly (`tmpnav solve`, say) gets exact
-//! dominance and may claim its optimum. With a collision budget both comparisons are
-//! exact (ε = 0), for the reason in (3) below. Their state keys
+//! dominance and may claim its optimum. The risk so far always compares exactly. Their state keys
 //! leave out the cost so far (the planner's g), the arrival edge and the edge count (which
 //! only tighten the remaining bound), so equal walks merge.
 //!
@@ -106,9 +105,11 @@
 //! admissible task heuristic returns, at ε = 0, a plan of least cost among all plans whose
 //! navigation actions take any walk of at least one edge on the roadmap that ends within η
 //! (and, with a collision budget, whose every action's summed edge risk is within it); at
-//! ε > 0 without a budget, one within `(1 + ε)^H` of that optimum among plans whose walks
-//! end within `η / (1 + ε)^H`, `H` the optimal plan's roadmap edges. (With a budget the
-//! walks compare exactly, whatever ε: see (3).)
+//! ε > 0, one within `(1 + ε)^H` of the optimum among plans whose walks end within
+//! `η / (1 + ε)^H` and, with a collision budget, keep within it when the risk model reads
+//! every covariance inflated by a further `(1 + ε)^H` (`planner.risk_inflation`), `H` that
+//! reference plan's roadmap edges. The plan returned is itself within η and the budget at
+//! the model's own inflation: only what it is compared with is the stricter problem.
 //! *Proof.* (1) The steps from a state are exactly the moves of the exact search's labels,
 //! so the plans of the stepwise task are the task's plans with one such walk per
 //! navigation action, at the cost the per-action searches give it. (2) An in-progress
@@ -122,10 +123,20 @@
 //! (after the turn onto its first edge, or ending here), feasible when it is from `b` (η
 //! and the risks are monotone in Σ; `a`'s risk so far is no larger), at no greater cost
 //! when ε = 0. With ε > 0 each pruning costs at most the factor `1 + ε` in g and in Σ,
-//! once per step of the optimal plan (the argument of `tmpnav_prm`'s exact search, part
-//! (ii)). With a collision budget and ε > 0 a representative's risk could exceed the
-//! budget where the pruned walk's did not (the risk is not subhomogeneous in Σ), so walks
-//! then compare exactly (`dominates` ignores ε, and `tmpnav plan` passes no cost slack). (4) Completed states compare as the dominance theorem below says; with steps
+//! once per step of the reference plan `P*` (the argument of `tmpnav_prm`'s exact search,
+//! part (ii)): the walk kept for its `j`-th step has `Σ ⪯ κ_j·Σ*_j`, `κ_j = (1 + ε)^j`.
+//! Under a collision budget a representative's risk could exceed the budget where the
+//! pruned walk's did not (the risk is not subhomogeneous in Σ), which is why the
+//! reference is priced at inflated covariances: the kept walk's risk so far is at most
+//! `P*`'s prefix risk with every covariance inflated by `κ_j`. By induction: a pruning
+//! keeps a risk no larger (compared exactly) and multiplies `κ` by `1 + ε`; an edge
+//! driven from the kept walk adds its risk from `Σ ⪯ κ_j·Σ*`, which is at most the risk
+//! from `κ_j·Σ*` (monotone in Σ), which is at most the edge's risk with every step
+//! covariance of `P*` inflated by `κ_j`, since for `κ ≥ 1` the prediction and update of
+//! `κ·Σ` stay below `κ` times those of `Σ` (`F κΣ Fᵀ + R ⪯ κ(FΣFᵀ + R)` as `R ⪰ 0`, and
+//! `((κΣ)⁻¹ + M)⁻¹ ⪯ κ(Σ⁻¹ + M)⁻¹` as `(κΣ)⁻¹ + M ⪰ κ⁻¹(Σ⁻¹ + M)`), and the risk grows
+//! with the inflation. So when `P*` keeps the budget at inflation `κ_H`, every walk kept
+//! for it does at the model's own, and the bound follows as without a budget. (4) Completed states compare as the dominance theorem below says; with steps
 //! every walk of every later action is available from either state, so its part (2) needs
 //! no Pareto front. ∎
 //!
@@ -534,18 +545,13 @@ impl<C: Configuration> BeliefPlugin<C> {
 
     /// The factor `s` of walk dominance, `Σ_a ⪯ s·Σ_b` (and trace, in the quick test).
     fn walk_scale(&self) -> f64 {
-        // With a collision budget the walks compare exactly: a representative within ε
-        // could exceed the budget where the walk it pruned did not (the risk is not
-        // subhomogeneous in Σ), so ε would bound nothing (crate docs, "Steps").
         // Relaxed only as far as the host's task search relaxes costs and accounts for it
         // (`tmpnav.step_slack`): a host that compares exactly gets an exact comparison,
-        // whose optimum it may then claim.
+        // whose optimum it may then claim. Under a collision budget the risk so far still
+        // compares exactly, and what ε then proves is relative to a risk model whose
+        // covariances are inflated (crate docs, "Steps", part (3)).
         let params = &self.engine.params;
-        if self.budgeted() {
-            1.0
-        } else {
-            1.0 + params.epsilon.min(params.host_step_slack)
-        }
+        1.0 + params.epsilon.min(params.host_step_slack)
     }
 
     /// Dominance between in-progress walks (`alternatives=steps`): the same node (and

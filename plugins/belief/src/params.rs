@@ -468,6 +468,16 @@ mod tests {
                 "parameter `collision_probability`: must be in (0, 1] (got NaN)",
             ),
             (
+                "risk_inflation",
+                "0.9",
+                "parameter `risk_inflation`: must be in [1, 1000] (got 0.9)",
+            ),
+            (
+                "risk_inflation",
+                "inf",
+                "parameter `risk_inflation`: must be in [1, 1000] (got inf)",
+            ),
+            (
                 "passage_width",
                 "-1",
                 "parameter `passage_width`: must not be negative",

@@ -1,5 +1,5 @@
 /*
- * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.2.
+ * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.3.
  *
  * A plugin is a shared object exporting one function:
  *
@@ -38,10 +38,10 @@
  * Versions. TMPNAV_ABI_MAJOR and TMPNAV_ABI_MINOR below are what this header builds; the
  * table's first two fields say which version a plugin was built for, and its third the
  * table's size. The rules a host follows (tmpnav's does):
- *   - It reads a table of its own major and of any minor up to its own: a 1.2 host runs
- *     1.0, 1.1 and 1.2 plugins unchanged. A newer minor (1.3 on a 1.2 host) is refused
- *     with a message naming both versions ("ABI version 1.3 is too new: this tmpnav
- *     supports ABI 1.0 to 1.2").
+ *   - It reads a table of its own major and of any minor up to its own: a 1.3 host runs
+ *     1.0, 1.1, 1.2 and 1.3 plugins unchanged. A newer minor (1.4 on a 1.3 host) is
+ *     refused with a message naming both versions ("ABI version 1.4 is too new: this
+ *     tmpnav supports ABI 1.0 to 1.3").
  *   - A different major is refused the same way; a new major also has a new entry
  *     symbol (tmpnav_plugin_v2), so a v1 host does not even find it.
  *   - A table of minor m has exactly the size of minor m's table; size_of_table and
@@ -49,17 +49,20 @@
  *     view, and any difference is refused naming the struct. Entries added after minor
  *     m are absent: a 1.0 table (exactly 1.0's size) is read as 1.0, its calls answered
  *     through evaluate() alone; a 1.1 table (exactly 1.1's size, shorter than 1.2's) is
- *     read as 1.1, its 1.2 entries absent, so no call of it is planned stepwise.
+ *     read as 1.1, its 1.2 entries absent, so no call of it is planned stepwise; a 1.2
+ *     table (exactly 1.2's size) is read as 1.2, without dominance bounds.
  *   - A later minor only appends fields to the end of the table and adds new structs;
  *     it never changes a field or struct an earlier minor has.
- * Source compatibility: compiling against this header builds a 1.2 table, which must
- * fill the 1.1 and the 1.2 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after
+ * Source compatibility: compiling against this header builds a 1.3 table, which must
+ * fill the 1.1, 1.2 and 1.3 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after
  * free_motion_plan (then evaluate_alternatives, free_answer_set and dominance_key, or
- * NULL), and TMPNAV_PLUGIN_TABLE_SIZES_1_2 after dominance_key (then evaluate_steps and
- * free_step_set, or NULL). A 1.1 source gains the 1.2 part by adding
- * "TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL" at the end of its table; recompiled
- * without it, its 1.2 size words are zero-initialised and the host refuses it, naming
- * the macro. A plugin compiled against the 1.0 or 1.1 header keeps working without
+ * NULL), TMPNAV_PLUGIN_TABLE_SIZES_1_2 after dominance_key (then evaluate_steps and
+ * free_step_set, or NULL), and TMPNAV_PLUGIN_TABLE_SIZES_1_3 after free_step_set (then
+ * dominance_bounds, or NULL). A 1.1 source gains the 1.2 part by adding
+ * "TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL" at the end of its table, a 1.2 source the
+ * 1.3 part by adding "TMPNAV_PLUGIN_TABLE_SIZES_1_3, NULL"; recompiled without them, the
+ * missing size words are zero-initialised and the host refuses the table, naming the
+ * macro. A plugin compiled against the 1.0, 1.1 or 1.2 header keeps working without
  * being recompiled.
  *
  * What 1.1 adds: alternatives. evaluate_alternatives() may answer one call with several
@@ -95,10 +98,26 @@
  * it stepwise; one that answers stepwise = 0 sends the host to evaluate_alternatives()
  * or evaluate() for that call. Without evaluate_steps no call is stepwise.
  *
+ * What 1.3 adds: dominance bounds. dominance_bounds() answers a state with n numbers lo[]
+ * and n numbers hi[] that bound dominates() from outside: for states a and b whose
+ * bounds have the same n, dominates(a, b) may answer TMPNAV_VERDICT_YES only if
+ * lo_a[i] <= hi_b[i] for every i < n, and answers TMPNAV_VERDICT_NO (not UNKNOWN, not an
+ * error) whenever lo_a[i] > hi_b[i] for some i. A host keeps each stored state's bounds
+ * in contiguous memory and takes the verdict NO for a pair they rule out, without calling
+ * dominates(): most pairs cost a few comparisons instead of a call. The rules:
+ *   - n may be 0: no bounds for that state (every pair with it is asked).
+ *   - A host compares bounds only when both states have the same n; a pair of different
+ *     n (or with n 0) is asked of dominates() as without bounds.
+ *   - Every number is a non-NaN double (infinities are allowed); NaN is refused.
+ *   - The promise must hold for every pair the host may ask: every two states of equal
+ *     dominance_key(), in progress or finished.
+ *   - The bounds are a pure function of the state: the same state gives the same numbers.
+ * Without dominance_bounds the host asks dominates() for every pair, as under 1.2.
+ *
  * These types are the C view of the Rust crate tmpnav-abi (module ffi); a test compiles
  * this header and compares every sizeof and offsetof with the Rust side, and others
- * compile copies of the 1.0 and 1.1 headers and compare them with the frozen 1.0 and 1.1
- * tables (ffi::v1_0, ffi::v1_1).
+ * compile copies of the 1.0, 1.1 and 1.2 headers and compare them with the frozen 1.0,
+ * 1.1 and 1.2 tables (ffi::v1_0, ffi::v1_1, ffi::v1_2).
  *
  * Ownership, used on every pointer below:
  *   host-owned        allocated by the host, valid for the duration of the one call it
@@ -132,7 +151,7 @@ extern "C" {
 #endif
 
 #define TMPNAV_ABI_MAJOR 1u
-#define TMPNAV_ABI_MINOR 2u
+#define TMPNAV_ABI_MINOR 3u
 
 /* Name of the entry symbol, for hosts that look it up with dlsym. */
 #define TMPNAV_PLUGIN_ENTRY_SYMBOL "tmpnav_plugin_v1"
@@ -418,6 +437,27 @@ typedef struct tmpnav_plugin_table {
     /* Required when evaluate_steps is set. Release everything *set points to (the steps,
        their values, states and motion plans), not the struct itself. */
     void (*free_step_set)(tmpnav_step_set *set);
+
+    /* ABI 1.3: absent in a table of minor 0, 1 or 2. Fill the two words with
+       TMPNAV_PLUGIN_TABLE_SIZES_1_3. */
+    uint32_t size_of_bound;       /* sizeof(double): the element of dominance_bounds' arrays */
+    uint32_t reserved_1_3;        /* 0 */
+    /* Optional (NULL: no bounds; the host asks dominates() for every pair). Numbers that
+       bound dominates() from outside, so that a host can rule out most pairs without
+       calling it (see "What 1.3 adds" above): write n <= capacity numbers to lo_out[] and
+       to hi_out[] and n to *count_out, such that dominates(a, b) == TMPNAV_VERDICT_YES
+       only if lo_a[i] <= hi_b[i] for every i < n (both from this entry, with the same n),
+       and dominates(a, b) == TMPNAV_VERDICT_NO whenever lo_a[i] > hi_b[i] for some i.
+       state is host-owned (state_len bytes, valid during the call; NULL only with
+       state_len 0); lo_out and hi_out are host-owned arrays of capacity doubles each,
+       valid during the call (the host reads the first *count_out of each); count_out is
+       host-owned. n may be 0 (no bounds for this state); n > capacity, or a NaN among
+       the first n numbers, is refused as an error naming dominance_bounds (a plugin that
+       has more numbers than capacity must return an error, never truncate: the host
+       calls with capacity >= 16). */
+    int32_t (*dominance_bounds)(void *ctx, const uint8_t *state, size_t state_len,
+                                double *lo_out, double *hi_out, size_t capacity,
+                                size_t *count_out, char **error_out);
 } tmpnav_plugin_table;
 
 /* Marks the entry point exported even when a plugin is built with -fvisibility=hidden. */
@@ -434,7 +474,8 @@ TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
 /* Initialise the constant part of a table: use as the first initialisers of a static
    tmpnav_plugin_table, followed by the flags, the strings and the 1.0 entry points, then
    TMPNAV_PLUGIN_TABLE_SIZES_1_1 and the 1.1 entry points, then
-   TMPNAV_PLUGIN_TABLE_SIZES_1_2 and the 1.2 entry points. */
+   TMPNAV_PLUGIN_TABLE_SIZES_1_2 and the 1.2 entry points, then
+   TMPNAV_PLUGIN_TABLE_SIZES_1_3 and the 1.3 entry point. */
 #define TMPNAV_PLUGIN_TABLE_HEADER                                                      \
     TMPNAV_ABI_MAJOR, TMPNAV_ABI_MINOR, (uint32_t)sizeof(tmpnav_plugin_table),          \
         (uint32_t)sizeof(tmpnav_param), (uint32_t)sizeof(tmpnav_buffer),                \
@@ -450,6 +491,9 @@ TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
 /* The 1.2 size words of a table: use right after the dominance_key initialiser. */
 #define TMPNAV_PLUGIN_TABLE_SIZES_1_2                                                   \
     (uint32_t)sizeof(tmpnav_step), (uint32_t)sizeof(tmpnav_step_set)
+
+/* The 1.3 size words of a table: use right after the free_step_set initialiser. */
+#define TMPNAV_PLUGIN_TABLE_SIZES_1_3 (uint32_t)sizeof(double), 0u
 
 #ifdef __cplusplus
 }

@@ -1,7 +1,8 @@
-//! The `#[repr(C)]` types of ABI 1.2, field for field the types of
+//! The `#[repr(C)]` types of ABI 1.3, field for field the types of
 //! `include/tmpnav_plugin.h` (a test compiles the header and compares every `sizeof` and
-//! `offsetof` with these), and in [`v1_0`] and [`v1_1`] the tables of ABI 1.0 and 1.1,
-//! frozen, which the host still reads (a test compares each with a copy of its header).
+//! `offsetof` with these), and in [`v1_0`], [`v1_1`] and [`v1_2`] the tables of ABI 1.0,
+//! 1.1 and 1.2, frozen, which the host still reads (a test compares each with a copy of
+//! its header).
 //!
 //! ABI 1.1 adds *alternatives*: `evaluate_alternatives` answers a call with an
 //! [`AnswerSet`], several [`Alternative`]s each with its own indirect values,
@@ -17,6 +18,11 @@
 //! come and whether the action ends with it. The task search makes every feasible step a
 //! node; one in progress continues only the same call, from the step's state. A set that
 //! says it is not stepwise sends the host to `evaluate_alternatives` / `evaluate`.
+//!
+//! ABI 1.3 adds *dominance bounds*: `dominance_bounds` answers a state with `n` numbers
+//! `lo` and `n` numbers `hi` such that `dominates(a, b)` says yes only if `lo_a[i] <=
+//! hi_b[i]` for every `i` (and says no whenever that fails), so that a host can rule out
+//! most pairs of stored states without calling `dominates` ([`DominanceBoundsFn`]).
 //!
 //! Version rules (also written in the header): a host reads tables of its own major and
 //! of any minor up to its own; a table of minor `m` has exactly the size of minor `m`'s
@@ -39,13 +45,14 @@ use std::ffi::{c_char, c_void};
 
 pub mod v1_0;
 pub mod v1_1;
+pub mod v1_2;
 
 /// Major version of the ABI. A host refuses a plugin whose major differs: a new major
 /// is a new entry symbol (`tmpnav_plugin_v2`) and may change anything.
 pub const ABI_MAJOR: u32 = 1;
 /// Minor version of the ABI. A later minor only appends fields at the end of
 /// [`PluginTable`]; a host accepts plugins whose minor is at most its own.
-pub const ABI_MINOR: u32 = 2;
+pub const ABI_MINOR: u32 = 3;
 
 /// Name of the one symbol every plugin exports: `const tmpnav_plugin_table
 /// *tmpnav_plugin_v1(void)`, returning a pointer to a static table.
@@ -72,6 +79,10 @@ pub const VERDICT_NO: i32 = 0;
 pub const VERDICT_YES: i32 = 1;
 /// `dominates` verdict: the plugin cannot tell.
 pub const VERDICT_UNKNOWN: i32 = -1;
+
+/// The `capacity` a host passes to `dominance_bounds` (ABI 1.3): at least this many
+/// numbers per array (the header promises plugins at least 16).
+pub const BOUNDS_CAPACITY: usize = 16;
 
 /// One `key=value` parameter given to `create`.
 #[repr(C)]
@@ -370,6 +381,23 @@ pub type EvaluateStepsFn = unsafe extern "C" fn(
 /// `free_step_set` (ABI 1.2): release what a [`StepSet`] points to (not the struct
 /// itself, which the host owns).
 pub type FreeStepSetFn = unsafe extern "C" fn(set: *mut StepSet);
+/// `dominance_bounds` (ABI 1.3): numbers that bound `dominates` from outside. Writes
+/// `n <= capacity` doubles to `lo_out` and to `hi_out` (both host-owned arrays of
+/// `capacity` doubles, valid during the call) and `n` to `*count_out`, such that
+/// `dominates(a, b)` answers yes only if `lo_a[i] <= hi_b[i]` for every `i < n`, and
+/// answers no (never "cannot tell") whenever `lo_a[i] > hi_b[i]` for some `i`; `n` may be
+/// 0 (no bounds for this state). The host compares only bounds of equal `n`; NaN is
+/// refused.
+pub type DominanceBoundsFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    state: *const u8,
+    state_len: usize,
+    lo_out: *mut f64,
+    hi_out: *mut f64,
+    capacity: usize,
+    count_out: *mut usize,
+    error_out: *mut *mut c_char,
+) -> i32;
 /// `free_buffer`: release a [`Buffer`]'s data.
 pub type FreeBufferFn = unsafe extern "C" fn(data: *mut u8, len: usize);
 /// `free_error`: release an error message.
@@ -561,6 +589,26 @@ pub struct PluginTable {
     >,
     /// Optional, required when `evaluate_steps` is set (1.2).
     pub free_step_set: Option<unsafe extern "C" fn(set: *mut StepSet)>,
+
+    // ABI 1.3: appended, absent (read as null) in a table of minor 0, 1 or 2.
+    /// `sizeof(double)` (1.3): the element of `dominance_bounds`' arrays.
+    pub size_of_bound: u32,
+    /// Zero (1.3); keeps the pointer below 8-byte aligned without implicit padding.
+    pub reserved_1_3: u32,
+    /// Optional (1.3; null: no bounds, the host asks `dominates` for every pair). See
+    /// [`DominanceBoundsFn`] for the promise.
+    pub dominance_bounds: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            state: *const u8,
+            state_len: usize,
+            lo_out: *mut f64,
+            hi_out: *mut f64,
+            capacity: usize,
+            count_out: *mut usize,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
 }
 
 // SAFETY: the table is immutable after construction and holds only function pointers and
@@ -569,27 +617,28 @@ unsafe impl Sync for PluginTable {}
 
 impl PluginTable {
     /// The size fields as this build of the SDK sees them, in the order of the table.
-    pub const fn expected_sizes() -> [(&'static str, u32); 13] {
-        let v1_1 = v1_1::PluginTable::expected_sizes();
+    pub const fn expected_sizes() -> [(&'static str, u32); 14] {
+        let v1_2 = v1_2::PluginTable::expected_sizes();
         [
             ("tmpnav_plugin_table", size_u32::<PluginTable>()),
-            v1_1[1],
-            v1_1[2],
-            v1_1[3],
-            v1_1[4],
-            v1_1[5],
-            v1_1[6],
-            v1_1[7],
-            v1_1[8],
-            v1_1[9],
-            v1_1[10],
-            ("tmpnav_step", size_u32::<Step>()),
-            ("tmpnav_step_set", size_u32::<StepSet>()),
+            v1_2[1],
+            v1_2[2],
+            v1_2[3],
+            v1_2[4],
+            v1_2[5],
+            v1_2[6],
+            v1_2[7],
+            v1_2[8],
+            v1_2[9],
+            v1_2[10],
+            v1_2[11],
+            v1_2[12],
+            ("double", size_u32::<f64>()),
         ]
     }
 
     /// The size fields as this table declares them, aligned with [`Self::expected_sizes`].
-    pub const fn declared_sizes(&self) -> [u32; 13] {
+    pub const fn declared_sizes(&self) -> [u32; 14] {
         [
             self.size_of_table,
             self.size_of_param,
@@ -604,10 +653,12 @@ impl PluginTable {
             self.size_of_answer_set,
             self.size_of_step,
             self.size_of_step_set,
+            self.size_of_bound,
         ]
     }
 
-    /// A 1.0 table as this version's table: the 1.1 and 1.2 entries absent, their sizes 0.
+    /// A 1.0 table as this version's table: the 1.1, 1.2 and 1.3 entries absent, their
+    /// sizes 0.
     pub const fn from_v1_0(old: &v1_0::PluginTable) -> PluginTable {
         PluginTable {
             abi_major: old.abi_major,
@@ -648,10 +699,13 @@ impl PluginTable {
             size_of_step_set: 0,
             evaluate_steps: None,
             free_step_set: None,
+            size_of_bound: 0,
+            reserved_1_3: 0,
+            dominance_bounds: None,
         }
     }
 
-    /// A 1.1 table as this version's table: the 1.2 entries absent, their sizes 0.
+    /// A 1.1 table as this version's table: the 1.2 and 1.3 entries absent, their sizes 0.
     pub const fn from_v1_1(old: &v1_1::PluginTable) -> PluginTable {
         PluginTable {
             abi_major: old.abi_major,
@@ -692,6 +746,56 @@ impl PluginTable {
             size_of_step_set: 0,
             evaluate_steps: None,
             free_step_set: None,
+            size_of_bound: 0,
+            reserved_1_3: 0,
+            dominance_bounds: None,
+        }
+    }
+
+    /// A 1.2 table as this version's table: the 1.3 entry absent, its size 0.
+    pub const fn from_v1_2(old: &v1_2::PluginTable) -> PluginTable {
+        PluginTable {
+            abi_major: old.abi_major,
+            abi_minor: old.abi_minor,
+            size_of_table: old.size_of_table,
+            size_of_param: old.size_of_param,
+            size_of_buffer: old.size_of_buffer,
+            size_of_fluents: old.size_of_fluents,
+            size_of_call: old.size_of_call,
+            size_of_answer: old.size_of_answer,
+            size_of_waypoint: old.size_of_waypoint,
+            size_of_motion_plan: old.size_of_motion_plan,
+            flags: old.flags,
+            reserved: old.reserved,
+            name: old.name,
+            version: old.version,
+            description: old.description,
+            create: old.create,
+            destroy: old.destroy,
+            fluents: old.fluents,
+            initial_state: old.initial_state,
+            evaluate: old.evaluate,
+            lower_bound: old.lower_bound,
+            dominates: old.dominates,
+            state_key: old.state_key,
+            motion_plan: old.motion_plan,
+            free_buffer: old.free_buffer,
+            free_error: old.free_error,
+            free_motion_plan: old.free_motion_plan,
+            size_of_request: old.size_of_request,
+            size_of_alternative: old.size_of_alternative,
+            size_of_answer_set: old.size_of_answer_set,
+            reserved_1_1: old.reserved_1_1,
+            evaluate_alternatives: old.evaluate_alternatives,
+            free_answer_set: old.free_answer_set,
+            dominance_key: old.dominance_key,
+            size_of_step: old.size_of_step,
+            size_of_step_set: old.size_of_step_set,
+            evaluate_steps: old.evaluate_steps,
+            free_step_set: old.free_step_set,
+            size_of_bound: 0,
+            reserved_1_3: 0,
+            dominance_bounds: None,
         }
     }
 }

@@ -140,6 +140,20 @@ pub struct PluginTable {
         ) -> i32,
     >,
     pub free_step_set: Option<unsafe extern "C" fn(set: *mut StepSet)>,
+    pub size_of_bound: u32,
+    pub reserved_1_3: u32,
+    pub dominance_bounds: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            state: *const u8,
+            state_len: usize,
+            lo_out: *mut f64,
+            hi_out: *mut f64,
+            capacity: usize,
+            count_out: *mut usize,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
 }
 
 /// The [`crate::ffi::RustLayout`] describing the skewed table.

@@ -26,6 +26,7 @@
 //! | `motion_plan(ctx, call)` | no | after the search, once per navigation step of the returned plan (`tmpnav plan`), for 1.0 plugins and 1.1 plugins without `evaluate_alternatives` |
 //! | `evaluate_alternatives(ctx, call, request, set)` (1.1) | no | instead of `evaluate`, when set: every outcome of the action, each a successor; again with motion plans asked for, once per navigation step of the returned plan |
 //! | `evaluate_steps(ctx, call, request, set)` (1.2) | no | before `evaluate_alternatives`, when set: the next steps of the action, each a search node (in progress or finished), or "not stepwise" for this call |
+//! | `dominance_bounds(ctx, state, lo, hi, capacity)` (1.3) | no | once per new state, when dominance pruning is on: numbers that let the host rule out most pairs of stored states without calling `dominates` |
 //! | `destroy(ctx)` | yes | once, when the planner is done with the context |
 //! | `free_buffer`, `free_error`, `free_motion_plan`, `free_answer_set` (1.1), `free_step_set` (1.2) | yes (`free_motion_plan` if `motion_plan`, `free_answer_set` if `evaluate_alternatives`, `free_step_set` if `evaluate_steps`) | for every buffer the plugin handed out, exactly once |
 //!
@@ -64,12 +65,13 @@
 //! The entry symbol carries the major version (`tmpnav_plugin_v1`), and the table starts,
 //! in every version, with `abi_major`, `abi_minor` and `size_of_table`. The host reads
 //! those three words first and accepts the plugin only with its own major and a minor no
-//! greater than its own (this is 1.2: 1.0, 1.1 and 1.2 plugins load); the table must then
-//! have exactly the size of its minor's table, and every struct size it declares must be
-//! ours. A later minor may only append fields to the end of the table (and add structs);
-//! the entries a shorter, older table lacks are absent. Anything else is a new major
-//! version and a new entry symbol. [`ffi::v1_0`] and [`ffi::v1_1`] keep the 1.0 and 1.1
-//! tables, and a test keeps the 1.0 and 1.1 headers beside them as fixtures.
+//! greater than its own (this is 1.3: 1.0, 1.1, 1.2 and 1.3 plugins load); the table must
+//! then have exactly the size of its minor's table, and every struct size it declares
+//! must be ours. A later minor may only append fields to the end of the table (and add
+//! structs); the entries a shorter, older table lacks are absent. Anything else is a new
+//! major version and a new entry symbol. [`ffi::v1_0`], [`ffi::v1_1`] and [`ffi::v1_2`]
+//! keep the 1.0, 1.1 and 1.2 tables, and a test keeps the 1.0, 1.1 and 1.2 headers
+//! beside them as fixtures.
 //!
 //! 1.1 adds *alternatives*: [`MotionCostPlugin::evaluate_alternatives`] (C:
 //! `evaluate_alternatives` and `free_answer_set`) answers a call with several outcomes
@@ -86,6 +88,13 @@
 //! again from an in-progress step's state. Its default, `None`, is "not stepwise": the
 //! host then asks `evaluate_alternatives`, so a plugin that does not override it answers
 //! exactly as under 1.1.
+//!
+//! 1.3 adds *dominance bounds*: [`MotionCostPlugin::dominance_bounds`] (C:
+//! `dominance_bounds`) answers a state with numbers `lo` and `hi` ([`DominanceBounds`])
+//! such that `dominates(a, b)` can say yes only if `lo_a[i] <= hi_b[i]` for every `i`;
+//! the host keeps them beside its stored states and asks `dominates` only for the pairs
+//! they do not rule out. Its default, `None`, is "no bounds": every pair is asked, as
+//! under 1.2.
 
 //! # What abi_stable does here, and what it does not
 //!
@@ -162,7 +171,8 @@ pub mod layout_fixture;
 pub mod sdk;
 
 pub use sdk::{
-    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Step, Waypoint,
+    Alternative, Alternatives, Answer, Call, DominanceBounds, MotionCostPlugin, MotionPlan,
+    Request, Step, Waypoint,
 };
 
 /// Path of the C header, for tools that compile C plugins against this build.

@@ -170,6 +170,21 @@ pub struct Step {
     pub finished: bool,
 }
 
+/// Numbers that bound [`MotionCostPlugin::dominates`] from outside (ABI 1.3,
+/// `dominance_bounds`): `lo` and `hi` have the same length `n`, and for two states `a`,
+/// `b` of equal [`MotionCostPlugin::dominance_key`] whose bounds have the same `n`,
+/// `dominates(a, b)` may be `Some(true)` only if `a.lo[i] <= b.hi[i]` for every `i`, and
+/// is `Some(false)` (never `None` or an error) whenever `a.lo[i] > b.hi[i]` for some `i`.
+/// The host rules such pairs out without calling `dominates`. No NaN (the host refuses
+/// it); at most [`crate::ffi::BOUNDS_CAPACITY`] numbers each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DominanceBounds {
+    /// The state's lower numbers (compared with another state's `hi`).
+    pub lo: Vec<f64>,
+    /// The state's upper numbers (compared with another state's `lo`).
+    pub hi: Vec<f64>,
+}
+
 /// A motion-cost plugin, written in safe Rust. Export it with
 /// [`export_plugin!`](crate::export_plugin).
 ///
@@ -260,6 +275,15 @@ pub trait MotionCostPlugin: Sized + Send + Sync + 'static {
         let _ = (call, request);
         Ok(None)
     }
+    /// Numbers that bound [`Self::dominates`] from outside (ABI 1.3), so that the host
+    /// rules out most pairs of states without calling it: see [`DominanceBounds`] for the
+    /// promise, which must hold for every two states of equal dominance key. `None` (the
+    /// default): no bounds for this state, the host asks `dominates` for every pair with
+    /// it. More than the host's capacity (at least 16) is an error, never truncated.
+    fn dominance_bounds(&self, state: &[u8]) -> Result<Option<DominanceBounds>, String> {
+        let _ = state;
+        Ok(None)
+    }
 }
 
 /// What a context pointer points to: the author's value and the C strings the table
@@ -292,6 +316,8 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         reserved_1_1: 0,
         size_of_step: sizes[11].1,
         size_of_step_set: sizes[12].1,
+        size_of_bound: sizes[13].1,
+        reserved_1_3: 0,
         flags: if P::THREAD_SAFE {
             ffi::FLAG_THREAD_SAFE
         } else {
@@ -318,6 +344,7 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         dominance_key: Some(dominance_key::<P>),
         evaluate_steps: Some(evaluate_steps::<P>),
         free_step_set: Some(free_step_set),
+        dominance_bounds: Some(dominance_bounds::<P>),
     }
 }
 
@@ -721,6 +748,50 @@ unsafe extern "C" fn dominance_key<P: MotionCostPlugin>(
             unsafe { (context::<P>(ctx)?, byte_arg(state, state_len, "state")?) };
         let key = context.plugin.dominance_key(state)?;
         write_out(key_out, into_buffer(key), "key")
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn dominance_bounds<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    state: *const u8,
+    state_len: usize,
+    lo_out: *mut f64,
+    hi_out: *mut f64,
+    capacity: usize,
+    count_out: *mut usize,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context and a state valid during the call.
+        let (context, state) =
+            unsafe { (context::<P>(ctx)?, byte_arg(state, state_len, "state")?) };
+        let Some(bounds) = context.plugin.dominance_bounds(state)? else {
+            return write_out(count_out, 0, "count");
+        };
+        let n = bounds.lo.len();
+        if bounds.hi.len() != n {
+            return Err(format!(
+                "dominance_bounds returned {n} lower and {} upper numbers (they must be as many)",
+                bounds.hi.len()
+            ));
+        }
+        if n > capacity {
+            return Err(format!(
+                "dominance_bounds returned {n} numbers, more than the host's capacity {capacity}"
+            ));
+        }
+        if n > 0 {
+            if lo_out.is_null() || hi_out.is_null() {
+                return Err("the host passed a null bounds array".to_owned());
+            }
+            // SAFETY: the host passes two writable arrays of `capacity >= n` doubles.
+            unsafe {
+                std::slice::from_raw_parts_mut(lo_out, n).copy_from_slice(&bounds.lo);
+                std::slice::from_raw_parts_mut(hi_out, n).copy_from_slice(&bounds.hi);
+            }
+        }
+        write_out(count_out, n, "count")
     })
 }
 

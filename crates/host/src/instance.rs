@@ -13,7 +13,7 @@ use std::time::Duration;
 use tmpnav_abi::ffi;
 use tmpnav_task::attachment::{
     Alternative, Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call,
-    MotionPlan, Request, Step, Waypoint,
+    DominanceBounds, MotionPlan, Request, Step, Waypoint,
 };
 
 /// A plugin context: what `create` returned, with the fluent names it declared.
@@ -975,6 +975,79 @@ impl Attachment for PluginAttachment {
             return Ok(Vec::new());
         };
         self.key("dominance_key", dominance_key, state)
+    }
+
+    fn dominance_bounds(&self, state: &[u8]) -> Result<Option<DominanceBounds>, AttachmentError> {
+        const CALL: &str = "dominance_bounds";
+        // Held for the call, as every entry point: the plugin may not be thread-safe.
+        let _guard = self.lock();
+        let Some(entry) = self.table().dominance_bounds else {
+            return Ok(None);
+        };
+        self.usable(CALL)?;
+        let state = state.to_vec();
+        let ctx = Ctx(self.ctx);
+        // SAFETY: the body owns a copy of the state, both arrays and its out-pointers.
+        let (status, lo, hi, count, error) = {
+            let body = move || {
+                let mut lo = vec![f64::NAN; ffi::BOUNDS_CAPACITY];
+                let mut hi = vec![f64::NAN; ffi::BOUNDS_CAPACITY];
+                let mut count = usize::MAX;
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the state, the two arrays of BOUNDS_CAPACITY
+                // doubles and the out-pointers are owned by this closure.
+                let status = unsafe {
+                    entry(
+                        ctx.get(),
+                        if state.is_empty() {
+                            std::ptr::null()
+                        } else {
+                            state.as_ptr()
+                        },
+                        state.len(),
+                        lo.as_mut_ptr(),
+                        hi.as_mut_ptr(),
+                        ffi::BOUNDS_CAPACITY,
+                        &mut count,
+                        &mut error,
+                    )
+                };
+                (status, lo, hi, count, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited(CALL, "", body) }?
+        };
+        let error = error.0;
+        self.status(CALL, status, error)?;
+        if count == usize::MAX {
+            return Err(self.error(CALL, "returned without setting the count".to_owned()));
+        }
+        if count > ffi::BOUNDS_CAPACITY {
+            return Err(self.error(
+                CALL,
+                format!(
+                    "returned count = {count}, more than the capacity {} it was given",
+                    ffi::BOUNDS_CAPACITY
+                ),
+            ));
+        }
+        if count == 0 {
+            return Ok(None);
+        }
+        for (side, numbers) in [("lo", &lo), ("hi", &hi)] {
+            if let Some(i) = numbers[..count].iter().position(|x| x.is_nan()) {
+                return Err(self.error(
+                    CALL,
+                    format!(
+                        "returned {side}[{i}] = NaN (of {count} numbers); bounds must not be NaN"
+                    ),
+                ));
+            }
+        }
+        Ok(Some(DominanceBounds {
+            lo: lo[..count].to_vec(),
+            hi: hi[..count].to_vec(),
+        }))
     }
 
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {

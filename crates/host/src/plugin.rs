@@ -375,6 +375,7 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
     let expected: Vec<(&str, u32)> = match minor {
         ffi::v1_0::ABI_MINOR => ffi::v1_0::PluginTable::expected_sizes().to_vec(),
         ffi::v1_1::ABI_MINOR => ffi::v1_1::PluginTable::expected_sizes().to_vec(),
+        ffi::v1_2::ABI_MINOR => ffi::v1_2::PluginTable::expected_sizes().to_vec(),
         _ => ffi::PluginTable::expected_sizes().to_vec(),
     };
     let minor_size = expected[0].1;
@@ -398,6 +399,10 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
         ffi::v1_1::ABI_MINOR => {
             guarded::read_value(&report, table_ptr.cast::<ffi::v1_1::PluginTable>())
                 .map(|old| ffi::PluginTable::from_v1_1(&old))
+        }
+        ffi::v1_2::ABI_MINOR => {
+            guarded::read_value(&report, table_ptr.cast::<ffi::v1_2::PluginTable>())
+                .map(|old| ffi::PluginTable::from_v1_2(&old))
         }
         _ => guarded::read_value(&report, table_ptr),
     };
@@ -490,6 +495,7 @@ fn check_rust_layout(path: &Path, library: &Library, minor: u32) -> Result<bool,
             let ours = match minor {
                 ffi::v1_0::ABI_MINOR => <ffi::v1_0::PluginTable as StableAbi>::LAYOUT,
                 ffi::v1_1::ABI_MINOR => <ffi::v1_1::PluginTable as StableAbi>::LAYOUT,
+                ffi::v1_2::ABI_MINOR => <ffi::v1_2::PluginTable as StableAbi>::LAYOUT,
                 _ => <ffi::PluginTable as StableAbi>::LAYOUT,
             };
             check_layout_compatibility(ours, plugin_layout)

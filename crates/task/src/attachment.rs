@@ -175,6 +175,33 @@ pub struct Step {
     pub finished: bool,
 }
 
+/// Numbers that bound [`Attachment::dominates`] from outside
+/// ([`Attachment::dominance_bounds`], ABI 1.3): `lo` and `hi` have the same length `n`.
+///
+/// The promise: for two states `a` and `b` of equal [`Attachment::dominance_key`] whose
+/// bounds have the same `n`, `dominates(a, b)` is `Some(true)` only if `a.lo[i] <=
+/// b.hi[i]` for every `i < n`, and is `Some(false)` (never `None`, never an error)
+/// whenever `a.lo[i] > b.hi[i]` for some `i`. The search rules such pairs out without
+/// asking; no number is NaN.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DominanceBounds {
+    /// The state's lower numbers, compared with the other state's `hi` when asking
+    /// whether this state dominates it.
+    pub lo: Vec<f64>,
+    /// The state's upper numbers, compared with the other state's `lo` when asking
+    /// whether it dominates this state.
+    pub hi: Vec<f64>,
+}
+
+impl DominanceBounds {
+    /// Whether the bounds allow a state with bounds `self` to dominate one with bounds
+    /// `other`: false only when both have the same length and `self.lo[i] > other.hi[i]`
+    /// for some `i` (then `dominates` is `Some(false)` by the promise).
+    pub fn may_dominate(&self, other: &DominanceBounds) -> bool {
+        self.lo.len() != other.hi.len() || self.lo.iter().zip(&other.hi).all(|(l, h)| l <= h)
+    }
+}
+
 // A plan records each step by its position among the steps of its kind (in progress, or
 // finished) answered from its state: see `tmpnav_task::search::StepTaken`.
 
@@ -248,6 +275,15 @@ pub trait Attachment: Send + Sync {
     /// same facts. By default empty: all states in one class.
     fn dominance_key(&self, _state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
         Ok(Vec::new())
+    }
+
+    /// Numbers that bound [`Attachment::dominates`] from outside (ABI 1.3), so that the
+    /// search rules out most pairs of stored states without asking `dominates`: see
+    /// [`DominanceBounds`] for the promise, which must hold for every two states of equal
+    /// [`Attachment::dominance_key`], in progress or finished. `None` (the default), or
+    /// bounds of another length than the other state's: that pair is asked.
+    fn dominance_bounds(&self, _state: &[u8]) -> Result<Option<DominanceBounds>, AttachmentError> {
+        Ok(None)
     }
 
     /// A key identifying states that the attachment treats as equal, for duplicate

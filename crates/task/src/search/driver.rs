@@ -208,25 +208,29 @@ pub fn search(
         return Ok(finish(Outcome::Unsolvable, None, s.stats));
     };
     s.memory += task.init.heap_bytes() as u64 + NODE_OVERHEAD + init_key.len() as u64;
-    s.registry.insert(Node {
-        state: task.init.clone(),
-        att: init_att,
-        att_key: init_key,
-        parent: NO_PARENT,
-        op: 0,
-        g: 0.0,
-        h: h0,
-        h_known: true,
-        time: 0.0,
-        length: 0,
-        duration: 0.0,
-        indirect: None,
-        alternative: None,
-        dominance_key: init_dominance_key,
-        open: true,
-        progress: None,
-        walk: None,
-    });
+    let init_bounds = s.bounds_of(&init_att, false)?;
+    s.registry.insert(
+        Node {
+            state: task.init.clone(),
+            att: init_att,
+            att_key: init_key,
+            parent: NO_PARENT,
+            op: 0,
+            g: 0.0,
+            h: h0,
+            h_known: true,
+            time: 0.0,
+            length: 0,
+            duration: 0.0,
+            indirect: None,
+            alternative: None,
+            dominance_key: init_dominance_key,
+            open: true,
+            progress: None,
+            walk: None,
+        },
+        init_bounds.as_ref(),
+    );
     let p0 = s.priority(0.0, h0);
     s.open.push_initial(p0);
     let proven_at_first_plan = admissible && options.search == SearchKind::AStar;

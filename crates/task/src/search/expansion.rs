@@ -4,8 +4,8 @@
 
 use super::SearchError;
 use super::driver::Search;
-use super::registry::{NODE_OVERHEAD, Node};
-use crate::attachment::AttachmentState;
+use super::registry::{Direction, NODE_OVERHEAD, Node};
+use crate::attachment::{AttachmentState, DominanceBounds};
 use crate::task::{EPSILON, OpId};
 
 impl Search<'_> {
@@ -239,11 +239,22 @@ impl Search<'_> {
                 n.att = child_att;
                 n.walk = walk;
                 n.open = true;
+                // Its dominance class keeps the bounds of the state it now has.
+                let bounds = self.bounds_of(&self.registry.nodes[i].att, false)?;
+                self.registry.rewrite_bounds(i, bounds.as_ref());
                 i
             }
             None => {
+                let child_bounds = self.bounds_of(&child_att, false)?;
                 if self.use_dominance
-                    && self.dominated(&child_state, &child_class, child_g, &child_att, false)?
+                    && self.dominated(
+                        &child_state,
+                        &child_class,
+                        child_g,
+                        &child_att,
+                        child_bounds.as_ref(),
+                        false,
+                    )?
                 {
                     self.stats.pruned_dominated += 1;
                     return Ok(());
@@ -259,25 +270,28 @@ impl Search<'_> {
                     + NODE_OVERHEAD
                     + child_key.len() as u64
                     + child_att.len() as u64;
-                let new_id = self.registry.insert(Node {
-                    state: child_state,
-                    att: child_att,
-                    att_key: child_key,
-                    parent: id,
-                    op: op_id,
-                    g: child_g,
-                    h: h.unwrap_or(f64::INFINITY),
-                    h_known: !self.lazy,
-                    time: child_time,
-                    length: length + 1,
-                    duration,
-                    indirect: answer_values,
-                    alternative,
-                    dominance_key: child_class,
-                    open: h.is_some(),
-                    progress: None,
-                    walk,
-                });
+                let new_id = self.registry.insert(
+                    Node {
+                        state: child_state,
+                        att: child_att,
+                        att_key: child_key,
+                        parent: id,
+                        op: op_id,
+                        g: child_g,
+                        h: h.unwrap_or(f64::INFINITY),
+                        h_known: !self.lazy,
+                        time: child_time,
+                        length: length + 1,
+                        duration,
+                        indirect: answer_values,
+                        alternative,
+                        dominance_key: child_class,
+                        open: h.is_some(),
+                        progress: None,
+                        walk,
+                    },
+                    child_bounds.as_ref(),
+                );
                 if h.is_none() {
                     self.stats.dead_ends += 1;
                     return Ok(());
@@ -304,17 +318,38 @@ impl Search<'_> {
         Ok(())
     }
 
+    /// The [`DominanceBounds`] of attachment state `att` for the dominance of in-progress
+    /// nodes (`in_progress`) or of the others, when that dominance is on and
+    /// [`super::Options::dominance_bounds`] lets the search ask for them.
+    pub(super) fn bounds_of(
+        &self,
+        att: &[u8],
+        in_progress: bool,
+    ) -> Result<Option<DominanceBounds>, SearchError> {
+        let on = if in_progress {
+            self.use_step_dominance
+        } else {
+            self.use_dominance
+        };
+        match self.attachment {
+            Some(a) if on && self.options.dominance_bounds => Ok(a.dominance_bounds(att)?),
+            _ => Ok(None),
+        }
+    }
+
     /// Whether a stored node of `state` and dominance class `class`, no costlier than
     /// `g` (in progress: no costlier than `(1 + step_slack)·g`), has an attachment state
     /// that dominates `att` (`in_progress`: among the nodes of a stepwise action, whose
     /// dominance is switched off on its own). The first "cannot tell" switches that
-    /// dominance off.
+    /// dominance off. A stored node that `bounds` (those of `att`) rule out is not asked:
+    /// by [`DominanceBounds`]' promise it would answer no.
     pub(super) fn dominated(
         &mut self,
         state: &crate::task::State,
         class: &[u8],
         g: f64,
         att: &[u8],
+        bounds: Option<&DominanceBounds>,
         in_progress: bool,
     ) -> Result<bool, SearchError> {
         let Some(a) = self.attachment else {
@@ -326,27 +361,53 @@ impl Search<'_> {
         } else {
             g
         };
-        for m in self.registry.no_costlier_than(state, class, limit) {
+        let mut candidates = self.registry.candidates(
+            state,
+            class,
+            limit,
+            in_progress,
+            bounds,
+            Direction::MemberDominatesNew,
+        );
+        let mut verdict = Ok(None);
+        for m in candidates.by_ref() {
             let other = &self.registry.nodes[m];
-            if other.g <= limit && other.progress.is_some() == in_progress {
-                match a.dominates(&other.att, att)? {
-                    Some(true) => {
-                        self.registry.note_pruner(state, class, m);
-                        return Ok(true);
+            if other.g <= limit {
+                self.stats.dominates_calls += 1;
+                match a.dominates(&other.att, att) {
+                    Ok(Some(false)) => {}
+                    Ok(Some(true)) => {
+                        verdict = Ok(Some(m));
+                        break;
                     }
-                    Some(false) => {}
-                    None => {
-                        if in_progress {
-                            self.use_step_dominance = false;
-                        } else {
-                            self.use_dominance = false;
-                        }
-                        return Ok(false);
+                    Ok(None) => {
+                        verdict = Err(None);
+                        break;
+                    }
+                    Err(e) => {
+                        verdict = Err(Some(e));
+                        break;
                     }
                 }
             }
         }
-        Ok(false)
+        self.stats.ruled_out_by_bounds += candidates.ruled_out;
+        match verdict {
+            Ok(Some(m)) => {
+                self.registry.note_pruner(state, class, m);
+                Ok(true)
+            }
+            Ok(None) => Ok(false),
+            Err(Some(e)) => Err(e.into()),
+            Err(None) => {
+                if in_progress {
+                    self.use_step_dominance = false;
+                } else {
+                    self.use_dominance = false;
+                }
+                Ok(false)
+            }
+        }
     }
 }
 

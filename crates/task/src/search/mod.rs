@@ -183,6 +183,10 @@ pub struct Options {
     /// the belief plugins' crate docs'). `tmpnav plan` sets it to the belief plugins'
     /// `epsilon`.
     pub step_slack: f64,
+    /// Ask the attachment for [`crate::attachment::Attachment::dominance_bounds`] and skip
+    /// the `dominates` calls they rule out (default true). Off, every pair is asked: the
+    /// same nodes are pruned and expanded, only more slowly (a test compares both).
+    pub dominance_bounds: bool,
 }
 
 /// The function behind a [`PlanHook`].
@@ -211,6 +215,7 @@ impl Default for Options {
             lazy_calls: true,
             exploration: Some(0),
             step_slack: 0.0,
+            dominance_bounds: true,
         }
     }
 }
@@ -344,6 +349,13 @@ pub struct Stats {
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.
     pub pruned_dominated: u64,
+    /// Calls of [`crate::attachment::Attachment::dominates`] the search made (pruning
+    /// new nodes and superseding stored in-progress ones).
+    pub dominates_calls: u64,
+    /// Stored nodes a new node was not compared with because their
+    /// [`crate::attachment::DominanceBounds`] and its own ruled the pair out (each such
+    /// pair would have been a `dominates` call answering no).
+    pub ruled_out_by_bounds: u64,
     /// Dead ends recognised by the heuristic.
     pub dead_ends: u64,
     /// Estimated peak memory of the search space, bytes.

@@ -2,7 +2,7 @@
 //! state key) and the dominance classes over (state, dominance key).
 
 use super::FastMap;
-use crate::attachment::AttachmentState;
+use crate::attachment::{AttachmentState, DominanceBounds};
 use crate::task::{OpId, State};
 use foldhash::fast::RandomState;
 use std::hash::BuildHasher;
@@ -91,26 +91,189 @@ fn core_hash(hasher: &RandomState, state: &State, dominance_key: &[u8]) -> u64 {
 /// order of that cost, so that a new node is compared only with those no costlier than
 /// itself. (A node reopened at a lower cost keeps its old place: it is then compared a
 /// little less often, which loses pruning, never soundness.)
+///
+/// Beside the cost order, in contiguous memory at the same positions, each member's
+/// [`DominanceBounds`] (`width` lower numbers then `width` upper ones per member) and
+/// whether it is in progress, so that a scan rules most members out without touching
+/// their nodes or asking the attachment.
 struct DominanceGroup {
     representative: usize,
-    by_cost: Vec<(f64, usize)>,
+    /// The members' costs when stored, ascending, and their ids at the same positions.
+    costs: Vec<f64>,
+    ids: Vec<usize>,
+    /// Whether each member is an in-progress node of a stepwise action.
+    in_progress: Vec<bool>,
+    /// Whether each member has bounds of length `width` (in `bounds`); without, it is
+    /// always asked.
+    has_bounds: Vec<bool>,
+    /// `2 · width` numbers per member: its `lo`, then its `hi` (zeros without bounds).
+    bounds: Vec<f64>,
+    /// The length of the bounds this group keeps: that of the first member with bounds
+    /// (0 until one has some).
+    width: usize,
     /// The node that pruned a new node of this group most recently: tried first, since
     /// one good state prunes many (it changes which node prunes, never whether one does).
     last_pruner: Option<usize>,
 }
 
 impl DominanceGroup {
-    fn insert(&mut self, g: f64, id: usize) {
-        let at = self.by_cost.partition_point(|&(other, _)| other <= g);
-        self.by_cost.insert(at, (g, id));
+    fn new(representative: usize) -> DominanceGroup {
+        DominanceGroup {
+            representative,
+            costs: Vec::new(),
+            ids: Vec::new(),
+            in_progress: Vec::new(),
+            has_bounds: Vec::new(),
+            bounds: Vec::new(),
+            width: 0,
+            last_pruner: None,
+        }
     }
 
-    /// The nodes stored with a cost of at most `g`.
-    fn no_costlier_than(&self, g: f64) -> impl Iterator<Item = usize> + '_ {
-        self.by_cost
-            .iter()
-            .take_while(move |&&(other, _)| other <= g)
-            .map(|&(_, id)| id)
+    /// Adopt `bounds`' length as the group's width if it has none yet.
+    fn widen(&mut self, bounds: Option<&DominanceBounds>) {
+        if self.width == 0
+            && let Some(b) = bounds
+            && !b.lo.is_empty()
+        {
+            self.width = b.lo.len();
+            // No member had bounds: all stay without.
+            self.bounds = vec![0.0; self.ids.len() * 2 * self.width];
+        }
+    }
+
+    /// Write `bounds` (or none) as the bounds of the member at `at`.
+    fn set_bounds(&mut self, at: usize, bounds: Option<&DominanceBounds>) {
+        self.widen(bounds);
+        let w = self.width;
+        let slot = &mut self.bounds[at * 2 * w..(at + 1) * 2 * w];
+        match bounds {
+            Some(b) if w > 0 && b.lo.len() == w && b.hi.len() == w => {
+                slot[..w].copy_from_slice(&b.lo);
+                slot[w..].copy_from_slice(&b.hi);
+                self.has_bounds[at] = true;
+            }
+            _ => {
+                slot.fill(0.0);
+                self.has_bounds[at] = false;
+            }
+        }
+    }
+
+    fn insert(&mut self, g: f64, id: usize, in_progress: bool, bounds: Option<&DominanceBounds>) {
+        self.widen(bounds);
+        let at = self.costs.partition_point(|&other| other <= g);
+        self.costs.insert(at, g);
+        self.ids.insert(at, id);
+        self.in_progress.insert(at, in_progress);
+        self.has_bounds.insert(at, false);
+        let w = self.width;
+        self.bounds
+            .splice(at * 2 * w..at * 2 * w, std::iter::repeat_n(0.0, 2 * w));
+        self.set_bounds(at, bounds);
+    }
+
+    /// Take the members `gone` out, keeping the order of the rest.
+    fn remove(&mut self, gone: &[usize]) {
+        let w2 = 2 * self.width;
+        let mut kept = 0;
+        for at in 0..self.ids.len() {
+            if gone.contains(&self.ids[at]) {
+                continue;
+            }
+            self.costs[kept] = self.costs[at];
+            self.ids[kept] = self.ids[at];
+            self.in_progress[kept] = self.in_progress[at];
+            self.has_bounds[kept] = self.has_bounds[at];
+            self.bounds.copy_within(at * w2..(at + 1) * w2, kept * w2);
+            kept += 1;
+        }
+        self.costs.truncate(kept);
+        self.ids.truncate(kept);
+        self.in_progress.truncate(kept);
+        self.has_bounds.truncate(kept);
+        self.bounds.truncate(kept * w2);
+    }
+}
+
+/// Which way a scan of a [`DominanceGroup`] asks `dominates`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Direction {
+    /// Whether a stored member dominates the new node: `dominates(member, new)`, possible
+    /// only if `lo_member[i] <= hi_new[i]` for every `i`.
+    MemberDominatesNew,
+    /// Whether the new node dominates a stored member: `dominates(new, member)`, possible
+    /// only if `lo_new[i] <= hi_member[i]` for every `i`.
+    NewDominatesMember,
+}
+
+/// The members of one dominance group a new node is to be compared with, in the order of
+/// the scan, without those its bounds rule out (counted in `ruled_out`) and without those
+/// of the other kind (in progress or not). Allocates nothing.
+pub(super) struct Candidates<'r> {
+    group: Option<&'r DominanceGroup>,
+    /// The positions `pos..end` still to visit.
+    pos: usize,
+    end: usize,
+    /// The position visited first (the last pruner), skipped when the scan reaches it.
+    first: Option<usize>,
+    first_pending: bool,
+    in_progress: bool,
+    /// The new node's bounds, when they have the group's width.
+    new: Option<&'r DominanceBounds>,
+    direction: Direction,
+    /// Members the bounds ruled out so far.
+    pub(super) ruled_out: u64,
+}
+
+impl Candidates<'_> {
+    /// Whether the bounds rule out the member at `at`.
+    fn ruled_out_at(&self, group: &DominanceGroup, at: usize) -> bool {
+        let Some(new) = self.new else {
+            return false;
+        };
+        if !group.has_bounds[at] {
+            return false;
+        }
+        let w = group.width;
+        let member = &group.bounds[at * 2 * w..(at + 1) * 2 * w];
+        let (member_lo, member_hi) = member.split_at(w);
+        match self.direction {
+            Direction::MemberDominatesNew => member_lo.iter().zip(&new.hi).any(|(l, h)| l > h),
+            Direction::NewDominatesMember => new.lo.iter().zip(member_hi).any(|(l, h)| l > h),
+        }
+    }
+}
+
+impl Iterator for Candidates<'_> {
+    type Item = usize;
+
+    fn next(&mut self) -> Option<usize> {
+        let group = self.group?;
+        loop {
+            let at = if self.first_pending {
+                self.first_pending = false;
+                self.first?
+            } else {
+                if self.pos >= self.end {
+                    return None;
+                }
+                let at = self.pos;
+                self.pos += 1;
+                if Some(at) == self.first {
+                    continue;
+                }
+                at
+            };
+            if group.in_progress[at] != self.in_progress {
+                continue;
+            }
+            if self.ruled_out_at(group, at) {
+                self.ruled_out += 1;
+                continue;
+            }
+            return Some(group.ids[at]);
+        }
     }
 }
 
@@ -197,38 +360,78 @@ impl Registry {
         same_state(self.by_core.get_mut(&core)?, &self.nodes, state, class)
     }
 
-    /// The stored nodes of `state` and dominance class `class` whose cost was at most `g`
-    /// when they were stored, cheapest first (the last pruner of the class first of all).
-    pub(super) fn no_costlier_than(&self, state: &State, class: &[u8], g: f64) -> Vec<usize> {
-        self.group(state, class)
-            .map(|group| {
-                let mut ids: Vec<usize> = group.no_costlier_than(g).collect();
-                if let Some(p) = group.last_pruner
-                    && let Some(at) = ids.iter().position(|&i| i == p)
-                {
-                    ids[..=at].rotate_right(1);
+    /// The stored nodes of `state` and dominance class `class`, in progress or not as
+    /// `in_progress` says, whose cost was at most `g` when they were stored (`Direction::
+    /// MemberDominatesNew`: cheapest first, the last pruner of the class first of all) or
+    /// above `g` (`Direction::NewDominatesMember`: cheapest first), without those that
+    /// `new`'s bounds rule out for that direction.
+    pub(super) fn candidates<'r>(
+        &'r self,
+        state: &State,
+        class: &[u8],
+        g: f64,
+        in_progress: bool,
+        new: Option<&'r DominanceBounds>,
+        direction: Direction,
+    ) -> Candidates<'r> {
+        let group = self.group(state, class);
+        let (pos, end, first) = match group {
+            None => (0, 0, None),
+            Some(group) => {
+                let split = group.costs.partition_point(|&other| other <= g);
+                match direction {
+                    Direction::MemberDominatesNew => {
+                        let first = group
+                            .last_pruner
+                            .and_then(|p| group.ids[..split].iter().position(|&i| i == p));
+                        (0, split, first)
+                    }
+                    Direction::NewDominatesMember => (split, group.ids.len(), None),
                 }
-                ids
+            }
+        };
+        let new = new.filter(|b| {
+            group.is_some_and(|grp| {
+                grp.width > 0 && b.lo.len() == grp.width && b.hi.len() == grp.width
             })
-            .unwrap_or_default()
-    }
-
-    /// The stored nodes of `state` and dominance class `class` whose cost was above `g`
-    /// when they were stored.
-    pub(super) fn costlier_than(&self, state: &State, class: &[u8], g: f64) -> Vec<usize> {
-        self.group(state, class)
-            .map(|group| {
-                let at = group.by_cost.partition_point(|&(other, _)| other <= g);
-                group.by_cost[at..].iter().map(|&(_, id)| id).collect()
-            })
-            .unwrap_or_default()
+        });
+        Candidates {
+            group,
+            pos,
+            end,
+            first,
+            first_pending: first.is_some(),
+            in_progress,
+            new,
+            direction,
+            ruled_out: 0,
+        }
     }
 
     /// Take the nodes `gone` out of the dominance class of `state` and `class` (they stay
     /// nodes; they are only no longer compared with).
     pub(super) fn forget(&mut self, state: &State, class: &[u8], gone: &[usize]) {
         if let Some(group) = self.group_mut(state, class) {
-            group.by_cost.retain(|(_, id)| !gone.contains(id));
+            group.remove(gone);
+        }
+    }
+
+    /// Give node `id`, whose attachment state was rewritten (reopened more cheaply), the
+    /// bounds of its new state in its dominance class.
+    pub(super) fn rewrite_bounds(&mut self, id: usize, bounds: Option<&DominanceBounds>) {
+        let core = core_hash(
+            &self.hasher,
+            &self.nodes[id].state,
+            &self.nodes[id].dominance_key,
+        );
+        let Some(groups) = self.by_core.get_mut(&core) else {
+            return;
+        };
+        let node = &self.nodes[id];
+        if let Some(group) = same_state(groups, &self.nodes, &node.state, &node.dominance_key)
+            && let Some(at) = group.ids.iter().position(|&i| i == id)
+        {
+            group.set_bounds(at, bounds);
         }
     }
 
@@ -239,10 +442,12 @@ impl Registry {
         }
     }
 
-    /// Store a new node (not a duplicate) and index it; returns its id.
-    pub(super) fn insert(&mut self, node: Node) -> usize {
+    /// Store a new node (not a duplicate) and index it, with `bounds` (its attachment
+    /// state's [`DominanceBounds`], if any) in its dominance class; returns its id.
+    pub(super) fn insert(&mut self, node: Node, bounds: Option<&DominanceBounds>) -> usize {
         let new_id = self.nodes.len();
         let g = node.g;
+        let in_progress = node.progress.is_some();
         let hash = node_hash(&self.hasher, &node.state, &node.att_key);
         let core = core_hash(&self.hasher, &node.state, &node.dominance_key);
         self.nodes.push(node);
@@ -254,12 +459,12 @@ impl Registry {
             &self.nodes[new_id].state,
             &self.nodes[new_id].dominance_key,
         ) {
-            Some(group) => group.insert(g, new_id),
-            None => groups.push(DominanceGroup {
-                representative: new_id,
-                by_cost: vec![(g, new_id)],
-                last_pruner: None,
-            }),
+            Some(group) => group.insert(g, new_id, in_progress, bounds),
+            None => {
+                let mut group = DominanceGroup::new(new_id);
+                group.insert(g, new_id, in_progress, bounds);
+                groups.push(group);
+            }
         }
         new_id
     }

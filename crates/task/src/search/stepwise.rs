@@ -54,7 +54,7 @@
 
 use super::driver::Search;
 use super::expansion::Applied;
-use super::registry::{Member, NODE_OVERHEAD, Node, Progress};
+use super::registry::{Direction, Member, NODE_OVERHEAD, Node, Progress};
 use super::{SearchError, StepTaken};
 use crate::attachment::{AttachmentState, Call, Request, Step};
 use crate::task::{OpId, State, Task};
@@ -465,6 +465,9 @@ impl Search<'_> {
                 n.alternative = Some(index);
                 n.progress = Some(progress.clone());
                 n.open = true;
+                // Its dominance class keeps the bounds of the state it now has.
+                let bounds = self.bounds_of(&step.state, true)?;
+                self.registry.rewrite_bounds(i, bounds.as_ref());
                 i
             }
             None => {
@@ -474,7 +477,10 @@ impl Search<'_> {
                     Vec::new()
                 };
                 class.extend_from_slice(tag);
-                if self.use_step_dominance && self.dominated(mid, &class, g, &step.state, true)? {
+                let bounds = self.bounds_of(&step.state, true)?;
+                if self.use_step_dominance
+                    && self.dominated(mid, &class, g, &step.state, bounds.as_ref(), true)?
+                {
                     self.stats.pruned_dominated += 1;
                     return Ok(());
                 }
@@ -485,19 +491,37 @@ impl Search<'_> {
                 // a slack, dominance is not transitive within the bound, so nothing is).
                 if self.use_step_dominance && self.options.step_slack == 0.0 {
                     let mut gone = Vec::new();
-                    for m in self.registry.costlier_than(mid, &class, g) {
+                    let mut candidates = self.registry.candidates(
+                        mid,
+                        &class,
+                        g,
+                        true,
+                        bounds.as_ref(),
+                        Direction::NewDominatesMember,
+                    );
+                    let mut failure = None;
+                    for m in candidates.by_ref() {
                         let other = &self.registry.nodes[m];
-                        if other.progress.is_none() || other.g < g {
+                        if other.g < g {
                             continue;
                         }
-                        match attachment.dominates(&step.state, &other.att)? {
-                            Some(true) => gone.push(m),
-                            Some(false) => {}
-                            None => {
+                        self.stats.dominates_calls += 1;
+                        match attachment.dominates(&step.state, &other.att) {
+                            Ok(Some(true)) => gone.push(m),
+                            Ok(Some(false)) => {}
+                            Ok(None) => {
                                 self.use_step_dominance = false;
                                 break;
                             }
+                            Err(e) => {
+                                failure = Some(e);
+                                break;
+                            }
                         }
+                    }
+                    self.stats.ruled_out_by_bounds += candidates.ruled_out;
+                    if let Some(e) = failure {
+                        return Err(e.into());
                     }
                     if !gone.is_empty() {
                         for &m in &gone {
@@ -511,25 +535,28 @@ impl Search<'_> {
                     + NODE_OVERHEAD
                     + key.len() as u64
                     + step.state.len() as u64;
-                self.registry.insert(Node {
-                    state: mid.clone(),
-                    att: step.state.clone(),
-                    att_key: key,
-                    parent,
-                    op,
-                    g,
-                    h,
-                    h_known: true,
-                    time: progress.time,
-                    length: progress.length,
-                    duration: progress.duration,
-                    indirect: Some(step.values.clone()),
-                    alternative: Some(index),
-                    dominance_key: class,
-                    open: true,
-                    progress: Some(progress.clone()),
-                    walk: None,
-                })
+                self.registry.insert(
+                    Node {
+                        state: mid.clone(),
+                        att: step.state.clone(),
+                        att_key: key,
+                        parent,
+                        op,
+                        g,
+                        h,
+                        h_known: true,
+                        time: progress.time,
+                        length: progress.length,
+                        duration: progress.duration,
+                        indirect: Some(step.values.clone()),
+                        alternative: Some(index),
+                        dominance_key: class,
+                        open: true,
+                        progress: Some(progress.clone()),
+                        walk: None,
+                    },
+                    bounds.as_ref(),
+                )
             }
         };
         let priority = self.priority(g, h);

@@ -183,6 +183,7 @@
 //!   c = 2, d = 1: 74k states, 32 s, against 1.4k and 1.4 s); with sampled observations
 //!   the mean depends on Σ through the Kalman gain, so no dominance is offered at all.
 
+mod dominance;
 pub mod engine;
 pub mod params;
 pub mod state;
@@ -192,7 +193,8 @@ use std::ffi::CStr;
 use std::marker::PhantomData;
 
 use tmpnav_abi::{
-    Alternative, Alternatives, Answer, Call, MotionCostPlugin, MotionPlan, Request, Step, Waypoint,
+    Alternative, Alternatives, Answer, Call, DominanceBounds, MotionCostPlugin, MotionPlan,
+    Request, Step, Waypoint,
 };
 use tmpnav_world::Observations;
 
@@ -395,6 +397,33 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
             return Ok(key);
         }
         Ok(state[..PLACE_LEN].to_vec())
+    }
+
+    /// Numbers that bound [`Self::dominates`] from outside (module `dominance.rs`, which
+    /// proves them): for a walk in progress its trace, diagonal (within the walk scale)
+    /// and risk; for a finished state of configurations 3 and 4 with dominance on its
+    /// diagonal; none where `dominates` never says yes (configurations 1 and 2 say yes at
+    /// every equal place) or cannot tell.
+    fn dominance_bounds(&self, state: &[u8]) -> Result<Option<DominanceBounds>, String> {
+        let road = &self.engine.roadmap;
+        let (n, e) = (road.nodes.len(), road.edges.len());
+        if state.len() == STEP_STATE_LEN {
+            let walk = InProgress::decode(state, n, e)?;
+            return Ok(Some(dominance::walk_bounds(
+                state,
+                &walk.at.belief.cov,
+                self.walk_scale(),
+            )));
+        }
+        let at = BeliefState::decode(state, n)?;
+        Ok(match C::KIND {
+            CostKind::DistanceAndUncertainty | CostKind::Uncertainty
+                if self.dominance_applies() =>
+            {
+                Some(dominance::place_bounds(&at.belief.cov))
+            }
+            _ => None,
+        })
     }
 
     fn state_key(&self, state: &[u8]) -> Result<Vec<u8>, String> {

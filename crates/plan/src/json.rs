@@ -220,6 +220,8 @@ pub fn plan_json(
             "median_alternatives": s.median_alternatives(),
             "pruned_infeasible": s.pruned_infeasible,
             "pruned_dominated": s.pruned_dominated,
+            "dominates_calls": s.dominates_calls,
+            "ruled_out_by_bounds": s.ruled_out_by_bounds,
         },
         "actions": actions,
     });

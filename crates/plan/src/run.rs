@@ -6,8 +6,8 @@ use std::time::{Duration, Instant};
 
 use tmpnav_host::{Plugin, PluginAttachment, PluginInfo, PluginOptions};
 use tmpnav_task::attachment::{
-    Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call, MotionPlan, Request,
-    Step, Waypoint,
+    Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call, DominanceBounds,
+    MotionPlan, Request, Step, Waypoint,
 };
 use tmpnav_task::search::{Options, Outcome, Plan, SearchResult};
 use tmpnav_task::task::{Operator, Task};
@@ -133,6 +133,9 @@ impl Attachment for Metered<'_> {
     }
     fn dominance_key(&self, state: &[u8]) -> Result<Vec<u8>, AttachmentError> {
         self.inner.dominance_key(state)
+    }
+    fn dominance_bounds(&self, state: &[u8]) -> Result<Option<DominanceBounds>, AttachmentError> {
+        self.inner.dominance_bounds(state)
     }
     fn motion_plan(&self, call: &Call<'_>) -> Result<Option<MotionPlan>, AttachmentError> {
         self.inner.motion_plan(call)

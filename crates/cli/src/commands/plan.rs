@@ -264,6 +264,10 @@ fn report(session: &Session, run: &tmpnav_plan::PlanRun) {
         s.pruned_dominated
     );
     eprintln!(
+        "dominance: {} dominates calls, {} candidates ruled out by dominance bounds",
+        s.dominates_calls, s.ruled_out_by_bounds
+    );
+    eprintln!(
         "time: plugin create{} {:.3} s, task search {:.3} s, motion search {:.3} s, total {:.3} s",
         tmpnav_prm_summary(session),
         run.timings.create.as_secs_f64(),

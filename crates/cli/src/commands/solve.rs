@@ -298,6 +298,8 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             "attachment_median_alternatives": s.median_alternatives(),
             "pruned_infeasible": s.pruned_infeasible,
             "pruned_dominated": s.pruned_dominated,
+            "dominates_calls": s.dominates_calls,
+            "ruled_out_by_bounds": s.ruled_out_by_bounds,
             "memory_bytes": s.memory_bytes,
             "time_s": s.time.as_secs_f64(),
             "plan": steps,
@@ -360,14 +362,17 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
         if s.attachment_calls + s.cache_hits > 0 {
             line.push_str(&format!(
                 "; attachment calls {} (cache hits {}, feasible alternatives {}, median {} and at \
-                 most {} per call, infeasible {}, dominated {})",
+                 most {} per call, infeasible {}, dominated {}; dominates calls {}, ruled out by \
+                 bounds {})",
                 s.attachment_calls,
                 s.cache_hits,
                 s.alternatives,
                 s.median_alternatives().unwrap_or(0),
                 s.max_alternatives,
                 s.pruned_infeasible,
-                s.pruned_dominated
+                s.pruned_dominated,
+                s.dominates_calls,
+                s.ruled_out_by_bounds
             ));
         }
         eprintln!("{line}");

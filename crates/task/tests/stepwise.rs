@@ -14,7 +14,7 @@ use common::{Office, Rng, domain_path};
 use std::collections::{BinaryHeap, HashMap};
 use std::sync::Arc;
 use tmpnav_task::attachment::{
-    Answer, Attachment, AttachmentError, AttachmentState, Call, Request, Step,
+    Answer, Attachment, AttachmentError, AttachmentState, Call, DominanceBounds, Request, Step,
 };
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::search::{Options, Outcome, Plan, SearchKind};
@@ -109,6 +109,11 @@ struct Lantern {
     dominance: bool,
     /// Whether `evaluate` was asked.
     evaluated: std::sync::atomic::AtomicBool,
+    /// Whether `dominance_bounds` answers (the fatigue, lo = hi).
+    bounds: bool,
+    /// The state and target of every `evaluate_steps` call, in order: the expansions of
+    /// a serial search.
+    log: std::sync::Mutex<Vec<(Vec<u8>, String)>>,
     /// The least edge length, for the remaining bound (one more edge at least, unless at
     /// the target).
     shortest: f64,
@@ -130,6 +135,8 @@ impl Lantern {
             indirect: vec!["external".to_owned(), "bound".to_owned()],
             dominance: true,
             evaluated: std::sync::atomic::AtomicBool::new(false),
+            bounds: false,
+            log: std::sync::Mutex::new(Vec::new()),
             shortest,
         }
     }
@@ -169,6 +176,10 @@ impl Attachment for Lantern {
         request: &Request,
     ) -> Result<Option<Vec<Step>>, AttachmentError> {
         assert_eq!(request.cost_weights, [1.0, 0.0]);
+        self.log
+            .lock()
+            .unwrap()
+            .push((call.state.to_vec(), call.trigger_args[1].to_owned()));
         let to = self.region(call.trigger_args[1]);
         let (node, fatigue, so_far) = decode(call.state);
         let cost = so_far.unwrap_or(0.0);
@@ -224,6 +235,15 @@ impl Attachment for Lantern {
         // Less fatigue at the same node makes every continuation no dearer.
         let ((na, fa, _), (nb, fb, _)) = (decode(a), decode(b));
         Ok(self.dominance.then_some(na == nb && fa <= fb))
+    }
+    fn dominance_bounds(&self, state: &[u8]) -> Result<Option<DominanceBounds>, AttachmentError> {
+        // At one node (the dominance key), `dominates(a, b)` is `fa <= fb`: exactly
+        // `lo_a <= hi_b` with lo = hi = the fatigue, and no wherever that fails.
+        let (_, fatigue, _) = decode(state);
+        Ok((self.bounds && self.dominance).then(|| DominanceBounds {
+            lo: vec![f64::from(fatigue)],
+            hi: vec![f64::from(fatigue)],
+        }))
     }
 }
 
@@ -458,4 +478,88 @@ fn values_that_enter_the_state_are_not_planned_stepwise() {
     let (_, result) = tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
     assert_eq!(result.stats.step_calls, 0);
     assert!(att.evaluated.load(std::sync::atomic::Ordering::Relaxed));
+}
+
+/// The host-side prefilter changes nothing but the number of `dominates` calls: with the
+/// attachment's bounds used and ignored (`Options::dominance_bounds`), and with an
+/// attachment that has none, every search asks the same steps of the same states in the
+/// same order (the same expansions), generates, prunes and supersedes as many nodes, and
+/// returns the same plan; with the bounds it rules pairs out and asks fewer.
+#[test]
+fn dominance_bounds_change_no_expansion_only_the_dominates_calls() {
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let (mut ruled_out, mut saved) = (0, 0);
+    for seed in 0..6u64 {
+        let mut att = Lantern::new(seed, 2 + (seed as usize % 2));
+        let (domain, problem) = common::parse_checked(&domain_text, &att.office.problem(false));
+        for search in [
+            SearchKind::AStar,
+            SearchKind::WeightedAStar,
+            SearchKind::Greedy,
+        ] {
+            let mut run = |has_bounds: bool, use_bounds: bool| {
+                att.bounds = has_bounds;
+                att.log.lock().unwrap().clear();
+                let options = Options {
+                    search,
+                    heuristic: HeuristicKind::LmCut,
+                    threads: 1,
+                    dominance_bounds: use_bounds,
+                    ..Options::default()
+                };
+                let (_, result) =
+                    tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+                let Outcome::Solved { plan, .. } = result.outcome else {
+                    panic!("seed {seed} {search:?}: not solved");
+                };
+                let log = std::mem::take(&mut *att.log.lock().unwrap());
+                (plan, result.stats, log)
+            };
+            let (plan, with, log) = run(true, true);
+            for (plan_b, without, log_b) in [run(true, false), run(false, true)] {
+                let what = format!("seed {seed} {search:?}");
+                let first = log.iter().zip(&log_b).position(|(a, b)| a != b);
+                assert!(
+                    log == log_b,
+                    "{what}: the expansions differ ({} and {} steps asked, first at {first:?})",
+                    log.len(),
+                    log_b.len()
+                );
+                assert_eq!(
+                    (with.expanded, with.generated, with.pruned_dominated),
+                    (
+                        without.expanded,
+                        without.generated,
+                        without.pruned_dominated
+                    ),
+                    "{what}"
+                );
+                assert_eq!(
+                    (with.superseded, with.in_progress_nodes),
+                    (without.superseded, without.in_progress_nodes),
+                    "{what}"
+                );
+                assert_eq!(plan.metric.to_bits(), plan_b.metric.to_bits(), "{what}");
+                let ops = |p: &Plan| p.steps.iter().map(|s| s.op).collect::<Vec<_>>();
+                assert_eq!(ops(&plan), ops(&plan_b), "{what}");
+                assert_eq!(without.ruled_out_by_bounds, 0, "{what}");
+                // A pair ruled out is one `dominates` call fewer, unless the pair would
+                // not have been asked anyway (a stored node reopened below the new g).
+                assert!(
+                    with.dominates_calls + with.ruled_out_by_bounds >= without.dominates_calls
+                        && with.dominates_calls <= without.dominates_calls,
+                    "{what}: {} calls and {} ruled out against {} calls",
+                    with.dominates_calls,
+                    with.ruled_out_by_bounds,
+                    without.dominates_calls
+                );
+                saved += without.dominates_calls - with.dominates_calls;
+            }
+            ruled_out += with.ruled_out_by_bounds;
+        }
+    }
+    assert!(
+        ruled_out > 1000 && saved > 1000,
+        "{ruled_out} ruled out, {saved} calls saved"
+    );
 }

@@ -473,7 +473,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(
         lines[0],
         format!(
-            "c-euclid       0.1.0  ABI 1.2  {}  (C, version and sizes checked, thread-safe)",
+            "c-euclid       0.1.0  ABI 1.3  {}  (C, version and sizes checked, thread-safe)",
             plugin_file("c_euclid").display()
         )
     );
@@ -489,7 +489,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(
         lines[3],
         format!(
-            "rust-template  0.1.0  ABI 1.2  {}  (Rust, layout checked, thread-safe)",
+            "rust-template  0.1.0  ABI 1.3  {}  (Rust, layout checked, thread-safe)",
             plugin_file("rust_template").display()
         )
     );
@@ -521,7 +521,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(mine["name"], "c-euclid");
     assert_eq!(mine["file_name"], "libmy_euclid.so");
     assert_eq!(mine["select_as"], "my_euclid");
-    assert_eq!(mine["abi_version"], "1.2");
+    assert_eq!(mine["abi_version"], "1.3");
     assert_eq!(mine["layout_checked"], false);
     assert!(entries.iter().any(|e| e["name"] == "rust-template"));
     std::fs::remove_dir_all(&dir).ok();

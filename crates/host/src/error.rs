@@ -201,6 +201,9 @@ fn missing_sizes_hint(type_name: &str) -> &'static str {
         "tmpnav_step" | "tmpnav_step_set" => {
             "fill the 1.2 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_2 right after dominance_key"
         }
+        "double" => {
+            "fill the 1.3 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_3 right after free_step_set"
+        }
         _ => "fill the 1.1 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_1 right after free_motion_plan",
     }
 }

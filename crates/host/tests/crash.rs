@@ -100,6 +100,9 @@ fn child_case() {
             let request = tmpnav_task::attachment::Request::everything(vec![1.0]);
             let _ = start(&library, None).evaluate_steps(&call(&state), &request);
         }
+        "dominance_bounds" => {
+            let _ = start(&library, None).dominance_bounds(&state);
+        }
         "evaluate_on_worker" => {
             let _ = start(&library, Some(Duration::from_secs(30))).evaluate(&call(&state));
         }
@@ -311,11 +314,12 @@ fn reads_of_lying_plugin_memory_are_reported_not_bare_faults() {
         ),
         ("FAULT_LYING_STEPS", "evaluate_steps", "reading a step set"),
         ("FAULT_CRASH_STEPS", "evaluate_steps", "evaluate_steps"),
+        ("FAULT_BOUNDS_CRASH", "dominance_bounds", "dominance_bounds"),
     ] {
         let library = c_fixture(
             &dir,
             &define.to_lowercase(),
-            &["ALTERNATIVES", "STEPS", define],
+            &["ALTERNATIVES", "STEPS", "BOUNDS", define],
         );
         let output = in_child(
             "reads_of_lying_plugin_memory_are_reported_not_bare_faults",

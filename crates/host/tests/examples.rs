@@ -5,7 +5,8 @@
 mod common;
 
 use common::{
-    c_euclid, c_euclid_1_0, c_euclid_1_1, c_fixture, compile_c, is_mapped, rust_fixture, scratch,
+    c_euclid, c_euclid_1_0, c_euclid_1_1, c_euclid_1_2, c_fixture, compile_c, is_mapped,
+    rust_fixture, scratch,
 };
 use std::path::Path;
 use tmpnav_host::{LoadError, Plugin, PluginAttachment};
@@ -59,11 +60,27 @@ fn c_euclid_costs_are_straight_lines_between_centroids() {
     let dir = scratch("euclid-costs");
     let path = c_euclid(&dir);
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 2));
+    assert_eq!(plugin.info().abi_version, (1, 3));
     check_euclid_answers(&plugin);
 }
 
-/// The 1.0 source of c-euclid, compiled against the 1.0 header, loads on this (1.2) host
+/// The 1.2 source of c-euclid, compiled against the 1.2 header, loads on this (1.3) host
+/// as a 1.2 plugin (no dominance_bounds: never asked for bounds) and answers every call as
+/// the current example does, hand-computed.
+#[test]
+fn c_euclid_built_against_the_1_2_header_runs_unchanged() {
+    let dir = scratch("euclid-1.2");
+    let old = c_euclid_1_2(&dir);
+    let plugin = Plugin::load_path(&old).unwrap();
+    assert_eq!(plugin.info().abi_version, (1, 2));
+    check_euclid_answers(&plugin);
+    answers_as_the_current_build(&plugin, &dir);
+    let attachment = plugin.create(&[], SCENARIO).unwrap();
+    let state = attachment.initial_state().unwrap();
+    assert_eq!(attachment.dominance_bounds(&state).unwrap(), None);
+}
+
+/// The 1.0 source of c-euclid, compiled against the 1.0 header, loads on this (1.3) host
 /// as a 1.0 plugin and answers every call as the current example does, hand-computed.
 #[test]
 fn c_euclid_built_against_the_1_0_header_runs_unchanged() {
@@ -75,7 +92,7 @@ fn c_euclid_built_against_the_1_0_header_runs_unchanged() {
     answers_as_the_current_build(&plugin, &dir);
 }
 
-/// The 1.1 source of c-euclid, compiled against the 1.1 header, loads on this (1.2) host
+/// The 1.1 source of c-euclid, compiled against the 1.1 header, loads on this (1.3) host
 /// as a 1.1 plugin and answers every call as the current example does, hand-computed.
 #[test]
 fn c_euclid_built_against_the_1_1_header_runs_unchanged() {
@@ -367,7 +384,7 @@ fn the_listing_shows_plugins_and_refusals_and_skips_other_libraries() {
             euclid.version.as_str(),
             euclid.abi_version
         ),
-        ("c-euclid", "0.1.0", (1, 2))
+        ("c-euclid", "0.1.0", (1, 3))
     );
     assert_eq!(euclid.path, dir.join("libc_euclid.so"));
     assert_eq!(

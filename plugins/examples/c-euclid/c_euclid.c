@@ -704,6 +704,9 @@ static const tmpnav_plugin_table TABLE = {
     TMPNAV_PLUGIN_TABLE_SIZES_1_2,
     NULL, /* evaluate_steps */
     NULL, /* free_step_set */
+    /* ABI 1.3: the 1.3 size words, then dominance_bounds (no dominates(), so no bounds). */
+    TMPNAV_PLUGIN_TABLE_SIZES_1_3,
+    NULL, /* dominance_bounds */
 };
 
 TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void) { return &TABLE; }

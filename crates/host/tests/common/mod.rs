@@ -112,6 +112,39 @@ pub fn c_fixture_1_1(dir: &Path, stem: &str, defines: &[&str]) -> PathBuf {
     )
 }
 
+/// A directory in `dir` holding the copy of the 1.2 header (the abi crate's test fixture)
+/// under the name `tmpnav_plugin.h`, for building plugins as they were built under 1.2.
+pub fn include_dir_1_2(dir: &Path) -> PathBuf {
+    let include = dir.join("include-1.2");
+    std::fs::create_dir_all(&include).unwrap();
+    std::fs::copy(
+        workspace_root().join("crates/abi/tests/fixtures/tmpnav_plugin_1_2.h"),
+        include.join("tmpnav_plugin.h"),
+    )
+    .unwrap();
+    include
+}
+
+/// `tests/fixtures/broken.c` built against the 1.2 header (a 1.2 plugin).
+pub fn c_fixture_1_2(dir: &Path, stem: &str, defines: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/broken.c");
+    let include = include_dir_1_2(dir);
+    compile_c_with(
+        &include,
+        &source,
+        defines,
+        &dir.join(format!("lib{stem}.so")),
+    )
+}
+
+/// The frozen 1.2 source of c-euclid (`tests/fixtures/c_euclid_1_2.c`) built against the
+/// 1.2 header, as a plugin author built it before ABI 1.3.
+pub fn c_euclid_1_2(dir: &Path) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/c_euclid_1_2.c");
+    let include = include_dir_1_2(dir);
+    compile_c_with(&include, &source, &[], &dir.join("libc_euclid_1_2.so"))
+}
+
 /// The frozen 1.1 source of c-euclid (`tests/fixtures/c_euclid_1_1.c`) built against the
 /// 1.1 header, as a plugin author built it before ABI 1.2.
 pub fn c_euclid_1_1(dir: &Path) -> PathBuf {

@@ -16,6 +16,10 @@
 //! `hi_b[i] = s·Σ_b[i][i] + 2e-12·s·amax Σ_b + f64::MIN_POSITIVE`, so
 //! `hi_b[i] − lo_a[i] ≥ s·Σ_b[i][i] − Σ_a[i][i] + A ≥ 0` up to roundings that the doubled
 //! margin covers: yes ⇒ `lo_a[i] ≤ hi_b[i]`, and contrapositively a failed bound means no.
+//! The same argument for the six directions `v = e_i ± e_j` (`|v|² = 2`) gives
+//! `vᵀΣ_a v ≤ s·vᵀΣ_b v + 2A`, bounded the same way with the margins doubled; these see
+//! the correlations a diagonal misses (a pair whose diagonals compare but whose Loewner
+//! test fails on an off-diagonal entry).
 //! For a walk in progress the plugin's quick test also says no whenever
 //! `trace(a) > s·trace(b)` or `risk(a) > risk(b)`, computed from the bytes exactly as
 //! `lo = [trace, …, risk]`, `hi = [s·trace, …, risk]` are here, so those two bounds hold
@@ -26,40 +30,52 @@ use tmpnav_abi::DominanceBounds;
 
 use crate::state::layout;
 
-/// The relative margin of the diagonal bounds: twice the Loewner test's allowance.
+/// The relative margin of the quadratic-form bounds (per `|v|²`): twice the Loewner
+/// test's allowance.
 pub(crate) const MARGIN: f64 = 2e-12;
 
-/// The diagonal bounds of a covariance compared within the factor `scale`: lower numbers
-/// `Σ[i][i] − MARGIN·amax Σ`, upper numbers `scale·Σ[i][i] + MARGIN·scale·amax Σ +
-/// f64::MIN_POSITIVE`.
-fn diagonal(cov: &Matrix3<f64>, scale: f64, lo: &mut Vec<f64>, hi: &mut Vec<f64>) {
+/// The pairs `(i, j)` of the directions `e_i + e_j` and `e_i − e_j` the bounds read.
+const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+
+/// The quadratic-form bounds of a covariance compared within the factor `scale`: for the
+/// unit vectors `e_i` and the six `e_i ± e_j`, lower numbers `vᵀΣv − MARGIN·|v|²·amax Σ`
+/// and upper numbers `scale·vᵀΣv + MARGIN·|v|²·scale·amax Σ + f64::MIN_POSITIVE`.
+fn quadratic_forms(cov: &Matrix3<f64>, scale: f64, lo: &mut Vec<f64>, hi: &mut Vec<f64>) {
     let amax = cov.amax();
+    let mut push = |q: f64, norm2: f64| {
+        lo.push(q - MARGIN * norm2 * amax);
+        hi.push(scale * q + MARGIN * norm2 * scale * amax + f64::MIN_POSITIVE);
+    };
     for i in 0..3 {
-        lo.push(cov[(i, i)] - MARGIN * amax);
-        hi.push(scale * cov[(i, i)] + MARGIN * scale * amax + f64::MIN_POSITIVE);
+        push(cov[(i, i)], 1.0);
+    }
+    for (i, j) in PAIRS {
+        let (d, c) = (cov[(i, i)] + cov[(j, j)], cov[(i, j)] + cov[(j, i)]);
+        push(d + c, 2.0);
+        push(d - c, 2.0);
     }
 }
 
 /// The bounds of a finished state whose `dominates` is the Loewner test at scale 1 at the
-/// same place (configurations 3 and 4 with dominance on): its diagonal.
+/// same place (configurations 3 and 4 with dominance on): its quadratic forms.
 pub(crate) fn place_bounds(cov: &Matrix3<f64>) -> DominanceBounds {
-    let (mut lo, mut hi) = (Vec::with_capacity(3), Vec::with_capacity(3));
-    diagonal(cov, 1.0, &mut lo, &mut hi);
+    let (mut lo, mut hi) = (Vec::with_capacity(9), Vec::with_capacity(9));
+    quadratic_forms(cov, 1.0, &mut lo, &mut hi);
     DominanceBounds { lo, hi }
 }
 
 /// The bounds of a walk in progress (`bytes` its encoded state, `cov` its decoded
 /// covariance), compared within the factor `scale`: the trace (as the quick test reads
-/// it off the bytes), the diagonal, and the risk so far.
+/// it off the bytes), the risk so far, and the quadratic forms.
 pub(crate) fn walk_bounds(bytes: &[u8], cov: &Matrix3<f64>, scale: f64) -> DominanceBounds {
-    let (mut lo, mut hi) = (Vec::with_capacity(5), Vec::with_capacity(5));
+    let (mut lo, mut hi) = (Vec::with_capacity(11), Vec::with_capacity(11));
     let trace = layout::trace(bytes);
     lo.push(trace);
     hi.push(scale * trace);
-    diagonal(cov, scale, &mut lo, &mut hi);
     let risk = layout::number(bytes, layout::RISK);
     lo.push(risk);
     hi.push(risk);
+    quadratic_forms(cov, scale, &mut lo, &mut hi);
     DominanceBounds { lo, hi }
 }
 
@@ -153,9 +169,9 @@ mod tests {
                                 yes += 1;
                                 // A bound made too tight (the diagonal's upper numbers
                                 // without the walk scale) fails on some dominating pair.
-                                let unscaled = bounds[j].hi[1..4]
+                                let unscaled = bounds[j].hi[2..5]
                                     .iter()
-                                    .zip(&bounds[i].lo[1..4])
+                                    .zip(&bounds[i].lo[2..5])
                                     .any(|(h, l)| *l > h / scale);
                                 tight_fails += usize::from(unscaled);
                             }
@@ -188,10 +204,10 @@ mod tests {
     }
 
     /// Finished states at one place (configurations 3 and 4 with dominance on): the
-    /// diagonal bounds hold for every dominating pair and fail only on pairs that do not
+    /// quadratic-form bounds hold for every dominating pair and fail only on pairs that do not
     /// dominate; built from the walks' beliefs, moved to one place.
     #[test]
-    fn finished_states_at_one_place_satisfy_the_diagonal_bounds() {
+    fn finished_states_at_one_place_satisfy_the_quadratic_form_bounds() {
         let params = [("search", "exact"), ("density", "1"), ("dominance", "1")];
         let plugin = BeliefPlugin::<Config4>::new(&params, STRIP).unwrap();
         let n = plugin.engine.roadmap.nodes.len();

@@ -400,9 +400,9 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
     }
 
     /// Numbers that bound [`Self::dominates`] from outside (module `dominance.rs`, which
-    /// proves them): for a walk in progress its trace, diagonal (within the walk scale)
-    /// and risk; for a finished state of configurations 3 and 4 with dominance on its
-    /// diagonal; none where `dominates` never says yes (configurations 1 and 2 say yes at
+    /// proves them): for a walk in progress its trace, risk and the quadratic forms
+    /// `vᵀΣv` for `v = e_i` and `e_i ± e_j` (within the walk scale); for a finished state of
+    /// configurations 3 and 4 with dominance on the same quadratic forms; none where `dominates` never says yes (configurations 1 and 2 say yes at
     /// every equal place) or cannot tell.
     fn dominance_bounds(&self, state: &[u8]) -> Result<Option<DominanceBounds>, String> {
         let road = &self.engine.roadmap;

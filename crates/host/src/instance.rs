@@ -990,8 +990,9 @@ impl Attachment for PluginAttachment {
         // SAFETY: the body owns a copy of the state, both arrays and its out-pointers.
         let (status, lo, hi, count, error) = {
             let body = move || {
-                let mut lo = vec![f64::NAN; ffi::BOUNDS_CAPACITY];
-                let mut hi = vec![f64::NAN; ffi::BOUNDS_CAPACITY];
+                // On the stack: this is asked once per new search node.
+                let mut lo = [f64::NAN; ffi::BOUNDS_CAPACITY];
+                let mut hi = [f64::NAN; ffi::BOUNDS_CAPACITY];
                 let mut count = usize::MAX;
                 let mut error: *mut c_char = std::ptr::null_mut();
                 // SAFETY: a live context; the state, the two arrays of BOUNDS_CAPACITY

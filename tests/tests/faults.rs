@@ -100,6 +100,20 @@ fn a_failing_create_passes_its_message_on() {
     assert_fault(&output, "initial_state", "injected failure");
 }
 
+/// ABI 1.3: a fault in `dominance_bounds` (asked for every new node while dominance
+/// pruning is on, first for the initial node) stops the search naming that call.
+#[test]
+fn a_fault_in_dominance_bounds_is_reported_with_the_call() {
+    let output = solve(&["fail=dominance_bounds", "message=no bounds here"], &[]);
+    assert_fault(&output, "dominance_bounds", "no bounds here");
+    let output = solve(&["panic=dominance_bounds"], &[]);
+    assert_fault(
+        &output,
+        "dominance_bounds",
+        "panicked: injected panic in dominance_bounds",
+    );
+}
+
 #[test]
 fn an_unknown_parameter_fails_create() {
     let output = solve(&["colour=blue"], &[]);

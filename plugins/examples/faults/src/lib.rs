@@ -6,18 +6,22 @@
 //!
 //! | parameter | effect |
 //! |---|---|
-//! | `panic=create\|initial_state\|evaluate\|evaluate_steps` | panics in that entry point |
-//! | `crash=create\|initial_state\|evaluate\|evaluate_steps` | dereferences a null pointer in that entry point (SIGSEGV, like a buggy C plugin; x86-64 and aarch64 only) |
-//! | `fail=create\|initial_state\|evaluate\|evaluate_steps` | returns an error (text from `message=...`) |
+//! | `panic=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds` | panics in that entry point |
+//! | `crash=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds` | dereferences a null pointer in that entry point (SIGSEGV, like a buggy C plugin; x86-64 and aarch64 only) |
+//! | `fail=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds` | returns an error (text from `message=...`) |
 //! | `cost=nan\|inf\|-inf\|negative` | `evaluate` answers that value of `external` |
 //! | `state=null\|oversized` | `evaluate` hands out a null state pointer with a non-zero length, or a state of 2 MiB |
-//! | `sleep_ms=N` (with `sleep_in=create\|initial_state\|evaluate\|evaluate_steps`, default `evaluate`) | sleeps N ms in that entry point |
+//! | `sleep_ms=N` (with `sleep_in=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds`, default `evaluate`) | sleeps N ms in that entry point |
 //! | `after=N` | `evaluate` faults only from its (N+1)-th call on (state-based: the fault hits at depth N) |
 //!
 //! `evaluate_steps` (ABI 1.2) answers "not stepwise" (the SDK's default) once it has not
 //! faulted, so the host then asks `evaluate`; a fault placed there strikes in the first
 //! call of a task search that asks for steps (from the first navigation action on, `after`
 //! does not apply to it).
+//!
+//! `dominance_bounds` (ABI 1.3) answers "no bounds" (the SDK's default) once it has not
+//! faulted; the host asks it for every new search node while dominance pruning is on, so a
+//! fault placed there strikes at the initial node (`after` does not apply to it).
 //!
 //! An unknown parameter or value fails `create`, like any plugin should.
 
@@ -33,6 +37,7 @@ enum Entry {
     InitialState,
     Evaluate,
     EvaluateSteps,
+    DominanceBounds,
 }
 
 impl Entry {
@@ -42,8 +47,10 @@ impl Entry {
             "initial_state" => Ok(Entry::InitialState),
             "evaluate" => Ok(Entry::Evaluate),
             "evaluate_steps" => Ok(Entry::EvaluateSteps),
+            "dominance_bounds" => Ok(Entry::DominanceBounds),
             other => Err(format!(
-                "{key}={other}: expected create, initial_state, evaluate or evaluate_steps"
+                "{key}={other}: expected create, initial_state, evaluate, evaluate_steps or \
+                 dominance_bounds"
             )),
         }
     }
@@ -121,6 +128,7 @@ fn entry_name(entry: Entry) -> &'static str {
         Entry::InitialState => "initial_state",
         Entry::Evaluate => "evaluate",
         Entry::EvaluateSteps => "evaluate_steps",
+        Entry::DominanceBounds => "dominance_bounds",
     }
 }
 
@@ -259,6 +267,15 @@ impl MotionCostPlugin for Faults {
         self.strike(Entry::EvaluateSteps)?;
         Ok(None)
     }
+
+    /// No bounds (`None`), after the fault placed in `dominance_bounds`, if any.
+    fn dominance_bounds(
+        &self,
+        _state: &[u8],
+    ) -> Result<Option<tmpnav_abi::DominanceBounds>, String> {
+        self.strike(Entry::DominanceBounds)?;
+        Ok(None)
+    }
 }
 
 /// The SDK's table, with `evaluate` wrapped for the one fault the SDK cannot express, and
@@ -349,9 +366,33 @@ mod tests {
         assert_eq!(
             Faults::create(&[("fail", "lower_bound")], "").err(),
             Some(
-                "fail=lower_bound: expected create, initial_state, evaluate or evaluate_steps"
+                "fail=lower_bound: expected create, initial_state, evaluate, evaluate_steps or \
+                 dominance_bounds"
                     .to_owned()
             )
         );
+    }
+
+    #[test]
+    fn a_fault_in_dominance_bounds_strikes_there_and_nowhere_else() {
+        let plain = Faults::create(&[], "").expect("no fault");
+        let state = plain.initial_state().expect("a state");
+        assert_eq!(plain.dominance_bounds(&state), Ok(None));
+        let failing = Faults::create(
+            &[("fail", "dominance_bounds"), ("message", "no bounds")],
+            "",
+        )
+        .expect("fails later");
+        assert_eq!(
+            failing.dominance_bounds(&state),
+            Err("no bounds".to_owned())
+        );
+        assert!(failing.evaluate(&call(&state)).is_ok());
+        let panicking = Faults::create(&[("panic", "dominance_bounds")], "").expect("panics later");
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            panicking.dominance_bounds(&state)
+        }));
+        assert!(caught.is_err(), "panicked");
+        assert!(panicking.evaluate(&call(&state)).is_ok());
     }
 }

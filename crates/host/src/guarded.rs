@@ -13,8 +13,9 @@
 use crate::crash::CallReport;
 use std::ffi::c_char;
 
-/// Copy `len` values of `T` from plugin memory at `ptr`. `what` names the data in errors;
-/// `cap` is the largest `len` accepted. A null `ptr` is accepted only for `len == 0`.
+/// Copy `len` values of `T` from plugin memory at `ptr`, in one bytewise copy (a state of
+/// a few hundred bytes is read once per step the plugin answers). `what` names the data in
+/// errors; `cap` is the largest `len` accepted. A null `ptr` is accepted only for `len == 0`.
 pub(crate) fn read_slice<T: Copy>(
     report: &CallReport,
     ptr: *const T,
@@ -33,22 +34,19 @@ pub(crate) fn read_slice<T: Copy>(
             "returned a {what} of {len} entries, more than the cap of {cap}"
         ));
     }
-    let aligned = ptr.is_aligned();
     Ok(report.during(|| {
-        let mut out = Vec::with_capacity(len);
-        for i in 0..len {
-            // SAFETY: the plugin promises `len` readable values at `ptr`; if it lies, the
-            // fault is reported by the guard around this read. Misaligned data is read
-            // with `read_unaligned`.
-            let value = unsafe {
-                let at = ptr.add(i);
-                if aligned {
-                    at.read()
-                } else {
-                    at.read_unaligned()
-                }
-            };
-            out.push(value);
+        let mut out: Vec<T> = Vec::with_capacity(len);
+        // SAFETY: the plugin promises `len` readable values at `ptr`; if it lies, the fault
+        // is reported by the guard around this copy. The copy is bytewise, so misaligned
+        // data is read as aligned data is (as `read_unaligned` would, value by value), and
+        // the `len` values are then initialised (`T: Copy`, the ABI's plain data).
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                ptr.cast::<u8>(),
+                out.as_mut_ptr().cast::<u8>(),
+                len * std::mem::size_of::<T>(),
+            );
+            out.set_len(len);
         }
         out
     }))

@@ -39,6 +39,12 @@
 //! after `m` (the attachment promises that a continuation feasible from the dominated state
 //! is feasible from the dominating one, at no greater cost), so the best solution through
 //! `m` costs no more than the best through the new node, and `m` is never dropped itself.
+//! When the attachment also answers [`Attachment::dominance_bounds`] (ABI 1.3), each class
+//! keeps its members' bounds in contiguous memory beside its cost order, and a member whose
+//! bounds and the new node's rule the pair out is skipped without asking `dominates` (by
+//! the promise it would answer no): the same nodes are pruned, with fewer calls
+//! ([`Options::dominance_bounds`] switches the prefilter off; [`Stats::dominates_calls`]
+//! and [`Stats::ruled_out_by_bounds`] count both sides).
 //!
 //! **Deferred evaluation** ([`SearchKind::LazyGreedy`]). A successor is generated (and its
 //! attachment called) as in the other modes, but its heuristic is not: it enters the open

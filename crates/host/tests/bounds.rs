@@ -1,8 +1,8 @@
 //! ABI 1.3 dominance bounds through the host: a C plugin (`broken.c -DBOUNDS`) and the
 //! Rust SDK fixture (`bounds=N`) answer them; bad answers (NaN, more than the capacity,
 //! `lo` and `hi` of different lengths, an error, a panic, a call past the time limit) are
-//! refused naming `dominance_bounds`; a plugin built against the 1.2 header loads as 1.2
-//! and is never asked. (A crash inside `dominance_bounds` is `crash.rs`'s.)
+//! refused naming `dominance_bounds`; a C plugin built against the 1.2 header and a Rust
+//! plugin exporting a 1.2 table load as 1.2 and are never asked. (A crash inside `dominance_bounds` is `crash.rs`'s.)
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -182,4 +182,32 @@ fn a_rust_plugin_answers_bounds_through_the_sdk() {
             .contains("panicked: asked to panic in dominance_bounds"),
         "{error}"
     );
+}
+
+/// A Rust plugin exporting a 1.2 table and abi_stable's layout of the frozen 1.2 table
+/// loads as 1.2, layout-checked (against the 1.2 layout: checked against 1.3's it would be
+/// refused), answers its 1.2 entries as the 1.3 build and is never asked for bounds,
+/// though its code has them.
+#[test]
+fn a_rust_plugin_built_for_1_2_is_layout_checked_as_1_2_and_never_asked_for_bounds() {
+    let old = Plugin::load_path(&rust_fixture("fixture_rust_1_2")).unwrap();
+    assert_eq!(old.info().abi_version, (1, 2));
+    assert!(old.info().layout_checked);
+    let params = [("steps", "3"), ("bounds", "2")];
+    let old = start(&old.info().path, &params, None);
+    let new = start(&rust_fixture("fixture_rust_ok"), &params, None);
+    let state = old.initial_state().unwrap();
+    assert_eq!(old.dominance_bounds(&state).unwrap(), None);
+    assert!(new.dominance_bounds(&state).unwrap().is_some());
+    let request = tmpnav_task::attachment::Request::everything(vec![1.0]);
+    let call = tmpnav_task::attachment::Call {
+        action: "goto_region",
+        args: &["r", "s", "a"],
+        trigger_args: &["s", "a"],
+        state: &state,
+        is_heuristic: false,
+    };
+    let steps = old.evaluate_steps(&call, &request).unwrap();
+    assert!(steps.is_some());
+    assert_eq!(steps, new.evaluate_steps(&call, &request).unwrap());
 }

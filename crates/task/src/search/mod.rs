@@ -39,6 +39,12 @@
 //! after `m` (the attachment promises that a continuation feasible from the dominated state
 //! is feasible from the dominating one, at no greater cost), so the best solution through
 //! `m` costs no more than the best through the new node, and `m` is never dropped itself.
+//! When the attachment also answers [`Attachment::dominance_bounds`] (ABI 1.3), each class
+//! keeps its members' bounds in contiguous memory beside its cost order, and a member whose
+//! bounds and the new node's rule the pair out is skipped without asking `dominates` (by
+//! the promise it would answer no): the same nodes are pruned, with fewer calls
+//! ([`Options::dominance_bounds`] switches the prefilter off; [`Stats::dominates_calls`]
+//! and [`Stats::ruled_out_by_bounds`] count both sides).
 //!
 //! **Deferred evaluation** ([`SearchKind::LazyGreedy`]). A successor is generated (and its
 //! attachment called) as in the other modes, but its heuristic is not: it enters the open
@@ -183,6 +189,10 @@ pub struct Options {
     /// the belief plugins' crate docs'). `tmpnav plan` sets it to the belief plugins'
     /// `epsilon`.
     pub step_slack: f64,
+    /// Ask the attachment for [`crate::attachment::Attachment::dominance_bounds`] and skip
+    /// the `dominates` calls they rule out (default true). Off, every pair is asked: the
+    /// same nodes are pruned and expanded, only more slowly (a test compares both).
+    pub dominance_bounds: bool,
 }
 
 /// The function behind a [`PlanHook`].
@@ -211,6 +221,7 @@ impl Default for Options {
             lazy_calls: true,
             exploration: Some(0),
             step_slack: 0.0,
+            dominance_bounds: true,
         }
     }
 }
@@ -344,6 +355,13 @@ pub struct Stats {
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.
     pub pruned_dominated: u64,
+    /// Calls of [`crate::attachment::Attachment::dominates`] the search made (pruning
+    /// new nodes and superseding stored in-progress ones).
+    pub dominates_calls: u64,
+    /// Stored nodes a new node was not compared with because their
+    /// [`crate::attachment::DominanceBounds`] and its own ruled the pair out (each such
+    /// pair would have been a `dominates` call answering no).
+    pub ruled_out_by_bounds: u64,
     /// Dead ends recognised by the heuristic.
     pub dead_ends: u64,
     /// Estimated peak memory of the search space, bytes.

@@ -191,10 +191,13 @@ impl PluginAttachment {
         context: &str,
         body: impl FnOnce() -> T + 'static,
     ) -> Result<T, AttachmentError> {
-        let prefix = if context.is_empty() {
-            String::new()
-        } else {
-            format!("{context}: ")
+        // Formatted only for an error: this runs for every call.
+        let prefix = || {
+            if context.is_empty() {
+                String::new()
+            } else {
+                format!("{context}: ")
+            }
         };
         // SAFETY: by this function's contract.
         let report = CallReport::new(&self.plugin.info().name, call);
@@ -205,15 +208,19 @@ impl PluginAttachment {
                 Err(self.error(
                     call,
                     format!(
-                        "{prefix}did not return within the time limit of {} s; the call was \
+                        "{}did not return within the time limit of {} s; the call was \
                          abandoned (it may still be running) and the plugin is not called again",
+                        prefix(),
                         seconds(self.call_timeout.unwrap_or_default())
                     ),
                 ))
             }
             Err(Late::Lost) => Err(self.error(
                 call,
-                format!("{prefix}the thread running the call could not be started or died"),
+                format!(
+                    "{}the thread running the call could not be started or died",
+                    prefix()
+                ),
             )),
         }
     }
@@ -334,7 +341,7 @@ impl PluginAttachment {
     fn check_values(
         &self,
         call: &str,
-        context: &str,
+        context: &dyn std::fmt::Display,
         values: &[f64],
     ) -> Result<(), AttachmentError> {
         for (name, &value) in self.indirect.iter().zip(values) {
@@ -390,7 +397,7 @@ impl PluginAttachment {
         &self,
         call: &str,
         plan: &ffi::MotionPlan,
-        context: &str,
+        context: &dyn std::fmt::Display,
     ) -> Result<MotionPlan, AttachmentError> {
         let fail = |message: String| self.error(call, format!("{context}: {message}"));
         if plan.instantiation.is_null() {
@@ -468,12 +475,12 @@ impl PluginAttachment {
         .map_err(fail)?;
         let mut items = Vec::with_capacity(raw.len());
         for (i, alt) in raw.iter().enumerate() {
-            items.push(self.read_outcome(
-                CALL,
-                &report,
-                alt,
-                &format!("{context}: alternative {i}"),
-            )?);
+            let here = Element {
+                set: context,
+                kind: "alternative",
+                index: i,
+            };
+            items.push(self.read_outcome(CALL, &report, alt, &here)?);
         }
         let complete = match set.complete {
             0 => false,
@@ -506,7 +513,7 @@ impl PluginAttachment {
         call: &str,
         report: &CallReport,
         alt: &ffi::Alternative,
-        context: &str,
+        context: &dyn std::fmt::Display,
     ) -> Result<Alternative, AttachmentError> {
         let at = |message: String| self.error(call, format!("{context}: {message}"));
         let n_indirect = self.indirect.len();
@@ -591,7 +598,11 @@ impl PluginAttachment {
         .map_err(fail)?;
         let mut steps = Vec::with_capacity(raw.len());
         for (i, step) in raw.iter().enumerate() {
-            let here = format!("{context}: step {i}");
+            let here = Element {
+                set: context,
+                kind: "step",
+                index: i,
+            };
             let at = |message: String| self.error(CALL, format!("{here}: {message}"));
             let outcome = self.read_outcome(CALL, &report, &step.outcome, &here)?;
             let finished = match step.finished {
@@ -623,6 +634,20 @@ impl PluginAttachment {
             });
         }
         Ok(Some(steps))
+    }
+}
+
+/// One element of a set a plugin returned, as errors name it (`(goto_region r s a): step
+/// 3`); formatted only when an error is reported (a step set is read per expansion).
+struct Element<'a> {
+    set: &'a str,
+    kind: &'static str,
+    index: usize,
+}
+
+impl std::fmt::Display for Element<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {} {}", self.set, self.kind, self.index)
     }
 }
 

@@ -469,3 +469,160 @@ impl Registry {
         new_id
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The group's parallel arrays against a plain list of members kept the same way, and
+    //! its scans against a filter written out over that list.
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A member as the model keeps it: cost, id, in progress, bounds.
+    type Model = Vec<(f64, usize, bool, Option<DominanceBounds>)>;
+
+    fn random_bounds(rng: &mut ChaCha8Rng) -> Option<DominanceBounds> {
+        let n = [0, 2, 2, 2, 3][rng.random_range(0..5)];
+        (n > 0).then(|| DominanceBounds {
+            lo: (0..n)
+                .map(|_| f64::from(rng.random_range(0..4u8)))
+                .collect(),
+            hi: (0..n)
+                .map(|_| f64::from(rng.random_range(0..4u8)))
+                .collect(),
+        })
+    }
+
+    /// Whether the model rules the pair out as the group must (same width as the group).
+    fn model_rules_out(
+        width: usize,
+        member: &Option<DominanceBounds>,
+        new: &Option<DominanceBounds>,
+        direction: Direction,
+    ) -> bool {
+        let (Some(m), Some(n)) = (member, new) else {
+            return false;
+        };
+        if width == 0 || m.lo.len() != width || n.lo.len() != width {
+            return false;
+        }
+        match direction {
+            Direction::MemberDominatesNew => m.lo.iter().zip(&n.hi).any(|(l, h)| l > h),
+            Direction::NewDominatesMember => n.lo.iter().zip(&m.hi).any(|(l, h)| l > h),
+        }
+    }
+
+    #[test]
+    fn the_arrays_and_the_scans_agree_with_a_plain_list() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut checked = [0usize; 2];
+        for _ in 0..300 {
+            let mut group = DominanceGroup::new(0);
+            let mut model: Model = Vec::new();
+            let mut next_id = 0;
+            for _ in 0..40 {
+                match rng.random_range(0..10) {
+                    0 if !model.is_empty() => {
+                        let gone: Vec<usize> = model
+                            .iter()
+                            .filter(|_| rng.random_bool(0.3))
+                            .map(|m| m.1)
+                            .collect();
+                        group.remove(&gone);
+                        model.retain(|m| !gone.contains(&m.1));
+                    }
+                    1 if !model.is_empty() => {
+                        let at = rng.random_range(0..model.len());
+                        let b = random_bounds(&mut rng);
+                        group.set_bounds(at, b.as_ref());
+                        model[at].3 = b;
+                    }
+                    _ => {
+                        let g = f64::from(rng.random_range(0..6u8));
+                        let (p, b) = (rng.random_bool(0.7), random_bounds(&mut rng));
+                        group.insert(g, next_id, p, b.as_ref());
+                        let at = model.partition_point(|m| m.0 <= g);
+                        model.insert(at, (g, next_id, p, b));
+                        next_id += 1;
+                    }
+                }
+                if rng.random_bool(0.2) && !model.is_empty() {
+                    group.last_pruner = Some(model[rng.random_range(0..model.len())].1);
+                }
+                // The arrays hold the model, at the same positions.
+                let w = group.width;
+                assert_eq!(group.ids, model.iter().map(|m| m.1).collect::<Vec<_>>());
+                assert_eq!(group.costs, model.iter().map(|m| m.0).collect::<Vec<_>>());
+                assert_eq!(group.bounds.len(), 2 * w * model.len());
+                for (at, m) in model.iter().enumerate() {
+                    assert_eq!(group.in_progress[at], m.2);
+                    let kept = m.3.as_ref().filter(|b| w > 0 && b.lo.len() == w);
+                    assert_eq!(group.has_bounds[at], kept.is_some());
+                    if let Some(b) = kept {
+                        let slot = &group.bounds[at * 2 * w..(at + 1) * 2 * w];
+                        assert_eq!(&slot[..w], &b.lo[..]);
+                        assert_eq!(&slot[w..], &b.hi[..]);
+                    }
+                }
+                // A scan yields what the filter over the model yields, in the same order.
+                let (g, in_progress) = (f64::from(rng.random_range(0..6u8)), rng.random_bool(0.7));
+                let new = random_bounds(&mut rng);
+                for direction in [Direction::MemberDominatesNew, Direction::NewDominatesMember] {
+                    let split = model.partition_point(|m| m.0 <= g);
+                    let range = match direction {
+                        Direction::MemberDominatesNew => 0..split,
+                        Direction::NewDominatesMember => split..model.len(),
+                    };
+                    let mut order: Vec<usize> = range.collect();
+                    if direction == Direction::MemberDominatesNew
+                        && let Some(p) = group.last_pruner
+                        && let Some(at) = order.iter().position(|&i| model[i].1 == p)
+                    {
+                        order[..=at].rotate_right(1);
+                    }
+                    let (mut expected, mut ruled_out) = (Vec::new(), 0);
+                    for i in order {
+                        let m = &model[i];
+                        if m.2 != in_progress {
+                            continue;
+                        }
+                        if model_rules_out(w, &m.3, &new, direction) {
+                            ruled_out += 1;
+                        } else {
+                            expected.push(m.1);
+                        }
+                    }
+                    let first = match direction {
+                        Direction::MemberDominatesNew => group
+                            .last_pruner
+                            .and_then(|p| group.ids[..split].iter().position(|&i| i == p)),
+                        Direction::NewDominatesMember => None,
+                    };
+                    let (pos, end) = match direction {
+                        Direction::MemberDominatesNew => (0, split),
+                        Direction::NewDominatesMember => (split, group.ids.len()),
+                    };
+                    let mut scan = Candidates {
+                        group: Some(&group),
+                        pos,
+                        end,
+                        first,
+                        first_pending: first.is_some(),
+                        in_progress,
+                        new: new
+                            .as_ref()
+                            .filter(|b| w > 0 && b.lo.len() == w && b.hi.len() == w),
+                        direction,
+                        ruled_out: 0,
+                    };
+                    let found: Vec<usize> = scan.by_ref().collect();
+                    assert_eq!(found, expected);
+                    assert_eq!(scan.ruled_out, ruled_out);
+                    checked[usize::from(ruled_out > 0)] += 1;
+                }
+            }
+        }
+        // Both kinds of scans occurred: with members ruled out and without.
+        assert!(checked[0] > 1000 && checked[1] > 1000, "{checked:?}");
+    }
+}

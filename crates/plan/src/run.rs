@@ -265,6 +265,8 @@ pub mod belief_defaults {
     pub const EPSILON: f64 = 0.1;
     /// `pareto_ceiling`: walks up to twice the action's cheapest one.
     pub const PARETO_CEILING: f64 = 2.0;
+    /// `risk_slack` of walks compared within ε under a collision budget.
+    pub const RISK_SLACK: f64 = 1e-4;
 }
 
 /// What an optimum that A* proves over a plugin's answers ranges over: each navigation
@@ -430,8 +432,12 @@ impl Session {
             // search; its dominance is exact at ε = 0.
             let epsilon = self.epsilon();
             let within_budget = if budget < 1.0 {
+                let slack = self
+                    .param("risk_slack")
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .unwrap_or(belief_defaults::RISK_SLACK);
                 format!(
-                    " and keep the collision budget ({budget}) when every covariance the risk model reads is inflated by a further (1 + ε)^H"
+                    " and keep the collision budget ({budget}) less H·{slack} (`risk_slack`) when every covariance the risk model reads is inflated by a further (1 + ε)^H"
                 )
             } else {
                 String::new()

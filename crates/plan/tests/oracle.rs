@@ -761,15 +761,18 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
 ///   ε = 0 plan's edges, costs the same as at η, so the tightened optimum is the plan
 ///   itself and `H' = H`), that is `1.1^H` times the ε = 0 cost, which is asserted (on the
 ///   whole cost, as proven: the cost slack multiplies g, collects included).
-/// - Under the shipped default budget (0.2) and a tight one (0.02): `P*` is the ε = 0
-///   plan with `planner.risk_inflation = 1.1^H` and η / 1.1^H, `H` the edges of the ε = 0
-///   plan under the budget; when its own edges `H'` are at most `H` it is a valid
-///   reference (it keeps the budget at the smaller inflation `1.1^H'` and ends within the
-///   larger `η / 1.1^H'`), and `cost ≤ 1.1^H' · cost(P*)` is asserted.
+/// - Under the shipped default budget `B` (0.2) and a tight one (0.02): `P*` is the ε = 0
+///   plan with `planner.risk_inflation = 1.1^H`, η / 1.1^H and the budget `B − H·δ` (δ the
+///   default `risk_slack`), `H` the edges of the ε = 0 plan under `B`; when its own edges
+///   `H'` are at most `H` it is a valid reference (it keeps `B − H'·δ` at the smaller
+///   inflation `1.1^H'` and ends within the larger `η / 1.1^H'`), and
+///   `cost ≤ 1.1^H' · cost(P*)` is asserted.
 /// - Never below the ε = 0 cost (both are real plans, and ε = 0 is optimal) on every seed
 ///   and budget.
 #[test]
 fn config4_default_epsilon_stays_within_its_bound() {
+    /// The belief plugins' default `risk_slack`.
+    const RISK_SLACK: f64 = 1e-4;
     let problem = problem("c2c3-eps", &["c2", "c3"]);
     let fixed = COLLECT_COST * problem.cubicles.len() as f64;
     let eta = Scenario::load(&scenario_path()).unwrap().planner.eta;
@@ -816,10 +819,19 @@ fn config4_default_epsilon_stays_within_its_bound() {
             let h = edges_of(&b_walks);
             let inflation = format!("{}", 1.1f64.powi(h as i32));
             let reference_eta = format!("{}", eta / 1.1f64.powi(h as i32));
+            // The budget less H·risk_slack (the default 1e-4 per pruning).
+            let reference_budget = format!(
+                "{}",
+                budget.parse::<f64>().unwrap() - h as f64 * RISK_SLACK
+            );
             let reference = try_astar(
                 &problem,
                 seed,
-                &[cp, ("risk_inflation", &inflation), ("eta", &reference_eta)],
+                &[
+                    ("collision_probability", &reference_budget),
+                    ("risk_inflation", &inflation),
+                    ("eta", &reference_eta),
+                ],
             );
             line += &format!("; budget {budget}: eps 0 {b_exact:.9}, eps 0.1 {b_relaxed:.9}");
             match reference {

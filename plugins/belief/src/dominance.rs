@@ -21,9 +21,10 @@
 //! the correlations a diagonal misses (a pair whose diagonals compare but whose Loewner
 //! test fails on an off-diagonal entry).
 //! For a walk in progress the plugin's quick test also says no whenever
-//! `trace(a) > s·trace(b)` or `risk(a) > risk(b)`, computed from the bytes exactly as
-//! `lo = [trace, …, risk]`, `hi = [s·trace, …, risk]` are here, so those two bounds hold
-//! with no margin at all.
+//! `trace(a) > s·trace(b)` or `risk(a) > risk(b) + δ` (`δ` the walk risk slack, 0 for
+//! exact comparisons), computed from the bytes exactly as `lo = [trace, …, risk]`,
+//! `hi = [s·trace, …, risk + δ]` are here, so those two bounds hold with no margin at
+//! all.
 
 use nalgebra::Matrix3;
 use tmpnav_abi::DominanceBounds;
@@ -65,16 +66,22 @@ pub(crate) fn place_bounds(cov: &Matrix3<f64>) -> DominanceBounds {
 }
 
 /// The bounds of a walk in progress (`bytes` its encoded state, `cov` its decoded
-/// covariance), compared within the factor `scale`: the trace (as the quick test reads
-/// it off the bytes), the risk so far, and the quadratic forms.
-pub(crate) fn walk_bounds(bytes: &[u8], cov: &Matrix3<f64>, scale: f64) -> DominanceBounds {
+/// covariance), compared within the factor `scale` and the risk slack `risk_slack`: the
+/// trace (as the quick test reads it off the bytes), the risk so far, and the quadratic
+/// forms.
+pub(crate) fn walk_bounds(
+    bytes: &[u8],
+    cov: &Matrix3<f64>,
+    scale: f64,
+    risk_slack: f64,
+) -> DominanceBounds {
     let (mut lo, mut hi) = (Vec::with_capacity(11), Vec::with_capacity(11));
     let trace = layout::trace(bytes);
     lo.push(trace);
     hi.push(scale * trace);
     let risk = layout::number(bytes, layout::RISK);
     lo.push(risk);
-    hi.push(risk);
+    hi.push(risk + risk_slack);
     quadratic_forms(cov, scale, &mut lo, &mut hi);
     DominanceBounds { lo, hi }
 }

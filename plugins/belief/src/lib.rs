@@ -96,7 +96,9 @@
 //! (`g_a ≤ (1 + ε)·g_b`, `tmpnav_task::search::Options::step_slack`) and tells the plugin
 //! so (reserved `tmpnav.step_slack`): the covariance comparison relaxes by no more than
 //! the host's slack, so a host that compares exactly (`tmpnav solve`, say) gets exact
-//! dominance and may claim its optimum. The risk so far always compares exactly. Their state keys
+//! dominance and may claim its optimum. Under a collision budget the risk so far of the
+//! dominating walk may then exceed the other's by at most `risk_slack` δ (default 1e-4;
+//! exactly, δ = 0, when the covariances compare exactly). Their state keys
 //! leave out the cost so far (the planner's g), the arrival edge and the edge count (which
 //! only tighten the remaining bound), so equal walks merge.
 //!
@@ -106,9 +108,9 @@
 //! navigation actions take any walk of at least one edge on the roadmap that ends within η
 //! (and, with a collision budget, whose every action's summed edge risk is within it); at
 //! ε > 0, one within `(1 + ε)^H` of the optimum among plans whose walks end within
-//! `η / (1 + ε)^H` and, with a collision budget, keep within it when the risk model reads
-//! every covariance inflated by a further `(1 + ε)^H` (`planner.risk_inflation`), `H` that
-//! reference plan's roadmap edges. The plan returned is itself within η and the budget at
+//! `η / (1 + ε)^H` and, with a collision budget `B`, keep within `B − H·δ` when the risk
+//! model reads every covariance inflated by a further `(1 + ε)^H` (`planner.risk_inflation`),
+//! `H` that reference plan's roadmap edges. The plan returned is itself within η and the budget at
 //! the model's own inflation: only what it is compared with is the stricter problem.
 //! *Proof.* (1) The steps from a state are exactly the moves of the exact search's labels,
 //! so the plans of the stepwise task are the task's plans with one such walk per
@@ -128,15 +130,16 @@
 //! Under a collision budget a representative's risk could exceed the budget where the
 //! pruned walk's did not (the risk is not subhomogeneous in Σ), which is why the
 //! reference is priced at inflated covariances: the kept walk's risk so far is at most
-//! `P*`'s prefix risk with every covariance inflated by `κ_j`. By induction: a pruning
-//! keeps a risk no larger (compared exactly) and multiplies `κ` by `1 + ε`; an edge
+//! `P*`'s prefix risk with every covariance inflated by `κ_j`, plus `δ` per pruning. By
+//! induction: a pruning keeps a risk at most `δ` larger and multiplies `κ` by `1 + ε`; an edge
 //! driven from the kept walk adds its risk from `Σ ⪯ κ_j·Σ*`, which is at most the risk
 //! from `κ_j·Σ*` (monotone in Σ), which is at most the edge's risk with every step
 //! covariance of `P*` inflated by `κ_j`, since for `κ ≥ 1` the prediction and update of
 //! `κ·Σ` stay below `κ` times those of `Σ` (`F κΣ Fᵀ + R ⪯ κ(FΣFᵀ + R)` as `R ⪰ 0`, and
 //! `((κΣ)⁻¹ + M)⁻¹ ⪯ κ(Σ⁻¹ + M)⁻¹` as `(κΣ)⁻¹ + M ⪰ κ⁻¹(Σ⁻¹ + M)`), and the risk grows
-//! with the inflation. So when `P*` keeps the budget at inflation `κ_H`, every walk kept
-//! for it does at the model's own, and the bound follows as without a budget. (4) Completed states compare as the dominance theorem below says; with steps
+//! with the inflation. So when `P*` keeps `B − H·δ` at inflation `κ_H` (at most one pruning
+//! per step), every walk kept for it keeps `B` at the model's own, and the bound follows as
+//! without a budget. (4) Completed states compare as the dominance theorem below says; with steps
 //! every walk of every later action is available from either state, so its part (2) needs
 //! no Pareto front. ∎
 //!
@@ -424,6 +427,7 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
                 state,
                 &walk.at.belief.cov,
                 self.walk_scale(),
+                self.walk_risk_slack(),
             )));
         }
         let at = BeliefState::decode(state, n)?;
@@ -583,6 +587,17 @@ impl<C: Configuration> BeliefPlugin<C> {
         1.0 + params.epsilon.min(params.host_step_slack)
     }
 
+    /// How far the risk so far of a dominating walk may exceed the dominated one's:
+    /// `risk_slack` when the walks compare within a factor (`walk_scale() > 1`), else 0,
+    /// so that exact comparisons stay exact.
+    fn walk_risk_slack(&self) -> f64 {
+        if self.walk_scale() > 1.0 {
+            self.engine.params.risk_slack
+        } else {
+            0.0
+        }
+    }
+
     /// Dominance between in-progress walks (`alternatives=steps`): the same node (and
     /// start, where the terminal term reads it), a risk so far no larger, and
     /// `Σ_a ⪯ (1 + ε)·Σ_b`, after the turn onto every outgoing edge when they arrived
@@ -604,7 +619,7 @@ impl<C: Configuration> BeliefPlugin<C> {
         let risk = |bytes: &[u8]| layout::number(bytes, layout::RISK);
         if a[layout::NODE] != b[layout::NODE]
             || layout::trace(a) > scale * layout::trace(b)
-            || risk(a) > risk(b)
+            || risk(a) > risk(b) + self.walk_risk_slack()
         {
             BeliefState::check_node(a, n)?;
             BeliefState::check_node(b, n)?;

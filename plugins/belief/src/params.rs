@@ -77,7 +77,17 @@ pub struct Params {
     /// (reserved `tmpnav.step_slack`; 0 when the host passes none): the walks' covariance
     /// comparison relaxes by at most as much (`alternatives=steps`).
     pub host_step_slack: f64,
+    /// `alternatives=steps` under a collision budget, when the walks compare within a
+    /// factor (ε > 0 and a host slack): how far the risk so far of a dominating walk may
+    /// exceed the dominated one's (`risk_slack`, ≥ 0). Risks of walks through open space
+    /// differ in the 12th digit, which otherwise keeps them all apart; what it costs is
+    /// stated in the crate docs ("Steps").
+    pub risk_slack: f64,
 }
+
+/// Default `risk_slack`: 1e-4 per pruning, so a plan of `H` edges is compared with plans
+/// that keep the budget less `H`·1e-4 (0.2 less 0.002 for 20 edges).
+pub const DEFAULT_RISK_SLACK: f64 = 1e-4;
 
 /// Default `shared_fronts`: one search per called region.
 pub const DEFAULT_SHARED_FRONTS: bool = false;
@@ -127,6 +137,7 @@ pub const KEYS: &[&str] = &[
     "observations",
     "seed",
     "epsilon",
+    "risk_slack",
     "label_cap",
     "dominance",
     "alternatives",
@@ -172,6 +183,7 @@ impl Params {
         let mut dominance = DEFAULT_DOMINANCE == "1";
         let mut shared_fronts = DEFAULT_SHARED_FRONTS;
         let mut alternatives = None;
+        let mut risk_slack = DEFAULT_RISK_SLACK;
         let mut pareto_ceiling = DEFAULT_PARETO_CEILING;
         let mut epsilon = DEFAULT_EPSILON;
         let mut host_step_slack = 0.0;
@@ -243,6 +255,15 @@ impl Params {
                     }
                 }
                 "seed" => planner.seed = number(key, value, "a whole number")?,
+                "risk_slack" => {
+                    let r: f64 = number(key, value, "a number")?;
+                    if !(r.is_finite() && r >= 0.0) {
+                        return Err(format!(
+                            "parameter `risk_slack`: must be a finite number >= 0, got `{value}`"
+                        ));
+                    }
+                    risk_slack = r;
+                }
                 "epsilon" => {
                     let e: f64 = number(key, value, "a number")?;
                     if !(e.is_finite() && e >= 0.0) {
@@ -356,6 +377,7 @@ impl Params {
             label_cap,
             shared_fronts,
             host_step_slack,
+            risk_slack,
         })
     }
 }

@@ -551,6 +551,17 @@ impl Session {
                     Status::Solved
                 },
             ),
+            Outcome::Unsolvable
+                if self.stepwise() && self.step_slack() > 0.0 && self.collision_budget() < 1.0 =>
+            {
+                // Not a proof: a walk kept within ε may exceed the budget where the one it
+                // pruned would not have (plugins/belief's crate docs, "Steps" (3)).
+                return Err(PlanError::Unsolvable(format!(
+                    "no plan found, which does not prove there is none: under the collision budget ({}), walks compared within ε = {} may prune the only ones that keep it; pass `--param epsilon=0` for a complete search (slower)",
+                    self.collision_budget(),
+                    self.epsilon()
+                )));
+            }
             Outcome::Unsolvable => {
                 return Err(PlanError::Unsolvable(
                     self.explain(domain, problem, options),
@@ -802,9 +813,20 @@ impl Session {
         else {
             return "no plan: the task search proved the problem unsolvable".to_owned();
         };
-        let Outcome::Solved { plan, .. } = result.outcome else {
-            return "no plan: the problem has no plan even if every motion were feasible"
-                .to_owned();
+        let plan = match result.outcome {
+            Outcome::Solved { plan, .. }
+            | Outcome::LimitReached {
+                best: Some(plan), ..
+            } => plan,
+            Outcome::Unsolvable => {
+                return "no plan: the problem has no plan even if every motion were feasible"
+                    .to_owned();
+            }
+            Outcome::LimitReached { limit, best: None } => {
+                return format!(
+                    "no plan: the task search proved none exists; planning again with every motion accepted, to name the refused one, stopped ({limit}) before a plan"
+                );
+            }
         };
         let eta = self
             .param("eta")

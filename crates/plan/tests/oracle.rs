@@ -801,8 +801,7 @@ fn config4_default_epsilon_stays_within_its_bound() {
             && (!eta_free || relaxed <= bound * (1.0 + 1e-9));
         let mut line = format!(
             "seed {seed:2}: eps 0 {exact:.9} ({edges} edges, eta binds: {}), eps 0.1 {relaxed:.9} (bound {:.9})",
-            !eta_free,
-            bound
+            !eta_free, bound
         );
         for (b, budget) in budgets.iter().enumerate() {
             let cp = ("collision_probability", *budget);
@@ -820,10 +819,8 @@ fn config4_default_epsilon_stays_within_its_bound() {
             let inflation = format!("{}", 1.1f64.powi(h as i32));
             let reference_eta = format!("{}", eta / 1.1f64.powi(h as i32));
             // The budget less H·risk_slack (the default 1e-4 per pruning).
-            let reference_budget = format!(
-                "{}",
-                budget.parse::<f64>().unwrap() - h as f64 * RISK_SLACK
-            );
+            let reference_budget =
+                format!("{}", budget.parse::<f64>().unwrap() - h as f64 * RISK_SLACK);
             let reference = try_astar(
                 &problem,
                 seed,

@@ -12,6 +12,8 @@ mod anytime;
 mod attachment;
 #[path = "corpus.rs"]
 mod corpus;
+#[path = "landmarks.rs"]
+mod landmarks;
 #[path = "numeric_heuristic.rs"]
 mod numeric_heuristic;
 #[path = "office.rs"]

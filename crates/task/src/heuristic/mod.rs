@@ -1,4 +1,6 @@
-//! Heuristics over the delete relaxation: blind, h_max, LM-cut, h_FF.
+//! Heuristics over the delete relaxation: blind, h_max, LM-cut, h_FF, and the landmarks
+//! and landmark-count heuristic of LAMA ([`landmarks`], [`landmark_count`]), which the
+//! greedy searches alternate with h_FF ([`HeuristicKind::Lama`]).
 //!
 //! All four work on a [`RelaxedTask`]: each operator becomes one relaxed operator whose
 //! preconditions are the facts its start conditions need, plus the facts its over-all and
@@ -22,6 +24,8 @@
 //! when nothing better is known. With lower-bound costs the admissible heuristics stay
 //! admissible for the real costs.
 
+pub mod landmark_count;
+pub mod landmarks;
 mod numeric;
 
 use crate::task::{Condition, Expr, FactId, FluentId, NumericOp, OpId, State, Task};
@@ -377,6 +381,12 @@ pub enum HeuristicKind {
     /// first search): it counts actions as well as their costs, so it still guides where
     /// the costs are zero or dwarf one another. Not admissible.
     FfPlusOne,
+    /// LAMA's first search (Richter & Westphal, JAIR 2010): h_FF over costs plus one
+    /// ([`HeuristicKind::FfPlusOne`], the heuristic [`HeuristicKind::build`] builds) and
+    /// the path-dependent landmark count ([`landmark_count`]), each with its preferred
+    /// operators, in four alternating queues of the greedy searches. Neither is
+    /// admissible; A* and weighted A* refuse it.
+    Lama,
 }
 
 impl std::str::FromStr for HeuristicKind {
@@ -388,8 +398,9 @@ impl std::str::FromStr for HeuristicKind {
             "lmcut" => Ok(HeuristicKind::LmCut),
             "ff" => Ok(HeuristicKind::Ff),
             "ff-plus-one" => Ok(HeuristicKind::FfPlusOne),
+            "lama" => Ok(HeuristicKind::Lama),
             other => Err(format!(
-                "unknown heuristic `{other}` (expected blind, hmax, lmcut, ff or ff-plus-one)"
+                "unknown heuristic `{other}` (expected blind, hmax, lmcut, ff, ff-plus-one or lama)"
             )),
         }
     }
@@ -401,14 +412,15 @@ impl HeuristicKind {
     /// them ([`RelaxedTask::new`]).
     pub fn relax(self, task: &Task, costs: &[f64]) -> RelaxedTask {
         match self {
-            HeuristicKind::Ff | HeuristicKind::FfPlusOne => {
+            HeuristicKind::Ff | HeuristicKind::FfPlusOne | HeuristicKind::Lama => {
                 RelaxedTask::with_numeric_conditions(task, costs)
             }
             _ => RelaxedTask::new(task, costs),
         }
     }
 
-    /// Build the heuristic for `relaxed`.
+    /// Build the heuristic for `relaxed` (for [`HeuristicKind::Lama`] its h_FF part; the
+    /// search builds the landmark count itself, since it is path-dependent).
     pub fn build(self, relaxed: RelaxedTask) -> Box<dyn Heuristic> {
         match self {
             HeuristicKind::Blind => Box::new(Blind::new(relaxed)),
@@ -418,7 +430,7 @@ impl HeuristicKind {
                 relaxed,
                 plus_one: false,
             }),
-            HeuristicKind::FfPlusOne => Box::new(Ff {
+            HeuristicKind::FfPlusOne | HeuristicKind::Lama => Box::new(Ff {
                 relaxed,
                 plus_one: true,
             }),

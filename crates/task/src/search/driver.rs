@@ -53,6 +53,8 @@ pub(super) struct Search<'a> {
     pub(super) incumbent: Option<usize>,
     pub(super) applicable: Vec<OpId>,
     pub(super) preferred_here: Vec<OpId>,
+    /// LAMA's landmark count beside h_FF ([`super::landmark_guidance`]), when in use.
+    pub(super) landmarks: Option<super::landmark_guidance::LandmarkGuidance>,
 }
 
 impl Search<'_> {
@@ -108,6 +110,8 @@ pub fn search(
     let heuristic = options
         .heuristic
         .build(options.heuristic.relax(task, &lower));
+    let landmarks =
+        super::landmark_guidance::LandmarkGuidance::new(task, options.heuristic, options.search)?;
     let admissible = heuristic.admissible();
     let use_preferred = options.search != SearchKind::AStar;
     let weight = match options.search {
@@ -179,17 +183,25 @@ pub fn search(
             use_preferred,
         },
         registry: Registry::new(),
-        open: OpenList::new(
-            use_preferred,
-            options
-                .exploration
-                .filter(|_| matches!(options.search, SearchKind::Greedy | SearchKind::LazyGreedy)),
-        ),
+        open: {
+            let open = OpenList::new(
+                use_preferred,
+                options.exploration.filter(|_| {
+                    matches!(options.search, SearchKind::Greedy | SearchKind::LazyGreedy)
+                }),
+            );
+            if landmarks.is_some() {
+                open.with_landmark_queues()
+            } else {
+                open
+            }
+        },
         stats: Stats::default(),
         memory: 0,
         incumbent: None,
         applicable: Vec::new(),
         preferred_here: Vec::new(),
+        landmarks,
     };
 
     let init_h = s.h_cache.evaluate(&task.init, &mut s.stats);
@@ -307,8 +319,9 @@ pub fn search(
                 s.stats.dead_ends += 1;
                 continue;
             };
-            if h < best_h {
-                best_h = h;
+            let landmark_progress = s.landmark_progress(id);
+            if h < best_h || landmark_progress {
+                best_h = best_h.min(h);
                 s.open.boost(super::PREFERRED_BOOST);
             }
         }

@@ -30,6 +30,7 @@ impl Search<'_> {
         {
             self.preferred_here.extend_from_slice(pref);
         }
+        self.add_landmark_preferred(id);
         if let (Some(calls), true) = (&self.calls, self.parallel) {
             // Exactly the operators the loop below calls the attachment for (their start
             // half applies), so the calls and their counts do not depend on the threads.
@@ -301,6 +302,7 @@ impl Search<'_> {
         self.open
             .push(priority, child_id, applied.preferred, (n.h, n.g));
         self.memory += 48;
+        self.push_landmark_queues(id, op_id, child_id, applied.preferred);
         Ok(())
     }
 

@@ -78,6 +78,7 @@ mod deferred_calls;
 mod driver;
 mod expansion;
 mod heuristic_cache;
+mod landmark_guidance;
 mod open_list;
 mod plan_extraction;
 mod registry;
@@ -387,6 +388,14 @@ pub enum SearchError {
         /// By how much.
         amount: f64,
     },
+    /// A heuristic only the greedy searches take was asked of A* or weighted A*.
+    #[error(
+        "heuristic `{heuristic}` is for the greedy searches (gbfs, lazy-gbfs) only: it is not admissible, and its queues alternate on two heuristics, which A* and weighted A* do not"
+    )]
+    GreedyOnlyHeuristic {
+        /// The heuristic.
+        heuristic: &'static str,
+    },
     /// The metric is undefined in the initial state.
     #[error("the metric is undefined in the initial state (a fluent it reads has no value)")]
     UndefinedMetric,
@@ -455,6 +464,7 @@ impl Options {
             HeuristicKind::LmCut => "lmcut",
             HeuristicKind::Ff => "ff",
             HeuristicKind::FfPlusOne => "ff-plus-one",
+            HeuristicKind::Lama => "lama",
         }
     }
 }

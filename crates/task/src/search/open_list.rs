@@ -1,6 +1,10 @@
 //! The open list: a heap ordered on the search's priority, a second heap of the nodes
 //! reached by preferred operators, and, for the satisficing searches, a type-based
-//! exploration queue; pops go round the queues in turn.
+//! exploration queue; pops go round the queues in turn. With LAMA's alternation
+//! ([`crate::heuristic::HeuristicKind::Lama`]) two more heaps order the nodes on the
+//! landmark count, all of them and the preferred ones, and the round is h, preferred h,
+//! landmark count, preferred landmark count (then the exploration queue, if any); a boost
+//! is shared by the two preferred heaps, which then take turns.
 //!
 //! The exploration queue is Xie, Müller, Holte and Imai's type-based exploration (AAAI
 //! 2014): nodes are bucketed by their type `(h, g)`, and a pop takes a uniformly random
@@ -32,6 +36,16 @@ pub(super) struct OpenList {
     use_preferred: bool,
     /// Pops still owed to the preferred queue before alternation resumes.
     boost: u32,
+    /// The landmark-count heaps (LAMA's alternation), when in use.
+    landmarks: Option<LandmarkHeaps>,
+}
+
+/// The heaps on the landmark count: every node, and those reached by preferred operators.
+struct LandmarkHeaps {
+    all: BinaryHeap<Entry>,
+    preferred: BinaryHeap<Entry>,
+    /// During a boost, whether the landmark heap's turn among the preferred ones is next.
+    boost_turn: bool,
 }
 
 /// The type-based exploration queue: entries bucketed by type, drawn at random.
@@ -96,7 +110,32 @@ impl OpenList {
             turn: 0,
             use_preferred,
             boost: 0,
+            landmarks: None,
         }
+    }
+
+    /// Add the landmark-count heaps (LAMA's alternation, see the module docs).
+    pub(super) fn with_landmark_queues(mut self) -> Self {
+        self.landmarks = Some(LandmarkHeaps {
+            all: BinaryHeap::new(),
+            preferred: BinaryHeap::new(),
+            boost_turn: false,
+        });
+        self
+    }
+
+    /// Push node `id` into the landmark-count heaps at priority `(p, s)` (the preferred
+    /// one too when it was reached by a preferred operator); nothing without them.
+    pub(super) fn push_landmark(&mut self, (p, s): (Key, Key), id: usize, is_preferred: bool) {
+        let Some(lm) = &mut self.landmarks else {
+            return;
+        };
+        self.counter += 1;
+        let entry = Reverse((p, s, u64::MAX - self.counter, id));
+        if is_preferred {
+            lm.preferred.push(entry);
+        }
+        lm.all.push(entry);
     }
 
     /// Push the initial node (id 0).
@@ -137,26 +176,55 @@ impl OpenList {
 
     /// The next node to expand (possibly one already closed: the caller skips those).
     pub(super) fn pop(&mut self) -> Option<usize> {
-        if self.boost > 0 && !self.preferred.is_empty() {
-            self.boost -= 1;
-            return self.preferred.pop().map(|Reverse((_, _, _, id))| id);
+        let take = |heap: &mut BinaryHeap<Entry>| heap.pop().map(|Reverse((_, _, _, id))| id);
+        if self.boost > 0 {
+            let h_preferred = !self.preferred.is_empty();
+            let lm_preferred = self
+                .landmarks
+                .as_ref()
+                .is_some_and(|l| !l.preferred.is_empty());
+            if h_preferred || lm_preferred {
+                self.boost -= 1;
+                if let Some(lm) = self.landmarks.as_mut() {
+                    let lm_turn = (lm.boost_turn && lm_preferred) || !h_preferred;
+                    lm.boost_turn = !lm.boost_turn;
+                    if lm_turn {
+                        return take(&mut lm.preferred);
+                    }
+                }
+                return take(&mut self.preferred);
+            }
         }
         let turn = self.turn;
-        let rounds = if self.types.is_some() { 3 } else { 2 };
+        let lm_rounds = if self.landmarks.is_some() { 2 } else { 0 };
+        let rounds = 2 + lm_rounds + u8::from(self.types.is_some());
         self.turn = (self.turn + 1) % rounds;
         if turn == 1 && self.use_preferred && !self.preferred.is_empty() {
-            return self.preferred.pop().map(|Reverse((_, _, _, id))| id);
+            return take(&mut self.preferred);
         }
-        if turn == 2
+        if let Some(lm) = self.landmarks.as_mut() {
+            if turn == 2 && !lm.all.is_empty() {
+                return take(&mut lm.all);
+            }
+            if turn == 3 && !lm.preferred.is_empty() {
+                return take(&mut lm.preferred);
+            }
+        }
+        if turn == 2 + lm_rounds
             && let Some(types) = self.types.as_mut().filter(|t| !t.is_empty())
         {
             return types.pop();
         }
         let entry = self.all.pop().or_else(|| self.preferred.pop());
-        match entry {
-            Some(Reverse((_, _, _, id))) => Some(id),
-            None => self.types.as_mut().and_then(TypeBuckets::pop),
+        if let Some(Reverse((_, _, _, id))) = entry {
+            return Some(id);
         }
+        if let Some(lm) = self.landmarks.as_mut()
+            && let Some(id) = take(&mut lm.all).or_else(|| take(&mut lm.preferred))
+        {
+            return Some(id);
+        }
+        self.types.as_mut().and_then(TypeBuckets::pop)
     }
 }
 

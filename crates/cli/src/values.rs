@@ -41,6 +41,9 @@ pub enum Heuristic {
     Ff,
     /// h_FF with every action cost plus one: guides where costs are zero (not admissible).
     FfPlusOne,
+    /// LAMA (gbfs and lazy-gbfs only): h_FF with costs plus one and the landmark count in
+    /// four alternating queues with preferred operators (not admissible).
+    Lama,
     /// 0 everywhere (admissible).
     Blind,
 }
@@ -52,6 +55,7 @@ impl From<Heuristic> for HeuristicKind {
             Heuristic::Hmax => HeuristicKind::HMax,
             Heuristic::Ff => HeuristicKind::Ff,
             Heuristic::FfPlusOne => HeuristicKind::FfPlusOne,
+            Heuristic::Lama => HeuristicKind::Lama,
             Heuristic::Blind => HeuristicKind::Blind,
         }
     }

@@ -1,7 +1,8 @@
 //! Benchmark of the task planner on the IPC-2002 instances the repository ships (run by
 //! `cargo xtask bench-task`): every instance of `crates/pddl/tests/corpus/ipc-2002`, with
 //! A* (LM-cut), greedy best-first search (h_FF, or h_FF over costs plus one, with
-//! preferred operators) and its lazy variant (deferred evaluation, boosted preferred
+//! preferred operators, or LAMA's alternation of h_FF plus one with the landmark count)
+//! and its lazy variant (deferred evaluation, boosted preferred
 //! operators), a time limit per
 //! instance and search. For each: solved or not, wall time (grounding and search), nodes
 //! expanded, the scheduled plan's cost and makespan (and the sequential makespan), and
@@ -10,7 +11,7 @@
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
 //! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING]
-//! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one] [--no-exploration]`
+//! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration]`
 //! (default: 10 s, every domain, all three searches, the greedy ones with h_FF and
 //! type-based exploration; `--no-exploration` turns the latter off, for comparison).
 
@@ -118,9 +119,10 @@ fn parse_args() -> Result<Args, String> {
                 args.gbfs_heuristic = match v.as_str() {
                     "ff" => HeuristicKind::Ff,
                     "ff-plus-one" => HeuristicKind::FfPlusOne,
+                    "lama" => HeuristicKind::Lama,
                     _ => {
                         return Err(format!(
-                            "--gbfs-heuristic must be ff or ff-plus-one (got `{v}`)"
+                            "--gbfs-heuristic must be ff, ff-plus-one or lama (got `{v}`)"
                         ));
                     }
                 };
@@ -407,10 +409,10 @@ fn main() -> ExitCode {
         ratios,
     } in &totals
     {
-        let costs = if args.gbfs_heuristic == HeuristicKind::Ff {
-            "h_FF"
-        } else {
-            "h_FF, costs + 1"
+        let costs = match args.gbfs_heuristic {
+            HeuristicKind::Ff => "h_FF",
+            HeuristicKind::Lama => "LAMA: h_FF costs + 1 and landmark count",
+            _ => "h_FF, costs + 1",
         };
         let sname = match search {
             SearchKind::AStar => "A* (LM-cut)".to_owned(),

@@ -9,8 +9,8 @@ use anyhow::{Result, bail};
 use std::process::Command;
 
 /// Run the benchmark. Arguments: an optional seed (office), then `--time-limit SECS`,
-/// `--domain SUBSTRING`, `--search astar|gbfs|lazy-gbfs`, `--gbfs-heuristic ff|ff-plus-one` (IPC-2002),
-/// `--skip-office`, `--skip-ipc`.
+/// `--domain SUBSTRING`, `--search astar|gbfs|lazy-gbfs`,
+/// `--gbfs-heuristic ff|ff-plus-one|lama` (IPC-2002), `--skip-office`, `--skip-ipc`.
 pub fn bench_task(args: &[String]) -> Result<()> {
     let mut seed: Option<&String> = None;
     let mut ipc_args: Vec<String> = Vec::new();
@@ -30,7 +30,7 @@ pub fn bench_task(args: &[String]) -> Result<()> {
             s if seed.is_none() && s.parse::<u64>().is_ok() => seed = Some(a),
             other => bail!(
                 "`cargo xtask bench-task` takes [SEED] [--time-limit SECS] [--domain SUBSTRING] \
-                 [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one] [--no-exploration] \
+                 [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration] \
                  [--skip-office] [--skip-ipc] (got `{other}`; the seed must be a non-negative integer)"
             ),
         }

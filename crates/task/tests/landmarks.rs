@@ -150,12 +150,40 @@ fn first_achievements(task: &Task, b: usize, a: usize) -> Vec<(usize, bool)> {
     out
 }
 
+/// Whether, on every path, `a` has held in some state or middle state strictly before
+/// the transition that first makes `b` true (breadth-first over the states where `b` has
+/// not held, each with whether `a` has).
+fn held_before_first(task: &Task, b: usize, a: usize) -> bool {
+    if task.init.has(b) {
+        return true;
+    }
+    let start = (task.init.clone(), task.init.has(a));
+    let mut seen = HashSet::from([start.clone()]);
+    let mut queue = VecDeque::from([start]);
+    while let Some((s, a_seen)) = queue.pop_front() {
+        for (_, mid, end) in transitions(task, &s) {
+            if mid.has(b) || end.has(b) {
+                if !a_seen {
+                    return false;
+                }
+            } else {
+                let next = (end.clone(), a_seen || mid.has(a) || end.has(a));
+                if seen.insert(next.clone()) {
+                    queue.push_back(next);
+                }
+            }
+        }
+    }
+    true
+}
+
 /// Checks every landmark and ordering of `task` against the oracle; returns the numbers
-/// of non-goal landmarks and of orderings, so that a caller can insist on some.
-fn check_against_brute_force(name: &str, task: &Task) -> (usize, usize) {
+/// of non-goal landmarks, of greedy-necessary and of natural orderings, so that a caller
+/// can insist on some.
+fn check_against_brute_force(name: &str, task: &Task) -> (usize, usize, usize) {
     let graph = LandmarkGraph::new(task);
     assert!(!graph.landmarks.is_empty(), "{name}: no landmarks");
-    let mut orderings = 0;
+    let (mut orderings, mut natural) = (0, 0);
     for l in &graph.landmarks {
         let fact = &task.facts[l.fact];
         assert!(
@@ -180,15 +208,23 @@ fn check_against_brute_force(name: &str, task: &Task) -> (usize, usize) {
                 );
             }
         }
+        for &p in &l.natural {
+            natural += 1;
+            let before = &task.facts[graph.landmarks[p].fact];
+            assert!(
+                held_before_first(task, l.fact, graph.landmarks[p].fact),
+                "{name}: {before} ordered naturally before {fact}, but a path reaches {fact} first"
+            );
+        }
     }
     let non_goal = graph.landmarks.iter().filter(|l| !l.is_goal).count();
-    (non_goal, orderings)
+    (non_goal, orderings, natural)
 }
 
 #[test]
 fn every_landmark_and_ordering_holds_by_brute_force() {
     let keys = ground(KEYS_DOMAIN, KEYS_PROBLEM);
-    let (non_goal, orderings) = check_against_brute_force("keys", &keys);
+    let (non_goal, orderings, mut natural) = check_against_brute_force("keys", &keys);
     // (at l3) and (at l2) are found (the door and l4 are reached through l3 only).
     let graph = LandmarkGraph::new(&keys);
     for fact in ["(at l3)", "(at l2)"] {
@@ -201,11 +237,13 @@ fn every_landmark_and_ordering_holds_by_brute_force() {
             &corpus("blocks/domain.pddl"),
             &corpus(&format!("blocks/{problem}.pddl")),
         );
-        let (non_goal, orderings) = check_against_brute_force(problem, &task);
+        let (non_goal, orderings, more) = check_against_brute_force(problem, &task);
         assert!(non_goal > 0 && orderings > 0, "blocks {problem}");
+        natural += more;
     }
     let gripper = ground(&corpus("gripper/domain.pddl"), &corpus("gripper/p02.pddl"));
-    check_against_brute_force("gripper p02", &gripper);
+    natural += check_against_brute_force("gripper p02", &gripper).2;
+    assert!(natural > 0, "no natural orderings to check");
 }
 
 #[test]

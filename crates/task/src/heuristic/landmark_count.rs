@@ -5,8 +5,8 @@
 //! Each search node has a set of *accepted* landmarks: the initial node accepts the
 //! landmarks true initially; a node reached from a parent by an operator accepts the
 //! parent's, and every landmark that is true after the operator (or in its middle state:
-//! added by an unconditional start effect) whose greedy-necessary predecessors the parent
-//! accepted. A node reached again by another path keeps the landmarks both paths accept
+//! added by an unconditional start effect) whose predecessors (greedy-necessary and
+//! natural orderings) the parent accepted. A node reached again by another path keeps the landmarks both paths accept
 //! (the intersection), as Fast Downward does. The value of a node is
 //!
 //! `h = |landmarks not accepted| + |accepted landmarks required again|`,
@@ -51,6 +51,9 @@ pub struct LandmarkCount {
     start_adds: Vec<Vec<usize>>,
     /// Per landmark: the landmarks it is ordered greedy-necessarily before.
     successors: Vec<Vec<usize>>,
+    /// Per landmark: the landmarks ordered before it (greedy-necessarily or naturally),
+    /// which must be accepted first.
+    parents: Vec<Vec<usize>>,
     /// Per relaxed fact: its landmark (`NONE`: not one).
     landmark_of_fact: Vec<usize>,
 }
@@ -91,6 +94,17 @@ impl LandmarkCount {
                 lms
             })
             .collect();
+        let parents = graph
+            .landmarks
+            .iter()
+            .map(|l| {
+                l.greedy_necessary
+                    .iter()
+                    .chain(&l.natural)
+                    .copied()
+                    .collect()
+            })
+            .collect();
         let mut successors = vec![Vec::new(); n];
         for (i, l) in graph.landmarks.iter().enumerate() {
             for &p in &l.greedy_necessary {
@@ -107,6 +121,7 @@ impl LandmarkCount {
             achieves,
             start_adds,
             successors,
+            parents,
             landmark_of_fact,
         }
     }
@@ -140,7 +155,7 @@ impl LandmarkCount {
         let slot = &mut self.accepted[node * w..(node + 1) * w];
         slot.iter_mut().for_each(|x| *x = 0);
         for (i, l) in self.graph.landmarks.iter().enumerate() {
-            if state.has(l.fact) && l.greedy_necessary.is_empty() {
+            if state.has(l.fact) && self.parents[i].is_empty() {
                 slot[i / 64] |= 1 << (i % 64);
             }
         }
@@ -212,7 +227,7 @@ impl LandmarkCount {
         if all_accepted {
             l.is_goal && !state.has(l.fact)
         } else {
-            !Self::has(bits, i) && l.greedy_necessary.iter().all(|&p| Self::has(bits, p))
+            !Self::has(bits, i) && self.parents[i].iter().all(|&p| Self::has(bits, p))
         }
     }
 

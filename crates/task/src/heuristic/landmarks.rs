@@ -4,9 +4,11 @@
 //! A *fact landmark* is a fact that every plan makes true at some point: in the initial
 //! state, after some action, or between the start and the end of a durative action
 //! (after its start effects). Landmarks are found by backchaining from the goal over the
-//! delete relaxation (Hoffmann, Porteous & Sebastia, JAIR 2004; the greedy-necessary
-//! orderings of Richter, Helmert & Westphal, AAAI 2008), and **every landmark reported is
-//! verified**: fact `f` (false initially) is kept only if the relaxed task in which no
+//! delete relaxation: the causal landmarks of the goal by Zhu & Givan's label propagation
+//! over the relaxed planning graph (2003), and the shared preconditions of each
+//! landmark's first achievers (Hoffmann, Porteous & Sebastia, JAIR 2004; the
+//! greedy-necessary orderings of Richter, Helmert & Westphal, AAAI 2008). **Every landmark
+//! reported is verified**: fact `f` (false initially) is kept only if the relaxed task in which no
 //! operator ever adds `f` cannot reach the goal.
 //!
 //! **Why a verified fact is a real landmark.** The relaxation is [`RelaxedTask::new`]'s:
@@ -32,7 +34,10 @@
 //! achiever's preconditions holds in the state right before `b` first becomes true: `a` is
 //! a landmark, ordered *greedy-necessarily* before `b` (`a →gn b`). Those shared
 //! preconditions are the candidates of the backchaining, each verified as above before it
-//! is kept. Only facts of the task are reported (numeric-flag facts take part in the
+//! is kept. A landmark `a` in the label of `b` (every relaxed plan reaching `b` makes `a`
+//! true before the action that adds `b`) is ordered *naturally* before it: the actions of
+//! a real plan up to the one that first makes `b` true form such a relaxed plan (by the
+//! induction above), so `a` holds in one of the states before that action. Only facts of the task are reported (numeric-flag facts take part in the
 //! exploration, not in the graph), and no disjunctive landmarks or reasonable orderings
 //! are computed. When the relaxation cannot reach the goal at all, the task is unsolvable
 //! and the graph is left empty.
@@ -53,6 +58,10 @@ pub struct Landmark {
     /// Landmarks (indices into [`LandmarkGraph::landmarks`]) ordered greedy-necessarily
     /// before this one: each holds in the state right before this one first becomes true.
     pub greedy_necessary: Vec<usize>,
+    /// Landmarks ordered *naturally* before this one and not greedy-necessarily: each
+    /// holds at some point before this one first becomes true (in a state before the
+    /// action that first achieves it).
+    pub natural: Vec<usize>,
     /// The ground operators that can first achieve it (empty when it holds initially).
     pub first_achievers: Vec<OpId>,
 }
@@ -100,6 +109,69 @@ fn reachable_without(rt: &RelaxedTask, init: &[FactId], banned: FactId) -> Vec<b
     reached
 }
 
+fn has(bits: &[u64], f: usize) -> bool {
+    bits[f / 64] >> (f % 64) & 1 == 1
+}
+
+/// The causal landmarks of every relaxed fact (Zhu & Givan's label propagation over the
+/// relaxed planning graph): `labels[f]` holds `f` and every fact that each relaxed plan
+/// reaching `f` from `init` makes true before it (`None`: `f` is unreachable). The labels
+/// start at `{f}` for the facts of `init` and shrink to a fixpoint of
+/// `label(f) = ∩ over the achievers o of f of ({f} ∪ ⋃ over o's preconditions p of label(p))`.
+fn causal_labels(rt: &RelaxedTask, init: &[FactId]) -> Vec<Option<Vec<u64>>> {
+    let words = rt.num_facts.div_ceil(64);
+    let mut labels: Vec<Option<Vec<u64>>> = vec![None; rt.num_facts];
+    for &f in init {
+        let mut l = vec![0u64; words];
+        l[f / 64] |= 1 << (f % 64);
+        labels[f] = Some(l);
+    }
+    let mut queued = vec![true; rt.ops.len()];
+    let mut queue: VecDeque<usize> = (0..rt.ops.len()).collect();
+    let mut op_label = vec![0u64; words];
+    while let Some(o) = queue.pop_front() {
+        queued[o] = false;
+        let op = &rt.ops[o];
+        if op.pre.iter().any(|&p| labels[p].is_none()) {
+            continue;
+        }
+        op_label.iter_mut().for_each(|x| *x = 0);
+        for &p in &op.pre {
+            if let Some(l) = &labels[p] {
+                op_label.iter_mut().zip(l).for_each(|(x, y)| *x |= y);
+            }
+        }
+        for &a in &op.add {
+            let mut new = op_label.clone();
+            new[a / 64] |= 1 << (a % 64);
+            let changed = match &mut labels[a] {
+                None => {
+                    labels[a] = Some(new);
+                    true
+                }
+                Some(old) => {
+                    let mut changed = false;
+                    for (x, y) in old.iter_mut().zip(&new) {
+                        let z = *x & y;
+                        changed |= z != *x;
+                        *x = z;
+                    }
+                    changed
+                }
+            };
+            if changed {
+                for &next in &rt.precondition_of[a] {
+                    if !queued[next] {
+                        queued[next] = true;
+                        queue.push_back(next);
+                    }
+                }
+            }
+        }
+    }
+    labels
+}
+
 /// The graph under construction: landmarks by fact, and those still to backchain from.
 struct Builder {
     graph: LandmarkGraph,
@@ -118,6 +190,7 @@ impl Builder {
                 is_goal,
                 in_init: self.init_holds[fact],
                 greedy_necessary: Vec::new(),
+                natural: Vec::new(),
                 first_achievers: Vec::new(),
             });
             self.queue.push_back(self.index_of[fact]);
@@ -157,6 +230,24 @@ impl LandmarkGraph {
         }
         // Verified non-landmarks, not to be tested twice.
         let mut rejected = vec![false; num_task_facts];
+        // The causal landmarks of the goal, each verified.
+        let labels = causal_labels(rt, &init);
+        let mut candidates = vec![0u64; rt.num_facts.div_ceil(64)];
+        for &g in &rt.goal {
+            if let Some(l) = &labels[g] {
+                candidates.iter_mut().zip(l).for_each(|(c, x)| *c |= x);
+            }
+        }
+        for a in (0..num_task_facts).filter(|&a| has(&candidates, a)) {
+            if b.index_of[a] != NONE {
+                continue;
+            }
+            if !b.init_holds[a] && goal_reached(&reachable_without(rt, &init, a)) {
+                rejected[a] = true;
+            } else {
+                b.add(a, false);
+            }
+        }
         while let Some(lm) = b.queue.pop_front() {
             let fact = b.graph.landmarks[lm].fact;
             if b.graph.landmarks[lm].in_init {
@@ -199,6 +290,21 @@ impl LandmarkGraph {
                     before.push(i);
                 }
             }
+        }
+        // Natural orderings from the labels: `a` in the label of `b` holds before `b`.
+        let n = b.graph.landmarks.len();
+        for i in 0..n {
+            let Some(label) = &labels[b.graph.landmarks[i].fact] else {
+                continue;
+            };
+            let natural: Vec<usize> = (0..n)
+                .filter(|&j| {
+                    j != i
+                        && has(label, b.graph.landmarks[j].fact)
+                        && !b.graph.landmarks[i].greedy_necessary.contains(&j)
+                })
+                .collect();
+            b.graph.landmarks[i].natural = natural;
         }
         b.graph
     }

@@ -12,8 +12,9 @@
 //!
 //! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING]
 //! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration]`
-//! (default: 10 s, every domain, all three searches, the greedy ones with h_FF and
-//! type-based exploration; `--no-exploration` turns the latter off, for comparison).
+//! (default: 10 s, every domain, all three searches, the greedy ones with LAMA's
+//! alternation and type-based exploration; `--gbfs-heuristic ff` was the default before
+//! LAMA's, `--no-exploration` turns the exploration off, for comparison).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -87,7 +88,7 @@ struct Args {
 
 fn parse_args() -> Result<Args, String> {
     let mut args = Args {
-        gbfs_heuristic: HeuristicKind::Ff,
+        gbfs_heuristic: HeuristicKind::Lama,
         time_limit: Duration::from_secs(10),
         domain: None,
         searches: vec![

@@ -27,9 +27,11 @@ pub struct Args {
     /// Task search.
     #[arg(long, value_enum, default_value = "astar")]
     pub search: TaskSearch,
-    /// Heuristic: admissible (lmcut, hmax, blind) or not (ff, with helpful actions).
-    #[arg(long, value_enum, default_value = "lmcut")]
-    pub heuristic: Heuristic,
+    /// Heuristic: admissible (lmcut, hmax, blind) or not (ff, ff-plus-one, with helpful
+    /// actions; lama, for gbfs and lazy-gbfs only). Default: lmcut for astar and wastar,
+    /// lama for gbfs and lazy-gbfs.
+    #[arg(long, value_enum)]
+    pub heuristic: Option<Heuristic>,
     /// Weight of weighted A* (`--search wastar`).
     #[arg(long, default_value_t = 2.0, value_parser = crate::values::weight)]
     pub weight: f64,
@@ -157,7 +159,13 @@ pub fn run_with_attachment(
     let bar = verbosity.spinner("task search");
     let options = Options {
         search: args.search.into(),
-        heuristic: args.heuristic.into(),
+        heuristic: args
+            .heuristic
+            .unwrap_or(match args.search {
+                TaskSearch::Astar | TaskSearch::Wastar => Heuristic::Lmcut,
+                TaskSearch::Gbfs | TaskSearch::LazyGbfs => Heuristic::Lama,
+            })
+            .into(),
         weight: args.weight,
         limits: Limits {
             max_nodes: args.max_nodes,

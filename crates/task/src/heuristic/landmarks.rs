@@ -34,10 +34,15 @@
 //! achiever's preconditions holds in the state right before `b` first becomes true: `a` is
 //! a landmark, ordered *greedy-necessarily* before `b` (`a →gn b`). Those shared
 //! preconditions are the candidates of the backchaining, each verified as above before it
-//! is kept. A landmark `a` in the label of `b` (every relaxed plan reaching `b` makes `a`
-//! true before the action that adds `b`) is ordered *naturally* before it: the actions of
-//! a real plan up to the one that first makes `b` true form such a relaxed plan (by the
-//! induction above), so `a` holds in one of the states before that action. Only facts of the task are reported (numeric-flag facts take part in the
+//! is kept. A landmark `a` in the label of `b` (`causal_labels`) is ordered *naturally*
+//! before it: `a` holds in some state (or middle state) before the action that first
+//! makes `b` true. Proof: in the relaxation in which nothing adds `a` (and `a` false
+//! initially), no fact whose label holds `a` is reachable (induction over the order in
+//! which facts are reached: such a fact `f ≠ a` is not initial, its label's `a` comes
+//! from a precondition of the achiever that reached it, which is `a` itself or again a
+//! fact whose label holds `a`, reached earlier). If `a` never held before that action,
+//! the plan's actions up to it would reach `b` in that relaxation, by the induction of the
+//! verification argument. Only facts of the task are reported (numeric-flag facts take part in the
 //! exploration, not in the graph), and no disjunctive landmarks or reasonable orderings
 //! are computed. When the relaxation cannot reach the goal at all, the task is unsolvable
 //! and the graph is left empty.

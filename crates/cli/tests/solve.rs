@@ -173,3 +173,48 @@ fn an_exhausted_sequential_search_on_durative_actions_is_not_a_proof_of_unsolvab
     ]);
     assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
 }
+
+#[test]
+fn greedy_searches_default_to_lama_and_astar_refuses_it() {
+    let d = format!("{CORPUS}/blocks/domain.pddl");
+    let p = format!("{CORPUS}/blocks/p02.pddl");
+    for (search, heuristic) in [
+        ("gbfs", "lama"),
+        ("lazy-gbfs", "lama"),
+        ("astar", "lmcut"),
+        ("wastar", "lmcut"),
+    ] {
+        let out = tmpnav(&[
+            "solve",
+            "--domain",
+            &d,
+            "--problem",
+            &p,
+            "--search",
+            search,
+            "--json",
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(json["heuristic"], heuristic, "{search}");
+    }
+    for search in ["astar", "wastar"] {
+        let out = tmpnav(&[
+            "solve",
+            "--domain",
+            &d,
+            "--problem",
+            &p,
+            "--search",
+            search,
+            "--heuristic",
+            "lama",
+        ]);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{search}: {stderr}");
+        assert!(
+            stderr.contains("heuristic `lama` is for the greedy searches"),
+            "{search}: {stderr}"
+        );
+    }
+}

@@ -50,7 +50,8 @@ pub struct Args {
     /// Task search (as in `tmpnav solve`).
     #[arg(long, value_enum, default_value = "astar")]
     pub search: TaskSearch,
-    /// Task heuristic: admissible (lmcut, hmax, blind) or not (ff).
+    /// Task heuristic: admissible (lmcut, hmax, blind) or not (ff, ff-plus-one; lama with
+    /// gbfs or lazy-gbfs).
     #[arg(long, value_enum, default_value = "lmcut")]
     pub heuristic: Heuristic,
     /// Weight of weighted A* (`--search wastar`).

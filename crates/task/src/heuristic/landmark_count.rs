@@ -6,8 +6,11 @@
 //! landmarks true initially; a node reached from a parent by an operator accepts the
 //! parent's, and every landmark that is true after the operator (or in its middle state:
 //! added by an unconditional start effect) whose predecessors (greedy-necessary and
-//! natural orderings) the parent accepted. A node reached again by another path keeps the landmarks both paths accept
-//! (the intersection), as Fast Downward does. The value of a node is
+//! natural orderings) the parent accepted. A node whose transition is reported again
+//! ([`LandmarkCount::transition`], which the search does when it reopens a node reached
+//! more cheaply) keeps the landmarks both paths accept (the intersection), as Fast Downward
+//! does; the search drops costlier arrivals before they reach the table. The value of a
+//! node is
 //!
 //! `h = |landmarks not accepted| + |accepted landmarks required again|`,
 //!

@@ -183,19 +183,13 @@ pub fn search(
             use_preferred,
         },
         registry: Registry::new(),
-        open: {
-            let open = OpenList::new(
-                use_preferred,
-                options.exploration.filter(|_| {
-                    matches!(options.search, SearchKind::Greedy | SearchKind::LazyGreedy)
-                }),
-            );
-            if landmarks.is_some() {
-                open.with_landmark_queues()
-            } else {
-                open
-            }
-        },
+        open: OpenList::new(
+            use_preferred,
+            options
+                .exploration
+                .filter(|_| matches!(options.search, SearchKind::Greedy | SearchKind::LazyGreedy)),
+        )
+        .with_landmark_queues(landmarks.is_some()),
         stats: Stats::default(),
         memory: 0,
         incumbent: None,

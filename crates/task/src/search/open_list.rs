@@ -114,9 +114,9 @@ impl OpenList {
         }
     }
 
-    /// Add the landmark-count heaps (LAMA's alternation, see the module docs).
-    pub(super) fn with_landmark_queues(mut self) -> Self {
-        self.landmarks = Some(LandmarkHeaps {
+    /// With `on`, add the landmark-count heaps (LAMA's alternation, see the module docs).
+    pub(super) fn with_landmark_queues(mut self, on: bool) -> Self {
+        self.landmarks = on.then(|| LandmarkHeaps {
             all: BinaryHeap::new(),
             preferred: BinaryHeap::new(),
             boost_turn: false,
@@ -282,5 +282,23 @@ mod tests {
         // all gives 1, preferred is empty so all gives 2, then the draw (any id).
         assert_eq!(&pops[..2], &[1, 2]);
         assert!((1..=9).contains(&pops[2]));
+    }
+
+    /// With the landmark heaps the round is h, preferred h, landmark count, preferred
+    /// landmark count, and a boost takes turns between the two preferred heaps.
+    #[test]
+    fn landmark_queues_join_the_round_and_share_the_boost() {
+        let mut open = OpenList::new(true, None).with_landmark_queues(true);
+        // On h, 1 is best and 3, 4 are preferred; on the count, 4 is best and 1, 2 are.
+        for id in 1..=4usize {
+            open.push((Key(id as f64), Key(0.0)), id, id > 2, (0.0, 0.0));
+            open.push_landmark((Key(-(id as f64)), Key(0.0)), id, id <= 2);
+        }
+        let pops: Vec<usize> = std::iter::from_fn(|| open.pop()).take(4).collect();
+        assert_eq!(pops, vec![1, 3, 4, 2]);
+        open.boost(10);
+        // Preferred h (4), preferred count (1), then both are empty and the round resumes.
+        let pops: Vec<usize> = std::iter::from_fn(|| open.pop()).take(3).collect();
+        assert_eq!(pops, vec![4, 1, 2]);
     }
 }

@@ -5,7 +5,8 @@
 //! it is popped in lazy GBFS, which queues it on its parent's count until then), pushes
 //! each node into the open list's landmark heaps, adds the landmark preferred operators to
 //! h_FF's, and tells the driver of progress on the count (which boosts the preferred
-//! queues, as progress on h_FF does).
+//! queues, as progress on h_FF does). GBFS, which evaluates successors when it generates
+//! them and had no boosting, boosts here on progress on either heuristic among them.
 //!
 //! Nodes entered otherwise than through [`Search::add_successor`] (deferred attachment
 //! calls, the in-progress nodes of stepwise actions) wait in h_FF's queues only; the
@@ -23,6 +24,8 @@ pub(super) struct LandmarkGuidance {
     count: LandmarkCount,
     /// The lowest count a popped node had (progress on it boosts).
     best: f64,
+    /// GBFS: the lowest h_FF a generated node had (`None`: not yet seen).
+    best_ff: Option<f64>,
 }
 
 impl LandmarkGuidance {
@@ -42,7 +45,11 @@ impl LandmarkGuidance {
         let mut count = LandmarkCount::new(task);
         count.start(0, &task.init);
         let best = count.evaluate(0, &task.init);
-        Ok(Some(LandmarkGuidance { count, best }))
+        Ok(Some(LandmarkGuidance {
+            count,
+            best,
+            best_ff: None,
+        }))
     }
 }
 
@@ -71,6 +78,17 @@ impl Search<'_> {
         self.open
             .push_landmark((Key(h), Key(tie)), child, preferred);
         self.memory += 48;
+        if !self.lazy {
+            // GBFS evaluates successors when generated: progress on either heuristic
+            // boosts the preferred queues, as it does in lazy GBFS when they are popped.
+            let best_ff = lm.best_ff.get_or_insert(self.registry.nodes[0].h);
+            let progress = node.h < *best_ff || h < lm.best;
+            *best_ff = best_ff.min(node.h);
+            lm.best = lm.best.min(h);
+            if progress {
+                self.open.boost(super::PREFERRED_BOOST);
+            }
+        }
     }
 
     /// Lazy GBFS popped node `id` and evaluated h_FF there: count its landmarks too.

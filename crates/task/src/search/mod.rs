@@ -70,8 +70,9 @@
 //! its duplicate and dominance index ([`registry`]), the successor generator
 //! ([`successors`]), the heuristic cache ([`heuristic_cache`]), the attachment-call cache
 //! ([`attachment_calls`]), the expansion of one node ([`expansion`]), the driver that pops,
-//! checks limits and ends the search ([`driver`]), and the replay of a path into a plan
-//! ([`plan_extraction`]).
+//! checks limits and ends the search ([`driver`]), the replay of a path into a plan
+//! ([`plan_extraction`]), and LAMA's landmark count beside h_FF in the greedy searches
+//! ([`landmark_guidance`]).
 
 mod attachment_calls;
 mod deferred_calls;

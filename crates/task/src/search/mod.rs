@@ -76,14 +76,16 @@
 //! its duplicate and dominance index ([`registry`]), the successor generator
 //! ([`successors`]), the heuristic cache ([`heuristic_cache`]), the attachment-call cache
 //! ([`attachment_calls`]), the expansion of one node ([`expansion`]), the driver that pops,
-//! checks limits and ends the search ([`driver`]), and the replay of a path into a plan
-//! ([`plan_extraction`]).
+//! checks limits and ends the search ([`driver`]), the replay of a path into a plan
+//! ([`plan_extraction`]), and LAMA's landmark count beside h_FF in the greedy searches
+//! ([`landmark_guidance`]).
 
 mod attachment_calls;
 mod deferred_calls;
 mod driver;
 mod expansion;
 mod heuristic_cache;
+mod landmark_guidance;
 mod open_list;
 mod plan_extraction;
 mod registry;
@@ -405,6 +407,14 @@ pub enum SearchError {
         /// By how much.
         amount: f64,
     },
+    /// A heuristic only the greedy searches take was asked of A* or weighted A*.
+    #[error(
+        "heuristic `{heuristic}` is for the greedy searches (gbfs, lazy-gbfs) only: it is not admissible, and its queues alternate on two heuristics, which A* and weighted A* do not"
+    )]
+    GreedyOnlyHeuristic {
+        /// The heuristic.
+        heuristic: &'static str,
+    },
     /// The metric is undefined in the initial state.
     #[error("the metric is undefined in the initial state (a fluent it reads has no value)")]
     UndefinedMetric,
@@ -473,6 +483,7 @@ impl Options {
             HeuristicKind::LmCut => "lmcut",
             HeuristicKind::Ff => "ff",
             HeuristicKind::FfPlusOne => "ff-plus-one",
+            HeuristicKind::Lama => "lama",
         }
     }
 }

@@ -514,22 +514,17 @@ fn close(a: f64, b: f64) -> bool {
 /// A* with config4 on `problem` at `seed` (plugin parameters [`params`] with `extra`
 /// over them): its metric, the regions it drove to with each motion's cost, and its walks
 /// as node sequences.
-fn astar(
-    problem: &Problem,
-    seed: u64,
-    extra: &[(&str, &str)],
-) -> (f64, Vec<String>, Vec<Vec<usize>>) {
+/// A plan's cost, its navigation targets with their costs, and its walks (roadmap nodes).
+type Planned = (f64, Vec<String>, Vec<Vec<usize>>);
+
+fn astar(problem: &Problem, seed: u64, extra: &[(&str, &str)]) -> Planned {
     try_astar(problem, seed, extra)
         .unwrap_or_else(|e| panic!("{} seed {seed} {extra:?}: {e}", problem.name))
 }
 
 /// [`astar`], or why no plan was found (an infeasible problem: no walk within η and the
 /// collision budget).
-fn try_astar(
-    problem: &Problem,
-    seed: u64,
-    extra: &[(&str, &str)],
-) -> Result<(f64, Vec<String>, Vec<Vec<usize>>), String> {
+fn try_astar(problem: &Problem, seed: u64, extra: &[(&str, &str)]) -> Result<Planned, String> {
     let (d, p) = load_problem(&root().join("domains/office.pddl"), &problem.path).unwrap();
     let session = Session::start("config4", &scenario_path(), &params(seed, extra), false)
         .unwrap_or_else(|e| {

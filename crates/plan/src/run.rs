@@ -551,15 +551,20 @@ impl Session {
                     Status::Solved
                 },
             ),
-            Outcome::Unsolvable
-                if self.stepwise() && self.step_slack() > 0.0 && self.collision_budget() < 1.0 =>
-            {
-                // Not a proof: a walk kept within ε may exceed the budget where the one it
-                // pruned would not have (plugins/belief's crate docs, "Steps" (3)).
+            Outcome::Unsolvable if self.stepwise() && self.step_slack() > 0.0 => {
+                // Not a proof: a walk kept within ε may end above η, or exceed the budget,
+                // where the one it pruned would not have (plugins/belief's crate docs,
+                // "Steps" (3)).
+                let budget = self.collision_budget();
+                let keep = if budget < 1.0 {
+                    format!("end within η and keep the collision budget ({budget})")
+                } else {
+                    "end within η".to_owned()
+                };
                 return Err(PlanError::Unsolvable(format!(
-                    "no plan found, which does not prove there is none: under the collision budget ({}), walks compared within ε = {} may prune the only ones that keep it; pass `--param epsilon=0` for a complete search (slower)",
-                    self.collision_budget(),
-                    self.epsilon()
+                    "no plan found, which does not prove there is none: walks compared within ε = {} may prune the only ones that {keep}; pass `--param epsilon=0` for a complete search (slower). What an explanation finds: {}",
+                    self.epsilon(),
+                    self.explain(domain, problem, options)
                 )));
             }
             Outcome::Unsolvable => {

@@ -109,9 +109,13 @@
 //! (and, with a collision budget, whose every action's summed edge risk is within it); at
 //! ε > 0, one within `(1 + ε)^H` of the optimum among plans whose walks end within
 //! `η / (1 + ε)^H` and, with a collision budget `B`, keep within `B − H·δ` when the risk
-//! model reads every covariance inflated by a further `(1 + ε)^H` (`planner.risk_inflation`),
-//! `H` that reference plan's roadmap edges. The plan returned is itself within η and the budget at
-//! the model's own inflation: only what it is compared with is the stricter problem.
+//! model reads every covariance inflated by a further `(1 + ε)^H`
+//! (`planner.risk_inflation`), `H` that reference plan's roadmap edges. The plan returned
+//! is itself within η and the budget at the model's own inflation: only what it is
+//! compared with is the stricter problem. At ε > 0 the search is not complete when no
+//! such reference exists: it may run out of nodes although plans exist (a kept walk may
+//! end above η, or exceed the budget, where a pruned one would not), which `tmpnav plan`
+//! reports as proving nothing.
 //! *Proof.* (1) The steps from a state are exactly the moves of the exact search's labels,
 //! so the plans of the stepwise task are the task's plans with one such walk per
 //! navigation action, at the cost the per-action searches give it. (2) An in-progress
@@ -131,15 +135,16 @@
 //! pruned walk's did not (the risk is not subhomogeneous in Σ), which is why the
 //! reference is priced at inflated covariances: the kept walk's risk so far is at most
 //! `P*`'s prefix risk with every covariance inflated by `κ_j`, plus `δ` per pruning. By
-//! induction: a pruning keeps a risk at most `δ` larger and multiplies `κ` by `1 + ε`; an edge
-//! driven from the kept walk adds its risk from `Σ ⪯ κ_j·Σ*`, which is at most the risk
+//! induction: a pruning keeps a risk at most `δ` larger and multiplies `κ` by `1 + ε`; an
+//! edge driven from the kept walk adds its risk from `Σ ⪯ κ_j·Σ*`, which is at most the risk
 //! from `κ_j·Σ*` (monotone in Σ), which is at most the edge's risk with every step
 //! covariance of `P*` inflated by `κ_j`, since for `κ ≥ 1` the prediction and update of
 //! `κ·Σ` stay below `κ` times those of `Σ` (`F κΣ Fᵀ + R ⪯ κ(FΣFᵀ + R)` as `R ⪰ 0`, and
 //! `((κΣ)⁻¹ + M)⁻¹ ⪯ κ(Σ⁻¹ + M)⁻¹` as `(κΣ)⁻¹ + M ⪰ κ⁻¹(Σ⁻¹ + M)`), and the risk grows
 //! with the inflation. So when `P*` keeps `B − H·δ` at inflation `κ_H` (at most one pruning
 //! per step), every walk kept for it keeps `B` at the model's own, and the bound follows as
-//! without a budget. (4) Completed states compare as the dominance theorem below says; with steps
+//! without a budget. (4) Completed states compare as the dominance theorem below says; with
+//! steps
 //! every walk of every later action is available from either state, so its part (2) needs
 //! no Pareto front. ∎
 //!
@@ -580,9 +585,9 @@ impl<C: Configuration> BeliefPlugin<C> {
     fn walk_scale(&self) -> f64 {
         // Relaxed only as far as the host's task search relaxes costs and accounts for it
         // (`tmpnav.step_slack`): a host that compares exactly gets an exact comparison,
-        // whose optimum it may then claim. Under a collision budget the risk so far still
-        // compares exactly, and what ε then proves is relative to a risk model whose
-        // covariances are inflated (crate docs, "Steps", part (3)).
+        // whose optimum it may then claim. Under a collision budget what ε then proves is
+        // relative to a risk model whose covariances are inflated and a budget less
+        // `risk_slack` per step (crate docs, "Steps", part (3)).
         let params = &self.engine.params;
         1.0 + params.epsilon.min(params.host_step_slack)
     }
@@ -599,7 +604,8 @@ impl<C: Configuration> BeliefPlugin<C> {
     }
 
     /// Dominance between in-progress walks (`alternatives=steps`): the same node (and
-    /// start, where the terminal term reads it), a risk so far no larger, and
+    /// start, where the terminal term reads it), a risk so far no larger (by more than
+    /// [`Self::walk_risk_slack`]), and
     /// `Σ_a ⪯ (1 + ε)·Σ_b`, after the turn onto every outgoing edge when they arrived
     /// over different edges ([`Engine::walk_dominates`]). Offered whatever `dominance`
     /// says: it is the motion search's own pruning (the exact search's), which

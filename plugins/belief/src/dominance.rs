@@ -145,8 +145,8 @@ mod tests {
     /// above 1 (the host's slack) so that the scaled bounds are exercised.
     #[test]
     fn a_dominating_pair_always_satisfies_the_bounds() {
-        // The default collision budget compares walks exactly (scale 1); without one the
-        // host's slack of 0.5 makes the scale 1.5.
+        // The host's slack of 0.5 makes the scale 1.5 with and without a collision budget;
+        // under the budget the risk bound also carries the risk slack.
         for budget in ["0.01", "1"] {
             let params = [
                 ("search", "exact"),

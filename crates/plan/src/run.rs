@@ -1070,3 +1070,23 @@ impl PlanRun {
             .and_then(NavStep::goal_trace)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::belief_defaults;
+    use tmpnav_belief_plugin::params as plugin;
+
+    /// What `tmpnav plan` states about the belief plugins' optimality rests on their
+    /// defaults: the copies here must be theirs.
+    #[test]
+    fn belief_defaults_are_the_plugins_own() {
+        assert_eq!(belief_defaults::DOMINANCE, plugin::DEFAULT_DOMINANCE);
+        assert_eq!(belief_defaults::SEARCH, plugin::DEFAULT_SEARCH.as_str());
+        assert_eq!(belief_defaults::EPSILON, plugin::DEFAULT_EPSILON);
+        assert_eq!(
+            belief_defaults::PARETO_CEILING,
+            plugin::DEFAULT_PARETO_CEILING
+        );
+        assert_eq!(belief_defaults::RISK_SLACK, plugin::DEFAULT_RISK_SLACK);
+    }
+}

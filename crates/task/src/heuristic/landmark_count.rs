@@ -30,7 +30,7 @@
 //! stopped at the first layer holding one).
 
 use super::RelaxedTask;
-use super::landmarks::LandmarkGraph;
+use super::landmarks::{LandmarkGraph, has};
 use crate::task::{Condition, FactId, OpId, State, Task};
 
 const NONE: usize = usize::MAX;
@@ -147,10 +147,6 @@ impl LandmarkCount {
         &self.accepted[node * self.words..(node + 1) * self.words]
     }
 
-    fn has(bits: &[u64], lm: usize) -> bool {
-        bits[lm / 64] >> (lm % 64) & 1 == 1
-    }
-
     /// Node `node` is the initial one, in `state`: it accepts the landmarks true there.
     pub fn start(&mut self, node: usize, state: &State) {
         self.reserve(node);
@@ -180,15 +176,11 @@ impl LandmarkCount {
         let mut next = parent_bits.clone();
         let start_adds = &self.start_adds[op];
         for (i, l) in self.graph.landmarks.iter().enumerate() {
-            if Self::has(&parent_bits, i) {
+            if has(&parent_bits, i) {
                 continue;
             }
             let true_now = state.has(l.fact) || start_adds.binary_search(&i).is_ok();
-            if true_now
-                && l.greedy_necessary
-                    .iter()
-                    .all(|&p| Self::has(&parent_bits, p))
-            {
+            if true_now && l.greedy_necessary.iter().all(|&p| has(&parent_bits, p)) {
                 next[i / 64] |= 1 << (i % 64);
             }
         }
@@ -209,9 +201,9 @@ impl LandmarkCount {
         for (i, l) in self.graph.landmarks.iter().enumerate() {
             let required_again = || {
                 !state.has(l.fact)
-                    && (l.is_goal || self.successors[i].iter().any(|&j| !Self::has(bits, j)))
+                    && (l.is_goal || self.successors[i].iter().any(|&j| !has(bits, j)))
             };
-            if !Self::has(bits, i) || required_again() {
+            if !has(bits, i) || required_again() {
                 h += 1;
             }
         }
@@ -230,7 +222,7 @@ impl LandmarkCount {
         if all_accepted {
             l.is_goal && !state.has(l.fact)
         } else {
-            !Self::has(bits, i) && self.parents[i].iter().all(|&p| Self::has(bits, p))
+            !has(bits, i) && self.parents[i].iter().all(|&p| has(bits, p))
         }
     }
 
@@ -242,7 +234,7 @@ impl LandmarkCount {
         }
         let bits = self.bits(node);
         let n = self.graph.landmarks.len();
-        let all_accepted = (0..n).all(|i| Self::has(bits, i));
+        let all_accepted = (0..n).all(|i| has(bits, i));
         let before = out.len();
         for &o in applicable {
             if self.achieves[o]

@@ -114,8 +114,10 @@ fn reachable_without(rt: &RelaxedTask, init: &[FactId], banned: FactId) -> Vec<b
     reached
 }
 
-fn has(bits: &[u64], f: usize) -> bool {
-    bits[f / 64] >> (f % 64) & 1 == 1
+/// Whether bit `i` of the bit set `bits` (64 to a word) is set; the landmark count's
+/// accepted sets are read the same way.
+pub(super) fn has(bits: &[u64], i: usize) -> bool {
+    bits[i / 64] >> (i % 64) & 1 == 1
 }
 
 /// The causal landmarks of every relaxed fact (Zhu & Givan's label propagation over the

@@ -27,7 +27,8 @@
 //! one's own trigger fluent to 0 is set aside: in the office domain, `goto_region` towards
 //! one region from any region) share their in-progress nodes: a node is keyed by the mid
 //! state with the operator's trigger restored to its value before the action (it must have
-//! been 0, which the reset brings back), the end classes of its family ([`end_classes`]),
+//! been 0, which the reset brings back; the grounder lowers no update of a trigger, so
+//! there it never changes and the ends carry no reset), the end classes of its family ([`end_classes`]),
 //! the duration and the start cost terms. So a walk towards c6 that started at s and one that started at c4
 //! after a detour from s merge when they reach the same belief, and the costlier is
 //! dropped: a detour through a region never costs less than driving through it. The
@@ -571,7 +572,7 @@ impl Search<'_> {
 /// aside share a class (see the module docs); any other operator has one of its own.
 pub(super) fn end_classes(task: &Task) -> Vec<u32> {
     // What an operator's end is, its trigger's reset removed; `None` when the trigger is
-    // not reset to 0 at end (then the operator shares nothing).
+    // changed at start and not reset to 0 at end (then the operator shares nothing).
     fn end_of(
         op: &crate::task::Operator,
     ) -> Option<(
@@ -595,7 +596,16 @@ pub(super) fn end_classes(task: &Task) -> Vec<u32> {
         let untouched = effects
             .iter()
             .all(|e| e.numeric.iter().all(|n| n.fluent != t));
-        (resets == 1 && untouched).then_some((effects, &op.over_all, &op.pre_end, &op.duration))
+        // The grounder lowers no update of a trigger function (the trigger names the call
+        // and never changes in the state), so an end usually has no reset at all: the
+        // trigger then keeps its value throughout, and the ends compare as they are. An
+        // operator whose start does change its trigger must reset it at end to share.
+        let start_changes_it = op
+            .eff_start
+            .iter()
+            .any(|e| e.numeric.iter().any(|n| n.fluent == t));
+        let restored = resets == 1 || (resets == 0 && !start_changes_it);
+        (restored && untouched).then_some((effects, &op.over_all, &op.pre_end, &op.duration))
     }
     let ends: Vec<_> = task.operators.iter().map(end_of).collect();
     let mut classes: Vec<u32> = Vec::with_capacity(task.operators.len());
@@ -624,4 +634,52 @@ pub(super) fn end_classes(task: &Task) -> Vec<u32> {
         classes.push(class);
     }
     classes
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    /// On the office domain the navigation operators towards one region share their end
+    /// class whatever region they start from (a detour through a region then merges with
+    /// driving through it), and towards different regions they do not. The grounder keeps
+    /// no update of the trigger, so the ends carry no reset to set aside; the classes once
+    /// required one and every operator was a class of its own, which left the walks of
+    /// every start apart (office c2, d = 0.5, ε = 0.5: 208,877 nodes expanded, 38,133
+    /// with the classes shared).
+    #[test]
+    fn navigation_towards_one_region_shares_its_end_from_every_start() {
+        let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let d = std::fs::read_to_string(root.join("domains/office.pddl")).unwrap();
+        let p = std::fs::read_to_string(root.join("domains/office/c2.pddl")).unwrap();
+        let domain = tmpnav_pddl::parse_domain(&d, "office.pddl").unwrap();
+        let problem = tmpnav_pddl::parse_problem(&p, "c2.pddl").unwrap();
+        let indirect = ["external".to_owned(), "bound".to_owned()];
+        let task =
+            crate::ground::ground_with_roles(&domain, &problem, Some((&indirect, "triggered")))
+                .unwrap();
+        let classes = end_classes(&task);
+        let navigation: Vec<(usize, String, String)> = task
+            .operators
+            .iter()
+            .enumerate()
+            .filter(|(_, op)| op.name == "goto_region")
+            .map(|(id, op)| {
+                let name = op.display_name();
+                let args: Vec<&str> = name.trim_matches(['(', ')']).split(' ').collect();
+                (id, args[2].to_owned(), args[3].to_owned())
+            })
+            .collect();
+        assert!(navigation.len() >= 100, "{} operators", navigation.len());
+        for (a, from_a, to_a) in &navigation {
+            for (b, from_b, to_b) in &navigation {
+                assert_eq!(
+                    classes[*a] == classes[*b],
+                    to_a == to_b,
+                    "goto_region {from_a} {to_a} and {from_b} {to_b}"
+                );
+            }
+        }
+    }
 }

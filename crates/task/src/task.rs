@@ -30,6 +30,8 @@ use std::fmt;
 pub type FactId = usize;
 /// Index of a numeric fluent.
 pub type FluentId = usize;
+/// Index of a ground trigger fluent in [`Task::triggers`].
+pub type TriggerId = usize;
 /// Index of a ground operator.
 pub type OpId = usize;
 
@@ -395,9 +397,10 @@ pub struct Operator {
     pub eff_start: Vec<Effect>,
     /// Effects at end.
     pub eff_end: Vec<Effect>,
-    /// The trigger fluent this operator raises at start (`(triggered ?from ?to)`), when an
-    /// attachment is in use and the operator reads one of its indirect fluents.
-    pub attachment_trigger: Option<FluentId>,
+    /// The trigger fluent this operator raises at start (`(triggered ?from ?to)`, in
+    /// [`Task::triggers`]), when an attachment is in use and the operator reads one of its
+    /// indirect fluents.
+    pub attachment_trigger: Option<TriggerId>,
     /// Whether the operator reads an indirect fluent and so needs an attachment answer.
     pub calls_attachment: bool,
 }
@@ -537,6 +540,11 @@ pub struct Task {
     pub facts: Vec<String>,
     /// The numeric fluents.
     pub fluents: Vec<Fluent>,
+    /// The ground trigger fluents (`(triggered s c4)`): each names the call of the
+    /// operators that raise it (their [`Operator::attachment_trigger`]). The grounder
+    /// lowers no update of a trigger, so none is in the state: a value that never changes
+    /// would only make every state larger.
+    pub triggers: Vec<Fluent>,
     /// The ground operators.
     pub operators: Vec<Operator>,
     /// The initial state.
@@ -848,7 +856,8 @@ impl Task {
         let args = op.args.iter().map(String::as_str).collect();
         let trigger_args = op
             .attachment_trigger
-            .map(|t| self.fluents[t].args.iter().map(String::as_str).collect())
+            .and_then(|t| self.triggers.get(t))
+            .map(|t| t.args.iter().map(String::as_str).collect())
             .unwrap_or_default();
         (args, trigger_args)
     }

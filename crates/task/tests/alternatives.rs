@@ -328,7 +328,7 @@ fn check_recorded_alternatives(att: &Pacing, task: &Task, plan: &Plan) {
             .alternative
             .expect("a navigation step records its alternative");
         let trigger = op.attachment_trigger.unwrap();
-        let trigger_args: Vec<&str> = task.fluents[trigger]
+        let trigger_args: Vec<&str> = task.triggers[trigger]
             .args
             .iter()
             .map(String::as_str)

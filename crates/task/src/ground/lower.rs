@@ -491,7 +491,7 @@ impl Grounder<'_> {
                     FunctionRole::Unused => dropped(self, when, None),
                     FunctionRole::Trigger => {
                         if *op == pddl::AssignOp::Increase && time != Some(Time::End) {
-                            self.current_trigger = Some(self.fluent_id(&f.function.text, args));
+                            self.current_trigger = Some(self.trigger_id(&f.function.text, args));
                         }
                     }
                     FunctionRole::Indirect | FunctionRole::Static => {

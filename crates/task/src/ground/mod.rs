@@ -71,7 +71,7 @@ pub use simplify::{negate, simplify};
 use crate::attachment::Attachment;
 use crate::task::{
     Cmp, Condition, DroppedUpdate, Effect, Expr, FactId, Fluent, FluentId, LinearVar, Metric,
-    NumericEffect, NumericOp, Operator, Sense, State, Task,
+    NumericEffect, NumericOp, Operator, Sense, State, Task, TriggerId,
 };
 use concurrency::{check_required_concurrency, check_sequential_reachability};
 use std::collections::{HashMap, HashSet};
@@ -140,8 +140,12 @@ struct Grounder<'a> {
     fluent_ids: HashMap<(String, Vec<String>), FluentId>,
     sign: f64,
     attachment: Option<(&'a [String], &'a str)>,
-    // Per operator being grounded: the trigger fluent it raised.
-    current_trigger: Option<FluentId>,
+    // Per operator being grounded: the trigger it raised.
+    current_trigger: Option<TriggerId>,
+    /// The ground trigger fluents ([`Task::triggers`]): they name attachment calls and
+    /// never enter the state.
+    triggers: Vec<Fluent>,
+    trigger_ids: HashMap<(String, Vec<String>), TriggerId>,
     /// Ground fluents the state does not keep, numbered for [`DroppedUpdate::target`].
     dropped_ids: HashMap<(String, Vec<String>), usize>,
 }
@@ -223,6 +227,22 @@ impl<'a> Grounder<'a> {
             indirect,
         });
         self.fluent_ids.insert(key, id);
+        id
+    }
+
+    /// The id of the ground trigger fluent `function(args)` in [`Task::triggers`].
+    fn trigger_id(&mut self, function: &str, args: Vec<String>) -> TriggerId {
+        let key = (function.to_owned(), args);
+        if let Some(&id) = self.trigger_ids.get(&key) {
+            return id;
+        }
+        let id = self.triggers.len();
+        self.triggers.push(Fluent {
+            function: key.0.clone(),
+            args: key.1.clone(),
+            indirect: false,
+        });
+        self.trigger_ids.insert(key, id);
         id
     }
 
@@ -310,6 +330,7 @@ impl<'a> Grounder<'a> {
             steps_are_time_units,
             facts: names,
             fluents: self.fluents.clone(),
+            triggers: self.triggers.clone(),
             operators: kept,
             init,
             goal,

@@ -228,6 +228,8 @@ impl<'a> Grounder<'a> {
             sign,
             attachment,
             current_trigger: None,
+            triggers: Vec::new(),
+            trigger_ids: HashMap::new(),
             dropped_ids: HashMap::new(),
         })
     }

@@ -22,13 +22,11 @@
 //! (checked), each member's finished steps end the action as that member, and a walk's `h`
 //! is the least over the members of their remaining bound plus `h` after them.
 //!
-//! **Walks shared across starts.** Operators of one action whose end is the same (the
-//! same duration, end and over-all conditions, and end effects, once the reset of each
-//! one's own trigger fluent to 0 is set aside: in the office domain, `goto_region` towards
-//! one region from any region) share their in-progress nodes: a node is keyed by the mid
-//! state with the operator's trigger restored to its value before the action (it must have
-//! been 0, which the reset brings back; the grounder lowers no update of a trigger, so
-//! there it never changes and the ends carry no reset), the end classes of its family ([`end_classes`]),
+//! **Walks shared across starts.** Operators of one action that raise a trigger and whose
+//! end is the same (the same duration, end and over-all conditions, and end effects: in
+//! the office domain, `goto_region` towards one region from any region; the trigger names
+//! the call and is not in the state, [`crate::task::Task::triggers`]) share their
+//! in-progress nodes: a node is keyed by the mid state, the end classes of its family ([`end_classes`]),
 //! the duration and the start cost terms. So a walk towards c6 that started at s and one that started at c4
 //! after a detour from s merge when they reach the same belief, and the costlier is
 //! dropped: a detour through a region never costs less than driving through it. The
@@ -230,29 +228,22 @@ impl Search<'_> {
     }
 
     /// The state and key tag under which the in-progress nodes of `applied` are stored:
-    /// its mid state with its trigger restored and its duration and start cost terms (see
-    /// the module docs; [`Search::start_families`] appends the family's end classes), or,
-    /// when the trigger was not 0 before the action, the mid state itself and a tag of the
-    /// operator alone.
+    /// its mid state and its action, duration and start cost terms when it raises a
+    /// trigger (see the module docs; [`Search::start_families`] appends the family's end
+    /// classes), else its mid state and a tag of the operator alone.
     fn shared_mid(&self, applied: &Applied<'_>) -> (State, Vec<u8>) {
         let op = &self.task.operators[applied.op];
         let mut tag = vec![0xff];
-        match op.attachment_trigger {
-            Some(t) if applied.parent_state.fluents.get(t) == Some(&0.0) => {
-                let mut shared = applied.mid.clone();
-                shared.set_fluent(t, 0.0);
-                tag.extend_from_slice(op.name.as_bytes());
-                tag.push(0);
-                tag.extend_from_slice(&applied.duration.to_bits().to_le_bytes());
-                tag.extend_from_slice(&applied.start_cost.to_bits().to_le_bytes());
-                (shared, tag)
-            }
-            _ => {
-                tag.push(0xfe);
-                tag.extend_from_slice(&(applied.op as u64).to_le_bytes());
-                (applied.mid.clone(), tag)
-            }
+        if op.attachment_trigger.is_some() {
+            tag.extend_from_slice(op.name.as_bytes());
+            tag.push(0);
+            tag.extend_from_slice(&applied.duration.to_bits().to_le_bytes());
+            tag.extend_from_slice(&applied.start_cost.to_bits().to_le_bytes());
+        } else {
+            tag.push(0xfe);
+            tag.extend_from_slice(&(applied.op as u64).to_le_bytes());
         }
+        (applied.mid.clone(), tag)
     }
 
     /// Expand the in-progress node `id`: the next steps of its family's members.
@@ -567,45 +558,21 @@ impl Search<'_> {
     }
 }
 
-/// Per operator, its end class: operators of one action with the same duration, end and
-/// over-all conditions and end effects once the reset of their own trigger to 0 is set
-/// aside share a class (see the module docs); any other operator has one of its own.
+/// Per operator, its end class: operators of one action that raise a trigger and have
+/// the same duration, end and over-all conditions and end effects share a class (see the
+/// module docs); any other operator has one of its own.
 pub(super) fn end_classes(task: &Task) -> Vec<u32> {
-    // What an operator's end is, its trigger's reset removed; `None` when the trigger is
-    // changed at start and not reset to 0 at end (then the operator shares nothing).
-    fn end_of(
-        op: &crate::task::Operator,
-    ) -> Option<(
-        Vec<crate::task::Effect>,
-        &crate::task::Condition,
-        &crate::task::Condition,
-        &Option<crate::task::Expr>,
-    )> {
-        let t = op.attachment_trigger?;
-        let mut resets = 0;
-        let mut effects = op.eff_end.clone();
-        for e in &mut effects {
-            e.numeric.retain(|n| {
-                let reset = n.fluent == t
-                    && n.op == crate::task::NumericOp::Assign
-                    && n.expr == crate::task::Expr::Const(0.0);
-                resets += usize::from(reset);
-                !reset
-            });
-        }
-        let untouched = effects
-            .iter()
-            .all(|e| e.numeric.iter().all(|n| n.fluent != t));
-        // The grounder lowers no update of a trigger function (the trigger names the call
-        // and never changes in the state), so an end usually has no reset at all: the
-        // trigger then keeps its value throughout, and the ends compare as they are. An
-        // operator whose start does change its trigger must reset it at end to share.
-        let start_changes_it = op
-            .eff_start
-            .iter()
-            .any(|e| e.numeric.iter().any(|n| n.fluent == t));
-        let restored = resets == 1 || (resets == 0 && !start_changes_it);
-        (restored && untouched).then_some((effects, &op.over_all, &op.pre_end, &op.duration))
+    // What an operator's end is; `None` for an operator that raises no trigger (it shares
+    // nothing).
+    type End<'t> = (
+        &'t [crate::task::Effect],
+        &'t crate::task::Condition,
+        &'t crate::task::Condition,
+        &'t Option<crate::task::Expr>,
+    );
+    fn end_of(op: &crate::task::Operator) -> Option<End<'_>> {
+        op.attachment_trigger?;
+        Some((&op.eff_end, &op.over_all, &op.pre_end, &op.duration))
     }
     let ends: Vec<_> = task.operators.iter().map(end_of).collect();
     let mut classes: Vec<u32> = Vec::with_capacity(task.operators.len());
@@ -647,7 +614,7 @@ mod tests {
     /// no update of the trigger, so the ends carry no reset to set aside; the classes once
     /// required one and every operator was a class of its own, which left the walks of
     /// every start apart (office c2, d = 0.5, ε = 0.5: 208,877 nodes expanded, 38,133
-    /// with the classes shared).
+    /// with the classes shared). Triggers now leave the state (`Task::triggers`).
     #[test]
     fn navigation_towards_one_region_shares_its_end_from_every_start() {
         let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");

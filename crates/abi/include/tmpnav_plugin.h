@@ -1,5 +1,5 @@
 /*
- * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.3.
+ * tmpnav_plugin.h - the stable C ABI of tmpnav motion-cost plugins, version 1.4.
  *
  * A plugin is a shared object exporting one function:
  *
@@ -38,10 +38,10 @@
  * Versions. TMPNAV_ABI_MAJOR and TMPNAV_ABI_MINOR below are what this header builds; the
  * table's first two fields say which version a plugin was built for, and its third the
  * table's size. The rules a host follows (tmpnav's does):
- *   - It reads a table of its own major and of any minor up to its own: a 1.3 host runs
- *     1.0, 1.1, 1.2 and 1.3 plugins unchanged. A newer minor (1.4 on a 1.3 host) is
- *     refused with a message naming both versions ("ABI version 1.4 is too new: this
- *     tmpnav supports ABI 1.0 to 1.3").
+ *   - It reads a table of its own major and of any minor up to its own: a 1.4 host runs
+ *     1.0, 1.1, 1.2, 1.3 and 1.4 plugins unchanged. A newer minor (1.5 on a 1.4 host)
+ *     is refused with a message naming both versions ("ABI version 1.5 is too new: this
+ *     tmpnav supports ABI 1.0 to 1.4").
  *   - A different major is refused the same way; a new major also has a new entry
  *     symbol (tmpnav_plugin_v2), so a v1 host does not even find it.
  *   - A table of minor m has exactly the size of minor m's table; size_of_table and
@@ -50,20 +50,23 @@
  *     m are absent: a 1.0 table (exactly 1.0's size) is read as 1.0, its calls answered
  *     through evaluate() alone; a 1.1 table (exactly 1.1's size, shorter than 1.2's) is
  *     read as 1.1, its 1.2 entries absent, so no call of it is planned stepwise; a 1.2
- *     table (exactly 1.2's size) is read as 1.2, without dominance bounds.
+ *     table (exactly 1.2's size) is read as 1.2, without dominance bounds; a 1.3 table
+ *     (exactly 1.3's size) is read as 1.3, and evaluate_step_family is never called.
  *   - A later minor only appends fields to the end of the table and adds new structs;
  *     it never changes a field or struct an earlier minor has.
- * Source compatibility: compiling against this header builds a 1.3 table, which must
- * fill the 1.1, 1.2 and 1.3 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after
+ * Source compatibility: compiling against this header builds a 1.4 table, which must
+ * fill the 1.1, 1.2, 1.3 and 1.4 sizes: put TMPNAV_PLUGIN_TABLE_SIZES_1_1 after
  * free_motion_plan (then evaluate_alternatives, free_answer_set and dominance_key, or
  * NULL), TMPNAV_PLUGIN_TABLE_SIZES_1_2 after dominance_key (then evaluate_steps and
  * free_step_set, or NULL), and TMPNAV_PLUGIN_TABLE_SIZES_1_3 after free_step_set (then
- * dominance_bounds, or NULL). A 1.1 source gains the 1.2 part by adding
- * "TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL" at the end of its table, a 1.2 source the
- * 1.3 part by adding "TMPNAV_PLUGIN_TABLE_SIZES_1_3, NULL"; recompiled without them, the
- * missing size words are zero-initialised and the host refuses the table, naming the
- * macro. A plugin compiled against the 1.0, 1.1 or 1.2 header keeps working without
- * being recompiled.
+ * dominance_bounds, or NULL), and TMPNAV_PLUGIN_TABLE_SIZES_1_4 after dominance_bounds
+ * (then evaluate_step_family and free_step_family, or NULL). A 1.1 source gains the 1.2
+ * part by adding "TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL" at the end of its table, a
+ * 1.2 source the 1.3 part by adding "TMPNAV_PLUGIN_TABLE_SIZES_1_3, NULL", a 1.3 source
+ * the 1.4 part by adding "TMPNAV_PLUGIN_TABLE_SIZES_1_4, NULL, NULL"; recompiled without
+ * them, the missing size words are zero-initialised and the host refuses the table,
+ * naming the macro. A plugin compiled against the 1.0, 1.1, 1.2 or 1.3 header keeps
+ * working without being recompiled.
  *
  * What 1.1 adds: alternatives. evaluate_alternatives() may answer one call with several
  * outcomes (tmpnav_alternative), each with its own indirect values, feasibility,
@@ -114,10 +117,27 @@
  *   - The bounds are a pure function of the state: the same state gives the same numbers.
  * Without dominance_bounds the host asks dominates() for every pair, as under 1.2.
  *
+ * What 1.4 adds: step families. The host shares a walk in progress among the calls of
+ * one action from one state that differ in their target (above), and asks each of them
+ * for its steps: n calls answer the same steps in progress n times. evaluate_step_family()
+ * answers n such calls (same action, same state bytes; their args and trigger_args
+ * differ) at once, in a tmpnav_step_family: the steps in progress once (values, state,
+ * motion plan), with one remaining bound per call for each of them, and per call its
+ * finished steps. It stands for the n answers of evaluate_steps(), which it must equal:
+ * call c's steps in progress are the walks, in order, each with bound
+ * bounds[c * n_walks + w]; its finished steps are its finished_counts[c] entries of
+ * finished (those of calls 0..c-1 first), in order. The host asks it only for calls
+ * evaluate_steps() has answered stepwise, and checks what evaluate_steps' answers are
+ * checked for, per call, plus the lengths: n_counts == n_calls, n_bounds == n_calls *
+ * n_walks, the counts summing to n_finished, every walk unfinished and every finished
+ * step finished. stepwise = 0 (everything else zero) sends the host to evaluate_steps()
+ * for each call. Without evaluate_step_family the host asks evaluate_steps() per call, as
+ * under 1.3.
+ *
  * These types are the C view of the Rust crate tmpnav-abi (module ffi); a test compiles
  * this header and compares every sizeof and offsetof with the Rust side, and others
- * compile copies of the 1.0, 1.1 and 1.2 headers and compare them with the frozen 1.0,
- * 1.1 and 1.2 tables (ffi::v1_0, ffi::v1_1, ffi::v1_2).
+ * compile copies of the 1.0, 1.1, 1.2 and 1.3 headers and compare them with the frozen
+ * 1.0, 1.1, 1.2 and 1.3 tables (ffi::v1_0, ffi::v1_1, ffi::v1_2, ffi::v1_3).
  *
  * Ownership, used on every pointer below:
  *   host-owned        allocated by the host, valid for the duration of the one call it
@@ -125,7 +145,7 @@
  *   plugin-owned,     allocated by the plugin and handed to the host, which releases it
  *   freed by host     exactly once with the matching free function of the table
  *                     (free_buffer, free_error, free_motion_plan, free_answer_set,
- *                     free_step_set).
+ *                     free_step_set, free_step_family).
  *   plugin-owned,     valid until the library is unloaded (static) or until
  *   static/context    destroy(ctx) (context); the host never frees it.
  *
@@ -151,7 +171,7 @@ extern "C" {
 #endif
 
 #define TMPNAV_ABI_MAJOR 1u
-#define TMPNAV_ABI_MINOR 3u
+#define TMPNAV_ABI_MINOR 4u
 
 /* Name of the entry symbol, for hosts that look it up with dlsym. */
 #define TMPNAV_PLUGIN_ENTRY_SYMBOL "tmpnav_plugin_v1"
@@ -318,6 +338,33 @@ typedef struct tmpnav_step_set {
                              host never reads it */
 } tmpnav_step_set;
 
+/* ABI 1.4. The answer to evaluate_step_family(): the steps of n_calls calls of one action
+   from one state (see "What 1.4 adds" above). Host-owned struct, zeroed by the host; what
+   it points to is plugin-owned and released by the host exactly once with
+   free_step_family(family), also after an error. */
+typedef struct tmpnav_step_family {
+    tmpnav_step *walks;       /* plugin-owned: n_walks steps in progress (finished = 0),
+                                 the same for every call; their remaining_bound is not
+                                 read (bounds has one per call) */
+    size_t n_walks;
+    double *bounds;           /* plugin-owned: n_bounds = n_calls * n_walks doubles,
+                                 row-major by call: bounds[c * n_walks + w] is walk w's
+                                 remaining_bound under call c (non-negative; INFINITY
+                                 where that call's action cannot end from there) */
+    size_t n_bounds;
+    tmpnav_step *finished;    /* plugin-owned: n_finished finished steps (finished = 1,
+                                 remaining_bound 0) of every call, call 0's first */
+    size_t n_finished;
+    size_t *finished_counts;  /* plugin-owned: n_counts = n_calls entries, how many of
+                                 finished belong to each call, in call order (summing to
+                                 n_finished) */
+    size_t n_counts;
+    uint8_t stepwise;         /* 1: answered as a family; 0: not (every count 0, every
+                                 pointer NULL): the host asks evaluate_steps() per call */
+    void *plugin_data;        /* plugin-owned, opaque: for free_step_family's bookkeeping;
+                                 the host never reads it */
+} tmpnav_step_family;
+
 /* The table returned by tmpnav_plugin_v1(): plugin-owned, static. */
 typedef struct tmpnav_plugin_table {
     uint32_t abi_major;           /* TMPNAV_ABI_MAJOR; first field in every version */
@@ -458,6 +505,23 @@ typedef struct tmpnav_plugin_table {
     int32_t (*dominance_bounds)(void *ctx, const uint8_t *state, size_t state_len,
                                 double *lo_out, double *hi_out, size_t capacity,
                                 size_t *count_out, char **error_out);
+
+    /* ABI 1.4: absent in a table of minor 0 to 3. Fill the two words with
+       TMPNAV_PLUGIN_TABLE_SIZES_1_4. */
+    uint32_t size_of_step_family; /* sizeof(tmpnav_step_family) */
+    uint32_t reserved_1_4;        /* 0 */
+    /* Optional (NULL: the host asks evaluate_steps() per call). The steps of n_calls >= 1
+       calls (host-owned array, valid during the call) of one action from one state bytes,
+       each with its request (host-owned array of n_calls, as for evaluate_steps), into
+       *family_out (host-owned, zeroed): see "What 1.4 adds" above and
+       tmpnav_step_family. */
+    int32_t (*evaluate_step_family)(void *ctx, const tmpnav_call *calls, size_t n_calls,
+                                    const tmpnav_request *requests,
+                                    tmpnav_step_family *family_out, char **error_out);
+    /* Required when evaluate_step_family is set. Release everything *family points to
+       (the walks, bounds, finished steps and counts, their values, states and motion
+       plans), not the struct itself. */
+    void (*free_step_family)(tmpnav_step_family *family);
 } tmpnav_plugin_table;
 
 /* Marks the entry point exported even when a plugin is built with -fvisibility=hidden. */
@@ -475,7 +539,8 @@ TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
    tmpnav_plugin_table, followed by the flags, the strings and the 1.0 entry points, then
    TMPNAV_PLUGIN_TABLE_SIZES_1_1 and the 1.1 entry points, then
    TMPNAV_PLUGIN_TABLE_SIZES_1_2 and the 1.2 entry points, then
-   TMPNAV_PLUGIN_TABLE_SIZES_1_3 and the 1.3 entry point. */
+   TMPNAV_PLUGIN_TABLE_SIZES_1_3 and the 1.3 entry point, then
+   TMPNAV_PLUGIN_TABLE_SIZES_1_4 and the 1.4 entry points. */
 #define TMPNAV_PLUGIN_TABLE_HEADER                                                      \
     TMPNAV_ABI_MAJOR, TMPNAV_ABI_MINOR, (uint32_t)sizeof(tmpnav_plugin_table),          \
         (uint32_t)sizeof(tmpnav_param), (uint32_t)sizeof(tmpnav_buffer),                \
@@ -494,6 +559,9 @@ TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void);
 
 /* The 1.3 size words of a table: use right after the free_step_set initialiser. */
 #define TMPNAV_PLUGIN_TABLE_SIZES_1_3 (uint32_t)sizeof(double), 0u
+
+/* The 1.4 size words of a table: use right after the dominance_bounds initialiser. */
+#define TMPNAV_PLUGIN_TABLE_SIZES_1_4 (uint32_t)sizeof(tmpnav_step_family), 0u
 
 #ifdef __cplusplus
 }

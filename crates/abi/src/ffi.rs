@@ -1,8 +1,8 @@
-//! The `#[repr(C)]` types of ABI 1.3, field for field the types of
+//! The `#[repr(C)]` types of ABI 1.4, field for field the types of
 //! `include/tmpnav_plugin.h` (a test compiles the header and compares every `sizeof` and
-//! `offsetof` with these), and in [`v1_0`], [`v1_1`] and [`v1_2`] the tables of ABI 1.0,
-//! 1.1 and 1.2, frozen, which the host still reads (a test compares each with a copy of
-//! its header).
+//! `offsetof` with these), and in [`v1_0`], [`v1_1`], [`v1_2`] and [`v1_3`] the tables of
+//! ABI 1.0, 1.1, 1.2 and 1.3, frozen, which the host still reads (a test compares each
+//! with a copy of its header).
 //!
 //! ABI 1.1 adds *alternatives*: `evaluate_alternatives` answers a call with an
 //! [`AnswerSet`], several [`Alternative`]s each with its own indirect values,
@@ -23,6 +23,13 @@
 //! `lo` and `n` numbers `hi` such that `dominates(a, b)` says yes only if `lo_a[i] <=
 //! hi_b[i]` for every `i` (and says no whenever that fails), so that a host can rule out
 //! most pairs of stored states without calling `dominates` ([`DominanceBoundsFn`]).
+//!
+//! ABI 1.4 adds *step families*: `evaluate_step_family` answers several calls of one
+//! action from one state (they differ in their arguments: the target) in one
+//! [`StepFamily`]: the steps in progress once, with one remaining bound per call for
+//! each, and per call its finished steps; what `evaluate_steps` would answer for each
+//! call, without building, copying and checking the shared steps once per call
+//! ([`EvaluateStepFamilyFn`]).
 //!
 //! Version rules (also written in the header): a host reads tables of its own major and
 //! of any minor up to its own; a table of minor `m` has exactly the size of minor `m`'s
@@ -46,13 +53,14 @@ use std::ffi::{c_char, c_void};
 pub mod v1_0;
 pub mod v1_1;
 pub mod v1_2;
+pub mod v1_3;
 
 /// Major version of the ABI. A host refuses a plugin whose major differs: a new major
 /// is a new entry symbol (`tmpnav_plugin_v2`) and may change anything.
 pub const ABI_MAJOR: u32 = 1;
 /// Minor version of the ABI. A later minor only appends fields at the end of
 /// [`PluginTable`]; a host accepts plugins whose minor is at most its own.
-pub const ABI_MINOR: u32 = 3;
+pub const ABI_MINOR: u32 = 4;
 
 /// Name of the one symbol every plugin exports: `const tmpnav_plugin_table
 /// *tmpnav_plugin_v1(void)`, returning a pointer to a static table.
@@ -295,6 +303,50 @@ pub struct StepSet {
     pub plugin_data: *mut c_void,
 }
 
+/// The answer to `evaluate_step_family` (ABI 1.4): the steps of `n_calls` calls of one
+/// action from one state, which differ only in their arguments (the target). The struct
+/// is host-owned and zeroed by the host; what it points to is plugin-owned and released
+/// by the host, exactly once, with `free_step_family(family)` (also after an error
+/// return).
+///
+/// It stands for `n_calls` answers of `evaluate_steps`: call `c`'s steps in progress are
+/// `walks` in order, each with the remaining bound `bounds[c * n_walks + w]` instead of
+/// its own `remaining_bound` (which the host does not read), and its finished steps are
+/// the `finished_counts[c]` entries of `finished` after those of the calls before it, in
+/// order. The positions of a call's steps of each kind (in progress, finished) are those
+/// `evaluate_steps` gives them.
+#[repr(C)]
+#[derive(StableAbi, Debug, Clone, Copy)]
+pub struct StepFamily {
+    /// Plugin-owned (released with `free_step_family`) array of `n_walks` steps in
+    /// progress (`finished` 0), the same for every call.
+    pub walks: *mut Step,
+    /// Number of steps in progress.
+    pub n_walks: usize,
+    /// Plugin-owned (released with the family) array of `n_bounds` doubles, row-major by
+    /// call: the remaining bound of walk `w` under call `c` at `c * n_walks + w`, by the
+    /// rules of [`Step::remaining_bound`] (non-negative, `INFINITY` where that call's
+    /// action cannot end from there).
+    pub bounds: *mut f64,
+    /// Number of bounds: `n_calls * n_walks`.
+    pub n_bounds: usize,
+    /// Plugin-owned (released with the family) array of `n_finished` finished steps
+    /// (`finished` 1, remaining bound 0) of every call, those of call 0 first.
+    pub finished: *mut Step,
+    /// Number of finished steps: the sum of `finished_counts`.
+    pub n_finished: usize,
+    /// Plugin-owned (released with the family) array of `n_counts` counts: how many of
+    /// `finished` belong to each call, in call order.
+    pub finished_counts: *mut usize,
+    /// Number of counts: `n_calls`.
+    pub n_counts: usize,
+    /// 1: answered as a family; 0: not (every count and pointer 0 or null): the host asks
+    /// `evaluate_steps` of each call instead.
+    pub stepwise: u8,
+    /// Plugin-owned, opaque: whatever `free_step_family` needs (the host never reads it).
+    pub plugin_data: *mut c_void,
+}
+
 /// `create`: build a context from parameters and the scenario text.
 pub type CreateFn = unsafe extern "C" fn(
     params: *const Param,
@@ -398,6 +450,23 @@ pub type DominanceBoundsFn = unsafe extern "C" fn(
     count_out: *mut usize,
     error_out: *mut *mut c_char,
 ) -> i32;
+/// `evaluate_step_family` (ABI 1.4): the steps of `n_calls` calls (host-owned array,
+/// `n_calls >= 1`, valid during the call) of one action from one state, each with its
+/// request (host-owned array of `n_calls`), into `*family_out` (host-owned, zeroed): see
+/// [`StepFamily`]. The host asks it only for calls of the same `action` and the same
+/// `state` bytes, each of which `evaluate_steps` has answered stepwise; the answer must be
+/// what `evaluate_steps` would answer for each call with its request.
+pub type EvaluateStepFamilyFn = unsafe extern "C" fn(
+    ctx: *mut c_void,
+    calls: *const Call,
+    n_calls: usize,
+    requests: *const Request,
+    family_out: *mut StepFamily,
+    error_out: *mut *mut c_char,
+) -> i32;
+/// `free_step_family` (ABI 1.4): release what a [`StepFamily`] points to (not the struct
+/// itself, which the host owns).
+pub type FreeStepFamilyFn = unsafe extern "C" fn(family: *mut StepFamily);
 /// `free_buffer`: release a [`Buffer`]'s data.
 pub type FreeBufferFn = unsafe extern "C" fn(data: *mut u8, len: usize);
 /// `free_error`: release an error message.
@@ -609,6 +678,26 @@ pub struct PluginTable {
             error_out: *mut *mut c_char,
         ) -> i32,
     >,
+
+    // ABI 1.4: appended, absent (read as null) in a table of minor 0 to 3.
+    /// `sizeof(tmpnav_step_family)` (1.4).
+    pub size_of_step_family: u32,
+    /// Zero (1.4); keeps the pointers below 8-byte aligned without implicit padding.
+    pub reserved_1_4: u32,
+    /// Optional (1.4; null: the host asks `evaluate_steps` per call). The steps of several
+    /// calls of one action from one state in one answer: see [`EvaluateStepFamilyFn`].
+    pub evaluate_step_family: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            calls: *const Call,
+            n_calls: usize,
+            requests: *const Request,
+            family_out: *mut StepFamily,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    /// Optional, required when `evaluate_step_family` is set (1.4).
+    pub free_step_family: Option<unsafe extern "C" fn(family: *mut StepFamily)>,
 }
 
 // SAFETY: the table is immutable after construction and holds only function pointers and
@@ -617,28 +706,29 @@ unsafe impl Sync for PluginTable {}
 
 impl PluginTable {
     /// The size fields as this build of the SDK sees them, in the order of the table.
-    pub const fn expected_sizes() -> [(&'static str, u32); 14] {
-        let v1_2 = v1_2::PluginTable::expected_sizes();
+    pub const fn expected_sizes() -> [(&'static str, u32); 15] {
+        let v1_3 = v1_3::PluginTable::expected_sizes();
         [
             ("tmpnav_plugin_table", size_u32::<PluginTable>()),
-            v1_2[1],
-            v1_2[2],
-            v1_2[3],
-            v1_2[4],
-            v1_2[5],
-            v1_2[6],
-            v1_2[7],
-            v1_2[8],
-            v1_2[9],
-            v1_2[10],
-            v1_2[11],
-            v1_2[12],
-            ("double", size_u32::<f64>()),
+            v1_3[1],
+            v1_3[2],
+            v1_3[3],
+            v1_3[4],
+            v1_3[5],
+            v1_3[6],
+            v1_3[7],
+            v1_3[8],
+            v1_3[9],
+            v1_3[10],
+            v1_3[11],
+            v1_3[12],
+            v1_3[13],
+            ("tmpnav_step_family", size_u32::<StepFamily>()),
         ]
     }
 
     /// The size fields as this table declares them, aligned with [`Self::expected_sizes`].
-    pub const fn declared_sizes(&self) -> [u32; 14] {
+    pub const fn declared_sizes(&self) -> [u32; 15] {
         [
             self.size_of_table,
             self.size_of_param,
@@ -654,10 +744,11 @@ impl PluginTable {
             self.size_of_step,
             self.size_of_step_set,
             self.size_of_bound,
+            self.size_of_step_family,
         ]
     }
 
-    /// A 1.0 table as this version's table: the 1.1, 1.2 and 1.3 entries absent, their
+    /// A 1.0 table as this version's table: the 1.1 to 1.4 entries absent, their
     /// sizes 0.
     pub const fn from_v1_0(old: &v1_0::PluginTable) -> PluginTable {
         PluginTable {
@@ -702,10 +793,14 @@ impl PluginTable {
             size_of_bound: 0,
             reserved_1_3: 0,
             dominance_bounds: None,
+            size_of_step_family: 0,
+            reserved_1_4: 0,
+            evaluate_step_family: None,
+            free_step_family: None,
         }
     }
 
-    /// A 1.1 table as this version's table: the 1.2 and 1.3 entries absent, their sizes 0.
+    /// A 1.1 table as this version's table: the 1.2 to 1.4 entries absent, their sizes 0.
     pub const fn from_v1_1(old: &v1_1::PluginTable) -> PluginTable {
         PluginTable {
             abi_major: old.abi_major,
@@ -749,10 +844,14 @@ impl PluginTable {
             size_of_bound: 0,
             reserved_1_3: 0,
             dominance_bounds: None,
+            size_of_step_family: 0,
+            reserved_1_4: 0,
+            evaluate_step_family: None,
+            free_step_family: None,
         }
     }
 
-    /// A 1.2 table as this version's table: the 1.3 entry absent, its size 0.
+    /// A 1.2 table as this version's table: the 1.3 and 1.4 entries absent, their sizes 0.
     pub const fn from_v1_2(old: &v1_2::PluginTable) -> PluginTable {
         PluginTable {
             abi_major: old.abi_major,
@@ -796,6 +895,61 @@ impl PluginTable {
             size_of_bound: 0,
             reserved_1_3: 0,
             dominance_bounds: None,
+            size_of_step_family: 0,
+            reserved_1_4: 0,
+            evaluate_step_family: None,
+            free_step_family: None,
+        }
+    }
+
+    /// A 1.3 table as this version's table: the 1.4 entries absent, their size 0.
+    pub const fn from_v1_3(old: &v1_3::PluginTable) -> PluginTable {
+        PluginTable {
+            abi_major: old.abi_major,
+            abi_minor: old.abi_minor,
+            size_of_table: old.size_of_table,
+            size_of_param: old.size_of_param,
+            size_of_buffer: old.size_of_buffer,
+            size_of_fluents: old.size_of_fluents,
+            size_of_call: old.size_of_call,
+            size_of_answer: old.size_of_answer,
+            size_of_waypoint: old.size_of_waypoint,
+            size_of_motion_plan: old.size_of_motion_plan,
+            flags: old.flags,
+            reserved: old.reserved,
+            name: old.name,
+            version: old.version,
+            description: old.description,
+            create: old.create,
+            destroy: old.destroy,
+            fluents: old.fluents,
+            initial_state: old.initial_state,
+            evaluate: old.evaluate,
+            lower_bound: old.lower_bound,
+            dominates: old.dominates,
+            state_key: old.state_key,
+            motion_plan: old.motion_plan,
+            free_buffer: old.free_buffer,
+            free_error: old.free_error,
+            free_motion_plan: old.free_motion_plan,
+            size_of_request: old.size_of_request,
+            size_of_alternative: old.size_of_alternative,
+            size_of_answer_set: old.size_of_answer_set,
+            reserved_1_1: old.reserved_1_1,
+            evaluate_alternatives: old.evaluate_alternatives,
+            free_answer_set: old.free_answer_set,
+            dominance_key: old.dominance_key,
+            size_of_step: old.size_of_step,
+            size_of_step_set: old.size_of_step_set,
+            evaluate_steps: old.evaluate_steps,
+            free_step_set: old.free_step_set,
+            size_of_bound: old.size_of_bound,
+            reserved_1_3: old.reserved_1_3,
+            dominance_bounds: old.dominance_bounds,
+            size_of_step_family: 0,
+            reserved_1_4: 0,
+            evaluate_step_family: None,
+            free_step_family: None,
         }
     }
 }

@@ -6,7 +6,9 @@
 //! abi_stable's layout check can tell. A host that called such a plugin would call
 //! `dominates` with `lower_bound`'s arguments.
 
-use crate::ffi::{Answer, AnswerSet, Buffer, Call, Fluents, MotionPlan, Param, Request, StepSet};
+use crate::ffi::{
+    Answer, AnswerSet, Buffer, Call, Fluents, MotionPlan, Param, Request, StepFamily, StepSet,
+};
 use abi_stable::StableAbi;
 use std::ffi::{c_char, c_void};
 
@@ -154,6 +156,19 @@ pub struct PluginTable {
             error_out: *mut *mut c_char,
         ) -> i32,
     >,
+    pub size_of_step_family: u32,
+    pub reserved_1_4: u32,
+    pub evaluate_step_family: Option<
+        unsafe extern "C" fn(
+            ctx: *mut c_void,
+            calls: *const Call,
+            n_calls: usize,
+            requests: *const Request,
+            family_out: *mut StepFamily,
+            error_out: *mut *mut c_char,
+        ) -> i32,
+    >,
+    pub free_step_family: Option<unsafe extern "C" fn(family: *mut StepFamily)>,
 }
 
 /// The [`crate::ffi::RustLayout`] describing the skewed table.

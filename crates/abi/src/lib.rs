@@ -27,8 +27,9 @@
 //! | `evaluate_alternatives(ctx, call, request, set)` (1.1) | no | instead of `evaluate`, when set: every outcome of the action, each a successor; again with motion plans asked for, once per navigation step of the returned plan |
 //! | `evaluate_steps(ctx, call, request, set)` (1.2) | no | before `evaluate_alternatives`, when set: the next steps of the action, each a search node (in progress or finished), or "not stepwise" for this call |
 //! | `dominance_bounds(ctx, state, lo, hi, capacity)` (1.3) | no | once per new state, when dominance pruning is on: numbers that let the host rule out most pairs of stored states without calling `dominates` |
+//! | `evaluate_step_family(ctx, calls, n, requests, family)` (1.4) | no | instead of `evaluate_steps` per call, when set: the steps of several calls of one action from one state (a walk shared by every target) in one answer, the steps in progress once |
 //! | `destroy(ctx)` | yes | once, when the planner is done with the context |
-//! | `free_buffer`, `free_error`, `free_motion_plan`, `free_answer_set` (1.1), `free_step_set` (1.2) | yes (`free_motion_plan` if `motion_plan`, `free_answer_set` if `evaluate_alternatives`, `free_step_set` if `evaluate_steps`) | for every buffer the plugin handed out, exactly once |
+//! | `free_buffer`, `free_error`, `free_motion_plan`, `free_answer_set` (1.1), `free_step_set` (1.2), `free_step_family` (1.4) | yes (`free_motion_plan` if `motion_plan`, `free_answer_set` if `evaluate_alternatives`, `free_step_set` if `evaluate_steps`, `free_step_family` if `evaluate_step_family`) | for every buffer the plugin handed out, exactly once |
 //!
 //! Every fallible entry point returns [`ffi::STATUS_OK`] or [`ffi::STATUS_ERROR`]; on
 //! error it may store a message (freed by the host with `free_error`) in `*error_out`.
@@ -65,13 +66,13 @@
 //! The entry symbol carries the major version (`tmpnav_plugin_v1`), and the table starts,
 //! in every version, with `abi_major`, `abi_minor` and `size_of_table`. The host reads
 //! those three words first and accepts the plugin only with its own major and a minor no
-//! greater than its own (this is 1.3: 1.0, 1.1, 1.2 and 1.3 plugins load); the table must
+//! greater than its own (this is 1.4: 1.0 to 1.4 plugins load); the table must
 //! then have exactly the size of its minor's table, and every struct size it declares
 //! must be ours. A later minor may only append fields to the end of the table (and add
 //! structs); the entries a shorter, older table lacks are absent. Anything else is a new
-//! major version and a new entry symbol. [`ffi::v1_0`], [`ffi::v1_1`] and [`ffi::v1_2`]
-//! keep the 1.0, 1.1 and 1.2 tables, and a test keeps the 1.0, 1.1 and 1.2 headers
-//! beside them as fixtures.
+//! major version and a new entry symbol. [`ffi::v1_0`], [`ffi::v1_1`], [`ffi::v1_2`] and
+//! [`ffi::v1_3`] keep the 1.0, 1.1, 1.2 and 1.3 tables, and a test keeps the 1.0, 1.1, 1.2
+//! and 1.3 headers beside them as fixtures.
 //!
 //! 1.1 adds *alternatives*: [`MotionCostPlugin::evaluate_alternatives`] (C:
 //! `evaluate_alternatives` and `free_answer_set`) answers a call with several outcomes
@@ -95,6 +96,13 @@
 //! the host keeps them beside its stored states and asks `dominates` only for the pairs
 //! they do not rule out. Its default, `None`, is "no bounds": every pair is asked, as
 //! under 1.2.
+//!
+//! 1.4 adds *step families*: [`MotionCostPlugin::evaluate_step_family`] (C:
+//! `evaluate_step_family` and `free_step_family`, offered when
+//! [`MotionCostPlugin::STEP_FAMILY`] is true) answers several calls of one action from
+//! one state, which differ only in their target, at once ([`StepFamily`]): the steps in
+//! progress once, with one remaining bound per call for each, and per call its finished
+//! steps. Without it (the default) the host asks `evaluate_steps` per call, as under 1.3.
 
 //! # What abi_stable does here, and what it does not
 //!
@@ -172,7 +180,7 @@ pub mod sdk;
 
 pub use sdk::{
     Alternative, Alternatives, Answer, Call, DominanceBounds, MotionCostPlugin, MotionPlan,
-    Request, Step, Waypoint,
+    Request, Step, StepFamily, Waypoint,
 };
 
 /// Path of the C header, for tools that compile C plugins against this build.

@@ -185,6 +185,24 @@ pub struct DominanceBounds {
     pub hi: Vec<f64>,
 }
 
+/// The steps of several calls of one action from one state, which differ only in their
+/// arguments (ABI 1.4, `tmpnav_step_family`; see [`MotionCostPlugin::evaluate_step_family`]):
+/// what [`MotionCostPlugin::evaluate_steps`] answers for each call, with the steps in
+/// progress, the same for every call, once.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepFamily {
+    /// The steps in progress (`finished` false), the same for every call; their own
+    /// `remaining_bound` is not sent (see `bounds`).
+    pub walks: Vec<Step>,
+    /// The remaining bound of each walk under each call, row-major by call:
+    /// `bounds[c * walks.len() + w]` (the rules of [`Step::remaining_bound`]).
+    pub bounds: Vec<f64>,
+    /// The finished steps of every call, call 0's first.
+    pub finished: Vec<Step>,
+    /// How many of `finished` belong to each call, in call order (one entry per call).
+    pub finished_counts: Vec<usize>,
+}
+
 /// A motion-cost plugin, written in safe Rust. Export it with
 /// [`export_plugin!`](crate::export_plugin).
 ///
@@ -284,6 +302,26 @@ pub trait MotionCostPlugin: Sized + Send + Sync + 'static {
         let _ = state;
         Ok(None)
     }
+    /// Whether the table offers `evaluate_step_family` (ABI 1.4). False (the default):
+    /// the entry is null and the host asks [`Self::evaluate_steps`] per call, as under
+    /// 1.3; set it when overriding [`Self::evaluate_step_family`].
+    const STEP_FAMILY: bool = false;
+    /// The steps of `calls` (at least one; the same action and the same state bytes,
+    /// differing in their arguments, each already answered stepwise by
+    /// [`Self::evaluate_steps`]), each with its request (`requests[c]` for `calls[c]`), in
+    /// one [`StepFamily`]: it must equal what `evaluate_steps` answers for each call, so
+    /// the walks in the order and with the values and states `evaluate_steps` gives them,
+    /// and each call's finished steps in their order. `None`: not answered as a family
+    /// (the host then asks `evaluate_steps` per call). Called only when
+    /// [`Self::STEP_FAMILY`] is true.
+    fn evaluate_step_family(
+        &self,
+        calls: &[Call<'_>],
+        requests: &[Request],
+    ) -> Result<Option<StepFamily>, String> {
+        let _ = (calls, requests);
+        Ok(None)
+    }
 }
 
 /// What a context pointer points to: the author's value and the C strings the table
@@ -318,6 +356,8 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         size_of_step_set: sizes[12].1,
         size_of_bound: sizes[13].1,
         reserved_1_3: 0,
+        size_of_step_family: sizes[14].1,
+        reserved_1_4: 0,
         flags: if P::THREAD_SAFE {
             ffi::FLAG_THREAD_SAFE
         } else {
@@ -345,6 +385,16 @@ pub const fn table<P: MotionCostPlugin>() -> ffi::PluginTable {
         evaluate_steps: Some(evaluate_steps::<P>),
         free_step_set: Some(free_step_set),
         dominance_bounds: Some(dominance_bounds::<P>),
+        evaluate_step_family: if P::STEP_FAMILY {
+            Some(evaluate_step_family::<P>)
+        } else {
+            None
+        },
+        free_step_family: if P::STEP_FAMILY {
+            Some(free_step_family)
+        } else {
+            None
+        },
     }
 }
 
@@ -1058,6 +1108,216 @@ unsafe extern "C" fn free_step_set(set: *mut ffi::StepSet) {
     }
     set.steps = std::ptr::null_mut();
     set.n_steps = 0;
+}
+
+/// What a [`ffi::StepFamily`] of this SDK points into: the values and states of every
+/// step in one allocation each (a family is answered per expansion of the task search),
+/// the steps, the bounds and the counts; `plugin_data` owns it, and
+/// [`free_step_family`] drops it (and each step's motion plan, allocated apart).
+struct FamilyArena {
+    /// Owned for the steps' `values` pointers (read through them, never by name).
+    _values: Box<[f64]>,
+    /// Owned for the steps' `state` pointers.
+    _states: Box<[u8]>,
+    walks: Box<[ffi::Step]>,
+    finished: Box<[ffi::Step]>,
+    bounds: Box<[f64]>,
+    counts: Box<[usize]>,
+}
+
+/// `values` as a pointer into an arena (null when empty).
+fn arena_ptr<T>(items: &mut [T]) -> *mut T {
+    if items.is_empty() {
+        std::ptr::null_mut()
+    } else {
+        items.as_mut_ptr()
+    }
+}
+
+/// The arena of a family: every step's values and state copied into two buffers, the
+/// steps pointing into them.
+fn family_arena(family: StepFamily) -> Box<FamilyArena> {
+    let all = || family.walks.iter().chain(&family.finished);
+    let mut values: Box<[f64]> = all().flat_map(|s| s.values.iter().copied()).collect();
+    let mut states: Box<[u8]> = all().flat_map(|s| s.state.iter().copied()).collect();
+    let (mut v, mut b) = (0, 0);
+    let mut convert = |s: Step, finished: bool| {
+        let (n_values, len) = (s.values.len(), s.state.len());
+        let step = ffi::Step {
+            outcome: ffi::Alternative {
+                values: arena_ptr(&mut values[v..v + n_values]),
+                n_values,
+                state: ffi::Buffer {
+                    data: arena_ptr(&mut states[b..b + len]),
+                    len,
+                },
+                motion_plan: s
+                    .motion_plan
+                    .map_or_else(empty_motion_plan, into_ffi_motion_plan),
+                feasible: u8::from(s.feasible),
+            },
+            remaining_bound: if finished { 0.0 } else { s.remaining_bound },
+            finished: u8::from(finished),
+        };
+        v += n_values;
+        b += len;
+        step
+    };
+    let walks: Box<[ffi::Step]> = family
+        .walks
+        .into_iter()
+        .map(|s| convert(s, false))
+        .collect();
+    let finished: Box<[ffi::Step]> = family
+        .finished
+        .into_iter()
+        .map(|s| convert(s, true))
+        .collect();
+    Box::new(FamilyArena {
+        _values: values,
+        _states: states,
+        walks,
+        finished,
+        bounds: family.bounds.into_boxed_slice(),
+        counts: family.finished_counts.into_boxed_slice(),
+    })
+}
+
+unsafe extern "C" fn evaluate_step_family<P: MotionCostPlugin>(
+    ctx: *mut c_void,
+    calls: *const ffi::Call,
+    n_calls: usize,
+    requests: *const ffi::Request,
+    family_out: *mut ffi::StepFamily,
+    error_out: *mut *mut c_char,
+) -> i32 {
+    guard(error_out, || {
+        // SAFETY: the host passes a live context.
+        let context = unsafe { context::<P>(ctx)? };
+        if family_out.is_null() {
+            return Err("the host passed a null step family".to_owned());
+        }
+        if n_calls == 0 || calls.is_null() || requests.is_null() {
+            return Err(format!(
+                "the host passed {n_calls} calls (null calls or requests, or none)"
+            ));
+        }
+        // SAFETY: `n_calls` calls and requests valid during the call (ABI contract).
+        let (raw_calls, raw_requests) = unsafe {
+            (
+                std::slice::from_raw_parts(calls, n_calls),
+                std::slice::from_raw_parts(requests, n_calls),
+            )
+        };
+        let requests = raw_requests
+            .iter()
+            // SAFETY: each request is valid during the call.
+            .map(|r| unsafe { request_arg(r) })
+            .collect::<Result<Vec<_>, _>>()?;
+        // The calls' strings, decoded once each (the pointers are valid during the call).
+        let mut decoded = Vec::with_capacity(n_calls);
+        for raw in raw_calls {
+            // SAFETY: the pointers inside a call are valid for the call (ABI contract).
+            decoded.push(unsafe {
+                (
+                    str_arg(raw.action, "action name")?,
+                    str_array(raw.args, raw.n_args, "argument")?,
+                    str_array(raw.trigger_args, raw.n_trigger_args, "trigger argument")?,
+                    byte_arg(raw.state, raw.state_len, "state")?,
+                    raw.is_heuristic != 0,
+                )
+            });
+        }
+        let calls: Vec<Call<'_>> = decoded
+            .iter()
+            .map(|(action, args, trigger_args, state, is_heuristic)| Call {
+                action,
+                args,
+                trigger_args,
+                state,
+                is_heuristic: *is_heuristic,
+            })
+            .collect();
+        let Some(family) = context.plugin.evaluate_step_family(&calls, &requests)? else {
+            return write_out(
+                family_out,
+                ffi::StepFamily {
+                    walks: std::ptr::null_mut(),
+                    n_walks: 0,
+                    bounds: std::ptr::null_mut(),
+                    n_bounds: 0,
+                    finished: std::ptr::null_mut(),
+                    n_finished: 0,
+                    finished_counts: std::ptr::null_mut(),
+                    n_counts: 0,
+                    stepwise: 0,
+                    plugin_data: std::ptr::null_mut(),
+                },
+                "step family",
+            );
+        };
+        let n_indirect = context.indirect.len();
+        if let Some(bad) = family
+            .walks
+            .iter()
+            .chain(&family.finished)
+            .find(|s| s.values.len() != n_indirect)
+        {
+            return Err(format!(
+                "evaluate_step_family returned a step of {} values for {n_indirect} indirect fluents",
+                bad.values.len()
+            ));
+        }
+        let mut arena = family_arena(family);
+        let out = ffi::StepFamily {
+            walks: arena_ptr(&mut arena.walks),
+            n_walks: arena.walks.len(),
+            bounds: arena_ptr(&mut arena.bounds),
+            n_bounds: arena.bounds.len(),
+            finished: arena_ptr(&mut arena.finished),
+            n_finished: arena.finished.len(),
+            finished_counts: arena_ptr(&mut arena.counts),
+            n_counts: arena.counts.len(),
+            stepwise: 1,
+            plugin_data: Box::into_raw(arena).cast::<c_void>(),
+        };
+        if let Err(e) = write_out(family_out, out, "step family") {
+            // SAFETY: the arena was just leaked into `out.plugin_data`; reclaimed once.
+            drop(unsafe { Box::from_raw(out.plugin_data.cast::<FamilyArena>()) });
+            return Err(e);
+        }
+        Ok(())
+    })
+}
+
+unsafe extern "C" fn free_step_family(family: *mut ffi::StepFamily) {
+    if family.is_null() {
+        return;
+    }
+    // SAFETY: the host passes back the family `evaluate_step_family` filled, exactly once.
+    let family = unsafe { &mut *family };
+    if family.plugin_data.is_null() {
+        return;
+    }
+    // SAFETY: from `Box::into_raw` in `evaluate_step_family`, released once here.
+    let mut arena = unsafe { Box::from_raw(family.plugin_data.cast::<FamilyArena>()) };
+    for step in arena.walks.iter_mut().chain(arena.finished.iter_mut()) {
+        // SAFETY: from `into_ffi_motion_plan` (or empty), released once here.
+        unsafe { free_motion_plan(&mut step.outcome.motion_plan) };
+    }
+    drop(arena);
+    *family = ffi::StepFamily {
+        walks: std::ptr::null_mut(),
+        n_walks: 0,
+        bounds: std::ptr::null_mut(),
+        n_bounds: 0,
+        finished: std::ptr::null_mut(),
+        n_finished: 0,
+        finished_counts: std::ptr::null_mut(),
+        n_counts: 0,
+        stepwise: 0,
+        plugin_data: std::ptr::null_mut(),
+    };
 }
 
 unsafe extern "C" fn free_buffer(data: *mut u8, len: usize) {

@@ -6,7 +6,9 @@
 //! written) with the frozen 1.1 table `ffi::v1_1`, whose fields are the first of 1.2's;
 //! and the copy of the 1.2 header (`tests/fixtures/tmpnav_plugin_1_2.h`, taken before 1.3
 //! was written) with the frozen 1.2 table `ffi::v1_2`, whose fields are the first of
-//! 1.3's.
+//! 1.3's; and the copy of the 1.3 header (`tests/fixtures/tmpnav_plugin_1_3.h`, taken
+//! before 1.4 was written) with the frozen 1.3 table `ffi::v1_3`, whose fields are the
+//! first of 1.4's.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::mem::{offset_of, size_of};
@@ -156,7 +158,11 @@ fn layout_facts() -> Vec<(String, usize)> {
             free_step_set,
             size_of_bound,
             reserved_1_3,
-            dominance_bounds
+            dominance_bounds,
+            size_of_step_family,
+            reserved_1_4,
+            evaluate_step_family,
+            free_step_family
         ]
     );
     sized!(
@@ -190,6 +196,22 @@ fn layout_facts() -> Vec<(String, usize)> {
         ffi::StepSet,
         [steps, n_steps, stepwise, plugin_data]
     );
+    sized!(
+        "tmpnav_step_family",
+        ffi::StepFamily,
+        [
+            walks,
+            n_walks,
+            bounds,
+            n_bounds,
+            finished,
+            n_finished,
+            finished_counts,
+            n_counts,
+            stepwise,
+            plugin_data
+        ]
+    );
     facts
 }
 
@@ -219,6 +241,77 @@ const STRUCTS_1_0: [&str; 7] = [
     "tmpnav_waypoint",
     "tmpnav_motion_plan",
 ];
+
+/// `(C expression, Rust value)` for every size and offset of the 1.3 table, and of the
+/// structs 1.3 declares (unchanged in 1.4, so compared with the current Rust types).
+fn layout_facts_1_3() -> Vec<(String, usize)> {
+    let mut facts = Vec::new();
+    macro_rules! table {
+        ([$($field:ident),* $(,)?]) => {
+            facts.push((
+                "sizeof(tmpnav_plugin_table)".to_owned(),
+                size_of::<ffi::v1_3::PluginTable>(),
+            ));
+            $(facts.push((
+                format!("offsetof(tmpnav_plugin_table, {})", stringify!($field)),
+                offset_of!(ffi::v1_3::PluginTable, $field),
+            ));)*
+        };
+    }
+    table!([
+        abi_major,
+        abi_minor,
+        size_of_table,
+        size_of_param,
+        size_of_buffer,
+        size_of_fluents,
+        size_of_call,
+        size_of_answer,
+        size_of_waypoint,
+        size_of_motion_plan,
+        flags,
+        reserved,
+        name,
+        version,
+        description,
+        create,
+        destroy,
+        fluents,
+        initial_state,
+        evaluate,
+        lower_bound,
+        dominates,
+        state_key,
+        motion_plan,
+        free_buffer,
+        free_error,
+        free_motion_plan,
+        size_of_request,
+        size_of_alternative,
+        size_of_answer_set,
+        reserved_1_1,
+        evaluate_alternatives,
+        free_answer_set,
+        dominance_key,
+        size_of_step,
+        size_of_step_set,
+        evaluate_steps,
+        free_step_set,
+        size_of_bound,
+        reserved_1_3,
+        dominance_bounds
+    ]);
+    let mut structs = STRUCTS_1_0.to_vec();
+    structs.extend([
+        "tmpnav_request",
+        "tmpnav_alternative",
+        "tmpnav_answer_set",
+        "tmpnav_step",
+        "tmpnav_step_set",
+    ]);
+    facts.extend(struct_facts(&structs));
+    facts
+}
 
 /// `(C expression, Rust value)` for every size and offset of the 1.2 table, and of the
 /// structs 1.2 declares (unchanged in 1.3, so compared with the current Rust types).
@@ -526,9 +619,88 @@ fn the_1_2_header_says_minor_2_and_fills_the_1_2_sizes() {
 }
 
 #[test]
-fn the_1_3_table_starts_with_the_1_2_table() {
+fn the_1_3_header_matches_the_frozen_1_3_table_and_the_unchanged_structs() {
+    let scratch = scratch_dir("layout-1.3");
+    let include = include_dir_old(&scratch, "1_3");
+    let facts = layout_facts_1_3();
+    // The table (41 fields) and all twelve 1.3 structs, each with its size and every field.
+    assert_eq!(
+        facts.len(),
+        42 + 3 + 3 + 4 + 9 + 5 + 4 + 4 + 6 + 6 + 6 + 4 + 5
+    );
+    let wrong = mismatches(&include, &facts, "probe-1.3");
+    assert!(wrong.is_empty(), "1.3 layout mismatches:\n{wrong:#?}");
+    std::fs::remove_dir_all(scratch).ok();
+}
+
+#[test]
+fn the_1_3_header_says_minor_3_and_fills_the_1_3_sizes() {
+    let scratch = scratch_dir("macro-1.3");
+    let include = include_dir_old(&scratch, "1_3");
+    let exe = scratch.join("probe");
+    let source = "#include <stdio.h>\n#include \"tmpnav_plugin.h\"\n\
+        static const tmpnav_plugin_table table = { TMPNAV_PLUGIN_TABLE_HEADER, 0u, 0u,\n\
+        \"probe\", \"0\", \"probe\", NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL,\n\
+        NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL, NULL,\n\
+        TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_3, NULL };\n\
+        int main(void) {\n\
+        printf(\"%u %u %u %u %u %u %u %u %u %u %u %u %u %u %u\\n\", table.abi_minor,\n\
+        table.size_of_table, table.size_of_param,\n\
+        table.size_of_buffer, table.size_of_fluents, table.size_of_call,\n\
+        table.size_of_answer, table.size_of_waypoint, table.size_of_motion_plan,\n\
+        table.size_of_request, table.size_of_alternative, table.size_of_answer_set,\n\
+        table.size_of_step, table.size_of_step_set, table.size_of_bound);\n\
+        return 0;\n}\n";
+    compile_with(&include, source, &exe, &[]).unwrap();
+    let output = String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap();
+    let mut expected = vec![ffi::v1_3::ABI_MINOR.to_string()];
+    expected.extend(
+        ffi::v1_3::PluginTable::expected_sizes()
+            .iter()
+            .map(|(_, size)| size.to_string()),
+    );
+    assert_eq!(output.trim(), expected.join(" "));
+    std::fs::remove_dir_all(scratch).ok();
+}
+
+#[test]
+fn the_1_4_table_starts_with_the_1_3_table() {
     use ffi::PluginTable as New;
+    use ffi::v1_3::PluginTable as Old;
+    assert!(size_of::<New>() > size_of::<Old>());
+    assert_eq!(offset_of!(New, size_of_step_family), size_of::<Old>());
+    for (old, new) in [
+        (offset_of!(Old, abi_major), offset_of!(New, abi_major)),
+        (
+            offset_of!(Old, size_of_table),
+            offset_of!(New, size_of_table),
+        ),
+        (offset_of!(Old, evaluate), offset_of!(New, evaluate)),
+        (
+            offset_of!(Old, evaluate_steps),
+            offset_of!(New, evaluate_steps),
+        ),
+        (
+            offset_of!(Old, size_of_bound),
+            offset_of!(New, size_of_bound),
+        ),
+        (
+            offset_of!(Old, dominance_bounds),
+            offset_of!(New, dominance_bounds),
+        ),
+    ] {
+        assert_eq!(old, new);
+    }
+    let sizes_1_3 = Old::expected_sizes();
+    let sizes_1_4 = New::expected_sizes();
+    assert_eq!(sizes_1_3[1..], sizes_1_4[1..14]);
+    assert_ne!(sizes_1_3[0], sizes_1_4[0]);
+}
+
+#[test]
+fn the_1_3_table_starts_with_the_1_2_table() {
     use ffi::v1_2::PluginTable as Old;
+    use ffi::v1_3::PluginTable as New;
     assert!(size_of::<New>() > size_of::<Old>());
     assert_eq!(offset_of!(New, size_of_bound), size_of::<Old>());
     for (old, new) in [
@@ -676,15 +848,17 @@ fn the_table_header_macro_fills_the_sizes_the_rust_side_expects() {
         static const tmpnav_plugin_table table = { TMPNAV_PLUGIN_TABLE_HEADER, 0u, 0u,\n\
         \"probe\", \"0\", \"probe\", NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL,\n\
         NULL, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_1, NULL, NULL, NULL,\n\
-        TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_3, NULL };\n\
+        TMPNAV_PLUGIN_TABLE_SIZES_1_2, NULL, NULL, TMPNAV_PLUGIN_TABLE_SIZES_1_3, NULL,\n\
+        TMPNAV_PLUGIN_TABLE_SIZES_1_4, NULL, NULL };\n\
         int main(void) {\n\
-        printf(\"%u %u %u %u %u %u %u %u %u %u %u %u %u %u %u %u\\n\",\n\
+        printf(\"%u %u %u %u %u %u %u %u %u %u %u %u %u %u %u %u %u %u\\n\",\n\
         table.size_of_table, table.size_of_param,\n\
         table.size_of_buffer, table.size_of_fluents, table.size_of_call,\n\
         table.size_of_answer, table.size_of_waypoint, table.size_of_motion_plan,\n\
         table.size_of_request, table.size_of_alternative, table.size_of_answer_set,\n\
         table.size_of_step, table.size_of_step_set, table.size_of_bound,\n\
-        table.reserved_1_1, table.reserved_1_3);\n\
+        table.size_of_step_family, table.reserved_1_1, table.reserved_1_3,\n\
+        table.reserved_1_4);\n\
         return 0;\n}\n";
     compile(source, &exe, &[]).unwrap();
     let output = String::from_utf8(Command::new(&exe).output().unwrap().stdout).unwrap();
@@ -692,8 +866,7 @@ fn the_table_header_macro_fills_the_sizes_the_rust_side_expects() {
         .iter()
         .map(|(_, size)| size.to_string())
         .collect();
-    expected.push("0".to_owned());
-    expected.push("0".to_owned());
+    expected.extend(["0", "0", "0"].map(str::to_owned));
     assert_eq!(output.trim(), expected.join(" "));
     std::fs::remove_dir_all(dir).ok();
 }

@@ -175,6 +175,92 @@ pub struct Step {
     pub finished: bool,
 }
 
+/// The steps of several calls of one action from one state that differ only in their
+/// arguments (the target), answered at once ([`Attachment::evaluate_step_family`], ABI
+/// 1.4): what [`Attachment::evaluate_steps`] answers for each call, the steps in progress
+/// (the same for every call) once.
+///
+/// Call `c`'s steps in progress are `walks` in order, with the remaining bound
+/// [`StepFamily::bound`]`(c, w)` for walk `w` (the walks' own `remaining_bound` is not
+/// read); its finished steps are [`StepFamily::finished_of`]`(c)`, in order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepFamily {
+    /// The steps in progress (`finished` false), the same for every call.
+    pub walks: Vec<Step>,
+    /// The remaining bound of each walk under each call, row-major by call
+    /// (`bounds[c * walks.len() + w]`), by the rules of [`Step::remaining_bound`].
+    pub bounds: Vec<f64>,
+    /// The finished steps of every call, call 0's first.
+    pub finished: Vec<Step>,
+    /// How many of `finished` belong to each call, in call order (one per call).
+    pub finished_counts: Vec<usize>,
+}
+
+impl StepFamily {
+    /// The remaining bound of walk `walk` under call `call` (∞ when out of range, which
+    /// [`StepFamily::check`] refuses before the search reads it).
+    pub fn bound(&self, call: usize, walk: usize) -> f64 {
+        self.bounds
+            .get(call * self.walks.len() + walk)
+            .copied()
+            .unwrap_or(f64::INFINITY)
+    }
+
+    /// The finished steps of call `call` (empty when out of range).
+    pub fn finished_of(&self, call: usize) -> &[Step] {
+        let start: usize = self.finished_counts.iter().take(call).sum();
+        let n = self.finished_counts.get(call).copied().unwrap_or(0);
+        self.finished.get(start..start + n).unwrap_or(&[])
+    }
+
+    /// Whether the lengths fit `calls` calls: one count per call, the counts summing to
+    /// the finished steps, one bound per call and walk, every walk unfinished and every
+    /// finished step finished. The error says which does not.
+    pub fn check(&self, calls: usize) -> Result<(), String> {
+        if self.finished_counts.len() != calls {
+            return Err(format!(
+                "{} finished counts for {calls} calls (one per call)",
+                self.finished_counts.len()
+            ));
+        }
+        let total = self
+            .finished_counts
+            .iter()
+            .try_fold(0usize, |a, &n| a.checked_add(n));
+        if total != Some(self.finished.len()) {
+            return Err(format!(
+                "finished counts summing to {} for {} finished steps",
+                total.map_or("more than usize::MAX".to_owned(), |t| t.to_string()),
+                self.finished.len()
+            ));
+        }
+        if Some(self.bounds.len()) != calls.checked_mul(self.walks.len()) {
+            return Err(format!(
+                "{} remaining bounds for {calls} calls and {} steps in progress (one per call and step)",
+                self.bounds.len(),
+                self.walks.len()
+            ));
+        }
+        if let Some(w) = self.walks.iter().position(|s| s.finished) {
+            return Err(format!("step in progress {w} is marked finished"));
+        }
+        if let Some(f) = self.finished.iter().position(|s| !s.finished) {
+            return Err(format!("finished step {f} is not marked finished"));
+        }
+        Ok(())
+    }
+}
+
+/// The answer of [`Attachment::evaluate_step_family`]: one shared answer, or each call's
+/// own.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FamilySteps {
+    /// One answer for every call (ABI 1.4's `evaluate_step_family`).
+    Shared(StepFamily),
+    /// Each call's [`Attachment::evaluate_steps`] answer, in call order (the default).
+    PerCall(Vec<Option<Vec<Step>>>),
+}
+
 /// Numbers that bound [`Attachment::dominates`] from outside
 /// ([`Attachment::dominance_bounds`], ABI 1.3): `lo` and `hi` have the same length `n`.
 ///
@@ -342,6 +428,26 @@ pub trait Attachment: Send + Sync {
         _request: &Request,
     ) -> Result<Option<Vec<Step>>, AttachmentError> {
         Ok(None)
+    }
+
+    /// The steps of `calls` at once (ABI 1.4), each call with its request (`requests[c]`
+    /// for `calls[c]`). The planner asks it only for calls of the same action and the same
+    /// state (the calls of one walk's family, which differ in their target), each of which
+    /// [`Attachment::evaluate_steps`] answered stepwise before. A
+    /// [`FamilySteps::Shared`] answer must equal what `evaluate_steps` answers for each
+    /// call (see [`StepFamily`]). By default each call's `evaluate_steps`
+    /// ([`FamilySteps::PerCall`]), which the planner checks as it checks separate calls.
+    fn evaluate_step_family(
+        &self,
+        calls: &[Call<'_>],
+        requests: &[Request],
+    ) -> Result<FamilySteps, AttachmentError> {
+        calls
+            .iter()
+            .zip(requests)
+            .map(|(call, request)| self.evaluate_steps(call, request))
+            .collect::<Result<Vec<_>, _>>()
+            .map(FamilySteps::PerCall)
     }
 
     /// Whether calls may be made concurrently from several threads.

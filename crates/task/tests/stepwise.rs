@@ -14,7 +14,8 @@ use common::{Office, Rng, domain_path};
 use std::collections::{BinaryHeap, HashMap};
 use std::sync::Arc;
 use tmpnav_task::attachment::{
-    Answer, Attachment, AttachmentError, AttachmentState, Call, DominanceBounds, Request, Step,
+    Answer, Attachment, AttachmentError, AttachmentState, Call, DominanceBounds, FamilySteps,
+    Request, Step, StepFamily,
 };
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::search::{Options, Outcome, Plan, SearchKind};
@@ -117,6 +118,11 @@ struct Lantern {
     /// The least edge length, for the remaining bound (one more edge at least, unless at
     /// the target).
     shortest: f64,
+    /// Whether `evaluate_step_family` answers shared families (ABI 1.4), written here from
+    /// the graph, not from `evaluate_steps`; else the trait's default (per call).
+    family: bool,
+    /// A fault the shared family answers carry (0: none; see [`Lantern::break_family`]).
+    family_fault: u8,
 }
 
 impl Lantern {
@@ -138,6 +144,27 @@ impl Lantern {
             bounds: false,
             log: std::sync::Mutex::new(Vec::new()),
             shortest,
+            family: false,
+            family_fault: 0,
+        }
+    }
+
+    /// Spoil a shared family answer by `fault`: 1 one finished count too few, 2 a NaN
+    /// remaining bound for the last call, 3 an infinite value on a walk, 4 a walk marked
+    /// finished.
+    fn break_family(family: &mut StepFamily, fault: u8) {
+        match fault {
+            1 => {
+                family.finished_counts.pop();
+            }
+            2 => {
+                if let Some(last) = family.bounds.last_mut() {
+                    *last = f64::NAN;
+                }
+            }
+            3 => family.walks[0].values[0] = f64::INFINITY,
+            4 => family.walks[0].finished = true,
+            _ => {}
         }
     }
 
@@ -206,6 +233,72 @@ impl Attachment for Lantern {
             });
         }
         Ok(Some(steps))
+    }
+    fn evaluate_step_family(
+        &self,
+        calls: &[Call<'_>],
+        requests: &[Request],
+    ) -> Result<FamilySteps, AttachmentError> {
+        if !self.family {
+            // The trait's default: each call's `evaluate_steps`.
+            return calls
+                .iter()
+                .zip(requests)
+                .map(|(call, request)| self.evaluate_steps(call, request))
+                .collect::<Result<Vec<_>, _>>()
+                .map(FamilySteps::PerCall);
+        }
+        let state = calls[0].state;
+        let mut log = self.log.lock().unwrap();
+        for (call, request) in calls.iter().zip(requests) {
+            assert_eq!(request.cost_weights, [1.0, 0.0]);
+            assert_eq!(call.state, state, "a family shares one state");
+            log.push((call.state.to_vec(), call.trigger_args[1].to_owned()));
+        }
+        drop(log);
+        let (node, fatigue, so_far) = decode(state);
+        let cost = so_far.unwrap_or(0.0);
+        let targets: Vec<usize> = calls
+            .iter()
+            .map(|c| self.region(c.trigger_args[1]))
+            .collect();
+        let walks: Vec<Step> = self.graph.out[node]
+            .iter()
+            .map(|&(v, length)| {
+                let (c, after) = self.graph.drive(length, fatigue, v);
+                Step {
+                    feasible: true,
+                    values: vec![cost + c, 0.0],
+                    state: encode(v, after, Some(cost + c)),
+                    motion_plan: None,
+                    remaining_bound: f64::NAN, // not read: `bounds` has one per call
+                    finished: false,
+                }
+            })
+            .collect();
+        let mut family = StepFamily::default();
+        for &to in &targets {
+            for &(v, _) in &self.graph.out[node] {
+                family
+                    .bounds
+                    .push(if v == to { 0.0 } else { self.shortest });
+            }
+            let ends = so_far.is_some() && node == to;
+            family.finished_counts.push(usize::from(ends));
+            if ends {
+                family.finished.push(Step {
+                    feasible: true,
+                    values: vec![cost, fatigue as f64],
+                    state: encode(node, fatigue, None),
+                    motion_plan: None,
+                    remaining_bound: 0.0,
+                    finished: true,
+                });
+            }
+        }
+        family.walks = walks;
+        Lantern::break_family(&mut family, self.family_fault);
+        Ok(FamilySteps::Shared(family))
     }
     fn lower_bound(
         &self,
@@ -562,4 +655,134 @@ fn dominance_bounds_change_no_expansion_only_the_dominates_calls() {
         ruled_out > 1000 && saved > 1000,
         "{ruled_out} ruled out, {saved} calls saved"
     );
+}
+
+/// The office problem with every trigger `(triggered a b)` initialised to 0: then the
+/// walks of one start towards every target share one family (an undefined trigger makes
+/// each operator a family of its own, `stepwise.rs`' `shared_mid`).
+fn with_triggers(office: &Office) -> String {
+    let mut inits = String::new();
+    for a in &office.names {
+        for b in &office.names {
+            inits.push_str(&format!("    (= (triggered {a} {b}) 0)\n"));
+        }
+    }
+    office
+        .problem(false)
+        .replacen("(:init ", &format!("(:init\n{inits}    "), 1)
+}
+
+#[test]
+fn family_answers_change_no_expansion_only_the_calls() {
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    let mut shared_calls = 0;
+    for seed in 0..6u64 {
+        let mut att = Lantern::new(seed, 2 + (seed as usize % 2));
+        let (domain, problem) = common::parse_checked(&domain_text, &with_triggers(&att.office));
+        for search in [
+            SearchKind::AStar,
+            SearchKind::WeightedAStar,
+            SearchKind::Greedy,
+        ] {
+            // (shared answers offered, family calls asked)
+            let mut run = |family: bool, family_steps: bool| {
+                att.family = family;
+                att.log.lock().unwrap().clear();
+                let options = Options {
+                    search,
+                    heuristic: HeuristicKind::LmCut,
+                    threads: 1,
+                    family_steps,
+                    ..Options::default()
+                };
+                let (_, result) =
+                    tmpnav_task::solve(&domain, &problem, Some(&att), &options).unwrap();
+                let Outcome::Solved { plan, .. } = result.outcome else {
+                    panic!("seed {seed} {search:?}: not solved");
+                };
+                let log = std::mem::take(&mut *att.log.lock().unwrap());
+                (plan, result.stats, log)
+            };
+            let (plan, with, log) = run(true, true);
+            assert!(
+                with.family_calls > 0,
+                "seed {seed} {search:?}: families asked"
+            );
+            assert!(
+                with.family_answers > with.family_calls,
+                "seed {seed} {search:?}: {} answers in {} families, of one target each",
+                with.family_answers,
+                with.family_calls
+            );
+            shared_calls += with.family_calls;
+            for (plan_b, without, log_b) in [run(true, false), run(false, true)] {
+                let what = format!("seed {seed} {search:?}");
+                assert_eq!(without.family_calls, 0, "{what}");
+                let first = log.iter().zip(&log_b).position(|(a, b)| a != b);
+                assert!(
+                    log == log_b,
+                    "{what}: the steps asked differ ({} and {}, first at {first:?})",
+                    log.len(),
+                    log_b.len()
+                );
+                assert_eq!(
+                    (with.expanded, with.generated, with.pruned_dominated),
+                    (
+                        without.expanded,
+                        without.generated,
+                        without.pruned_dominated
+                    ),
+                    "{what}"
+                );
+                assert_eq!(
+                    (with.superseded, with.in_progress_nodes, with.step_calls),
+                    (
+                        without.superseded,
+                        without.in_progress_nodes,
+                        without.step_calls
+                    ),
+                    "{what}"
+                );
+                assert_eq!(plan.metric.to_bits(), plan_b.metric.to_bits(), "{what}");
+                let ops = |p: &Plan| p.steps.iter().map(|s| s.op).collect::<Vec<_>>();
+                assert_eq!(ops(&plan), ops(&plan_b), "{what}");
+                let walks = |p: &Plan| {
+                    p.steps
+                        .iter()
+                        .map(|s| s.steps.iter().map(|t| t.index).collect::<Vec<_>>())
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(walks(&plan), walks(&plan_b), "{what}");
+            }
+        }
+    }
+    assert!(shared_calls > 100, "{shared_calls} shared family answers");
+}
+
+#[test]
+fn bad_family_answers_are_refused_naming_the_action() {
+    let domain_text = std::fs::read_to_string(domain_path("office_attachment.pddl")).unwrap();
+    for (fault, expected) in [
+        (1, "finished counts for"),
+        (2, "a remaining bound of NaN"),
+        (3, "non-finite values"),
+        (4, "is marked finished"),
+    ] {
+        let mut att = Lantern::new(1, 2);
+        att.family = true;
+        att.family_fault = fault;
+        let (domain, problem) = common::parse_checked(&domain_text, &with_triggers(&att.office));
+        let options = Options {
+            threads: 1,
+            ..Options::default()
+        };
+        let error = tmpnav_task::solve(&domain, &problem, Some(&att), &options)
+            .err()
+            .unwrap_or_else(|| panic!("fault {fault}: accepted"))
+            .to_string();
+        assert!(
+            error.contains("lantern") && error.contains("goto_region") && error.contains(expected),
+            "fault {fault}: {error}"
+        );
+    }
 }

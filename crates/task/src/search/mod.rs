@@ -195,6 +195,13 @@ pub struct Options {
     /// the `dominates` calls they rule out (default true). Off, every pair is asked: the
     /// same nodes are pruned and expanded, only more slowly (a test compares both).
     pub dominance_bounds: bool,
+    /// Ask the steps of a walk's family (the stepwise operators of one action from one
+    /// start, towards every target) in one
+    /// [`crate::attachment::Attachment::evaluate_step_family`] call per expansion (default
+    /// true), instead of one [`crate::attachment::Attachment::evaluate_steps`] call per
+    /// member. The same nodes are expanded and the same plan found either way (a test
+    /// compares both); only the calls differ.
+    pub family_steps: bool,
 }
 
 /// The function behind a [`PlanHook`].
@@ -224,6 +231,7 @@ impl Default for Options {
             exploration: Some(0),
             step_slack: 0.0,
             dominance_bounds: true,
+            family_steps: true,
         }
     }
 }
@@ -345,8 +353,17 @@ pub struct Stats {
     pub max_alternatives: u64,
     /// `alternatives_per_call[n]`: how many calls answered `n` feasible alternatives.
     pub alternatives_per_call: Vec<u64>,
-    /// Calls of [`crate::attachment::Attachment::evaluate_steps`] that answered stepwise.
+    /// Calls of [`crate::attachment::Attachment::evaluate_steps`] that answered stepwise,
+    /// counting each call a shared family answer stands for (so the same with and without
+    /// [`Options::family_steps`]).
     pub step_calls: u64,
+    /// Shared answers of [`crate::attachment::Attachment::evaluate_step_family`] (ABI
+    /// 1.4): each one call into the attachment standing for one `evaluate_steps` call per
+    /// member of the family (counted in `step_calls`).
+    pub family_calls: u64,
+    /// The `evaluate_steps` answers the shared family answers stood for (counted in
+    /// `step_calls` too): one per member of each.
+    pub family_answers: u64,
     /// In-progress nodes of stepwise actions created (not counted in `generated`'s
     /// successors of whole actions, but in `generated`).
     pub in_progress_nodes: u64,
@@ -432,7 +449,7 @@ pub enum SearchError {
     },
     /// The attachment answered a step of a stepwise action wrongly.
     #[error(
-        "attachment `{attachment}` answered `{action}` stepwise (evaluate_steps) with {message}"
+        "attachment `{attachment}` answered `{action}` stepwise (evaluate_steps, or evaluate_step_family for its family) with {message}"
     )]
     BadStep {
         /// Attachment name.

@@ -17,10 +17,16 @@
 //!
 //! **Walks shared by the targets of one start.** The stepwise operators of one action
 //! applied at one node whose mid states agree but for their own trigger (`goto_region`
-//! from one region towards every region) form a *family*: one walk serves them all. Each
-//! member is asked for its steps from the walk's state; the steps in progress must agree
-//! (checked), each member's finished steps end the action as that member, and a walk's `h`
-//! is the least over the members of their remaining bound plus `h` after them.
+//! from one region towards every region) form a *family*: one walk serves them all. The
+//! members are asked for their steps from the walk's state in one
+//! [`Attachment::evaluate_step_family`] call ([`super::Options::family_steps`]; ABI 1.4):
+//! an attachment that answers it shares the steps in progress among the members by
+//! construction (one list, one remaining bound per member for each), and one that does
+//! not answers each member's [`Attachment::evaluate_steps`], whose steps in progress must
+//! agree (checked). Each member's finished steps end the action as that member, and a
+//! walk's `h` is the least over the members of their remaining bound plus `h` after them.
+//! The first steps from the action's start are asked per operator (when the operator is
+//! applied, before its family is known).
 //!
 //! **Walks shared across starts.** Operators of one action whose end is the same (the
 //! same duration, end and over-all conditions, and end effects, once the reset of each
@@ -56,13 +62,22 @@ use super::driver::Search;
 use super::expansion::Applied;
 use super::registry::{Direction, Member, NODE_OVERHEAD, Node, Progress};
 use super::{SearchError, StepTaken};
-use crate::attachment::{AttachmentState, Call, Request, Step};
+use crate::attachment::{AttachmentState, Call, FamilySteps, Request, Step, StepFamily};
 use crate::task::{OpId, State, Task};
 use std::sync::Arc;
 
 /// The operators of one family started at a node: the state and key tag their walks are
 /// stored under, each member with its first steps, and the first member's application.
 type Family<'s> = (State, Vec<u8>, Vec<(Member, Vec<Step>)>, Applied<'s>);
+
+/// The steps a family's members answered from one state.
+pub(super) enum Answered {
+    /// Each member's own steps (one list per member, in member order), whose steps in
+    /// progress must agree.
+    PerMember(Vec<Vec<Step>>),
+    /// One shared answer (ABI 1.4), its calls in member order.
+    Shared(StepFamily),
+}
 
 impl Search<'_> {
     /// The steps of `op` from attachment state `att`, or `None` when the attachment does
@@ -96,15 +111,22 @@ impl Search<'_> {
             is_heuristic: false,
         };
         let request = Request::everything(calls.weights[op_id].clone());
-        let arity = calls.arity;
         let answer = attachment.evaluate_steps(&call, &request)?;
-        let bad = |message: String| SearchError::BadStep {
-            attachment: attachment.name().to_owned(),
-            action: op.display_name(),
-            message,
-        };
+        self.checked_steps(op_id, answer)
+    }
+
+    /// An answer of [`Attachment::evaluate_steps`] for `op_id`, checked (value arity,
+    /// finite feasible values, remaining bounds), and whether `op_id` is stepwise learnt
+    /// from it.
+    fn checked_steps(
+        &mut self,
+        op_id: OpId,
+        answer: Option<Vec<Step>>,
+    ) -> Result<Option<Vec<Step>>, SearchError> {
+        let arity = self.calls.as_ref().map_or(0, |c| c.arity);
         if answer.is_none() && self.stepwise[op_id] == Some(true) {
-            return Err(bad(
+            return Err(self.bad_step(
+                op_id,
                 "stopped answering stepwise (an action planned stepwise must stay so)".to_owned(),
             ));
         }
@@ -114,26 +136,94 @@ impl Search<'_> {
         };
         self.stats.step_calls += 1;
         for step in steps.iter().filter(|s| s.feasible) {
-            if step.values.len() != arity {
-                return Err(bad(format!(
-                    "a step of {} values, expected {arity} (one per indirect fluent)",
-                    step.values.len()
-                )));
-            }
-            if step.values.iter().any(|v| !v.is_finite()) {
-                return Err(bad(format!(
-                    "a feasible step with non-finite values {:?}",
-                    step.values
-                )));
-            }
-            if step.remaining_bound.is_nan() || step.remaining_bound < 0.0 {
-                return Err(bad(format!(
-                    "a remaining bound of {} (must be >= 0, or infinite where the action cannot end)",
-                    step.remaining_bound
-                )));
-            }
+            check_step(step, arity)
+                .and_then(|()| check_bound(step.remaining_bound))
+                .map_err(|m| self.bad_step(op_id, m))?;
         }
         Ok(Some(steps))
+    }
+
+    /// The steps of every member of a family from attachment state `att`, in one
+    /// [`Attachment::evaluate_step_family`] call, checked as [`Search::steps_of`] checks
+    /// one member's (each shared walk once, its bound under every member); `None` when a
+    /// member is not stepwise.
+    fn family_steps_of(
+        &mut self,
+        members: &[Member],
+        att: &AttachmentState,
+    ) -> Result<Option<Answered>, SearchError> {
+        let (Some(attachment), Some(calls)) = (self.attachment, &self.calls) else {
+            return Ok(None);
+        };
+        let task = self.task;
+        let arguments: Vec<(Vec<&str>, Vec<&str>)> = members
+            .iter()
+            .map(|m| task.call_arguments(&task.operators[m.op]))
+            .collect();
+        let family: Vec<Call<'_>> = members
+            .iter()
+            .zip(&arguments)
+            .map(|(m, (args, trigger_args))| Call {
+                action: &task.operators[m.op].name,
+                args,
+                trigger_args,
+                state: att,
+                is_heuristic: false,
+            })
+            .collect();
+        let requests: Vec<Request> = members
+            .iter()
+            .map(|m| Request::everything(calls.weights[m.op].clone()))
+            .collect();
+        let arity = calls.arity;
+        match attachment.evaluate_step_family(&family, &requests)? {
+            FamilySteps::PerCall(answers) => {
+                if answers.len() != members.len() {
+                    return Err(self.bad_step(
+                        members[0].op,
+                        format!(
+                            "{} answers to a family of {} calls (one per call)",
+                            answers.len(),
+                            members.len()
+                        ),
+                    ));
+                }
+                let mut lists = Vec::with_capacity(members.len());
+                for (m, answer) in members.iter().zip(answers) {
+                    let Some(steps) = self.checked_steps(m.op, answer)? else {
+                        return Ok(None);
+                    };
+                    lists.push(steps);
+                }
+                Ok(Some(Answered::PerMember(lists)))
+            }
+            FamilySteps::Shared(shared) => {
+                let first = members[0].op;
+                shared
+                    .check(members.len())
+                    .map_err(|m| self.bad_step(first, format!("a step family with {m}")))?;
+                for (w, walk) in shared.walks.iter().enumerate() {
+                    if !walk.feasible {
+                        continue;
+                    }
+                    check_step(walk, arity).map_err(|m| self.bad_step(first, m))?;
+                    for (c, member) in members.iter().enumerate() {
+                        check_bound(shared.bound(c, w)).map_err(|m| self.bad_step(member.op, m))?;
+                    }
+                }
+                for (c, member) in members.iter().enumerate() {
+                    for step in shared.finished_of(c).iter().filter(|s| s.feasible) {
+                        check_step(step, arity).map_err(|m| self.bad_step(member.op, m))?;
+                        check_bound(step.remaining_bound)
+                            .map_err(|m| self.bad_step(member.op, m))?;
+                    }
+                }
+                self.stats.step_calls += members.len() as u64;
+                self.stats.family_answers += members.len() as u64;
+                self.stats.family_calls += 1;
+                Ok(Some(Answered::Shared(shared)))
+            }
+        }
     }
 
     /// Start the stepwise operators applied at one node: `started` holds each one's
@@ -223,7 +313,8 @@ impl Search<'_> {
                 preferred: first.preferred,
                 tag_len: tag.len(),
             };
-            self.take_steps(&progress, first.from, &shared, &tag, 0.0, &lists)?;
+            let answered = Answered::PerMember(lists);
+            self.take_steps(&progress, first.from, &shared, &tag, 0.0, &answered)?;
         }
         Ok(())
     }
@@ -264,28 +355,37 @@ impl Search<'_> {
             let tag = n.att_key[n.att_key.len() - p.tag_len..].to_vec();
             (p.clone(), n.att.clone(), n.state.clone(), n.g, tag)
         };
-        let mut lists = Vec::with_capacity(progress.members.len());
-        for m in progress.members.iter() {
-            let Some(steps) = self.steps_of(m.op, &att)? else {
+        let answered = if self.options.family_steps {
+            let Some(answered) = self.family_steps_of(&progress.members, &att)? else {
                 return Ok(());
             };
-            lists.push(steps);
-        }
+            answered
+        } else {
+            let mut lists = Vec::with_capacity(progress.members.len());
+            for m in progress.members.iter() {
+                let Some(steps) = self.steps_of(m.op, &att)? else {
+                    return Ok(());
+                };
+                lists.push(steps);
+            }
+            Answered::PerMember(lists)
+        };
         self.take_steps(
             &progress,
             id,
             &shared,
             &tag,
             g - progress.g - progress.base,
-            &lists,
+            &answered,
         )
     }
 
-    /// The successors by the steps `lists` (one list per member of the family),
-    /// answered from the attachment state of node `asked` (the action's start or an
-    /// in-progress node) whose weighted values so far are `so_far`: each member's finished
-    /// steps end the action as that member, and the steps in progress, which every member
-    /// must answer alike, continue the family.
+    /// The successors by the steps `answered` (one list per member of the family, or one
+    /// shared answer), answered from the attachment state of node `asked` (the action's
+    /// start or an in-progress node) whose weighted values so far are `so_far`: each
+    /// member's finished steps end the action as that member, and the steps in progress,
+    /// which every member must answer alike (checked when answered per member; one list
+    /// when shared), continue the family.
     fn take_steps(
         &mut self,
         progress: &Progress,
@@ -293,13 +393,21 @@ impl Search<'_> {
         shared: &State,
         tag: &[u8],
         so_far: f64,
-        lists: &[Vec<Step>],
+        answered: &Answered,
     ) -> Result<(), SearchError> {
         let task = self.task;
         let start_state = self.registry.nodes[progress.start].state.clone();
-        for (member, list) in progress.members.iter().zip(lists) {
+        for (i, member) in progress.members.iter().enumerate() {
             let op = &task.operators[member.op];
-            let mut finished = list.iter().filter(|s| s.finished).peekable();
+            let (own, shared_finished): (&[Step], &[Step]) = match answered {
+                Answered::PerMember(lists) => (lists.get(i).map_or(&[][..], |l| &l[..]), &[]),
+                Answered::Shared(family) => (&[], family.finished_of(i)),
+            };
+            let mut finished = own
+                .iter()
+                .filter(|s| s.finished)
+                .chain(shared_finished)
+                .peekable();
             if finished.peek().is_none() {
                 continue;
             }
@@ -335,8 +443,21 @@ impl Search<'_> {
                 )?;
             }
         }
-        // The walks on: alike for every member (checked), each member's remaining bound
-        // its own.
+        // The walks on: alike for every member (checked when answered per member), each
+        // member's remaining bound its own.
+        let lists = match answered {
+            Answered::PerMember(lists) => lists,
+            Answered::Shared(family) => {
+                let mut bounds: Vec<f64> = vec![f64::INFINITY; family.walks.len()];
+                for (i, member) in progress.members.iter().enumerate() {
+                    for (w, b) in bounds.iter_mut().enumerate() {
+                        *b = b.min(family.bound(i, w) + member.h_after);
+                    }
+                }
+                let walks: Vec<&Step> = family.walks.iter().collect();
+                return self.walks_on(progress, asked, shared, tag, so_far, walks, bounds);
+            }
+        };
         let Some(first) = lists.first() else {
             return Ok(());
         };
@@ -361,6 +482,22 @@ impl Search<'_> {
                 *b = b.min(step.remaining_bound + member.h_after);
             }
         }
+        self.walks_on(progress, asked, shared, tag, so_far, walks, bounds)
+    }
+
+    /// The in-progress successors by the steps in progress `walks`, each with its `h`
+    /// (the least over the members of its remaining bound plus `h` after them).
+    #[allow(clippy::too_many_arguments)]
+    fn walks_on(
+        &mut self,
+        progress: &Progress,
+        asked: usize,
+        shared: &State,
+        tag: &[u8],
+        so_far: f64,
+        walks: Vec<&Step>,
+        bounds: Vec<f64>,
+    ) -> Result<(), SearchError> {
         for (position, (step, h)) in walks.into_iter().zip(bounds).enumerate() {
             if !step.feasible {
                 self.stats.pruned_infeasible += 1;
@@ -564,6 +701,33 @@ impl Search<'_> {
         self.memory += 48;
         Ok(())
     }
+}
+
+/// A step's values checked: one per indirect fluent (`arity`), finite when feasible.
+fn check_step(step: &Step, arity: usize) -> Result<(), String> {
+    if step.values.len() != arity {
+        return Err(format!(
+            "a step of {} values, expected {arity} (one per indirect fluent)",
+            step.values.len()
+        ));
+    }
+    if step.feasible && step.values.iter().any(|v| !v.is_finite()) {
+        return Err(format!(
+            "a feasible step with non-finite values {:?}",
+            step.values
+        ));
+    }
+    Ok(())
+}
+
+/// A remaining bound checked: non-negative or infinite, never NaN.
+fn check_bound(bound: f64) -> Result<(), String> {
+    if bound.is_nan() || bound < 0.0 {
+        return Err(format!(
+            "a remaining bound of {bound} (must be >= 0, or infinite where the action cannot end)"
+        ));
+    }
+    Ok(())
 }
 
 /// Per operator, its end class: operators of one action with the same duration, end and

@@ -473,7 +473,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(
         lines[0],
         format!(
-            "c-euclid       0.1.0  ABI 1.3  {}  (C, version and sizes checked, thread-safe)",
+            "c-euclid       0.1.0  ABI 1.4  {}  (C, version and sizes checked, thread-safe)",
             plugin_file("c_euclid").display()
         )
     );
@@ -489,7 +489,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(
         lines[3],
         format!(
-            "rust-template  0.1.0  ABI 1.3  {}  (Rust, layout checked, thread-safe)",
+            "rust-template  0.1.0  ABI 1.4  {}  (Rust, layout checked, thread-safe)",
             plugin_file("rust_template").display()
         )
     );

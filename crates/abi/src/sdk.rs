@@ -1268,6 +1268,16 @@ unsafe extern "C" fn evaluate_step_family<P: MotionCostPlugin>(
                 bad.values.len()
             ));
         }
+        if let Some(w) = family.walks.iter().position(|s| s.finished) {
+            return Err(format!(
+                "evaluate_step_family returned step in progress {w} marked finished"
+            ));
+        }
+        if let Some(f) = family.finished.iter().position(|s| !s.finished) {
+            return Err(format!(
+                "evaluate_step_family returned finished step {f} not marked finished"
+            ));
+        }
         let mut arena = family_arena(family);
         let out = ffi::StepFamily {
             walks: arena_ptr(&mut arena.walks),

@@ -204,6 +204,9 @@ fn missing_sizes_hint(type_name: &str) -> &'static str {
         "double" => {
             "fill the 1.3 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_3 right after free_step_set"
         }
+        "tmpnav_step_family" => {
+            "fill the 1.4 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_4 right after dominance_bounds"
+        }
         _ => "fill the 1.1 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_1 right after free_motion_plan",
     }
 }

@@ -13,7 +13,7 @@ use std::time::Duration;
 use tmpnav_abi::ffi;
 use tmpnav_task::attachment::{
     Alternative, Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call,
-    DominanceBounds, MotionPlan, Request, Step, Waypoint,
+    DominanceBounds, FamilySteps, MotionPlan, Request, Step, StepFamily, Waypoint,
 };
 
 /// A plugin context: what `create` returned, with the fluent names it declared.
@@ -567,6 +567,198 @@ impl PluginAttachment {
         })
     }
 
+    /// One step of a set or family, checked: its outcome, its finished flag (which must be
+    /// `finished`, when given), and, when feasible, `remaining_bound` non-negative (0 when
+    /// finished). `bound_read` false: the bound is not read (a family's walks have theirs
+    /// apart) and is returned as 0.
+    fn read_step(
+        &self,
+        call: &str,
+        report: &CallReport,
+        step: &ffi::Step,
+        here: &dyn std::fmt::Display,
+        finished_as: Option<bool>,
+        bound_read: bool,
+    ) -> Result<Step, AttachmentError> {
+        let at = |message: String| self.error(call, format!("{here}: {message}"));
+        let outcome = self.read_outcome(call, report, &step.outcome, here)?;
+        let finished = match step.finished {
+            0 => false,
+            1 => true,
+            other => return Err(at(format!("has the finished flag {other} (0 or 1)"))),
+        };
+        if let Some(expected) = finished_as
+            && finished != expected
+        {
+            return Err(at(format!(
+                "has finished = {}, which must be {} here",
+                u8::from(finished),
+                u8::from(expected)
+            )));
+        }
+        let bound = if bound_read {
+            step.remaining_bound
+        } else {
+            0.0
+        };
+        if outcome.feasible && bound_read {
+            if bound.is_nan() || bound < 0.0 {
+                return Err(at(format!(
+                    "returned remaining_bound = {bound}, which must be non-negative \
+                     (or infinite where the action cannot end)"
+                )));
+            }
+            if finished && bound != 0.0 {
+                return Err(at(format!(
+                    "is finished but returned remaining_bound = {bound}, which must then be 0"
+                )));
+            }
+        }
+        Ok(Step {
+            feasible: outcome.feasible,
+            values: outcome.values,
+            state: outcome.state,
+            motion_plan: outcome.motion_plan,
+            remaining_bound: bound,
+            finished,
+        })
+    }
+
+    /// Copy a step family the plugin filled for `n_calls` calls (every read guarded,
+    /// every length capped) and check it as `evaluate_steps`' answers are checked, per
+    /// call, and its lengths; the caller releases it with `free_step_family` whatever this
+    /// returns. `contexts` names each call in errors.
+    fn read_step_family(
+        &self,
+        family: &ffi::StepFamily,
+        contexts: &[String],
+    ) -> Result<Option<StepFamily>, AttachmentError> {
+        const CALL: &str = "evaluate_step_family";
+        let n_calls = contexts.len();
+        let first = contexts.first().map_or("", String::as_str);
+        let fail = |message: String| self.error(CALL, format!("{first}: {message}"));
+        match family.stepwise {
+            0 if family.n_walks == 0
+                && family.n_finished == 0
+                && family.n_bounds == 0
+                && family.n_counts == 0 =>
+            {
+                return Ok(None);
+            }
+            0 => {
+                return Err(fail(format!(
+                    "answered not as a family (stepwise = 0) with {} steps in progress, {} \
+                     finished steps, {} bounds and {} counts, which must all be 0",
+                    family.n_walks, family.n_finished, family.n_bounds, family.n_counts
+                )));
+            }
+            1 => {}
+            other => return Err(fail(format!("has the stepwise flag {other} (0 or 1)"))),
+        }
+        if family.n_counts != n_calls {
+            return Err(fail(format!(
+                "returned n_counts = {} finished counts for {n_calls} calls (one per call)",
+                family.n_counts
+            )));
+        }
+        if Some(family.n_bounds) != n_calls.checked_mul(family.n_walks) {
+            return Err(fail(format!(
+                "returned n_bounds = {} for {n_calls} calls and n_walks = {} (one per call and \
+                 step in progress)",
+                family.n_bounds, family.n_walks
+            )));
+        }
+        let report = CallReport::new(self.name(), "reading a step family");
+        let cap = limits::MAX_STEPS;
+        let counts = guarded::read_slice(
+            &report,
+            family.finished_counts.cast_const(),
+            family.n_counts,
+            limits::MAX_FAMILY,
+            "list of finished counts",
+        )
+        .map_err(fail)?;
+        let total = counts.iter().try_fold(0usize, |a, &n| a.checked_add(n));
+        if total != Some(family.n_finished) {
+            return Err(fail(format!(
+                "returned finished counts summing to {} for n_finished = {}",
+                total.map_or("more than usize::MAX".to_owned(), |t| t.to_string()),
+                family.n_finished
+            )));
+        }
+        let raw_walks = guarded::read_slice(
+            &report,
+            family.walks.cast_const(),
+            family.n_walks,
+            cap,
+            "list of steps in progress",
+        )
+        .map_err(fail)?;
+        let bounds = guarded::read_slice(
+            &report,
+            family.bounds.cast_const(),
+            family.n_bounds,
+            cap.saturating_mul(limits::MAX_FAMILY),
+            "list of remaining bounds",
+        )
+        .map_err(fail)?;
+        let raw_finished = guarded::read_slice(
+            &report,
+            family.finished.cast_const(),
+            family.n_finished,
+            cap,
+            "list of finished steps",
+        )
+        .map_err(fail)?;
+        let mut walks = Vec::with_capacity(raw_walks.len());
+        for (w, step) in raw_walks.iter().enumerate() {
+            let here = Element {
+                set: first,
+                kind: "step in progress",
+                index: w,
+            };
+            let step = self.read_step(CALL, &report, step, &here, Some(false), false)?;
+            if step.feasible {
+                for (c, context) in contexts.iter().enumerate() {
+                    let bound = bounds[c * raw_walks.len() + w];
+                    if bound.is_nan() || bound < 0.0 {
+                        return Err(self.error(
+                            CALL,
+                            format!(
+                                "{context}: step in progress {w}: returned remaining bound {bound} \
+                                 (bounds[{}]), which must be non-negative (or infinite where the \
+                                 action cannot end)",
+                                c * raw_walks.len() + w
+                            ),
+                        ));
+                    }
+                }
+            }
+            walks.push(step);
+        }
+        let mut finished = Vec::with_capacity(raw_finished.len());
+        let mut next = 0;
+        for (c, &count) in counts.iter().enumerate() {
+            for i in 0..count {
+                let here = Element {
+                    set: &contexts[c],
+                    kind: "finished step",
+                    index: i,
+                };
+                let step =
+                    self.read_step(CALL, &report, &raw_finished[next], &here, Some(true), true)?;
+                finished.push(step);
+                next += 1;
+            }
+        }
+        Ok(Some(StepFamily {
+            walks,
+            bounds,
+            finished,
+            finished_counts: counts,
+        }))
+    }
+
     /// Copy a step set the plugin filled (every read guarded, every length capped) and
     /// check it; the caller releases it with `free_step_set` whatever this returns.
     fn read_step_set(
@@ -603,37 +795,40 @@ impl PluginAttachment {
                 kind: "step",
                 index: i,
             };
-            let at = |message: String| self.error(CALL, format!("{here}: {message}"));
-            let outcome = self.read_outcome(CALL, &report, &step.outcome, &here)?;
-            let finished = match step.finished {
-                0 => false,
-                1 => true,
-                other => return Err(at(format!("has the finished flag {other} (0 or 1)"))),
-            };
-            let bound = step.remaining_bound;
-            if outcome.feasible {
-                if bound.is_nan() || bound < 0.0 {
-                    return Err(at(format!(
-                        "returned remaining_bound = {bound}, which must be non-negative \
-                         (or infinite where the action cannot end)"
-                    )));
-                }
-                if finished && bound != 0.0 {
-                    return Err(at(format!(
-                        "is finished but returned remaining_bound = {bound}, which must then be 0"
-                    )));
-                }
-            }
-            steps.push(Step {
-                feasible: outcome.feasible,
-                values: outcome.values,
-                state: outcome.state,
-                motion_plan: outcome.motion_plan,
-                remaining_bound: bound,
-                finished,
-            });
+            steps.push(self.read_step(CALL, &report, step, &here, None, true)?);
         }
         Ok(Some(steps))
+    }
+}
+
+/// Each call's `evaluate_steps`, as the trait's default asks them (for a plugin without
+/// `evaluate_step_family`, or one that declines a family).
+fn per_call(
+    attachment: &PluginAttachment,
+    calls: &[Call<'_>],
+    requests: &[Request],
+) -> Result<FamilySteps, AttachmentError> {
+    calls
+        .iter()
+        .zip(requests)
+        .map(|(call, request)| attachment.evaluate_steps(call, request))
+        .collect::<Result<Vec<_>, _>>()
+        .map(FamilySteps::PerCall)
+}
+
+/// A zeroed step family, as the host hands it to `evaluate_step_family`.
+fn empty_family() -> ffi::StepFamily {
+    ffi::StepFamily {
+        walks: std::ptr::null_mut(),
+        n_walks: 0,
+        bounds: std::ptr::null_mut(),
+        n_bounds: 0,
+        finished: std::ptr::null_mut(),
+        n_finished: 0,
+        finished_counts: std::ptr::null_mut(),
+        n_counts: 0,
+        stepwise: 0,
+        plugin_data: std::ptr::null_mut(),
     }
 }
 
@@ -1273,6 +1468,118 @@ impl Attachment for PluginAttachment {
             None => Err(self.error(
                 "evaluate_steps",
                 format!("{context}: returned the unknown status {status}"),
+            )),
+        }
+    }
+
+    fn evaluate_step_family(
+        &self,
+        calls: &[Call<'_>],
+        requests: &[Request],
+    ) -> Result<FamilySteps, AttachmentError> {
+        const CALL: &str = "evaluate_step_family";
+        // A table of minor 3 or less has no 1.4 entries (read as null), and a 1.4 table
+        // may leave them null: each call is asked on its own.
+        let entries = (
+            self.table().evaluate_step_family,
+            self.table().free_step_family,
+        );
+        let (Some(evaluate_step_family), Some(free_step_family)) = entries else {
+            return per_call(self, calls, requests);
+        };
+        if self.table().abi_minor < 4 || calls.is_empty() {
+            return per_call(self, calls, requests);
+        }
+        if calls.len() != requests.len() || calls.len() > limits::MAX_FAMILY {
+            return Err(self.error(
+                CALL,
+                format!(
+                    "the planner passed {} calls and {} requests (at most {} of each, as many)",
+                    calls.len(),
+                    requests.len(),
+                    limits::MAX_FAMILY
+                ),
+            ));
+        }
+        // Held for the call and for freeing what it returned.
+        let _guard = self.lock();
+        self.usable(CALL)?;
+        for request in requests {
+            self.check_weights(CALL, request)?;
+        }
+        // The calls and requests point into copies the body owns: the planner's buffers
+        // may be freed while an abandoned call still reads them. The state is the same
+        // for every call (the planner asks families of one state), copied once.
+        let state = calls[0].state.to_vec();
+        if let Some(other) = calls.iter().find(|c| c.state != calls[0].state) {
+            return Err(self.error(
+                CALL,
+                format!(
+                    "{}: the planner passed calls of different states in one family",
+                    describe(other)
+                ),
+            ));
+        }
+        let raws = calls
+            .iter()
+            .map(|call| self.raw_call(CALL, call, &state))
+            .collect::<Result<Vec<_>, _>>()?;
+        let owned: Vec<OwnedRequest> = requests.iter().map(OwnedRequest::new).collect();
+        let contexts: Vec<String> = calls.iter().map(describe).collect();
+        let ctx = Ctx(self.ctx);
+        // SAFETY: the body owns the calls, the requests and the out-pointers, and captures
+        // only the context besides.
+        let (status, mut family, error) = {
+            let body = move || {
+                let _state = state;
+                let raw_calls: Vec<ffi::Call> = raws.iter().map(|r| r.call).collect();
+                let raw_requests: Vec<ffi::Request> = owned.iter().map(OwnedRequest::raw).collect();
+                let mut family = empty_family();
+                let mut error: *mut c_char = std::ptr::null_mut();
+                // SAFETY: a live context; the calls, the requests and the family are owned
+                // by this closure and valid for the duration of the call.
+                let status = unsafe {
+                    evaluate_step_family(
+                        ctx.get(),
+                        raw_calls.as_ptr(),
+                        raw_calls.len(),
+                        raw_requests.as_ptr(),
+                        &mut family,
+                        &mut error,
+                    )
+                };
+                drop(raws);
+                (status, family, Message(error))
+            };
+            // SAFETY: see the comment above.
+            unsafe { self.limited(CALL, &contexts[0], body) }?
+        };
+        let error = error.0;
+        let read = if status == ffi::STATUS_OK {
+            Some(self.read_step_family(&family, &contexts))
+        } else {
+            None
+        };
+        // SAFETY: filled (or left zeroed) by this plugin's `evaluate_step_family`, released
+        // exactly once, also after an error return.
+        CallReport::new(self.name(), "free_step_family")
+            .during(|| unsafe { free_step_family(&mut family) });
+        self.status(CALL, status, error)
+            .map_err(|e| AttachmentError {
+                message: format!("{}: {}", contexts[0], e.message),
+                ..e
+            })?;
+        match read {
+            Some(Ok(Some(shared))) => Ok(FamilySteps::Shared(shared)),
+            // Not answered as a family: each call on its own.
+            Some(Ok(None)) => {
+                drop(_guard);
+                per_call(self, calls, requests)
+            }
+            Some(Err(e)) => Err(e),
+            None => Err(self.error(
+                CALL,
+                format!("{}: returned the unknown status {status}", contexts[0]),
             )),
         }
     }

@@ -9,15 +9,16 @@
 //!
 //! Each with a [`LoadError`] naming the file and the reason: a file that is not a shared
 //! object; a library without the entry symbol `tmpnav_plugin_v1`; an ABI version too old
-//! or too new (major must be ours, minor at most ours: this host reads ABI 1.0, 1.1 and
-//! 1.2); a table whose size is not that of its minor's table (a 1.0 table is read as 1.0,
+//! or too new (major must be ours, minor at most ours: this host reads ABI 1.0 to
+//! 1.4); a table whose size is not that of its minor's table (a 1.0 table is read as 1.0,
 //! its 1.1 and 1.2 entries absent, and answered through `evaluate` alone; a 1.1 table as
 //! 1.1, its 1.2 entries absent, so no call of it is stepwise); any struct whose size
 //! differs from ours, including a table that leaves the sizes of its minor at 0 (1.1's or
 //! 1.2's); for Rust SDK plugins, any difference in the layout of the SDK's types
 //! (abi_stable's checker, quoted, against the table of the plugin's minor); a malformed
 //! table (a required entry point or name is null, `free_answer_set` missing beside
-//! `evaluate_alternatives`, `free_step_set` beside `evaluate_steps`); and `create()`
+//! `evaluate_alternatives`, `free_step_set` beside `evaluate_steps`, `free_step_family`
+//! beside `evaluate_step_family`); and `create()`
 //! failing, with the plugin's own message.
 //!
 //! # What is contained at call time
@@ -32,7 +33,12 @@
 //! sets (ABI 1.2) with too many steps, steps while saying "not stepwise", a wrong number
 //! of values, flags other than 0 and 1, or a feasible step's `remaining_bound` that is not
 //! finite and non-negative (or not 0 on a finished step), read and released with
-//! `free_step_set` the same way; unknown status or verdict codes, and panics inside Rust plugins (the SDK catches them at the boundary and
+//! `free_step_set` the same way; step families (ABI 1.4) whose lengths do not fit the
+//! calls (a finished count per call, counts summing to the finished steps, a bound per
+//! call and step in progress), with a walk marked finished or a finished step not, or
+//! with what a step set is refused for (checked per call: each call's bounds, each call's
+//! finished steps), read and released with `free_step_family` the same way; a 1.3 or older
+//! table is never asked for a family (each call's `evaluate_steps` instead); unknown status or verdict codes, and panics inside Rust plugins (the SDK catches them at the boundary and
 //! returns them as errors). With [`PluginOptions::call_timeout`], a call that runs
 //! past the limit fails too; it cannot be stopped, only abandoned (it keeps running on
 //! its worker thread, and that plugin's context and library are leaked), so the planner

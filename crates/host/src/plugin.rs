@@ -376,6 +376,7 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
         ffi::v1_0::ABI_MINOR => ffi::v1_0::PluginTable::expected_sizes().to_vec(),
         ffi::v1_1::ABI_MINOR => ffi::v1_1::PluginTable::expected_sizes().to_vec(),
         ffi::v1_2::ABI_MINOR => ffi::v1_2::PluginTable::expected_sizes().to_vec(),
+        ffi::v1_3::ABI_MINOR => ffi::v1_3::PluginTable::expected_sizes().to_vec(),
         _ => ffi::PluginTable::expected_sizes().to_vec(),
     };
     let minor_size = expected[0].1;
@@ -403,6 +404,10 @@ fn read_table(path: &Path, library: &Library) -> Result<ffi::PluginTable, LoadEr
         ffi::v1_2::ABI_MINOR => {
             guarded::read_value(&report, table_ptr.cast::<ffi::v1_2::PluginTable>())
                 .map(|old| ffi::PluginTable::from_v1_2(&old))
+        }
+        ffi::v1_3::ABI_MINOR => {
+            guarded::read_value(&report, table_ptr.cast::<ffi::v1_3::PluginTable>())
+                .map(|old| ffi::PluginTable::from_v1_3(&old))
         }
         _ => guarded::read_value(&report, table_ptr),
     };
@@ -496,6 +501,7 @@ fn check_rust_layout(path: &Path, library: &Library, minor: u32) -> Result<bool,
                 ffi::v1_0::ABI_MINOR => <ffi::v1_0::PluginTable as StableAbi>::LAYOUT,
                 ffi::v1_1::ABI_MINOR => <ffi::v1_1::PluginTable as StableAbi>::LAYOUT,
                 ffi::v1_2::ABI_MINOR => <ffi::v1_2::PluginTable as StableAbi>::LAYOUT,
+                ffi::v1_3::ABI_MINOR => <ffi::v1_3::PluginTable as StableAbi>::LAYOUT,
                 _ => <ffi::PluginTable as StableAbi>::LAYOUT,
             };
             check_layout_compatibility(ours, plugin_layout)
@@ -570,6 +576,10 @@ fn check_entry_points(path: &Path, table: &ffi::PluginTable) -> Result<(), LoadE
         (
             "free_step_set (required with evaluate_steps)",
             table.evaluate_steps.is_none() || table.free_step_set.is_some(),
+        ),
+        (
+            "free_step_family (required with evaluate_step_family)",
+            table.evaluate_step_family.is_none() || table.free_step_family.is_some(),
         ),
     ];
     match required.iter().find(|(_, present)| !present) {

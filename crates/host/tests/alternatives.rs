@@ -51,7 +51,7 @@ fn a_c_plugin_answers_every_outcome_and_the_host_frees_them_all() {
     let dir = scratch("c-alternatives");
     let path = c_fixture(&dir, "alternatives", &["ALTERNATIVES"]);
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 3));
+    assert_eq!(plugin.info().abi_version, (1, 4));
     let attachment = plugin.create(&[], "{}").unwrap();
     let state = attachment.initial_state().unwrap();
     assert_eq!(&state[..], [0]);
@@ -211,7 +211,7 @@ fn broken_answer_sets_are_errors_and_are_still_freed() {
 fn a_rust_plugin_gets_the_1_1_entries_from_the_sdk() {
     let path = rust_fixture("fixture_rust_ok");
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 3));
+    assert_eq!(plugin.info().abi_version, (1, 4));
     assert!(plugin.info().layout_checked);
 
     // Without the parameter the SDK's default: the one answer of evaluate.

@@ -47,7 +47,7 @@ fn a_c_plugin_answers_bounds_that_agree_with_its_dominates() {
     let dir = scratch("c-bounds");
     let path = c_fixture(&dir, "bounds", &["BOUNDS"]);
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 3));
+    assert_eq!(plugin.info().abi_version, (1, 4));
     let attachment = plugin.create(&[], "{}").unwrap();
     let before = bounds_calls(&path);
     for (a, b) in [(2u8, 5u8), (5, 2), (3, 3)] {

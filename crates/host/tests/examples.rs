@@ -60,7 +60,7 @@ fn c_euclid_costs_are_straight_lines_between_centroids() {
     let dir = scratch("euclid-costs");
     let path = c_euclid(&dir);
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 3));
+    assert_eq!(plugin.info().abi_version, (1, 4));
     check_euclid_answers(&plugin);
 }
 
@@ -384,7 +384,7 @@ fn the_listing_shows_plugins_and_refusals_and_skips_other_libraries() {
             euclid.version.as_str(),
             euclid.abi_version
         ),
-        ("c-euclid", "0.1.0", (1, 3))
+        ("c-euclid", "0.1.0", (1, 4))
     );
     assert_eq!(euclid.path, dir.join("libc_euclid.so"));
     assert_eq!(

@@ -80,7 +80,7 @@ fn a_library_without_the_entry_symbol_is_refused() {
         refusal(&v2),
         format!(
             "{}: missing entry symbol `tmpnav_plugin_v1`: it exports `tmpnav_plugin_v2`, built for \
-             ABI 2, which is too new for this tmpnav (ABI 1.3)",
+             ABI 2, which is too new for this tmpnav (ABI 1.4)",
             v2.display()
         )
     );
@@ -106,7 +106,7 @@ fn an_abi_version_too_old_or_too_new_is_refused() {
     assert_eq!(
         refusal(&old),
         format!(
-            "{}: ABI version 0.9 is too old: this tmpnav supports ABI 1.0 to 1.3 (rebuild the \
+            "{}: ABI version 0.9 is too old: this tmpnav supports ABI 1.0 to 1.4 (rebuild the \
              plugin against the current tmpnav_plugin.h)",
             old.display()
         )
@@ -115,8 +115,8 @@ fn an_abi_version_too_old_or_too_new_is_refused() {
     assert_eq!(
         refusal(&new_major),
         format!(
-            "{}: ABI version 2.0 is too new: this tmpnav supports ABI 1.0 to 1.3 (upgrade tmpnav, \
-             or build the plugin against ABI 1.3)",
+            "{}: ABI version 2.0 is too new: this tmpnav supports ABI 1.0 to 1.4 (upgrade tmpnav, \
+             or build the plugin against ABI 1.4)",
             new_major.display()
         )
     );
@@ -124,14 +124,14 @@ fn an_abi_version_too_old_or_too_new_is_refused() {
     assert_eq!(
         refusal(&new_minor),
         format!(
-            "{}: ABI version 1.4 is too new: this tmpnav supports ABI 1.0 to 1.3 (upgrade tmpnav, \
-             or build the plugin against ABI 1.3)",
+            "{}: ABI version 1.5 is too new: this tmpnav supports ABI 1.0 to 1.4 (upgrade tmpnav, \
+             or build the plugin against ABI 1.4)",
             new_minor.display()
         )
     );
     assert!(matches!(
         Plugin::load_path(&new_minor),
-        Err(LoadError::AbiTooNew { found: (1, 4), .. })
+        Err(LoadError::AbiTooNew { found: (1, 5), .. })
     ));
 }
 
@@ -141,13 +141,14 @@ fn a_table_whose_size_is_not_its_minors_is_refused() {
     let size_1_0 = std::mem::size_of::<tmpnav_abi::ffi::v1_0::PluginTable>();
     let size_1_1 = std::mem::size_of::<tmpnav_abi::ffi::v1_1::PluginTable>();
     let size_1_2 = std::mem::size_of::<tmpnav_abi::ffi::v1_2::PluginTable>();
-    let size_1_3 = std::mem::size_of::<tmpnav_abi::ffi::PluginTable>();
-    // A 1.3 table that says 1.0, 1.1 or 1.2: refused on its size, not read as the older one.
+    let size_1_3 = std::mem::size_of::<tmpnav_abi::ffi::v1_3::PluginTable>();
+    let size_1_4 = std::mem::size_of::<tmpnav_abi::ffi::PluginTable>();
+    // A 1.4 table that says 1.0 to 1.3: refused on its size, not read as the older one.
     let as_1_0 = c_fixture(&dir, "as10", &["FAULT_AS_1_0"]);
     assert_eq!(
         refusal(&as_1_0),
         format!(
-            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {size_1_3} in the plugin, \
+            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {size_1_4} in the plugin, \
              but a table of ABI 1.0, as it declares, is {size_1_0} bytes (the plugin was compiled \
              against a different tmpnav_plugin.h, or its version fields are wrong)",
             as_1_0.display()
@@ -157,7 +158,7 @@ fn a_table_whose_size_is_not_its_minors_is_refused() {
     assert_eq!(
         refusal(&as_1_1),
         format!(
-            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {size_1_3} in the plugin, \
+            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {size_1_4} in the plugin, \
              but a table of ABI 1.1, as it declares, is {size_1_1} bytes (the plugin was compiled \
              against a different tmpnav_plugin.h, or its version fields are wrong)",
             as_1_1.display()
@@ -167,40 +168,70 @@ fn a_table_whose_size_is_not_its_minors_is_refused() {
     assert_eq!(
         refusal(&as_1_2),
         format!(
-            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {size_1_3} in the plugin, \
+            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {size_1_4} in the plugin, \
              but a table of ABI 1.2, as it declares, is {size_1_2} bytes (the plugin was compiled \
              against a different tmpnav_plugin.h, or its version fields are wrong)",
             as_1_2.display()
         )
     );
-    // A 1.3 table that leaves the 1.1 sizes at 0 (a 1.0 source recompiled as is).
+    let as_1_3 = c_fixture(&dir, "as13", &["FAULT_AS_1_3"]);
+    assert_eq!(
+        refusal(&as_1_3),
+        format!(
+            "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {size_1_4} in the plugin, \
+             but a table of ABI 1.3, as it declares, is {size_1_3} bytes (the plugin was compiled \
+             against a different tmpnav_plugin.h, or its version fields are wrong)",
+            as_1_3.display()
+        )
+    );
+    // A 1.4 table that leaves the 1.1 sizes at 0 (a 1.0 source recompiled as is).
     let zero = c_fixture(&dir, "zerosizes", &["FAULT_ZERO_SIZES_1_1"]);
     assert_eq!(
         refusal(&zero),
         format!(
-            "{}: the table declares ABI 1.3 but its size field for tmpnav_request is 0: fill the \
+            "{}: the table declares ABI 1.4 but its size field for tmpnav_request is 0: fill the \
              1.1 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_1 right after free_motion_plan",
             zero.display()
         )
     );
-    // A 1.3 table that leaves the 1.2 sizes at 0 (a 1.1 source recompiled as is).
+    // A 1.4 table that leaves the 1.2 sizes at 0 (a 1.1 source recompiled as is).
     let zero_1_2 = c_fixture(&dir, "zerosizes12", &["FAULT_ZERO_SIZES_1_2"]);
     assert_eq!(
         refusal(&zero_1_2),
         format!(
-            "{}: the table declares ABI 1.3 but its size field for tmpnav_step is 0: fill the \
+            "{}: the table declares ABI 1.4 but its size field for tmpnav_step is 0: fill the \
              1.2 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_2 right after dominance_key",
             zero_1_2.display()
         )
     );
-    // A 1.3 table that leaves the 1.3 size words at 0 (a 1.2 source recompiled as is).
+    // A 1.4 table that leaves the 1.3 size words at 0 (a 1.2 source recompiled as is).
     let zero_1_3 = c_fixture(&dir, "zerosizes13", &["FAULT_ZERO_SIZES_1_3"]);
     assert_eq!(
         refusal(&zero_1_3),
         format!(
-            "{}: the table declares ABI 1.3 but its size field for double is 0: fill the \
+            "{}: the table declares ABI 1.4 but its size field for double is 0: fill the \
              1.3 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_3 right after free_step_set",
             zero_1_3.display()
+        )
+    );
+    // A 1.4 table that leaves the 1.4 size words at 0 (a 1.3 source recompiled as is).
+    let zero_1_4 = c_fixture(&dir, "zerosizes14", &["FAULT_ZERO_SIZES_1_4"]);
+    assert_eq!(
+        refusal(&zero_1_4),
+        format!(
+            "{}: the table declares ABI 1.4 but its size field for tmpnav_step_family is 0: \
+             fill the 1.4 sizes with TMPNAV_PLUGIN_TABLE_SIZES_1_4 right after dominance_bounds",
+            zero_1_4.display()
+        )
+    );
+    // evaluate_step_family without free_step_family.
+    let no_free_family = c_fixture(&dir, "nofreefamily", &["FAULT_NO_FREE_STEP_FAMILY"]);
+    assert_eq!(
+        refusal(&no_free_family),
+        format!(
+            "{}: invalid plugin table: the required entry point `free_step_family (required \
+             with evaluate_step_family)` is null",
+            no_free_family.display()
         )
     );
     // evaluate_steps without free_step_set.
@@ -258,7 +289,7 @@ fn a_struct_size_mismatch_is_refused() {
         refusal(&table),
         format!(
             "{}: struct size mismatch: sizeof(tmpnav_plugin_table) is {} in the plugin, but a \
-             table of ABI 1.3, as it declares, is {expected} bytes (the plugin was compiled \
+             table of ABI 1.4, as it declares, is {expected} bytes (the plugin was compiled \
              against a different tmpnav_plugin.h, or its version fields are wrong)",
             table.display(),
             expected + 8

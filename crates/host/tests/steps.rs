@@ -80,7 +80,7 @@ fn a_c_plugin_plans_an_action_step_by_step_and_the_host_frees_every_set() {
     let dir = scratch("c-steps");
     let path = c_fixture(&dir, "steps", &["STEPS"]);
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 3));
+    assert_eq!(plugin.info().abi_version, (1, 4));
     let attachment = plugin.create(&[], "{}").unwrap();
     let state = attachment.initial_state().unwrap();
     assert_eq!(&state[..], [0]);
@@ -277,7 +277,7 @@ fn a_rust_plugin_built_for_1_1_is_layout_checked_as_1_1_and_never_stepwise() {
 fn a_rust_plugin_answers_steps_through_the_sdk() {
     let path = rust_fixture("fixture_rust_ok");
     let plugin = Plugin::load_path(&path).unwrap();
-    assert_eq!(plugin.info().abi_version, (1, 3));
+    assert_eq!(plugin.info().abi_version, (1, 4));
     assert!(plugin.info().layout_checked);
 
     // Without the parameter the SDK's default: not stepwise.

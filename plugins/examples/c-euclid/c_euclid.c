@@ -707,6 +707,11 @@ static const tmpnav_plugin_table TABLE = {
     /* ABI 1.3: the 1.3 size words, then dominance_bounds (no dominates(), so no bounds). */
     TMPNAV_PLUGIN_TABLE_SIZES_1_3,
     NULL, /* dominance_bounds */
+    /* ABI 1.4: the 1.4 size words, then evaluate_step_family and free_step_family (not
+       stepwise, so no step families). */
+    TMPNAV_PLUGIN_TABLE_SIZES_1_4,
+    NULL, /* evaluate_step_family */
+    NULL, /* free_step_family */
 };
 
 TMPNAV_EXPORT const tmpnav_plugin_table *tmpnav_plugin_v1(void) { return &TABLE; }

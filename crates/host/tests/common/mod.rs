@@ -145,6 +145,27 @@ pub fn c_euclid_1_2(dir: &Path) -> PathBuf {
     compile_c_with(&include, &source, &[], &dir.join("libc_euclid_1_2.so"))
 }
 
+/// A directory in `dir` holding the copy of the 1.3 header (the abi crate's test fixture)
+/// under the name `tmpnav_plugin.h`, for building plugins as they were built under 1.3.
+pub fn include_dir_1_3(dir: &Path) -> PathBuf {
+    let include = dir.join("include-1.3");
+    std::fs::create_dir_all(&include).unwrap();
+    std::fs::copy(
+        workspace_root().join("crates/abi/tests/fixtures/tmpnav_plugin_1_3.h"),
+        include.join("tmpnav_plugin.h"),
+    )
+    .unwrap();
+    include
+}
+
+/// The frozen 1.3 source of c-euclid (`tests/fixtures/c_euclid_1_3.c`) built against the
+/// 1.3 header, as a plugin author built it before ABI 1.4.
+pub fn c_euclid_1_3(dir: &Path) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/c_euclid_1_3.c");
+    let include = include_dir_1_3(dir);
+    compile_c_with(&include, &source, &[], &dir.join("libc_euclid_1_3.so"))
+}
+
 /// The frozen 1.1 source of c-euclid (`tests/fixtures/c_euclid_1_1.c`) built against the
 /// 1.1 header, as a plugin author built it before ABI 1.2.
 pub fn c_euclid_1_1(dir: &Path) -> PathBuf {

@@ -222,6 +222,9 @@ pub fn plan_json(
             "pruned_dominated": s.pruned_dominated,
             "dominates_calls": s.dominates_calls,
             "ruled_out_by_bounds": s.ruled_out_by_bounds,
+            "step_calls": s.step_calls,
+            "family_calls": s.family_calls,
+            "family_answers": s.family_answers,
         },
         "actions": actions,
     });

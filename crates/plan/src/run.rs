@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use tmpnav_host::{Plugin, PluginAttachment, PluginInfo, PluginOptions};
 use tmpnav_task::attachment::{
     Alternatives, Answer, Attachment, AttachmentError, AttachmentState, Call, DominanceBounds,
-    MotionPlan, Request, Step, Waypoint,
+    FamilySteps, MotionPlan, Request, Step, Waypoint,
 };
 use tmpnav_task::search::{Options, Outcome, Plan, SearchResult};
 use tmpnav_task::task::{Operator, Task};
@@ -164,6 +164,25 @@ impl Attachment for Metered<'_> {
         let nanos = u64::try_from(clock.elapsed().as_nanos()).unwrap_or(u64::MAX);
         self.nanos.fetch_add(nanos, Ordering::Relaxed);
         self.calls.fetch_add(1, Ordering::Relaxed);
+        steps
+    }
+    fn evaluate_step_family(
+        &self,
+        calls: &[Call<'_>],
+        requests: &[Request],
+    ) -> Result<FamilySteps, AttachmentError> {
+        // Forwarded, so that the wrapped attachment's own family answer is asked; a shared
+        // answer is one call into the plugin, a per-call answer one per call.
+        let clock = Instant::now();
+        let steps = self.inner.evaluate_step_family(calls, requests);
+        let nanos = u64::try_from(clock.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.nanos.fetch_add(nanos, Ordering::Relaxed);
+        let made = match &steps {
+            Ok(FamilySteps::Shared(_)) => 1,
+            Ok(FamilySteps::PerCall(answers)) => answers.len() as u64,
+            Err(_) => 1,
+        };
+        self.calls.fetch_add(made, Ordering::Relaxed);
         steps
     }
     fn thread_safe(&self) -> bool {

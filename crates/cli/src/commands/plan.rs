@@ -72,6 +72,12 @@ pub struct Args {
     /// seeded, so the search stays deterministic). For comparisons.
     #[arg(long)]
     pub no_exploration: bool,
+    /// Ask a stepwise walk's steps once per target (ABI 1.2 `evaluate_steps` per member
+    /// of the walk's family) instead of in one ABI 1.4 `evaluate_step_family` call per
+    /// expansion. For comparisons: the same nodes, plan and plan.json but for the call
+    /// counters.
+    #[arg(long)]
+    pub no_family_steps: bool,
     /// Stop the task search after this many seconds.
     #[arg(long, value_name = "SECS", value_parser = crate::values::positive_seconds)]
     pub time_limit: Option<Duration>,
@@ -186,6 +192,7 @@ fn plan(
         anytime: args.anytime,
         lazy_calls: !args.eager_calls,
         exploration: (!args.no_exploration).then_some(0),
+        family_steps: !args.no_family_steps,
         on_plan: verbosity
             .informs()
             .then(|| super::solve::plan_progress(bar.clone())),
@@ -268,6 +275,12 @@ fn report(session: &Session, run: &tmpnav_plan::PlanRun) {
         "dominance: {} dominates calls, {} candidates ruled out by dominance bounds",
         s.dominates_calls, s.ruled_out_by_bounds
     );
+    if s.step_calls > 0 {
+        eprintln!(
+            "steps: {} evaluate_steps answers, {} of them in {} evaluate_step_family calls",
+            s.step_calls, s.family_answers, s.family_calls
+        );
+    }
     eprintln!(
         "time: plugin create{} {:.3} s, task search {:.3} s, motion search {:.3} s, total {:.3} s",
         tmpnav_prm_summary(session),

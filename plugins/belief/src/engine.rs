@@ -963,6 +963,45 @@ impl Engine {
         }
     }
 
+    /// The steps from `state` towards every `(target, weights)` of `targets` in one
+    /// answer (ABI 1.4's step family, [`crate::steps::family`]); `None` where
+    /// [`Engine::steps`] is `None` (no stepwise answers).
+    pub fn step_family(
+        &self,
+        state: &[u8],
+        targets: &[(usize, &[f64])],
+        plans: bool,
+    ) -> Result<Option<tmpnav_abi::StepFamily>, String> {
+        let (Propagator::Transfer(prepared), Some(floors)) = (&self.propagator, &self.floors)
+        else {
+            return Ok(None);
+        };
+        let context = crate::steps::StepContext {
+            roadmap: &self.roadmap,
+            prepared,
+            floors,
+            eta: self.params.planner.eta,
+            budget: collision_budget(self.kind, &self.params),
+            engine_id: self.id,
+        };
+        let label = |v: NodeId| self.node_label(v);
+        match self.kind {
+            CostKind::Uncertainty => {
+                crate::steps::family(&context, &Uncertainty, state, targets, plans, label).map(Some)
+            }
+            CostKind::DistanceAndUncertainty => crate::steps::family(
+                &context,
+                &UncertaintyAndDistance,
+                state,
+                targets,
+                plans,
+                label,
+            )
+            .map(Some),
+            CostKind::PathLength | CostKind::StraightLine => Ok(None),
+        }
+    }
+
     /// Whether in-progress walk `a` dominates `b` at their common node within the factor
     /// `scale` by their covariances, through the turn onto every outgoing edge when they
     /// arrived over different edges ([`CostFloors::arrivals_dominate`]); no without the

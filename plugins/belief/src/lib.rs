@@ -88,6 +88,12 @@
 //! where the per-action searches ran one label search per task state and action. A host
 //! older than ABI 1.2 never asks for steps and gets the Pareto alternatives instead.
 //!
+//! A host of ABI 1.4 asks the steps of a walk shared by several targets (the calls of one
+//! action from one state) in one `evaluate_step_family` call ([`steps::family`]): the
+//! moves and the walks on are computed once, and per target its finished step and each
+//! walk's remaining bound; the same answers as [`steps::steps`] target by target (written
+//! apart; `tests/family.rs` compares them bit for bit).
+//!
 //! In-progress states compare (`dominates`) when they are at the same node (and walk
 //! start, for configuration 3 whose terminal term reads it), with a risk so far no larger,
 //! and `Σ_a ⪯ (1 + ε)·Σ_b`, after the turn onto every outgoing edge when they arrived
@@ -213,7 +219,7 @@ use std::marker::PhantomData;
 
 use tmpnav_abi::{
     Alternative, Alternatives, Answer, Call, DominanceBounds, MotionCostPlugin, MotionPlan,
-    Request, Step, Waypoint,
+    Request, Step, StepFamily, Waypoint,
 };
 use tmpnav_world::Observations;
 
@@ -480,6 +486,45 @@ impl<C: Configuration> MotionCostPlugin for BeliefPlugin<C> {
             &request.cost_weights,
             request.want_motion_plans,
         )
+    }
+
+    const STEP_FAMILY: bool = true;
+
+    fn evaluate_step_family(
+        &self,
+        calls: &[Call<'_>],
+        requests: &[Request],
+    ) -> Result<Option<StepFamily>, String> {
+        if !self.stepwise() {
+            return Ok(None);
+        }
+        let Some(first) = calls.first() else {
+            return Ok(None);
+        };
+        if calls.len() != requests.len() {
+            return Err(format!(
+                "a step family of {} calls with {} requests",
+                calls.len(),
+                requests.len()
+            ));
+        }
+        // One walk: the same action from the same state (what the host promises).
+        if let Some(other) = calls
+            .iter()
+            .find(|c| c.state != first.state || c.action != first.action)
+        {
+            return Err(format!(
+                "a step family whose calls differ in their action or state (`{}` and `{}`)",
+                first.action, other.action
+            ));
+        }
+        let plans = requests.iter().any(|r| r.want_motion_plans);
+        let targets = calls
+            .iter()
+            .zip(requests)
+            .map(|(call, request)| Ok((self.target(call)?, request.cost_weights.as_slice())))
+            .collect::<Result<Vec<_>, String>>()?;
+        self.engine.step_family(first.state, &targets, plans)
     }
 
     fn evaluate_alternatives(

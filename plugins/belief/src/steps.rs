@@ -28,7 +28,7 @@ use tmpnav_ekf::Belief;
 use tmpnav_prm::{CostFloors, MotionCost, NodeId, Prepared, Roadmap};
 
 use crate::state::{BeliefState, InProgress, STATE_LEN};
-use tmpnav_abi::{MotionPlan, Step, Waypoint};
+use tmpnav_abi::{MotionPlan, Step, StepFamily, Waypoint};
 
 /// What the steps of one call need of the engine.
 pub struct StepContext<'a, E: tmpnav_ekf::Estimator> {
@@ -147,6 +147,152 @@ pub fn steps<E: tmpnav_ekf::Estimator>(
         });
     }
     Ok(out)
+}
+
+/// The steps from `state` towards every `(target region, weights)` of `targets` at once
+/// (ABI 1.4's step family): the moves and the walks on computed once, the remaining
+/// bound of each walk per target (`bounds[c * walks + w]`) and each target's finished
+/// step, which [`steps`] answers one target at a time (written apart, and compared with
+/// this in the crate's tests).
+pub fn family<E: tmpnav_ekf::Estimator>(
+    context: &StepContext<'_, E>,
+    cost: &impl MotionCost,
+    state: &[u8],
+    targets: &[(usize, &[f64])],
+    plans: bool,
+    label: impl Fn(NodeId) -> String,
+) -> Result<StepFamily, String> {
+    let roadmap = context.roadmap;
+    let (nodes, edges) = (roadmap.nodes.len(), roadmap.edges.len());
+    let walk = if state.len() == STATE_LEN {
+        let at = BeliefState::decode(state, nodes)?;
+        InProgress {
+            at,
+            arrival: 0,
+            leg_start: at.node,
+            edges: 0,
+            cost: 0.0,
+            risk: 0.0,
+        }
+    } else {
+        InProgress::decode(state, nodes, edges)?
+    };
+    // Per target its instantiations and the weight of its remaining bound: `external`
+    // only (`bound`'s least value is 0); a negative weight would make it unsound, so it
+    // then claims nothing.
+    let regions = targets
+        .iter()
+        .map(|&(target, weights)| {
+            let instances = roadmap
+                .instances
+                .get(target)
+                .ok_or_else(|| format!("region {target} is not on the roadmap"))?;
+            let weight = match weights {
+                [w, b] if *w >= 0.0 && *b >= 0.0 => *w,
+                _ => 0.0,
+            };
+            Ok((target, instances.as_slice(), weight))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let node = walk.at.node;
+    let belief = walk.at.belief;
+    let here = waypoint(node, &belief);
+    let mut finished = Vec::new();
+    let mut finished_counts = Vec::with_capacity(regions.len());
+    // The finished step is the same for every target that ends here but for its motion
+    // plan's label; its values and state are computed once.
+    let mut ending: Option<(Vec<f64>, Vec<u8>)> = None;
+    for &(_, instances, _) in &regions {
+        if walk.edges >= 1 && instances.contains(&node) && belief.trace() <= context.eta {
+            let (values, state) = ending.get_or_insert_with(|| {
+                let position = |v: NodeId| roadmap.nodes[v].position;
+                let terminal = cost.terminal(&position(walk.leg_start), &position(node), &belief);
+                (vec![walk.cost + terminal, belief.trace()], walk.at.encode())
+            });
+            finished.push(Step {
+                feasible: true,
+                values: values.clone(),
+                state: state.clone(),
+                motion_plan: plans.then(|| MotionPlan {
+                    instantiation: label(node),
+                    waypoints: vec![here.clone()],
+                }),
+                remaining_bound: 0.0,
+                finished: true,
+            });
+            finished_counts.push(1);
+        } else {
+            finished_counts.push(0);
+        }
+    }
+    let moves = moves_from(context, node, &belief, &state[..STATE_LEN]);
+    let mut walks = Vec::with_capacity(moves.len());
+    // Walk-major while collecting (one column per walk), transposed below.
+    let mut columns: Vec<f64> = Vec::with_capacity(moves.len() * regions.len());
+    for &(e, next, edge_risk) in moves.iter() {
+        let edge = &roadmap.edges[e];
+        let risk = walk.risk + edge_risk;
+        if risk > context.budget {
+            continue; // no continuation lowers the risk
+        }
+        let driven = walk.edges + 1;
+        let level = usize::try_from(driven).unwrap_or(usize::MAX);
+        for &(target, instances, weight) in &regions {
+            // ∞ where the region cannot be reached from there; a zero weight claims 0.
+            let bound = if weight == 0.0 || instances.contains(&edge.to) {
+                0.0
+            } else {
+                weight
+                    * context
+                        .floors
+                        .to_go_after(target, edge.to, e, level)
+                        .max(0.0)
+            };
+            columns.push(bound);
+        }
+        let so_far = walk.cost + cost.arrival(edge.length(), &next);
+        let reached = InProgress {
+            at: BeliefState {
+                node: edge.to,
+                belief: next,
+            },
+            arrival: e,
+            leg_start: walk.leg_start,
+            edges: driven,
+            cost: so_far,
+            risk,
+        };
+        walks.push(Step {
+            feasible: true,
+            values: vec![so_far, 0.0],
+            state: reached.encode(),
+            motion_plan: plans.then(|| MotionPlan {
+                instantiation: String::new(),
+                waypoints: vec![here.clone(), waypoint(edge.to, &next)],
+            }),
+            // Per target in `bounds`; the least of them here.
+            remaining_bound: 0.0,
+            finished: false,
+        });
+    }
+    let (n_walks, n_targets) = (walks.len(), regions.len());
+    let mut bounds = vec![0.0; n_walks * n_targets];
+    for w in 0..n_walks {
+        for c in 0..n_targets {
+            bounds[c * n_walks + w] = columns[w * n_targets + c];
+        }
+    }
+    for (w, walk) in walks.iter_mut().enumerate() {
+        walk.remaining_bound = (0..n_targets)
+            .map(|c| bounds[c * n_walks + w])
+            .fold(f64::INFINITY, f64::min);
+    }
+    Ok(StepFamily {
+        walks,
+        bounds,
+        finished,
+        finished_counts,
+    })
 }
 
 /// One edge out of a node: the edge, the belief propagated over it, and its collision

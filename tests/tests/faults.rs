@@ -114,6 +114,39 @@ fn a_fault_in_dominance_bounds_is_reported_with_the_call() {
     );
 }
 
+/// ABI 1.4: with navigation answered stepwise (`steps=1`) the search asks each walk in
+/// progress for its family's steps in one `evaluate_step_family` call; a panic, a call
+/// past the time limit and a bad answer there stop it naming that call, and without a
+/// fault it plans.
+#[test]
+fn faults_in_evaluate_step_family_are_reported_with_the_call() {
+    let output = solve(&["steps=1"], &[]);
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(String::from_utf8_lossy(&output.stdout).contains("goto_region"));
+    let output = solve(&["steps=1", "panic=evaluate_step_family"], &[]);
+    assert_fault(
+        &output,
+        "evaluate_step_family",
+        "panicked: injected panic in evaluate_step_family",
+    );
+    let output = solve(
+        &["steps=1", "sleep_ms=30000", "sleep_in=evaluate_step_family"],
+        &["--plugin-timeout", "0.5"],
+    );
+    assert_fault(
+        &output,
+        "evaluate_step_family",
+        "did not return within the time limit of 0.5 s",
+    );
+    let output = solve(&["steps=1", "bad_family=counts"], &[]);
+    assert_fault(&output, "evaluate_step_family", "finished counts for");
+}
+
 #[test]
 fn an_unknown_parameter_fails_create() {
     let output = solve(&["colour=blue"], &[]);

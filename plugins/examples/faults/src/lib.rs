@@ -6,12 +6,14 @@
 //!
 //! | parameter | effect |
 //! |---|---|
-//! | `panic=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds` | panics in that entry point |
-//! | `crash=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds` | dereferences a null pointer in that entry point (SIGSEGV, like a buggy C plugin; x86-64 and aarch64 only) |
-//! | `fail=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds` | returns an error (text from `message=...`) |
+//! | `panic=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds\|evaluate_step_family` | panics in that entry point |
+//! | `crash=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds\|evaluate_step_family` | dereferences a null pointer in that entry point (SIGSEGV, like a buggy C plugin; x86-64 and aarch64 only) |
+//! | `fail=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds\|evaluate_step_family` | returns an error (text from `message=...`) |
 //! | `cost=nan\|inf\|-inf\|negative` | `evaluate` answers that value of `external` |
 //! | `state=null\|oversized` | `evaluate` hands out a null state pointer with a non-zero length, or a state of 2 MiB |
-//! | `sleep_ms=N` (with `sleep_in=create\|initial_state\|evaluate\|evaluate_steps\|dominance_bounds`, default `evaluate`) | sleeps N ms in that entry point |
+//! | `sleep_ms=N` (with `sleep_in=` one of the entry points above, default `evaluate`) | sleeps N ms in that entry point |
+//! | `steps=1` | navigation actions are answered stepwise (ABI 1.2): from a motion counter, one step in progress (`external` 0.5), then from there the finished step (`external = bound = 1`); ABI 1.4 step families answer the calls of a walk at once |
+//! | `bad_family=counts` (with `steps=1`) | `evaluate_step_family` answers one finished count fewer than it has calls |
 //! | `after=N` | `evaluate` faults only from its (N+1)-th call on (state-based: the fault hits at depth N) |
 //!
 //! `evaluate_steps` (ABI 1.2) answers "not stepwise" (the SDK's default) once it has not
@@ -23,12 +25,17 @@
 //! faulted; the host asks it for every new search node while dominance pruning is on, so a
 //! fault placed there strikes at the initial node (`after` does not apply to it).
 //!
+//! `evaluate_step_family` (ABI 1.4) answers "not a family" without `steps=1`, and with it
+//! each call's steps in one family; the host asks it when it expands a walk in progress,
+//! so a fault placed there strikes at the first such expansion (with `steps=1`; `after`
+//! does not apply to it).
+//!
 //! An unknown parameter or value fails `create`, like any plugin should.
 
 use std::ffi::{CStr, c_char, c_void};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
-use tmpnav_abi::{Answer, Call, MotionCostPlugin, Request, Step, ffi};
+use tmpnav_abi::{Answer, Call, MotionCostPlugin, Request, Step, StepFamily, ffi};
 
 /// Entry points a fault can be placed in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,6 +45,7 @@ enum Entry {
     Evaluate,
     EvaluateSteps,
     DominanceBounds,
+    EvaluateStepFamily,
 }
 
 impl Entry {
@@ -48,9 +56,10 @@ impl Entry {
             "evaluate" => Ok(Entry::Evaluate),
             "evaluate_steps" => Ok(Entry::EvaluateSteps),
             "dominance_bounds" => Ok(Entry::DominanceBounds),
+            "evaluate_step_family" => Ok(Entry::EvaluateStepFamily),
             other => Err(format!(
-                "{key}={other}: expected create, initial_state, evaluate, evaluate_steps or \
-                 dominance_bounds"
+                "{key}={other}: expected create, initial_state, evaluate, evaluate_steps, \
+                 dominance_bounds or evaluate_step_family"
             )),
         }
     }
@@ -81,6 +90,10 @@ static NULL_STATE: AtomicBool = AtomicBool::new(false);
 pub struct Faults {
     fault: Fault,
     after: u64,
+    /// Whether navigation actions are answered stepwise (`steps=1`).
+    steps: bool,
+    /// Whether step families answer one finished count too few (`bad_family=counts`).
+    bad_family: bool,
 }
 
 impl Faults {
@@ -129,7 +142,26 @@ fn entry_name(entry: Entry) -> &'static str {
         Entry::Evaluate => "evaluate",
         Entry::EvaluateSteps => "evaluate_steps",
         Entry::DominanceBounds => "dominance_bounds",
+        Entry::EvaluateStepFamily => "evaluate_step_family",
     }
+}
+
+/// `steps=1` and `bad_family=counts`, which combine with a fault.
+fn parse_steps(params: &[(&str, &str)]) -> Result<(bool, bool), String> {
+    let (mut steps, mut bad_family) = (false, false);
+    for &(key, value) in params {
+        match (key, value) {
+            ("steps", "1") => steps = true,
+            ("steps", other) => return Err(format!("steps={other}: expected 1")),
+            ("bad_family", "counts") => bad_family = true,
+            ("bad_family", other) => return Err(format!("bad_family={other}: expected counts")),
+            _ => {}
+        }
+    }
+    if bad_family && !steps {
+        return Err("bad_family=counts needs steps=1".to_owned());
+    }
+    Ok((steps, bad_family))
 }
 
 fn parse_fault(params: &[(&str, &str)]) -> Result<(Fault, u64), String> {
@@ -187,6 +219,8 @@ fn parse_fault(params: &[(&str, &str)]) -> Result<(Fault, u64), String> {
                     .parse::<u64>()
                     .map_err(|e| format!("after={value}: {e}"))?;
             }
+            // Read by `parse_steps`.
+            "steps" | "bad_family" => {}
             // The host's own parameters (tmpnav_plugin.h): not used here.
             reserved if reserved.starts_with("tmpnav.") => {}
             other => return Err(format!("unknown parameter `{other}`")),
@@ -216,7 +250,13 @@ impl MotionCostPlugin for Faults {
 
     fn create(params: &[(&str, &str)], _scenario: &str) -> Result<Self, String> {
         let (fault, after) = parse_fault(params)?;
-        let plugin = Faults { fault, after };
+        let (steps, bad_family) = parse_steps(params)?;
+        let plugin = Faults {
+            fault,
+            after,
+            steps,
+            bad_family,
+        };
         plugin.strike(Entry::Create)?;
         NULL_STATE.store(plugin.fault == Fault::NullState, Ordering::SeqCst);
         Ok(plugin)
@@ -258,14 +298,76 @@ impl MotionCostPlugin for Faults {
         })
     }
 
-    /// Not stepwise (`None`), after the fault placed in `evaluate_steps`, if any.
+    /// Not stepwise (`None`) without `steps=1`, after the fault placed in
+    /// `evaluate_steps`, if any. With it: from a counter (8 bytes) one step in progress to
+    /// the counter and a marker byte, and from there the step that finishes the action,
+    /// counting one motion more.
     fn evaluate_steps(
         &self,
-        _call: &Call<'_>,
+        call: &Call<'_>,
         _request: &Request,
     ) -> Result<Option<Vec<Step>>, String> {
         self.strike(Entry::EvaluateSteps)?;
-        Ok(None)
+        if !self.steps {
+            return Ok(None);
+        }
+        let depth = depth(&call.state[..call.state.len().min(8)]);
+        let step = if call.state.len() == 8 {
+            let mut state = call.state.to_vec();
+            state.push(1);
+            Step {
+                feasible: true,
+                values: vec![0.5, 0.0],
+                state,
+                motion_plan: None,
+                remaining_bound: 0.0,
+                finished: false,
+            }
+        } else {
+            Step {
+                feasible: true,
+                values: vec![1.0, 1.0],
+                state: (depth + 1).to_le_bytes().to_vec(),
+                motion_plan: None,
+                remaining_bound: 0.0,
+                finished: true,
+            }
+        };
+        Ok(Some(vec![step]))
+    }
+
+    const STEP_FAMILY: bool = true;
+
+    /// Each call's steps in one family (with `steps=1`; else not a family), after the
+    /// fault placed in `evaluate_step_family`, if any; one finished count too few with
+    /// `bad_family=counts`.
+    fn evaluate_step_family(
+        &self,
+        calls: &[Call<'_>],
+        requests: &[Request],
+    ) -> Result<Option<StepFamily>, String> {
+        self.strike(Entry::EvaluateStepFamily)?;
+        if !self.steps {
+            return Ok(None);
+        }
+        let mut family = StepFamily::default();
+        for (c, (call, request)) in calls.iter().zip(requests).enumerate() {
+            let steps = self.evaluate_steps(call, request)?.unwrap_or_default();
+            let (walks, finished): (Vec<Step>, Vec<Step>) =
+                steps.into_iter().partition(|s| !s.finished);
+            family
+                .bounds
+                .extend(walks.iter().map(|w| w.remaining_bound));
+            if c == 0 {
+                family.walks = walks;
+            }
+            family.finished_counts.push(finished.len());
+            family.finished.extend(finished);
+        }
+        if self.bad_family {
+            family.finished_counts.pop();
+        }
+        Ok(Some(family))
     }
 
     /// No bounds (`None`), after the fault placed in `dominance_bounds`, if any.
@@ -366,8 +468,8 @@ mod tests {
         assert_eq!(
             Faults::create(&[("fail", "lower_bound")], "").err(),
             Some(
-                "fail=lower_bound: expected create, initial_state, evaluate, evaluate_steps or \
-                 dominance_bounds"
+                "fail=lower_bound: expected create, initial_state, evaluate, evaluate_steps, \
+                 dominance_bounds or evaluate_step_family"
                     .to_owned()
             )
         );
@@ -394,5 +496,55 @@ mod tests {
         }));
         assert!(caught.is_err(), "panicked");
         assert!(panicking.evaluate(&call(&state)).is_ok());
+    }
+
+    #[test]
+    fn steps_and_families_answer_alike_and_faults_strike_in_the_family() {
+        let request = Request::everything();
+        let stepwise = Faults::create(&[("steps", "1")], "").expect("valid");
+        let start = stepwise.initial_state().expect("a state");
+        let calls = [call(&start), call(&start)];
+        let requests = [request.clone(), request.clone()];
+        let walk = stepwise
+            .evaluate_steps(&calls[0], &request)
+            .expect("answers")
+            .expect("stepwise");
+        assert_eq!(walk.len(), 1);
+        assert!(!walk[0].finished);
+        let family = stepwise
+            .evaluate_step_family(&calls, &requests)
+            .expect("answers")
+            .expect("a family");
+        assert_eq!(family.walks, walk);
+        assert_eq!(family.bounds, vec![0.0, 0.0]);
+        assert_eq!(family.finished_counts, vec![0, 0]);
+        // From the walk in progress: each call finishes, one motion more.
+        let on = [call(&walk[0].state), call(&walk[0].state)];
+        let family = stepwise
+            .evaluate_step_family(&on, &requests)
+            .expect("answers")
+            .expect("a family");
+        assert!(family.walks.is_empty());
+        assert_eq!(family.finished_counts, vec![1, 1]);
+        assert_eq!(family.finished[0].state, 1u64.to_le_bytes().to_vec());
+        // Not stepwise: no family.
+        let plain = Faults::create(&[], "").expect("no fault");
+        assert_eq!(plain.evaluate_step_family(&calls, &requests), Ok(None));
+        // The bad family has one count too few.
+        let bad = Faults::create(&[("steps", "1"), ("bad_family", "counts")], "").expect("ok");
+        let family = bad
+            .evaluate_step_family(&on, &requests)
+            .expect("answers")
+            .expect("a family");
+        assert_eq!(family.finished_counts.len(), 1);
+        assert!(Faults::create(&[("bad_family", "counts")], "").is_err());
+        // A failure placed in the family strikes there and not in evaluate_steps.
+        let failing = Faults::create(&[("steps", "1"), ("fail", "evaluate_step_family")], "")
+            .expect("fails later");
+        assert_eq!(
+            failing.evaluate_step_family(&calls, &requests),
+            Err("injected failure".to_owned())
+        );
+        assert!(failing.evaluate_steps(&calls[0], &request).is_ok());
     }
 }

@@ -104,6 +104,15 @@ impl RawCall {
     }
 }
 
+/// A call as errors name it, formatted only when displayed.
+struct Described<'a>(&'a Call<'a>);
+
+impl std::fmt::Display for Described<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&describe(self.0))
+    }
+}
+
 fn describe(call: &Call<'_>) -> String {
     if call.args.is_empty() {
         format!("({})", call.action)
@@ -476,7 +485,7 @@ impl PluginAttachment {
         let mut items = Vec::with_capacity(raw.len());
         for (i, alt) in raw.iter().enumerate() {
             let here = Element {
-                set: context,
+                set: &context,
                 kind: "alternative",
                 index: i,
             };
@@ -627,15 +636,15 @@ impl PluginAttachment {
     /// Copy a step family the plugin filled for `n_calls` calls (every read guarded,
     /// every length capped) and check it as `evaluate_steps`' answers are checked, per
     /// call, and its lengths; the caller releases it with `free_step_family` whatever this
-    /// returns. `contexts` names each call in errors.
+    /// returns. Errors name the call (formatted only then).
     fn read_step_family(
         &self,
         family: &ffi::StepFamily,
-        contexts: &[String],
+        calls: &[Call<'_>],
+        first: &str,
     ) -> Result<Option<StepFamily>, AttachmentError> {
         const CALL: &str = "evaluate_step_family";
-        let n_calls = contexts.len();
-        let first = contexts.first().map_or("", String::as_str);
+        let n_calls = calls.len();
         let fail = |message: String| self.error(CALL, format!("{first}: {message}"));
         match family.stepwise {
             0 if family.n_walks == 0
@@ -713,21 +722,22 @@ impl PluginAttachment {
         let mut walks = Vec::with_capacity(raw_walks.len());
         for (w, step) in raw_walks.iter().enumerate() {
             let here = Element {
-                set: first,
+                set: &first,
                 kind: "step in progress",
                 index: w,
             };
             let step = self.read_step(CALL, &report, step, &here, Some(false), false)?;
             if step.feasible {
-                for (c, context) in contexts.iter().enumerate() {
+                for (c, call) in calls.iter().enumerate() {
                     let bound = bounds[c * raw_walks.len() + w];
                     if bound.is_nan() || bound < 0.0 {
                         return Err(self.error(
                             CALL,
                             format!(
-                                "{context}: step in progress {w}: returned remaining bound {bound} \
+                                "{}: step in progress {w}: returned remaining bound {bound} \
                                  (bounds[{}]), which must be non-negative (or infinite where the \
                                  action cannot end)",
+                                describe(call),
                                 c * raw_walks.len() + w
                             ),
                         ));
@@ -741,7 +751,7 @@ impl PluginAttachment {
         for (c, &count) in counts.iter().enumerate() {
             for i in 0..count {
                 let here = Element {
-                    set: &contexts[c],
+                    set: &Described(&calls[c]),
                     kind: "finished step",
                     index: i,
                 };
@@ -791,7 +801,7 @@ impl PluginAttachment {
         let mut steps = Vec::with_capacity(raw.len());
         for (i, step) in raw.iter().enumerate() {
             let here = Element {
-                set: context,
+                set: &context,
                 kind: "step",
                 index: i,
             };
@@ -835,7 +845,7 @@ fn empty_family() -> ffi::StepFamily {
 /// One element of a set a plugin returned, as errors name it (`(goto_region r s a): step
 /// 3`); formatted only when an error is reported (a step set is read per expansion).
 struct Element<'a> {
-    set: &'a str,
+    set: &'a dyn std::fmt::Display,
     kind: &'static str,
     index: usize,
 }
@@ -1525,7 +1535,9 @@ impl Attachment for PluginAttachment {
             .map(|call| self.raw_call(CALL, call, &state))
             .collect::<Result<Vec<_>, _>>()?;
         let owned: Vec<OwnedRequest> = requests.iter().map(OwnedRequest::new).collect();
-        let contexts: Vec<String> = calls.iter().map(describe).collect();
+        // The first call names the family in errors and time-outs; each call is named
+        // where its own answer is wrong (formatted only then).
+        let first = describe(&calls[0]);
         let ctx = Ctx(self.ctx);
         // SAFETY: the body owns the calls, the requests and the out-pointers, and captures
         // only the context besides.
@@ -1552,11 +1564,11 @@ impl Attachment for PluginAttachment {
                 (status, family, Message(error))
             };
             // SAFETY: see the comment above.
-            unsafe { self.limited(CALL, &contexts[0], body) }?
+            unsafe { self.limited(CALL, &first, body) }?
         };
         let error = error.0;
         let read = if status == ffi::STATUS_OK {
-            Some(self.read_step_family(&family, &contexts))
+            Some(self.read_step_family(&family, calls, &first))
         } else {
             None
         };
@@ -1566,7 +1578,7 @@ impl Attachment for PluginAttachment {
             .during(|| unsafe { free_step_family(&mut family) });
         self.status(CALL, status, error)
             .map_err(|e| AttachmentError {
-                message: format!("{}: {}", contexts[0], e.message),
+                message: format!("{first}: {}", e.message),
                 ..e
             })?;
         match read {
@@ -1579,7 +1591,7 @@ impl Attachment for PluginAttachment {
             Some(Err(e)) => Err(e),
             None => Err(self.error(
                 CALL,
-                format!("{}: returned the unknown status {status}", contexts[0]),
+                format!("{first}: returned the unknown status {status}"),
             )),
         }
     }

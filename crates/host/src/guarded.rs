@@ -52,6 +52,32 @@ pub(crate) fn read_slice<T: Copy>(
     }))
 }
 
+/// Copy `len` bytes from plugin memory at `ptr` straight into a shared buffer (one
+/// allocation: a state the search stores is read once per step the plugin answers), with
+/// the checks of [`read_slice`].
+pub(crate) fn read_shared(
+    report: &CallReport,
+    ptr: *const u8,
+    len: usize,
+    cap: usize,
+    what: &str,
+) -> Result<std::sync::Arc<[u8]>, String> {
+    if len == 0 {
+        return Ok(std::sync::Arc::from(&[][..]));
+    }
+    if ptr.is_null() {
+        return Err(format!("returned a null {what} with a length of {len}"));
+    }
+    if len > cap {
+        return Err(format!(
+            "returned a {what} of {len} entries, more than the cap of {cap}"
+        ));
+    }
+    // SAFETY: the plugin promises `len` readable bytes at `ptr` (any alignment); if it
+    // lies, the fault is reported by the guard around this copy.
+    Ok(report.during(|| std::sync::Arc::from(unsafe { std::slice::from_raw_parts(ptr, len) })))
+}
+
 /// Copy one `T` from plugin memory at `ptr` (null: `None`); misaligned data is read with
 /// `read_unaligned`.
 pub(crate) fn read_value<T: Copy>(report: &CallReport, ptr: *const T) -> Option<T> {

@@ -546,7 +546,7 @@ impl PluginAttachment {
                 alt.state.len
             )));
         }
-        let state = guarded::read_slice(
+        let state = guarded::read_shared(
             report,
             alt.state.data.cast_const(),
             alt.state.len,
@@ -571,7 +571,7 @@ impl PluginAttachment {
         Ok(Alternative {
             feasible,
             values,
-            state: Arc::from(state),
+            state,
             motion_plan,
         })
     }

@@ -521,7 +521,7 @@ fn tmpnav_plugins_describes_both_examples() {
     assert_eq!(mine["name"], "c-euclid");
     assert_eq!(mine["file_name"], "libmy_euclid.so");
     assert_eq!(mine["select_as"], "my_euclid");
-    assert_eq!(mine["abi_version"], "1.3");
+    assert_eq!(mine["abi_version"], "1.4");
     assert_eq!(mine["layout_checked"], false);
     assert!(entries.iter().any(|e| e["name"] == "rust-template"));
     std::fs::remove_dir_all(&dir).ok();

@@ -4,5 +4,7 @@
 
 #[path = "configs.rs"]
 mod configs;
+#[path = "family.rs"]
+mod family;
 #[path = "oracle.rs"]
 mod oracle;

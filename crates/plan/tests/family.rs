@@ -25,7 +25,7 @@ fn step_families_change_only_the_call_counters_of_plan_json() {
         ("epsilon".to_owned(), "0.5".to_owned()),
     ];
     let session = Session::start("config4", &data("strip.json"), &params, false).unwrap();
-    let mut run = |family_steps: bool| {
+    let run = |family_steps: bool| {
         let options = Options {
             threads: 1,
             family_steps,

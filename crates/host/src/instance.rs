@@ -60,6 +60,73 @@ struct RawCall {
     call: ffi::Call,
 }
 
+/// The C view of the calls of a step family (ABI 1.4), every string of every call in one
+/// buffer and every argument pointer in one array: a family is asked once per expansion
+/// of a walk, with one call per target, so one allocation per call and string would be
+/// most of its cost.
+struct RawFamily {
+    _bytes: Vec<u8>,
+    _pointers: Vec<*const c_char>,
+    calls: Vec<ffi::Call>,
+}
+
+impl RawFamily {
+    /// `None` when a name contains a NUL byte.
+    fn new(calls: &[Call<'_>], state: &[u8]) -> Option<RawFamily> {
+        let mut bytes = Vec::new();
+        let mut offsets = Vec::new();
+        for call in calls {
+            let texts = std::iter::once(call.action)
+                .chain(call.args.iter().copied())
+                .chain(call.trigger_args.iter().copied());
+            for text in texts {
+                if text.as_bytes().contains(&0) {
+                    return None;
+                }
+                offsets.push(bytes.len());
+                bytes.extend_from_slice(text.as_bytes());
+                bytes.push(0);
+            }
+        }
+        // The buffers are complete: their heap memory no longer moves, so the pointers
+        // into them stay valid for the struct's lifetime.
+        let base = bytes.as_ptr().cast::<c_char>();
+        // SAFETY: every offset is within `bytes`.
+        let pointers: Vec<*const c_char> =
+            offsets.iter().map(|&o| unsafe { base.add(o) }).collect();
+        let mut at = 0;
+        let mut raw = Vec::with_capacity(calls.len());
+        for call in calls {
+            let (n_args, n_trigger) = (call.args.len(), call.trigger_args.len());
+            // SAFETY: `at + 1 + n_args + n_trigger <= pointers.len()` by construction.
+            let (action, args, trigger_args) = unsafe {
+                let first = pointers.as_ptr().add(at);
+                (*first, first.add(1), first.add(1 + n_args))
+            };
+            raw.push(ffi::Call {
+                action,
+                args,
+                n_args,
+                trigger_args,
+                n_trigger_args: n_trigger,
+                state: if state.is_empty() {
+                    std::ptr::null()
+                } else {
+                    state.as_ptr()
+                },
+                state_len: state.len(),
+                is_heuristic: u8::from(call.is_heuristic),
+            });
+            at += 1 + n_args + n_trigger;
+        }
+        Some(RawFamily {
+            _bytes: bytes,
+            _pointers: pointers,
+            calls: raw,
+        })
+    }
+}
+
 fn c_strings(items: &[&str]) -> Option<Vec<CString>> {
     items.iter().map(|s| CString::new(*s).ok()).collect()
 }
@@ -1530,10 +1597,12 @@ impl Attachment for PluginAttachment {
                 ),
             ));
         }
-        let raws = calls
-            .iter()
-            .map(|call| self.raw_call(CALL, call, &state))
-            .collect::<Result<Vec<_>, _>>()?;
+        let raws = RawFamily::new(calls, &state).ok_or_else(|| {
+            self.error(
+                CALL,
+                format!("{}: a name contains a NUL byte", describe(&calls[0])),
+            )
+        })?;
         let owned: Vec<OwnedRequest> = requests.iter().map(OwnedRequest::new).collect();
         // The first call names the family in errors and time-outs; each call is named
         // where its own answer is wrong (formatted only then).
@@ -1544,7 +1613,7 @@ impl Attachment for PluginAttachment {
         let (status, mut family, error) = {
             let body = move || {
                 let _state = state;
-                let raw_calls: Vec<ffi::Call> = raws.iter().map(|r| r.call).collect();
+                let raw_calls = &raws.calls;
                 let raw_requests: Vec<ffi::Request> = owned.iter().map(OwnedRequest::raw).collect();
                 let mut family = empty_family();
                 let mut error: *mut c_char = std::ptr::null_mut();
@@ -1560,7 +1629,6 @@ impl Attachment for PluginAttachment {
                         &mut error,
                     )
                 };
-                drop(raws);
                 (status, family, Message(error))
             };
             // SAFETY: see the comment above.

@@ -18,13 +18,17 @@ use tmpnav_task::attachment::{Attachment, Call, FamilySteps, Request, Step, Step
 /// The trigger arguments of the family's calls: one target, three starts (the fixture's
 /// in-progress states depend on the target alone, so they share their walks).
 const TRIGGERS: [[&str; 2]; 3] = [["s", "a"], ["b", "a"], ["c", "a"]];
+/// The calls' arguments (robot, from, to): other strings than the triggers', so that a
+/// family whose pointers were mixed up would answer for another target.
+const ARGS: [[&str; 3]; 3] = [["r", "s", "a"], ["r", "b", "a"], ["r", "c", "a"]];
 
 fn calls(state: &[u8]) -> Vec<Call<'_>> {
     TRIGGERS
         .iter()
-        .map(|t| Call {
+        .zip(&ARGS)
+        .map(|(t, a)| Call {
             action: "goto_region",
-            args: t,
+            args: a,
             trigger_args: t,
             state,
             is_heuristic: false,
@@ -135,25 +139,25 @@ fn bad_families_are_refused_naming_evaluate_step_family() {
     let cases = [
         (
             "counts",
-            "(goto_region s a): returned n_counts = 2 finished counts for 3 calls (one per call)",
+            "(goto_region r s a): returned n_counts = 2 finished counts for 3 calls (one per call)",
         ),
         (
             "bounds",
-            "(goto_region s a): returned n_bounds = 2 for 3 calls and n_walks = 1 (one per call \
+            "(goto_region r s a): returned n_bounds = 2 for 3 calls and n_walks = 1 (one per call \
              and step in progress)",
         ),
         (
             "nan_bound",
-            "(goto_region c a): step in progress 0: returned remaining bound NaN (bounds[2]), \
+            "(goto_region r c a): step in progress 0: returned remaining bound NaN (bounds[2]), \
              which must be non-negative (or infinite where the action cannot end)",
         ),
         (
             "finished_walk",
-            "(goto_region s a): evaluate_step_family returned step in progress 0 marked finished",
+            "(goto_region r s a): evaluate_step_family returned step in progress 0 marked finished",
         ),
         (
             "inf_value",
-            "(goto_region s a): step in progress 0: returned external = inf; values of \
+            "(goto_region r s a): step in progress 0: returned external = inf; values of \
              indirect fluents must be finite and non-negative",
         ),
     ];
@@ -195,7 +199,7 @@ fn a_panic_or_a_late_family_call_is_contained() {
         .to_string();
     assert!(
         error.starts_with(
-            "attachment `fixture-rust` failed in `evaluate_step_family`: (goto_region s a): "
+            "attachment `fixture-rust` failed in `evaluate_step_family`: (goto_region r s a): "
         ) && error.contains("asked to panic in evaluate_step_family"),
         "{error}"
     );
@@ -215,7 +219,7 @@ fn a_panic_or_a_late_family_call_is_contained() {
         .to_string();
     assert!(
         error.starts_with(
-            "attachment `fixture-rust` failed in `evaluate_step_family`: (goto_region s a): \
+            "attachment `fixture-rust` failed in `evaluate_step_family`: (goto_region r s a): \
              did not return within the time limit of 0.1 s"
         ),
         "{error}"

@@ -43,12 +43,32 @@
 //! fact whose label holds `a`, reached earlier). If `a` never held before that action,
 //! the plan's actions up to it would reach `b` in that relaxation, by the induction of the
 //! verification argument. Only facts of the task are reported (numeric-flag facts take part in the
-//! exploration, not in the graph), and no disjunctive landmarks or reasonable orderings
-//! are computed. When the relaxation cannot reach the goal at all, the task is unsolvable
-//! and the graph is left empty.
+//! exploration, not in the graph), and no disjunctive landmarks are computed. When the
+//! relaxation cannot reach the goal at all, the task is unsolvable and the graph is left
+//! empty.
+//!
+//! **Reasonable orderings** (Hoffmann, Porteous & Sebastia 2004; LAMA's approximation,
+//! Richter & Westphal, JAIR 2010, §4). A landmark `a` is ordered *reasonably* before a
+//! goal landmark `b` (`a →r b`) when `a` *interferes* with `b`: after every happening
+//! (start or end of an operator) that adds `a`, `b` is false. Then a plan that achieves
+//! `b` and later `a` must achieve `b` again, since `b` is a goal. Interference is shown,
+//! for a pair `a ≠ b` with `a` false initially, by one of: `a` and `b` are mutex
+//! ([`super::mutexes`], h² over the snaps of the operators, middle states included), or
+//! for every happening that may add `a` (a conditional add counts), none of its effects
+//! adds `b` and either an unconditional effect of it deletes `b`, or a fact of its
+//! condition (for an end: the over-all and end conditions; and the condition of the
+//! conditional effect adding `a`) is mutex with `b`, or it is an end and its start leaves
+//! `b` false by the same rules (the middle state lacks `b`, and the end does not add it).
+//! An ordering that would close a cycle with the greedy-necessary and natural orderings
+//! (`b` ordered, through them, before `a`; a natural ordering from a landmark true
+//! initially does not count, it holds before anything; nor does any ordering into a goal
+//! `b` true initially: `a →r b` then says that `b` must be achieved again after `a`) or with another reasonable ordering (`b →r a`
+//! as well) is dropped, as Fast Downward drops cycles; reasonable orderings are only
+//! computed into goal landmarks (LAMA's case that needs no further approximation).
 
 use super::RelaxedTask;
-use crate::task::{FactId, OpId, Task};
+use super::mutexes::Mutexes;
+use crate::task::{Condition, Effect, FactId, OpId, Task};
 use std::collections::VecDeque;
 
 /// One fact landmark.
@@ -69,6 +89,9 @@ pub struct Landmark {
     pub natural: Vec<usize>,
     /// The ground operators that can first achieve it (empty when it holds initially).
     pub first_achievers: Vec<OpId>,
+    /// Landmarks ordered *reasonably* before this one (a goal; module docs): after every
+    /// happening that adds one of them, this one is false.
+    pub reasonable: Vec<usize>,
 }
 
 /// The landmarks of a task and their orderings.
@@ -199,6 +222,7 @@ impl Builder {
                 greedy_necessary: Vec::new(),
                 natural: Vec::new(),
                 first_achievers: Vec::new(),
+                reasonable: Vec::new(),
             });
             self.queue.push_back(self.index_of[fact]);
         }
@@ -313,11 +337,128 @@ impl LandmarkGraph {
                 .collect();
             b.graph.landmarks[i].natural = natural;
         }
+        add_reasonable_orderings(task, &mut b.graph);
         b.graph
     }
 
     /// The landmark of fact `f`, if it is one.
     pub fn landmark_of(&self, f: FactId) -> Option<usize> {
         self.landmarks.iter().position(|l| l.fact == f)
+    }
+}
+
+/// Whether some effect of `effects` may add `f`.
+fn may_add(effects: &[Effect], f: FactId) -> bool {
+    effects.iter().any(|e| e.adds.contains(&f))
+}
+
+/// Whether `b` is false after a happening with conditions `conditions` and effects
+/// `effects`, from these alone: no effect may add `b`, and an unconditional one deletes
+/// it or a fact of the conditions (which held before) is mutex with it.
+fn leaves_false(
+    mutexes: &Mutexes,
+    conditions: &[&Condition],
+    effects: &[Effect],
+    b: FactId,
+) -> bool {
+    if may_add(effects, b) {
+        return false;
+    }
+    let deletes = effects
+        .iter()
+        .any(|e| matches!(e.condition, Condition::True) && e.dels.contains(&b));
+    let mut pre = Vec::new();
+    for c in conditions {
+        c.relaxed_facts(&mut pre);
+    }
+    deletes || pre.iter().any(|&x| mutexes.are_mutex(x, b))
+}
+
+/// Whether `a` interferes with `b` (module docs): `b` is false after every happening that
+/// adds `a`.
+fn interferes(task: &Task, mutexes: &Mutexes, a: FactId, b: FactId) -> bool {
+    if mutexes.are_mutex(a, b) {
+        return true;
+    }
+    task.operators.iter().all(|op| {
+        let start_ok = || {
+            op.eff_start
+                .iter()
+                .filter(|e| e.adds.contains(&a))
+                .all(|e| leaves_false(mutexes, &[&op.pre_start, &e.condition], &op.eff_start, b))
+        };
+        let end_ok = || {
+            op.eff_end.iter().filter(|e| e.adds.contains(&a)).all(|e| {
+                leaves_false(
+                    mutexes,
+                    &[&op.over_all, &op.pre_end, &e.condition],
+                    &op.eff_end,
+                    b,
+                ) || (!may_add(&op.eff_end, b)
+                    && leaves_false(mutexes, &[&op.pre_start], &op.eff_start, b))
+            })
+        };
+        let never_applies =
+            op.pre_start.is_false() || op.over_all.is_false() || op.pre_end.is_false();
+        never_applies || (start_ok() && end_ok())
+    })
+}
+
+/// The reasonable orderings into the goal landmarks of `graph` (module docs).
+fn add_reasonable_orderings(task: &Task, graph: &mut LandmarkGraph) {
+    let n = graph.landmarks.len();
+    if n == 0 || !graph.landmarks.iter().any(|l| l.is_goal) {
+        return;
+    }
+    let mutexes = Mutexes::new(task);
+    // before[i]: the landmarks ordered (transitively, greedy-necessarily or naturally)
+    // before landmark i. A natural ordering from a landmark true initially says nothing
+    // (it holds before anything), so it does not count.
+    let words = n.div_ceil(64);
+    let mut before = vec![0u64; n * words];
+    let parents: Vec<Vec<usize>> = graph
+        .landmarks
+        .iter()
+        .map(|l| {
+            let natural = l.natural.iter().filter(|&&p| !graph.landmarks[p].in_init);
+            l.greedy_necessary.iter().chain(natural).copied().collect()
+        })
+        .collect();
+    for i in 0..n {
+        let mut stack = parents[i].clone();
+        while let Some(p) = stack.pop() {
+            let slot = &mut before[i * words + p / 64];
+            if *slot >> (p % 64) & 1 == 0 {
+                *slot |= 1 << (p % 64);
+                stack.extend_from_slice(&parents[p]);
+            }
+        }
+    }
+    let is_before = |x: usize, y: usize| has(&before[y * words..(y + 1) * words], x);
+    let mut reasonable = vec![Vec::new(); n];
+    for (i, lb) in graph
+        .landmarks
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.is_goal)
+    {
+        for (j, la) in graph.landmarks.iter().enumerate() {
+            // A goal true initially is first achieved before anything; the ordering
+            // then says it must be achieved again after `a`.
+            if j == i || la.in_init || is_before(j, i) || (!lb.in_init && is_before(i, j)) {
+                continue;
+            }
+            if interferes(task, &mutexes, la.fact, lb.fact) {
+                reasonable[i].push(j);
+            }
+        }
+    }
+    for i in 0..n {
+        let kept: Vec<usize> = reasonable[i]
+            .iter()
+            .copied()
+            .filter(|&j| !reasonable[j].contains(&i))
+            .collect();
+        graph.landmarks[i].reasonable = kept;
     }
 }

@@ -26,6 +26,7 @@
 
 pub mod landmark_count;
 pub mod landmarks;
+pub mod mutexes;
 mod numeric;
 
 use crate::task::{Condition, Expr, FactId, FluentId, NumericOp, OpId, State, Task};

@@ -84,6 +84,8 @@ struct Args {
     searches: Vec<SearchKind>,
     /// The greedy searches' type-based exploration queue (`--no-exploration`: off).
     exploration: bool,
+    /// The goal agenda of the greedy searches with LAMA (`--no-goal-agenda`: off).
+    goal_agenda: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -97,6 +99,7 @@ fn parse_args() -> Result<Args, String> {
             SearchKind::LazyGreedy,
         ],
         exploration: true,
+        goal_agenda: true,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -115,6 +118,7 @@ fn parse_args() -> Result<Args, String> {
             }
             "--domain" => args.domain = Some(value("--domain")?),
             "--no-exploration" => args.exploration = false,
+            "--no-goal-agenda" => args.goal_agenda = false,
             "--gbfs-heuristic" => {
                 let v = value("--gbfs-heuristic")?;
                 args.gbfs_heuristic = match v.as_str() {
@@ -188,8 +192,9 @@ fn run_one(
         ..Options::default()
     };
     let clock = Instant::now();
-    let (task, result) = tmpnav_task::solve(&domain, &problem, None, &options)
-        .map_err(|e| format!("{name}: {e}"))?;
+    let (task, result) =
+        tmpnav_task::solve_with(&domain, &problem, None, &options, args.goal_agenda)
+            .map_err(|e| format!("{name}: {e}"))?;
     let wall = clock.elapsed().as_secs_f64();
     let mut row = Row {
         solved: false,

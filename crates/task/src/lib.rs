@@ -13,12 +13,14 @@
 //!
 //! The pieces follow Fast Downward's split: grounding (the translator) produces a
 //! [`task::Task`]; heuristics see only its delete relaxation; the search sees only the
-//! task, a heuristic and, optionally, an attachment. [`solve`] runs the three, and drops
-//! the actions a plan not proven optimal does not need ([`plan_improvement`]).
+//! task, a heuristic and, optionally, an attachment. [`solve`] runs the three (the greedy
+//! searches through a goal agenda first, [`goal_agenda`]), and drops the actions a plan
+//! not proven optimal does not need ([`plan_improvement`]).
 
 pub mod attachment;
 pub mod binding;
 pub mod costs;
+pub mod goal_agenda;
 pub mod ground;
 pub mod heuristic;
 pub mod outcomes;
@@ -44,15 +46,73 @@ pub enum SolveError {
 
 /// Ground `problem` over `domain` and search it, calling `attachment` (when given) for
 /// the operators that read its indirect fluents. Returns the grounded task (to print the
-/// plan) and the search result.
+/// plan) and the search result. The greedy searches with LAMA's heuristic and no
+/// attachment, when not anytime, first try the goal agenda ([`goal_agenda`]) with half
+/// the time limit; [`solve_with`] can turn it off.
 pub fn solve(
     domain: &tmpnav_pddl::Domain,
     problem: &tmpnav_pddl::Problem,
     attachment: Option<&dyn Attachment>,
     options: &search::Options,
 ) -> Result<(task::Task, search::SearchResult), SolveError> {
+    solve_with(domain, problem, attachment, options, true)
+}
+
+/// [`solve`], with the goal agenda allowed (`goal_agenda`) or not.
+pub fn solve_with(
+    domain: &tmpnav_pddl::Domain,
+    problem: &tmpnav_pddl::Problem,
+    attachment: Option<&dyn Attachment>,
+    options: &search::Options,
+    goal_agenda: bool,
+) -> Result<(task::Task, search::SearchResult), SolveError> {
     let task = ground::ground(domain, problem, attachment)?;
-    let mut result = search::search(&task, attachment, options)?;
+    let started = std::time::Instant::now();
+    let agenda = attachment.is_none()
+        && goal_agenda
+        && matches!(
+            options.search,
+            search::SearchKind::Greedy | search::SearchKind::LazyGreedy
+        )
+        && options.heuristic == heuristic::HeuristicKind::Lama
+        && !options.anytime;
+    let mut result = if agenda {
+        // Half the time for the agenda; the rest, at least, for the ordinary search.
+        let budget = options.limits.time_limit.map(|t| t / 2);
+        match goal_agenda::search(&task, options, budget)? {
+            (Some(r), _) => {
+                if let (Some(hook), search::Outcome::Solved { plan, .. }) =
+                    (&options.on_plan, &r.outcome)
+                {
+                    (hook.0)(plan, &r.stats);
+                }
+                r
+            }
+            (None, spent) => {
+                let limits = search::Limits {
+                    time_limit: options
+                        .limits
+                        .time_limit
+                        .map(|t| t.saturating_sub(started.elapsed())),
+                    ..options.limits.clone()
+                };
+                let mut r = search::search(
+                    &task,
+                    attachment,
+                    &search::Options {
+                        limits,
+                        ..options.clone()
+                    },
+                )?;
+                r.stats.expanded += spent.expanded;
+                r.stats.generated += spent.generated;
+                r.stats.evaluated += spent.evaluated;
+                r
+            }
+        }
+    } else {
+        search::search(&task, attachment, options)?
+    };
     // A plan not proven optimal may carry actions it does not need.
     let unproven = match &mut result.outcome {
         search::Outcome::Solved {

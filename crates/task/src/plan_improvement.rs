@@ -38,6 +38,13 @@ pub fn eliminate_redundant_actions(task: &Task, plan: &Plan) -> (Plan, usize) {
     (best, removed)
 }
 
+/// The plan of the operators `ops` in the sequential schedule of the search (each start
+/// the previous end plus ε), replayed from the initial state; `None` when a step does not
+/// apply, the goal is not reached or the metric is undefined.
+pub fn sequential_plan(task: &Task, ops: &[OpId]) -> Option<Plan> {
+    replay(task, ops, None)
+}
+
 /// The plan's metric in the minimised sense.
 fn minimised(task: &Task, plan: &Plan) -> f64 {
     match &task.metric {

@@ -12,6 +12,8 @@ mod anytime;
 mod attachment;
 #[path = "corpus.rs"]
 mod corpus;
+#[path = "goal_agenda.rs"]
+mod goal_agenda;
 #[path = "landmarks.rs"]
 mod landmarks;
 #[path = "numeric_heuristic.rs"]
@@ -20,6 +22,8 @@ mod numeric_heuristic;
 mod office;
 #[path = "plan_improvement.rs"]
 mod plan_improvement;
+#[path = "reasonable_orderings.rs"]
+mod reasonable_orderings;
 #[path = "schedule.rs"]
 mod schedule;
 #[path = "semantics.rs"]

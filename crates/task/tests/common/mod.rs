@@ -201,3 +201,19 @@ pub fn dump(name: &str, domain: &str, problem: &str, plan: &str) {
         let _ = std::fs::write(dir.join(format!("{name}.plan")), plan);
     }
 }
+
+/// A depots-time task small enough to enumerate: one hoist at one depot, three pallets,
+/// a stack of two crates to turn over and a third crate to put on top (the tests of
+/// reasonable orderings and of the goal agenda).
+pub const DEPOTS_SMALL: &str = "
+(define (problem depots-small) (:domain Depot)
+  (:objects depot0 - Depot pallet0 pallet1 pallet2 - Pallet
+            crate0 crate1 crate2 - Crate hoist0 - Hoist)
+  (:init (at pallet0 depot0) (at pallet1 depot0) (at pallet2 depot0)
+         (at hoist0 depot0) (available hoist0) (= (power hoist0) 3)
+         (at crate0 depot0) (on crate0 pallet0) (= (weight crate0) 10)
+         (at crate1 depot0) (on crate1 crate0) (clear crate1) (= (weight crate1) 20)
+         (at crate2 depot0) (on crate2 pallet1) (clear crate2) (= (weight crate2) 30)
+         (clear pallet2))
+  (:goal (and (on crate1 pallet0) (on crate0 crate1) (on crate2 crate0)))
+  (:metric minimize (total-time)))";

@@ -20,7 +20,9 @@ pub fn bench_task(args: &[String]) -> Result<()> {
         match a.as_str() {
             "--skip-office" => office = false,
             "--skip-ipc" => ipc = false,
-            "--no-exploration" | "--no-goal-agenda" => ipc_args.push(a.clone()),
+            "--no-exploration" | "--no-goal-agenda" | "--no-continuation" => {
+                ipc_args.push(a.clone())
+            }
             "--time-limit" | "--domain" | "--search" | "--gbfs-heuristic" => {
                 let Some(v) = it.next() else {
                     bail!("`{a}` needs a value");
@@ -31,7 +33,7 @@ pub fn bench_task(args: &[String]) -> Result<()> {
             other => bail!(
                 "`cargo xtask bench-task` takes [SEED] [--time-limit SECS] [--domain SUBSTRING] \
                  [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration] \
-                 [--no-goal-agenda] [--skip-office] [--skip-ipc] (got `{other}`; the seed must be a non-negative integer)"
+                 [--no-goal-agenda] [--no-continuation] [--skip-office] [--skip-ipc] (got `{other}`; the seed must be a non-negative integer)"
             ),
         }
     }

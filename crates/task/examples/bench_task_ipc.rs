@@ -4,7 +4,8 @@
 //! preferred operators, or LAMA's alternation of h_FF plus one with the landmark count)
 //! and its lazy variant (deferred evaluation, boosted preferred
 //! operators), a time limit per
-//! instance and search. For each: solved or not, wall time (grounding and search), nodes
+//! instance and search. For each: solved or not, wall time (grounding and search) and wall
+//! time to the first plan (less when the search goes on for a shorter schedule), nodes
 //! expanded, the scheduled plan's cost and makespan (and the sequential makespan), and
 //! VAL's verdict on the scheduled plan (`Validate -t 0.001`) when VAL is installed; beside
 //! them, LPG-td's first plan (`lpg -n 1`) as measured for this repository
@@ -59,6 +60,9 @@ fn lpg_figures() -> Vec<((String, String), Option<Lpg>)> {
 struct Row {
     solved: bool,
     wall: f64,
+    /// Wall time to the first plan (less than `wall` when the search went on after it
+    /// for a shorter schedule).
+    first: f64,
     expanded: u64,
     cost: Option<f64>,
     makespan: Option<f64>,
@@ -74,6 +78,7 @@ struct Total {
     solved: usize,
     valid: usize,
     times: Vec<f64>,
+    first_times: Vec<f64>,
     ratios: Vec<f64>,
 }
 
@@ -86,6 +91,9 @@ struct Args {
     exploration: bool,
     /// The goal agenda of the greedy searches with LAMA (`--no-goal-agenda`: off).
     goal_agenda: bool,
+    /// The greedy searches' continuation for a shorter schedule (`--no-continuation`:
+    /// off).
+    schedule_continuation: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -100,6 +108,7 @@ fn parse_args() -> Result<Args, String> {
         ],
         exploration: true,
         goal_agenda: true,
+        schedule_continuation: true,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -119,6 +128,7 @@ fn parse_args() -> Result<Args, String> {
             "--domain" => args.domain = Some(value("--domain")?),
             "--no-exploration" => args.exploration = false,
             "--no-goal-agenda" => args.goal_agenda = false,
+            "--no-continuation" => args.schedule_continuation = false,
             "--gbfs-heuristic" => {
                 let v = value("--gbfs-heuristic")?;
                 args.gbfs_heuristic = match v.as_str() {
@@ -192,13 +202,21 @@ fn run_one(
         ..Options::default()
     };
     let clock = Instant::now();
-    let (task, result) =
-        tmpnav_task::solve_with(&domain, &problem, None, &options, args.goal_agenda)
-            .map_err(|e| format!("{name}: {e}"))?;
+    let additions = tmpnav_task::Additions {
+        goal_agenda: args.goal_agenda,
+        schedule_continuation: args.schedule_continuation,
+    };
+    let (task, result) = tmpnav_task::solve_with(&domain, &problem, None, &options, additions)
+        .map_err(|e| format!("{name}: {e}"))?;
     let wall = clock.elapsed().as_secs_f64();
+    let first = match result.stats.first_plan_time {
+        Some(t) => wall - (result.stats.time.saturating_sub(t)).as_secs_f64(),
+        None => wall,
+    };
     let mut row = Row {
         solved: false,
         wall,
+        first,
         expanded: result.stats.expanded,
         cost: None,
         makespan: None,
@@ -272,12 +290,13 @@ fn main() -> ExitCode {
         args.time_limit.as_secs_f64()
     );
     println!(
-        "{:<28} {:<11} {:<5} | {:>6} {:>8} {:>9} {:>10} {:>9} {:>9} {:<7} | {:>7} {:>9} {:>9}",
+        "{:<28} {:<11} {:<5} | {:>6} {:>8} {:>8} {:>9} {:>10} {:>9} {:>9} {:<7} | {:>7} {:>9} {:>9}",
         "domain",
         "instance",
         "srch",
         "solved",
         "time_s",
+        "first_s",
         "expanded",
         "cost",
         "makespan",
@@ -296,6 +315,7 @@ fn main() -> ExitCode {
             solved: 0,
             valid: 0,
             times: Vec::new(),
+            first_times: Vec::new(),
             ratios: Vec::new(),
         })
         .collect();
@@ -369,12 +389,17 @@ fn main() -> ExitCode {
                     _ => "gbfs",
                 };
                 println!(
-                    "{:<28} {:<11} {:<5} | {:>6} {:>8.3} {:>9} {:>10} {:>9} {:>9} {:<7} | {:>7} {:>9} {:>9}",
+                    "{:<28} {:<11} {:<5} | {:>6} {:>8.3} {:>8} {:>9} {:>10} {:>9} {:>9} {:<7} | {:>7} {:>9} {:>9}",
                     fname,
                     iname,
                     sname,
                     if row.solved { "yes" } else { "no" },
                     row.wall,
+                    if row.solved {
+                        format!("{:.3}", row.first)
+                    } else {
+                        "-".to_owned()
+                    },
                     row.expanded,
                     opt(row.cost),
                     opt(row.makespan),
@@ -397,6 +422,9 @@ fn main() -> ExitCode {
                 total
                     .times
                     .push(if row.solved { row.wall } else { f64::INFINITY });
+                total
+                    .first_times
+                    .push(if row.solved { row.first } else { f64::INFINITY });
                 if let (Some(m), Some(l), true) = (row.makespan, l, fname.contains("-time-"))
                     && l.makespan > 0.0
                 {
@@ -412,6 +440,7 @@ fn main() -> ExitCode {
         solved,
         valid,
         times,
+        first_times,
         ratios,
     } in &totals
     {
@@ -425,15 +454,21 @@ fn main() -> ExitCode {
             SearchKind::LazyGreedy => format!("lazy GBFS ({costs})"),
             _ => format!("GBFS ({costs})"),
         };
-        let med = median(times.clone());
+        let show = |m: Option<f64>| {
+            m.map_or("-".to_owned(), |m| {
+                if m.is_finite() {
+                    format!("{m:.3} s")
+                } else {
+                    "above the limit".to_owned()
+                }
+            })
+        };
         let max_ratio = ratios.iter().copied().fold(f64::NAN, f64::max);
+        let over = ratios.iter().filter(|&&r| r > 1.2).count();
         println!(
-            "{sname}: solved {solved}/{runs}, VAL-valid with the reported metric {valid}; median time {} (unsolved counted as above the limit); temporal makespan / LPG-td's: median {}, max {} over {} instances both solved",
-            med.map_or("-".to_owned(), |m| if m.is_finite() {
-                format!("{m:.3} s")
-            } else {
-                "above the limit".to_owned()
-            }),
+            "{sname}: solved {solved}/{runs}, VAL-valid with the reported metric {valid}; median time {} (to the first plan {}; unsolved counted as above the limit); temporal makespan / LPG-td's: median {}, max {} over {} instances both solved, {over} above 1.2",
+            show(median(times.clone())),
+            show(median(first_times.clone())),
             opt(median(ratios.clone())),
             if max_ratio.is_nan() {
                 "-".to_owned()

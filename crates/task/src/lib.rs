@@ -14,8 +14,9 @@
 //! The pieces follow Fast Downward's split: grounding (the translator) produces a
 //! [`task::Task`]; heuristics see only its delete relaxation; the search sees only the
 //! task, a heuristic and, optionally, an attachment. [`solve`] runs the three (the greedy
-//! searches through a goal agenda first, [`goal_agenda`]), and drops the actions a plan
-//! not proven optimal does not need ([`plan_improvement`]).
+//! searches through a goal agenda first, [`goal_agenda`], and on temporal tasks on for a
+//! while after the first plan for a shorter schedule, [`schedule_continuation`]), and
+//! drops the actions a plan not proven optimal does not need ([`plan_improvement`]).
 
 pub mod attachment;
 pub mod binding;
@@ -27,6 +28,7 @@ pub mod outcomes;
 pub mod plan_improvement;
 pub mod plan_output;
 pub mod schedule;
+pub mod schedule_continuation;
 pub mod search;
 pub mod task;
 mod total_order;
@@ -44,38 +46,69 @@ pub enum SolveError {
     Search(#[from] search::SearchError),
 }
 
+/// What [`solve_with`] may add to the search it is asked for (both by default, as
+/// [`solve`] does).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Additions {
+    /// The greedy searches with LAMA's heuristic try the goal agenda first, with half the
+    /// time limit ([`goal_agenda`]).
+    pub goal_agenda: bool,
+    /// The greedy searches on a task with durative actions and a metric reading
+    /// `total-time` go on briefly after the first plan for a shorter schedule
+    /// ([`schedule_continuation`]; not after a plan of the goal agenda).
+    pub schedule_continuation: bool,
+}
+
+impl Default for Additions {
+    fn default() -> Self {
+        Additions {
+            goal_agenda: true,
+            schedule_continuation: true,
+        }
+    }
+}
+
 /// Ground `problem` over `domain` and search it, calling `attachment` (when given) for
 /// the operators that read its indirect fluents. Returns the grounded task (to print the
-/// plan) and the search result. The greedy searches with LAMA's heuristic and no
-/// attachment, when not anytime, first try the goal agenda ([`goal_agenda`]) with half
-/// the time limit; [`solve_with`] can turn it off.
+/// plan) and the search result. Without an attachment and unless anytime, the greedy
+/// searches use the [`Additions`]: the goal agenda, and the continuation for a shorter
+/// schedule; [`solve_with`] can turn them off.
 pub fn solve(
     domain: &tmpnav_pddl::Domain,
     problem: &tmpnav_pddl::Problem,
     attachment: Option<&dyn Attachment>,
     options: &search::Options,
 ) -> Result<(task::Task, search::SearchResult), SolveError> {
-    solve_with(domain, problem, attachment, options, true)
+    solve_with(domain, problem, attachment, options, Additions::default())
 }
 
-/// [`solve`], with the goal agenda allowed (`goal_agenda`) or not.
+/// [`solve`], with the [`Additions`] `additions` allowed.
 pub fn solve_with(
     domain: &tmpnav_pddl::Domain,
     problem: &tmpnav_pddl::Problem,
     attachment: Option<&dyn Attachment>,
     options: &search::Options,
-    goal_agenda: bool,
+    additions: Additions,
 ) -> Result<(task::Task, search::SearchResult), SolveError> {
     let task = ground::ground(domain, problem, attachment)?;
     let started = std::time::Instant::now();
-    let agenda = attachment.is_none()
-        && goal_agenda
+    let plain = attachment.is_none()
         && matches!(
             options.search,
             search::SearchKind::Greedy | search::SearchKind::LazyGreedy
         )
-        && options.heuristic == heuristic::HeuristicKind::Lama
         && !options.anytime;
+    let continued =
+        plain && additions.schedule_continuation && schedule_continuation::applies(&task);
+    let ordinary = |options: &search::Options| {
+        if continued {
+            schedule_continuation::search(&task, options)
+        } else {
+            search::search(&task, attachment, options)
+        }
+    };
+    let agenda =
+        plain && additions.goal_agenda && options.heuristic == heuristic::HeuristicKind::Lama;
     let mut result = if agenda {
         // Half the time for the agenda; the rest, at least, for the ordinary search.
         let budget = options.limits.time_limit.map(|t| t / 2);
@@ -96,14 +129,10 @@ pub fn solve_with(
                         .map(|t| t.saturating_sub(started.elapsed())),
                     ..options.limits.clone()
                 };
-                let mut r = search::search(
-                    &task,
-                    attachment,
-                    &search::Options {
-                        limits,
-                        ..options.clone()
-                    },
-                )?;
+                let mut r = ordinary(&search::Options {
+                    limits,
+                    ..options.clone()
+                })?;
                 r.stats.expanded += spent.expanded;
                 r.stats.generated += spent.generated;
                 r.stats.evaluated += spent.evaluated;
@@ -111,7 +140,7 @@ pub fn solve_with(
             }
         }
     } else {
-        search::search(&task, attachment, options)?
+        ordinary(options)?
     };
     // A plan not proven optimal may carry actions it does not need.
     let unproven = match &mut result.outcome {

@@ -26,6 +26,8 @@ mod plan_improvement;
 mod reasonable_orderings;
 #[path = "schedule.rs"]
 mod schedule;
+#[path = "schedule_continuation.rs"]
+mod schedule_continuation;
 #[path = "semantics.rs"]
 mod semantics;
 #[path = "stepwise.rs"]

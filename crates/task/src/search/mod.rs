@@ -373,6 +373,12 @@ pub struct Stats {
     pub eliminated_actions: u64,
     /// Wall-clock time.
     pub time: Duration,
+    /// When [`crate::solve`] kept searching after the first plan for one of a shorter
+    /// schedule ([`crate::schedule_continuation`]): the time from the search's start to
+    /// the first plan (`time` is then the whole search's).
+    pub first_plan_time: Option<Duration>,
+    /// With `first_plan_time`: the time from the search's start to the plan kept.
+    pub kept_plan_time: Option<Duration>,
 }
 
 /// The result of a search.

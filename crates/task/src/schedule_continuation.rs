@@ -1,0 +1,163 @@
+//! A greedy search that goes on, briefly, after its first plan for a plan of a shorter
+//! *schedule*: on a task with durative actions whose metric reads `total-time`, the
+//! search's costs are those of sequential schedules ([`crate::schedule`]), but the plan
+//! is printed scheduled concurrently, and a greedy search's first plan often leaves one
+//! agent doing what two could do side by side.
+//!
+//! **What it does.** The search runs in its anytime mode ([`crate::search::Options::anytime`]:
+//! after a plan, every node whose g is not below the plan's sequential cost is dropped,
+//! and each cheaper plan is reported). Before the first plan that is the ordinary search,
+//! node for node, so the first plan is the one the ordinary search returns. Once it is
+//! found (after `t₁` of search), the search goes on for
+//! `min(max(2·t₁, 0.1 s), 1 s)`, and never past a tenth of the time the limit leaves after
+//! `t₁` (nor past the limit); then it is stopped. Of the plans it reported, each is
+//! stripped of its redundant actions ([`crate::plan_improvement`]) and scheduled, and the
+//! one with the least scheduled metric is kept (ties: the earliest). When the search ends
+//! by itself first, its last plan is the optimum among sequential schedules, as in the
+//! anytime mode; it is then kept and still reported optimal only if it is also the one of
+//! the least scheduled metric.
+//!
+//! **What is reported.** The result's `stats.time` is the whole search's, and
+//! `stats.first_plan_time` and `stats.kept_plan_time` say when the first plan and the plan
+//! kept were found. A search stopped by the user (the stop flag) or by a limit after its
+//! first plan returns the best plan found, as solved (not optimal), as the ordinary search
+//! would have returned its first.
+
+use crate::plan_improvement::eliminate_redundant_actions;
+use crate::schedule::schedule;
+use crate::search::{Options, Outcome, Plan, PlanHook, SearchError, SearchResult, Stats};
+use crate::task::{Metric, Sense, Task};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The least continuation after the first plan.
+const MIN_CONTINUATION: Duration = Duration::from_millis(100);
+/// The most.
+const MAX_CONTINUATION: Duration = Duration::from_secs(1);
+
+/// Whether `task` is one this applies to: durative actions and a metric reading
+/// `total-time`.
+pub fn applies(task: &Task) -> bool {
+    task.has_durative_actions() && task.metric_uses_time()
+}
+
+/// How long to go on after a first plan found `first` into a search limited to `limit`.
+pub fn continuation(first: Duration, limit: Option<Duration>) -> Duration {
+    let c = (2 * first).clamp(MIN_CONTINUATION, MAX_CONTINUATION);
+    match limit {
+        Some(l) => c.min(l.saturating_sub(first) / 10),
+        None => c,
+    }
+}
+
+/// The plans the search reported, with when.
+#[derive(Default)]
+struct Reported {
+    plans: Vec<(Plan, Duration)>,
+    deadline: Option<Instant>,
+}
+
+/// The scheduled metric of `plan`, in the minimised sense, after its redundant actions
+/// are dropped; `None` when it cannot be scheduled (it would not be a plan).
+fn scheduled_cost(task: &Task, plan: &Plan) -> Option<f64> {
+    let (shorter, _) = eliminate_redundant_actions(task, plan);
+    let s = schedule(task, &shorter).ok()?;
+    Some(match &task.metric {
+        Metric::Expression {
+            sense: Sense::Maximize,
+            ..
+        } => -s.plan.metric,
+        _ => s.plan.metric,
+    })
+}
+
+/// Search `task` (no attachment) with `options` (a greedy search, not anytime) as the
+/// module docs say.
+pub fn search(task: &Task, options: &Options) -> Result<SearchResult, SearchError> {
+    let started = Instant::now();
+    let limit = options.limits.time_limit;
+    let reported = Arc::new(Mutex::new(Reported::default()));
+    let stop = Arc::new(AtomicBool::new(false));
+    let hook = {
+        let reported = Arc::clone(&reported);
+        PlanHook(Arc::new(move |plan: &Plan, _: &Stats| {
+            let at = started.elapsed();
+            if let Ok(mut r) = reported.lock() {
+                if r.deadline.is_none() {
+                    r.deadline = Some(Instant::now() + continuation(at, limit));
+                }
+                r.plans.push((plan.clone(), at));
+            }
+        }))
+    };
+    let mut limits = options.limits.clone();
+    limits.stop = Some(Arc::clone(&stop));
+    let inner = Options {
+        anytime: true,
+        on_plan: Some(hook),
+        limits,
+        ..options.clone()
+    };
+    let user_stop = options.limits.stop.clone();
+    let done = AtomicBool::new(false);
+    let result = std::thread::scope(|scope| {
+        // The watchdog: stops the search at the deadline, or when the user's flag is set.
+        scope.spawn(|| {
+            while !done.load(Ordering::Relaxed) {
+                let user = user_stop
+                    .as_ref()
+                    .is_some_and(|s| s.load(Ordering::Relaxed));
+                let due = reported
+                    .lock()
+                    .ok()
+                    .and_then(|r| r.deadline)
+                    .is_some_and(|d| Instant::now() >= d);
+                if user || due {
+                    stop.store(true, Ordering::Relaxed);
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        });
+        let result = crate::search::search(task, None, &inner);
+        done.store(true, Ordering::Relaxed);
+        result
+    })?;
+    let plans = match Arc::try_unwrap(reported) {
+        Ok(m) => m.into_inner().map(|r| r.plans).unwrap_or_default(),
+        Err(shared) => shared.lock().map(|r| r.plans.clone()).unwrap_or_default(),
+    };
+    let Some(first_at) = plans.first().map(|(_, at)| *at) else {
+        return Ok(result);
+    };
+    let mut best: Option<(f64, usize)> = None;
+    for (i, (plan, _)) in plans.iter().enumerate() {
+        if let Some(c) = scheduled_cost(task, plan)
+            && best.is_none_or(|(b, _)| c < b - 1e-9)
+        {
+            best = Some((c, i));
+        }
+    }
+    let kept = best.map_or(0, |(_, i)| i);
+    let (plan, kept_at) = plans[kept].clone();
+    let proven = matches!(result.outcome, Outcome::Solved { optimal: true, .. });
+    let optimal = proven && kept + 1 == plans.len();
+    let mut stats = result.stats;
+    stats.first_plan_time = Some(first_at);
+    stats.kept_plan_time = Some(kept_at);
+    let outcome = Outcome::Solved {
+        plan: plan.clone(),
+        optimal,
+    };
+    if let Some(hook) = &options.on_plan {
+        (hook.0)(&plan, &stats);
+    }
+    Ok(SearchResult {
+        outcome,
+        bound: if optimal { result.bound } else { None },
+        stats,
+        heuristic: result.heuristic,
+        initial_h: result.initial_h,
+    })
+}

@@ -1,0 +1,101 @@
+//! The greedy searches' continuation for a shorter schedule: on temporal IPC-2002
+//! instances the plan kept passes VAL scheduled, its scheduled metric is no worse than
+//! that of the first plan (the plan the search returns without the continuation), and the
+//! times reported are in order; the continuation's length follows its rule.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::time::Duration;
+use tmpnav_task::heuristic::HeuristicKind;
+use tmpnav_task::plan_output::format_plan;
+use tmpnav_task::schedule::schedule;
+use tmpnav_task::schedule_continuation::continuation;
+use tmpnav_task::search::{Limits, Options, Outcome, SearchKind};
+use tmpnav_task::{Additions, solve_with};
+
+fn corpus(rel: &str) -> String {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../pddl/tests/corpus")
+        .join(rel);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn the_continuation_keeps_a_schedule_no_longer_than_the_first_and_val_accepts_it() {
+    let Some(val) = tmpnav_val::require() else {
+        return;
+    };
+    for (family, instance) in [
+        ("zenotravel-time-automatic", "instance-4"),
+        ("rovers-time-automatic", "instance-4"),
+    ] {
+        let dt = corpus(&format!("ipc-2002/{family}/domain.pddl"));
+        let pt = corpus(&format!("ipc-2002/{family}/{instance}.pddl"));
+        let (domain, problem) = common::parse_checked(&dt, &pt);
+        for search in [SearchKind::Greedy, SearchKind::LazyGreedy] {
+            let options = Options {
+                search,
+                heuristic: HeuristicKind::Lama,
+                limits: Limits {
+                    time_limit: Some(Duration::from_secs(20)),
+                    ..Limits::default()
+                },
+                threads: 1,
+                ..Options::default()
+            };
+            let run = |schedule_continuation| {
+                let additions = Additions {
+                    goal_agenda: false,
+                    schedule_continuation,
+                };
+                let (task, result) =
+                    solve_with(&domain, &problem, None, &options, additions).unwrap();
+                let Outcome::Solved { plan, .. } = &result.outcome else {
+                    panic!("{family} {instance} {search:?}: not solved")
+                };
+                let scheduled = schedule(&task, plan).unwrap();
+                (task, result.stats, scheduled)
+            };
+            let (_, first_stats, first) = run(false);
+            assert!(first_stats.first_plan_time.is_none());
+            let (task, stats, kept) = run(true);
+            let (t1, tk) = (
+                stats.first_plan_time.unwrap(),
+                stats.kept_plan_time.unwrap(),
+            );
+            assert!(
+                t1 <= tk && tk <= stats.time,
+                "{t1:?} {tk:?} {:?}",
+                stats.time
+            );
+            assert!(
+                kept.plan.metric <= first.plan.metric + 1e-6,
+                "{family} {instance} {search:?}: kept {} above the first plan's {}",
+                kept.plan.metric,
+                first.plan.metric
+            );
+            let text = format_plan(&task, &kept.plan);
+            let name = format!("continuation-{family}-{instance}-{search:?}");
+            let v = tmpnav_val::validate_texts(&val, &name, &dt, &pt, &text);
+            assert!(
+                v.valid,
+                "{family} {instance} {search:?}: VAL rejects\n{text}"
+            );
+            let value = v.value.unwrap();
+            assert!((value - kept.plan.metric).abs() <= 1e-3 * value.abs().max(1.0));
+        }
+    }
+}
+
+#[test]
+fn the_continuation_lasts_twice_the_first_plan_within_its_bounds() {
+    let ms = Duration::from_millis;
+    assert_eq!(continuation(ms(1), None), ms(100));
+    assert_eq!(continuation(ms(300), None), ms(600));
+    assert_eq!(continuation(ms(3000), None), ms(1000));
+    // At most a tenth of what the limit leaves.
+    assert_eq!(continuation(ms(300), Some(ms(10_000))), ms(600));
+    assert_eq!(continuation(ms(9500), Some(ms(10_000))), ms(50));
+    assert_eq!(continuation(ms(10_000), Some(ms(10_000))), ms(0));
+}

@@ -55,7 +55,8 @@ pub struct Additions {
     pub goal_agenda: bool,
     /// The greedy searches on a task with durative actions and a metric reading
     /// `total-time` go on briefly after the first plan for a shorter schedule
-    /// ([`schedule_continuation`]; not after a plan of the goal agenda).
+    /// ([`schedule_continuation`]; after a plan of the goal agenda, a search from the
+    /// start for as long, keeping the shorter schedule).
     pub schedule_continuation: bool,
 }
 
@@ -113,7 +114,10 @@ pub fn solve_with(
         // Half the time for the agenda; the rest, at least, for the ordinary search.
         let budget = options.limits.time_limit.map(|t| t / 2);
         match goal_agenda::search(&task, options, budget)? {
-            (Some(r), _) => {
+            (Some(mut r), _) => {
+                if continued {
+                    r = schedule_continuation::after_agenda(&task, options, r)?;
+                }
                 if let (Some(hook), search::Outcome::Solved { plan, .. }) =
                     (&options.on_plan, &r.outcome)
                 {

@@ -17,6 +17,11 @@
 //! anytime mode; it is then kept and still reported optimal only if it is also the one of
 //! the least scheduled metric.
 //!
+//! After a plan of the goal agenda ([`crate::goal_agenda`]), found in `t₁`, the same
+//! search runs from the initial state for as long as that rule gives `t₁` (its own
+//! continuation included), and the plan of the least scheduled metric of its plans and
+//! the agenda's is kept ([`after_agenda`]).
+//!
 //! **What is reported.** The result's `stats.time` is the whole search's, and
 //! `stats.first_plan_time` and `stats.kept_plan_time` say when the first plan and the plan
 //! kept were found. A search stopped by the user (the stop flag) or by a limit after its
@@ -160,4 +165,57 @@ pub fn search(task: &Task, options: &Options) -> Result<SearchResult, SearchErro
         heuristic: result.heuristic,
         initial_h: result.initial_h,
     })
+}
+
+/// After the goal agenda's plan (`agenda`, found in `agenda.stats.time`): the search of
+/// [`search`] from the initial state, limited to the continuation that plan's time gives
+/// ([`continuation`]), and of its plan and the agenda's, the one of the least scheduled
+/// metric (ties: the agenda's). The counters add up; `first_plan_time` is the agenda's.
+pub fn after_agenda(
+    task: &Task,
+    options: &Options,
+    agenda: SearchResult,
+) -> Result<SearchResult, SearchError> {
+    let Outcome::Solved { plan, .. } = &agenda.outcome else {
+        return Ok(agenda);
+    };
+    let found = agenda.stats.time;
+    let budget = continuation(found, options.limits.time_limit);
+    if budget.is_zero() {
+        return Ok(agenda);
+    }
+    let mut limits = options.limits.clone();
+    limits.time_limit = Some(budget);
+    let inner = Options {
+        limits,
+        on_plan: None,
+        ..options.clone()
+    };
+    let other = search(task, &inner)?;
+    let mut stats = agenda.stats.clone();
+    stats.expanded += other.stats.expanded;
+    stats.generated += other.stats.generated;
+    stats.evaluated += other.stats.evaluated;
+    stats.time = found + other.stats.time;
+    stats.first_plan_time = Some(found);
+    stats.kept_plan_time = Some(found);
+    let mut result = SearchResult {
+        stats,
+        ..agenda.clone()
+    };
+    if let Outcome::Solved {
+        plan: later,
+        optimal,
+    } = &other.outcome
+        && let (Some(a), Some(b)) = (scheduled_cost(task, plan), scheduled_cost(task, later))
+        && b < a - 1e-9
+    {
+        result.outcome = Outcome::Solved {
+            plan: later.clone(),
+            optimal: *optimal,
+        };
+        result.bound = other.bound;
+        result.stats.kept_plan_time = Some(found + other.stats.kept_plan_time.unwrap_or_default());
+    }
+    Ok(result)
 }

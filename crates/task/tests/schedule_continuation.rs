@@ -1,7 +1,8 @@
 //! The greedy searches' continuation for a shorter schedule: on temporal IPC-2002
-//! instances the plan kept passes VAL scheduled, its scheduled metric is no worse than
-//! that of the first plan (the plan the search returns without the continuation), and the
-//! times reported are in order; the continuation's length follows its rule.
+//! instances (one through the goal agenda) the plan kept passes VAL scheduled, its
+//! scheduled metric is no worse than that of the first plan (the plan returned without the
+//! continuation), and the times reported are in order; the continuation's length follows
+//! its rule.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -26,9 +27,11 @@ fn the_continuation_keeps_a_schedule_no_longer_than_the_first_and_val_accepts_it
     let Some(val) = tmpnav_val::require() else {
         return;
     };
-    for (family, instance) in [
-        ("zenotravel-time-automatic", "instance-4"),
-        ("rovers-time-automatic", "instance-4"),
+    // (satellite-time 4 has a goal agenda: the continuation follows the agenda's plan.)
+    for (family, instance, goal_agenda) in [
+        ("zenotravel-time-automatic", "instance-4", false),
+        ("rovers-time-automatic", "instance-4", false),
+        ("satellite-time-automatic", "instance-4", true),
     ] {
         let dt = corpus(&format!("ipc-2002/{family}/domain.pddl"));
         let pt = corpus(&format!("ipc-2002/{family}/{instance}.pddl"));
@@ -46,7 +49,7 @@ fn the_continuation_keeps_a_schedule_no_longer_than_the_first_and_val_accepts_it
             };
             let run = |schedule_continuation| {
                 let additions = Additions {
-                    goal_agenda: false,
+                    goal_agenda,
                     schedule_continuation,
                 };
                 let (task, result) =

@@ -149,6 +149,8 @@ pub fn search(task: &Task, options: &Options) -> Result<SearchResult, SearchErro
     let proven = matches!(result.outcome, Outcome::Solved { optimal: true, .. });
     let optimal = proven && kept + 1 == plans.len();
     let mut stats = result.stats;
+    // One clock for the three times (the search's own starts a little later).
+    stats.time = started.elapsed();
     stats.first_plan_time = Some(first_at);
     stats.kept_plan_time = Some(kept_at);
     let outcome = Outcome::Solved {

@@ -218,3 +218,36 @@ fn greedy_searches_default_to_lama_and_astar_refuses_it() {
         );
     }
 }
+
+#[test]
+fn gbfs_on_a_temporal_task_reports_its_first_plan_and_the_plan_kept() {
+    let run = |d: &str, p: &str| {
+        let out = tmpnav(&[
+            "solve",
+            "--domain",
+            d,
+            "--problem",
+            p,
+            "--search",
+            "gbfs",
+            "--json",
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let d = format!("{CORPUS}/ipc-2002/zenotravel-time-automatic/domain.pddl");
+    let p = format!("{CORPUS}/ipc-2002/zenotravel-time-automatic/instance-4.pddl");
+    let json = run(&d, &p);
+    let time = |k: &str| json[k].as_f64().unwrap_or_else(|| panic!("{k}: {json}"));
+    let (first, kept, all) = (
+        time("first_plan_time_s"),
+        time("kept_plan_time_s"),
+        time("time_s"),
+    );
+    assert!(first <= kept && kept <= all, "{first} {kept} {all}");
+    // Without durative actions there is no continuation, and no such times.
+    let d = format!("{CORPUS}/blocks/domain.pddl");
+    let p = format!("{CORPUS}/blocks/p02.pddl");
+    let json = run(&d, &p);
+    assert!(json["first_plan_time_s"].is_null() && json["kept_plan_time_s"].is_null());
+}

@@ -310,6 +310,8 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             "ruled_out_by_bounds": s.ruled_out_by_bounds,
             "memory_bytes": s.memory_bytes,
             "time_s": s.time.as_secs_f64(),
+            "first_plan_time_s": s.first_plan_time.map(|t| t.as_secs_f64()),
+            "kept_plan_time_s": s.kept_plan_time.map(|t| t.as_secs_f64()),
             "plan": steps,
         });
         println!("{value:#}");
@@ -361,6 +363,14 @@ fn report(task: &tmpnav_task::task::Task, result: &SearchResult, json: bool) -> 
             result.heuristic,
             s.time.as_secs_f64()
         ));
+        if let (Some(first), Some(kept)) = (s.first_plan_time, s.kept_plan_time) {
+            // The search went on after its first plan for a shorter schedule.
+            line.push_str(&format!(
+                " (first plan after {:.3}s, the plan kept after {:.3}s)",
+                first.as_secs_f64(),
+                kept.as_secs_f64()
+            ));
+        }
         if s.eliminated_actions > 0 {
             line.push_str(&format!(
                 "; {} redundant actions eliminated",

@@ -85,8 +85,9 @@ fn add_stats(total: &mut Stats, s: &Stats) {
     total.evaluated += s.evaluated;
 }
 
-/// Run the goal agenda of `task` (module docs) with `options` (no attachment), within
-/// `budget` (or the options' own time limit when `None`). `Ok((Some(result), _))`: a plan
+/// Run the goal agenda of `task` (module docs) with `options` (no attachment), all its
+/// searches together within `budget` (or the options' own time limit when `None`) and
+/// within the options' node limit. `Ok((Some(result), _))`: a plan
 /// of the whole task, the counters summed over the searches; `Ok((None, counters))`: there
 /// is no agenda, or a search found no plan within the budget.
 pub fn search(
@@ -115,16 +116,23 @@ pub fn search(
         if k + 1 < stages.len() {
             stage_task.goal = Condition::And(required.clone());
         }
-        let time_limit = match budget {
+        // What is left of the budget and of the node limit, for all the searches.
+        let time_limit = match budget.or(options.limits.time_limit) {
             Some(b) => match b.checked_sub(started.elapsed()) {
                 Some(left) if !left.is_zero() => Some(left),
                 _ => return Ok((None, stats)),
             },
-            None => options.limits.time_limit,
+            None => None,
+        };
+        let max_nodes = match options.limits.max_nodes {
+            Some(m) if m <= stats.expanded => return Ok((None, stats)),
+            Some(m) => Some(m - stats.expanded),
+            None => None,
         };
         let stage_options = Options {
             limits: Limits {
                 time_limit,
+                max_nodes,
                 ..options.limits.clone()
             },
             anytime: false,

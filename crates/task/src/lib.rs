@@ -131,6 +131,10 @@ pub fn solve_with(
                         .limits
                         .time_limit
                         .map(|t| t.saturating_sub(started.elapsed())),
+                    max_nodes: options
+                        .limits
+                        .max_nodes
+                        .map(|m| m.saturating_sub(spent.expanded)),
                     ..options.limits.clone()
                 };
                 let mut r = ordinary(&search::Options {

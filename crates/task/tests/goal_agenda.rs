@@ -105,3 +105,28 @@ fn a_dead_end_of_the_agenda_falls_back_to_the_ordinary_search() {
         assert!(result.stats.expanded > spent.expanded);
     }
 }
+
+#[test]
+fn the_node_limit_holds_for_the_agenda_and_its_fallback_together() {
+    let (domain, problem) = common::parse_checked(TRAP_DOMAIN, TRAP_PROBLEM);
+    let unlimited = tmpnav_task::solve(&domain, &problem, None, &greedy(SearchKind::Greedy))
+        .unwrap()
+        .1
+        .stats
+        .expanded;
+    for max in 1..unlimited {
+        let options = Options {
+            limits: tmpnav_task::search::Limits {
+                max_nodes: Some(max),
+                ..Default::default()
+            },
+            ..greedy(SearchKind::Greedy)
+        };
+        let (_, result) = tmpnav_task::solve(&domain, &problem, None, &options).unwrap();
+        assert!(
+            result.stats.expanded <= max,
+            "{} expanded with a limit of {max}",
+            result.stats.expanded
+        );
+    }
+}

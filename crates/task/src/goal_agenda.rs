@@ -12,7 +12,7 @@
 //! by stage, within a stage in the landmark graph's order. With fewer than two stages (no
 //! ordering among the goals), or when the orderings among the goals form a cycle, there is
 //! no agenda. Koehler & Hoffmann's agenda adds a whole stage at a time; one goal at a time
-//! solved more of the shipped IPC-2002 depots instances (see the crate README).
+//! solved more of the shipped IPC-2002 depots instances (measured; see the repository README).
 //!
 //! **What it is not.** It is incomplete: a search may end in a state from which the later
 //! goals cannot be reached (a resource used up, an irreversible step), and it gives up the
@@ -96,12 +96,12 @@ pub fn search(
     budget: Option<Duration>,
 ) -> Result<(Option<SearchResult>, Stats), SearchError> {
     let mut stats = Stats::default();
-    let stages: Vec<Vec<FactId>> = goal_stages(&LandmarkGraph::new(task))
+    // The goals one at a time, stage after stage.
+    let order: Vec<FactId> = goal_stages(&LandmarkGraph::new(task))
         .into_iter()
         .flatten()
-        .map(|f| vec![f])
         .collect();
-    if stages.is_empty() {
+    if order.is_empty() {
         return Ok((None, stats));
     }
     let started = Instant::now();
@@ -109,11 +109,11 @@ pub fn search(
     let mut state = task.init.clone();
     let mut required: Vec<Condition> = Vec::new();
     let mut name = "";
-    for (k, facts) in stages.iter().enumerate() {
-        required.extend(facts.iter().map(|&f| Condition::Fact(f)));
+    for (k, &goal) in order.iter().enumerate() {
+        required.push(Condition::Fact(goal));
         let mut stage_task = task.clone();
         stage_task.init = state.clone();
-        if k + 1 < stages.len() {
+        if k + 1 < order.len() {
             stage_task.goal = Condition::And(required.clone());
         }
         // What is left of the budget and of the node limit, for all the searches.

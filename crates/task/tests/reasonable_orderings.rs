@@ -91,7 +91,8 @@ fn check(name: &str, task: &Task) -> (usize, usize) {
             for (before, after) in &hs {
                 assert!(
                     !(after.has(a) && !before.has(a) && after.has(b)),
-                    "{name}: {} ordered reasonably before {}, but a happening makes it true and leaves {} true",
+                    "{name}: {} ordered reasonably before {}, but a happening makes it true \
+                     and leaves {} true",
                     task.facts[a],
                     task.facts[b],
                     task.facts[b]

@@ -62,9 +62,11 @@
 //! An ordering that would close a cycle with the greedy-necessary and natural orderings
 //! (`b` ordered, through them, before `a`; a natural ordering from a landmark true
 //! initially does not count, it holds before anything; nor does any ordering into a goal
-//! `b` true initially: `a →r b` then says that `b` must be achieved again after `a`) or with another reasonable ordering (`b →r a`
-//! as well) is dropped, as Fast Downward drops cycles; reasonable orderings are only
-//! computed into goal landmarks (LAMA's case that needs no further approximation).
+//! `b` true initially: `a →r b` then says that `b` must be achieved again after `a`) or
+//! with another reasonable ordering (`b →r a` as well) is dropped, as Fast Downward drops
+//! cycles; reasonable orderings are only computed into goal landmarks (LAMA's case that
+//! needs no further approximation). The landmark count does not use them (they did not
+//! pay there, measured); the goal agenda does ([`crate::goal_agenda`]).
 
 use super::RelaxedTask;
 use super::mutexes::Mutexes;

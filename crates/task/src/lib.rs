@@ -50,8 +50,8 @@ pub enum SolveError {
 /// [`solve`] does).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Additions {
-    /// The greedy searches with LAMA's heuristic try the goal agenda first, with half the
-    /// time limit ([`goal_agenda`]).
+    /// The greedy searches with LAMA's heuristic try the goal agenda first, with three
+    /// quarters of the time limit ([`goal_agenda`]).
     pub goal_agenda: bool,
     /// The greedy searches on a task with durative actions and a metric reading
     /// `total-time` go on briefly after the first plan for a shorter schedule
@@ -111,8 +111,11 @@ pub fn solve_with(
     let agenda =
         plain && additions.goal_agenda && options.heuristic == heuristic::HeuristicKind::Lama;
     let mut result = if agenda {
-        // Half the time for the agenda; the rest, at least, for the ordinary search.
-        let budget = options.limits.time_limit.map(|t| t / 2);
+        // Three quarters of the time for the agenda, the rest (at least) for the ordinary
+        // search: on the depots instances, where the agenda applies, the ordinary search
+        // solved nothing the agenda did not, and depots-numeric 6 took the agenda up to
+        // 4.7 s of a 10 s limit under load (measured).
+        let budget = options.limits.time_limit.map(|t| t * 3 / 4);
         match goal_agenda::search(&task, options, budget)? {
             (Some(mut r), _) => {
                 if continued {

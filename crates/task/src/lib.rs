@@ -113,8 +113,8 @@ pub fn solve_with(
     let mut result = if agenda {
         // Three quarters of the time for the agenda, the rest (at least) for the ordinary
         // search: on the depots instances, where the agenda applies, the ordinary search
-        // solved nothing the agenda did not, and depots-numeric 6 took the agenda up to
-        // 4.7 s of a 10 s limit under load (measured).
+        // solved nothing the agenda did not, and depots-numeric 6 took 3.6-5.2 s (wall,
+        // grounding included) under load, so half the limit was not always enough.
         let budget = options.limits.time_limit.map(|t| t * 3 / 4);
         match goal_agenda::search(&task, options, budget)? {
             (Some(mut r), _) => {

@@ -8,19 +8,22 @@
 //! after a plan, every node whose g is not below the plan's sequential cost is dropped,
 //! and each cheaper plan is reported). Before the first plan that is the ordinary search,
 //! node for node, so the first plan is the one the ordinary search returns. Once it is
-//! found (after `t₁` of search), the search goes on for
-//! `min(max(2·t₁, 0.1 s), 1 s)`, and never past a tenth of the time the limit leaves after
-//! `t₁` (nor past the limit); then it is stopped. Of the plans it reported, each is
+//! found (after `n₁` expansions and `t₁` of search), the search goes on for
+//! `min(max(2·n₁, 1,000), 100,000)` more expansions, so that the plan kept depends on the
+//! search alone, not on the machine's speed; under a time limit it also never goes past
+//! a tenth of the time the limit leaves after `t₁` (nor past the limit), which only a run
+//! near its limit meets. Of the plans it reported, each is
 //! stripped of its redundant actions ([`crate::plan_improvement`]) and scheduled, and the
 //! one with the least scheduled metric is kept (ties: the earliest). When the search ends
 //! by itself first, its last plan is the optimum among sequential schedules, as in the
 //! anytime mode; it is then kept and still reported optimal only if it is also the one of
 //! the least scheduled metric.
 //!
-//! After a plan of the goal agenda ([`crate::goal_agenda`]), found in `t₁`, the same
-//! search runs from the initial state for as long as that rule gives `t₁` (its own
-//! continuation included), and the plan of the least scheduled metric of its plans and
-//! the agenda's is kept ([`after_agenda`]).
+//! After a plan of the goal agenda ([`crate::goal_agenda`]), found after `n₁` expansions
+//! and `t₁`, the same search runs from the initial state for as many expansions as that
+//! rule gives `n₁` (its own continuation included) and no longer than it gives `t₁`, and
+//! the plan of the least scheduled metric of its plans and the agenda's is kept
+//! ([`after_agenda`]).
 //!
 //! **What is reported.** The result's `stats.time` is the whole search's, and
 //! `stats.first_plan_time` and `stats.kept_plan_time` say when the first plan and the plan
@@ -32,14 +35,14 @@ use crate::plan_improvement::eliminate_redundant_actions;
 use crate::schedule::schedule;
 use crate::search::{Options, Outcome, Plan, PlanHook, SearchError, SearchResult, Stats};
 use crate::task::{Metric, Sense, Task};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// The least continuation after the first plan.
-const MIN_CONTINUATION: Duration = Duration::from_millis(100);
+/// The least continuation after the first plan, in expansions.
+const MIN_CONTINUATION: u64 = 1_000;
 /// The most.
-const MAX_CONTINUATION: Duration = Duration::from_secs(1);
+const MAX_CONTINUATION: u64 = 100_000;
 
 /// Whether `task` is one this applies to: durative actions and a metric reading
 /// `total-time`.
@@ -47,13 +50,17 @@ pub fn applies(task: &Task) -> bool {
     task.has_durative_actions() && task.metric_uses_time()
 }
 
-/// How long to go on after a first plan found `first` into a search limited to `limit`.
-pub fn continuation(first: Duration, limit: Option<Duration>) -> Duration {
-    let c = (2 * first).clamp(MIN_CONTINUATION, MAX_CONTINUATION);
-    match limit {
-        Some(l) => c.min(l.saturating_sub(first) / 10),
-        None => c,
-    }
+/// How many more expansions to go on for after a first plan found after `expanded`.
+pub fn continuation_nodes(expanded: u64) -> u64 {
+    expanded
+        .saturating_mul(2)
+        .clamp(MIN_CONTINUATION, MAX_CONTINUATION)
+}
+
+/// The most time to go on for after a first plan found `first` into a search limited to
+/// `limit` (a tenth of what the limit leaves; none without a limit).
+pub fn continuation_time(first: Duration, limit: Option<Duration>) -> Option<Duration> {
+    limit.map(|l| l.saturating_sub(first) / 10)
 }
 
 /// The plans the search reported, with when.
@@ -84,13 +91,17 @@ pub fn search(task: &Task, options: &Options) -> Result<SearchResult, SearchErro
     let limit = options.limits.time_limit;
     let reported = Arc::new(Mutex::new(Reported::default()));
     let stop = Arc::new(AtomicBool::new(false));
+    let budget = Arc::new(AtomicU64::new(u64::MAX));
     let hook = {
         let reported = Arc::clone(&reported);
-        PlanHook(Arc::new(move |plan: &Plan, _: &Stats| {
+        let budget = Arc::clone(&budget);
+        PlanHook(Arc::new(move |plan: &Plan, stats: &Stats| {
             let at = started.elapsed();
             if let Ok(mut r) = reported.lock() {
-                if r.deadline.is_none() {
-                    r.deadline = Some(Instant::now() + continuation(at, limit));
+                if r.plans.is_empty() {
+                    let more = continuation_nodes(stats.expanded);
+                    budget.store(stats.expanded.saturating_add(more), Ordering::Relaxed);
+                    r.deadline = continuation_time(at, limit).map(|t| Instant::now() + t);
                 }
                 r.plans.push((plan.clone(), at));
             }
@@ -98,6 +109,7 @@ pub fn search(task: &Task, options: &Options) -> Result<SearchResult, SearchErro
     };
     let mut limits = options.limits.clone();
     limits.stop = Some(Arc::clone(&stop));
+    limits.node_budget = Some(Arc::clone(&budget));
     let inner = Options {
         anytime: true,
         on_plan: Some(hook),
@@ -169,9 +181,10 @@ pub fn search(task: &Task, options: &Options) -> Result<SearchResult, SearchErro
     })
 }
 
-/// After the goal agenda's plan (`agenda`, found in `agenda.stats.time`): the search of
-/// [`search`] from the initial state, limited to the continuation that plan's time gives
-/// ([`continuation`]), and of its plan and the agenda's, the one of the least scheduled
+/// After the goal agenda's plan (`agenda`, found in `agenda.stats.time` after
+/// `agenda.stats.expanded` expansions): the search of [`search`] from the initial state,
+/// limited to the continuation that gives ([`continuation_nodes`],
+/// [`continuation_time`]), and of its plan and the agenda's, the one of the least scheduled
 /// metric (ties: the agenda's). The counters add up; `first_plan_time` is the agenda's.
 pub fn after_agenda(
     task: &Task,
@@ -182,12 +195,14 @@ pub fn after_agenda(
         return Ok(agenda);
     };
     let found = agenda.stats.time;
-    let budget = continuation(found, options.limits.time_limit);
-    if budget.is_zero() {
+    let time = continuation_time(found, options.limits.time_limit);
+    if time.is_some_and(|t| t.is_zero()) {
         return Ok(agenda);
     }
     let mut limits = options.limits.clone();
-    limits.time_limit = Some(budget);
+    limits.time_limit = time;
+    let nodes = continuation_nodes(agenda.stats.expanded);
+    limits.max_nodes = Some(limits.max_nodes.map_or(nodes, |m| m.min(nodes)));
     let inner = Options {
         limits,
         on_plan: None,

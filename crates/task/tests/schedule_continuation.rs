@@ -11,7 +11,7 @@ use std::time::Duration;
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::format_plan;
 use tmpnav_task::schedule::schedule;
-use tmpnav_task::schedule_continuation::continuation;
+use tmpnav_task::schedule_continuation::{continuation_nodes, continuation_time};
 use tmpnav_task::search::{Limits, Options, Outcome, SearchKind};
 use tmpnav_task::{Additions, solve_with};
 
@@ -93,12 +93,12 @@ fn the_continuation_keeps_a_schedule_no_longer_than_the_first_and_val_accepts_it
 
 #[test]
 fn the_continuation_lasts_twice_the_first_plan_within_its_bounds() {
+    assert_eq!(continuation_nodes(10), 1_000);
+    assert_eq!(continuation_nodes(3_000), 6_000);
+    assert_eq!(continuation_nodes(1_000_000), 100_000);
+    // Under a limit, at most a tenth of the time it leaves; none without one.
     let ms = Duration::from_millis;
-    assert_eq!(continuation(ms(1), None), ms(100));
-    assert_eq!(continuation(ms(300), None), ms(600));
-    assert_eq!(continuation(ms(3000), None), ms(1000));
-    // At most a tenth of what the limit leaves.
-    assert_eq!(continuation(ms(300), Some(ms(10_000))), ms(600));
-    assert_eq!(continuation(ms(9500), Some(ms(10_000))), ms(50));
-    assert_eq!(continuation(ms(10_000), Some(ms(10_000))), ms(0));
+    assert_eq!(continuation_time(ms(300), None), None);
+    assert_eq!(continuation_time(ms(300), Some(ms(10_000))), Some(ms(970)));
+    assert_eq!(continuation_time(ms(10_000), Some(ms(10_000))), Some(ms(0)));
 }

@@ -172,6 +172,7 @@ pub fn run_with_attachment(
             time_limit: args.time_limit,
             max_memory: args.max_memory.map(|m| m.saturating_mul(1 << 20)),
             stop: Some(stop),
+            ..Limits::default()
         },
         anytime: args.anytime,
         lazy_calls: !args.eager_calls,

@@ -85,7 +85,12 @@ impl Search<'_> {
             .is_some_and(|s| s.load(Ordering::Relaxed))
         {
             Some(Limit::Interrupted)
-        } else if limits.max_nodes.is_some_and(|m| self.stats.expanded >= m) {
+        } else if limits.max_nodes.is_some_and(|m| self.stats.expanded >= m)
+            || limits
+                .node_budget
+                .as_ref()
+                .is_some_and(|b| self.stats.expanded >= b.load(Ordering::Relaxed))
+        {
             Some(Limit::Nodes)
         } else if limits.time_limit.is_some_and(|t| started.elapsed() >= t) {
             Some(Limit::Time)

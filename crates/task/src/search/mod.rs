@@ -104,7 +104,7 @@ use crate::attachment::{AttachmentError, AttachmentState};
 use crate::heuristic::HeuristicKind;
 use crate::task::OpId;
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::time::Duration;
 
 /// Which search algorithm.
@@ -154,6 +154,10 @@ pub struct Limits {
     pub max_memory: Option<u64>,
     /// Set from outside (e.g. a Ctrl-C handler) to stop the search.
     pub stop: Option<Arc<AtomicBool>>,
+    /// A number of expanded nodes the search stops at (as at `max_nodes`), which may be
+    /// set while it runs: the schedule continuation sets it at the first plan, so that how
+    /// far it goes on depends on the search alone, not on the machine's speed.
+    pub node_budget: Option<Arc<AtomicU64>>,
 }
 
 /// Search options.

@@ -583,13 +583,15 @@ impl Session {
                 return Err(PlanError::Unsolvable(format!(
                     "no plan found, which does not prove there is none: walks compared within ε = {} may prune the only ones that {keep}; pass `--param epsilon=0` for a complete search (slower). What an explanation finds: {}",
                     self.epsilon(),
-                    self.explain(domain, problem, options)
+                    self.explain(domain, problem, &within_what_is_left(options, clock))
                 )));
             }
             Outcome::Unsolvable => {
-                return Err(PlanError::Unsolvable(
-                    self.explain(domain, problem, options),
-                ));
+                return Err(PlanError::Unsolvable(self.explain(
+                    domain,
+                    problem,
+                    &within_what_is_left(options, clock),
+                )));
             }
             Outcome::LimitReached {
                 limit,
@@ -825,6 +827,9 @@ impl Session {
         problem: &tmpnav_pddl::Problem,
         options: &Options,
     ) -> String {
+        if options.limits.time_limit.is_some_and(|t| t.is_zero()) {
+            return "no time was left within the time limit to plan again with every motion accepted and name the refused one".to_owned();
+        }
         let optimistic = Optimistic(&self.attachment);
         // Any plan names the refused action: no anytime phase, and no progress reports
         // (they would read as plans of the real problem).
@@ -1090,10 +1095,49 @@ impl PlanRun {
     }
 }
 
+/// `options` with the time limit lowered by what the run since `clock` has spent, so that
+/// an explanation planned after a search fits in the user's `--time-limit` with it.
+fn within_what_is_left(options: &Options, clock: Instant) -> Options {
+    let mut left = options.clone();
+    left.limits.time_limit = options
+        .limits
+        .time_limit
+        .map(|t| t.saturating_sub(clock.elapsed()));
+    left
+}
+
 #[cfg(test)]
 mod tests {
     use super::belief_defaults;
     use tmpnav_belief_plugin::params as plugin;
+
+    /// An explanation after a search gets what the search left of the time limit, none
+    /// once it is spent, and no limit without one.
+    #[test]
+    fn an_explanation_gets_what_is_left_of_the_time_limit() {
+        use std::time::{Duration, Instant};
+        let mut options = tmpnav_task::search::Options::default();
+        let Some(started) = Instant::now().checked_sub(Duration::from_secs(2)) else {
+            return;
+        };
+        options.limits.time_limit = Some(Duration::from_secs(1));
+        let left = super::within_what_is_left(&options, started);
+        assert_eq!(left.limits.time_limit, Some(Duration::ZERO));
+        options.limits.time_limit = Some(Duration::from_secs(3600));
+        let left = super::within_what_is_left(&options, started);
+        assert!(
+            left.limits
+                .time_limit
+                .is_some_and(|t| t <= Duration::from_secs(3598))
+        );
+        options.limits.time_limit = None;
+        assert_eq!(
+            super::within_what_is_left(&options, started)
+                .limits
+                .time_limit,
+            None
+        );
+    }
 
     /// What `tmpnav plan` states about the belief plugins' optimality rests on their
     /// defaults: the copies here must be theirs.

@@ -587,11 +587,12 @@ impl Session {
                 )));
             }
             Outcome::Unsolvable => {
-                return Err(PlanError::Unsolvable(self.explain(
-                    domain,
-                    problem,
-                    &within_what_is_left(options, clock),
-                )));
+                let why = self.explain(domain, problem, &within_what_is_left(options, clock));
+                return Err(PlanError::Unsolvable(if why.starts_with("no plan") {
+                    why
+                } else {
+                    format!("no plan: the task search proved none exists; {why}")
+                }));
             }
             Outcome::LimitReached {
                 limit,
@@ -852,8 +853,10 @@ impl Session {
                     .to_owned();
             }
             Outcome::LimitReached { limit, best: None } => {
+                // Said whether or not the search proved anything: an ε-pruned search
+                // under a budget proves nothing (the caller says so).
                 return format!(
-                    "no plan: the task search proved none exists; planning again with every motion accepted, to name the refused one, stopped ({limit}) before a plan"
+                    "planning again with every motion accepted, to name the refused one, stopped ({limit}) before a plan"
                 );
             }
         };

@@ -225,6 +225,7 @@ pub fn plan_json(
             "step_calls": s.step_calls,
             "family_calls": s.family_calls,
             "family_answers": s.family_answers,
+            "stale_steps": s.stale_steps,
         },
         "actions": actions,
     });

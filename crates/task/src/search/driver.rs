@@ -239,6 +239,8 @@ pub fn search(
             open: true,
             progress: None,
             walk: None,
+            generation: 0,
+            parent_generation: 0,
         },
         init_bounds.as_ref(),
     );

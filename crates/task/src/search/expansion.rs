@@ -290,6 +290,8 @@ impl Search<'_> {
                         open: h.is_some(),
                         progress: None,
                         walk,
+                        generation: 0,
+                        parent_generation: self.registry.nodes[id].generation,
                     },
                     child_bounds.as_ref(),
                 );

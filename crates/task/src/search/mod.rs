@@ -374,6 +374,9 @@ pub struct Stats {
     /// Stored in-progress nodes closed because a new one dominates them (exact
     /// comparisons only).
     pub superseded: u64,
+    /// In-progress nodes popped stale (reached over a node a cheaper path rewrote since)
+    /// and not expanded: the rewritten node reaches them again.
+    pub stale_steps: u64,
     /// Successors pruned because the attachment said infeasible.
     pub pruned_infeasible: u64,
     /// Successors pruned by attachment-state dominance.

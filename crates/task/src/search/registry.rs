@@ -34,6 +34,11 @@ pub(super) struct Node {
     /// On a node that ended a stepwise action: the action's steps, recorded when the node
     /// was reached (an in-progress node may later be rewritten by a cheaper path).
     pub(super) walk: Option<std::sync::Arc<[super::StepTaken]>>,
+    /// Bumped each time a cheaper path rewrites this in-progress node in place
+    /// ([`super::stepwise`]): the nodes reached from it before then are stale.
+    pub(super) generation: u32,
+    /// The parent's [`Node::generation`] when this node was reached from it.
+    pub(super) parent_generation: u32,
 }
 
 /// What an in-progress node of a stepwise action remembers of the action.

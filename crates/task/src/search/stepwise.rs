@@ -337,8 +337,31 @@ impl Search<'_> {
         (applied.mid.clone(), tag)
     }
 
-    /// Expand the in-progress node `id`: the next steps of its family's members.
+    /// Whether in-progress node `id` was reached over a node a cheaper path has since
+    /// rewritten (`add_in_progress`): its progress then names the old path's start and
+    /// members while its parents lead along the new one, so finishing it would record a
+    /// walk from another start than its operator's. It is not expanded: the rewritten
+    /// node, reopened at its lower g, reaches it again (more cheaply) and rewrites it.
+    fn is_stale(&self, id: usize) -> bool {
+        let nodes = &self.registry.nodes;
+        let mut at = id;
+        while nodes[at].progress.is_some() {
+            let parent = nodes[at].parent;
+            if nodes[at].parent_generation != nodes[parent].generation {
+                return true;
+            }
+            at = parent;
+        }
+        false
+    }
+
+    /// Expand the in-progress node `id`: the next steps of its family's members (none
+    /// when it is stale, [`Search::is_stale`]).
     pub(super) fn expand_progress(&mut self, id: usize) -> Result<(), SearchError> {
+        if self.is_stale(id) {
+            self.stats.stale_steps += 1;
+            return Ok(());
+        }
         let (progress, att, shared, g, tag) = {
             let n = &self.registry.nodes[id];
             let Some(p) = &n.progress else {
@@ -579,6 +602,7 @@ impl Search<'_> {
         let mut key = attachment.state_key(&step.state)?;
         key.extend_from_slice(tag);
         let existing = self.registry.find(mid, &key, true);
+        let parent_generation = self.registry.nodes[parent].generation;
         let id = match existing {
             Some(i) => {
                 let n = &mut self.registry.nodes[i];
@@ -589,6 +613,9 @@ impl Search<'_> {
                 n.h = h;
                 n.op = op;
                 n.parent = parent;
+                // What was reached from the old path is stale now (`is_stale`).
+                n.generation = n.generation.wrapping_add(1);
+                n.parent_generation = parent_generation;
                 n.att = step.state.clone();
                 n.indirect = Some(step.values.clone());
                 n.alternative = Some(index);
@@ -683,6 +710,8 @@ impl Search<'_> {
                         open: true,
                         progress: Some(progress.clone()),
                         walk: None,
+                        generation: 0,
+                        parent_generation,
                     },
                     bounds.as_ref(),
                 )

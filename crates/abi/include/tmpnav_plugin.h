@@ -91,9 +91,11 @@
  * in their target, and among starts whose actions end alike (the office's goto_region
  * towards c6 from s and from c4): it asks the steps of an in-progress state under any of
  * those calls, so the steps in progress (their states and values) must not depend on the
- * call's arguments; only which steps finish, their values and the remaining bounds may
- * (the host checks that they agree, and keeps what a walk needs of its start in its
- * state). A plan records a step by its position among the steps of its kind (in progress,
+ * call's arguments; only which steps finish, their values and the remaining bounds may,
+ * and those only through what the action's end depends on (its target): calls of actions
+ * that end alike must answer an in-progress state alike, since the host keeps one walk
+ * for them all (it checks that the steps in progress agree, and keeps what a walk needs
+ * of its start in its state). A plan records a step by its position among the steps of its kind (in progress,
  * or finished) answered from its state. The same call gives the same steps in the same
  * order, with or without motion plans asked for. With want_motion_plans each step
  * carries the motion of that step alone, which the host concatenates along the plan. A

@@ -201,14 +201,24 @@ pub fn after_agenda(
     }
     let mut limits = options.limits.clone();
     limits.time_limit = time;
+    // The agenda's expansions count against the caller's node limit too.
     let nodes = continuation_nodes(agenda.stats.expanded);
-    limits.max_nodes = Some(limits.max_nodes.map_or(nodes, |m| m.min(nodes)));
+    let nodes = limits.max_nodes.map_or(nodes, |m| {
+        m.saturating_sub(agenda.stats.expanded).min(nodes)
+    });
+    if nodes == 0 {
+        return Ok(agenda);
+    }
+    limits.max_nodes = Some(nodes);
     let inner = Options {
         limits,
         on_plan: None,
         ..options.clone()
     };
-    let other = search(task, &inner)?;
+    // A failing continuation leaves the agenda's plan standing.
+    let Ok(other) = search(task, &inner) else {
+        return Ok(agenda);
+    };
     let mut stats = agenda.stats.clone();
     stats.expanded += other.stats.expanded;
     stats.generated += other.stats.generated;

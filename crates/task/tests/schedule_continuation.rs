@@ -102,3 +102,39 @@ fn the_continuation_lasts_twice_the_first_plan_within_its_bounds() {
     assert_eq!(continuation_time(ms(300), Some(ms(10_000))), Some(ms(970)));
     assert_eq!(continuation_time(ms(10_000), Some(ms(10_000))), Some(ms(0)));
 }
+
+/// With a node limit, the agenda, the continuation after its plan and any fallback
+/// together expand no more than the limit (satellite-time 4 goes through the agenda and
+/// then the continuation's search from the start).
+#[test]
+fn the_node_limit_holds_for_the_agenda_and_the_continuation_together() {
+    let dt = corpus("ipc-2002/satellite-time-automatic/domain.pddl");
+    let pt = corpus("ipc-2002/satellite-time-automatic/instance-4.pddl");
+    let (domain, problem) = common::parse_checked(&dt, &pt);
+    let options = |max_nodes| Options {
+        search: SearchKind::Greedy,
+        heuristic: HeuristicKind::Lama,
+        limits: Limits {
+            max_nodes,
+            ..Limits::default()
+        },
+        threads: 1,
+        ..Options::default()
+    };
+    let additions = Additions {
+        goal_agenda: true,
+        schedule_continuation: true,
+    };
+    let (_, free) = solve_with(&domain, &problem, None, &options(None), additions).unwrap();
+    let spent = free.stats.expanded;
+    assert!(spent > 100, "only {spent} expanded");
+    for max in [spent / 4, spent / 2, spent - 1] {
+        let (_, limited) =
+            solve_with(&domain, &problem, None, &options(Some(max)), additions).unwrap();
+        assert!(
+            limited.stats.expanded <= max,
+            "{} expanded with a limit of {max}",
+            limited.stats.expanded
+        );
+    }
+}

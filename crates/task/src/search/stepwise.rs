@@ -16,8 +16,8 @@
 //! stepwise (`deferred_calls::values_only_cost`).
 //!
 //! **Walks shared by the targets of one start.** The stepwise operators of one action
-//! applied at one node whose mid states agree but for their own trigger (`goto_region`
-//! from one region towards every region) form a *family*: one walk serves them all. The
+//! applied at one node whose mid states agree (they differ in their trigger, which names
+//! the call and is not in the state: `goto_region` from one region towards every region) form a *family*: one walk serves them all. The
 //! members are asked for their steps from the walk's state in one
 //! [`Attachment::evaluate_step_family`] call ([`super::Options::family_steps`]; ABI 1.4):
 //! an attachment that answers it shares the steps in progress among the members by
@@ -226,8 +226,9 @@ impl Search<'_> {
     }
 
     /// Start the stepwise operators applied at one node: `started` holds each one's
-    /// application and first steps. Operators of one action whose mid states agree but
-    /// for their own trigger (the same start, towards different targets) form one
+    /// application and first steps. Operators of one action whose mid states agree (the
+    /// same start, towards different targets: their triggers differ and are not in the
+    /// state) form one
     /// *family* whose walks are shared (see the module docs); any other is a family of its
     /// own.
     pub(super) fn start_families(

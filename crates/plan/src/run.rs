@@ -583,11 +583,19 @@ impl Session {
                 return Err(PlanError::Unsolvable(format!(
                     "no plan found, which does not prove there is none: walks compared within ε = {} may prune the only ones that {keep}; pass `--param epsilon=0` for a complete search (slower). What an explanation finds: {}",
                     self.epsilon(),
-                    self.explain(domain, problem, &within_what_is_left(options, clock))
+                    self.explain(
+                        domain,
+                        problem,
+                        &within_what_is_left(options, clock, result.stats.expanded),
+                    )
                 )));
             }
             Outcome::Unsolvable => {
-                let why = self.explain(domain, problem, &within_what_is_left(options, clock));
+                let why = self.explain(
+                    domain,
+                    problem,
+                    &within_what_is_left(options, clock, result.stats.expanded),
+                );
                 return Err(PlanError::Unsolvable(if why.starts_with("no plan") {
                     why
                 } else {
@@ -839,9 +847,13 @@ impl Session {
             on_plan: None,
             ..options.clone()
         };
-        let Ok((task, result)) = tmpnav_task::solve(domain, problem, Some(&optimistic), options)
-        else {
-            return "no plan: the task search proved the problem unsolvable".to_owned();
+        let (task, result) = match tmpnav_task::solve(domain, problem, Some(&optimistic), options) {
+            Ok(solved) => solved,
+            Err(e) => {
+                return format!(
+                    "planning again with every motion accepted, to name the refused one, failed: {e}"
+                );
+            }
         };
         let plan = match result.outcome {
             Outcome::Solved { plan, .. }
@@ -1098,10 +1110,15 @@ impl PlanRun {
     }
 }
 
-/// `options` with the time limit lowered by what the run since `clock` has spent, so that
-/// an explanation planned after a search fits in the user's `--time-limit` with it.
-fn within_what_is_left(options: &Options, clock: Instant) -> Options {
+/// `options` with the time limit lowered by what the run since `clock` has spent and the
+/// node limit by the `expanded` nodes of its search, so that an explanation planned after
+/// a search fits in the user's `--time-limit` and `--max-nodes` with it.
+fn within_what_is_left(options: &Options, clock: Instant, expanded: u64) -> Options {
     let mut left = options.clone();
+    left.limits.max_nodes = options
+        .limits
+        .max_nodes
+        .map(|m| m.saturating_sub(expanded).max(1));
     left.limits.time_limit = options
         .limits
         .time_limit
@@ -1124,10 +1141,10 @@ mod tests {
             return;
         };
         options.limits.time_limit = Some(Duration::from_secs(1));
-        let left = super::within_what_is_left(&options, started);
+        let left = super::within_what_is_left(&options, started, 0);
         assert_eq!(left.limits.time_limit, Some(Duration::ZERO));
         options.limits.time_limit = Some(Duration::from_secs(3600));
-        let left = super::within_what_is_left(&options, started);
+        let left = super::within_what_is_left(&options, started, 0);
         assert!(
             left.limits
                 .time_limit
@@ -1135,7 +1152,7 @@ mod tests {
         );
         options.limits.time_limit = None;
         assert_eq!(
-            super::within_what_is_left(&options, started)
+            super::within_what_is_left(&options, started, 0)
                 .limits
                 .time_limit,
             None

@@ -5,16 +5,11 @@
 
 mod common;
 
+use common::corpus;
+
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::format_plan;
 use tmpnav_task::search::{Options, Outcome, SearchKind};
-
-fn corpus(rel: &str) -> String {
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../pddl/tests/corpus")
-        .join(rel);
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
 
 /// `y` deletes `x`, so `y` is ordered reasonably before `x` and the agenda reaches `y`
 /// first. The one-step way to `y` uses up the fuel that `x` needs; the two-step way keeps it.

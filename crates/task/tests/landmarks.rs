@@ -8,6 +8,8 @@
 
 mod common;
 
+use common::corpus;
+
 use std::collections::{HashSet, VecDeque};
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::heuristic::landmark_count::LandmarkCount;
@@ -15,13 +17,6 @@ use tmpnav_task::heuristic::landmarks::LandmarkGraph;
 use tmpnav_task::plan_output::format_plan;
 use tmpnav_task::search::{Options, Outcome, SearchError, SearchKind};
 use tmpnav_task::task::{State, Task};
-
-fn corpus(rel: &str) -> String {
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../pddl/tests/corpus")
-        .join(rel);
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
 
 /// A durative, numeric domain with a conditional effect and negative preconditions: a
 /// robot drives (fuel 1 a leg, `busy` while driving), refuels at a station, picks a key up

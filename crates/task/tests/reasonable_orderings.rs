@@ -8,17 +8,12 @@
 
 mod common;
 
+use common::corpus;
+
 use std::collections::{HashSet, VecDeque};
 use tmpnav_task::heuristic::landmarks::LandmarkGraph;
 use tmpnav_task::heuristic::mutexes::Mutexes;
 use tmpnav_task::task::{State, Task};
-
-fn corpus(rel: &str) -> String {
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../pddl/tests/corpus")
-        .join(rel);
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
 
 fn ground(domain: &str, problem: &str) -> Task {
     let (d, p) = common::parse_checked(domain, problem);

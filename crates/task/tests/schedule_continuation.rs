@@ -7,6 +7,8 @@
 
 mod common;
 
+use common::corpus;
+
 use std::time::Duration;
 use tmpnav_task::heuristic::HeuristicKind;
 use tmpnav_task::plan_output::format_plan;
@@ -14,13 +16,6 @@ use tmpnav_task::schedule::schedule;
 use tmpnav_task::schedule_continuation::{continuation_nodes, continuation_time};
 use tmpnav_task::search::{Limits, Options, Outcome, SearchKind};
 use tmpnav_task::{Additions, solve_with};
-
-fn corpus(rel: &str) -> String {
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../pddl/tests/corpus")
-        .join(rel);
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
 
 #[test]
 fn the_continuation_keeps_a_schedule_no_longer_than_the_first_and_val_accepts_it() {

@@ -158,6 +158,14 @@ pub fn parse_checked(domain: &str, problem: &str) -> (tmpnav_pddl::Domain, tmpna
     (d, p)
 }
 
+/// The text of `rel` under `crates/pddl/tests/corpus`.
+pub fn corpus(rel: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../pddl/tests/corpus")
+        .join(rel);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 pub fn domain_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/domains")

@@ -878,21 +878,6 @@ impl PluginAttachment {
     }
 }
 
-/// Each call's `evaluate_steps`, as the trait's default asks them (for a plugin without
-/// `evaluate_step_family`, or one that declines a family).
-fn per_call(
-    attachment: &PluginAttachment,
-    calls: &[Call<'_>],
-    requests: &[Request],
-) -> Result<FamilySteps, AttachmentError> {
-    calls
-        .iter()
-        .zip(requests)
-        .map(|(call, request)| attachment.evaluate_steps(call, request))
-        .collect::<Result<Vec<_>, _>>()
-        .map(FamilySteps::PerCall)
-}
-
 /// A zeroed step family, as the host hands it to `evaluate_step_family`.
 fn empty_family() -> ffi::StepFamily {
     ffi::StepFamily {
@@ -1562,10 +1547,10 @@ impl Attachment for PluginAttachment {
             self.table().free_step_family,
         );
         let (Some(evaluate_step_family), Some(free_step_family)) = entries else {
-            return per_call(self, calls, requests);
+            return tmpnav_task::attachment::steps_per_call(self, calls, requests);
         };
         if self.table().abi_minor < 4 || calls.is_empty() {
-            return per_call(self, calls, requests);
+            return tmpnav_task::attachment::steps_per_call(self, calls, requests);
         }
         if calls.len() != requests.len() || calls.len() > limits::MAX_FAMILY {
             return Err(self.error(
@@ -1654,7 +1639,7 @@ impl Attachment for PluginAttachment {
             // Not answered as a family: each call on its own.
             Some(Ok(None)) => {
                 drop(_guard);
-                per_call(self, calls, requests)
+                tmpnav_task::attachment::steps_per_call(self, calls, requests)
             }
             Some(Err(e)) => Err(e),
             None => Err(self.error(

@@ -442,16 +442,27 @@ pub trait Attachment: Send + Sync {
         calls: &[Call<'_>],
         requests: &[Request],
     ) -> Result<FamilySteps, AttachmentError> {
-        calls
-            .iter()
-            .zip(requests)
-            .map(|(call, request)| self.evaluate_steps(call, request))
-            .collect::<Result<Vec<_>, _>>()
-            .map(FamilySteps::PerCall)
+        steps_per_call(self, calls, requests)
     }
 
     /// Whether calls may be made concurrently from several threads.
     fn thread_safe(&self) -> bool {
         false
     }
+}
+
+/// Each call's [`Attachment::evaluate_steps`], as a [`FamilySteps::PerCall`] answer: what
+/// [`Attachment::evaluate_step_family`] answers by default, and what an attachment that
+/// cannot answer a family at once falls back to.
+pub fn steps_per_call<A: Attachment + ?Sized>(
+    attachment: &A,
+    calls: &[Call<'_>],
+    requests: &[Request],
+) -> Result<FamilySteps, AttachmentError> {
+    calls
+        .iter()
+        .zip(requests)
+        .map(|(call, request)| attachment.evaluate_steps(call, request))
+        .collect::<Result<Vec<_>, _>>()
+        .map(FamilySteps::PerCall)
 }

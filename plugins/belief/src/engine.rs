@@ -920,6 +920,23 @@ impl Engine {
         }))
     }
 
+    /// What the steps need of this engine; `None` where steps do not apply (no transfer,
+    /// as with sampled observations, or no cost floors).
+    fn step_context(&self) -> Option<crate::steps::StepContext<'_, TransferEstimator>> {
+        let (Propagator::Transfer(prepared), Some(floors)) = (&self.propagator, &self.floors)
+        else {
+            return None;
+        };
+        Some(crate::steps::StepContext {
+            roadmap: &self.roadmap,
+            prepared,
+            floors,
+            eta: self.params.planner.eta,
+            budget: collision_budget(self.kind, &self.params),
+            engine_id: self.id,
+        })
+    }
+
     /// The steps of a navigation call towards region `target` from attachment state
     /// `state` (`alternatives=steps`, [`crate::steps`]), weighed with the request's
     /// `weights`, with motion plans when `plans`; `None` where steps do not apply (a cost
@@ -931,17 +948,8 @@ impl Engine {
         weights: &[f64],
         plans: bool,
     ) -> Result<Option<Vec<tmpnav_abi::Step>>, String> {
-        let (Propagator::Transfer(prepared), Some(floors)) = (&self.propagator, &self.floors)
-        else {
+        let Some(context) = self.step_context() else {
             return Ok(None);
-        };
-        let context = crate::steps::StepContext {
-            roadmap: &self.roadmap,
-            prepared,
-            floors,
-            eta: self.params.planner.eta,
-            budget: collision_budget(self.kind, &self.params),
-            engine_id: self.id,
         };
         let label = |v: NodeId| self.node_label(v);
         match self.kind {
@@ -972,17 +980,8 @@ impl Engine {
         targets: &[(usize, &[f64])],
         plans: bool,
     ) -> Result<Option<tmpnav_abi::StepFamily>, String> {
-        let (Propagator::Transfer(prepared), Some(floors)) = (&self.propagator, &self.floors)
-        else {
+        let Some(context) = self.step_context() else {
             return Ok(None);
-        };
-        let context = crate::steps::StepContext {
-            roadmap: &self.roadmap,
-            prepared,
-            floors,
-            eta: self.params.planner.eta,
-            budget: collision_budget(self.kind, &self.params),
-            engine_id: self.id,
         };
         let label = |v: NodeId| self.node_label(v);
         match self.kind {

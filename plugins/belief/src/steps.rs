@@ -60,20 +60,7 @@ pub fn steps<E: tmpnav_ekf::Estimator>(
     label: impl Fn(NodeId) -> String,
 ) -> Result<Vec<Step>, String> {
     let roadmap = context.roadmap;
-    let (nodes, edges) = (roadmap.nodes.len(), roadmap.edges.len());
-    let walk = if state.len() == STATE_LEN {
-        let at = BeliefState::decode(state, nodes)?;
-        InProgress {
-            at,
-            arrival: 0,
-            leg_start: at.node,
-            edges: 0,
-            cost: 0.0,
-            risk: 0.0,
-        }
-    } else {
-        InProgress::decode(state, nodes, edges)?
-    };
+    let walk = walk_of(roadmap, state)?;
     let instances = roadmap
         .instances
         .get(target)
@@ -163,20 +150,7 @@ pub fn family<E: tmpnav_ekf::Estimator>(
     label: impl Fn(NodeId) -> String,
 ) -> Result<StepFamily, String> {
     let roadmap = context.roadmap;
-    let (nodes, edges) = (roadmap.nodes.len(), roadmap.edges.len());
-    let walk = if state.len() == STATE_LEN {
-        let at = BeliefState::decode(state, nodes)?;
-        InProgress {
-            at,
-            arrival: 0,
-            leg_start: at.node,
-            edges: 0,
-            cost: 0.0,
-            risk: 0.0,
-        }
-    } else {
-        InProgress::decode(state, nodes, edges)?
-    };
+    let walk = walk_of(roadmap, state)?;
     // Per target its instantiations and the weight of its remaining bound: `external`
     // only (`bound`'s least value is 0); a negative weight would make it unsound, so it
     // then claims nothing.
@@ -293,6 +267,25 @@ pub fn family<E: tmpnav_ekf::Estimator>(
         finished,
         finished_counts,
     })
+}
+
+/// The walk `state` stands for: an in-progress state as it is, an action's start state as
+/// a walk of no edges from its node.
+fn walk_of(roadmap: &Roadmap, state: &[u8]) -> Result<InProgress, String> {
+    let (nodes, edges) = (roadmap.nodes.len(), roadmap.edges.len());
+    if state.len() == STATE_LEN {
+        let at = BeliefState::decode(state, nodes)?;
+        Ok(InProgress {
+            at,
+            arrival: 0,
+            leg_start: at.node,
+            edges: 0,
+            cost: 0.0,
+            risk: 0.0,
+        })
+    } else {
+        InProgress::decode(state, nodes, edges)
+    }
 }
 
 /// One edge out of a node: the edge, the belief propagated over it, and its collision

@@ -1549,19 +1549,20 @@ impl Attachment for PluginAttachment {
         let (Some(evaluate_step_family), Some(free_step_family)) = entries else {
             return tmpnav_task::attachment::steps_per_call(self, calls, requests);
         };
-        if self.table().abi_minor < 4 || calls.is_empty() {
-            return tmpnav_task::attachment::steps_per_call(self, calls, requests);
-        }
-        if calls.len() != requests.len() || calls.len() > limits::MAX_FAMILY {
+        if calls.len() != requests.len() {
             return Err(self.error(
                 CALL,
                 format!(
-                    "the planner passed {} calls and {} requests (at most {} of each, as many)",
+                    "the planner passed {} calls and {} requests (as many of each expected)",
                     calls.len(),
                     requests.len(),
-                    limits::MAX_FAMILY
                 ),
             ));
+        }
+        // A family larger than the host reads back in one answer is asked call by call:
+        // slower, the same steps.
+        if self.table().abi_minor < 4 || calls.is_empty() || calls.len() > limits::MAX_FAMILY {
+            return tmpnav_task::attachment::steps_per_call(self, calls, requests);
         }
         // Held for the call and for freeing what it returned.
         let _guard = self.lock();

@@ -16,5 +16,6 @@ pub const MAX_FLUENTS: usize = 64;
 pub const MAX_ALTERNATIVES: usize = 1 << 16;
 /// Most steps in one step set (ABI 1.2).
 pub const MAX_STEPS: usize = 1 << 16;
-/// Most calls in one step family (ABI 1.4): the targets of one action from one state.
+/// Most calls in one step family (ABI 1.4): the targets of one action from one state. The
+/// host asks a larger family call by call (`evaluate_steps`), with the same steps.
 pub const MAX_FAMILY: usize = 1 << 12;

@@ -134,6 +134,33 @@ fn a_rust_plugin_answers_a_step_family_as_its_steps_per_call() {
 }
 
 #[test]
+fn a_family_larger_than_the_host_reads_at_once_is_asked_call_by_call() {
+    let path = rust_fixture("fixture_rust_ok");
+    let three = start(&path, &[("steps", "3")], None);
+    let state = three.initial_state().unwrap();
+    let one = calls(&state).swap_remove(0);
+    let many = vec![one; tmpnav_host::limits::MAX_FAMILY + 1];
+    let request = Request::everything(vec![1.0]);
+    let requests = vec![request.clone(); many.len()];
+    let expected = three.evaluate_steps(&one, &request).unwrap();
+    match three.evaluate_step_family(&many, &requests).unwrap() {
+        FamilySteps::PerCall(answers) => {
+            assert_eq!(answers.len(), many.len());
+            assert!(answers.iter().all(|a| *a == expected));
+        }
+        FamilySteps::Shared(_) => panic!("a family over the limit was asked at once"),
+    }
+    // A family of exactly the limit is still asked at once.
+    let within = &many[..tmpnav_host::limits::MAX_FAMILY];
+    assert!(matches!(
+        three
+            .evaluate_step_family(within, &requests[..within.len()])
+            .unwrap(),
+        FamilySteps::Shared(_)
+    ));
+}
+
+#[test]
 fn bad_families_are_refused_naming_evaluate_step_family() {
     let path = rust_fixture("fixture_rust_ok");
     let cases = [

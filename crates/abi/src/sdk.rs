@@ -1115,10 +1115,12 @@ unsafe extern "C" fn free_step_set(set: *mut ffi::StepSet) {
 /// the steps, the bounds and the counts; `plugin_data` owns it, and
 /// [`free_step_family`] drops it (and each step's motion plan, allocated apart).
 struct FamilyArena {
-    /// Owned for the steps' `values` pointers (read through them, never by name).
-    _values: Box<[f64]>,
-    /// Owned for the steps' `state` pointers.
-    _states: Box<[u8]>,
+    /// Owned for the steps' `values` pointers (read through them, never by name). A `Vec`,
+    /// not a `Box<[f64]>`: moving a box into the arena would assert unique access to its
+    /// buffer and so invalidate the pointers into it, under Rust's aliasing rules.
+    _values: Vec<f64>,
+    /// Owned for the steps' `state` pointers (a `Vec` for the same reason).
+    _states: Vec<u8>,
     walks: Box<[ffi::Step]>,
     finished: Box<[ffi::Step]>,
     bounds: Box<[f64]>,
@@ -1134,21 +1136,40 @@ fn arena_ptr<T>(items: &mut [T]) -> *mut T {
     }
 }
 
+/// `base + offset` as a pointer to `len` items of an arena buffer (null when `len` is 0).
+///
+/// # Safety
+/// `offset + len` is at most the length of the buffer `base` starts.
+unsafe fn offset_ptr<T>(base: *mut T, offset: usize, len: usize) -> *mut T {
+    if len == 0 {
+        std::ptr::null_mut()
+    } else {
+        // SAFETY: within the buffer, by the caller's promise.
+        unsafe { base.add(offset) }
+    }
+}
+
 /// The arena of a family: every step's values and state copied into two buffers, the
 /// steps pointing into them.
 fn family_arena(family: StepFamily) -> Box<FamilyArena> {
     let all = || family.walks.iter().chain(&family.finished);
-    let mut values: Box<[f64]> = all().flat_map(|s| s.values.iter().copied()).collect();
-    let mut states: Box<[u8]> = all().flat_map(|s| s.state.iter().copied()).collect();
+    let mut values: Vec<f64> = all().flat_map(|s| s.values.iter().copied()).collect();
+    let mut states: Vec<u8> = all().flat_map(|s| s.state.iter().copied()).collect();
+    // One base pointer per buffer, taken without making a reference to the buffer (as
+    // `Vec::as_mut_ptr` guarantees), so that no later borrow invalidates the pointers
+    // derived from it.
+    let (values_base, states_base) = (values.as_mut_ptr(), states.as_mut_ptr());
     let (mut v, mut b) = (0, 0);
     let mut convert = |s: Step, finished: bool| {
         let (n_values, len) = (s.values.len(), s.state.len());
         let step = ffi::Step {
             outcome: ffi::Alternative {
-                values: arena_ptr(&mut values[v..v + n_values]),
+                // SAFETY (both): `v + n_values` and `b + len` are within their buffers,
+                // whose lengths are the steps' lengths summed.
+                values: unsafe { offset_ptr(values_base, v, n_values) },
                 n_values,
                 state: ffi::Buffer {
-                    data: arena_ptr(&mut states[b..b + len]),
+                    data: unsafe { offset_ptr(states_base, b, len) },
                     len,
                 },
                 motion_plan: s

@@ -15,6 +15,8 @@ use crate::{EXACT_EPSILON, EXACT_LABEL_CAP, Settings, root};
 
 /// Runs of each plan in the execution row (issue 14).
 const EXECUTION_RUNS: usize = 1000;
+/// The collision budget per action of config4 in the execution row (config1 has none).
+const EXECUTION_BUDGET: f64 = 0.2;
 /// Time limit of each planning run of the execution row.
 const EXECUTION_LIMIT: Duration = Duration::from_secs(600);
 
@@ -41,7 +43,7 @@ pub(crate) fn execution_row(
     );
     for plugin in ["config1", "config4"] {
         bar.set_message(format!("execution row, {plugin}"));
-        let params = vec![
+        let mut params = vec![
             ("density", d.to_string()),
             ("search", "exact".to_owned()),
             ("epsilon", EXACT_EPSILON.to_string()),
@@ -50,6 +52,9 @@ pub(crate) fn execution_row(
             // `exact`) does not finish on the office (Table 1's exact A* cells).
             ("alternatives", "cheapest".to_owned()),
         ];
+        if plugin == "config4" {
+            params.push(("collision_probability", EXECUTION_BUDGET.to_string()));
+        }
         let (m, run) = plan_with(
             plugin,
             office,
@@ -68,7 +73,7 @@ pub(crate) fn execution_row(
         };
         let budget = match plugin {
             "config1" => "off".to_owned(),
-            _ => tmpnav_world::defaults::COLLISION_PROBABILITY.to_string(),
+            _ => EXECUTION_BUDGET.to_string(),
         };
         let value = tmpnav_plan::plan_json(
             &session,

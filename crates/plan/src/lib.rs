@@ -14,6 +14,7 @@ mod run;
 
 pub use json::{PLAN_FORMAT, plan_json};
 pub use picture::{draw_plan, draw_routes};
+pub use run::belief_defaults;
 pub use run::{
     Metered, NavStep, PlanError, PlanRun, Segment, Session, Status, Timings, load_problem,
 };

@@ -281,7 +281,7 @@ pub mod belief_defaults {
     /// `search`: the paper's breadth-first search.
     pub const SEARCH: &str = "bfs";
     /// `epsilon` of the exact search.
-    pub const EPSILON: f64 = 0.1;
+    pub const EPSILON: f64 = 0.5;
     /// `pareto_ceiling`: walks up to twice the action's cheapest one.
     pub const PARETO_CEILING: f64 = 2.0;
     /// `risk_slack` of walks compared within ε under a collision budget.
@@ -329,13 +329,13 @@ fn epsilon_with(params: &[(String, String)]) -> f64 {
 }
 
 /// The belief plugins' collision budget with `params` on `scenario`
-/// (`collision_probability`, the scenario's, or the default of their exact search); 1 or
-/// more: none.
+/// (`collision_probability`, or the scenario's; none when neither gives one); 1 or more:
+/// none.
 fn collision_budget_with(params: &[(String, String)], scenario: &Scenario) -> f64 {
     param_in(params, "collision_probability")
         .and_then(|v| v.parse::<f64>().ok())
         .or(scenario.planner.collision_probability)
-        .unwrap_or(tmpnav_world::defaults::COLLISION_PROBABILITY)
+        .unwrap_or(1.0)
 }
 
 /// [`Session::step_slack`] from a plugin's name, its parameters and the scenario.
@@ -520,8 +520,8 @@ impl Session {
         step_slack_for(&self.info.name, &self.params)
     }
 
-    /// The belief plugins' collision budget (`collision_probability`, the scenario's, or
-    /// the default of their exact search); 1 or more: none.
+    /// The belief plugins' collision budget (`collision_probability`, or the scenario's);
+    /// 1 or more: none.
     fn collision_budget(&self) -> f64 {
         collision_budget_with(&self.params, &self.scenario)
     }
@@ -581,7 +581,8 @@ impl Session {
                     "end within η".to_owned()
                 };
                 return Err(PlanError::Unsolvable(format!(
-                    "no plan found, which does not prove there is none: walks compared within ε = {} may prune the only ones that {keep}; pass `--param epsilon=0` for a complete search (slower). What an explanation finds: {}",
+                    "no plan found (the search ran out of nodes after expanding {}), which does not prove there is none: walks compared within ε = {} may prune the only ones that {keep}; pass `--param epsilon=0` for a complete search (slower). What an explanation finds: {}",
+                    result.stats.expanded,
                     self.epsilon(),
                     self.explain(
                         domain,
@@ -599,7 +600,10 @@ impl Session {
                 return Err(PlanError::Unsolvable(if why.starts_with("no plan") {
                     why
                 } else {
-                    format!("no plan: the task search proved none exists; {why}")
+                    format!(
+                        "no plan: the task search proved none exists (it ran out of nodes after expanding {}); {why}",
+                        result.stats.expanded
+                    )
                 }));
             }
             Outcome::LimitReached {

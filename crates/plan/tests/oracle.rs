@@ -747,27 +747,30 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
     assert_eq!(failures, 0, "{table}");
 }
 
-/// The default ε (0.1, what `--motion-search exact` ships) stays within its stated bound.
-/// The theorem (plugins/belief, "Steps") bounds A* at ε = 0.1 by `1.1^H'` times the cost
-/// of any plan `P*` whose walks end within `η / 1.1^H'` and, under a collision budget,
-/// keep it when the risk model's covariances are inflated by `1.1^H'`, `H'` that plan's
+/// The default ε (what `--motion-search exact` ships, `s = 1 + ε`) stays within its
+/// stated bound. The theorem (plugins/belief, "Steps") bounds A* at ε by `s^H'` times the
+/// cost of any plan `P*` whose walks end within `η / s^H'` and, under a collision budget,
+/// keep it when the risk model's covariances are inflated by `s^H'`, `H'` that plan's
 /// roadmap edges.
-/// - Without a budget: where η does not bind (the ε = 0 plan at `η / 1.1^(2H)`, `H` the
+/// - Without a budget: where η does not bind (the ε = 0 plan at `η / s^(2H)`, `H` the
 ///   ε = 0 plan's edges, costs the same as at η, so the tightened optimum is the plan
-///   itself and `H' = H`), that is `1.1^H` times the ε = 0 cost, which is asserted (on the
+///   itself and `H' = H`), that is `s^H` times the ε = 0 cost, which is asserted (on the
 ///   whole cost, as proven: the cost slack multiplies g, collects included).
-/// - Under the shipped default budget `B` (0.2) and a tight one (0.02): `P*` is the ε = 0
-///   plan with `planner.risk_inflation = 1.1^H`, η / 1.1^H and the budget `B − H·δ` (δ the
+/// - Under a budget `B` of 0.2 (the default until there was none) and a tight one (0.02): `P*` is the ε = 0
+///   plan with `planner.risk_inflation = s^H`, η / s^H and the budget `B − H·δ` (δ the
 ///   default `risk_slack`), `H` the edges of the ε = 0 plan under `B`; when its own edges
 ///   `H'` are at most `H` it is a valid reference (it keeps `B − H'·δ` at the smaller
-///   inflation `1.1^H'` and ends within the larger `η / 1.1^H'`), and
-///   `cost ≤ 1.1^H' · cost(P*)` is asserted.
+///   inflation `s^H'` and ends within the larger `η / s^H'`), and
+///   `cost ≤ s^H' · cost(P*)` is asserted.
 /// - Never below the ε = 0 cost (both are real plans, and ε = 0 is optimal) on every seed
 ///   and budget.
 #[test]
 fn config4_default_epsilon_stays_within_its_bound() {
     /// The belief plugins' default `risk_slack`.
     const RISK_SLACK: f64 = 1e-4;
+    let epsilon = tmpnav_plan::belief_defaults::EPSILON;
+    let eps = format!("{epsilon}");
+    let s = 1.0 + epsilon;
     let problem = problem("c2c3-eps", &["c2", "c3"]);
     let fixed = COLLECT_COST * problem.cubicles.len() as f64;
     let eta = Scenario::load(&scenario_path()).unwrap().planner.eta;
@@ -784,35 +787,35 @@ fn config4_default_epsilon_stays_within_its_bound() {
     for seed in 1..=10u64 {
         let (exact, _, walks) = astar(&problem, seed, &[]);
         let edges = edges_of(&walks);
-        let tight = format!("{}", eta / 1.1f64.powi(2 * edges as i32));
+        let tight = format!("{}", eta / s.powi(2 * edges as i32));
         let (tightened, _, _) = astar(&problem, seed, &[("eta", &tight)]);
-        let (relaxed, _, _) = astar(&problem, seed, &[("epsilon", "0.1")]);
+        let (relaxed, _, _) = astar(&problem, seed, &[("epsilon", &eps)]);
         // The theorem bounds the whole cost (the cost slack multiplies g, collects
         // included).
-        let bound = exact * 1.1f64.powi(edges as i32);
+        let bound = exact * s.powi(edges as i32);
         let eta_free = close(tightened - fixed, exact - fixed);
         bounded += usize::from(eta_free);
         let mut ok = relaxed - fixed >= (exact - fixed) * (1.0 - 1e-9)
             && (!eta_free || relaxed <= bound * (1.0 + 1e-9));
         let mut line = format!(
-            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges, eta binds: {}), eps 0.1 {relaxed:.9} (bound {:.9})",
+            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges, eta binds: {}), eps {eps} {relaxed:.9} (bound {:.9})",
             !eta_free, bound
         );
         for (b, budget) in budgets.iter().enumerate() {
             let cp = ("collision_probability", *budget);
             let Ok((b_exact, _, b_walks)) = try_astar(&problem, seed, &[cp]) else {
                 // Infeasible at ε = 0 is infeasible at every ε (the same walks exist).
-                let relaxed_too = try_astar(&problem, seed, &[cp, ("epsilon", "0.1")]).is_err();
+                let relaxed_too = try_astar(&problem, seed, &[cp, ("epsilon", &eps)]).is_err();
                 ok &= relaxed_too;
                 line += &format!("; budget {budget}: infeasible");
                 continue;
             };
             binds[b] += usize::from(!close(b_exact, exact));
-            let (b_relaxed, _, _) = astar(&problem, seed, &[cp, ("epsilon", "0.1")]);
+            let (b_relaxed, _, _) = astar(&problem, seed, &[cp, ("epsilon", &eps)]);
             ok &= b_relaxed >= b_exact * (1.0 - 1e-9);
             let h = edges_of(&b_walks);
-            let inflation = format!("{}", 1.1f64.powi(h as i32));
-            let reference_eta = format!("{}", eta / 1.1f64.powi(h as i32));
+            let inflation = format!("{}", s.powi(h as i32));
+            let reference_eta = format!("{}", eta / s.powi(h as i32));
             // The budget less H·risk_slack (the default 1e-4 per pruning).
             let reference_budget =
                 format!("{}", budget.parse::<f64>().unwrap() - h as f64 * RISK_SLACK);
@@ -825,11 +828,11 @@ fn config4_default_epsilon_stays_within_its_bound() {
                     ("eta", &reference_eta),
                 ],
             );
-            line += &format!("; budget {budget}: eps 0 {b_exact:.9}, eps 0.1 {b_relaxed:.9}");
+            line += &format!("; budget {budget}: eps 0 {b_exact:.9}, eps {eps} {b_relaxed:.9}");
             match reference {
                 Ok((r, _, r_walks)) if edges_of(&r_walks) <= h => {
                     let h_ref = edges_of(&r_walks);
-                    let limit = r * 1.1f64.powi(h_ref as i32);
+                    let limit = r * s.powi(h_ref as i32);
                     referenced[b] += 1;
                     ok &= b_relaxed <= limit * (1.0 + 1e-9);
                     line += &format!(" (reference {r:.9}, {h_ref} edges, bound {limit:.9})");
@@ -845,6 +848,7 @@ fn config4_default_epsilon_stays_within_its_bound() {
         }
         failures += usize::from(!ok);
         writeln!(table, "{line}: {}", if ok { "ok" } else { "FAIL" }).unwrap();
+        eprintln!("{}", table.lines().last().unwrap_or_default());
     }
     eprintln!("{table}");
     assert_eq!(failures, 0, "{table}");

@@ -23,6 +23,10 @@ use tmpnav_prm::{
 };
 use tmpnav_world::Scenario;
 
+/// The collision budget of the searches measured (the exact search's default until there
+/// was none).
+const COLLISION_BUDGET: f64 = 0.2;
+
 fn run(path: &Path, density: f64, epsilons: &[f64]) -> Result<(), String> {
     let mut sc = Scenario::load(path).map_err(|e| e.to_string())?;
     sc.planner.set_density(density).map_err(|e| e.to_string())?;
@@ -55,7 +59,7 @@ fn run(path: &Path, density: f64, epsilons: &[f64]) -> Result<(), String> {
         belief: scenario::start_belief(&sc),
         eta: sc.planner.eta,
         targets: None,
-        collision_budget: tmpnav_world::defaults::COLLISION_PROBABILITY,
+        collision_budget: COLLISION_BUDGET,
     };
     for &epsilon in epsilons {
         println!("epsilon {epsilon}");

@@ -40,11 +40,6 @@ pub const CLEARANCE: f64 = 0.0;
 /// Least distance (m) from a region's boundary to its pose instantiations: a goal pose on
 /// the boundary is missed by half of the robot's arrivals whatever its filter does.
 pub const GOAL_MARGIN: f64 = 0.5;
-/// Bound on the collision-risk sum of each motion plan that the uncertainty-aware
-/// configurations (config3, config4) use with the exact search when
-/// `planner.collision_probability` is absent (config1 and the `bfs` search have none
-/// unless given).
-pub const COLLISION_PROBABILITY: f64 = 0.2;
 /// `planner.risk_inflation` when absent: the collision-risk model reads the filter's own
 /// covariances.
 pub const RISK_INFLATION: f64 = 1.0;
@@ -164,7 +159,7 @@ pub const DEFAULTS: &[DefaultRow] = &[
     row(
         "planner.collision_probability",
         "none",
-        "bound on each motion's collision-risk sum, in (0, 1]; none: 0.2 for config3/config4 with search=exact, else off",
+        "bound on each motion's collision-risk sum, in (0, 1]; none: off (under a bound the exact search with epsilon > 0 may find no plan where one exists)",
     ),
     row(
         "planner.risk_inflation",

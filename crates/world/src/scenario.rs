@@ -162,9 +162,10 @@ pub struct Planner {
     pub seed: u64,
     /// Bound on the collision-risk bound of each motion plan (the sum over its steps of
     /// the probability that the robot disc touches a wall, `tmpnav_prm::risk`), in
-    /// (0, 1]; 1 switches the constraint off. `None`: the configuration's default
-    /// ([`crate::defaults::COLLISION_PROBABILITY`] for the uncertainty-aware ones with the
-    /// exact search, off for `bfs` and for path length).
+    /// (0, 1]; 1 switches the constraint off, and so does `None`, the default: under a
+    /// bound the exact search with ε > 0 is not complete (a walk kept within ε may exceed
+    /// the bound where the one it pruned would not), and on the office it finds no plan
+    /// at the bounds tried (README, "What the searches cost").
     pub collision_probability: Option<f64>,
     /// Factor (at least 1) on every position covariance the collision-risk model reads
     /// (`tmpnav_prm::risk`): 1 prices risk with the filter's own covariance, more plans as

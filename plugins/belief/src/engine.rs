@@ -127,21 +127,13 @@ fn motion_of(outcome: RegionOutcome) -> Result<Motion, NoMotion> {
 }
 
 /// The collision budget of a configuration's searches: `planner.collision_probability`
-/// when given (1 switches it off); else, for the uncertainty-aware configurations with the
-/// exact search, [`tmpnav_world::defaults::COLLISION_PROBABILITY`], and none otherwise:
-/// path length has none unless asked, and the paper's `bfs` builds one tree whatever the
-/// cost, so a budget can only refuse its walks, never find safer ones (it stays the
-/// paper's search unless a budget is given). Configuration 2 plans no motion and has none.
+/// when given (1 switches it off), else none (`tmpnav_world::Planner`'s field docs say
+/// why). With `bfs` a budget can only refuse the one tree's walks, never find safer ones.
+/// Configuration 2 plans no motion and has none.
 pub fn collision_budget(kind: CostKind, params: &Params) -> f64 {
     let budget = match (kind, params.planner.collision_probability) {
         (CostKind::StraightLine, _) => None,
-        (_, Some(p)) => Some(p),
-        (CostKind::DistanceAndUncertainty | CostKind::Uncertainty, None)
-            if params.search == SearchMode::Exact =>
-        {
-            Some(tmpnav_world::defaults::COLLISION_PROBABILITY)
-        }
-        (_, None) => None,
+        (_, p) => p,
     };
     match budget {
         Some(p) if p < 1.0 => p,

@@ -96,12 +96,13 @@ pub const DEFAULT_SHARED_FRONTS: bool = false;
 /// office roadmap one can take minutes (README: what the searches cost), and a task plan
 /// makes one per belief and target it expands.
 pub const DEFAULT_SEARCH: SearchMode = SearchMode::Bfs;
-/// Default `epsilon` of the exact search: 0.1, so a returned cost is within `1.1^h` of the
-/// optimum over walks of `h` edges ending within `η / 1.1^h` (`tmpnav_prm`'s search docs).
-/// The library's near-exact 1e-9 takes 3.9 s of motion search for A* on the strip test
-/// scenario with the label cap at 20,000 (and minutes at the default cap) against 0.45 s
-/// at 0.1; 0.03 takes 3.5 s, 0.01 takes 115 s.
-pub const DEFAULT_EPSILON: f64 = 0.1;
+/// Default `epsilon` of the exact search: 0.5, so a returned cost is within `1.5^h` of the
+/// optimum over walks of `h` edges ending within `η / 1.5^h` (`tmpnav_prm`'s search docs;
+/// with steps, the crate docs' "Steps" theorem). A loose bound, chosen for what it costs:
+/// `tmpnav plan` on office c = 2 at d = 0.5 (config4, A*, stepwise, no collision budget)
+/// takes 5.6 s at 0.5 against 219 s at 0.1 (cost 10.836597 against 10.676153, 1.5 % more;
+/// README). `epsilon=0` is exact, and any ε in between can be asked for.
+pub const DEFAULT_EPSILON: f64 = 0.5;
 /// Default `label_cap` of the exact search: about what one office search from S to every
 /// region creates at ε = 0.1 (213k at d = 1); a capped search warns and answers with the
 /// best walk found, never above bfs.

@@ -11,11 +11,12 @@
 //! them, LPG-td's first plan (`lpg -n 1`) as measured for this repository
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
-//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING]
+//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING] [--instance NAME]
 //! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration]`
 //! (default: 10 s, every domain, all three searches, the greedy ones with LAMA's
 //! alternation and type-based exploration; `--gbfs-heuristic ff` was the default before
-//! LAMA's, `--no-exploration` turns the exploration off, for comparison).
+//! LAMA's, `--no-exploration` turns the exploration off, for comparison; `--instance`
+//! keeps the instances whose file stem is `NAME`, e.g. `instance-6`, for profiling one).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -86,6 +87,8 @@ struct Args {
     gbfs_heuristic: HeuristicKind,
     time_limit: Duration,
     domain: Option<String>,
+    /// Only the instances of this file stem (`instance-6`).
+    instance: Option<String>,
     searches: Vec<SearchKind>,
     /// The greedy searches' type-based exploration queue (`--no-exploration`: off).
     exploration: bool,
@@ -101,6 +104,7 @@ fn parse_args() -> Result<Args, String> {
         gbfs_heuristic: HeuristicKind::Lama,
         time_limit: Duration::from_secs(10),
         domain: None,
+        instance: None,
         searches: vec![
             SearchKind::AStar,
             SearchKind::Greedy,
@@ -126,6 +130,7 @@ fn parse_args() -> Result<Args, String> {
                 args.time_limit = Duration::from_secs_f64(s);
             }
             "--domain" => args.domain = Some(value("--domain")?),
+            "--instance" => args.instance = Some(value("--instance")?),
             "--no-exploration" => args.exploration = false,
             "--no-goal-agenda" => args.goal_agenda = false,
             "--no-continuation" => args.schedule_continuation = false,
@@ -349,6 +354,9 @@ fn main() -> ExitCode {
         for inst in instances.iter().filter(|p| {
             p.file_name()
                 .is_some_and(|n| n.to_string_lossy().starts_with("instance-"))
+                && args.instance.as_ref().is_none_or(|i| {
+                    p.file_stem().is_some_and(|s| s.to_string_lossy() == i.as_str())
+                })
         }) {
             let iname = inst
                 .file_stem()
@@ -480,7 +488,10 @@ fn main() -> ExitCode {
     }
     let lpg_times: Vec<f64> = lpg
         .iter()
-        .filter(|((d, _), _)| args.domain.as_ref().is_none_or(|s| d.contains(s.as_str())))
+        .filter(|((d, i), _)| {
+            args.domain.as_ref().is_none_or(|s| d.contains(s.as_str()))
+                && args.instance.as_ref().is_none_or(|s| i == s)
+        })
         .map(|(_, r)| r.as_ref().map_or(f64::INFINITY, |r| r.wall))
         .collect();
     let lpg_solved = lpg_times.iter().filter(|t| t.is_finite()).count();

@@ -24,337 +24,17 @@
 //! when nothing better is known. With lower-bound costs the admissible heuristics stay
 //! admissible for the real costs.
 
+mod exploration;
 pub mod landmark_count;
 pub mod landmarks;
 pub mod mutexes;
 mod numeric;
+mod relaxation;
 
-use crate::task::{Condition, Expr, FactId, FluentId, NumericOp, OpId, State, Task};
-use crate::total_order::Key;
-use numeric::NumericAtoms;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+pub use relaxation::{RelaxedOp, RelaxedTask};
 
-/// A delete-relaxed operator.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RelaxedOp {
-    /// Facts needed (deduplicated).
-    pub pre: Vec<FactId>,
-    /// Facts added (deduplicated).
-    pub add: Vec<FactId>,
-    /// Lower bound of the operator's cost.
-    pub cost: f64,
-    /// The ground operator it relaxes.
-    pub op: OpId,
-}
-
-/// The delete relaxation of a [`Task`].
-#[derive(Debug, Clone)]
-pub struct RelaxedTask {
-    /// Number of facts.
-    pub num_facts: usize,
-    /// Relaxed operators (operators whose conditions are plainly false are left out).
-    pub ops: Vec<RelaxedOp>,
-    /// Goal facts.
-    pub goal: Vec<FactId>,
-    precondition_of: Vec<Vec<usize>>,
-    no_pre: Vec<usize>,
-    /// Relaxed facts `fluent = value` for fluents that only ever take constant values
-    /// (see [`RelaxedTask::new`]); their ids follow the task's facts.
-    value_facts: Vec<(FluentId, f64)>,
-    num_task_facts: usize,
-    achievers: Vec<Vec<usize>>,
-    /// Linear numeric conditions as relaxed facts (h_FF only, see [`numeric`]); their ids
-    /// follow the value facts.
-    numeric: NumericAtoms,
-}
-
-fn dedup(mut v: Vec<FactId>) -> Vec<FactId> {
-    v.sort_unstable();
-    v.dedup();
-    v
-}
-
-/// Fluents whose every update assigns a constant (e.g. the office domain's `prepared`),
-/// with the values they can take: the initial value (when defined) and those constants.
-fn finite_domain_fluents(task: &Task) -> Vec<Option<Vec<f64>>> {
-    const MAX_VALUES: usize = 16;
-    let mut domains: Vec<Option<Vec<f64>>> = task
-        .init
-        .fluents
-        .iter()
-        .map(|v| Some(if v.is_nan() { Vec::new() } else { vec![*v] }))
-        .collect();
-    for &f in &task.indirect {
-        domains[f] = None;
-    }
-    for op in &task.operators {
-        for e in op.eff_start.iter().chain(&op.eff_end) {
-            for n in &e.numeric {
-                let slot = &mut domains[n.fluent];
-                match (n.op, n.expr.as_const(), slot.as_mut()) {
-                    (NumericOp::Assign, Some(c), Some(values)) => {
-                        if !values.contains(&c) {
-                            values.push(c);
-                        }
-                        if values.len() > MAX_VALUES {
-                            *slot = None;
-                        }
-                    }
-                    _ => *slot = None,
-                }
-            }
-        }
-    }
-    domains
-}
-
-/// The single value of a finite-domain fluent that satisfies a comparison with a
-/// constant: `Some(Some(v))`, `Some(None)` when no value does, `None` when it is not such
-/// a comparison or several values do.
-fn single_value(c: &Condition, domains: &[Option<Vec<f64>>]) -> Option<(FluentId, Option<f64>)> {
-    let Condition::Compare(cmp, a, b) = c else {
-        return None;
-    };
-    let (f, k, flipped) = match (a, b) {
-        (Expr::Fluent(f), other) => (*f, other.as_const()?, false),
-        (other, Expr::Fluent(f)) => (*f, other.as_const()?, true),
-        _ => return None,
-    };
-    let values = domains[f].as_ref()?;
-    let holds = |v: f64| {
-        if flipped {
-            cmp.holds(k, v)
-        } else {
-            cmp.holds(v, k)
-        }
-    };
-    let sat: Vec<f64> = values.iter().copied().filter(|&v| holds(v)).collect();
-    match sat.len() {
-        0 => Some((f, None)),
-        1 => Some((f, Some(sat[0]))),
-        _ => None,
-    }
-}
-
-fn conjuncts(c: &Condition) -> Vec<&Condition> {
-    match c {
-        Condition::And(parts) => parts.iter().flat_map(conjuncts).collect(),
-        other => vec![other],
-    }
-}
-
-impl RelaxedTask {
-    /// Relax `task` with operator costs `costs` (one lower bound per operator).
-    ///
-    /// Numeric conditions are dropped, except comparisons of a constant with a fluent
-    /// whose every update assigns a constant (a numeric flag such as `(= (prepared) 1)`):
-    /// such a fluent takes finitely many values, so `fluent = value` becomes a relaxed
-    /// fact, true in a state when the fluent has that value and added by the operators
-    /// that assign it. A comparison that only one of those values satisfies needs that
-    /// fact. Every real value is one of them, so this is still a relaxation.
-    pub fn new(task: &Task, costs: &[f64]) -> RelaxedTask {
-        Self::build(task, costs, false)
-    }
-
-    /// [`RelaxedTask::new`], and every linear numeric comparison of an operator's
-    /// conditions or of the goal besides becomes a relaxed fact (h_FF's relaxation; see
-    /// [`numeric`]).
-    pub fn with_numeric_conditions(task: &Task, costs: &[f64]) -> RelaxedTask {
-        Self::build(task, costs, true)
-    }
-
-    fn build(task: &Task, costs: &[f64], with_numeric: bool) -> RelaxedTask {
-        let mut numeric = NumericAtoms::none();
-        // Atom ids each relaxed operator needs, numbered as facts once the value facts are.
-        let mut op_atoms: Vec<Vec<usize>> = Vec::new();
-        let mut goal_atoms: Vec<usize> = Vec::new();
-        let domains = finite_domain_fluents(task);
-        // Comparisons of a numeric flag are value facts already.
-        let is_flag = |c: &Condition| single_value(c, &domains).is_some();
-        let num_task_facts = task.facts.len();
-        let mut value_facts: Vec<(FluentId, f64)> = Vec::new();
-        let value_fact =
-            |f: FluentId, v: f64, value_facts: &mut Vec<(FluentId, f64)>| match value_facts
-                .iter()
-                .position(|&(g, w)| g == f && w == v)
-            {
-                Some(i) => num_task_facts + i,
-                None => {
-                    value_facts.push((f, v));
-                    num_task_facts + value_facts.len() - 1
-                }
-            };
-        // Relaxed facts a condition needs; `None` if it can never hold.
-        let numeric_needs =
-            |c: &Condition, value_facts: &mut Vec<(FluentId, f64)>| -> Option<Vec<FactId>> {
-                let mut out = Vec::new();
-                for part in conjuncts(c) {
-                    match single_value(part, &domains) {
-                        Some((_, None)) => return None,
-                        Some((f, Some(v))) => out.push(value_fact(f, v, value_facts)),
-                        None => {}
-                    }
-                }
-                Some(out)
-            };
-        let mut ops = Vec::new();
-        for (id, op) in task.operators.iter().enumerate() {
-            if [&op.pre_start, &op.over_all, &op.pre_end]
-                .iter()
-                .any(|c| c.is_false())
-            {
-                continue;
-            }
-            let mut start_adds = Vec::new();
-            let mut start_assigned = Vec::new();
-            for e in &op.eff_start {
-                start_adds.extend_from_slice(&e.adds);
-                start_assigned.extend(e.numeric.iter().map(|n| n.fluent));
-            }
-            let mut pre = Vec::new();
-            op.pre_start.relaxed_facts(&mut pre);
-            let Some(numeric_start) = numeric_needs(&op.pre_start, &mut value_facts) else {
-                continue;
-            };
-            pre.extend(numeric_start);
-            let mut later = Vec::new();
-            op.over_all.relaxed_facts(&mut later);
-            op.pre_end.relaxed_facts(&mut later);
-            pre.extend(later.into_iter().filter(|f| !start_adds.contains(f)));
-            // Later numeric conditions count only on fluents the start effects leave alone.
-            for c in [&op.over_all, &op.pre_end] {
-                for part in conjuncts(c) {
-                    if let Some((f, v)) = single_value(part, &domains)
-                        && !start_assigned.contains(&f)
-                    {
-                        match v {
-                            Some(v) => pre.push(value_fact(f, v, &mut value_facts)),
-                            None => pre.push(usize::MAX),
-                        }
-                    }
-                }
-            }
-            if pre.contains(&usize::MAX) {
-                continue;
-            }
-            if with_numeric {
-                let mut atoms = Vec::new();
-                numeric.needs(task, &op.pre_start, is_flag, &mut atoms);
-                for c in [&op.over_all, &op.pre_end] {
-                    let mut later = Vec::new();
-                    numeric.needs(
-                        task,
-                        c,
-                        |part| {
-                            let mut read = Vec::new();
-                            if let Condition::Compare(_, a, b) = part {
-                                a.fluents_read(&mut read);
-                                b.fluents_read(&mut read);
-                            }
-                            is_flag(part) || read.iter().any(|f| start_assigned.contains(f))
-                        },
-                        &mut later,
-                    );
-                    atoms.extend(later);
-                }
-                op_atoms.push(atoms);
-            }
-            let mut add = start_adds;
-            for e in &op.eff_end {
-                add.extend_from_slice(&e.adds);
-            }
-            for e in op.eff_start.iter().chain(&op.eff_end) {
-                for n in &e.numeric {
-                    if let (Some(_), Some(c)) = (&domains[n.fluent], n.expr.as_const()) {
-                        add.push(value_fact(n.fluent, c, &mut value_facts));
-                    }
-                }
-            }
-            ops.push(RelaxedOp {
-                pre: dedup(pre),
-                add: dedup(add),
-                cost: costs.get(id).copied().unwrap_or(0.0).max(0.0),
-                op: id,
-            });
-        }
-        let mut goal = Vec::new();
-        task.goal.relaxed_facts(&mut goal);
-        match numeric_needs(&task.goal, &mut value_facts) {
-            Some(extra) => goal.extend(extra),
-            // The goal can never hold: a goal fact nothing adds makes every state a dead end.
-            None => goal.push(usize::MAX),
-        }
-        if with_numeric {
-            numeric.needs(task, &task.goal, is_flag, &mut goal_atoms);
-            numeric.number_from(num_task_facts + value_facts.len());
-            for (op, atoms) in ops.iter_mut().zip(&op_atoms) {
-                op.pre.extend(atoms.iter().map(|&i| numeric.fact(i)));
-                op.pre = dedup(std::mem::take(&mut op.pre));
-            }
-            goal.extend(goal_atoms.iter().map(|&i| numeric.fact(i)));
-            let ground: Vec<usize> = ops.iter().map(|o| o.op).collect();
-            for (op, adds) in ops.iter_mut().zip(numeric.find_achievers(task, &ground)) {
-                op.add.extend(adds);
-                op.add = dedup(std::mem::take(&mut op.add));
-            }
-        }
-        let unreachable_goal = goal.contains(&usize::MAX);
-        let num_facts =
-            num_task_facts + value_facts.len() + numeric.len() + usize::from(unreachable_goal);
-        if unreachable_goal {
-            goal.retain(|&g| g != usize::MAX);
-            goal.push(num_facts - 1);
-        }
-        let mut precondition_of = vec![Vec::new(); num_facts];
-        let mut no_pre = Vec::new();
-        for (i, op) in ops.iter().enumerate() {
-            if op.pre.is_empty() {
-                no_pre.push(i);
-            }
-            for &p in &op.pre {
-                precondition_of[p].push(i);
-            }
-        }
-        let mut achievers: Vec<Vec<usize>> = vec![Vec::new(); num_facts];
-        for (i, o) in ops.iter().enumerate() {
-            for &a in &o.add {
-                achievers[a].push(i);
-            }
-        }
-        RelaxedTask {
-            achievers,
-            num_facts,
-            ops,
-            goal: dedup(goal),
-            precondition_of,
-            no_pre,
-            value_facts,
-            num_task_facts,
-            numeric,
-        }
-    }
-
-    /// The relaxed facts that hold in `state`.
-    pub fn state_facts(&self, state: &State) -> Vec<FactId> {
-        let mut out: Vec<FactId> = state.facts().filter(|&f| f < self.num_task_facts).collect();
-        for (i, &(f, v)) in self.value_facts.iter().enumerate() {
-            if state.fluents[f] == v {
-                out.push(self.num_task_facts + i);
-            }
-        }
-        self.numeric.holding(state, &mut out);
-        out
-    }
-
-    fn holds_in(&self, state: &State) -> Vec<bool> {
-        let mut holds = vec![false; self.num_facts];
-        for f in self.state_facts(state) {
-            holds[f] = true;
-        }
-        holds
-    }
-}
+use crate::task::{FactId, OpId, State, Task};
+use exploration::{Combine, Exploration, NONE};
 
 /// A heuristic estimate of the cost to the goal.
 pub trait Heuristic: Send {
@@ -425,16 +105,10 @@ impl HeuristicKind {
     pub fn build(self, relaxed: RelaxedTask) -> Box<dyn Heuristic> {
         match self {
             HeuristicKind::Blind => Box::new(Blind::new(relaxed)),
-            HeuristicKind::HMax => Box::new(HMax { relaxed }),
-            HeuristicKind::LmCut => Box::new(LmCut { relaxed }),
-            HeuristicKind::Ff => Box::new(Ff {
-                relaxed,
-                plus_one: false,
-            }),
-            HeuristicKind::FfPlusOne | HeuristicKind::Lama => Box::new(Ff {
-                relaxed,
-                plus_one: true,
-            }),
+            HeuristicKind::HMax => Box::new(HMax::new(relaxed)),
+            HeuristicKind::LmCut => Box::new(LmCut::new(relaxed)),
+            HeuristicKind::Ff => Box::new(Ff::new(relaxed, false)),
+            HeuristicKind::FfPlusOne | HeuristicKind::Lama => Box::new(Ff::new(relaxed, true)),
         }
     }
 }
@@ -479,81 +153,23 @@ impl Heuristic for Blind {
     }
 }
 
-#[derive(Clone, Copy, PartialEq)]
-enum Combine {
-    Max,
-    Sum,
-}
-
-/// Result of a relaxed exploration: cost of each fact and its best supporter.
-struct Exploration {
-    dist: Vec<f64>,
-    supporter: Vec<usize>,
-}
-
-const NONE: usize = usize::MAX;
-
-/// Generalised Dijkstra over the relaxed task (h_max with `Max`, h_add with `Sum`).
-fn explore(rt: &RelaxedTask, state: &State, costs: &[f64], combine: Combine) -> Exploration {
-    let mut dist = vec![f64::INFINITY; rt.num_facts];
-    let mut supporter = vec![NONE; rt.num_facts];
-    let mut unsat: Vec<usize> = rt.ops.iter().map(|o| o.pre.len()).collect();
-    let mut value = vec![0.0f64; rt.ops.len()];
-    let mut heap = BinaryHeap::new();
-    for f in rt.state_facts(state) {
-        dist[f] = 0.0;
-        heap.push(Reverse((Key(0.0), f)));
-    }
-    let fire = |o: usize,
-                v: f64,
-                dist: &mut Vec<f64>,
-                supporter: &mut Vec<usize>,
-                heap: &mut BinaryHeap<Reverse<(Key, usize)>>| {
-        let c = v + costs[o];
-        for &a in &rt.ops[o].add {
-            if c < dist[a] {
-                dist[a] = c;
-                supporter[a] = o;
-                heap.push(Reverse((Key(c), a)));
-            }
-        }
-    };
-    for &o in &rt.no_pre {
-        fire(o, 0.0, &mut dist, &mut supporter, &mut heap);
-    }
-    while let Some(Reverse((Key(d), f))) = heap.pop() {
-        if d > dist[f] {
-            continue;
-        }
-        for &o in &rt.precondition_of[f] {
-            unsat[o] -= 1;
-            value[o] = match combine {
-                Combine::Max => value[o].max(d),
-                Combine::Sum => value[o] + d,
-            };
-            if unsat[o] == 0 {
-                fire(o, value[o], &mut dist, &mut supporter, &mut heap);
-            }
-        }
-    }
-    Exploration { dist, supporter }
-}
-
-fn goal_value(rt: &RelaxedTask, dist: &[f64], combine: Combine) -> f64 {
-    let mut v = 0.0f64;
-    for &g in &rt.goal {
-        v = match combine {
-            Combine::Max => v.max(dist[g]),
-            Combine::Sum => v + dist[g],
-        };
-    }
-    v
-}
-
 /// h_max with costs (Bonet & Geffner 2001).
 #[derive(Debug)]
 pub struct HMax {
     relaxed: RelaxedTask,
+    costs: Vec<f64>,
+    exploration: Exploration,
+}
+
+impl HMax {
+    /// h_max over `relaxed`.
+    pub fn new(relaxed: RelaxedTask) -> HMax {
+        HMax {
+            costs: relaxed.ops.iter().map(|o| o.cost).collect(),
+            exploration: Exploration::new(&relaxed),
+            relaxed,
+        }
+    }
 }
 
 impl Heuristic for HMax {
@@ -564,9 +180,10 @@ impl Heuristic for HMax {
         true
     }
     fn evaluate(&mut self, state: &State, _: Option<&mut Vec<OpId>>) -> Option<f64> {
-        let costs: Vec<f64> = self.relaxed.ops.iter().map(|o| o.cost).collect();
-        let e = explore(&self.relaxed, state, &costs, Combine::Max);
-        let h = goal_value(&self.relaxed, &e.dist, Combine::Max);
+        let e = &mut self.exploration;
+        e.set_state(&self.relaxed, state);
+        e.run(&self.relaxed, &self.costs, Combine::Max);
+        let h = e.goal_value(&self.relaxed, Combine::Max);
         h.is_finite().then_some(h)
     }
 }
@@ -575,6 +192,17 @@ impl Heuristic for HMax {
 #[derive(Debug)]
 pub struct LmCut {
     relaxed: RelaxedTask,
+    exploration: Exploration,
+}
+
+impl LmCut {
+    /// LM-cut over `relaxed`.
+    pub fn new(relaxed: RelaxedTask) -> LmCut {
+        LmCut {
+            exploration: Exploration::new(&relaxed),
+            relaxed,
+        }
+    }
 }
 
 /// Below this the remaining h_max of the goal counts as zero (float residue of the cost
@@ -598,9 +226,11 @@ impl Heuristic for LmCut {
         let mut in_goal_zone = vec![false; rt.num_facts];
         let mut reached = vec![false; rt.num_facts];
         let mut in_cut = vec![false; n_ops];
+        let e = &mut self.exploration;
+        e.set_state(rt, state);
         loop {
-            let e = explore(rt, state, &costs, Combine::Max);
-            let goal_h = goal_value(rt, &e.dist, Combine::Max);
+            e.run(rt, &costs, Combine::Max);
+            let goal_h = e.goal_value(rt, Combine::Max);
             if !goal_h.is_finite() {
                 return None;
             }
@@ -669,7 +299,7 @@ impl Heuristic for LmCut {
                     }
                 }
             };
-            for f in rt.state_facts(state) {
+            for &f in &e.state_facts {
                 if !reached[f] {
                     reached[f] = true;
                     queue.push(f);
@@ -708,6 +338,49 @@ impl Heuristic for LmCut {
 pub struct Ff {
     relaxed: RelaxedTask,
     plus_one: bool,
+    /// Each relaxed operator's cost, plus one with `plus_one`.
+    costs: Vec<f64>,
+    exploration: Exploration,
+    scratch: RelaxedPlanScratch,
+}
+
+/// The buffers of h_FF's relaxed-plan extraction, kept across evaluations and reset by
+/// each ([`exploration`] says why).
+#[derive(Debug)]
+struct RelaxedPlanScratch {
+    /// Per relaxed fact: whether it holds in the state.
+    holds: Vec<bool>,
+    /// Per relaxed fact: whether the extraction has handled it.
+    fact_done: Vec<bool>,
+    /// Per relaxed operator: whether it is in the relaxed plan.
+    marked: Vec<bool>,
+    /// Per relaxed operator: how often it runs (1 but for numeric supporters; 1 again
+    /// after each evaluation).
+    runs: Vec<f64>,
+    stack: Vec<FactId>,
+    /// The relaxed plan, in the order of extraction.
+    plan: Vec<usize>,
+}
+
+impl Ff {
+    /// h_FF over `relaxed`, with every cost plus one when `plus_one`.
+    pub fn new(relaxed: RelaxedTask, plus_one: bool) -> Ff {
+        let extra = if plus_one { 1.0 } else { 0.0 };
+        Ff {
+            costs: relaxed.ops.iter().map(|o| o.cost + extra).collect(),
+            exploration: Exploration::new(&relaxed),
+            scratch: RelaxedPlanScratch {
+                holds: vec![false; relaxed.num_facts],
+                fact_done: vec![false; relaxed.num_facts],
+                marked: vec![false; relaxed.ops.len()],
+                runs: vec![1.0; relaxed.ops.len()],
+                stack: Vec::new(),
+                plan: Vec::new(),
+            },
+            relaxed,
+            plus_one,
+        }
+    }
 }
 
 impl Heuristic for Ff {
@@ -719,18 +392,31 @@ impl Heuristic for Ff {
     }
     fn evaluate(&mut self, state: &State, preferred: Option<&mut Vec<OpId>>) -> Option<f64> {
         let rt = &self.relaxed;
-        let extra = if self.plus_one { 1.0 } else { 0.0 };
-        let costs: Vec<f64> = rt.ops.iter().map(|o| o.cost + extra).collect();
-        let e = explore(rt, state, &costs, Combine::Sum);
-        if !goal_value(rt, &e.dist, Combine::Sum).is_finite() {
+        let costs = &self.costs;
+        let e = &mut self.exploration;
+        e.set_state(rt, state);
+        e.run(rt, costs, Combine::Sum);
+        if !e.goal_value(rt, Combine::Sum).is_finite() {
             return None;
         }
-        let holds = rt.holds_in(state);
-        let mut marked = vec![false; rt.ops.len()];
-        let mut fact_done = vec![false; rt.num_facts];
-        let mut stack: Vec<FactId> = rt.goal.clone();
+        let RelaxedPlanScratch {
+            holds,
+            fact_done,
+            marked,
+            runs,
+            stack,
+            plan,
+        } = &mut self.scratch;
+        holds.fill(false);
+        for &f in &e.state_facts {
+            holds[f] = true;
+        }
+        fact_done.fill(false);
+        marked.fill(false);
+        plan.clear();
+        stack.clear();
+        stack.extend_from_slice(&rt.goal);
         let mut h = 0.0;
-        let mut plan = Vec::new();
         while let Some(f) = stack.pop() {
             if fact_done[f] || holds[f] {
                 continue;
@@ -746,7 +432,6 @@ impl Heuristic for Ff {
             stack.extend_from_slice(&rt.ops[o].pre);
         }
         // A numeric atom's supporter runs as often as the gap needs (see [`numeric`]).
-        let mut runs = vec![1.0f64; rt.ops.len()];
         for i in 0..rt.numeric.len() {
             let f = rt.numeric.fact(i);
             let o = e.supporter[f];
@@ -754,11 +439,15 @@ impl Heuristic for Ff {
                 runs[o] = runs[o].max(rt.numeric.repetitions(i, o, state));
             }
         }
-        for &o in &plan {
+        for &o in plan.iter() {
             h += (runs[o] - 1.0) * costs[o];
         }
+        // Every operator whose runs were raised is in the plan (its fact was handled).
+        for &o in plan.iter() {
+            runs[o] = 1.0;
+        }
         if let Some(preferred) = preferred {
-            for o in plan {
+            for &o in plan.iter() {
                 if rt.ops[o].pre.iter().all(|&p| holds[p]) {
                     preferred.push(rt.ops[o].op);
                 }

@@ -19,7 +19,7 @@
 //! relaxation, it is in the task. Comparisons of indirect fluents (written by an attachment,
 //! never by an operator) are left out, as are `=` comparisons.
 
-use super::{conjuncts, dedup};
+use super::relaxation::{conjuncts, dedup};
 use crate::task::{
     Cmp, Condition, Expr, FactId, FluentId, LinearVar, NumericOp, Operator, State, Task,
 };

@@ -1,0 +1,166 @@
+//! The relaxed exploration h_max, LM-cut and h_FF share: a generalised Dijkstra over the
+//! relaxed task from a state's relaxed facts, giving each fact its cost (h_max or h_add)
+//! and best supporter.
+//!
+//! A heuristic keeps one [`Exploration`] for all its evaluations: its buffers are sized
+//! once for the relaxed task and reset, not reallocated, by each run (the search
+//! evaluates tens of thousands of states a second, and allocating the half-dozen vectors
+//! per call cost about a fifth of the search's time).
+//!
+//! **Order.** Facts leave the queue in ascending `(cost, fact)` order, and every queue
+//! entry is unique (a fact is queued again only at a strictly lower cost), so which
+//! supporter wins a tie and the order in which costs are summed depend on nothing but the
+//! relaxed task, the state and the costs. The state's own facts, all at cost 0 and
+//! ascending, are not put on the heap but merged with it in that same order, which leaves
+//! the results bit for bit as with every fact on the heap.
+
+use super::RelaxedTask;
+use crate::task::{FactId, State};
+use crate::total_order::Key;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// How an operator's precondition costs combine.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum Combine {
+    /// h_max: the costliest precondition.
+    Max,
+    /// h_add: the sum of the preconditions' costs.
+    Sum,
+}
+
+/// No supporter (a fact of the state, or unreached).
+pub(super) const NONE: usize = usize::MAX;
+
+/// The buffers and results of a relaxed exploration.
+pub(super) struct Exploration {
+    /// Each relaxed fact's cost from the state (infinite: unreached).
+    pub(super) dist: Vec<f64>,
+    /// Each relaxed fact's best supporter, a relaxed operator ([`NONE`] for the state's
+    /// facts and unreached ones).
+    pub(super) supporter: Vec<usize>,
+    /// The relaxed facts of the state explored from, ascending.
+    pub(super) state_facts: Vec<FactId>,
+    /// Each operator's number of preconditions (what `unsat` starts from).
+    pre_len: Vec<usize>,
+    /// Each operator's preconditions not reached yet.
+    unsat: Vec<usize>,
+    /// Each operator's combined precondition cost so far.
+    value: Vec<f64>,
+    heap: BinaryHeap<Reverse<(Key, usize)>>,
+}
+
+impl std::fmt::Debug for Exploration {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Exploration")
+            .field("facts", &self.dist.len())
+            .field("ops", &self.pre_len.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Exploration {
+    /// Buffers for explorations of `rt`.
+    pub(super) fn new(rt: &RelaxedTask) -> Exploration {
+        let pre_len: Vec<usize> = rt.ops.iter().map(|o| o.pre.len()).collect();
+        Exploration {
+            dist: vec![f64::INFINITY; rt.num_facts],
+            supporter: vec![NONE; rt.num_facts],
+            state_facts: Vec::new(),
+            unsat: pre_len.clone(),
+            value: vec![0.0; rt.ops.len()],
+            pre_len,
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    /// Take `state`'s relaxed facts as those to explore from.
+    pub(super) fn set_state(&mut self, rt: &RelaxedTask, state: &State) {
+        rt.state_facts_into(state, &mut self.state_facts);
+        debug_assert!(self.state_facts.is_sorted_by(|a, b| a < b));
+    }
+
+    /// Explore `rt` (the task these buffers were made for) from the facts of the last
+    /// [`Exploration::set_state`] with operator costs `costs`, filling
+    /// [`Exploration::dist`] and [`Exploration::supporter`].
+    pub(super) fn run(&mut self, rt: &RelaxedTask, costs: &[f64], combine: Combine) {
+        let Exploration {
+            dist,
+            supporter,
+            state_facts,
+            pre_len,
+            unsat,
+            value,
+            heap,
+        } = self;
+        dist.fill(f64::INFINITY);
+        supporter.fill(NONE);
+        unsat.copy_from_slice(pre_len);
+        value.fill(0.0);
+        heap.clear();
+        for &f in state_facts.iter() {
+            dist[f] = 0.0;
+        }
+        let fire = |o: usize,
+                    v: f64,
+                    dist: &mut Vec<f64>,
+                    supporter: &mut Vec<usize>,
+                    heap: &mut BinaryHeap<Reverse<(Key, usize)>>| {
+            let c = v + costs[o];
+            for &a in &rt.ops[o].add {
+                if c < dist[a] {
+                    dist[a] = c;
+                    supporter[a] = o;
+                    heap.push(Reverse((Key(c), a)));
+                }
+            }
+        };
+        for &o in &rt.no_pre {
+            fire(o, 0.0, dist, supporter, heap);
+        }
+        let mut next_state_fact = 0;
+        loop {
+            // The least of the state's next fact (at cost 0) and the heap's top.
+            let from_state = match (state_facts.get(next_state_fact), heap.peek()) {
+                (Some(&s), Some(Reverse(top))) => (Key(0.0), s) < *top,
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => break,
+            };
+            let (d, f) = if from_state {
+                next_state_fact += 1;
+                (0.0, state_facts[next_state_fact - 1])
+            } else {
+                match heap.pop() {
+                    Some(Reverse((Key(d), f))) => (d, f),
+                    None => break,
+                }
+            };
+            if d > dist[f] {
+                continue;
+            }
+            for &o in &rt.precondition_of[f] {
+                unsat[o] -= 1;
+                value[o] = match combine {
+                    Combine::Max => value[o].max(d),
+                    Combine::Sum => value[o] + d,
+                };
+                if unsat[o] == 0 {
+                    fire(o, value[o], dist, supporter, heap);
+                }
+            }
+        }
+    }
+
+    /// The goal's cost after a [`Exploration::run`]: its facts' costs combined.
+    pub(super) fn goal_value(&self, rt: &RelaxedTask, combine: Combine) -> f64 {
+        let mut v = 0.0f64;
+        for &g in &rt.goal {
+            v = match combine {
+                Combine::Max => v.max(self.dist[g]),
+                Combine::Sum => v + self.dist[g],
+            };
+        }
+        v
+    }
+}

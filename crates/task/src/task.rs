@@ -520,10 +520,16 @@ impl State {
 
     /// The facts that hold.
     pub fn facts(&self) -> impl Iterator<Item = FactId> + '_ {
+        // Lowest set bit first: ascending, one step per fact rather than per bit.
         self.bits.iter().enumerate().flat_map(|(w, &bits)| {
-            (0..64)
-                .filter(move |b| bits >> b & 1 == 1)
-                .map(move |b| w * 64 + b)
+            let mut rest = bits;
+            std::iter::from_fn(move || {
+                (rest != 0).then(|| {
+                    let b = rest.trailing_zeros() as usize;
+                    rest &= rest - 1;
+                    w * 64 + b
+                })
+            })
         })
     }
 

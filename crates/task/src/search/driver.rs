@@ -187,7 +187,7 @@ pub fn search(
             cache: FastMap::default(),
             use_preferred,
         },
-        registry: Registry::new(),
+        registry: Registry::new(attachment.is_some()),
         open: OpenList::new(
             use_preferred,
             options

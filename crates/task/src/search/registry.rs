@@ -321,32 +321,53 @@ pub(super) struct Registry {
     /// The nodes, by id (the initial node is 0).
     pub(super) nodes: Vec<Node>,
     hasher: RandomState,
-    index: FastMap<u64, Vec<usize>>,
+    /// The first node of each hash of (state, attachment key); the others of that hash
+    /// follow in `next_same_hash`, in the order they were stored (a chain rather than a
+    /// vector per hash: one allocation fewer per node, to make and to free).
+    index: FastMap<u64, usize>,
+    /// Per node: the next node of the same hash ([`NO_PARENT`]: none).
+    next_same_hash: Vec<usize>,
     // Nodes grouped by exact state (facts and fluents) and dominance key, for dominance:
     // one lookup and equality test find the group, then only attachment states are
-    // compared.
+    // compared. Kept only when `dominance` (with an attachment; without one no node
+    // can dominate another, and the groups would only cost time and memory).
     by_core: FastMap<u64, Vec<DominanceGroup>>,
+    dominance: bool,
 }
 
 impl Registry {
-    pub(super) fn new() -> Self {
+    /// An empty registry, keeping dominance classes when `dominance` (the search has an
+    /// attachment); without, [`Registry::candidates`] finds none.
+    pub(super) fn new(dominance: bool) -> Self {
         Registry {
             nodes: Vec::new(),
             hasher: RandomState::default(),
             index: FastMap::default(),
+            next_same_hash: Vec::new(),
             by_core: FastMap::default(),
+            dominance,
         }
+    }
+
+    /// The nodes of hash `hash`, in the order they were stored.
+    fn same_hash(&self, hash: u64) -> impl Iterator<Item = usize> + '_ {
+        let mut next = self.index.get(&hash).copied().unwrap_or(NO_PARENT);
+        std::iter::from_fn(move || {
+            (next != NO_PARENT).then(|| {
+                let id = next;
+                next = self.next_same_hash[id];
+                id
+            })
+        })
     }
 
     /// The node of `state` and attachment state key `key`, in progress of a stepwise
     /// action or not as `in_progress` says, if one was generated.
     pub(super) fn find(&self, state: &State, key: &[u8], in_progress: bool) -> Option<usize> {
         let hash = node_hash(&self.hasher, state, key);
-        self.index.get(&hash).and_then(|ids| {
-            ids.iter().copied().find(|&i| {
-                let n = &self.nodes[i];
-                n.state == *state && n.att_key == key && n.progress.is_some() == in_progress
-            })
+        self.same_hash(hash).find(|&i| {
+            let n = &self.nodes[i];
+            n.state == *state && n.att_key == key && n.progress.is_some() == in_progress
         })
     }
 
@@ -454,9 +475,22 @@ impl Registry {
         let g = node.g;
         let in_progress = node.progress.is_some();
         let hash = node_hash(&self.hasher, &node.state, &node.att_key);
-        let core = core_hash(&self.hasher, &node.state, &node.dominance_key);
         self.nodes.push(node);
-        self.index.entry(hash).or_default().push(new_id);
+        self.next_same_hash.push(NO_PARENT);
+        match self.same_hash(hash).last() {
+            Some(last) => self.next_same_hash[last] = new_id,
+            None => {
+                self.index.insert(hash, new_id);
+            }
+        }
+        if !self.dominance {
+            return new_id;
+        }
+        let core = core_hash(
+            &self.hasher,
+            &self.nodes[new_id].state,
+            &self.nodes[new_id].dominance_key,
+        );
         let groups = self.by_core.entry(core).or_default();
         match same_state(
             groups,

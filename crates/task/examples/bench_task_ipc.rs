@@ -355,7 +355,8 @@ fn main() -> ExitCode {
             p.file_name()
                 .is_some_and(|n| n.to_string_lossy().starts_with("instance-"))
                 && args.instance.as_ref().is_none_or(|i| {
-                    p.file_stem().is_some_and(|s| s.to_string_lossy() == i.as_str())
+                    p.file_stem()
+                        .is_some_and(|s| s.to_string_lossy() == i.as_str())
                 })
         }) {
             let iname = inst

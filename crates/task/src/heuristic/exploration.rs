@@ -7,6 +7,11 @@
 //! evaluates tens of thousands of states a second, and allocating the half-dozen vectors
 //! per call cost about a fifth of the search's time).
 //!
+//! The relaxed task's graph is copied into two flat arrays of 32-bit ids (each operator's
+//! adds, each fact's operators), in the relaxed task's order: the exploration's time is
+//! mostly walking those lists, and one contiguous array of half-width ids is walked
+//! faster than a vector per operator.
+//!
 //! **Order.** Facts leave the queue in ascending `(cost, fact)` order, and every queue
 //! entry is unique (a fact is queued again only at a strictly lower cost), so which
 //! supporter wins a tie and the order in which costs are summed depend on nothing but the
@@ -43,6 +48,13 @@ pub(super) struct Exploration {
     pub(super) state_facts: Vec<FactId>,
     /// Each operator's number of preconditions (what `unsat` starts from).
     pre_len: Vec<usize>,
+    /// The operators' adds, operator after operator: those of `o` are
+    /// `adds[add_start[o]..add_start[o + 1]]`.
+    adds: Vec<u32>,
+    add_start: Vec<u32>,
+    /// The operators each fact is a precondition of, fact after fact, as `adds`.
+    precondition_of: Vec<u32>,
+    precondition_start: Vec<u32>,
     /// Each operator's preconditions not reached yet.
     unsat: Vec<usize>,
     /// Each operator's combined precondition cost so far.
@@ -61,9 +73,19 @@ impl std::fmt::Debug for Exploration {
 
 impl Exploration {
     /// Buffers for explorations of `rt`.
+    ///
+    /// # Panics
+    /// When `rt` has 2³² facts, operators or adds or more (no task grounds to that).
     pub(super) fn new(rt: &RelaxedTask) -> Exploration {
         let pre_len: Vec<usize> = rt.ops.iter().map(|o| o.pre.len()).collect();
+        let (adds, add_start) = flatten(rt.ops.iter().map(|o| &o.add[..]));
+        let (precondition_of, precondition_start) =
+            flatten(rt.precondition_of.iter().map(|p| &p[..]));
         Exploration {
+            adds,
+            add_start,
+            precondition_of,
+            precondition_start,
             dist: vec![f64::INFINITY; rt.num_facts],
             supporter: vec![NONE; rt.num_facts],
             state_facts: Vec::new(),
@@ -89,6 +111,10 @@ impl Exploration {
             supporter,
             state_facts,
             pre_len,
+            adds,
+            add_start,
+            precondition_of,
+            precondition_start,
             unsat,
             value,
             heap,
@@ -107,7 +133,8 @@ impl Exploration {
                     supporter: &mut Vec<usize>,
                     heap: &mut BinaryHeap<Reverse<(Key, usize)>>| {
             let c = v + costs[o];
-            for &a in &rt.ops[o].add {
+            for &a in &adds[add_start[o] as usize..add_start[o + 1] as usize] {
+                let a = a as usize;
                 if c < dist[a] {
                     dist[a] = c;
                     supporter[a] = o;
@@ -139,7 +166,10 @@ impl Exploration {
             if d > dist[f] {
                 continue;
             }
-            for &o in &rt.precondition_of[f] {
+            let of_f = &precondition_of
+                [precondition_start[f] as usize..precondition_start[f + 1] as usize];
+            for &o in of_f {
+                let o = o as usize;
                 unsat[o] -= 1;
                 value[o] = match combine {
                     Combine::Max => value[o].max(d),
@@ -163,4 +193,17 @@ impl Exploration {
         }
         v
     }
+}
+
+/// `lists` in one array, and where each list starts in it (one more start than lists:
+/// the end).
+fn flatten<'a>(lists: impl Iterator<Item = &'a [usize]>) -> (Vec<u32>, Vec<u32>) {
+    let id = |x: usize| u32::try_from(x).expect("a relaxed task of fewer than 2^32 ids");
+    let mut flat = Vec::new();
+    let mut start = vec![0];
+    for list in lists {
+        flat.extend(list.iter().map(|&x| id(x)));
+        start.push(id(flat.len()));
+    }
+    (flat, start)
 }

@@ -12,7 +12,8 @@
 //! mostly walking those lists, and one contiguous array of half-width ids is walked
 //! faster than a vector per operator.
 //!
-//! **Order.** Facts leave the queue in ascending `(cost, fact)` order, and every queue
+//! **Order.** Facts leave the queue in ascending `(cost, fact)` order (costs by
+//! [`f64::total_cmp`]), and every queue
 //! entry is unique (a fact is queued again only at a strictly lower cost), so which
 //! supporter wins a tie and the order in which costs are summed depend on nothing but the
 //! relaxed task, the state and the costs. The state's own facts, all at cost 0 and
@@ -21,7 +22,6 @@
 
 use super::RelaxedTask;
 use crate::task::{FactId, State};
-use crate::total_order::Key;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -59,7 +59,29 @@ pub(super) struct Exploration {
     unsat: Vec<usize>,
     /// Each operator's combined precondition cost so far.
     value: Vec<f64>,
-    heap: BinaryHeap<Reverse<(Key, usize)>>,
+    /// Queue entries `(cost, fact)` as one integer ([`entry`]), least first.
+    heap: BinaryHeap<Reverse<u128>>,
+}
+
+/// A queue entry: `cost` mapped to 64 bits ordered as [`f64::total_cmp`] orders costs,
+/// then `fact`, so that integer order is the order of `(Key(cost), fact)` (one integer
+/// comparison per heap step instead of a float total order and a tie-break).
+fn entry(cost: f64, fact: usize) -> u128 {
+    let b = cost.to_bits();
+    // Negative: every bit flipped (more negative, smaller); otherwise the sign bit set.
+    let ordered = if b >> 63 == 1 { !b } else { b | 1 << 63 };
+    u128::from(ordered) << 64 | fact as u128
+}
+
+/// The cost and fact of an [`entry`].
+fn parts(e: u128) -> (f64, usize) {
+    let ordered = (e >> 64) as u64;
+    let b = if ordered >> 63 == 1 {
+        ordered & !(1 << 63)
+    } else {
+        !ordered
+    };
+    (f64::from_bits(b), e as u64 as usize)
 }
 
 impl std::fmt::Debug for Exploration {
@@ -131,14 +153,14 @@ impl Exploration {
                     v: f64,
                     dist: &mut Vec<f64>,
                     supporter: &mut Vec<usize>,
-                    heap: &mut BinaryHeap<Reverse<(Key, usize)>>| {
+                    heap: &mut BinaryHeap<Reverse<u128>>| {
             let c = v + costs[o];
             for &a in &adds[add_start[o] as usize..add_start[o + 1] as usize] {
                 let a = a as usize;
                 if c < dist[a] {
                     dist[a] = c;
                     supporter[a] = o;
-                    heap.push(Reverse((Key(c), a)));
+                    heap.push(Reverse(entry(c, a)));
                 }
             }
         };
@@ -149,7 +171,7 @@ impl Exploration {
         loop {
             // The least of the state's next fact (at cost 0) and the heap's top.
             let from_state = match (state_facts.get(next_state_fact), heap.peek()) {
-                (Some(&s), Some(Reverse(top))) => (Key(0.0), s) < *top,
+                (Some(&s), Some(Reverse(top))) => entry(0.0, s) < *top,
                 (Some(_), None) => true,
                 (None, Some(_)) => false,
                 (None, None) => break,
@@ -159,7 +181,7 @@ impl Exploration {
                 (0.0, state_facts[next_state_fact - 1])
             } else {
                 match heap.pop() {
-                    Some(Reverse((Key(d), f))) => (d, f),
+                    Some(Reverse(e)) => parts(e),
                     None => break,
                 }
             };
@@ -206,4 +228,46 @@ fn flatten<'a>(lists: impl Iterator<Item = &'a [usize]>) -> (Vec<u32>, Vec<u32>)
         start.push(id(flat.len()));
     }
     (flat, start)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{entry, parts};
+    use crate::total_order::Key;
+
+    /// Integer order of entries is the order of `(Key(cost), fact)`, and an entry gives its
+    /// cost and fact back bit for bit, over costs of every kind.
+    #[test]
+    fn entries_order_as_cost_then_fact_and_decode_exactly() {
+        let costs = [
+            0.0,
+            -0.0,
+            1e-300,
+            0.5,
+            1.0,
+            1.0 + f64::EPSILON,
+            3.25,
+            1e300,
+            f64::INFINITY,
+            -1.0,
+            -f64::INFINITY,
+            f64::MIN_POSITIVE / 2.0,
+        ];
+        let facts = [0usize, 1, 7, 1 << 20, u32::MAX as usize];
+        let all: Vec<(f64, usize)> = costs
+            .iter()
+            .flat_map(|&c| facts.iter().map(move |&f| (c, f)))
+            .collect();
+        for &(c, f) in &all {
+            let (c2, f2) = parts(entry(c, f));
+            assert_eq!((c2.to_bits(), f2), (c.to_bits(), f));
+            for &(d, g) in &all {
+                assert_eq!(
+                    entry(c, f).cmp(&entry(d, g)),
+                    (Key(c), f).cmp(&(Key(d), g)),
+                    "({c}, {f}) against ({d}, {g})"
+                );
+            }
+        }
+    }
 }

@@ -34,6 +34,21 @@ pub(super) enum Combine {
     Sum,
 }
 
+/// How far an exploration goes.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum Until {
+    /// Every reachable fact gets its cost (LM-cut needs them all).
+    Exhausted,
+    /// Until the last goal fact leaves the queue. Costs and supporters are final when a
+    /// fact leaves it (costs only grow along the queue, and a supporter changes only for
+    /// a strictly lower cost), and so are those of every fact a relaxed plan of the goal
+    /// can reach back to (the preconditions of a fact's supporter left before it, so
+    /// recursively): the goal's value, the relaxed plan and its preferred operators come
+    /// out the same as with [`Until::Exhausted`]. Facts still queued keep an upper bound
+    /// of their cost (or infinity) and must not be read.
+    GoalsReached,
+}
+
 /// No supporter (a fact of the state, or unreached).
 pub(super) const NONE: usize = usize::MAX;
 
@@ -48,6 +63,8 @@ pub(super) struct Exploration {
     pub(super) state_facts: Vec<FactId>,
     /// Each operator's number of preconditions (what `unsat` starts from).
     pre_len: Vec<usize>,
+    /// Per relaxed fact: whether it is a goal fact.
+    is_goal: Vec<bool>,
     /// The operators' adds, operator after operator: those of `o` are
     /// `adds[add_start[o]..add_start[o + 1]]`.
     adds: Vec<u32>,
@@ -103,7 +120,12 @@ impl Exploration {
         let (adds, add_start) = flatten(rt.ops.iter().map(|o| &o.add[..]));
         let (precondition_of, precondition_start) =
             flatten(rt.precondition_of.iter().map(|p| &p[..]));
+        let mut is_goal = vec![false; rt.num_facts];
+        for &g in &rt.goal {
+            is_goal[g] = true;
+        }
         Exploration {
+            is_goal,
             adds,
             add_start,
             precondition_of,
@@ -126,13 +148,14 @@ impl Exploration {
 
     /// Explore `rt` (the task these buffers were made for) from the facts of the last
     /// [`Exploration::set_state`] with operator costs `costs`, filling
-    /// [`Exploration::dist`] and [`Exploration::supporter`].
-    pub(super) fn run(&mut self, rt: &RelaxedTask, costs: &[f64], combine: Combine) {
+    /// [`Exploration::dist`] and [`Exploration::supporter`] as far as `until` says.
+    pub(super) fn run(&mut self, rt: &RelaxedTask, costs: &[f64], combine: Combine, until: Until) {
         let Exploration {
             dist,
             supporter,
             state_facts,
             pre_len,
+            is_goal,
             adds,
             add_start,
             precondition_of,
@@ -168,7 +191,12 @@ impl Exploration {
             fire(o, 0.0, dist, supporter, heap);
         }
         let mut next_state_fact = 0;
+        // Goal facts that have not left the queue (the goal's facts are distinct).
+        let mut goals_left = rt.goal.len();
         loop {
+            if until == Until::GoalsReached && goals_left == 0 {
+                break;
+            }
             // The least of the state's next fact (at cost 0) and the heap's top.
             let from_state = match (state_facts.get(next_state_fact), heap.peek()) {
                 (Some(&s), Some(Reverse(top))) => entry(0.0, s) < *top,
@@ -187,6 +215,9 @@ impl Exploration {
             };
             if d > dist[f] {
                 continue;
+            }
+            if is_goal[f] {
+                goals_left -= 1;
             }
             let of_f = &precondition_of
                 [precondition_start[f] as usize..precondition_start[f + 1] as usize];

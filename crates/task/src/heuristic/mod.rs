@@ -34,7 +34,7 @@ mod relaxation;
 pub use relaxation::{RelaxedOp, RelaxedTask};
 
 use crate::task::{FactId, OpId, State, Task};
-use exploration::{Combine, Exploration, NONE};
+use exploration::{Combine, Exploration, NONE, Until};
 
 /// A heuristic estimate of the cost to the goal.
 pub trait Heuristic: Send {
@@ -182,7 +182,12 @@ impl Heuristic for HMax {
     fn evaluate(&mut self, state: &State, _: Option<&mut Vec<OpId>>) -> Option<f64> {
         let e = &mut self.exploration;
         e.set_state(&self.relaxed, state);
-        e.run(&self.relaxed, &self.costs, Combine::Max);
+        e.run(
+            &self.relaxed,
+            &self.costs,
+            Combine::Max,
+            Until::GoalsReached,
+        );
         let h = e.goal_value(&self.relaxed, Combine::Max);
         h.is_finite().then_some(h)
     }
@@ -229,7 +234,7 @@ impl Heuristic for LmCut {
         let e = &mut self.exploration;
         e.set_state(rt, state);
         loop {
-            e.run(rt, &costs, Combine::Max);
+            e.run(rt, &costs, Combine::Max, Until::Exhausted);
             let goal_h = e.goal_value(rt, Combine::Max);
             if !goal_h.is_finite() {
                 return None;
@@ -395,7 +400,7 @@ impl Heuristic for Ff {
         let costs = &self.costs;
         let e = &mut self.exploration;
         e.set_state(rt, state);
-        e.run(rt, costs, Combine::Sum);
+        e.run(rt, costs, Combine::Sum, Until::GoalsReached);
         if !e.goal_value(rt, Combine::Sum).is_finite() {
             return None;
         }

@@ -789,14 +789,40 @@ impl Task {
                 mid.set_fluent(f, v);
             }
         }
-        if !op.over_all.holds(&mid, duration) {
+        self.end_half(op, &mid, duration)
+    }
+
+    /// [`Task::apply_end`] from a borrowed middle state: without indirect values it
+    /// copies the state once (for the end state) instead of twice.
+    pub fn apply_end_from(
+        &self,
+        op: &Operator,
+        mid: &State,
+        duration: f64,
+        indirect_values: Option<&[f64]>,
+    ) -> Result<(State, f64), Inapplicable> {
+        match indirect_values {
+            Some(_) => self.apply_end(op, mid.clone(), duration, indirect_values),
+            None => self.end_half(op, mid, duration),
+        }
+    }
+
+    /// The checks and end effects of [`Task::apply_end`] once the indirect values are in
+    /// `mid`.
+    fn end_half(
+        &self,
+        op: &Operator,
+        mid: &State,
+        duration: f64,
+    ) -> Result<(State, f64), Inapplicable> {
+        if !op.over_all.holds(mid, duration) {
             return Err(Inapplicable::OverAll);
         }
-        if !op.pre_end.holds(&mid, duration) {
+        if !op.pre_end.holds(mid, duration) {
             return Err(Inapplicable::EndCondition);
         }
         let mut end = mid.clone();
-        let cost = apply_effects(&op.eff_end, &mid, &mut end, duration)?;
+        let cost = apply_effects(&op.eff_end, mid, &mut end, duration)?;
         for &f in &self.indirect {
             end.set_fluent(f, self.init.fluents[f]);
         }

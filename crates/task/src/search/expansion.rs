@@ -188,7 +188,7 @@ impl Search<'_> {
             (applied.g, applied.time, applied.length, applied.duration);
         let id = applied.from;
         let (child_state, end_cost) =
-            match task.apply_end(op, applied.mid.clone(), duration, answer_values.as_deref()) {
+            match task.apply_end_from(op, applied.mid, duration, answer_values.as_deref()) {
                 Ok(x) => x,
                 Err(_) => return Ok(()),
             };

@@ -221,7 +221,10 @@ impl Search<'_> {
             _ => Vec::new(),
         };
         let child_state = transition.state;
-        let existing = self.registry.find(&child_state, &child_key, false);
+        let hash = self.registry.hash(&child_state, &child_key);
+        let existing = self
+            .registry
+            .find_hashed(hash, &child_state, &child_key, false);
         let child_time = time + duration + EPSILON;
         let child_id = match existing {
             Some(i) => {
@@ -271,7 +274,7 @@ impl Search<'_> {
                     + NODE_OVERHEAD
                     + child_key.len() as u64
                     + child_att.len() as u64;
-                let new_id = self.registry.insert(
+                let new_id = self.registry.insert_hashed(
                     Node {
                         state: child_state,
                         att: child_att,
@@ -294,6 +297,7 @@ impl Search<'_> {
                         parent_generation: self.registry.nodes[id].generation,
                     },
                     child_bounds.as_ref(),
+                    hash,
                 );
                 if h.is_none() {
                     self.stats.dead_ends += 1;

@@ -364,7 +364,25 @@ impl Registry {
     /// The node of `state` and attachment state key `key`, in progress of a stepwise
     /// action or not as `in_progress` says, if one was generated.
     pub(super) fn find(&self, state: &State, key: &[u8], in_progress: bool) -> Option<usize> {
-        let hash = node_hash(&self.hasher, state, key);
+        self.find_hashed(self.hash(state, key), state, key, in_progress)
+    }
+
+    /// The hash of `state` and attachment state key `key` in the duplicate index, for
+    /// [`Registry::find_hashed`] and [`Registry::insert_hashed`] (hashing a state once
+    /// for both).
+    pub(super) fn hash(&self, state: &State, key: &[u8]) -> u64 {
+        node_hash(&self.hasher, state, key)
+    }
+
+    /// [`Registry::find`] with `hash`, [`Registry::hash`] of `state` and `key`.
+    pub(super) fn find_hashed(
+        &self,
+        hash: u64,
+        state: &State,
+        key: &[u8],
+        in_progress: bool,
+    ) -> Option<usize> {
+        debug_assert_eq!(hash, self.hash(state, key));
         self.same_hash(hash).find(|&i| {
             let n = &self.nodes[i];
             n.state == *state && n.att_key == key && n.progress.is_some() == in_progress
@@ -471,10 +489,21 @@ impl Registry {
     /// Store a new node (not a duplicate) and index it, with `bounds` (its attachment
     /// state's [`DominanceBounds`], if any) in its dominance class; returns its id.
     pub(super) fn insert(&mut self, node: Node, bounds: Option<&DominanceBounds>) -> usize {
+        let hash = self.hash(&node.state, &node.att_key);
+        self.insert_hashed(node, bounds, hash)
+    }
+
+    /// [`Registry::insert`] with `hash`, [`Registry::hash`] of the node's state and key.
+    pub(super) fn insert_hashed(
+        &mut self,
+        node: Node,
+        bounds: Option<&DominanceBounds>,
+        hash: u64,
+    ) -> usize {
+        debug_assert_eq!(hash, self.hash(&node.state, &node.att_key));
         let new_id = self.nodes.len();
         let g = node.g;
         let in_progress = node.progress.is_some();
-        let hash = node_hash(&self.hasher, &node.state, &node.att_key);
         self.nodes.push(node);
         self.next_same_hash.push(NO_PARENT);
         match self.same_hash(hash).last() {

@@ -52,6 +52,16 @@ pub(super) enum Until {
 /// No supporter (a fact of the state, or unreached).
 pub(super) const NONE: usize = usize::MAX;
 
+/// An operator during an exploration (its two counters side by side: they are read and
+/// written together).
+#[derive(Clone, Copy)]
+struct OpProgress {
+    /// Its combined precondition cost so far.
+    value: f64,
+    /// Its preconditions not reached yet.
+    unsat: u32,
+}
+
 /// The buffers and results of a relaxed exploration.
 pub(super) struct Exploration {
     /// Each relaxed fact's cost from the state (infinite: unreached).
@@ -61,8 +71,9 @@ pub(super) struct Exploration {
     pub(super) supporter: Vec<usize>,
     /// The relaxed facts of the state explored from, ascending.
     pub(super) state_facts: Vec<FactId>,
-    /// Each operator's number of preconditions (what `unsat` starts from).
-    pre_len: Vec<usize>,
+    /// Each operator's state at the start of a run: no precondition cost yet, all its
+    /// preconditions unreached (what `ops` is reset to).
+    ops_at_start: Vec<OpProgress>,
     /// Per relaxed fact: whether it is a goal fact.
     is_goal: Vec<bool>,
     /// The operators' adds, operator after operator: those of `o` are
@@ -72,10 +83,8 @@ pub(super) struct Exploration {
     /// The operators each fact is a precondition of, fact after fact, as `adds`.
     precondition_of: Vec<u32>,
     precondition_start: Vec<u32>,
-    /// Each operator's preconditions not reached yet.
-    unsat: Vec<usize>,
-    /// Each operator's combined precondition cost so far.
-    value: Vec<f64>,
+    /// Each operator's progress in the current run.
+    ops: Vec<OpProgress>,
     /// Queue entries `(cost, fact)` as one integer ([`entry`]), least first.
     heap: BinaryHeap<Reverse<u128>>,
 }
@@ -105,7 +114,7 @@ impl std::fmt::Debug for Exploration {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Exploration")
             .field("facts", &self.dist.len())
-            .field("ops", &self.pre_len.len())
+            .field("ops", &self.ops.len())
             .finish_non_exhaustive()
     }
 }
@@ -116,7 +125,15 @@ impl Exploration {
     /// # Panics
     /// When `rt` has 2³² facts, operators or adds or more (no task grounds to that).
     pub(super) fn new(rt: &RelaxedTask) -> Exploration {
-        let pre_len: Vec<usize> = rt.ops.iter().map(|o| o.pre.len()).collect();
+        let id = |x: usize| u32::try_from(x).expect("a relaxed task of fewer than 2^32 ids");
+        let ops_at_start: Vec<OpProgress> = rt
+            .ops
+            .iter()
+            .map(|o| OpProgress {
+                value: 0.0,
+                unsat: id(o.pre.len()),
+            })
+            .collect();
         let (adds, add_start) = flatten(rt.ops.iter().map(|o| &o.add[..]));
         let (precondition_of, precondition_start) =
             flatten(rt.precondition_of.iter().map(|p| &p[..]));
@@ -133,9 +150,8 @@ impl Exploration {
             dist: vec![f64::INFINITY; rt.num_facts],
             supporter: vec![NONE; rt.num_facts],
             state_facts: Vec::new(),
-            unsat: pre_len.clone(),
-            value: vec![0.0; rt.ops.len()],
-            pre_len,
+            ops: ops_at_start.clone(),
+            ops_at_start,
             heap: BinaryHeap::new(),
         }
     }
@@ -154,20 +170,18 @@ impl Exploration {
             dist,
             supporter,
             state_facts,
-            pre_len,
+            ops_at_start,
             is_goal,
             adds,
             add_start,
             precondition_of,
             precondition_start,
-            unsat,
-            value,
+            ops,
             heap,
         } = self;
         dist.fill(f64::INFINITY);
         supporter.fill(NONE);
-        unsat.copy_from_slice(pre_len);
-        value.fill(0.0);
+        ops.copy_from_slice(ops_at_start);
         heap.clear();
         for &f in state_facts.iter() {
             dist[f] = 0.0;
@@ -223,13 +237,15 @@ impl Exploration {
                 [precondition_start[f] as usize..precondition_start[f + 1] as usize];
             for &o in of_f {
                 let o = o as usize;
-                unsat[o] -= 1;
-                value[o] = match combine {
-                    Combine::Max => value[o].max(d),
-                    Combine::Sum => value[o] + d,
+                let p = &mut ops[o];
+                p.unsat -= 1;
+                p.value = match combine {
+                    Combine::Max => p.value.max(d),
+                    Combine::Sum => p.value + d,
                 };
-                if unsat[o] == 0 {
-                    fire(o, value[o], dist, supporter, heap);
+                if p.unsat == 0 {
+                    let v = p.value;
+                    fire(o, v, dist, supporter, heap);
                 }
             }
         }

@@ -59,6 +59,10 @@ pub struct LandmarkCount {
     parents: Vec<Vec<usize>>,
     /// Per relaxed fact: its landmark (`NONE`: not one).
     landmark_of_fact: Vec<usize>,
+    /// [`LandmarkCount::transition`]'s two bitsets, kept across calls (one call per
+    /// successor: allocating them each time cost more than the rest of the call).
+    parent_scratch: Vec<u64>,
+    next_scratch: Vec<u64>,
 }
 
 impl LandmarkCount {
@@ -126,6 +130,8 @@ impl LandmarkCount {
             successors,
             parents,
             landmark_of_fact,
+            parent_scratch: Vec::new(),
+            next_scratch: Vec::new(),
         }
     }
 
@@ -168,12 +174,15 @@ impl LandmarkCount {
     pub fn transition(&mut self, parent: usize, op: OpId, child: usize, state: &State) {
         self.reserve(parent.max(child));
         let w = self.words;
-        let parent_bits: Vec<u64> = if self.known[parent] {
-            self.bits(parent).to_vec()
+        let mut parent_bits = std::mem::take(&mut self.parent_scratch);
+        parent_bits.clear();
+        if self.known[parent] {
+            parent_bits.extend_from_slice(self.bits(parent));
         } else {
-            vec![0; w]
-        };
-        let mut next = parent_bits.clone();
+            parent_bits.resize(w, 0);
+        }
+        let mut next = std::mem::take(&mut self.next_scratch);
+        next.clone_from(&parent_bits);
         let start_adds = &self.start_adds[op];
         for (i, l) in self.graph.landmarks.iter().enumerate() {
             if has(&parent_bits, i) {
@@ -191,6 +200,8 @@ impl LandmarkCount {
             slot.copy_from_slice(&next);
             self.known[child] = true;
         }
+        self.parent_scratch = parent_bits;
+        self.next_scratch = next;
     }
 
     /// The heuristic value of node `node` in `state` (its accepted set must be known);

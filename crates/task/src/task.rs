@@ -674,13 +674,12 @@ pub fn apply_effects(
         after.set(a, true);
     }
     // What is left: at most one update per fluent, or additive ones, which add up.
-    let mut seen: Vec<FluentId> = Vec::new();
-    for &(f, op, value) in &updates {
-        // VAL starts an update of an undefined fluent from 0.
-        let base = if seen.contains(&f) {
+    for (i, &(f, op, value)) in updates.iter().enumerate() {
+        // VAL starts an update of an undefined fluent from 0; a later update of the same
+        // fluent adds to what the earlier ones left.
+        let base = if updates[..i].iter().any(|&(g, _, _)| g == f) {
             after.fluents[f]
         } else {
-            seen.push(f);
             before.fluent(f).unwrap_or(0.0)
         };
         let new = match op {

@@ -9,7 +9,7 @@ use anyhow::{Result, bail};
 use std::process::Command;
 
 /// Run the benchmark. Arguments: an optional seed (office), then `--time-limit SECS`,
-/// `--domain SUBSTRING`, `--instance NAME`, `--search astar|gbfs|lazy-gbfs`,
+/// `--max-nodes N`, `--domain SUBSTRING`, `--instance NAME`, `--search astar|gbfs|lazy-gbfs`,
 /// `--gbfs-heuristic ff|ff-plus-one|lama` (IPC-2002), `--skip-office`, `--skip-ipc`.
 pub fn bench_task(args: &[String]) -> Result<()> {
     let mut seed: Option<&String> = None;
@@ -23,7 +23,8 @@ pub fn bench_task(args: &[String]) -> Result<()> {
             "--no-exploration" | "--no-goal-agenda" | "--no-continuation" => {
                 ipc_args.push(a.clone())
             }
-            "--time-limit" | "--domain" | "--instance" | "--search" | "--gbfs-heuristic" => {
+            "--time-limit" | "--max-nodes" | "--domain" | "--instance" | "--search"
+            | "--gbfs-heuristic" => {
                 let Some(v) = it.next() else {
                     bail!("`{a}` needs a value");
                 };
@@ -31,7 +32,7 @@ pub fn bench_task(args: &[String]) -> Result<()> {
             }
             s if seed.is_none() && s.parse::<u64>().is_ok() => seed = Some(a),
             other => bail!(
-                "`cargo xtask bench-task` takes [SEED] [--time-limit SECS] [--domain SUBSTRING] \
+                "`cargo xtask bench-task` takes [SEED] [--time-limit SECS] [--max-nodes N] [--domain SUBSTRING] \
                  [--instance NAME] [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration] \
                  [--no-goal-agenda] [--no-continuation] [--skip-office] [--skip-ipc] (got `{other}`; the seed must be a non-negative integer)"
             ),

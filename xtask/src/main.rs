@@ -21,7 +21,7 @@ commands:
   test     every check: rustfmt, clippy (-D warnings), all tests (installs VAL under target/val/ if missing)
   gen-office  write domains/office/c{2,4,6,9}.pddl (--check: fail if they differ)
   bench-pddl  time parsing + checking a generated 1 MB PDDL problem (release)
-  bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle office vs brute force, then A* and GBFS on the shipped IPC-2002 instances with VAL and LPG-td beside ([SEED] [--time-limit S] [--domain D] [--instance NAME] [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration] [--no-goal-agenda] [--no-continuation] [--skip-office] [--skip-ipc])
+  bench-task  A* (LM-cut, h_max, blind) on the 9-cubicle office vs brute force, then A* and GBFS on the shipped IPC-2002 instances with VAL and LPG-td beside ([SEED] [--time-limit S] [--max-nodes N] [--domain D] [--instance NAME] [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration] [--no-goal-agenda] [--no-continuation] [--skip-office] [--skip-ipc])
   bench-prm   office roadmap build phases at d=1,1.5,2; exact vs BFS search, transfer vs EKF (release)
   bench-configs  the paper's section 5 experiments with the four plugins (--quick: one seed, c = 2, d = 1 and 1.5)
   help     this text

@@ -11,12 +11,15 @@
 //! them, LPG-td's first plan (`lpg -n 1`) as measured for this repository
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
-//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING] [--instance NAME]
+//! Usage: `bench_task_ipc [--time-limit SECS] [--max-nodes N] [--domain SUBSTRING] [--instance NAME]
 //! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration]`
 //! (default: 10 s, every domain, all three searches, the greedy ones with LAMA's
 //! alternation and type-based exploration; `--gbfs-heuristic ff` was the default before
 //! LAMA's, `--no-exploration` turns the exploration off, for comparison; `--instance`
-//! keeps the instances whose file stem is `NAME`, e.g. `instance-6`, for profiling one).
+//! keeps the instances whose file stem is `NAME`, e.g. `instance-6`, for profiling one;
+//! `--max-nodes` limits the expansions too: with a generous time limit the runs then do
+//! not depend on the machine's speed, to check that a change leaves the search's
+//! decisions alone).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -86,6 +89,8 @@ struct Total {
 struct Args {
     gbfs_heuristic: HeuristicKind,
     time_limit: Duration,
+    /// A limit on expansions besides the time limit (`--max-nodes`).
+    max_nodes: Option<u64>,
     domain: Option<String>,
     /// Only the instances of this file stem (`instance-6`).
     instance: Option<String>,
@@ -103,6 +108,7 @@ fn parse_args() -> Result<Args, String> {
     let mut args = Args {
         gbfs_heuristic: HeuristicKind::Lama,
         time_limit: Duration::from_secs(10),
+        max_nodes: None,
         domain: None,
         instance: None,
         searches: vec![
@@ -128,6 +134,12 @@ fn parse_args() -> Result<Args, String> {
                         "--time-limit must be a positive number of seconds (got `{v}`)"
                     ))?;
                 args.time_limit = Duration::from_secs_f64(s);
+            }
+            "--max-nodes" => {
+                let v = value("--max-nodes")?;
+                args.max_nodes = Some(v.parse().ok().filter(|&n: &u64| n > 0).ok_or(format!(
+                    "--max-nodes must be a positive integer (got `{v}`)"
+                ))?);
             }
             "--domain" => args.domain = Some(value("--domain")?),
             "--instance" => args.instance = Some(value("--instance")?),
@@ -199,6 +211,7 @@ fn run_one(
         },
         limits: Limits {
             time_limit: Some(args.time_limit),
+            max_nodes: args.max_nodes,
             max_memory: Some(2 << 30),
             ..Limits::default()
         },

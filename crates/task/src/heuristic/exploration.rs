@@ -279,8 +279,153 @@ fn flatten<'a>(lists: impl Iterator<Item = &'a [usize]>) -> (Vec<u32>, Vec<u32>)
 
 #[cfg(test)]
 mod tests {
-    use super::{entry, parts};
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::{Combine, Exploration, NONE, Until, entry, parts};
+    use crate::heuristic::{HeuristicKind, RelaxedTask};
+    use crate::task::{State, Task};
     use crate::total_order::Key;
+
+    /// Tasks of the IPC-2002 corpus (numeric and temporal), relaxed as h_FF relaxes them
+    /// (numeric atoms included) with costs plus one, and states of seeded random walks.
+    fn tasks_and_states() -> Vec<(Task, RelaxedTask, Vec<f64>, Vec<State>)> {
+        let corpus =
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../pddl/tests/corpus");
+        let mut out = Vec::new();
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        for (dir, instance) in [
+            ("ipc-2002/satellite-numeric-automatic", "instance-4"),
+            ("ipc-2002/rovers-numeric-automatic", "instance-4"),
+            ("ipc-2002/depots-time-automatic", "instance-4"),
+            ("ipc-2002/zenotravel-numeric-automatic", "instance-5"),
+        ] {
+            let d = std::fs::read_to_string(corpus.join(dir).join("domain.pddl")).unwrap();
+            let p =
+                std::fs::read_to_string(corpus.join(dir).join(format!("{instance}.pddl"))).unwrap();
+            let domain = tmpnav_pddl::parse_domain(&d, "domain.pddl").unwrap();
+            let problem = tmpnav_pddl::parse_problem(&p, "problem.pddl").unwrap();
+            let task = crate::ground::ground(&domain, &problem, None).unwrap();
+            let costs = crate::costs::lower_bounds(&task, None).unwrap();
+            let rt = HeuristicKind::Ff.relax(&task, &costs);
+            let op_costs: Vec<f64> = rt.ops.iter().map(|o| o.cost + 1.0).collect();
+            let mut states = Vec::new();
+            for _walk in 0..10 {
+                let mut state = task.init.clone();
+                for _step in 0..25 {
+                    states.push(state.clone());
+                    let next: Vec<State> = (0..task.operators.len())
+                        .filter_map(|o| task.apply(&task.operators[o], &state, None).ok())
+                        .map(|t| t.state)
+                        .collect();
+                    if next.is_empty() {
+                        break;
+                    }
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    state = next[(seed % next.len() as u64) as usize].clone();
+                }
+            }
+            out.push((task, rt, op_costs, states));
+        }
+        out
+    }
+
+    /// Costs of every relaxed fact by value iteration to the fixpoint (Bellman-Ford over
+    /// the operators, no queue): the oracle for [`Exploration::run`]'s costs.
+    fn fixpoint(rt: &RelaxedTask, state: &State, costs: &[f64], combine: Combine) -> Vec<f64> {
+        let mut dist = vec![f64::INFINITY; rt.num_facts];
+        for f in rt.state_facts(state) {
+            dist[f] = 0.0;
+        }
+        loop {
+            let mut changed = false;
+            for (o, op) in rt.ops.iter().enumerate() {
+                let pre = op.pre.iter().map(|&p| dist[p]);
+                let v = match combine {
+                    Combine::Max => pre.fold(0.0, f64::max),
+                    Combine::Sum => pre.sum(),
+                };
+                let c = v + costs[o];
+                for &a in &op.add {
+                    // A relative margin: the sums may round differently in another order.
+                    if c < dist[a] - 1e-9 * dist[a].abs().max(1.0)
+                        || (dist[a].is_infinite() && c.is_finite())
+                    {
+                        dist[a] = c;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                return dist;
+            }
+        }
+    }
+
+    #[test]
+    fn exhaustive_costs_are_the_fixpoint_of_h_max_and_h_add() {
+        let mut checked = 0;
+        for (_task, rt, costs, states) in tasks_and_states() {
+            let mut e = Exploration::new(&rt);
+            for state in &states {
+                e.set_state(&rt, state);
+                for combine in [Combine::Max, Combine::Sum] {
+                    e.run(&rt, &costs, combine, Until::Exhausted);
+                    let expected = fixpoint(&rt, state, &costs, combine);
+                    for (f, (&got, &want)) in e.dist.iter().zip(&expected).enumerate() {
+                        let close = (got.is_infinite() && want.is_infinite())
+                            || (got - want).abs() <= 1e-9 * want.abs().max(1.0);
+                        assert!(close, "fact {f}: {got} against {want}");
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 400, "only {checked} explorations");
+    }
+
+    /// Stopping at the last goal fact leaves the goal's value, and the cost and supporter of
+    /// every fact a relaxed plan reaches back to, as the exhaustive run has them.
+    #[test]
+    fn stopping_at_the_goals_changes_nothing_a_relaxed_plan_reads() {
+        let mut stopped_early = 0;
+        for (_task, rt, costs, states) in tasks_and_states() {
+            let (mut full, mut early) = (Exploration::new(&rt), Exploration::new(&rt));
+            for state in &states {
+                full.set_state(&rt, state);
+                early.set_state(&rt, state);
+                for combine in [Combine::Max, Combine::Sum] {
+                    full.run(&rt, &costs, combine, Until::Exhausted);
+                    early.run(&rt, &costs, combine, Until::GoalsReached);
+                    let goal = full.goal_value(&rt, combine);
+                    assert_eq!(early.goal_value(&rt, combine).to_bits(), goal.to_bits());
+                    if !goal.is_finite() {
+                        continue;
+                    }
+                    let mut stack = rt.goal.clone();
+                    let mut seen = vec![false; rt.num_facts];
+                    while let Some(f) = stack.pop() {
+                        if std::mem::replace(&mut seen[f], true) {
+                            continue;
+                        }
+                        assert_eq!(early.dist[f].to_bits(), full.dist[f].to_bits(), "fact {f}");
+                        assert_eq!(early.supporter[f], full.supporter[f], "fact {f}");
+                        if full.supporter[f] != NONE {
+                            stack.extend_from_slice(&rt.ops[full.supporter[f]].pre);
+                        }
+                    }
+                    if early.dist != full.dist {
+                        stopped_early += 1;
+                    }
+                }
+            }
+        }
+        // The stop did leave facts unexplored, or the test shows nothing.
+        assert!(
+            stopped_early > 50,
+            "stopped early only {stopped_early} times"
+        );
+    }
 
     /// Integer order of entries is the order of `(Key(cost), fact)`, and an entry gives its
     /// cost and fact back bit for bit, over costs of every kind.

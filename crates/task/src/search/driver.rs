@@ -182,11 +182,7 @@ pub fn search(
         pending: Vec::new(),
         weight,
         successors: SuccessorGenerator::new(task),
-        h_cache: HeuristicCache {
-            heuristic,
-            cache: FastMap::default(),
-            use_preferred,
-        },
+        h_cache: HeuristicCache::new(heuristic, use_preferred, attachment.is_some()),
         registry: Registry::new(attachment.is_some()),
         open: OpenList::new(
             use_preferred,
@@ -241,6 +237,7 @@ pub fn search(
             walk: None,
             generation: 0,
             parent_generation: 0,
+            preferred: s.h_cache.take_preferred(),
         },
         init_bounds.as_ref(),
     );
@@ -320,6 +317,7 @@ pub fn search(
             let n = &mut s.registry.nodes[id];
             n.h_known = true;
             n.h = h.unwrap_or(f64::INFINITY);
+            n.preferred = s.h_cache.take_preferred();
             let Some(h) = h else {
                 s.stats.dead_ends += 1;
                 continue;

@@ -26,9 +26,13 @@ impl Search<'_> {
         self.successors
             .applicable(task, &parent_state, &mut self.applicable);
         self.preferred_here.clear();
-        if let (true, Some((_, pref))) = (self.use_preferred, self.h_cache.cache.get(&parent_state))
-        {
-            self.preferred_here.extend_from_slice(pref);
+        if self.use_preferred {
+            if !self.h_cache.by_state {
+                let node = &self.registry.nodes[id];
+                self.preferred_here.extend_from_slice(&node.preferred);
+            } else if let Some((_, pref)) = self.h_cache.cache.get(&parent_state) {
+                self.preferred_here.extend_from_slice(pref);
+            }
         }
         self.add_landmark_preferred(id);
         if let (Some(calls), true) = (&self.calls, self.parallel) {
@@ -295,6 +299,7 @@ impl Search<'_> {
                         walk,
                         generation: 0,
                         parent_generation: self.registry.nodes[id].generation,
+                        preferred: self.h_cache.take_preferred(),
                     },
                     child_bounds.as_ref(),
                     hash,

@@ -39,6 +39,9 @@ pub(super) struct Node {
     pub(super) generation: u32,
     /// The parent's [`Node::generation`] when this node was reached from it.
     pub(super) parent_generation: u32,
+    /// Its preferred operators, when the heuristic cache does not keep them by state
+    /// (without an attachment, [`super::heuristic_cache::HeuristicCache`]); else empty.
+    pub(super) preferred: Vec<OpId>,
 }
 
 /// What an in-progress node of a stepwise action remembers of the action.

@@ -713,6 +713,7 @@ impl Search<'_> {
                         walk: None,
                         generation: 0,
                         parent_generation,
+                        preferred: Vec::new(),
                     },
                     bounds.as_ref(),
                 )

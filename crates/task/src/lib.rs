@@ -32,6 +32,7 @@ pub mod schedule_continuation;
 pub mod search;
 pub mod task;
 mod total_order;
+mod transition;
 
 use attachment::Attachment;
 

@@ -11,11 +11,15 @@
 //! them, LPG-td's first plan (`lpg -n 1`) as measured for this repository
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
-//! Usage: `bench_task_ipc [--time-limit SECS] [--domain SUBSTRING]
+//! Usage: `bench_task_ipc [--time-limit SECS] [--max-nodes N] [--domain SUBSTRING] [--instance NAME]
 //! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration]`
 //! (default: 10 s, every domain, all three searches, the greedy ones with LAMA's
 //! alternation and type-based exploration; `--gbfs-heuristic ff` was the default before
-//! LAMA's, `--no-exploration` turns the exploration off, for comparison).
+//! LAMA's, `--no-exploration` turns the exploration off, for comparison; `--instance`
+//! keeps the instances whose file stem is `NAME`, e.g. `instance-6`, for profiling one;
+//! `--max-nodes` limits the expansions too: with a generous time limit the runs then do
+//! not depend on the machine's speed, to check that a change leaves the search's
+//! decisions alone).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -85,7 +89,11 @@ struct Total {
 struct Args {
     gbfs_heuristic: HeuristicKind,
     time_limit: Duration,
+    /// A limit on expansions besides the time limit (`--max-nodes`).
+    max_nodes: Option<u64>,
     domain: Option<String>,
+    /// Only the instances of this file stem (`instance-6`).
+    instance: Option<String>,
     searches: Vec<SearchKind>,
     /// The greedy searches' type-based exploration queue (`--no-exploration`: off).
     exploration: bool,
@@ -100,7 +108,9 @@ fn parse_args() -> Result<Args, String> {
     let mut args = Args {
         gbfs_heuristic: HeuristicKind::Lama,
         time_limit: Duration::from_secs(10),
+        max_nodes: None,
         domain: None,
+        instance: None,
         searches: vec![
             SearchKind::AStar,
             SearchKind::Greedy,
@@ -125,7 +135,14 @@ fn parse_args() -> Result<Args, String> {
                     ))?;
                 args.time_limit = Duration::from_secs_f64(s);
             }
+            "--max-nodes" => {
+                let v = value("--max-nodes")?;
+                args.max_nodes = Some(v.parse().ok().filter(|&n: &u64| n > 0).ok_or(format!(
+                    "--max-nodes must be a positive integer (got `{v}`)"
+                ))?);
+            }
             "--domain" => args.domain = Some(value("--domain")?),
+            "--instance" => args.instance = Some(value("--instance")?),
             "--no-exploration" => args.exploration = false,
             "--no-goal-agenda" => args.goal_agenda = false,
             "--no-continuation" => args.schedule_continuation = false,
@@ -194,6 +211,7 @@ fn run_one(
         },
         limits: Limits {
             time_limit: Some(args.time_limit),
+            max_nodes: args.max_nodes,
             max_memory: Some(2 << 30),
             ..Limits::default()
         },
@@ -349,6 +367,10 @@ fn main() -> ExitCode {
         for inst in instances.iter().filter(|p| {
             p.file_name()
                 .is_some_and(|n| n.to_string_lossy().starts_with("instance-"))
+                && args.instance.as_ref().is_none_or(|i| {
+                    p.file_stem()
+                        .is_some_and(|s| s.to_string_lossy() == i.as_str())
+                })
         }) {
             let iname = inst
                 .file_stem()
@@ -480,7 +502,10 @@ fn main() -> ExitCode {
     }
     let lpg_times: Vec<f64> = lpg
         .iter()
-        .filter(|((d, _), _)| args.domain.as_ref().is_none_or(|s| d.contains(s.as_str())))
+        .filter(|((d, i), _)| {
+            args.domain.as_ref().is_none_or(|s| d.contains(s.as_str()))
+                && args.instance.as_ref().is_none_or(|s| i == s)
+        })
         .map(|(_, r)| r.as_ref().map_or(f64::INFINITY, |r| r.wall))
         .collect();
     let lpg_solved = lpg_times.iter().filter(|t| t.is_finite()).count();

@@ -26,9 +26,13 @@ impl Search<'_> {
         self.successors
             .applicable(task, &parent_state, &mut self.applicable);
         self.preferred_here.clear();
-        if let (true, Some((_, pref))) = (self.use_preferred, self.h_cache.cache.get(&parent_state))
-        {
-            self.preferred_here.extend_from_slice(pref);
+        if self.use_preferred {
+            if !self.h_cache.by_state {
+                let node = &self.registry.nodes[id];
+                self.preferred_here.extend_from_slice(&node.preferred);
+            } else if let Some((_, pref)) = self.h_cache.cache.get(&parent_state) {
+                self.preferred_here.extend_from_slice(pref);
+            }
         }
         self.add_landmark_preferred(id);
         if let (Some(calls), true) = (&self.calls, self.parallel) {
@@ -188,7 +192,7 @@ impl Search<'_> {
             (applied.g, applied.time, applied.length, applied.duration);
         let id = applied.from;
         let (child_state, end_cost) =
-            match task.apply_end(op, applied.mid.clone(), duration, answer_values.as_deref()) {
+            match task.apply_end_from(op, applied.mid, duration, answer_values.as_deref()) {
                 Ok(x) => x,
                 Err(_) => return Ok(()),
             };
@@ -221,7 +225,10 @@ impl Search<'_> {
             _ => Vec::new(),
         };
         let child_state = transition.state;
-        let existing = self.registry.find(&child_state, &child_key, false);
+        let hash = self.registry.hash(&child_state, &child_key);
+        let existing = self
+            .registry
+            .find_hashed(hash, &child_state, &child_key, false);
         let child_time = time + duration + EPSILON;
         let child_id = match existing {
             Some(i) => {
@@ -271,7 +278,7 @@ impl Search<'_> {
                     + NODE_OVERHEAD
                     + child_key.len() as u64
                     + child_att.len() as u64;
-                let new_id = self.registry.insert(
+                let new_id = self.registry.insert_hashed(
                     Node {
                         state: child_state,
                         att: child_att,
@@ -292,8 +299,10 @@ impl Search<'_> {
                         walk,
                         generation: 0,
                         parent_generation: self.registry.nodes[id].generation,
+                        preferred: self.h_cache.take_preferred(),
                     },
                     child_bounds.as_ref(),
+                    hash,
                 );
                 if h.is_none() {
                     self.stats.dead_ends += 1;

@@ -39,6 +39,9 @@ pub(super) struct Node {
     pub(super) generation: u32,
     /// The parent's [`Node::generation`] when this node was reached from it.
     pub(super) parent_generation: u32,
+    /// Its preferred operators, when the heuristic cache does not keep them by state
+    /// (without an attachment, [`super::heuristic_cache::HeuristicCache`]); else empty.
+    pub(super) preferred: Vec<OpId>,
 }
 
 /// What an in-progress node of a stepwise action remembers of the action.
@@ -321,32 +324,71 @@ pub(super) struct Registry {
     /// The nodes, by id (the initial node is 0).
     pub(super) nodes: Vec<Node>,
     hasher: RandomState,
-    index: FastMap<u64, Vec<usize>>,
+    /// The first node of each hash of (state, attachment key); the others of that hash
+    /// follow in `next_same_hash`, in the order they were stored (a chain rather than a
+    /// vector per hash: one allocation fewer per node, to make and to free).
+    index: FastMap<u64, usize>,
+    /// Per node: the next node of the same hash ([`NO_PARENT`]: none).
+    next_same_hash: Vec<usize>,
     // Nodes grouped by exact state (facts and fluents) and dominance key, for dominance:
     // one lookup and equality test find the group, then only attachment states are
-    // compared.
+    // compared. Kept only when `dominance` (with an attachment; without one no node
+    // can dominate another, and the groups would only cost time and memory).
     by_core: FastMap<u64, Vec<DominanceGroup>>,
+    dominance: bool,
 }
 
 impl Registry {
-    pub(super) fn new() -> Self {
+    /// An empty registry, keeping dominance classes when `dominance` (the search has an
+    /// attachment); without, [`Registry::candidates`] finds none.
+    pub(super) fn new(dominance: bool) -> Self {
         Registry {
             nodes: Vec::new(),
             hasher: RandomState::default(),
             index: FastMap::default(),
+            next_same_hash: Vec::new(),
             by_core: FastMap::default(),
+            dominance,
         }
+    }
+
+    /// The nodes of hash `hash`, in the order they were stored.
+    fn same_hash(&self, hash: u64) -> impl Iterator<Item = usize> + '_ {
+        let mut next = self.index.get(&hash).copied().unwrap_or(NO_PARENT);
+        std::iter::from_fn(move || {
+            (next != NO_PARENT).then(|| {
+                let id = next;
+                next = self.next_same_hash[id];
+                id
+            })
+        })
     }
 
     /// The node of `state` and attachment state key `key`, in progress of a stepwise
     /// action or not as `in_progress` says, if one was generated.
     pub(super) fn find(&self, state: &State, key: &[u8], in_progress: bool) -> Option<usize> {
-        let hash = node_hash(&self.hasher, state, key);
-        self.index.get(&hash).and_then(|ids| {
-            ids.iter().copied().find(|&i| {
-                let n = &self.nodes[i];
-                n.state == *state && n.att_key == key && n.progress.is_some() == in_progress
-            })
+        self.find_hashed(self.hash(state, key), state, key, in_progress)
+    }
+
+    /// The hash of `state` and attachment state key `key` in the duplicate index, for
+    /// [`Registry::find_hashed`] and [`Registry::insert_hashed`] (hashing a state once
+    /// for both).
+    pub(super) fn hash(&self, state: &State, key: &[u8]) -> u64 {
+        node_hash(&self.hasher, state, key)
+    }
+
+    /// [`Registry::find`] with `hash`, [`Registry::hash`] of `state` and `key`.
+    pub(super) fn find_hashed(
+        &self,
+        hash: u64,
+        state: &State,
+        key: &[u8],
+        in_progress: bool,
+    ) -> Option<usize> {
+        debug_assert_eq!(hash, self.hash(state, key));
+        self.same_hash(hash).find(|&i| {
+            let n = &self.nodes[i];
+            n.state == *state && n.att_key == key && n.progress.is_some() == in_progress
         })
     }
 
@@ -450,13 +492,37 @@ impl Registry {
     /// Store a new node (not a duplicate) and index it, with `bounds` (its attachment
     /// state's [`DominanceBounds`], if any) in its dominance class; returns its id.
     pub(super) fn insert(&mut self, node: Node, bounds: Option<&DominanceBounds>) -> usize {
+        let hash = self.hash(&node.state, &node.att_key);
+        self.insert_hashed(node, bounds, hash)
+    }
+
+    /// [`Registry::insert`] with `hash`, [`Registry::hash`] of the node's state and key.
+    pub(super) fn insert_hashed(
+        &mut self,
+        node: Node,
+        bounds: Option<&DominanceBounds>,
+        hash: u64,
+    ) -> usize {
+        debug_assert_eq!(hash, self.hash(&node.state, &node.att_key));
         let new_id = self.nodes.len();
         let g = node.g;
         let in_progress = node.progress.is_some();
-        let hash = node_hash(&self.hasher, &node.state, &node.att_key);
-        let core = core_hash(&self.hasher, &node.state, &node.dominance_key);
         self.nodes.push(node);
-        self.index.entry(hash).or_default().push(new_id);
+        self.next_same_hash.push(NO_PARENT);
+        match self.same_hash(hash).last() {
+            Some(last) => self.next_same_hash[last] = new_id,
+            None => {
+                self.index.insert(hash, new_id);
+            }
+        }
+        if !self.dominance {
+            return new_id;
+        }
+        let core = core_hash(
+            &self.hasher,
+            &self.nodes[new_id].state,
+            &self.nodes[new_id].dominance_key,
+        );
         let groups = self.by_core.entry(core).or_default();
         match same_state(
             groups,

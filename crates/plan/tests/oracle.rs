@@ -747,8 +747,9 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
     assert_eq!(failures, 0, "{table}");
 }
 
-/// The default ε (what `--motion-search exact` ships, `s = 1 + ε`) stays within its
-/// stated bound. The theorem (plugins/belief, "Steps") bounds A* at ε by `s^H'` times the
+/// ε = 0.1 (`s = 1 + ε`) stays within its stated bound, with η and collision budgets
+/// that bind (at the shipped default ε, 0.5, the references below would end within
+/// `η / 1.5^H`, below every goal trace of these roadmaps: see the next test). The theorem (plugins/belief, "Steps") bounds A* at ε by `s^H'` times the
 /// cost of any plan `P*` whose walks end within `η / s^H'` and, under a collision budget,
 /// keep it when the risk model's covariances are inflated by `s^H'`, `H'` that plan's
 /// roadmap edges.
@@ -765,10 +766,10 @@ fn config4_exact_is_never_above_bfs_and_dominance_loses_nothing() {
 /// - Never below the ε = 0 cost (both are real plans, and ε = 0 is optimal) on every seed
 ///   and budget.
 #[test]
-fn config4_default_epsilon_stays_within_its_bound() {
+fn config4_epsilon_stays_within_its_bound_under_eta_and_budgets() {
     /// The belief plugins' default `risk_slack`.
     const RISK_SLACK: f64 = 1e-4;
-    let epsilon = tmpnav_plan::belief_defaults::EPSILON;
+    let epsilon: f64 = 0.1;
     let eps = format!("{epsilon}");
     let s = 1.0 + epsilon;
     let problem = problem("c2c3-eps", &["c2", "c3"]);
@@ -864,6 +865,47 @@ fn config4_default_epsilon_stays_within_its_bound() {
         );
     }
     eprintln!("the budget binds (0.2, 0.02): {binds:?} of 10 seeds");
+}
+
+/// The default ε (what `--motion-search exact` ships, `s = 1 + ε`) stays within its
+/// proven bound where η cannot bind: with η far above every goal trace (and no collision
+/// budget) the reference of the theorem (plugins/belief, "Steps") is the ε = 0 plan
+/// itself, so A* at ε costs at most `s^H` times it, `H` its roadmap edges, and never less.
+/// The measured ratios are printed (they are far below the bound).
+#[test]
+fn config4_default_epsilon_stays_within_its_bound() {
+    let epsilon = tmpnav_plan::belief_defaults::EPSILON;
+    let eps = format!("{epsilon}");
+    let s = 1.0 + epsilon;
+    let problem = problem("c2c3-default-eps", &["c2", "c3"]);
+    let loose = ("eta", "1e6");
+    let fixed = COLLECT_COST * problem.cubicles.len() as f64;
+    let edges_of =
+        |walks: &[Vec<usize>]| -> usize { walks.iter().map(|w| w.len().saturating_sub(1)).sum() };
+    let mut table = String::new();
+    let mut failures = 0;
+    let mut worst: f64 = 1.0;
+    for seed in 1..=10u64 {
+        let (exact, _, walks) = astar(&problem, seed, &[loose]);
+        let edges = edges_of(&walks);
+        let (relaxed, _, _) = astar(&problem, seed, &[loose, ("epsilon", &eps)]);
+        let bound = exact * s.powi(edges as i32);
+        let ok =
+            relaxed - fixed >= (exact - fixed) * (1.0 - 1e-9) && relaxed <= bound * (1.0 + 1e-9);
+        // The motion costs alone (the collects are the same in every plan).
+        let motion_ratio = (relaxed - fixed) / (exact - fixed);
+        worst = worst.max(motion_ratio);
+        failures += usize::from(!ok);
+        writeln!(
+            table,
+            "seed {seed:2}: eps 0 {exact:.9} ({edges} edges), eps {eps} {relaxed:.9} (motion ratio {motion_ratio:.6}, bound {bound:.9}): {}",
+            if ok { "ok" } else { "FAIL" }
+        )
+        .unwrap();
+        eprintln!("{}", table.lines().last().unwrap_or_default());
+    }
+    assert_eq!(failures, 0, "{table}");
+    eprintln!("worst motion-cost ratio at eps {eps}: {worst:.6}");
 }
 
 /// The mission search (`tmpnav_prm::mission`, one label search over visited cubicles,

@@ -20,6 +20,8 @@
 
 pub mod attachment;
 pub mod binding;
+#[cfg(test)]
+mod corpus_tasks;
 pub mod costs;
 pub mod goal_agenda;
 pub mod ground;

@@ -288,8 +288,6 @@ mod tests {
     /// Tasks of the IPC-2002 corpus (numeric and temporal), relaxed as h_FF relaxes them
     /// (numeric atoms included) with costs plus one, and states of seeded random walks.
     fn tasks_and_states() -> Vec<(Task, RelaxedTask, Vec<f64>, Vec<State>)> {
-        let corpus =
-            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../pddl/tests/corpus");
         let mut out = Vec::new();
         let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
         for (dir, instance) in [
@@ -298,12 +296,7 @@ mod tests {
             ("ipc-2002/depots-time-automatic", "instance-4"),
             ("ipc-2002/zenotravel-numeric-automatic", "instance-5"),
         ] {
-            let d = std::fs::read_to_string(corpus.join(dir).join("domain.pddl")).unwrap();
-            let p =
-                std::fs::read_to_string(corpus.join(dir).join(format!("{instance}.pddl"))).unwrap();
-            let domain = tmpnav_pddl::parse_domain(&d, "domain.pddl").unwrap();
-            let problem = tmpnav_pddl::parse_problem(&p, "problem.pddl").unwrap();
-            let task = crate::ground::ground(&domain, &problem, None).unwrap();
+            let task = crate::corpus_tasks::grounded(dir, instance);
             let costs = crate::costs::lower_bounds(&task, None).unwrap();
             let rt = HeuristicKind::Ff.relax(&task, &costs);
             let op_costs: Vec<f64> = rt.ops.iter().map(|o| o.cost + 1.0).collect();

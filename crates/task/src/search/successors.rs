@@ -46,20 +46,13 @@ mod tests {
     /// IPC-2002 tasks (numeric and temporal: comparisons, negative conditions).
     #[test]
     fn the_generator_finds_exactly_the_operators_whose_start_condition_holds() {
-        let corpus =
-            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../pddl/tests/corpus");
         for (dir, instance) in [
             ("ipc-2002/depots-numeric-automatic", "instance-4"),
             ("ipc-2002/satellite-time-automatic", "instance-5"),
             ("ipc-2002/rovers-numeric-automatic", "instance-4"),
             ("ipc-2002/zenotravel-time-automatic", "instance-4"),
         ] {
-            let d = std::fs::read_to_string(corpus.join(dir).join("domain.pddl")).unwrap();
-            let p =
-                std::fs::read_to_string(corpus.join(dir).join(format!("{instance}.pddl"))).unwrap();
-            let domain = tmpnav_pddl::parse_domain(&d, "domain.pddl").unwrap();
-            let problem = tmpnav_pddl::parse_problem(&p, "problem.pddl").unwrap();
-            let task = crate::ground::ground(&domain, &problem, None).unwrap();
+            let task = crate::corpus_tasks::grounded(dir, instance);
             let generator = SuccessorGenerator::new(&task);
             let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
             let mut out = Vec::new();

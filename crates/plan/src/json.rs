@@ -223,6 +223,8 @@ pub fn plan_json(
             "dominates_calls": s.dominates_calls,
             "ruled_out_by_bounds": s.ruled_out_by_bounds,
             "step_calls": s.step_calls,
+            "median_steps_per_answer": s.median_steps(),
+            "max_steps_per_answer": s.max_steps(),
             "family_calls": s.family_calls,
             "family_answers": s.family_answers,
             "stale_steps": s.stale_steps,

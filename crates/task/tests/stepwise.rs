@@ -632,6 +632,13 @@ fn dominance_bounds_change_no_expansion_only_the_dominates_calls() {
                     (without.superseded, without.in_progress_nodes),
                     "{what}"
                 );
+                // A family answer offers each member what its own call would have.
+                assert_eq!(with.steps_per_answer, without.steps_per_answer, "{what}");
+                assert_eq!(
+                    with.steps_per_answer.iter().sum::<u64>(),
+                    with.step_calls,
+                    "{what}: one histogram entry per stepwise answer"
+                );
                 assert_eq!(plan.metric.to_bits(), plan_b.metric.to_bits(), "{what}");
                 let ops = |p: &Plan| p.steps.iter().map(|s| s.op).collect::<Vec<_>>();
                 assert_eq!(ops(&plan), ops(&plan_b), "{what}");
@@ -742,6 +749,13 @@ fn family_answers_change_no_expansion_only_the_calls() {
                         without.step_calls
                     ),
                     "{what}"
+                );
+                // A family answer offers each member what its own call would have.
+                assert_eq!(with.steps_per_answer, without.steps_per_answer, "{what}");
+                assert_eq!(
+                    with.steps_per_answer.iter().sum::<u64>(),
+                    with.step_calls,
+                    "{what}: one histogram entry per stepwise answer"
                 );
                 assert_eq!(plan.metric.to_bits(), plan_b.metric.to_bits(), "{what}");
                 let ops = |p: &Plan| p.steps.iter().map(|s| s.op).collect::<Vec<_>>();

@@ -277,8 +277,12 @@ fn report(session: &Session, run: &tmpnav_plan::PlanRun) {
     );
     if s.step_calls > 0 {
         eprintln!(
-            "steps: {} evaluate_steps answers, {} of them in {} evaluate_step_family calls",
-            s.step_calls, s.family_answers, s.family_calls
+            "steps: {} evaluate_steps answers (feasible next steps per answer: median {}, at most {}), {} of them in {} evaluate_step_family calls",
+            s.step_calls,
+            s.median_steps().unwrap_or(0),
+            s.max_steps(),
+            s.family_answers,
+            s.family_calls
         );
     }
     eprintln!(

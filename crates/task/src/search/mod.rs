@@ -368,6 +368,11 @@ pub struct Stats {
     /// The `evaluate_steps` answers the shared family answers stood for (counted in
     /// `step_calls` too): one per member of each.
     pub family_answers: u64,
+    /// `steps_per_answer[n]`: how many stepwise answers (each counted in `step_calls`)
+    /// offered `n` feasible next steps, in progress or finished; a member of a shared
+    /// family answer offers the family's walks and its own finished steps. What
+    /// `alternatives_per_call` is for whole answers.
+    pub steps_per_answer: Vec<u64>,
     /// In-progress nodes of stepwise actions created (not counted in `generated`'s
     /// successors of whole actions, but in `generated`).
     pub in_progress_nodes: u64,
@@ -492,17 +497,44 @@ impl Stats {
     /// The median number of feasible alternatives per attachment call (the lower median;
     /// `None` without calls).
     pub fn median_alternatives(&self) -> Option<u64> {
-        let calls: u64 = self.alternatives_per_call.iter().sum();
-        let middle = calls.checked_sub(1)? / 2;
-        let mut seen = 0;
-        for (n, &count) in self.alternatives_per_call.iter().enumerate() {
-            seen += count;
-            if seen > middle {
-                return Some(n as u64);
-            }
-        }
-        None
+        lower_median(&self.alternatives_per_call)
     }
+
+    /// The median number of feasible next steps per stepwise answer (the lower median;
+    /// `None` without stepwise answers).
+    pub fn median_steps(&self) -> Option<u64> {
+        lower_median(&self.steps_per_answer)
+    }
+
+    /// The most feasible next steps one stepwise answer offered (0 without any).
+    pub fn max_steps(&self) -> u64 {
+        self.steps_per_answer
+            .iter()
+            .rposition(|&count| count > 0)
+            .map_or(0, |n| n as u64)
+    }
+
+    /// Count one stepwise answer offering `feasible` next steps.
+    pub(super) fn count_steps(&mut self, feasible: usize) {
+        if self.steps_per_answer.len() <= feasible {
+            self.steps_per_answer.resize(feasible + 1, 0);
+        }
+        self.steps_per_answer[feasible] += 1;
+    }
+}
+
+/// The lower median of a histogram (`histogram[n]`: how many samples were `n`).
+fn lower_median(histogram: &[u64]) -> Option<u64> {
+    let samples: u64 = histogram.iter().sum();
+    let middle = samples.checked_sub(1)? / 2;
+    let mut seen = 0;
+    for (n, &count) in histogram.iter().enumerate() {
+        seen += count;
+        if seen > middle {
+            return Some(n as u64);
+        }
+    }
+    None
 }
 
 impl Options {
@@ -515,5 +547,24 @@ impl Options {
             HeuristicKind::FfPlusOne => "ff-plus-one",
             HeuristicKind::Lama => "lama",
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_histogram_gives_the_lower_median_and_the_most() {
+        let mut stats = Stats::default();
+        assert_eq!((stats.median_steps(), stats.max_steps()), (None, 0));
+        for n in [3, 0, 7, 3] {
+            stats.count_steps(n);
+        }
+        assert_eq!(stats.steps_per_answer, vec![1, 0, 0, 2, 0, 0, 0, 1]);
+        assert_eq!((stats.median_steps(), stats.max_steps()), (Some(3), 7));
+        stats.count_steps(0);
+        stats.count_steps(0);
+        assert_eq!(stats.median_steps(), Some(0), "lower median of 0 0 0 3 3 7");
     }
 }

@@ -134,6 +134,8 @@ impl Search<'_> {
             return Ok(None);
         };
         self.stats.step_calls += 1;
+        self.stats
+            .count_steps(steps.iter().filter(|s| s.feasible).count());
         for step in steps.iter().filter(|s| s.feasible) {
             check_step(step, arity)
                 .and_then(|()| check_bound(step.remaining_bound))
@@ -216,6 +218,11 @@ impl Search<'_> {
                         check_bound(step.remaining_bound)
                             .map_err(|m| self.bad_step(member.op, m))?;
                     }
+                }
+                let walks = shared.walks.iter().filter(|w| w.feasible).count();
+                for c in 0..members.len() {
+                    let finished = shared.finished_of(c).iter().filter(|s| s.feasible);
+                    self.stats.count_steps(walks + finished.count());
                 }
                 self.stats.step_calls += members.len() as u64;
                 self.stats.family_answers += members.len() as u64;

@@ -289,7 +289,6 @@ mod tests {
     /// (numeric atoms included) with costs plus one, and states of seeded random walks.
     fn tasks_and_states() -> Vec<(Task, RelaxedTask, Vec<f64>, Vec<State>)> {
         let mut out = Vec::new();
-        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
         for (dir, instance) in [
             ("ipc-2002/satellite-numeric-automatic", "instance-4"),
             ("ipc-2002/rovers-numeric-automatic", "instance-4"),
@@ -300,24 +299,8 @@ mod tests {
             let costs = crate::costs::lower_bounds(&task, None).unwrap();
             let rt = HeuristicKind::Ff.relax(&task, &costs);
             let op_costs: Vec<f64> = rt.ops.iter().map(|o| o.cost + 1.0).collect();
-            let mut states = Vec::new();
-            for _walk in 0..10 {
-                let mut state = task.init.clone();
-                for _step in 0..25 {
-                    states.push(state.clone());
-                    let next: Vec<State> = (0..task.operators.len())
-                        .filter_map(|o| task.apply(&task.operators[o], &state, None).ok())
-                        .map(|t| t.state)
-                        .collect();
-                    if next.is_empty() {
-                        break;
-                    }
-                    seed ^= seed << 13;
-                    seed ^= seed >> 7;
-                    seed ^= seed << 17;
-                    state = next[(seed % next.len() as u64) as usize].clone();
-                }
-            }
+            let states =
+                crate::corpus_tasks::random_walk_states(&task, 10, 25, 0x2545_f491_4f6c_dd1d);
             out.push((task, rt, op_costs, states));
         }
         out

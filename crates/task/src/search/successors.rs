@@ -54,31 +54,17 @@ mod tests {
         ] {
             let task = crate::corpus_tasks::grounded(dir, instance);
             let generator = SuccessorGenerator::new(&task);
-            let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+            let states =
+                crate::corpus_tasks::random_walk_states(&task, 20, 30, 0x9e37_79b9_7f4a_7c15);
             let mut out = Vec::new();
-            let mut checked = 0;
-            for _walk in 0..20 {
-                let mut state = task.init.clone();
-                for _step in 0..30 {
-                    let all: Vec<OpId> = (0..task.operators.len())
-                        .filter(|&o| task.operators[o].pre_start.holds(&state, 0.0))
-                        .collect();
-                    generator.applicable(&task, &state, &mut out);
-                    assert_eq!(out, all, "{dir} {instance}");
-                    checked += 1;
-                    let next: Vec<_> = all
-                        .iter()
-                        .filter_map(|&o| task.apply(&task.operators[o], &state, None).ok())
-                        .collect();
-                    if next.is_empty() {
-                        break;
-                    }
-                    seed ^= seed << 13;
-                    seed ^= seed >> 7;
-                    seed ^= seed << 17;
-                    state = next[(seed % next.len() as u64) as usize].state.clone();
-                }
+            for state in &states {
+                let all: Vec<OpId> = (0..task.operators.len())
+                    .filter(|&o| task.operators[o].pre_start.holds(state, 0.0))
+                    .collect();
+                generator.applicable(&task, state, &mut out);
+                assert_eq!(out, all, "{dir} {instance}");
             }
+            let checked = states.len();
             assert!(checked > 100, "{dir}: only {checked} states");
         }
     }

@@ -10,18 +10,18 @@ use indicatif::ProgressBar;
 use serde_json::{Value, json};
 use tmpnav_task::search::Options;
 
-use crate::measure::{TaskSearch, WASTAR_WEIGHT, plan_with};
-use crate::{EXACT_EPSILON, EXACT_LABEL_CAP, Settings, root};
+use crate::measure::{TaskSearch, plan_with};
+use crate::{EXACT_EPSILON, Settings, root};
 
 /// Runs of each plan in the execution row (issue 14).
 const EXECUTION_RUNS: usize = 1000;
-/// The collision budget per action of config4 in the execution row (config1 has none).
-const EXECUTION_BUDGET: f64 = 0.2;
 /// Time limit of each planning run of the execution row.
 const EXECUTION_LIMIT: Duration = Duration::from_secs(600);
 
 /// Office c4 (c3 c4 c6 c9 then L), d = 1.5, config1 and config4 with the exact motion
-/// search and weighted A*, each plan executed [`EXECUTION_RUNS`] times with sensing at
+/// search and A* at the plugins' defaults (config4 stepwise at the default ε, no collision
+/// budget: what issue 14's target names; config1 one shortest walk per action, which is
+/// its optimum, its cost not depending on the belief), each plan executed [`EXECUTION_RUNS`] times with sensing at
 /// every step: success, collision, predicted success, mean NEES.
 pub(crate) fn execution_row(
     settings: &Settings,
@@ -35,7 +35,7 @@ pub(crate) fn execution_row(
     let runs = if settings.quick { 200 } else { EXECUTION_RUNS };
     let _ = writeln!(
         report,
-        "\n## Execution: office c3 c4 c6 c9 then L, d = {d}, exact motion search (ε = {EXACT_EPSILON}, one walk per action: `alternatives=cheapest`), wA* (w = {WASTAR_WEIGHT}), {runs} runs each (seed 1, sensing at every step)\n"
+        "\n## Execution: office c3 c4 c6 c9 then L, d = {d}, exact motion search at the plugins' defaults (config4 stepwise, ε = {EXACT_EPSILON}, no collision budget; config1 one shortest walk per action), A*, {runs} runs each (seed 1, sensing at every step)\n"
     );
     let _ = writeln!(
         report,
@@ -43,24 +43,16 @@ pub(crate) fn execution_row(
     );
     for plugin in ["config1", "config4"] {
         bar.set_message(format!("execution row, {plugin}"));
-        let mut params = vec![
-            ("density", d.to_string()),
-            ("search", "exact".to_owned()),
-            ("epsilon", EXACT_EPSILON.to_string()),
-            ("label_cap", EXACT_LABEL_CAP.to_string()),
-            // This row is about executing a plan; A* over Pareto fronts (the default with
-            // `exact`) does not finish on the office (Table 1's exact A* cells).
-            ("alternatives", "cheapest".to_owned()),
-        ];
-        if plugin == "config4" {
-            params.push(("collision_probability", EXECUTION_BUDGET.to_string()));
+        let mut params = vec![("density", d.to_string()), ("search", "exact".to_owned())];
+        if plugin == "config1" {
+            params.push(("alternatives", "cheapest".to_owned()));
         }
         let (m, run) = plan_with(
             plugin,
             office,
             c4,
             &params,
-            TaskSearch::WeightedAStar,
+            TaskSearch::AStar,
             EXECUTION_LIMIT,
         )?;
         let Some((session, run)) = run else {
@@ -71,10 +63,7 @@ pub(crate) fn execution_row(
             );
             continue;
         };
-        let budget = match plugin {
-            "config1" => "off".to_owned(),
-            _ => EXECUTION_BUDGET.to_string(),
-        };
+        let budget = "off".to_owned();
         let value = tmpnav_plan::plan_json(
             &session,
             &run,

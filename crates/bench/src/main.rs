@@ -27,17 +27,16 @@ use std::fmt::Write as _;
 
 use crate::measure::peak_rss_mib;
 
-/// Relative pruning slack ε of the exact search in this benchmark (its cost is within
-/// `(1 + ε)^(h+1)` of the optimum over walks of h edges ending within `η / (1 + ε)^h`).
-pub(crate) const EXACT_EPSILON: f64 = 0.1;
+/// Relative pruning slack ε of config4's exact search in this benchmark: the plugins'
+/// default, so the benchmark measures what `--motion-search exact` ships (a cost within
+/// `(1 + ε)^H` of the optimum on the roadmap, plugins/belief's "Steps").
+pub(crate) const EXACT_EPSILON: f64 = tmpnav_plan::belief_defaults::EPSILON;
 /// Time limit of the exact-search A* runs of config4 in the full grid: A* expands
 /// 10^3–10^4 beliefs there and each needs its own exact search, so those runs mostly
 /// show how far that combination is from practical.
 pub(crate) const EXACT_ASTAR_LIMIT: Duration = Duration::from_secs(20);
 /// The same limit in `--quick` (one seed, c = 2, d = 1 and 1.5).
 pub(crate) const QUICK_EXACT_ASTAR_LIMIT: Duration = Duration::from_secs(4);
-/// Label cap of the exact search in this benchmark.
-pub(crate) const EXACT_LABEL_CAP: usize = 50_000;
 
 /// What `--quick` or the full run measures.
 pub(crate) struct Settings {

@@ -10,7 +10,7 @@ use tmpnav_plan::{PlanRun, Session, draw_routes};
 use tmpnav_task::search::Options;
 
 use crate::measure::plan_once;
-use crate::{Bench, EXACT_EPSILON, EXACT_LABEL_CAP, root};
+use crate::{Bench, EXACT_EPSILON, root};
 
 /// Runs the comparison and writes its section.
 pub(crate) fn run(bench: &mut Bench) -> Result<()> {
@@ -41,15 +41,11 @@ pub(crate) fn run(bench: &mut Bench) -> Result<()> {
     for plugin in ["config1", "config4"] {
         // The routes each cost chooses, not the task-level optimum: one walk per action
         // (A* over Pareto fronts does not finish on the office; Table 1's exact A* cells).
-        let mut params = vec![
+        let params = vec![
             ("density", d.to_string()),
             ("search", "exact".to_owned()),
             ("alternatives", "cheapest".to_owned()),
         ];
-        if plugin == "config4" {
-            params.push(("epsilon", EXACT_EPSILON.to_string()));
-            params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
-        }
         let limit = settings.limit.max(Duration::from_secs(60));
         let (m, run) = plan_once(plugin, office, &single, &params, limit)?;
         bar.inc(1);

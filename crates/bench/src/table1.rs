@@ -12,9 +12,7 @@ use crate::measure::{
     plan_with, runs_json, summary,
 };
 use crate::plots::write_time_plot;
-use crate::{
-    Bench, EXACT_ASTAR_LIMIT, EXACT_EPSILON, EXACT_LABEL_CAP, QUICK_EXACT_ASTAR_LIMIT, root,
-};
+use crate::{Bench, EXACT_ASTAR_LIMIT, EXACT_EPSILON, QUICK_EXACT_ASTAR_LIMIT, root};
 
 /// (config, d, c, Some((time s, cost)) or None = infeasible).
 type PaperRow = (&'static str, f64, usize, Option<(f64, f64)>);
@@ -57,7 +55,7 @@ pub(crate) fn run(bench: &mut Bench) -> Result<(f64, String)> {
     // --- Table 1 ---
     let _ = writeln!(
         report,
-        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?}; LM-cut; config4's A* proves what plan.json's `optimality_not_proven` says (with bfs one walk per action and a dominance proven for the next action only; with exact the Pareto fronts up to the plugin's `pareto_ceiling`, within (1 + ε)^H), wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A*); exact search with relative pruning slack ε = {EXACT_EPSILON} and label cap {EXACT_LABEL_CAP} for config4\n",
+        "## Table 1: office, planning time (s, plugin create included) and cost; median [min–max] over seeds {:?}; LM-cut; config4's A* proves what plan.json's `optimality_not_proven` says (with bfs one walk per action and a dominance proven for the next action only; with exact every walk on the roadmap, planned edge by edge, within (1 + ε)^H), wA* (w = {WASTAR_WEIGHT}) is satisficing like the paper's POPF-TIF; time limit {} s per run ({} s for config4 exact A*); config4's exact search at the plugins' defaults (stepwise, ε = {EXACT_EPSILON}, no collision budget)\n",
         settings.seeds,
         settings.limit.as_secs(),
         if settings.quick {
@@ -94,7 +92,7 @@ pub(crate) fn run(bench: &mut Bench) -> Result<(f64, String)> {
                             task_search.name()
                         );
                         bar.set_message(label.clone());
-                        let mut params = vec![
+                        let params = vec![
                             ("density", d.to_string()),
                             // The paper's Table 1 grid: uniform samples at density d only,
                             // whatever the scenario's passage_width.
@@ -104,10 +102,8 @@ pub(crate) fn run(bench: &mut Bench) -> Result<(f64, String)> {
                         ];
                         let mut limit = settings.limit;
                         if search == "exact" && plugin != "config1" {
-                            // The default ε (1e-9) takes minutes per office search; the
-                            // slack and the cap are stated in the report.
-                            params.push(("epsilon", EXACT_EPSILON.to_string()));
-                            params.push(("label_cap", EXACT_LABEL_CAP.to_string()));
+                            // The plugins' defaults (what `--motion-search exact`
+                            // ships), with a shorter limit for A*.
                             if task_search == TaskSearch::AStar {
                                 limit = limit.min(if settings.quick {
                                     QUICK_EXACT_ASTAR_LIMIT

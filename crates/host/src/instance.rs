@@ -778,11 +778,19 @@ impl PluginAttachment {
             "list of remaining bounds",
         )
         .map_err(fail)?;
+        // Each member may finish as many steps as one call may return, as asked call by
+        // call; the family as a whole, that many per member.
+        if let Some(c) = counts.iter().position(|&n| n > cap) {
+            return Err(fail(format!(
+                "returned {} finished steps for call {c} (at most {cap} per call)",
+                counts[c]
+            )));
+        }
         let raw_finished = guarded::read_slice(
             &report,
             family.finished.cast_const(),
             family.n_finished,
-            cap,
+            cap.saturating_mul(n_calls),
             "list of finished steps",
         )
         .map_err(fail)?;

@@ -1176,4 +1176,34 @@ mod tests {
         );
         assert_eq!(belief_defaults::RISK_SLACK, plugin::DEFAULT_RISK_SLACK);
     }
+
+    /// The plan crate's reading of the collision budget (none unless given) is the
+    /// plugins': with their default parameters on the shipped scenarios, neither the
+    /// exact nor the breadth-first search of config3 or config4 has a budget.
+    #[test]
+    fn no_collision_budget_by_default_here_and_in_the_plugins() {
+        use tmpnav_belief_plugin::{CostKind, engine::collision_budget};
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        for name in ["office", "willow", "lab"] {
+            let path = root.join(format!("scenarios/{name}.json"));
+            let scenario = tmpnav_world::Scenario::load(&path).expect("a shipped scenario");
+            for search in ["exact", "bfs"] {
+                let pairs = [("search", search)];
+                let params =
+                    plugin::Params::parse(&pairs, &scenario.planner).expect("default parameters");
+                for kind in [CostKind::Uncertainty, CostKind::DistanceAndUncertainty] {
+                    assert_eq!(
+                        collision_budget(kind, &params),
+                        f64::INFINITY,
+                        "{name}, {search}, {kind:?}"
+                    );
+                }
+                let owned = [("search".to_owned(), search.to_owned())];
+                assert!(
+                    super::collision_budget_with(&owned, &scenario) >= 1.0,
+                    "{name}, {search}"
+                );
+            }
+        }
+    }
 }

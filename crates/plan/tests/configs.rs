@@ -280,7 +280,8 @@ fn exact_is_never_above_bfs_on_the_office_roadmap() {
             ("search".to_owned(), search.to_owned()),
             ("epsilon".to_owned(), "0.1".to_owned()),
             ("label_cap".to_owned(), "50000".to_owned()),
-            // Without a collision budget: with the default one, bfs's single tree reaches
+            // Without a collision budget (the default since 2026-12-18, given here so a
+            // scenario's own budget cannot enter): under one, bfs's single tree reaches
             // too few targets within it to compare.
             ("collision_probability".to_owned(), "1".to_owned()),
         ]

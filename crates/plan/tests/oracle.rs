@@ -871,7 +871,12 @@ fn config4_epsilon_stays_within_its_bound_under_eta_and_budgets() {
 /// proven bound where η cannot bind: with η far above every goal trace (and no collision
 /// budget) the reference of the theorem (plugins/belief, "Steps") is the ε = 0 plan
 /// itself, so A* at ε costs at most `s^H` times it, `H` its roadmap edges, and never less.
-/// The measured ratios are printed (they are far below the bound).
+/// At the shipped ε the upper bound is loose (`1.5^H` ≥ 11 for the `H` ≥ 6 of these
+/// plans), so what has teeth here is that ε finds a plan on every seed and never one
+/// below the ε = 0 optimum; the measured ratios are printed (1.000000 on all ten seeds
+/// when this was written). Where η binds, the theorem's reference needs η / s^H, which no
+/// goal trace meets at this ε: the ε = 0.1 test above
+/// (`config4_epsilon_stays_within_its_bound_under_eta_and_budgets`) checks that case.
 #[test]
 fn config4_default_epsilon_stays_within_its_bound() {
     let epsilon = tmpnav_plan::belief_defaults::EPSILON;

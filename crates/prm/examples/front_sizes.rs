@@ -1,8 +1,10 @@
 //! How large the exact search's work and the Pareto alternatives are on a scenario: per
 //! region, from the start belief, with config-4 costs and the belief plugin's defaults
-//! (collision budget 0.2, label cap 200,000), the cheapest-walk search's labels and time,
-//! then the Pareto search's labels, front size and time under an absolute ceiling of 1,
-//! 1.1 and 1.25 times the cheapest cost and under the plugin's relative ceiling
+//! as they were when this example was written (collision budget 0.2, the then default,
+//! kept so its figures stay comparable; label cap 200,000), the cheapest-walk search's
+//! labels and time, then the Pareto search's labels, front size and time under an
+//! absolute ceiling of 1, 1.1 and 1.25 times the cheapest cost and under the plugin's
+//! relative ceiling
 //! (`pareto_ceiling` 2). A task search makes every front walk a successor of the action,
 //! so the front size is its branching per navigation action. (The walk counts are
 //! `pareto_with`'s fronts; the plugin also offers the cheapest walk when no front walk

@@ -685,8 +685,8 @@ fn check_epsilon(case: &Case, cost: &impl MotionCost, epsilon: f64) -> Result<()
 fn epsilon_stays_within_its_proven_bound() {
     for seed in SEEDS {
         let case = seeded_case(seed);
-        // 0.1 is the belief plugins' default.
-        for epsilon in [0.05, 0.1, 0.3] {
+        // 0.5 is the belief plugins' default.
+        for epsilon in [0.05, 0.1, 0.3, 0.5] {
             if let Err(e) = check_epsilon(&case, &Uncertainty, epsilon) {
                 panic!("seed {seed}, ε = {epsilon}: {e}");
             }
@@ -883,7 +883,7 @@ fn check_pareto(
 /// times the cheapest walk and a cap of 5,000 labels (a capped region is left out and
 /// counted): its fronts grow fast with the ceiling (hundreds of walks at twice the
 /// cheapest on ten nodes, and no end within minutes on some), which is why the plugins
-/// default to ε = 0.1.
+/// default to ε > 0 (0.5).
 #[test]
 fn pareto_fronts_dominate_every_walk() {
     let mut checked = [0usize; 2];

@@ -164,8 +164,10 @@ pub struct Planner {
     /// the probability that the robot disc touches a wall, `tmpnav_prm::risk`), in
     /// (0, 1]; 1 switches the constraint off, and so does `None`, the default: under a
     /// bound the exact search with ε > 0 is not complete (a walk kept within ε may exceed
-    /// the bound where the one it pruned would not), and on the office it finds no plan
-    /// at the bounds tried (README, "What the searches cost").
+    /// the bound where the one it pruned would not), and on the office it found no plan
+    /// at most bounds tried (ε 0.5: none at 0.2 and 0.3 per action at d 0.5 or 0.4 at
+    /// d 1, one at 0.4 at d 0.5; README, "Why the exact search has no collision budget by
+    /// default").
     pub collision_probability: Option<f64>,
     /// Factor (at least 1) on every position covariance the collision-risk model reads
     /// (`tmpnav_prm::risk`): 1 prices risk with the filter's own covariance, more plans as

@@ -276,7 +276,7 @@ impl Params {
                 }
                 "tolerance" => {
                     return Err(format!(
-                        "parameter `tolerance` was removed: its absolute slack (m² and rad² mixed) had no error bound; use `epsilon` (relative, default 0.1; a cost within (1 + epsilon)^h of the optimum, see tmpnav_prm's search docs), got `{value}`"
+                        "parameter `tolerance` was removed: its absolute slack (m² and rad² mixed) had no error bound; use `epsilon` (relative, default {DEFAULT_EPSILON}; a cost within (1 + epsilon)^h of the optimum, see tmpnav_prm's search docs), got `{value}`"
                     ));
                 }
                 "label_cap" => {

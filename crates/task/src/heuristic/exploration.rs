@@ -92,7 +92,7 @@ pub(super) struct Exploration {
 /// A queue entry: `cost` mapped to 64 bits ordered as [`f64::total_cmp`] orders costs,
 /// then `fact`, so that integer order is the order of `(Key(cost), fact)` (one integer
 /// comparison per heap step instead of a float total order and a tie-break).
-fn entry(cost: f64, fact: usize) -> u128 {
+pub(super) fn entry(cost: f64, fact: usize) -> u128 {
     let b = cost.to_bits();
     // Negative: every bit flipped (more negative, smaller); otherwise the sign bit set.
     let ordered = if b >> 63 == 1 { !b } else { b | 1 << 63 };
@@ -100,7 +100,7 @@ fn entry(cost: f64, fact: usize) -> u128 {
 }
 
 /// The cost and fact of an [`entry`].
-fn parts(e: u128) -> (f64, usize) {
+pub(super) fn parts(e: u128) -> (f64, usize) {
     let ordered = (e >> 64) as u64;
     let b = if ordered >> 63 == 1 {
         ordered & !(1 << 63)

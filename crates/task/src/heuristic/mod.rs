@@ -27,10 +27,12 @@
 mod exploration;
 pub mod landmark_count;
 pub mod landmarks;
+mod lm_cut;
 pub mod mutexes;
 mod numeric;
 mod relaxation;
 
+pub use lm_cut::LmCut;
 pub use relaxation::{RelaxedOp, RelaxedTask};
 
 use crate::task::{FactId, OpId, State, Task};
@@ -190,150 +192,6 @@ impl Heuristic for HMax {
         );
         let h = e.goal_value(&self.relaxed, Combine::Max);
         h.is_finite().then_some(h)
-    }
-}
-
-/// The landmark-cut heuristic (Helmert & Domshlak, ICAPS 2009).
-#[derive(Debug)]
-pub struct LmCut {
-    relaxed: RelaxedTask,
-    exploration: Exploration,
-}
-
-impl LmCut {
-    /// LM-cut over `relaxed`.
-    pub fn new(relaxed: RelaxedTask) -> LmCut {
-        LmCut {
-            exploration: Exploration::new(&relaxed),
-            relaxed,
-        }
-    }
-}
-
-/// Below this the remaining h_max of the goal counts as zero (float residue of the cost
-/// reductions).
-const LMCUT_EPS: f64 = 1e-9;
-
-impl Heuristic for LmCut {
-    fn name(&self) -> &'static str {
-        "lmcut"
-    }
-    fn admissible(&self) -> bool {
-        true
-    }
-    fn evaluate(&mut self, state: &State, _: Option<&mut Vec<OpId>>) -> Option<f64> {
-        let rt = &self.relaxed;
-        let n_ops = rt.ops.len();
-        let mut costs: Vec<f64> = rt.ops.iter().map(|o| o.cost).collect();
-        let achievers = &rt.achievers;
-        let mut h = 0.0;
-        let mut pcf = vec![NONE; n_ops];
-        let mut in_goal_zone = vec![false; rt.num_facts];
-        let mut reached = vec![false; rt.num_facts];
-        let mut in_cut = vec![false; n_ops];
-        let e = &mut self.exploration;
-        e.set_state(rt, state);
-        loop {
-            e.run(rt, &costs, Combine::Max, Until::Exhausted);
-            let goal_h = e.goal_value(rt, Combine::Max);
-            if !goal_h.is_finite() {
-                return None;
-            }
-            if goal_h <= LMCUT_EPS {
-                break;
-            }
-            // Precondition choice function: the costliest precondition (ties: first).
-            for (i, o) in rt.ops.iter().enumerate() {
-                pcf[i] = NONE;
-                let mut best = -1.0;
-                let mut ok = true;
-                for &p in &o.pre {
-                    if !e.dist[p].is_finite() {
-                        ok = false;
-                        break;
-                    }
-                    if e.dist[p] > best {
-                        best = e.dist[p];
-                        pcf[i] = p;
-                    }
-                }
-                if !ok {
-                    pcf[i] = NONE - 1; // unreachable operator: not in the graph
-                }
-            }
-            // Goal zone: facts from which the artificial goal is reached by zero-cost edges.
-            in_goal_zone.iter_mut().for_each(|x| *x = false);
-            let mut stack = Vec::new();
-            let goal_pcf = rt
-                .goal
-                .iter()
-                .copied()
-                .max_by(|&a, &b| e.dist[a].total_cmp(&e.dist[b]));
-            if let Some(g) = goal_pcf {
-                in_goal_zone[g] = true;
-                stack.push(g);
-            }
-            while let Some(f) = stack.pop() {
-                for &o in &achievers[f] {
-                    let p = pcf[o];
-                    if costs[o] == 0.0 && p < NONE - 1 && !in_goal_zone[p] {
-                        in_goal_zone[p] = true;
-                        stack.push(p);
-                    }
-                }
-            }
-            // Forward from the state without entering the goal zone; the cut is every
-            // operator leaving the reached part into the goal zone.
-            reached.iter_mut().for_each(|x| *x = false);
-            in_cut.iter_mut().for_each(|x| *x = false);
-            let mut cut = Vec::new();
-            let mut queue: Vec<FactId> = Vec::new();
-            let mut visit_op = |o: usize,
-                                reached: &mut Vec<bool>,
-                                queue: &mut Vec<FactId>,
-                                cut: &mut Vec<usize>| {
-                for &a in &rt.ops[o].add {
-                    if in_goal_zone[a] {
-                        if !in_cut[o] {
-                            in_cut[o] = true;
-                            cut.push(o);
-                        }
-                    } else if !reached[a] {
-                        reached[a] = true;
-                        queue.push(a);
-                    }
-                }
-            };
-            for &f in &e.state_facts {
-                if !reached[f] {
-                    reached[f] = true;
-                    queue.push(f);
-                }
-            }
-            for &o in &rt.no_pre {
-                visit_op(o, &mut reached, &mut queue, &mut cut);
-            }
-            while let Some(f) = queue.pop() {
-                for &o in &rt.precondition_of[f] {
-                    if pcf[o] == f {
-                        visit_op(o, &mut reached, &mut queue, &mut cut);
-                    }
-                }
-            }
-            let m = cut.iter().map(|&o| costs[o]).fold(f64::INFINITY, f64::min);
-            if !m.is_finite() || cut.is_empty() {
-                // Cannot happen for a finite positive goal h_max; stop rather than loop.
-                break;
-            }
-            h += m;
-            for &o in &cut {
-                costs[o] -= m;
-                if costs[o] < 0.0 {
-                    costs[o] = 0.0;
-                }
-            }
-        }
-        Some(h)
     }
 }
 

@@ -12,14 +12,15 @@
 //! (`lpg_td_ipc_2002.tsv`, how: `measure_lpg_td.sh`).
 //!
 //! Usage: `bench_task_ipc [--time-limit SECS] [--max-nodes N] [--domain SUBSTRING] [--instance NAME]
-//! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration]`
+//! [--search astar|gbfs|lazy-gbfs] [--gbfs-heuristic ff|ff-plus-one|lama] [--no-exploration] [--plans DIR]`
 //! (default: 10 s, every domain, all three searches, the greedy ones with LAMA's
 //! alternation and type-based exploration; `--gbfs-heuristic ff` was the default before
 //! LAMA's, `--no-exploration` turns the exploration off, for comparison; `--instance`
 //! keeps the instances whose file stem is `NAME`, e.g. `instance-6`, for profiling one;
 //! `--max-nodes` limits the expansions too: with a generous time limit the runs then do
 //! not depend on the machine's speed, to check that a change leaves the search's
-//! decisions alone).
+//! decisions alone; `--plans DIR` writes each plan found, as found and as scheduled, to
+//! `DIR/<domain>-<instance>-<search>.plan`, to compare two builds' plans with `diff -r`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -102,6 +103,8 @@ struct Args {
     /// The greedy searches' continuation for a shorter schedule (`--no-continuation`:
     /// off).
     schedule_continuation: bool,
+    /// Where to write the plans found (`--plans DIR`), if anywhere.
+    plans: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -119,6 +122,7 @@ fn parse_args() -> Result<Args, String> {
         exploration: true,
         goal_agenda: true,
         schedule_continuation: true,
+        plans: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -144,6 +148,7 @@ fn parse_args() -> Result<Args, String> {
             "--domain" => args.domain = Some(value("--domain")?),
             "--instance" => args.instance = Some(value("--instance")?),
             "--no-exploration" => args.exploration = false,
+            "--plans" => args.plans = Some(PathBuf::from(value("--plans")?)),
             "--no-goal-agenda" => args.goal_agenda = false,
             "--no-continuation" => args.schedule_continuation = false,
             "--gbfs-heuristic" => {
@@ -247,6 +252,15 @@ fn run_one(
         row.cost = Some(s.plan.metric);
         row.makespan = Some(s.plan.makespan);
         row.sequential_makespan = Some(s.sequential_makespan);
+        if let Some(dir) = &args.plans {
+            let file = dir.join(format!("{name}-{search:?}.plan"));
+            let text = format!(
+                "; as found\n{}; as scheduled\n{}",
+                format_plan(&task, plan),
+                format_plan(&task, &s.plan)
+            );
+            std::fs::write(&file, text).map_err(|e| format!("{}: {e}", file.display()))?;
+        }
         if let Some(bin) = val {
             let text = format_plan(&task, &s.plan);
             let v = tmpnav_val::validate_texts(bin, name, domain_text, problem_text, &text);

@@ -194,7 +194,8 @@ impl Search<'_> {
             // queues this operator again at the lower cost.
             return Ok(());
         }
-        let (state, att, key) = (n.state.clone(), n.att.clone(), n.att_key.clone());
+        let (att, key) = (n.att.clone(), n.att_key.clone());
+        let state = self.registry.state(parent);
         self.stats.resolved_calls += 1;
         self.preferred_here.clear();
         if let (true, Some((_, pref))) = (self.use_preferred, self.h_cache.cache.get(&state)) {

@@ -183,7 +183,7 @@ pub fn search(
         weight,
         successors: SuccessorGenerator::new(task),
         h_cache: HeuristicCache::new(heuristic, use_preferred, attachment.is_some()),
-        registry: Registry::new(attachment.is_some()),
+        registry: Registry::new(attachment.is_some(), &task.init),
         open: OpenList::new(
             use_preferred,
             options
@@ -218,7 +218,6 @@ pub fn search(
     let init_bounds = s.bounds_of(&init_att, false)?;
     s.registry.insert(
         Node {
-            state: task.init.clone(),
             att: init_att,
             att_key: init_key,
             parent: NO_PARENT,
@@ -239,6 +238,7 @@ pub fn search(
             parent_generation: 0,
             preferred: s.h_cache.take_preferred(),
         },
+        &task.init,
         init_bounds.as_ref(),
     );
     let p0 = s.priority(0.0, h0);
@@ -311,9 +311,7 @@ pub fn search(
         }
         nodes[id].open = false;
         if !nodes[id].h_known {
-            let h = s
-                .h_cache
-                .evaluate(&s.registry.nodes[id].state, &mut s.stats);
+            let h = s.h_cache.evaluate(s.registry.view(id), &mut s.stats);
             let n = &mut s.registry.nodes[id];
             n.h_known = true;
             n.h = h.unwrap_or(f64::INFINITY);
@@ -341,7 +339,7 @@ pub fn search(
             s.expand_progress(id)?;
             continue;
         }
-        if task.is_goal(&nodes[id].state) {
+        if task.is_goal(s.registry.view(id)) {
             if anytime {
                 // The incumbent (generated no later than now) is at least as cheap.
                 continue;

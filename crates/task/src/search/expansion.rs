@@ -12,16 +12,10 @@ impl Search<'_> {
     /// Generate the successors of node `id` (already closed and counted as expanded).
     pub(super) fn expand(&mut self, id: usize) -> Result<(), SearchError> {
         let task = self.task;
-        let (parent_state, parent_att, parent_key, g, time, length) = {
+        let parent_state = self.registry.state(id);
+        let (parent_att, parent_key, g, time, length) = {
             let n = &self.registry.nodes[id];
-            (
-                n.state.clone(),
-                n.att.clone(),
-                n.att_key.clone(),
-                n.g,
-                n.time,
-                n.length,
-            )
+            (n.att.clone(), n.att_key.clone(), n.g, n.time, n.length)
         };
         self.successors
             .applicable(task, &parent_state, &mut self.applicable);
@@ -34,7 +28,7 @@ impl Search<'_> {
                 self.preferred_here.extend_from_slice(pref);
             }
         }
-        self.add_landmark_preferred(id);
+        self.add_landmark_preferred(id, &parent_state);
         if let (Some(calls), true) = (&self.calls, self.parallel) {
             // Exactly the operators the loop below calls the attachment for (their start
             // half applies), so the calls and their counts do not depend on the threads.
@@ -280,7 +274,6 @@ impl Search<'_> {
                     + child_att.len() as u64;
                 let new_id = self.registry.insert_hashed(
                     Node {
-                        state: child_state,
                         att: child_att,
                         att_key: child_key,
                         parent: id,
@@ -301,6 +294,7 @@ impl Search<'_> {
                         parent_generation: self.registry.nodes[id].generation,
                         preferred: self.h_cache.take_preferred(),
                     },
+                    &child_state,
                     child_bounds.as_ref(),
                     hash,
                 );
@@ -314,7 +308,7 @@ impl Search<'_> {
         let nodes = &self.registry.nodes;
         let n = &nodes[child_id];
         // The incumbent itself reaches here only when it was reopened more cheaply.
-        if task.is_goal(&n.state)
+        if task.is_goal(&child_state)
             && self
                 .incumbent
                 .is_none_or(|b| b == child_id || nodes[b].g > n.g)
@@ -327,7 +321,7 @@ impl Search<'_> {
         self.open
             .push(priority, child_id, applied.preferred, (n.h, n.g));
         self.memory += 48;
-        self.push_landmark_queues(id, op_id, child_id, applied.preferred);
+        self.push_landmark_queues(id, op_id, child_id, applied.preferred, &child_state);
         Ok(())
     }
 

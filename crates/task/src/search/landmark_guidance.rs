@@ -17,7 +17,7 @@ use super::open_list::Key;
 use super::{SearchError, SearchKind};
 use crate::heuristic::HeuristicKind;
 use crate::heuristic::landmark_count::LandmarkCount;
-use crate::task::{OpId, Task};
+use crate::task::{OpId, State, Task};
 
 /// The landmark-count side of a LAMA search.
 pub(super) struct LandmarkGuidance {
@@ -63,16 +63,17 @@ impl Search<'_> {
         op: OpId,
         child: usize,
         preferred: bool,
+        child_state: &State,
     ) {
         let Some(lm) = self.landmarks.as_mut() else {
             return;
         };
         let node = &self.registry.nodes[child];
-        lm.count.transition(parent, op, child, &node.state);
+        lm.count.transition(parent, op, child, child_state);
         let h = if self.lazy {
             lm.count.value(parent).unwrap_or(lm.best)
         } else {
-            lm.count.evaluate(child, &node.state)
+            lm.count.evaluate(child, child_state)
         };
         let tie = if self.lazy { 0.0 } else { node.g };
         self.open
@@ -97,7 +98,7 @@ impl Search<'_> {
         let Some(lm) = self.landmarks.as_mut() else {
             return false;
         };
-        let h = lm.count.evaluate(id, &self.registry.nodes[id].state);
+        let h = lm.count.evaluate(id, self.registry.view(id));
         if h < lm.best {
             lm.best = h;
             true
@@ -108,16 +109,11 @@ impl Search<'_> {
 
     /// Add the landmark preferred operators of node `id` (among `self.applicable`) to
     /// `self.preferred_here`.
-    pub(super) fn add_landmark_preferred(&mut self, id: usize) {
+    pub(super) fn add_landmark_preferred(&mut self, id: usize, state: &State) {
         if let Some(lm) = &self.landmarks {
             let before = self.preferred_here.len();
             let mut extra = Vec::new();
-            lm.count.preferred(
-                id,
-                &self.registry.nodes[id].state,
-                &self.applicable,
-                &mut extra,
-            );
+            lm.count.preferred(id, state, &self.applicable, &mut extra);
             extra.retain(|o| !self.preferred_here[..before].contains(o));
             self.preferred_here.extend(extra);
         }

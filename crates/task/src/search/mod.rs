@@ -89,6 +89,7 @@ mod landmark_guidance;
 mod open_list;
 mod plan_extraction;
 mod registry;
+mod state_store;
 mod stepwise;
 mod successors;
 

@@ -1,15 +1,16 @@
-//! The node registry: every node generated, the duplicate index over (state, attachment
-//! state key) and the dominance classes over (state, dominance key).
+//! The node registry: every node generated, its state in the [`StateStore`] (facts in one
+//! arena, fluent vectors interned), the duplicate index over (state, attachment state
+//! key) and the dominance classes over (state, dominance key).
 
 use super::FastMap;
+use super::state_store::{Probe, StateStore};
 use crate::attachment::{AttachmentState, DominanceBounds};
 use crate::task::{OpId, State};
 use foldhash::fast::RandomState;
 use std::hash::BuildHasher;
 
-/// One search node.
+/// One search node (its state is in the registry's [`StateStore`], by the node's id).
 pub(super) struct Node {
-    pub(super) state: State,
     pub(super) att: AttachmentState,
     pub(super) att_key: Vec<u8>,
     pub(super) parent: usize,
@@ -82,15 +83,21 @@ pub(super) const NO_PARENT: usize = usize::MAX;
 /// Estimated bytes of a node besides its state and keys.
 pub(super) const NODE_OVERHEAD: u64 = 160;
 
-fn node_hash(hasher: &RandomState, state: &State, key: &[u8]) -> u64 {
-    hasher.hash_one((state, key))
+/// A state and key hashed once, for [`Registry::find_hashed`] and
+/// [`Registry::insert_hashed`]: the [`Probe`] of the state's fluents and the hash of the
+/// whole in the duplicate index.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Hashed {
+    probe: Probe,
+    hash: u64,
 }
 
-/// The hash of a dominance class: the state (facts and fluents) and the dominance key,
-/// so that finding a new node's class costs one lookup however many classes its facts
-/// have.
-fn core_hash(hasher: &RandomState, state: &State, dominance_key: &[u8]) -> u64 {
-    hasher.hash_one((state, dominance_key))
+/// The hash of a state (its facts and its fluents' [`Probe::fluent_hash`]) with a key: of
+/// the attachment state for the duplicate index, of the dominance class for the
+/// dominance groups (so that finding a new node's class costs one lookup however many
+/// classes its facts have).
+fn keyed_hash(hasher: &RandomState, facts: &[u64], fluent_hash: u64, key: &[u8]) -> u64 {
+    hasher.hash_one((facts, fluent_hash, key))
 }
 
 /// The nodes of one state (facts and fluents) and one [`crate::attachment::Attachment::dominance_key`], for
@@ -285,17 +292,17 @@ impl Iterator for Candidates<'_> {
     }
 }
 
-/// The group of `state` and dominance key `key` among the groups of one state hash.
+/// The group of dominance key `key` whose representative's state `is_state` accepts,
+/// among the groups of one hash.
 fn same_state<'g>(
     groups: &'g mut [DominanceGroup],
     nodes: &[Node],
-    state: &State,
+    is_state: impl Fn(usize) -> bool,
     key: &[u8],
 ) -> Option<&'g mut DominanceGroup> {
-    groups.iter_mut().find(|g| {
-        let n = &nodes[g.representative];
-        n.state == *state && n.dominance_key == key
-    })
+    groups
+        .iter_mut()
+        .find(|g| nodes[g.representative].dominance_key == key && is_state(g.representative))
 }
 
 /// `min over open (g + h_admissible)` (deferred entries included), and the incumbent's g: a lower bound on the optimum
@@ -323,6 +330,10 @@ pub(super) fn open_bound(
 pub(super) struct Registry {
     /// The nodes, by id (the initial node is 0).
     pub(super) nodes: Vec<Node>,
+    /// Their states, by node id.
+    states: StateStore,
+    /// The buffer [`Registry::view`] writes a node's state into.
+    scratch: State,
     hasher: RandomState,
     /// The first node of each hash of (state, attachment key); the others of that hash
     /// follow in `next_same_hash`, in the order they were stored (a chain rather than a
@@ -339,11 +350,14 @@ pub(super) struct Registry {
 }
 
 impl Registry {
-    /// An empty registry, keeping dominance classes when `dominance` (the search has an
-    /// attachment); without, [`Registry::candidates`] finds none.
-    pub(super) fn new(dominance: bool) -> Self {
+    /// An empty registry for states shaped as `like` (every state of its task), keeping
+    /// dominance classes when `dominance` (the search has an attachment); without,
+    /// [`Registry::candidates`] finds none.
+    pub(super) fn new(dominance: bool, like: &State) -> Self {
         Registry {
             nodes: Vec::new(),
+            states: StateStore::new(like),
+            scratch: like.clone(),
             hasher: RandomState::default(),
             index: FastMap::default(),
             next_same_hash: Vec::new(),
@@ -364,47 +378,84 @@ impl Registry {
         })
     }
 
+    /// The state of node `id`, as a new [`State`].
+    pub(super) fn state(&self, id: usize) -> State {
+        self.states.get(id)
+    }
+
+    /// The state of node `id`, written into a buffer the registry keeps (no allocation).
+    pub(super) fn view(&mut self, id: usize) -> &State {
+        self.states.load(id, &mut self.scratch);
+        &self.scratch
+    }
+
     /// The node of `state` and attachment state key `key`, in progress of a stepwise
     /// action or not as `in_progress` says, if one was generated.
     pub(super) fn find(&self, state: &State, key: &[u8], in_progress: bool) -> Option<usize> {
         self.find_hashed(self.hash(state, key), state, key, in_progress)
     }
 
-    /// The hash of `state` and attachment state key `key` in the duplicate index, for
+    /// `state` and attachment state key `key` hashed for the duplicate index, for
     /// [`Registry::find_hashed`] and [`Registry::insert_hashed`] (hashing a state once
     /// for both).
-    pub(super) fn hash(&self, state: &State, key: &[u8]) -> u64 {
-        node_hash(&self.hasher, state, key)
+    pub(super) fn hash(&self, state: &State, key: &[u8]) -> Hashed {
+        let probe = self.states.probe(state);
+        Hashed {
+            probe,
+            hash: keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, key),
+        }
     }
 
-    /// [`Registry::find`] with `hash`, [`Registry::hash`] of `state` and `key`.
+    /// [`Registry::find`] with `hashed`, [`Registry::hash`] of `state` and `key`.
     pub(super) fn find_hashed(
         &self,
-        hash: u64,
+        hashed: Hashed,
         state: &State,
         key: &[u8],
         in_progress: bool,
     ) -> Option<usize> {
-        debug_assert_eq!(hash, self.hash(state, key));
-        self.same_hash(hash).find(|&i| {
+        debug_assert_eq!(hashed.hash, self.hash(state, key).hash);
+        // No stored state has these fluent values.
+        hashed.probe.fluents?;
+        self.same_hash(hashed.hash).find(|&i| {
             let n = &self.nodes[i];
-            n.state == *state && n.att_key == key && n.progress.is_some() == in_progress
+            n.att_key == key
+                && n.progress.is_some() == in_progress
+                && self.states.equals(i, state, hashed.probe)
         })
     }
 
     /// The dominance group of `state` and dominance class `class`, if one was stored.
     fn group(&self, state: &State, class: &[u8]) -> Option<&DominanceGroup> {
-        let core = core_hash(&self.hasher, state, class);
+        let probe = self.states.probe(state);
+        let core = keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, class);
         self.by_core.get(&core)?.iter().find(|grp| {
-            let n = &self.nodes[grp.representative];
-            n.state == *state && n.dominance_key == class
+            let r = grp.representative;
+            self.nodes[r].dominance_key == class && self.states.equals(r, state, probe)
         })
     }
 
     /// [`Registry::group`], to change.
     fn group_mut(&mut self, state: &State, class: &[u8]) -> Option<&mut DominanceGroup> {
-        let core = core_hash(&self.hasher, state, class);
-        same_state(self.by_core.get_mut(&core)?, &self.nodes, state, class)
+        let probe = self.states.probe(state);
+        let core = keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, class);
+        let states = &self.states;
+        same_state(
+            self.by_core.get_mut(&core)?,
+            &self.nodes,
+            |r| states.equals(r, state, probe),
+            class,
+        )
+    }
+
+    /// The dominance-group hash of stored node `id`.
+    fn stored_core_hash(&self, id: usize) -> u64 {
+        keyed_hash(
+            &self.hasher,
+            self.states.facts(id),
+            self.states.fluent_hash(id),
+            &self.nodes[id].dominance_key,
+        )
     }
 
     /// The stored nodes of `state` and dominance class `class`, in progress or not as
@@ -466,17 +517,17 @@ impl Registry {
     /// Give node `id`, whose attachment state was rewritten (reopened more cheaply), the
     /// bounds of its new state in its dominance class.
     pub(super) fn rewrite_bounds(&mut self, id: usize, bounds: Option<&DominanceBounds>) {
-        let core = core_hash(
-            &self.hasher,
-            &self.nodes[id].state,
-            &self.nodes[id].dominance_key,
-        );
+        let core = self.stored_core_hash(id);
         let Some(groups) = self.by_core.get_mut(&core) else {
             return;
         };
-        let node = &self.nodes[id];
-        if let Some(group) = same_state(groups, &self.nodes, &node.state, &node.dominance_key)
-            && let Some(at) = group.ids.iter().position(|&i| i == id)
+        let states = &self.states;
+        if let Some(group) = same_state(
+            groups,
+            &self.nodes,
+            |r| states.same(r, id),
+            &self.nodes[id].dominance_key,
+        ) && let Some(at) = group.ids.iter().position(|&i| i == id)
         {
             group.set_bounds(at, bounds);
         }
@@ -489,25 +540,36 @@ impl Registry {
         }
     }
 
-    /// Store a new node (not a duplicate) and index it, with `bounds` (its attachment
-    /// state's [`DominanceBounds`], if any) in its dominance class; returns its id.
-    pub(super) fn insert(&mut self, node: Node, bounds: Option<&DominanceBounds>) -> usize {
-        let hash = self.hash(&node.state, &node.att_key);
-        self.insert_hashed(node, bounds, hash)
+    /// Store a new node (not a duplicate) of state `state` and index it, with `bounds`
+    /// (its attachment state's [`DominanceBounds`], if any) in its dominance class;
+    /// returns its id.
+    pub(super) fn insert(
+        &mut self,
+        node: Node,
+        state: &State,
+        bounds: Option<&DominanceBounds>,
+    ) -> usize {
+        let hashed = self.hash(state, &node.att_key);
+        self.insert_hashed(node, state, bounds, hashed)
     }
 
-    /// [`Registry::insert`] with `hash`, [`Registry::hash`] of the node's state and key.
+    /// [`Registry::insert`] with `hashed`, [`Registry::hash`] of `state` and the node's
+    /// key.
     pub(super) fn insert_hashed(
         &mut self,
         node: Node,
+        state: &State,
         bounds: Option<&DominanceBounds>,
-        hash: u64,
+        hashed: Hashed,
     ) -> usize {
-        debug_assert_eq!(hash, self.hash(&node.state, &node.att_key));
+        debug_assert_eq!(hashed.hash, self.hash(state, &node.att_key).hash);
+        let hash = hashed.hash;
         let new_id = self.nodes.len();
+        debug_assert_eq!(self.states.len(), new_id);
         let g = node.g;
         let in_progress = node.progress.is_some();
         self.nodes.push(node);
+        self.states.push(state, hashed.probe);
         self.next_same_hash.push(NO_PARENT);
         match self.same_hash(hash).last() {
             Some(last) => self.next_same_hash[last] = new_id,
@@ -518,16 +580,13 @@ impl Registry {
         if !self.dominance {
             return new_id;
         }
-        let core = core_hash(
-            &self.hasher,
-            &self.nodes[new_id].state,
-            &self.nodes[new_id].dominance_key,
-        );
+        let core = self.stored_core_hash(new_id);
         let groups = self.by_core.entry(core).or_default();
+        let states = &self.states;
         match same_state(
             groups,
             &self.nodes,
-            &self.nodes[new_id].state,
+            |r| states.same(r, new_id),
             &self.nodes[new_id].dominance_key,
         ) {
             Some(group) => group.insert(g, new_id, in_progress, bounds),

@@ -369,7 +369,7 @@ impl Search<'_> {
                 return Ok(());
             };
             let tag = n.att_key[n.att_key.len() - p.tag_len..].to_vec();
-            (p.clone(), n.att.clone(), n.state.clone(), n.g, tag)
+            (p.clone(), n.att.clone(), self.registry.state(id), n.g, tag)
         };
         let answered = if self.options.family_steps {
             let Some(answered) = self.family_steps_of(&progress.members, &att)? else {
@@ -412,7 +412,7 @@ impl Search<'_> {
         answered: &Answered,
     ) -> Result<(), SearchError> {
         let task = self.task;
-        let start_state = self.registry.nodes[progress.start].state.clone();
+        let start_state = self.registry.state(progress.start);
         for (i, member) in progress.members.iter().enumerate() {
             let op = &task.operators[member.op];
             let (own, shared_finished): (&[Step], &[Step]) = match answered {
@@ -694,7 +694,6 @@ impl Search<'_> {
                     + step.state.len() as u64;
                 self.registry.insert(
                     Node {
-                        state: mid.clone(),
                         att: step.state.clone(),
                         att_key: key,
                         parent,
@@ -715,6 +714,7 @@ impl Search<'_> {
                         parent_generation,
                         preferred: Vec::new(),
                     },
+                    mid,
                     bounds.as_ref(),
                 )
             }

@@ -144,11 +144,8 @@ impl Heuristic for LmCut {
         }
         e.set_state(rt, state);
         e.run(rt, costs, Combine::Max, Until::Exhausted);
-        for (o, op) in rt.ops.iter().enumerate() {
-            (pcf[o], pcf_cost[o]) = choose(&op.pre, &e.dist);
-        }
         let mut h = 0.0;
-        loop {
+        for round in 0.. {
             let dist = &mut e.dist;
             let goal_h = rt.goal.iter().fold(0.0f64, |v, &g| v.max(dist[g]));
             if !goal_h.is_finite() {
@@ -156,6 +153,13 @@ impl Heuristic for LmCut {
             }
             if goal_h <= LMCUT_EPS {
                 break;
+            }
+            // The choices, made once the first cut is needed (a dead end or a goal of h_max
+            // 0 needs none); the repair keeps them up to date.
+            if round == 0 {
+                for (o, op) in rt.ops.iter().enumerate() {
+                    (pcf[o], pcf_cost[o]) = choose(&op.pre, dist);
+                }
             }
             // Goal zone: facts from which the artificial goal is reached by zero-cost edges.
             in_goal_zone.fill(false);

@@ -54,8 +54,7 @@ mod tests {
         ] {
             let task = crate::corpus_tasks::grounded(dir, instance);
             let generator = SuccessorGenerator::new(&task);
-            let states =
-                crate::corpus_tasks::random_walk_states(&task, 20, 30, 0x9e37_79b9_7f4a_7c15);
+            let states = crate::corpus_tasks::walk_states(&task, 0x9e37_79b9_7f4a_7c15, 20, 30);
             let mut out = Vec::new();
             for state in &states {
                 let all: Vec<OpId> = (0..task.operators.len())

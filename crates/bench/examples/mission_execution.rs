@@ -1,11 +1,11 @@
-//! Executes the mission search's plan ([`tmpnav_prm::mission`]: config-4 costs, no
-//! collision budget) in the simulator, beside its LQG-MP prediction, the way
+//! Executes the mission search's plan ([`tmpnav_prm::mission`]: config-4 costs, without a
+//! collision budget or with one for the whole mission, `budget=B`) in the simulator, beside its LQG-MP prediction, the way
 //! `tmpnav simulate` executes a plan.json (readings after every step, collisions end a
 //! run). The mission search is not reachable from `tmpnav plan` yet, so this is how its
 //! plans are executed.
 //!
-//! Usage: `mission_execution SCENARIO DENSITY EPSILON RUNS SEED TARGET... LAST`, e.g.
-//! `mission_execution scenarios/office.json 1.5 0.5 1000 3 c3 c4 c6 c9 l`.
+//! Usage: `mission_execution SCENARIO DENSITY EPSILON RUNS SEED [budget=B] TARGET... LAST`,
+//! e.g. `mission_execution scenarios/office.json 1.5 0.5 1000 3 budget=0.1 c3 c4 c6 c9 l`.
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -18,7 +18,16 @@ use tmpnav_world::Scenario;
 
 fn run(args: &[String]) -> Result<()> {
     let [path, density, epsilon, runs, seed, goals @ ..] = args else {
-        bail!("usage: mission_execution SCENARIO DENSITY EPSILON RUNS SEED TARGET... LAST");
+        bail!(
+            "usage: mission_execution SCENARIO DENSITY EPSILON RUNS SEED [budget=B] TARGET... LAST"
+        );
+    };
+    let (budget, goals) = match goals.split_first() {
+        Some((first, rest)) if first.starts_with("budget=") => (
+            first["budget=".len()..].parse::<f64>().context("budget")?,
+            rest,
+        ),
+        _ => (f64::INFINITY, goals),
     };
     let Some((last, targets)) = goals.split_last() else {
         bail!("name the last region");
@@ -30,7 +39,8 @@ fn run(args: &[String]) -> Result<()> {
     let mut sc = Scenario::load(Path::new(path))?;
     sc.planner.set_density(density)?;
     let roadmap = scenario::roadmap(&sc)?;
-    let prepared = Prepared::new(TransferEstimator::new(scenario::models(&sc))?, &roadmap)?;
+    let prepared = Prepared::new(TransferEstimator::new(scenario::models(&sc))?, &roadmap)?
+        .with_risk(std::sync::Arc::new(scenario::risk_model(&sc, &roadmap)));
     let region = |name: &String| {
         roadmap
             .region_index(name)
@@ -42,6 +52,7 @@ fn run(args: &[String]) -> Result<()> {
         eta: sc.planner.eta,
         targets: targets.iter().map(region).collect::<Result<_>>()?,
         last: region(last)?,
+        collision_budget: budget,
     };
     let options = MissionOptions {
         epsilon,
@@ -49,11 +60,22 @@ fn run(args: &[String]) -> Result<()> {
     };
     let found = mission(&roadmap, &prepared, &Uncertainty, &query, &options)?;
     let Some(cost) = found.cost else {
-        bail!("no mission found ({} labels)", found.stats.labels);
+        bail!(
+            "no mission found ({} labels{}, {:.2} s)",
+            found.stats.labels,
+            if found.stats.cap_reached {
+                ", label cap"
+            } else {
+                ""
+            },
+            found.stats.elapsed.as_secs_f64()
+        );
     };
     println!(
-        "{path}, d = {density}, ε = {epsilon}: motion cost {cost:.6} ({} labels, {:.2} s)",
+        "{path}, d = {density}, ε = {epsilon}, budget {budget}: motion cost {cost:.6}, risk bound {:.4} ({} labels, {} merged, {:.2} s)",
+        found.risk,
         found.stats.labels,
+        found.merged,
         found.stats.elapsed.as_secs_f64()
     );
     let legs: Vec<Leg> = found

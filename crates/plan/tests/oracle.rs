@@ -941,6 +941,7 @@ fn mission_search_equals_brute_force() {
                 eta: scenario.planner.eta,
                 targets,
                 last: region("l"),
+                collision_budget: f64::INFINITY,
             };
             let options = tmpnav_prm::MissionOptions {
                 epsilon: 0.0,

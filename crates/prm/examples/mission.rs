@@ -1,11 +1,12 @@
 //! The mission search ([`tmpnav_prm::mission`]) on a scenario: the cheapest walk sequence
 //! that visits the given target regions in any order and ends in the last one, with
-//! config-4 costs, no collision budget (as `search=bfs` plans), at each ε given; each leg
-//! is re-priced by `evaluate_walk` as a check. Compare the motion cost with the sum of a
+//! config-4 costs, at each ε given, without a collision budget or with one for the whole
+//! mission (`budget=B`: the scenario's risk model, `tmpnav_prm::risk`); each leg is
+//! re-priced by `evaluate_walk` as a check. Compare the motion cost with the sum of a
 //! `tmpnav plan` run's "motion cost" lines on the same roadmap.
 //!
-//! Usage: `mission SCENARIO DENSITY EPSILONS TARGET... LAST`, EPSILONS comma-separated,
-//! e.g. `mission scenarios/office.json 0.5 0.5,0.1 c3 c6 l`.
+//! Usage: `mission SCENARIO DENSITY EPSILONS [budget=B] TARGET... LAST`, EPSILONS
+//! comma-separated, e.g. `mission scenarios/office.json 0.5 0.5,0.1 budget=0.1 c3 c6 l`.
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -18,7 +19,18 @@ use tmpnav_world::Scenario;
 
 fn run(args: &[String]) -> Result<(), String> {
     let [path, density, epsilons, goals @ ..] = args else {
-        return Err("usage: mission SCENARIO DENSITY EPSILONS TARGET... LAST".to_owned());
+        return Err(
+            "usage: mission SCENARIO DENSITY EPSILONS [budget=B] TARGET... LAST".to_owned(),
+        );
+    };
+    let (budget, goals) = match goals.split_first() {
+        Some((first, rest)) if first.starts_with("budget=") => (
+            first["budget=".len()..]
+                .parse::<f64>()
+                .map_err(|e| format!("budget: {e}"))?,
+            rest,
+        ),
+        _ => (f64::INFINITY, goals),
     };
     let Some((last, targets)) = goals.split_last() else {
         return Err("name the last region".to_owned());
@@ -35,7 +47,8 @@ fn run(args: &[String]) -> Result<(), String> {
         TransferEstimator::new(scenario::models(&sc)).map_err(|e| e.to_string())?,
         &roadmap,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| e.to_string())?
+    .with_risk(std::sync::Arc::new(scenario::risk_model(&sc, &roadmap)));
     let region = |name: &String| {
         roadmap
             .region_names
@@ -49,9 +62,10 @@ fn run(args: &[String]) -> Result<(), String> {
         eta: sc.planner.eta,
         targets: targets.iter().map(region).collect::<Result<_, _>>()?,
         last: region(last)?,
+        collision_budget: budget,
     };
     println!(
-        "{path}, density {density}: {} nodes, {} edges; visit {} then {last}",
+        "{path}, density {density}: {} nodes, {} edges; visit {} then {last}; collision budget {budget}",
         roadmap.nodes.len(),
         roadmap.edges.len(),
         targets.join(" ")
@@ -74,11 +88,13 @@ fn run(args: &[String]) -> Result<(), String> {
             continue;
         };
         println!(
-            "epsilon {epsilon}: motion cost {cost:.6}; {} labels, {} expanded, {} dominated, {} superseded, {:.3} s",
+            "epsilon {epsilon}: motion cost {cost:.6}, risk {:.4}; {} labels, {} expanded, {} dominated, {} superseded, {} merged, {:.3} s",
+            result.risk,
             s.labels,
             s.expansions,
             s.dominated,
             s.superseded,
+            result.merged,
             s.elapsed.as_secs_f64()
         );
         let mut belief = query.belief;
@@ -89,10 +105,11 @@ fn run(args: &[String]) -> Result<(), String> {
             repriced += c;
             belief = *beliefs.last().ok_or("an empty leg")?;
             println!(
-                "  → {:<4} cost {:.6} (re-priced {c:.6}), goal trace {:.4}, {} edges",
+                "  → {:<4} cost {:.6} (re-priced {c:.6}), goal trace {:.4}, risk {:.4}, {} edges",
                 roadmap.region_names[leg.region],
                 leg.cost,
                 leg.goal_trace,
+                leg.risk,
                 leg.path.len() - 1
             );
         }

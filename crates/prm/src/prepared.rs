@@ -87,6 +87,20 @@ impl<E: Estimator> Prepared<E> {
             .map_or(0.0, |r| r.edge_risk(roadmap, belief, id))
     }
 
+    /// [`Self::risk`] with every position covariance the bound reads scaled by `factor`
+    /// ([`crate::risk::RiskModel::edge_risk_scaled`]); 0 without a risk model.
+    pub fn risk_scaled(
+        &self,
+        roadmap: &Roadmap,
+        belief: &tmpnav_ekf::Belief,
+        id: EdgeId,
+        factor: f64,
+    ) -> f64 {
+        self.risk
+            .as_ref()
+            .map_or(0.0, |r| r.edge_risk_scaled(roadmap, belief, id, factor))
+    }
+
     /// [`Self::risk`] in two parts: an upper bound, from a table for most beliefs
     /// ([`crate::risk::RiskModel::edge_risk_bound`], which tries a tighter one when
     /// `fits` refuses the first), and the value itself when asked ([`EdgeRisk::exact`],

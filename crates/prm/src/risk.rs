@@ -343,6 +343,30 @@ impl RiskModel {
     /// [`Self::edge_risk`] from the covariance after the turn ([`Self::turned`]): the same
     /// value, bit for bit.
     pub fn edge_risk_turned(&self, roadmap: &Roadmap, turned: &Matrix3<f64>, id: EdgeId) -> f64 {
+        self.risk_at(roadmap, turned, id, self.inflation)
+    }
+
+    /// [`Self::edge_risk`] with every position covariance it reads scaled by `factor`
+    /// beyond the model's own inflation (`factor · inflation · Σ_xy` at each step): the
+    /// risk "with covariances inflated by `factor`", which the mission search's apexes
+    /// carry (`search/mission.rs`). Monotone in Σ as the risk is, at least it for
+    /// `factor ≥ 1`, and the same bits as [`Self::edge_risk`] for `factor = 1`.
+    pub fn edge_risk_scaled(
+        &self,
+        roadmap: &Roadmap,
+        belief: &Belief,
+        id: EdgeId,
+        factor: f64,
+    ) -> f64 {
+        match self.turned(roadmap, belief, id) {
+            Some(cov) => self.risk_at(roadmap, &cov, id, self.inflation * factor),
+            None => 1.0,
+        }
+    }
+
+    /// The risk of edge `id` from the turned covariance `turned`, every step's position
+    /// covariance read scaled by `inflation`.
+    fn risk_at(&self, roadmap: &Roadmap, turned: &Matrix3<f64>, id: EdgeId, inflation: f64) -> f64 {
         let Some(edge) = roadmap.edges.get(id) else {
             return 1.0;
         };
@@ -353,7 +377,7 @@ impl RiskModel {
         let mut total = 0.0;
         for ((walls, far), m) in data.walls.iter().zip(&data.far).zip(&data.information) {
             cov = symmetrise(&(data.f * cov * data.f.transpose() + data.r));
-            let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned() * self.inflation;
+            let cov_xy = cov.fixed_view::<2, 2>(0, 0).into_owned() * inflation;
             total += step_bound(walls, *far, &cov_xy);
             cov = information_update(&cov, m);
         }

@@ -31,6 +31,7 @@ fn query(sc: &Scenario, roadmap: &Roadmap, targets: &[&str], last: &str) -> Miss
         eta: sc.planner.eta,
         targets: targets.iter().map(|t| region(t)).collect(),
         last: region(last),
+        collision_budget: f64::INFINITY,
     }
 }
 

@@ -8,6 +8,8 @@
 mod instantiations;
 #[path = "mission.rs"]
 mod mission;
+#[path = "mission_budget.rs"]
+mod mission_budget;
 #[path = "oracle.rs"]
 mod oracle;
 #[path = "passages.rs"]

@@ -432,6 +432,18 @@ impl KeptSet {
         true
     }
 
+    /// Removes the kept label with arena index `id`, if kept (the mission search, whose
+    /// merges lower a kept label's apex, offers it again after).
+    pub(super) fn remove(&mut self, id: usize) {
+        if let Some(i) = self.marks.iter().position(|m| m.id == id) {
+            self.g.remove(i);
+            self.arrivals.remove(i);
+            self.entries.remove(i);
+            self.marks.remove(i);
+        }
+        self.recent.retain(|r| r.id != id);
+    }
+
     /// Keeps `mark` without comparing (the start label, into an empty set).
     pub(super) fn push(&mut self, mark: Mark) {
         let place = place_of(&self.g, mark.g);

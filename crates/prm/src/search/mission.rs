@@ -1,72 +1,131 @@
 //! The mission search: one label search for a whole collect-then-deliver mission (visit
 //! every target region, in any order, then end in a final region), instead of one search
-//! per navigation action.
+//! per navigation action, with an optional collision budget for the whole mission.
 //!
-//! A label is (visited targets, node, arrival edge, g, Σ). It moves in two ways:
-//! - over an edge `e`, to `e.to`, adding [`MotionCost::arrival`] with the belief there;
+//! A *walk state* is (visited targets, node, arrival edge, leg start, g, Σ, risk). It
+//! moves in two ways:
+//! - over an edge `e`, to `e.to`, adding [`MotionCost::arrival`] with the belief there
+//!   and, with a budget, the edge's collision-risk bound ([`crate::risk`], priced by
+//!   [`Prepared::risk`], as the per-action searches price it);
 //! - by *ending a leg* at an instantiation of a target region it has not visited (or of
 //!   the final region once every target is visited), adding [`MotionCost::terminal`],
 //!   allowed when trace(Σ) ≤ η there: the leg's goal test, as in the per-action searches.
-//!   The label then stays at its node, with its belief, for the next leg.
+//!   It then stays at its node, with its belief, for the next leg.
 //!
-//! Labels are expanded in order of `g + h`, A* over labels, with `h` the largest over the
-//! goals still ahead (unvisited targets and the final region) of the start-independent
-//! cost floor from the label's node to that goal ([`CostFloors`]; 0 for a goal the node is
-//! an instantiation of), an admissible bound; so the first final-region end popped is the
-//! cheapest mission found. (A bound over the orders of the goals ahead, Held–Karp on the
-//! floors between regions, was tried: 1–2 % fewer labels on the office, not kept; the
-//! floors from Σ = 0 are what is weak.) Nothing else enters: a leg ending in a region that is neither
-//! a target nor the final one (a detour through S, say) costs its terminal term and adds
-//! a goal test, while continuing the walk through that region does neither, so such ends
-//! never pay and are not generated.
+//! **The collision budget** ([`MissionQuery::collision_budget`]) is per mission: the risk
+//! bounds of every edge of every leg, summed, must not exceed it (the legs are driven one
+//! after the other, so by Boole's inequality the sum bounds the chance of touching a wall
+//! anywhere on the mission, as far as [`crate::risk`]'s model goes). A per-leg budget
+//! would not bound the mission's chance, and a mission budget lets a safe leg leave room
+//! to a hard one. Without a budget (∞) no risk is computed.
 //!
-//! **Dominance.** The exact search's ([`super::dominance`], `exact.rs`): a new label `b`
-//! is pruned by a kept label `a` with the same visited set at the same node (and the same
-//! leg start, when the cost's terminal term depends on where a leg started,
-//! [`MotionCost::terminal_depends_on_start`]) when `g_a ≤ (1 + ε)·g_b` and
-//! `Σ_a + T_a(e) ⪯ (1 + ε)·(Σ_b + T_b(e))` after the turn onto every outgoing edge `e`
-//! and `Σ_a ⪯ (1 + ε)·Σ_b` without one (for a leg that ends here); labels over the same
-//! arrival edge compare covariances directly. Without additive turn noise
-//! ([`tmpnav_ekf::Estimator::turn_noise`]) only labels over the same edge compare. A new
-//! label that dominates a kept one exactly supersedes it.
+//! # Apex–representative labels (A*pex, Zhang et al., ICAPS 2022)
 //!
-//! **Theorem.** With maximum-likelihood observations (the caller's to ensure, as for the
-//! exact search: with sampled readings the mean depends on Σ and nothing is claimed) and
-//! costs that are non-negative, non-decreasing in Σ and subhomogeneous
-//! (`c(αΣ) ≤ α·c(Σ)`, α ≥ 1; configuration 4's traces are), and if the label cap is not
-//! reached, the returned cost is at most `(1 + ε)^(h+k) · C*`, where `C*` is the least
-//! cost of a mission of `h` edges and `k` legs before the last (one per target) whose leg
-//! ends all have trace(Σ) ≤ η / (1 + ε)^(h+k). With ε = 0: the least-cost feasible
-//! mission on the roadmap (up to the relative 1e-12 with which [`loewner_le`] absorbs
-//! rounding). Collision risk is not priced: there is no collision budget.
+//! A label stands for a set of walk states at one node with one visited set, arrival edge
+//! and leg start. It holds a *representative*, a real walk (what the search returns: its
+//! cost `g_r`, covariance `Σ_r`, risk `ρ_r` and parent chain), and an *apex*, a lower
+//! bound of every walk state it stands for: `g_A` (cost), `L` (covariance, Loewner order)
+//! and `ρ_A`, a lower bound of their risks *priced with every covariance inflated by
+//! `s = 1 + ε`* (`R_s` below: [`Prepared::risk_scaled`] with factor `s`). Write
+//! `s = 1 + ε`. Every label keeps
 //!
-//! *Proof.* The argument of the exact search's bound (`exact.rs`, parts (i) and (ii))
-//! carries over, with leg ends as moves whose cost (a terminal term) is monotone and
-//! subhomogeneous in Σ like an arrival's: (i) one EKF step, and so a fixed sequence of
-//! moves, keeps `Σ_a ⪯ s·Σ_b` (`s = 1 + ε`), and costs then differ by at most the factor
-//! `s`; the same arrival edge makes the means and the turns equal (the transfer ends every
-//! edge on its nominal end pose), and the same visited set the remaining goals equal.
-//! (ii) Follow an optimal mission: each time the label representing its prefix is pruned,
-//! the pruning label represents it within one more factor `s`, at most once per move
-//! that creates a compared label (each edge, and each of the `k` leg ends before the last;
-//! the final end is never compared); so a label representing the whole mission within
-//! `s^(h+k)` is created, its leg ends feasible by the trace condition, and since `h`
-//! is admissible A* pops a final end no costlier than it. A label superseded by an exact
-//! dominator adds no factor. Labels are never reached through a zero-edge leg, since the
-//! start label may not end a leg and [`mission`] refuses goals that share an
-//! instantiation. ∎
+//! **(R)** `g_r ≤ s·g_A`, `Σ_r ⪯ s·L`, `ρ_r ≤ ρ_A`,
 //!
-//! This search is what the task planner's A* over per-action Pareto alternatives computes
-//! for these missions, without repeating a label search per task state: on the office at
-//! d = 0.5 (config4, c3 and c6 then the lift) it ends in 0.4 s at ε = 0.5 and 7 s at
-//! ε = 0.1 where the task search over alternatives finds no plan in 240 s (README). It is
-//! not yet reachable from `tmpnav plan`, whose task planner drives one navigation action
-//! at a time.
+//! and *covers* a walk state `u` (at its node, visited set and leg start) when
+//! `g_A ≤ g_u`, `ρ_A ≤ R_s(u)`, `L ⪯ Σ_u`, and `L + T(e) ⪯ Σ_u + T_u(e)` after the turn
+//! onto every outgoing edge `e` (`T` the label's turn noise, `T_u` u's; equal, and implied,
+//! when both arrived over one edge). A new label is its own representative and apex
+//! (`L = Σ_r`, `g_A = g_r`, `ρ_A = R_s` of its walk ≥ `ρ_r`).
+//!
+//! - **Extension.** A label moves as a walk state does; its representative moves along
+//!   (an EKF propagation, its cost and its risk at factor 1) and its apex too: `L` is
+//!   propagated with the representative's mean, `g_A` adds the arrival (or terminal) cost
+//!   of `L`, `ρ_A` the edge's risk from `L` at factor `s`. (While a label's apex is its
+//!   representative's own, the propagation is shared.)
+//! - **Exact dominance (no ε)** prunes: a new label whose apex is dominated by a kept
+//!   label's apex (`g`, `ρ` and the turn-aware covariance test of `dominance.rs`, at
+//!   scale 1) is dropped; a kept label whose apex the new one's dominates is superseded.
+//! - **Merging (ε > 0).** A new label `b` that survives is merged into a kept label `a`
+//!   over the same arrival edge that has not been expanded: the apex becomes
+//!   `(min(g_A,a, g_A,b), M, min(ρ_A,a, ρ_A,b))` with `M` a Loewner lower bound of `L_a`
+//!   and `L_b` ([`meet`]), and the representative `a`'s or `b`'s, whichever keeps (R)
+//!   against that apex; if neither does, `b` is kept on its own. Only an unexpanded label
+//!   is merged into, so no child was derived from its old apex.
+//! - Labels are expanded in order of `g_A + h`, `h` the largest over the goals still ahead
+//!   (unvisited targets and the final region) of the start-independent cost floor from the
+//!   label's node to that goal ([`CostFloors`]; 0 for a goal the node is an instantiation
+//!   of), admissible. A label whose representative's risk exceeds the budget is dropped.
+//!   The search ends when a final-region end is popped (keyed by its `g_A`) and returns
+//!   its representative.
+//!
+//! (This replaces an earlier ε-dominance, where a kept label pruned a new one within
+//! `1 + ε` and the factors multiplied along the mission, `(1 + ε)^(h+k)`; at ε = 0 both
+//! are the exact search. With a budget that rule had no bound at ε > 0 at all, as the risk
+//! is not subhomogeneous in Σ.)
+//!
+//! **Theorem.** Let the observations be maximum likelihood (the caller's to ensure: with
+//! sampled readings the mean depends on Σ and nothing is claimed), the costs non-negative,
+//! non-decreasing in Σ and subhomogeneous (`c(αΣ) ≤ α·c(Σ)`, α ≥ 1; configuration 4's
+//! traces are), and let the label cap not be reached. Let `C*` be the least cost of a
+//! mission on the roadmap whose leg ends all have trace(Σ) ≤ η / s and whose risk priced
+//! with every covariance inflated by `s` is within the budget, `R_s(w) ≤ B` (no condition
+//! without a budget). Then the search returns a mission (if such a `w` exists) whose leg
+//! ends have trace(Σ) ≤ η, whose risk (factor 1) is at most `B`, and whose cost is at most
+//! `s·C*` — one factor `1 + ε` for the whole mission, whatever its length. With ε = 0:
+//! the least-cost mission within η and the budget (up to the relative 1e-12 by which
+//! [`loewner_le`] absorbs rounding, and the 1e-9 by which [`meet`] lowers its result).
+//!
+//! *Proof.* (i) *Scaled monotonicity of one EKF step.* With maximum-likelihood readings the
+//! means follow the nominal walk, so the covariance map of an edge is fixed: a turn
+//! `X ↦ X + T`, predictions `X ↦ FXFᵀ + Q` and updates `X ↦ (X⁻¹ + J)⁻¹` (`Q, T, J ⪰ 0`).
+//! Each is Loewner-monotone (`X ⪯ Y ⇒ FXFᵀ ⪯ FYFᵀ`; `X⁻¹ ⪰ Y⁻¹`). For `c ≥ 1` each maps
+//! `cX` below `c·` its image of `X`: `F(cX)Fᵀ + Q ⪯ c(FXFᵀ + Q)` and `cX + T ⪯ c(X + T)`
+//! as `(c − 1)Q ⪰ 0`, and `((cX)⁻¹ + J)⁻¹ ⪯ c(X⁻¹ + J)⁻¹` because
+//! `X⁻¹/c + J ⪰ (X⁻¹ + J)/c` (singular X by continuity). So `X ⪯ cY` gives, step by
+//! step, every later prior and posterior of X below c times Y's.
+//! (ii) *Extension keeps (R) and covering.* Let label `a` keep (R) and cover `u`, and both
+//! take edge `e`. Turned, `L + T ⪯ Σ_u + T_u`, so by (i) (c = 1) the apex's new `L'` and
+//! every step prior from it are below u's: `g_A' = g_A + c(L') ≤ g_u + c(Σ_u') = g_u'`,
+//! and, the risk bound of a step being non-decreasing in the covariance it reads
+//! ([`crate::risk`]), `ρ_A' = ρ_A + r_s(L; e) ≤ R_s(u) + r_s(u; e) = R_s(u')`.
+//! The representative, `Σ_r + T ⪯ sL + T ⪯ s(L + T)`, so by (i) (c = s) its covariance
+//! and step priors stay below s times the apex's: `Σ_r' ⪯ sL'`,
+//! `g_r' = g_r + c(Σ_r') ≤ s·g_A + c(sL') ≤ s·g_A + s·c(L') = s·g_A'`, and each step's
+//! risk, read at factor 1 from a prior below s times the apex's, is at most the apex's
+//! step risk read at factor s (the same monotone bound of the same covariance or a larger
+//! one): `ρ_r' ≤ ρ_A'`. A leg end (no turn, no risk, the terminal cost in place of the
+//! arrival) likewise, and trace(Σ_r) ≤ s·trace(L) ≤ s·trace(Σ_u) ≤ η when u's end is
+//! within η/s, so the representative may end the leg wherever u does.
+//! (iii) *Pruning and merging keep covering.* A label whose apex is dominated exactly by
+//! `a`'s apex covers nothing `a` does not: each of a's lower bounds is below its. A merged
+//! apex is below both apexes (componentwise; `M ⪯ L_a, L_b`, and with one arrival edge
+//! the turns are equal), so it covers what either covered, and the merge is made only when
+//! the representative chosen keeps (R) against it. A dropped label's representative risk
+//! exceeds B, so by (R) `ρ_A > B` and every state it covers has `R_s > B`; as risks only
+//! grow along a walk, no continuation of those states is in the comparison class.
+//! (iv) *A*.* Let `w` be a mission of cost `C*` in the class. The start label covers its
+//! first state. By (ii)–(iii), at every moment before the search ends some label that is
+//! alive and not yet expanded covers a prefix state of `w`: when the covering label is
+//! expanded, its move along `w` creates a label covering the next prefix state (it is not
+//! dropped for risk, by (iii), and may end the leg, by (ii)), which is kept, merged into a
+//! kept label that then covers it, or pruned by a kept label that covers it — alive, or
+//! superseded by one that covers it, and either not yet expanded or expanded, in which
+//! case the same argument applies to its child along `w`; the final end of `w` is covered
+//! by a final-region end. The covering label's key is `g_A + h ≤ g_u + h ≤ C*` (h
+//! admissible for the rest of `w`). So the first final-region end popped has
+//! `g_A ≤ C*`, and its representative, a real mission within η and B, costs
+//! `g_r ≤ s·g_A ≤ s·C*`. ∎
+//!
+//! A reached label cap voids the bound (nothing is returned). This search is what the
+//! task planner's A* over per-action Pareto alternatives computes for these missions,
+//! without repeating a label search per task state. It is not yet reachable from
+//! `tmpnav plan`, whose task planner drives one navigation action at a time.
 
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 use std::time::Instant;
 
+use nalgebra::Matrix3;
 use tmpnav_ekf::{Belief, Estimator};
 
 use super::dominance::{CandidateRisk, KeptSet, Mark, Rule, Turns};
@@ -87,12 +146,16 @@ pub struct MissionQuery {
     pub targets: Vec<usize>,
     /// The region the mission ends in, after every target.
     pub last: usize,
+    /// Bound on the collision risk summed over the whole mission ([`crate::risk`], priced
+    /// by [`Prepared::risk`]); `f64::INFINITY` for none (the risk is then not computed).
+    pub collision_budget: f64,
 }
 
 /// Options of [`mission`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MissionOptions {
-    /// Relative pruning slack ε ≥ 0 (see the module docs for the bound it gives).
+    /// Relative slack ε ≥ 0 of the apex merging (see the module docs for the bound it
+    /// gives: one factor `1 + ε` for the whole mission).
     pub epsilon: f64,
     /// Stop once this many labels are created, checked before each expansion (one
     /// expansion may add its out-degree beyond it; [`SearchStats::cap_reached`]).
@@ -114,13 +177,18 @@ pub struct MissionResult {
     /// Its motion cost (the sum of its legs' costs), or `None` when no feasible mission
     /// was found (none exists, or the label cap stopped the search first).
     pub cost: Option<f64>,
-    /// Its legs in order, the final region's last: each a walk with its cost, goal and
-    /// beliefs, as the per-action searches answer.
+    /// Its summed collision-risk bound (0 when the query set no budget).
+    pub risk: f64,
+    /// Its legs in order, the final region's last: each a walk with its cost, goal,
+    /// beliefs and risk, as the per-action searches answer.
     pub legs: Vec<RegionAnswer>,
     /// Counters.
     pub stats: SearchStats,
+    /// New labels merged into a kept one (apex lowered) instead of being kept.
+    pub merged: usize,
 }
 
+#[derive(Debug, Clone)]
 struct Label {
     node: NodeId,
     /// The edge it arrived over (the start label: the number of edges).
@@ -128,13 +196,92 @@ struct Label {
     visited: u32,
     /// Where its current leg started.
     leg_start: NodeId,
+    /// The representative: cost, belief, risk (factor 1) and parent.
     g: f64,
     belief: Belief,
+    risk: f64,
     parent: usize,
+    /// The apex: lower bounds of cost, covariance and risk at factor `1 + ε`.
+    apex_g: f64,
+    apex_cov: Matrix3<f64>,
+    apex_risk: f64,
+    /// Whether the apex's cost and covariance are the representative's own (no merge on
+    /// the way), so that one propagation serves both.
+    own_apex: bool,
     /// A final-region end: popping it ends the search.
     done: bool,
     /// Superseded by a dominating label: skipped when popped.
     alive: bool,
+    /// Popped and expanded: never merged into any more.
+    expanded: bool,
+    /// Its current key in the open list (entries with another key are stale).
+    key: f64,
+}
+
+impl Label {
+    fn mark(&self, id: usize) -> Mark {
+        let cov = Sym3::upper(&self.apex_cov);
+        Mark {
+            g: self.apex_g,
+            risk: self.apex_risk,
+            cov,
+            cov_amax: cov.amax(),
+            arrival: self.arrival,
+            id,
+        }
+    }
+}
+
+/// A lower bound of the covariances `a` and `b` in the Loewner order, `None` when `a` is
+/// not positive definite: with `a = S²` (S its symmetric root) and `S⁻¹ b S⁻¹ = U D Uᵀ`,
+/// `S U min(I, D) Uᵀ S` is below `a` (as `min(I, D) ⪯ I`) and below `b` (as
+/// `min(I, D) ⪯ D`); the eigenvalues are clipped at `(1 − 1e-9)·min(1, d)` so that
+/// rounding in the two eigen-decompositions does not lift it above either.
+pub(super) fn meet(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let sym = |m: Matrix3<f64>| (m + m.transpose()) * 0.5;
+    let eig = sym(*a).symmetric_eigen();
+    if eig.eigenvalues.iter().any(|l| l.is_nan() || *l <= 0.0) {
+        return None;
+    }
+    let (v, l) = (eig.eigenvectors, eig.eigenvalues);
+    let root = v * Matrix3::from_diagonal(&l.map(f64::sqrt)) * v.transpose();
+    let inv_root = v * Matrix3::from_diagonal(&l.map(|x| 1.0 / x.sqrt())) * v.transpose();
+    let w = sym(inv_root * b * inv_root).symmetric_eigen();
+    if w.eigenvalues.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let clipped = w.eigenvectors
+        * Matrix3::from_diagonal(&w.eigenvalues.map(|d| (1.0 - 1e-9) * d.clamp(0.0, 1.0)))
+        * w.eigenvectors.transpose();
+    Some(sym(root * clipped * root))
+}
+
+/// The merged label of kept `a` and new `b` (same node, visited set, leg start and
+/// arrival edge), if one of their representatives keeps (R) against the lowered apex.
+fn merged(a: &Label, b: &Label, scale: f64) -> Option<Label> {
+    let apex_g = a.apex_g.min(b.apex_g);
+    let apex_risk = a.apex_risk.min(b.apex_risk);
+    let lows = [
+        meet(&a.apex_cov, &b.apex_cov),
+        meet(&b.apex_cov, &a.apex_cov),
+    ];
+    for rep in [a, b] {
+        if rep.g > scale * apex_g || rep.risk > apex_risk {
+            continue;
+        }
+        for low in lows.iter().flatten() {
+            if loewner_le(&rep.belief.cov, &(low * scale), 0.0) {
+                return Some(Label {
+                    apex_g,
+                    apex_cov: *low,
+                    apex_risk,
+                    own_apex: false,
+                    ..rep.clone()
+                });
+            }
+        }
+    }
+    None
 }
 
 /// The cheapest mission on the roadmap (see the module docs for what is proven).
@@ -148,6 +295,8 @@ pub fn mission<E: Estimator>(
     let clock = Instant::now();
     validate(roadmap, prepared, query, options)?;
     let scale = 1.0 + options.epsilon;
+    let budget = query.collision_budget;
+    let priced = budget.is_finite();
     let n = roadmap.nodes.len();
     // Per node: the target bits it is an instantiation of, and whether it ends the mission.
     let mut target_bits = vec![0u32; n];
@@ -169,13 +318,12 @@ pub fn mission<E: Estimator>(
     let floors = CostFloors::new(roadmap, prepared, cost).with_turns(roadmap, prepared);
     let turns = Turns::at_start(&floors, roadmap, prepared, query.start, &query.belief);
     let cross_arrival = floors.turns.is_some();
+    // Exact dominance between apexes: no slack on any component.
     let rule = Rule {
-        scale,
+        scale: 1.0,
         risk_allowance: 0.0,
         guard_trace: f64::INFINITY,
     };
-    let no_risk = || 0.0;
-    let no_risk: &dyn Fn() -> f64 = &no_risk;
     // The floor from node v to each goal still ahead (0 where v can end a leg in it).
     let heuristic = |visited: u32, v: NodeId| -> f64 {
         let targets = query
@@ -192,66 +340,102 @@ pub fn mission<E: Estimator>(
         targets.fold(last, f64::max)
     };
     let start_key = roadmap.edges.len();
+    let set_key = |l: &Label| {
+        (
+            l.visited,
+            if cross_arrival { l.node } else { l.arrival },
+            if by_start { l.leg_start } else { 0 },
+        )
+    };
+    let merge_key = |l: &Label| (l.visited, l.arrival, if by_start { l.leg_start } else { 0 });
 
     let mut labels: Vec<Label> = Vec::new();
     let mut kept: HashMap<(u32, usize, NodeId), KeptSet> = HashMap::new();
+    // Per (visited, arrival, leg start): the labels that may still be merged into.
+    let mut mergeable: HashMap<(u32, usize, NodeId), Vec<usize>> = HashMap::new();
     let mut open: BinaryHeap<Reverse<Open>> = BinaryHeap::new();
     let mut stats = SearchStats::default();
+    let mut merges = 0usize;
 
-    // Keeps `label` (and queues it) unless a kept one dominates it; drops the kept ones it
-    // dominates exactly.
-    let mut offer = |label: Label,
-                     labels: &mut Vec<Label>,
-                     open: &mut BinaryHeap<Reverse<Open>>,
-                     stats: &mut SearchStats| {
-        if !label.done {
-            // With additive turns a label can dominate one that arrived over another edge,
-            // so a set holds a node's labels; without, only labels over one edge compare.
-            let key = (
-                label.visited,
-                if cross_arrival {
-                    label.node
-                } else {
-                    label.arrival
-                },
-                if by_start { label.leg_start } else { 0 },
-            );
-            let id = labels.len();
-            let cov = Sym3::upper(&label.belief.cov);
-            let mark = Mark {
-                g: label.g,
-                risk: 0.0,
-                cov,
-                cov_amax: cov.amax(),
-                arrival: label.arrival,
-                id,
-            };
-            let fresh = kept.entry(key).or_default().offer(
-                mark,
-                &CandidateRisk::between(0.0, 0.0, no_risk),
-                rule,
-                &turns,
-                |k| {
-                    if let Some(l) = labels.get_mut(k) {
-                        l.alive = false;
+    // Offers the apex mark of label `id` to its set: `false` when a kept apex dominates
+    // it exactly; else the kept labels it dominates exactly are superseded.
+    let offer_mark = |id: usize,
+                      labels: &mut Vec<Label>,
+                      kept: &mut HashMap<(u32, usize, NodeId), KeptSet>,
+                      stats: &mut SearchStats| {
+        let mark = labels[id].mark(id);
+        let risk = labels[id].apex_risk;
+        let none: &dyn Fn() -> f64 = &|| risk;
+        kept.entry(set_key(&labels[id])).or_default().offer(
+            mark,
+            &CandidateRisk::between(risk, risk, none),
+            rule,
+            &turns,
+            |k| {
+                if let Some(l) = labels.get_mut(k) {
+                    l.alive = false;
+                }
+                stats.superseded += 1;
+            },
+        )
+    };
+
+    // Keeps `label` (and queues it) unless a kept apex dominates it exactly; merges it into
+    // a kept unexpanded label over the same edge when (R) allows.
+    let offer = |mut label: Label,
+                 labels: &mut Vec<Label>,
+                 kept: &mut HashMap<(u32, usize, NodeId), KeptSet>,
+                 mergeable: &mut HashMap<(u32, usize, NodeId), Vec<usize>>,
+                 open: &mut BinaryHeap<Reverse<Open>>,
+                 stats: &mut SearchStats,
+                 merges: &mut usize| {
+        let id = labels.len();
+        if label.done {
+            label.key = label.apex_g;
+            open.push(Reverse(Open(label.key, id)));
+            labels.push(label);
+            stats.labels += 1;
+            return;
+        }
+        let h = heuristic(label.visited, label.node);
+        labels.push(label);
+        if !offer_mark(id, labels, kept, stats) {
+            labels.pop();
+            stats.dominated += 1;
+            return;
+        }
+        if scale > 1.0 {
+            let group = mergeable.entry(merge_key(&labels[id])).or_default();
+            group.retain(|&k| labels[k].alive && !labels[k].expanded);
+            let partner = group
+                .iter()
+                .find_map(|&k| merged(&labels[k], &labels[id], scale).map(|m| (k, m)));
+            if let Some((k, m)) = partner {
+                // The new label's and the partner's old marks go; the merged apex is offered.
+                let set = kept.entry(set_key(&m)).or_default();
+                set.remove(id);
+                set.remove(k);
+                labels.pop();
+                labels[k] = m;
+                *merges += 1;
+                if offer_mark(k, labels, kept, stats) {
+                    let key = labels[k].apex_g + h;
+                    labels[k].key = key;
+                    if key.is_finite() {
+                        open.push(Reverse(Open(key, k)));
                     }
-                    stats.superseded += 1;
-                },
-            );
-            if !fresh {
-                stats.dominated += 1;
+                } else {
+                    labels[k].alive = false;
+                    stats.dominated += 1;
+                }
                 return;
             }
-
-            let f = label.g + heuristic(label.visited, label.node);
-            if f.is_finite() {
-                open.push(Reverse(Open(f, id)));
-            }
-            labels.push(label);
-        } else {
-            let id = labels.len();
-            open.push(Reverse(Open(label.g, id)));
-            labels.push(label);
+            group.push(id);
+        }
+        let key = labels[id].apex_g + h;
+        labels[id].key = key;
+        if key.is_finite() {
+            open.push(Reverse(Open(key, id)));
         }
         stats.labels += 1;
     };
@@ -264,23 +448,35 @@ pub fn mission<E: Estimator>(
             leg_start: query.start,
             g: 0.0,
             belief: query.belief,
+            risk: 0.0,
             parent: usize::MAX,
+            apex_g: 0.0,
+            apex_cov: query.belief.cov,
+            apex_risk: 0.0,
+            own_apex: true,
             done: false,
             alive: true,
+            expanded: false,
+            key: 0.0,
         },
         &mut labels,
+        &mut kept,
+        &mut mergeable,
         &mut open,
         &mut stats,
+        &mut merges,
     );
     let start_pos = |v: NodeId| roadmap.nodes[v].position;
     let mut found = None;
-    while let Some(Reverse(Open(_, id))) = open.pop() {
-        let g = labels[id].g;
+    while let Some(Reverse(Open(key, id))) = open.pop() {
+        if labels[id].key.to_bits() != key.to_bits() {
+            continue; // stale: merged since, with a lower key
+        }
         if labels[id].done {
             found = Some(id);
             break;
         }
-        if !labels[id].alive {
+        if !labels[id].alive || labels[id].expanded {
             continue;
         }
         if stats.labels >= options.label_cap {
@@ -288,54 +484,115 @@ pub fn mission<E: Estimator>(
             break;
         }
         stats.expansions += 1;
-        let (node, arrival, visited, leg_start, belief) = {
-            let l = &labels[id];
-            (l.node, l.arrival, l.visited, l.leg_start, l.belief)
+        labels[id].expanded = true;
+        let parent = labels[id].clone();
+        let (node, arrival, visited) = (parent.node, parent.arrival, parent.visited);
+        let apex_belief = Belief {
+            mean: parent.belief.mean,
+            cov: parent.apex_cov,
         };
         // End a leg here (never at the start label: every leg drives at least one edge).
-        if arrival != start_key && belief.trace() <= query.eta {
-            let terminal = cost.terminal(&start_pos(leg_start), &start_pos(node), &belief);
+        if arrival != start_key && parent.belief.trace() <= query.eta {
+            let (from, to) = (start_pos(parent.leg_start), start_pos(node));
+            let terminal = cost.terminal(&from, &to, &parent.belief);
+            let apex_terminal = if parent.own_apex {
+                terminal
+            } else {
+                cost.terminal(&from, &to, &apex_belief)
+            };
             let fresh = target_bits[node] & !visited;
             let end_here = |visited: u32, done: bool| Label {
-                node,
-                arrival,
                 visited,
                 leg_start: node,
-                g: g + terminal,
-                belief,
+                g: parent.g + terminal,
                 parent: id,
+                apex_g: parent.apex_g + apex_terminal,
                 done,
                 alive: true,
+                expanded: false,
+                ..parent.clone()
             };
             for i in 0..query.targets.len() {
                 if fresh & (1 << i) != 0 {
                     let label = end_here(visited | (1 << i), false);
-                    offer(label, &mut labels, &mut open, &mut stats);
+                    offer(
+                        label,
+                        &mut labels,
+                        &mut kept,
+                        &mut mergeable,
+                        &mut open,
+                        &mut stats,
+                        &mut merges,
+                    );
                 }
             }
             if visited == all && is_last[node] {
-                offer(end_here(visited, true), &mut labels, &mut open, &mut stats);
+                offer(
+                    end_here(visited, true),
+                    &mut labels,
+                    &mut kept,
+                    &mut mergeable,
+                    &mut open,
+                    &mut stats,
+                    &mut merges,
+                );
             }
         }
         for &e in &roadmap.outgoing[node] {
             let edge = &roadmap.edges[e];
-            let next = prepared.propagate(roadmap, &belief, e);
+            let (risk, apex_risk) = if priced {
+                let risk = parent.risk + prepared.risk(roadmap, &parent.belief, e);
+                if risk > budget {
+                    continue; // too risky: no continuation lowers the risk
+                }
+                let apex = if scale == 1.0 && parent.own_apex {
+                    risk
+                } else {
+                    parent.apex_risk + prepared.risk_scaled(roadmap, &apex_belief, e, scale)
+                };
+                (risk, apex)
+            } else {
+                (0.0, 0.0)
+            };
+            let next = prepared.propagate(roadmap, &parent.belief, e);
             stats.propagations += 1;
+            let g = parent.g + cost.arrival(edge.length(), &next);
+            let (apex_g, apex_cov) = if parent.own_apex {
+                (parent.apex_g + (g - parent.g), next.cov)
+            } else {
+                let low = prepared.propagate(roadmap, &apex_belief, e);
+                stats.propagations += 1;
+                let low = Belief {
+                    mean: next.mean,
+                    cov: low.cov,
+                };
+                (parent.apex_g + cost.arrival(edge.length(), &low), low.cov)
+            };
             offer(
                 Label {
                     node: edge.to,
                     arrival: e,
                     visited,
-                    leg_start,
-                    g: g + cost.arrival(edge.length(), &next),
+                    leg_start: parent.leg_start,
+                    g,
                     belief: next,
+                    risk,
                     parent: id,
+                    apex_g,
+                    apex_cov,
+                    apex_risk,
+                    own_apex: parent.own_apex,
                     done: false,
                     alive: true,
+                    expanded: false,
+                    key: 0.0,
                 },
                 &mut labels,
+                &mut kept,
+                &mut mergeable,
                 &mut open,
                 &mut stats,
+                &mut merges,
             );
         }
     }
@@ -343,19 +600,23 @@ pub fn mission<E: Estimator>(
     let Some(end) = found else {
         return Ok(MissionResult {
             cost: None,
+            risk: 0.0,
             legs: Vec::new(),
             stats,
+            merged: merges,
         });
     };
     Ok(MissionResult {
         cost: Some(labels[end].g),
+        risk: labels[end].risk,
         legs: legs_of(query, &labels, end),
         stats,
+        merged: merges,
     })
 }
 
 /// The legs of the mission ending in label `end`: its chain of labels, split at the leg
-/// ends (a leg end repeats its node with a higher g).
+/// ends (a leg end repeats its node and arrival with a higher g and another visited set).
 fn legs_of(query: &MissionQuery, labels: &[Label], end: usize) -> Vec<RegionAnswer> {
     let mut chain = vec![end];
     while let Some(&last) = chain.last() {
@@ -376,7 +637,7 @@ fn legs_of(query: &MissionQuery, labels: &[Label], end: usize) -> Vec<RegionAnsw
     let mut legs = Vec::new();
     let mut leg_nodes = vec![labels[chain[0]].node];
     let mut leg_beliefs = vec![labels[chain[0]].belief];
-    let mut leg_g0 = 0.0;
+    let (mut leg_g0, mut leg_risk0) = (0.0, 0.0);
     for pair in chain.windows(2) {
         let (prev, next) = (&labels[pair[0]], &labels[pair[1]]);
         let ended = next.node == prev.node
@@ -392,9 +653,10 @@ fn legs_of(query: &MissionQuery, labels: &[Label], end: usize) -> Vec<RegionAnsw
                 goal_trace: next.belief.trace(),
                 path: std::mem::replace(&mut leg_nodes, vec![goal]),
                 beliefs: std::mem::replace(&mut leg_beliefs, vec![next.belief]),
-                risk: 0.0,
+                risk: next.risk - leg_risk0,
             });
             leg_g0 = next.g;
+            leg_risk0 = next.risk;
         } else {
             leg_nodes.push(next.node);
             leg_beliefs.push(next.belief);
@@ -419,7 +681,7 @@ fn validate<E: Estimator>(
             belief: query.belief,
             eta: query.eta,
             targets: None,
-            collision_budget: f64::INFINITY,
+            collision_budget: query.collision_budget,
         },
     )?;
     let belief = &query.belief;

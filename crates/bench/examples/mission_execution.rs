@@ -4,7 +4,9 @@
 //! run). The mission search is not reachable from `tmpnav plan` yet, so this is how its
 //! plans are executed.
 //!
-//! Usage: `mission_execution SCENARIO DENSITY EPSILON RUNS SEED [budget=B] TARGET... LAST`,
+//! `per-pruning`: the earlier ε rule of the search ([`tmpnav_prm::MissionOptions::per_pruning`]).
+//!
+//! Usage: `mission_execution SCENARIO DENSITY EPSILON RUNS SEED [per-pruning] [budget=B] TARGET... LAST`,
 //! e.g. `mission_execution scenarios/office.json 1.5 0.5 1000 3 budget=0.1 c3 c4 c6 c9 l`.
 
 use std::path::Path;
@@ -19,8 +21,12 @@ use tmpnav_world::Scenario;
 fn run(args: &[String]) -> Result<()> {
     let [path, density, epsilon, runs, seed, goals @ ..] = args else {
         bail!(
-            "usage: mission_execution SCENARIO DENSITY EPSILON RUNS SEED [budget=B] TARGET... LAST"
+            "usage: mission_execution SCENARIO DENSITY EPSILON RUNS SEED [per-pruning] [budget=B] TARGET... LAST"
         );
+    };
+    let (per_pruning, goals) = match goals.split_first() {
+        Some((first, rest)) if first == "per-pruning" => (true, rest),
+        _ => (false, goals),
     };
     let (budget, goals) = match goals.split_first() {
         Some((first, rest)) if first.starts_with("budget=") => (
@@ -56,6 +62,7 @@ fn run(args: &[String]) -> Result<()> {
     };
     let options = MissionOptions {
         epsilon,
+        per_pruning,
         ..MissionOptions::default()
     };
     let found = mission(&roadmap, &prepared, &Uncertainty, &query, &options)?;

@@ -5,7 +5,10 @@
 //! re-priced by `evaluate_walk` as a check. Compare the motion cost with the sum of a
 //! `tmpnav plan` run's "motion cost" lines on the same roadmap.
 //!
-//! Usage: `mission SCENARIO DENSITY EPSILONS [budget=B] TARGET... LAST`, EPSILONS
+//! `per-pruning`: the earlier ε rule ([`MissionOptions::per_pruning`]) instead of the
+//! apexes.
+//!
+//! Usage: `mission SCENARIO DENSITY EPSILONS [per-pruning] [budget=B] TARGET... LAST`, EPSILONS
 //! comma-separated, e.g. `mission scenarios/office.json 0.5 0.5,0.1 budget=0.1 c3 c6 l`.
 
 use std::path::Path;
@@ -20,8 +23,13 @@ use tmpnav_world::Scenario;
 fn run(args: &[String]) -> Result<(), String> {
     let [path, density, epsilons, goals @ ..] = args else {
         return Err(
-            "usage: mission SCENARIO DENSITY EPSILONS [budget=B] TARGET... LAST".to_owned(),
+            "usage: mission SCENARIO DENSITY EPSILONS [per-pruning] [budget=B] TARGET... LAST"
+                .to_owned(),
         );
+    };
+    let (per_pruning, goals) = match goals.split_first() {
+        Some((first, rest)) if first == "per-pruning" => (true, rest),
+        _ => (false, goals),
     };
     let (budget, goals) = match goals.split_first() {
         Some((first, rest)) if first.starts_with("budget=") => (
@@ -73,6 +81,7 @@ fn run(args: &[String]) -> Result<(), String> {
     for epsilon in epsilons {
         let options = MissionOptions {
             epsilon,
+            per_pruning,
             ..MissionOptions::default()
         };
         let result = mission(&roadmap, &prepared, &Uncertainty, &query, &options)
@@ -80,8 +89,12 @@ fn run(args: &[String]) -> Result<(), String> {
         let s = &result.stats;
         let Some(cost) = result.cost else {
             println!(
-                "epsilon {epsilon}: no mission ({} labels{}, {:.3} s)",
+                "epsilon {epsilon}: no mission ({} labels, {} expanded, {} dominated, {} superseded, {} merged{}, {:.3} s)",
                 s.labels,
+                s.expansions,
+                s.dominated,
+                s.superseded,
+                result.merged,
                 if s.cap_reached { ", cap" } else { "" },
                 s.elapsed.as_secs_f64()
             );

@@ -133,6 +133,10 @@ use super::loewner::{Sym3, loewner_le};
 use super::{CostFloors, Open, RegionAnswer, SearchStats, validate_slack};
 use crate::{NodeId, PrmError, cost::MotionCost, prepared::Prepared, roadmap::Roadmap};
 
+/// How many unexpanded labels over the same edge a new label is tried against for a
+/// merge (the latest first).
+const MERGE_SCAN: usize = 16;
+
 /// A mission: where it starts, the regions it must visit, and where it ends.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MissionQuery {
@@ -160,6 +164,14 @@ pub struct MissionOptions {
     /// Stop once this many labels are created, checked before each expansion (one
     /// expansion may add its out-degree beyond it; [`SearchStats::cap_reached`]).
     pub label_cap: usize,
+    /// The earlier rule instead of the apexes: a kept label prunes a new one when its cost
+    /// and (turn-aware) covariance are within `1 + ε` of the new one's and its risk is no
+    /// larger, no merging. Without a budget its bound is `(1 + ε)^(h+k)` (h edges, k leg
+    /// ends; the factors multiply along the mission); with a budget at ε > 0 *nothing* is
+    /// proven (a kept covariance up to `1 + ε` larger can take more risk later). Kept
+    /// because on the office at d ≥ 1 it finishes where the apex search does not (the
+    /// apexes merge only over one arrival edge, while this rule prunes across arrivals).
+    pub per_pruning: bool,
 }
 
 impl Default for MissionOptions {
@@ -167,6 +179,7 @@ impl Default for MissionOptions {
         Self {
             epsilon: 0.1,
             label_cap: 5_000_000,
+            per_pruning: false,
         }
     }
 }
@@ -261,12 +274,28 @@ pub(super) fn meet(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Option<Matrix3<f64>> {
 fn merged(a: &Label, b: &Label, scale: f64) -> Option<Label> {
     let apex_g = a.apex_g.min(b.apex_g);
     let apex_risk = a.apex_risk.min(b.apex_risk);
+    // Necessary conditions first (M ⪯ L_a, L_b, so Σ_r ⪯ s·M needs the diagonal of
+    // Σ_r below s times both apexes' diagonals): most pairs fail them, and the meets
+    // cost two eigen-decompositions.
+    let fits = |rep: &Label| {
+        rep.g <= scale * apex_g
+            && rep.risk <= apex_risk
+            && (0..3).all(|i| {
+                let d = rep.belief.cov[(i, i)];
+                let slack = 1e-12 * d.abs();
+                d <= scale * a.apex_cov[(i, i)] + slack && d <= scale * b.apex_cov[(i, i)] + slack
+            })
+    };
+    let (fit_a, fit_b) = (fits(a), fits(b));
+    if !fit_a && !fit_b {
+        return None;
+    }
     let lows = [
         meet(&a.apex_cov, &b.apex_cov),
         meet(&b.apex_cov, &a.apex_cov),
     ];
-    for rep in [a, b] {
-        if rep.g > scale * apex_g || rep.risk > apex_risk {
+    for (rep, fit) in [(a, fit_a), (b, fit_b)] {
+        if !fit {
             continue;
         }
         for low in lows.iter().flatten() {
@@ -318,9 +347,12 @@ pub fn mission<E: Estimator>(
     let floors = CostFloors::new(roadmap, prepared, cost).with_turns(roadmap, prepared);
     let turns = Turns::at_start(&floors, roadmap, prepared, query.start, &query.belief);
     let cross_arrival = floors.turns.is_some();
-    // Exact dominance between apexes: no slack on any component.
+    // Exact dominance between apexes: no slack on any component (the per-pruning rule:
+    // ε on cost and covariance).
+    let per_pruning = options.per_pruning;
+    let apex_scale = if per_pruning { 1.0 } else { scale };
     let rule = Rule {
-        scale: 1.0,
+        scale: if per_pruning { scale } else { 1.0 },
         risk_allowance: 0.0,
         guard_trace: f64::INFINITY,
     };
@@ -391,7 +423,9 @@ pub fn mission<E: Estimator>(
                  merges: &mut usize| {
         let id = labels.len();
         if label.done {
-            label.key = label.apex_g;
+            // A real mission of cost g: popped once g/s is at most every other key (the
+            // theorem's step (iv) needs only g_r ≤ s·key, and g_r/s ≤ g_A by (R)).
+            label.key = label.g / apex_scale;
             open.push(Reverse(Open(label.key, id)));
             labels.push(label);
             stats.labels += 1;
@@ -404,11 +438,15 @@ pub fn mission<E: Estimator>(
             stats.dominated += 1;
             return;
         }
-        if scale > 1.0 {
+        if apex_scale > 1.0 {
             let group = mergeable.entry(merge_key(&labels[id])).or_default();
             group.retain(|&k| labels[k].alive && !labels[k].expanded);
+            // The most recent partners first, and at most MERGE_SCAN of them: merging is
+            // optional (the bound holds with any subset of the merges), its scan is not free.
             let partner = group
                 .iter()
+                .rev()
+                .take(MERGE_SCAN)
                 .find_map(|&k| merged(&labels[k], &labels[id], scale).map(|m| (k, m)));
             if let Some((k, m)) = partner {
                 // The new label's and the partner's old marks go; the merged apex is offered.
@@ -545,10 +583,10 @@ pub fn mission<E: Estimator>(
                 if risk > budget {
                     continue; // too risky: no continuation lowers the risk
                 }
-                let apex = if scale == 1.0 && parent.own_apex {
+                let apex = if apex_scale == 1.0 && parent.own_apex {
                     risk
                 } else {
-                    parent.apex_risk + prepared.risk_scaled(roadmap, &apex_belief, e, scale)
+                    parent.apex_risk + prepared.risk_scaled(roadmap, &apex_belief, e, apex_scale)
                 };
                 (risk, apex)
             } else {

@@ -289,6 +289,14 @@ fn a_rust_plugin_built_for_1_3_is_never_asked_for_a_family() {
         shared(new.evaluate_step_family(&calls(&state), &requests).unwrap()),
         expected
     );
+    // Asked call by call, a request short is refused as it is of a 1.4 plugin, not
+    // answered for the calls it pairs with.
+    for plugin in [&old, &new] {
+        let Err(e) = plugin.evaluate_step_family(&calls(&state), &requests[..2]) else {
+            panic!("3 calls with 2 requests were answered");
+        };
+        assert!(e.to_string().contains("3 calls and 2 requests"), "{e}");
+    }
 }
 
 #[test]

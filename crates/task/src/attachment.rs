@@ -453,12 +453,24 @@ pub trait Attachment: Send + Sync {
 
 /// Each call's [`Attachment::evaluate_steps`], as a [`FamilySteps::PerCall`] answer: what
 /// [`Attachment::evaluate_step_family`] answers by default, and what an attachment that
-/// cannot answer a family at once falls back to.
+/// cannot answer a family at once falls back to. One request per call; other lengths are
+/// an error (pairing them off would drop calls silently).
 pub fn steps_per_call<A: Attachment + ?Sized>(
     attachment: &A,
     calls: &[Call<'_>],
     requests: &[Request],
 ) -> Result<FamilySteps, AttachmentError> {
+    if calls.len() != requests.len() {
+        return Err(AttachmentError {
+            attachment: attachment.name().to_owned(),
+            call: "evaluate_step_family".to_owned(),
+            message: format!(
+                "the planner passed {} calls and {} requests (as many of each expected)",
+                calls.len(),
+                requests.len()
+            ),
+        });
+    }
     calls
         .iter()
         .zip(requests)

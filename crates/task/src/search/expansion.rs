@@ -4,7 +4,7 @@
 
 use super::SearchError;
 use super::driver::Search;
-use super::registry::{Direction, NODE_OVERHEAD, Node};
+use super::registry::{Direction, GroupRef, NODE_OVERHEAD, Node};
 use crate::attachment::{AttachmentState, DominanceBounds};
 use crate::task::{EPSILON, OpId};
 
@@ -359,7 +359,30 @@ impl Search<'_> {
         bounds: Option<&DominanceBounds>,
         in_progress: bool,
     ) -> Result<bool, SearchError> {
+        if self.attachment.is_none() {
+            return Ok(false);
+        }
+        let group = self.registry.group_ref(state, class);
+        self.dominated_in(group, g, att, bounds, in_progress)
+    }
+
+    /// [`Search::dominated`] in the dominance group `group`, the [`Registry::group_ref`]
+    /// of the state and class (found once for the scans of one new node).
+    ///
+    /// [`Registry::group_ref`]: super::registry::Registry::group_ref
+    pub(super) fn dominated_in(
+        &mut self,
+        group: Option<GroupRef>,
+        g: f64,
+        att: &[u8],
+        bounds: Option<&DominanceBounds>,
+        in_progress: bool,
+    ) -> Result<bool, SearchError> {
         let Some(a) = self.attachment else {
+            return Ok(false);
+        };
+        let Some(group) = group else {
+            // No stored node of this state and class: none to compare with.
             return Ok(false);
         };
         // In-progress nodes compare within the slack (see `Options::step_slack`).
@@ -369,8 +392,7 @@ impl Search<'_> {
             g
         };
         let mut candidates = self.registry.candidates(
-            state,
-            class,
+            Some(group),
             limit,
             in_progress,
             bounds,
@@ -384,7 +406,7 @@ impl Search<'_> {
                 match a.dominates(&other.att, att) {
                     Ok(Some(false)) => {}
                     Ok(Some(true)) => {
-                        verdict = Ok(Some(m));
+                        verdict = Ok(Some((m, candidates.last_at)));
                         break;
                     }
                     Ok(None) => {
@@ -400,8 +422,8 @@ impl Search<'_> {
         }
         self.stats.ruled_out_by_bounds += candidates.ruled_out;
         match verdict {
-            Ok(Some(m)) => {
-                self.registry.note_pruner(state, class, m);
+            Ok(Some((m, at))) => {
+                self.registry.note_pruner(group, m, at);
                 Ok(true)
             }
             Ok(None) => Ok(false),

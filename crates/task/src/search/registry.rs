@@ -92,6 +92,14 @@ pub(super) struct Hashed {
     hash: u64,
 }
 
+/// A dominance group found by [`Registry::group_ref`]: its hash and its place among the
+/// groups of that hash.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct GroupRef {
+    core: u64,
+    index: usize,
+}
+
 /// The hash of a state (its facts and its fluents' [`Probe::fluent_hash`]) with a key: of
 /// the attachment state for the duplicate index, of the dominance class for the
 /// dominance groups (so that finding a new node's class costs one lookup however many
@@ -129,6 +137,10 @@ struct DominanceGroup {
     /// The node that pruned a new node of this group most recently: tried first, since
     /// one good state prunes many (it changes which node prunes, never whether one does).
     last_pruner: Option<usize>,
+    /// Where `last_pruner` stood among the members when it was noted: a hint, checked
+    /// before use (inserts and removals shift positions), that spares most scans the
+    /// search for it.
+    last_pruner_at: usize,
 }
 
 impl DominanceGroup {
@@ -142,7 +154,19 @@ impl DominanceGroup {
             bounds: Vec::new(),
             width: 0,
             last_pruner: None,
+            last_pruner_at: 0,
         }
+    }
+
+    /// The position of the last pruner among the first `split` members, if it is one of
+    /// them (the hint when it still holds, else a scan).
+    fn last_pruner_position(&self, split: usize) -> Option<usize> {
+        let p = self.last_pruner?;
+        let at = self.last_pruner_at;
+        if at < split && self.ids[at] == p {
+            return Some(at);
+        }
+        self.ids[..split].iter().position(|&i| i == p)
     }
 
     /// Adopt `bounds`' length as the group's width if it has none yet.
@@ -239,6 +263,8 @@ pub(super) struct Candidates<'r> {
     direction: Direction,
     /// Members the bounds ruled out so far.
     pub(super) ruled_out: u64,
+    /// The position in its group of the member yielded last.
+    pub(super) last_at: usize,
 }
 
 impl Candidates<'_> {
@@ -287,6 +313,7 @@ impl Iterator for Candidates<'_> {
                 self.ruled_out += 1;
                 continue;
             }
+            self.last_at = at;
             return Some(group.ids[at]);
         }
     }
@@ -425,27 +452,27 @@ impl Registry {
         })
     }
 
-    /// The dominance group of `state` and dominance class `class`, if one was stored.
-    fn group(&self, state: &State, class: &[u8]) -> Option<&DominanceGroup> {
+    /// The dominance group of `state` and dominance class `class`, if one was stored, as
+    /// a [`GroupRef`] that later calls of the same scan reuse (a group is never removed
+    /// nor moved within its hash's list, so the reference stays valid).
+    pub(super) fn group_ref(&self, state: &State, class: &[u8]) -> Option<GroupRef> {
         let probe = self.states.probe(state);
         let core = keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, class);
-        self.by_core.get(&core)?.iter().find(|grp| {
+        let index = self.by_core.get(&core)?.iter().position(|grp| {
             let r = grp.representative;
             self.nodes[r].dominance_key == class && self.states.equals(r, state, probe)
-        })
+        })?;
+        Some(GroupRef { core, index })
     }
 
-    /// [`Registry::group`], to change.
-    fn group_mut(&mut self, state: &State, class: &[u8]) -> Option<&mut DominanceGroup> {
-        let probe = self.states.probe(state);
-        let core = keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, class);
-        let states = &self.states;
-        same_state(
-            self.by_core.get_mut(&core)?,
-            &self.nodes,
-            |r| states.equals(r, state, probe),
-            class,
-        )
+    /// The group `group` refers to.
+    fn group_of(&self, group: GroupRef) -> Option<&DominanceGroup> {
+        self.by_core.get(&group.core)?.get(group.index)
+    }
+
+    /// The group `group` refers to, to change.
+    fn group_of_mut(&mut self, group: GroupRef) -> Option<&mut DominanceGroup> {
+        self.by_core.get_mut(&group.core)?.get_mut(group.index)
     }
 
     /// The dominance-group hash of stored node `id`.
@@ -463,27 +490,23 @@ impl Registry {
     /// MemberDominatesNew`: cheapest first, the last pruner of the class first of all) or
     /// above `g` (`Direction::NewDominatesMember`: cheapest first), without those that
     /// `new`'s bounds rule out for that direction.
+    ///
+    /// `group` is the [`Registry::group_ref`] of `state` and `class`.
     pub(super) fn candidates<'r>(
         &'r self,
-        state: &State,
-        class: &[u8],
+        group: Option<GroupRef>,
         g: f64,
         in_progress: bool,
         new: Option<&'r DominanceBounds>,
         direction: Direction,
     ) -> Candidates<'r> {
-        let group = self.group(state, class);
+        let group = group.and_then(|r| self.group_of(r));
         let (pos, end, first) = match group {
             None => (0, 0, None),
             Some(group) => {
                 let split = group.costs.partition_point(|&other| other <= g);
                 match direction {
-                    Direction::MemberDominatesNew => {
-                        let first = group
-                            .last_pruner
-                            .and_then(|p| group.ids[..split].iter().position(|&i| i == p));
-                        (0, split, first)
-                    }
+                    Direction::MemberDominatesNew => (0, split, group.last_pruner_position(split)),
                     Direction::NewDominatesMember => (split, group.ids.len(), None),
                 }
             }
@@ -503,13 +526,14 @@ impl Registry {
             new,
             direction,
             ruled_out: 0,
+            last_at: 0,
         }
     }
 
-    /// Take the nodes `gone` out of the dominance class of `state` and `class` (they stay
-    /// nodes; they are only no longer compared with).
-    pub(super) fn forget(&mut self, state: &State, class: &[u8], gone: &[usize]) {
-        if let Some(group) = self.group_mut(state, class) {
+    /// Take the nodes `gone` out of the dominance class `group` (they stay nodes; they
+    /// are only no longer compared with).
+    pub(super) fn forget(&mut self, group: GroupRef, gone: &[usize]) {
+        if let Some(group) = self.group_of_mut(group) {
             group.remove(gone);
         }
     }
@@ -533,10 +557,13 @@ impl Registry {
         }
     }
 
-    /// Remember that `pruner` pruned a new node of `state` and dominance class `class`.
-    pub(super) fn note_pruner(&mut self, state: &State, class: &[u8], pruner: usize) {
-        if let Some(group) = self.group_mut(state, class) {
+    /// Remember that `pruner`, at position `at` of the dominance class `group` (its
+    /// [`Candidates::last_at`]), pruned a new node of that class.
+    pub(super) fn note_pruner(&mut self, group: GroupRef, pruner: usize, at: usize) {
+        if let Some(group) = self.group_of_mut(group) {
+            debug_assert_eq!(group.ids.get(at), Some(&pruner));
             group.last_pruner = Some(pruner);
+            group.last_pruner_at = at;
         }
     }
 
@@ -744,6 +771,7 @@ mod tests {
                             .filter(|b| w > 0 && b.lo.len() == w && b.hi.len() == w),
                         direction,
                         ruled_out: 0,
+                        last_at: 0,
                     };
                     let found: Vec<usize> = scan.by_ref().collect();
                     assert_eq!(found, expected);

@@ -642,8 +642,14 @@ impl Search<'_> {
                 };
                 class.extend_from_slice(tag);
                 let bounds = self.bounds_of(&step.state, true)?;
+                // Found once for both scans (nothing is stored between them).
+                let group = if self.use_step_dominance {
+                    self.registry.group_ref(mid, &class)
+                } else {
+                    None
+                };
                 if self.use_step_dominance
-                    && self.dominated(mid, &class, g, &step.state, bounds.as_ref(), true)?
+                    && self.dominated_in(group, g, &step.state, bounds.as_ref(), true)?
                 {
                     self.stats.pruned_dominated += 1;
                     return Ok(());
@@ -653,11 +659,13 @@ impl Search<'_> {
                 // stored ones it dominates, as the exact search's kept sets do: they are
                 // closed and no longer compared with, which keeps the classes small (with
                 // a slack, dominance is not transitive within the bound, so nothing is).
-                if self.use_step_dominance && self.options.step_slack == 0.0 {
+                if self.use_step_dominance
+                    && self.options.step_slack == 0.0
+                    && let Some(group) = group
+                {
                     let mut gone = Vec::new();
                     let mut candidates = self.registry.candidates(
-                        mid,
-                        &class,
+                        Some(group),
                         g,
                         true,
                         bounds.as_ref(),
@@ -692,7 +700,7 @@ impl Search<'_> {
                             self.registry.nodes[m].open = false;
                         }
                         self.stats.superseded += gone.len() as u64;
-                        self.registry.forget(mid, &class, &gone);
+                        self.registry.forget(group, &gone);
                     }
                 }
                 self.memory += mid.heap_bytes() as u64

@@ -962,24 +962,27 @@ impl PluginAttachment {
         // to the plugin too, and are serialised with it when it is not thread-safe.
         let _guard = self.lock();
         self.usable(call)?;
-        let state = state.to_vec();
         let ctx = Ctx(self.ctx);
-        // SAFETY: the body owns a copy of the state and its out-pointers.
-        let (status, key, error) = {
-            let body = move || {
-                let mut key = ffi::Buffer {
-                    data: std::ptr::null_mut(),
-                    len: 0,
-                };
-                let mut error: *mut c_char = std::ptr::null_mut();
-                // SAFETY: a live context; the state and out-pointers are owned by this
-                // closure.
-                let status =
-                    unsafe { entry(ctx.get(), state.as_ptr(), state.len(), &mut key, &mut error) };
-                (status, key, Message(error))
+        let body = move |state: &[u8]| {
+            let mut key = ffi::Buffer {
+                data: std::ptr::null_mut(),
+                len: 0,
             };
-            // SAFETY: see the comment above.
-            unsafe { self.limited(call, "", body) }?
+            let mut error: *mut c_char = std::ptr::null_mut();
+            // SAFETY: a live context; the state and out-pointers outlive the call.
+            let status =
+                unsafe { entry(ctx.get(), state.as_ptr(), state.len(), &mut key, &mut error) };
+            (status, key, Message(error))
+        };
+        // Asked once or twice per search node: without a time limit the call reads the
+        // planner's state in place; with one, the body owns a copy, since an abandoned
+        // call may outlive it.
+        let (status, key, error) = if self.call_timeout.is_none() {
+            CallReport::new(self.name(), call).during(|| body(state))
+        } else {
+            let state = state.to_vec();
+            // SAFETY: the body owns a copy of the state and its out-pointers.
+            unsafe { self.limited(call, "", move || body(&state)) }?
         };
         let error = error.0;
         self.status(call, status, error)?;
@@ -1275,38 +1278,40 @@ impl Attachment for PluginAttachment {
             return Ok(None);
         };
         self.usable(CALL)?;
-        let state = state.to_vec();
         let ctx = Ctx(self.ctx);
-        // SAFETY: the body owns a copy of the state, both arrays and its out-pointers.
-        let (status, lo, hi, count, error) = {
-            let body = move || {
-                // On the stack: this is asked once per new search node.
-                let mut lo = [f64::NAN; ffi::BOUNDS_CAPACITY];
-                let mut hi = [f64::NAN; ffi::BOUNDS_CAPACITY];
-                let mut count = usize::MAX;
-                let mut error: *mut c_char = std::ptr::null_mut();
-                // SAFETY: a live context; the state, the two arrays of BOUNDS_CAPACITY
-                // doubles and the out-pointers are owned by this closure.
-                let status = unsafe {
-                    entry(
-                        ctx.get(),
-                        if state.is_empty() {
-                            std::ptr::null()
-                        } else {
-                            state.as_ptr()
-                        },
-                        state.len(),
-                        lo.as_mut_ptr(),
-                        hi.as_mut_ptr(),
-                        ffi::BOUNDS_CAPACITY,
-                        &mut count,
-                        &mut error,
-                    )
-                };
-                (status, lo, hi, count, Message(error))
+        let body = move |state: &[u8]| {
+            // On the stack: this is asked once per new search node.
+            let mut lo = [f64::NAN; ffi::BOUNDS_CAPACITY];
+            let mut hi = [f64::NAN; ffi::BOUNDS_CAPACITY];
+            let mut count = usize::MAX;
+            let mut error: *mut c_char = std::ptr::null_mut();
+            // SAFETY: a live context; the state, the two arrays of BOUNDS_CAPACITY
+            // doubles and the out-pointers outlive the call.
+            let status = unsafe {
+                entry(
+                    ctx.get(),
+                    if state.is_empty() {
+                        std::ptr::null()
+                    } else {
+                        state.as_ptr()
+                    },
+                    state.len(),
+                    lo.as_mut_ptr(),
+                    hi.as_mut_ptr(),
+                    ffi::BOUNDS_CAPACITY,
+                    &mut count,
+                    &mut error,
+                )
             };
-            // SAFETY: see the comment above.
-            unsafe { self.limited(CALL, "", body) }?
+            (status, lo, hi, count, Message(error))
+        };
+        // As `key`: in place without a time limit, on a copy with one.
+        let (status, lo, hi, count, error) = if self.call_timeout.is_none() {
+            CallReport::new(self.name(), CALL).during(|| body(state))
+        } else {
+            let state = state.to_vec();
+            // SAFETY: the body owns a copy of the state, both arrays and its out-pointers.
+            unsafe { self.limited(CALL, "", move || body(&state)) }?
         };
         let error = error.0;
         self.status(CALL, status, error)?;

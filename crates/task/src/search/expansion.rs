@@ -399,24 +399,29 @@ impl Search<'_> {
             Direction::MemberDominatesNew,
         );
         let mut verdict = Ok(None);
-        for m in candidates.by_ref() {
-            let other = &self.registry.nodes[m];
-            if other.g <= limit {
-                self.stats.dominates_calls += 1;
-                match a.dominates(&other.att, att) {
-                    Ok(Some(false)) => {}
-                    Ok(Some(true)) => {
-                        verdict = Ok(Some((m, candidates.last_at)));
-                        break;
-                    }
-                    Ok(None) => {
-                        verdict = Err(None);
-                        break;
-                    }
-                    Err(e) => {
-                        verdict = Err(Some(e));
-                        break;
-                    }
+        // Every member yielded was stored at a cost of at most `limit`, and a node's g only
+        // ever falls (it is rewritten by strictly cheaper paths only), so each is within
+        // the limit: its state is read from the group, without touching its node.
+        while let Some(m) = candidates.next() {
+            debug_assert!(self.registry.nodes[m].g <= limit);
+            let Some(other) = candidates.last_att() else {
+                break;
+            };
+            debug_assert!(*other == self.registry.nodes[m].att);
+            self.stats.dominates_calls += 1;
+            match a.dominates(other, att) {
+                Ok(Some(false)) => {}
+                Ok(Some(true)) => {
+                    verdict = Ok(Some((m, candidates.last_at)));
+                    break;
+                }
+                Ok(None) => {
+                    verdict = Err(None);
+                    break;
+                }
+                Err(e) => {
+                    verdict = Err(Some(e));
+                    break;
                 }
             }
         }

@@ -126,6 +126,9 @@ struct DominanceGroup {
     ids: Vec<usize>,
     /// Whether each member is an in-progress node of a stepwise action.
     in_progress: Vec<bool>,
+    /// Each member's attachment state (shared with its node, and rewritten with it), so
+    /// that a scan hands it to `dominates` without reading the node.
+    atts: Vec<AttachmentState>,
     /// Whether each member has bounds of length `width` (in `bounds`); without, it is
     /// always asked.
     has_bounds: Vec<bool>,
@@ -150,6 +153,7 @@ impl DominanceGroup {
             costs: Vec::new(),
             ids: Vec::new(),
             in_progress: Vec::new(),
+            atts: Vec::new(),
             has_bounds: Vec::new(),
             bounds: Vec::new(),
             width: 0,
@@ -199,12 +203,20 @@ impl DominanceGroup {
         }
     }
 
-    fn insert(&mut self, g: f64, id: usize, in_progress: bool, bounds: Option<&DominanceBounds>) {
+    fn insert(
+        &mut self,
+        g: f64,
+        id: usize,
+        in_progress: bool,
+        bounds: Option<&DominanceBounds>,
+        att: AttachmentState,
+    ) {
         self.widen(bounds);
         let at = self.costs.partition_point(|&other| other <= g);
         self.costs.insert(at, g);
         self.ids.insert(at, id);
         self.in_progress.insert(at, in_progress);
+        self.atts.insert(at, att);
         self.has_bounds.insert(at, false);
         let w = self.width;
         self.bounds
@@ -223,6 +235,7 @@ impl DominanceGroup {
             self.costs[kept] = self.costs[at];
             self.ids[kept] = self.ids[at];
             self.in_progress[kept] = self.in_progress[at];
+            self.atts.swap(kept, at);
             self.has_bounds[kept] = self.has_bounds[at];
             self.bounds.copy_within(at * w2..(at + 1) * w2, kept * w2);
             kept += 1;
@@ -230,6 +243,7 @@ impl DominanceGroup {
         self.costs.truncate(kept);
         self.ids.truncate(kept);
         self.in_progress.truncate(kept);
+        self.atts.truncate(kept);
         self.has_bounds.truncate(kept);
         self.bounds.truncate(kept * w2);
     }
@@ -267,7 +281,12 @@ pub(super) struct Candidates<'r> {
     pub(super) last_at: usize,
 }
 
-impl Candidates<'_> {
+impl<'r> Candidates<'r> {
+    /// The attachment state of the member yielded last (that of its node).
+    pub(super) fn last_att(&self) -> Option<&'r AttachmentState> {
+        self.group?.atts.get(self.last_at)
+    }
+
     /// Whether the bounds rule out the member at `at`.
     fn ruled_out_at(&self, group: &DominanceGroup, at: usize) -> bool {
         let Some(new) = self.new else {
@@ -538,8 +557,8 @@ impl Registry {
         }
     }
 
-    /// Give node `id`, whose attachment state was rewritten (reopened more cheaply), the
-    /// bounds of its new state in its dominance class.
+    /// Give node `id`, whose attachment state was rewritten (reopened more cheaply), its
+    /// new state and that state's bounds in its dominance class.
     pub(super) fn rewrite_bounds(&mut self, id: usize, bounds: Option<&DominanceBounds>) {
         let core = self.stored_core_hash(id);
         let Some(groups) = self.by_core.get_mut(&core) else {
@@ -554,6 +573,7 @@ impl Registry {
         ) && let Some(at) = group.ids.iter().position(|&i| i == id)
         {
             group.set_bounds(at, bounds);
+            group.atts[at] = self.nodes[id].att.clone();
         }
     }
 
@@ -595,6 +615,7 @@ impl Registry {
         debug_assert_eq!(self.states.len(), new_id);
         let g = node.g;
         let in_progress = node.progress.is_some();
+        let att = node.att.clone();
         self.nodes.push(node);
         self.states.push(state, hashed.probe);
         self.next_same_hash.push(NO_PARENT);
@@ -616,10 +637,10 @@ impl Registry {
             |r| states.same(r, new_id),
             &self.nodes[new_id].dominance_key,
         ) {
-            Some(group) => group.insert(g, new_id, in_progress, bounds),
+            Some(group) => group.insert(g, new_id, in_progress, bounds, att),
             None => {
                 let mut group = DominanceGroup::new(new_id);
-                group.insert(g, new_id, in_progress, bounds);
+                group.insert(g, new_id, in_progress, bounds, att);
                 groups.push(group);
             }
         }
@@ -637,6 +658,11 @@ mod tests {
 
     /// A member as the model keeps it: cost, id, in progress, bounds.
     type Model = Vec<(f64, usize, bool, Option<DominanceBounds>)>;
+
+    /// An attachment state naming member `id`, to check that the states move with ids.
+    fn id_att(id: usize) -> AttachmentState {
+        AttachmentState::from(id.to_le_bytes().to_vec())
+    }
 
     fn random_bounds(rng: &mut ChaCha8Rng) -> Option<DominanceBounds> {
         let n = [0, 2, 2, 2, 3][rng.random_range(0..5)];
@@ -697,7 +723,7 @@ mod tests {
                     _ => {
                         let g = f64::from(rng.random_range(0..6u8));
                         let (p, b) = (rng.random_bool(0.7), random_bounds(&mut rng));
-                        group.insert(g, next_id, p, b.as_ref());
+                        group.insert(g, next_id, p, b.as_ref(), id_att(next_id));
                         let at = model.partition_point(|m| m.0 <= g);
                         model.insert(at, (g, next_id, p, b));
                         next_id += 1;
@@ -709,6 +735,8 @@ mod tests {
                 // The arrays hold the model, at the same positions.
                 let w = group.width;
                 assert_eq!(group.ids, model.iter().map(|m| m.1).collect::<Vec<_>>());
+                let atts: Vec<AttachmentState> = model.iter().map(|m| id_att(m.1)).collect();
+                assert_eq!(group.atts, atts);
                 assert_eq!(group.costs, model.iter().map(|m| m.0).collect::<Vec<_>>());
                 assert_eq!(group.bounds.len(), 2 * w * model.len());
                 for (at, m) in model.iter().enumerate() {
@@ -773,7 +801,12 @@ mod tests {
                         ruled_out: 0,
                         last_at: 0,
                     };
-                    let found: Vec<usize> = scan.by_ref().collect();
+                    let mut found = Vec::new();
+                    while let Some(id) = scan.next() {
+                        // The state handed out is the member's.
+                        assert_eq!(scan.last_att(), Some(&id_att(id)));
+                        found.push(id);
+                    }
                     assert_eq!(found, expected);
                     assert_eq!(scan.ruled_out, ruled_out);
                     checked[usize::from(ruled_out > 0)] += 1;

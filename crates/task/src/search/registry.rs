@@ -92,6 +92,14 @@ pub(super) struct Hashed {
     hash: u64,
 }
 
+/// A dominance group found by [`Registry::group_ref`]: its hash and its place among the
+/// groups of that hash.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct GroupRef {
+    core: u64,
+    index: usize,
+}
+
 /// The hash of a state (its facts and its fluents' [`Probe::fluent_hash`]) with a key: of
 /// the attachment state for the duplicate index, of the dominance class for the
 /// dominance groups (so that finding a new node's class costs one lookup however many
@@ -118,6 +126,9 @@ struct DominanceGroup {
     ids: Vec<usize>,
     /// Whether each member is an in-progress node of a stepwise action.
     in_progress: Vec<bool>,
+    /// Each member's attachment state (shared with its node, and rewritten with it), so
+    /// that a scan hands it to `dominates` without reading the node.
+    atts: Vec<AttachmentState>,
     /// Whether each member has bounds of length `width` (in `bounds`); without, it is
     /// always asked.
     has_bounds: Vec<bool>,
@@ -129,6 +140,10 @@ struct DominanceGroup {
     /// The node that pruned a new node of this group most recently: tried first, since
     /// one good state prunes many (it changes which node prunes, never whether one does).
     last_pruner: Option<usize>,
+    /// Where `last_pruner` stood among the members when it was noted: a hint, checked
+    /// before use (inserts and removals shift positions), that spares most scans the
+    /// search for it.
+    last_pruner_at: usize,
 }
 
 impl DominanceGroup {
@@ -138,11 +153,24 @@ impl DominanceGroup {
             costs: Vec::new(),
             ids: Vec::new(),
             in_progress: Vec::new(),
+            atts: Vec::new(),
             has_bounds: Vec::new(),
             bounds: Vec::new(),
             width: 0,
             last_pruner: None,
+            last_pruner_at: 0,
         }
+    }
+
+    /// The position of the last pruner among the first `split` members, if it is one of
+    /// them (the hint when it still holds, else a scan).
+    fn last_pruner_position(&self, split: usize) -> Option<usize> {
+        let p = self.last_pruner?;
+        let at = self.last_pruner_at;
+        if at < split && self.ids[at] == p {
+            return Some(at);
+        }
+        self.ids[..split].iter().position(|&i| i == p)
     }
 
     /// Adopt `bounds`' length as the group's width if it has none yet.
@@ -175,12 +203,20 @@ impl DominanceGroup {
         }
     }
 
-    fn insert(&mut self, g: f64, id: usize, in_progress: bool, bounds: Option<&DominanceBounds>) {
+    fn insert(
+        &mut self,
+        g: f64,
+        id: usize,
+        in_progress: bool,
+        bounds: Option<&DominanceBounds>,
+        att: AttachmentState,
+    ) {
         self.widen(bounds);
         let at = self.costs.partition_point(|&other| other <= g);
         self.costs.insert(at, g);
         self.ids.insert(at, id);
         self.in_progress.insert(at, in_progress);
+        self.atts.insert(at, att);
         self.has_bounds.insert(at, false);
         let w = self.width;
         self.bounds
@@ -199,6 +235,7 @@ impl DominanceGroup {
             self.costs[kept] = self.costs[at];
             self.ids[kept] = self.ids[at];
             self.in_progress[kept] = self.in_progress[at];
+            self.atts.swap(kept, at);
             self.has_bounds[kept] = self.has_bounds[at];
             self.bounds.copy_within(at * w2..(at + 1) * w2, kept * w2);
             kept += 1;
@@ -206,6 +243,7 @@ impl DominanceGroup {
         self.costs.truncate(kept);
         self.ids.truncate(kept);
         self.in_progress.truncate(kept);
+        self.atts.truncate(kept);
         self.has_bounds.truncate(kept);
         self.bounds.truncate(kept * w2);
     }
@@ -239,9 +277,16 @@ pub(super) struct Candidates<'r> {
     direction: Direction,
     /// Members the bounds ruled out so far.
     pub(super) ruled_out: u64,
+    /// The position in its group of the member yielded last.
+    pub(super) last_at: usize,
 }
 
-impl Candidates<'_> {
+impl<'r> Candidates<'r> {
+    /// The attachment state of the member yielded last (that of its node).
+    pub(super) fn last_att(&self) -> Option<&'r AttachmentState> {
+        self.group?.atts.get(self.last_at)
+    }
+
     /// Whether the bounds rule out the member at `at`.
     fn ruled_out_at(&self, group: &DominanceGroup, at: usize) -> bool {
         let Some(new) = self.new else {
@@ -287,6 +332,7 @@ impl Iterator for Candidates<'_> {
                 self.ruled_out += 1;
                 continue;
             }
+            self.last_at = at;
             return Some(group.ids[at]);
         }
     }
@@ -425,27 +471,27 @@ impl Registry {
         })
     }
 
-    /// The dominance group of `state` and dominance class `class`, if one was stored.
-    fn group(&self, state: &State, class: &[u8]) -> Option<&DominanceGroup> {
+    /// The dominance group of `state` and dominance class `class`, if one was stored, as
+    /// a [`GroupRef`] that later calls of the same scan reuse (a group is never removed
+    /// nor moved within its hash's list, so the reference stays valid).
+    pub(super) fn group_ref(&self, state: &State, class: &[u8]) -> Option<GroupRef> {
         let probe = self.states.probe(state);
         let core = keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, class);
-        self.by_core.get(&core)?.iter().find(|grp| {
+        let index = self.by_core.get(&core)?.iter().position(|grp| {
             let r = grp.representative;
             self.nodes[r].dominance_key == class && self.states.equals(r, state, probe)
-        })
+        })?;
+        Some(GroupRef { core, index })
     }
 
-    /// [`Registry::group`], to change.
-    fn group_mut(&mut self, state: &State, class: &[u8]) -> Option<&mut DominanceGroup> {
-        let probe = self.states.probe(state);
-        let core = keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, class);
-        let states = &self.states;
-        same_state(
-            self.by_core.get_mut(&core)?,
-            &self.nodes,
-            |r| states.equals(r, state, probe),
-            class,
-        )
+    /// The group `group` refers to.
+    fn group_of(&self, group: GroupRef) -> Option<&DominanceGroup> {
+        self.by_core.get(&group.core)?.get(group.index)
+    }
+
+    /// The group `group` refers to, to change.
+    fn group_of_mut(&mut self, group: GroupRef) -> Option<&mut DominanceGroup> {
+        self.by_core.get_mut(&group.core)?.get_mut(group.index)
     }
 
     /// The dominance-group hash of stored node `id`.
@@ -463,27 +509,23 @@ impl Registry {
     /// MemberDominatesNew`: cheapest first, the last pruner of the class first of all) or
     /// above `g` (`Direction::NewDominatesMember`: cheapest first), without those that
     /// `new`'s bounds rule out for that direction.
+    ///
+    /// `group` is the [`Registry::group_ref`] of `state` and `class`.
     pub(super) fn candidates<'r>(
         &'r self,
-        state: &State,
-        class: &[u8],
+        group: Option<GroupRef>,
         g: f64,
         in_progress: bool,
         new: Option<&'r DominanceBounds>,
         direction: Direction,
     ) -> Candidates<'r> {
-        let group = self.group(state, class);
+        let group = group.and_then(|r| self.group_of(r));
         let (pos, end, first) = match group {
             None => (0, 0, None),
             Some(group) => {
                 let split = group.costs.partition_point(|&other| other <= g);
                 match direction {
-                    Direction::MemberDominatesNew => {
-                        let first = group
-                            .last_pruner
-                            .and_then(|p| group.ids[..split].iter().position(|&i| i == p));
-                        (0, split, first)
-                    }
+                    Direction::MemberDominatesNew => (0, split, group.last_pruner_position(split)),
                     Direction::NewDominatesMember => (split, group.ids.len(), None),
                 }
             }
@@ -503,19 +545,20 @@ impl Registry {
             new,
             direction,
             ruled_out: 0,
+            last_at: 0,
         }
     }
 
-    /// Take the nodes `gone` out of the dominance class of `state` and `class` (they stay
-    /// nodes; they are only no longer compared with).
-    pub(super) fn forget(&mut self, state: &State, class: &[u8], gone: &[usize]) {
-        if let Some(group) = self.group_mut(state, class) {
+    /// Take the nodes `gone` out of the dominance class `group` (they stay nodes; they
+    /// are only no longer compared with).
+    pub(super) fn forget(&mut self, group: GroupRef, gone: &[usize]) {
+        if let Some(group) = self.group_of_mut(group) {
             group.remove(gone);
         }
     }
 
-    /// Give node `id`, whose attachment state was rewritten (reopened more cheaply), the
-    /// bounds of its new state in its dominance class.
+    /// Give node `id`, whose attachment state was rewritten (reopened more cheaply), its
+    /// new state and that state's bounds in its dominance class.
     pub(super) fn rewrite_bounds(&mut self, id: usize, bounds: Option<&DominanceBounds>) {
         let core = self.stored_core_hash(id);
         let Some(groups) = self.by_core.get_mut(&core) else {
@@ -530,13 +573,17 @@ impl Registry {
         ) && let Some(at) = group.ids.iter().position(|&i| i == id)
         {
             group.set_bounds(at, bounds);
+            group.atts[at] = self.nodes[id].att.clone();
         }
     }
 
-    /// Remember that `pruner` pruned a new node of `state` and dominance class `class`.
-    pub(super) fn note_pruner(&mut self, state: &State, class: &[u8], pruner: usize) {
-        if let Some(group) = self.group_mut(state, class) {
+    /// Remember that `pruner`, at position `at` of the dominance class `group` (its
+    /// [`Candidates::last_at`]), pruned a new node of that class.
+    pub(super) fn note_pruner(&mut self, group: GroupRef, pruner: usize, at: usize) {
+        if let Some(group) = self.group_of_mut(group) {
+            debug_assert_eq!(group.ids.get(at), Some(&pruner));
             group.last_pruner = Some(pruner);
+            group.last_pruner_at = at;
         }
     }
 
@@ -568,6 +615,7 @@ impl Registry {
         debug_assert_eq!(self.states.len(), new_id);
         let g = node.g;
         let in_progress = node.progress.is_some();
+        let att = node.att.clone();
         self.nodes.push(node);
         self.states.push(state, hashed.probe);
         self.next_same_hash.push(NO_PARENT);
@@ -589,10 +637,10 @@ impl Registry {
             |r| states.same(r, new_id),
             &self.nodes[new_id].dominance_key,
         ) {
-            Some(group) => group.insert(g, new_id, in_progress, bounds),
+            Some(group) => group.insert(g, new_id, in_progress, bounds, att),
             None => {
                 let mut group = DominanceGroup::new(new_id);
-                group.insert(g, new_id, in_progress, bounds);
+                group.insert(g, new_id, in_progress, bounds, att);
                 groups.push(group);
             }
         }
@@ -610,6 +658,11 @@ mod tests {
 
     /// A member as the model keeps it: cost, id, in progress, bounds.
     type Model = Vec<(f64, usize, bool, Option<DominanceBounds>)>;
+
+    /// An attachment state naming member `id`, to check that the states move with ids.
+    fn id_att(id: usize) -> AttachmentState {
+        AttachmentState::from(id.to_le_bytes().to_vec())
+    }
 
     fn random_bounds(rng: &mut ChaCha8Rng) -> Option<DominanceBounds> {
         let n = [0, 2, 2, 2, 3][rng.random_range(0..5)];
@@ -670,7 +723,7 @@ mod tests {
                     _ => {
                         let g = f64::from(rng.random_range(0..6u8));
                         let (p, b) = (rng.random_bool(0.7), random_bounds(&mut rng));
-                        group.insert(g, next_id, p, b.as_ref());
+                        group.insert(g, next_id, p, b.as_ref(), id_att(next_id));
                         let at = model.partition_point(|m| m.0 <= g);
                         model.insert(at, (g, next_id, p, b));
                         next_id += 1;
@@ -682,6 +735,8 @@ mod tests {
                 // The arrays hold the model, at the same positions.
                 let w = group.width;
                 assert_eq!(group.ids, model.iter().map(|m| m.1).collect::<Vec<_>>());
+                let atts: Vec<AttachmentState> = model.iter().map(|m| id_att(m.1)).collect();
+                assert_eq!(group.atts, atts);
                 assert_eq!(group.costs, model.iter().map(|m| m.0).collect::<Vec<_>>());
                 assert_eq!(group.bounds.len(), 2 * w * model.len());
                 for (at, m) in model.iter().enumerate() {
@@ -744,8 +799,14 @@ mod tests {
                             .filter(|b| w > 0 && b.lo.len() == w && b.hi.len() == w),
                         direction,
                         ruled_out: 0,
+                        last_at: 0,
                     };
-                    let found: Vec<usize> = scan.by_ref().collect();
+                    let mut found = Vec::new();
+                    while let Some(id) = scan.next() {
+                        // The state handed out is the member's.
+                        assert_eq!(scan.last_att(), Some(&id_att(id)));
+                        found.push(id);
+                    }
                     assert_eq!(found, expected);
                     assert_eq!(scan.ruled_out, ruled_out);
                     checked[usize::from(ruled_out > 0)] += 1;

@@ -8,7 +8,7 @@
 //! `per-pruning`: the earlier ε rule ([`MissionOptions::per_pruning`]) instead of the
 //! apexes.
 //!
-//! Usage: `mission SCENARIO DENSITY EPSILONS [per-pruning] [budget=B] TARGET... LAST`, EPSILONS
+//! Usage: `mission SCENARIO DENSITY EPSILONS [per-pruning] [across] [cap=N] [budget=B] TARGET... LAST`, EPSILONS
 //! comma-separated, e.g. `mission scenarios/office.json 0.5 0.5,0.1 budget=0.1 c3 c6 l`.
 
 use std::path::Path;
@@ -23,13 +23,26 @@ use tmpnav_world::Scenario;
 fn run(args: &[String]) -> Result<(), String> {
     let [path, density, epsilons, goals @ ..] = args else {
         return Err(
-            "usage: mission SCENARIO DENSITY EPSILONS [per-pruning] [budget=B] TARGET... LAST"
+            "usage: mission SCENARIO DENSITY EPSILONS [per-pruning] [across] [cap=N] [budget=B] TARGET... LAST"
                 .to_owned(),
         );
     };
     let (per_pruning, goals) = match goals.split_first() {
         Some((first, rest)) if first == "per-pruning" => (true, rest),
         _ => (false, goals),
+    };
+    let (across, goals) = match goals.split_first() {
+        Some((first, rest)) if first == "across" => (true, rest),
+        _ => (false, goals),
+    };
+    let (label_cap, goals) = match goals.split_first() {
+        Some((first, rest)) if first.starts_with("cap=") => (
+            first["cap=".len()..]
+                .parse::<usize>()
+                .map_err(|e| format!("cap: {e}"))?,
+            rest,
+        ),
+        _ => (MissionOptions::default().label_cap, goals),
     };
     let (budget, goals) = match goals.split_first() {
         Some((first, rest)) if first.starts_with("budget=") => (
@@ -82,7 +95,8 @@ fn run(args: &[String]) -> Result<(), String> {
         let options = MissionOptions {
             epsilon,
             per_pruning,
-            ..MissionOptions::default()
+            merge_across_arrivals: across,
+            label_cap,
         };
         let result = mission(&roadmap, &prepared, &Uncertainty, &query, &options)
             .map_err(|e| e.to_string())?;

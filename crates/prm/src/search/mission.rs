@@ -51,6 +51,21 @@
 //!   and `L_b` ([`meet`]), and the representative `a`'s or `b`'s, whichever keeps (R)
 //!   against that apex; if neither does, `b` is kept on its own. Only an unexpanded label
 //!   is merged into, so no child was derived from its old apex.
+//! - **Merging across arrivals** ([`MissionOptions::merge_across_arrivals`], off by
+//!   default; needs the turn noises). A label may instead carry a *turned apex*: bounds
+//!   `L_∅` (before any turn) and `L_e` for each outgoing edge `e` of its node (after the
+//!   turn onto `e`); a plain apex `L` over arrival `α` stands for `L_∅ = L`,
+//!   `L_e = L + T_α(e)`. A turned apex covers `u` when `g_A ≤ g_u`, `ρ_A ≤ R_s(u)`,
+//!   `L_∅ ⪯ Σ_u` and `L_e ⪯ Σ_u + T_u(e)` for every `e`; (R) reads `Σ_r ⪯ s·L_∅` and
+//!   `Σ_r + T_r(e) ⪯ s·L_e` (a plain apex's (R) implies these:
+//!   `Σ_r + T ⪯ sL + T ⪯ s(L + T)`). Then `b` may merge into an unexpanded `a` at the same
+//!   node, visited set and leg start *whatever their arrivals*: each bound of the merged
+//!   apex is a [`meet`] of the two apexes' bounds for that turn (before any turn, onto
+//!   each `e`), kept if one representative keeps (R) against every one of them. Along
+//!   edge `e` a turned apex propagates from `L_e` on the edge's own heading (so no turn
+//!   is added); its child has a plain apex again. Turned apexes are kept out of the
+//!   exact-dominance sets (whose marks are plain) and prune a new label whose (plain or
+//!   turned) apex lies above theirs bound by bound.
 //! - Labels are expanded in order of `g_A + h`, `h` the largest over the goals still ahead
 //!   (unvisited targets and the final region) of the start-independent cost floor from the
 //!   label's node to that goal ([`CostFloors`]; 0 for a goal the node is an instantiation
@@ -84,7 +99,10 @@
 //! `X⁻¹/c + J ⪰ (X⁻¹ + J)/c` (singular X by continuity). So `X ⪯ cY` gives, step by
 //! step, every later prior and posterior of X below c times Y's.
 //! (ii) *Extension keeps (R) and covering.* Let label `a` keep (R) and cover `u`, and both
-//! take edge `e`. Turned, `L + T ⪯ Σ_u + T_u`, so by (i) (c = 1) the apex's new `L'` and
+//! take edge `e`. Turned, `L + T ⪯ Σ_u + T_u` (for a turned apex `L_e ⪯ Σ_u + T_u`, and
+//! below `L + T` read `L_e` and below `Σ_r + T` read `Σ_r + T_r(e) ⪯ s·L_e`: the map after
+//! the turn does not depend on the arrival heading, [`Estimator::turn_noise`], so
+//! propagating `L_e` on the edge's heading is that map), so by (i) (c = 1) the apex's new `L'` and
 //! every step prior from it are below u's: `g_A' = g_A + c(L') ≤ g_u + c(Σ_u') = g_u'`,
 //! and, the risk bound of a step being non-decreasing in the covariance it reads
 //! ([`crate::risk`]), `ρ_A' = ρ_A + r_s(L; e) ≤ R_s(u) + r_s(u; e) = R_s(u')`.
@@ -123,9 +141,10 @@
 
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
+use std::rc::Rc;
 use std::time::Instant;
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use tmpnav_ekf::{Belief, Estimator};
 
 use super::dominance::{CandidateRisk, KeptSet, Mark, Rule, Turns};
@@ -172,6 +191,14 @@ pub struct MissionOptions {
     /// because on the office at d ≥ 1 it finishes where the apex search does not (the
     /// apexes merge only over one arrival edge, while this rule prunes across arrivals).
     pub per_pruning: bool,
+    /// Merge apexes of labels that arrived at a node over different edges (the apex then
+    /// keeps one covariance bound per outgoing turn; module docs), not only over the same
+    /// edge. Needs the estimator's turn noises (maximum-likelihood readings); ignored
+    /// without them, and under [`Self::per_pruning`]. Off by default: proven (module
+    /// docs) and passing the oracles, but on the office (d = 0.5, c3 c6 then l, ε = 0.5,
+    /// cap 100k labels) it made no fewer labels than same-edge merging (both hit the cap;
+    /// 75.7k against 86.1k expansions) and took 64 s against 5.5 s.
+    pub merge_across_arrivals: bool,
 }
 
 impl Default for MissionOptions {
@@ -180,6 +207,7 @@ impl Default for MissionOptions {
             epsilon: 0.1,
             label_cap: 5_000_000,
             per_pruning: false,
+            merge_across_arrivals: false,
         }
     }
 }
@@ -218,6 +246,11 @@ struct Label {
     apex_g: f64,
     apex_cov: Matrix3<f64>,
     apex_risk: f64,
+    /// A *turned* apex (merged across arrival edges): its covariance bound after the turn
+    /// onto each outgoing edge of its node, in `outgoing` order (`apex_cov` is the bound
+    /// before any turn). `None`: the bounds are `apex_cov` plus the turn noises of
+    /// `arrival`.
+    turned: Option<Rc<[Matrix3<f64>]>>,
     /// Whether the apex's cost and covariance are the representative's own (no merge on
     /// the way), so that one propagation serves both.
     own_apex: bool,
@@ -313,6 +346,132 @@ fn merged(a: &Label, b: &Label, scale: f64) -> Option<Label> {
     None
 }
 
+/// The search's mutable state, one value so that [`mission`]'s helpers take it whole.
+struct State {
+    labels: Vec<Label>,
+    /// Per set (visited, node or arrival, leg start): the exact-dominance marks of the
+    /// labels with a plain apex.
+    kept: HashMap<(u32, usize, NodeId), KeptSet>,
+    /// Per merge group: the labels that may still be merged into.
+    mergeable: HashMap<(u32, usize, NodeId), Vec<usize>>,
+    /// Per set: the labels with a turned apex (merged across arrivals), which the kept
+    /// sets cannot hold; they prune new labels from here.
+    turned: HashMap<(u32, usize, NodeId), Vec<usize>>,
+    open: BinaryHeap<Reverse<Open>>,
+    stats: SearchStats,
+    merges: usize,
+}
+
+/// The symmetric matrix of an upper triangle.
+fn full(s: &Sym3) -> Matrix3<f64> {
+    let [xx, xy, xt, yy, yt, tt] = s.0;
+    Matrix3::new(xx, xy, xt, xy, yy, yt, xt, yt, tt)
+}
+
+/// Label `l`'s apex bound after the turn onto its node's `k`-th outgoing edge, or before
+/// any turn for `k` = the node's out-degree (`None` when the turn noises are unknown).
+fn apex_after(l: &Label, k: usize, turns: &Turns<'_>) -> Option<Matrix3<f64>> {
+    match &l.turned {
+        Some(bounds) => bounds.get(k).copied().or(Some(l.apex_cov)),
+        None => match turns.of(l.arrival)?.get(k) {
+            Some(t) => Some(l.apex_cov + full(t)),
+            None => Some(l.apex_cov),
+        },
+    }
+}
+
+/// Label `l`'s representative covariance after the same turn as [`apex_after`]'s.
+fn rep_after(l: &Label, k: usize, turns: &Turns<'_>) -> Option<Matrix3<f64>> {
+    match turns.of(l.arrival)?.get(k) {
+        Some(t) => Some(l.belief.cov + full(t)),
+        None => Some(l.belief.cov),
+    }
+}
+
+/// Whether `a`'s apex is below `c`'s (same node, visited set and leg start; `degree` the
+/// node's out-degree): cost, risk, and the covariance bound before any turn and after
+/// each, in the Loewner order — so `a` covers every state `c` covers.
+fn apex_below(a: &Label, c: &Label, turns: &Turns<'_>, degree: usize) -> bool {
+    if a.apex_g > c.apex_g || a.apex_risk > c.apex_risk {
+        return false;
+    }
+    let pair = |k: usize| Some((apex_after(a, k, turns)?, apex_after(c, k, turns)?));
+    // The diagonals first (most pairs fail on one), then the full tests.
+    let all = (0..=degree).map(pair).collect::<Option<Vec<_>>>();
+    all.is_some_and(|pairs| {
+        pairs
+            .iter()
+            .all(|(x, y)| (0..3).all(|i| x[(i, i)] <= y[(i, i)] + 1e-12 * x.amax().max(y.amax())))
+            && pairs.iter().all(|(x, y)| loewner_le(x, y, 0.0))
+    })
+}
+
+/// The merged label of kept `a` and new `b` at one node (same visited set and leg start,
+/// any arrival edges; `degree` the node's out-degree), with a turned apex: for each turn
+/// (and before any) a Loewner lower bound ([`meet`]) of the two apexes' bounds, if one of
+/// the representatives keeps (R) against every one of them (its own covariance after the
+/// same turn below `s` times the bound).
+fn merged_across(
+    a: &Label,
+    b: &Label,
+    scale: f64,
+    turns: &Turns<'_>,
+    degree: usize,
+) -> Option<Label> {
+    let apex_g = a.apex_g.min(b.apex_g);
+    let apex_risk = a.apex_risk.min(b.apex_risk);
+    let bounds = (0..=degree)
+        .map(|k| Some((apex_after(a, k, turns)?, apex_after(b, k, turns)?)))
+        .collect::<Option<Vec<_>>>()?;
+    // The representative's covariances after each turn, when they pass the necessary
+    // diagonal condition against both apexes' bounds (the meets cost two
+    // eigen-decompositions each).
+    let fits = |rep: &Label| -> Option<Vec<Matrix3<f64>>> {
+        if rep.g > scale * apex_g || rep.risk > apex_risk {
+            return None;
+        }
+        let covs = (0..=degree)
+            .map(|k| rep_after(rep, k, turns))
+            .collect::<Option<Vec<_>>>()?;
+        let screened = covs.iter().zip(&bounds).all(|(c, (x, y))| {
+            (0..3).all(|i| {
+                let d = c[(i, i)];
+                let slack = 1e-12 * d.abs();
+                d <= scale * x[(i, i)] + slack && d <= scale * y[(i, i)] + slack
+            })
+        });
+        screened.then_some(covs)
+    };
+    for rep in [a, b] {
+        let Some(covs) = fits(rep) else {
+            continue;
+        };
+        let mut lows = Vec::with_capacity(degree + 1);
+        for (c, (x, y)) in covs.iter().zip(&bounds) {
+            let low = [(x, y), (y, x)]
+                .into_iter()
+                .filter_map(|(p, q)| meet(p, q))
+                .find(|m| loewner_le(c, &(m * scale), 0.0));
+            match low {
+                Some(m) => lows.push(m),
+                None => break,
+            }
+        }
+        if lows.len() == degree + 1 {
+            let before = lows.pop()?;
+            return Some(Label {
+                apex_g,
+                apex_cov: before,
+                apex_risk,
+                turned: Some(lows.into()),
+                own_apex: false,
+                ..rep.clone()
+            });
+        }
+    }
+    None
+}
+
 /// The cheapest mission on the roadmap (see the module docs for what is proven).
 pub fn mission<E: Estimator>(
     roadmap: &Roadmap,
@@ -379,25 +538,39 @@ pub fn mission<E: Estimator>(
             if by_start { l.leg_start } else { 0 },
         )
     };
-    let merge_key = |l: &Label| (l.visited, l.arrival, if by_start { l.leg_start } else { 0 });
+    // Merges across arrivals need the turn noises (the apex becomes one bound per turn).
+    let across = options.merge_across_arrivals && cross_arrival;
+    let merge_key = |l: &Label| {
+        (
+            l.visited,
+            if across { l.node } else { l.arrival },
+            if by_start { l.leg_start } else { 0 },
+        )
+    };
+    let degree = |l: &Label| roadmap.outgoing[l.node].len();
 
-    let mut labels: Vec<Label> = Vec::new();
-    let mut kept: HashMap<(u32, usize, NodeId), KeptSet> = HashMap::new();
-    // Per (visited, arrival, leg start): the labels that may still be merged into.
-    let mut mergeable: HashMap<(u32, usize, NodeId), Vec<usize>> = HashMap::new();
-    let mut open: BinaryHeap<Reverse<Open>> = BinaryHeap::new();
-    let mut stats = SearchStats::default();
-    let mut merges = 0usize;
+    let mut st = State {
+        labels: Vec::new(),
+        kept: HashMap::new(),
+        mergeable: HashMap::new(),
+        turned: HashMap::new(),
+        open: BinaryHeap::new(),
+        stats: SearchStats::default(),
+        merges: 0,
+    };
 
     // Offers the apex mark of label `id` to its set: `false` when a kept apex dominates
     // it exactly; else the kept labels it dominates exactly are superseded.
-    let offer_mark = |id: usize,
-                      labels: &mut Vec<Label>,
-                      kept: &mut HashMap<(u32, usize, NodeId), KeptSet>,
-                      stats: &mut SearchStats| {
-        let mark = labels[id].mark(id);
-        let risk = labels[id].apex_risk;
+    let offer_mark = |id: usize, st: &mut State| {
+        let mark = st.labels[id].mark(id);
+        let risk = st.labels[id].apex_risk;
         let none: &dyn Fn() -> f64 = &|| risk;
+        let State {
+            labels,
+            kept,
+            stats,
+            ..
+        } = st;
         kept.entry(set_key(&labels[id])).or_default().offer(
             mark,
             &CandidateRisk::between(risk, risk, none),
@@ -412,70 +585,100 @@ pub fn mission<E: Estimator>(
         )
     };
 
+    // Whether a turned apex (one bound per turn, kept out of the kept sets) at label
+    // `id`'s set dominates its apex exactly (the latest MERGE_SCAN of them are tried).
+    let turned_prunes = |id: usize, st: &State| {
+        let c = &st.labels[id];
+        st.turned.get(&set_key(c)).is_some_and(|ids| {
+            ids.iter()
+                .rev()
+                .take(MERGE_SCAN)
+                .any(|&k| k != id && apex_below(&st.labels[k], c, &turns, degree(c)))
+        })
+    };
+
     // Keeps `label` (and queues it) unless a kept apex dominates it exactly; merges it into
-    // a kept unexpanded label over the same edge when (R) allows.
-    let offer = |mut label: Label,
-                 labels: &mut Vec<Label>,
-                 kept: &mut HashMap<(u32, usize, NodeId), KeptSet>,
-                 mergeable: &mut HashMap<(u32, usize, NodeId), Vec<usize>>,
-                 open: &mut BinaryHeap<Reverse<Open>>,
-                 stats: &mut SearchStats,
-                 merges: &mut usize| {
-        let id = labels.len();
+    // a kept unexpanded label of its merge group when (R) allows.
+    let offer = |mut label: Label, st: &mut State| {
+        let id = st.labels.len();
         if label.done {
             // A real mission of cost g: popped once g/s is at most every other key (the
             // theorem's step (iv) needs only g_r ≤ s·key, and g_r/s ≤ g_A by (R)).
             label.key = label.g / apex_scale;
-            open.push(Reverse(Open(label.key, id)));
-            labels.push(label);
-            stats.labels += 1;
+            st.open.push(Reverse(Open(label.key, id)));
+            st.labels.push(label);
+            st.stats.labels += 1;
             return;
         }
         let h = heuristic(label.visited, label.node);
-        labels.push(label);
-        if !offer_mark(id, labels, kept, stats) {
-            labels.pop();
-            stats.dominated += 1;
+        let is_turned = label.turned.is_some();
+        st.labels.push(label);
+        if turned_prunes(id, st) || (!is_turned && !offer_mark(id, st)) {
+            st.labels.pop();
+            st.stats.dominated += 1;
             return;
         }
         if apex_scale > 1.0 {
-            let group = mergeable.entry(merge_key(&labels[id])).or_default();
+            let key = merge_key(&st.labels[id]);
+            let labels = &st.labels;
+            let group = st.mergeable.entry(key).or_default();
             group.retain(|&k| labels[k].alive && !labels[k].expanded);
             // The most recent partners first, and at most MERGE_SCAN of them: merging is
             // optional (the bound holds with any subset of the merges), its scan is not free.
-            let partner = group
-                .iter()
-                .rev()
-                .take(MERGE_SCAN)
-                .find_map(|&k| merged(&labels[k], &labels[id], scale).map(|m| (k, m)));
+            let partner = group.iter().rev().take(MERGE_SCAN).find_map(|&k| {
+                let (a, b) = (&labels[k], &labels[id]);
+                let m = if a.arrival == b.arrival && a.turned.is_none() && b.turned.is_none() {
+                    merged(a, b, scale)
+                } else {
+                    merged_across(a, b, scale, &turns, degree(a))
+                };
+                m.map(|m| (k, m))
+            });
             if let Some((k, m)) = partner {
-                // The new label's and the partner's old marks go; the merged apex is offered.
-                let set = kept.entry(set_key(&m)).or_default();
+                // The new label's and the partner's old marks go; the merged apex is offered
+                // (a turned one is kept out of the kept sets, and prunes from its own list).
+                let set = st.kept.entry(set_key(&m)).or_default();
                 set.remove(id);
                 set.remove(k);
-                labels.pop();
-                labels[k] = m;
-                *merges += 1;
-                if offer_mark(k, labels, kept, stats) {
-                    let key = labels[k].apex_g + h;
-                    labels[k].key = key;
+                st.labels.pop();
+                let turned = m.turned.is_some();
+                st.labels[k] = m;
+                st.merges += 1;
+                let keep = if turned {
+                    let list = st.turned.entry(set_key(&st.labels[k])).or_default();
+                    if !list.contains(&k) {
+                        list.push(k);
+                    }
+                    true
+                } else {
+                    offer_mark(k, st)
+                };
+                if keep {
+                    let key = st.labels[k].apex_g + h;
+                    st.labels[k].key = key;
                     if key.is_finite() {
-                        open.push(Reverse(Open(key, k)));
+                        st.open.push(Reverse(Open(key, k)));
                     }
                 } else {
-                    labels[k].alive = false;
-                    stats.dominated += 1;
+                    st.labels[k].alive = false;
+                    st.stats.dominated += 1;
                 }
                 return;
             }
             group.push(id);
         }
-        let key = labels[id].apex_g + h;
-        labels[id].key = key;
-        if key.is_finite() {
-            open.push(Reverse(Open(key, id)));
+        if is_turned {
+            st.turned
+                .entry(set_key(&st.labels[id]))
+                .or_default()
+                .push(id);
         }
-        stats.labels += 1;
+        let key = st.labels[id].apex_g + h;
+        st.labels[id].key = key;
+        if key.is_finite() {
+            st.open.push(Reverse(Open(key, id)));
+        }
+        st.stats.labels += 1;
     };
 
     offer(
@@ -491,39 +694,36 @@ pub fn mission<E: Estimator>(
             apex_g: 0.0,
             apex_cov: query.belief.cov,
             apex_risk: 0.0,
+            turned: None,
             own_apex: true,
             done: false,
             alive: true,
             expanded: false,
             key: 0.0,
         },
-        &mut labels,
-        &mut kept,
-        &mut mergeable,
-        &mut open,
-        &mut stats,
-        &mut merges,
+        &mut st,
     );
     let start_pos = |v: NodeId| roadmap.nodes[v].position;
     let mut found = None;
-    while let Some(Reverse(Open(key, id))) = open.pop() {
-        if labels[id].key.to_bits() != key.to_bits() {
+    while let Some(Reverse(Open(key, id))) = st.open.pop() {
+        let label = &st.labels[id];
+        if label.key.to_bits() != key.to_bits() {
             continue; // stale: merged since, with a lower key
         }
-        if labels[id].done {
+        if label.done {
             found = Some(id);
             break;
         }
-        if !labels[id].alive || labels[id].expanded {
+        if !label.alive || label.expanded {
             continue;
         }
-        if stats.labels >= options.label_cap {
-            stats.cap_reached = true;
+        if st.stats.labels >= options.label_cap {
+            st.stats.cap_reached = true;
             break;
         }
-        stats.expansions += 1;
-        labels[id].expanded = true;
-        let parent = labels[id].clone();
+        st.stats.expansions += 1;
+        st.labels[id].expanded = true;
+        let parent = st.labels[id].clone();
         let (node, arrival, visited) = (parent.node, parent.arrival, parent.visited);
         let apex_belief = Belief {
             mean: parent.belief.mean,
@@ -552,32 +752,29 @@ pub fn mission<E: Estimator>(
             };
             for i in 0..query.targets.len() {
                 if fresh & (1 << i) != 0 {
-                    let label = end_here(visited | (1 << i), false);
-                    offer(
-                        label,
-                        &mut labels,
-                        &mut kept,
-                        &mut mergeable,
-                        &mut open,
-                        &mut stats,
-                        &mut merges,
-                    );
+                    offer(end_here(visited | (1 << i), false), &mut st);
                 }
             }
             if visited == all && is_last[node] {
-                offer(
-                    end_here(visited, true),
-                    &mut labels,
-                    &mut kept,
-                    &mut mergeable,
-                    &mut open,
-                    &mut stats,
-                    &mut merges,
-                );
+                offer(end_here(visited, true), &mut st);
             }
         }
-        for &e in &roadmap.outgoing[node] {
+        for (j, &e) in roadmap.outgoing[node].iter().enumerate() {
             let edge = &roadmap.edges[e];
+            // A turned apex's bound after this edge's turn, met on the edge's own heading
+            // (no turn is then applied): the map after the turn is the same from any
+            // arrival heading.
+            let apex_belief = match &parent.turned {
+                Some(bounds) => Belief {
+                    mean: Vector3::new(
+                        parent.belief.mean.x,
+                        parent.belief.mean.y,
+                        edge.drive.heading,
+                    ),
+                    cov: bounds[j],
+                },
+                None => apex_belief,
+            };
             let (risk, apex_risk) = if priced {
                 let risk = parent.risk + prepared.risk(roadmap, &parent.belief, e);
                 if risk > budget {
@@ -593,13 +790,13 @@ pub fn mission<E: Estimator>(
                 (0.0, 0.0)
             };
             let next = prepared.propagate(roadmap, &parent.belief, e);
-            stats.propagations += 1;
+            st.stats.propagations += 1;
             let g = parent.g + cost.arrival(edge.length(), &next);
             let (apex_g, apex_cov) = if parent.own_apex {
                 (parent.apex_g + (g - parent.g), next.cov)
             } else {
                 let low = prepared.propagate(roadmap, &apex_belief, e);
-                stats.propagations += 1;
+                st.stats.propagations += 1;
                 let low = Belief {
                     mean: next.mean,
                     cov: low.cov,
@@ -619,21 +816,23 @@ pub fn mission<E: Estimator>(
                     apex_g,
                     apex_cov,
                     apex_risk,
+                    turned: None,
                     own_apex: parent.own_apex,
                     done: false,
                     alive: true,
                     expanded: false,
                     key: 0.0,
                 },
-                &mut labels,
-                &mut kept,
-                &mut mergeable,
-                &mut open,
-                &mut stats,
-                &mut merges,
+                &mut st,
             );
         }
     }
+    let State {
+        labels,
+        mut stats,
+        merges,
+        ..
+    } = st;
     stats.elapsed = clock.elapsed();
     let Some(end) = found else {
         return Ok(MissionResult {

@@ -566,17 +566,6 @@ fn epsilon_mission_is_within_one_factor_of_the_inflated_optimum() {
             let inflated = prepared(&sc, &map, s);
             for budget in [f64::INFINITY, free_risk, 0.5 * free_risk] {
                 let q = query(&sc, &map, &["c2", "c3"], budget);
-                let found = mission(
-                    &map,
-                    &plain,
-                    &Uncertainty,
-                    &q,
-                    &MissionOptions {
-                        epsilon,
-                        ..MissionOptions::default()
-                    },
-                )
-                .unwrap();
                 let reference = mission(
                     &map,
                     &inflated,
@@ -591,28 +580,43 @@ fn epsilon_mission_is_within_one_factor_of_the_inflated_optimum() {
                     },
                 )
                 .unwrap();
-                assert!(!found.stats.cap_reached && !reference.stats.cap_reached);
-                let ok = match (found.cost, reference.cost) {
-                    (Some(c), Some(r)) => {
-                        c <= s * r * (1.0 + 1e-9)
-                            && found.risk <= budget
-                            && found.legs.iter().all(|l| l.goal_trace <= q.eta)
-                    }
-                    (Some(_), None) => true,
-                    (None, r) => r.is_none(),
-                };
-                failures += usize::from(!ok);
-                table += &format!(
-                    "seed {seed} eps {epsilon} budget {budget:.3e}: found {:?} (risk {:.3e}, {} labels, {} merged) vs eps-0 inflated {:?} ({} labels); ratio {:?} | {}\n",
-                    found.cost,
-                    found.risk,
-                    found.stats.labels,
-                    found.merged,
-                    reference.cost,
-                    reference.stats.labels,
-                    found.cost.zip(reference.cost).map(|(c, r)| c / r),
-                    if ok { "ok" } else { "FAIL" }
-                );
+                // Same-edge merging (the default) and merging across arrival edges.
+                for across in [false, true] {
+                    let found = mission(
+                        &map,
+                        &plain,
+                        &Uncertainty,
+                        &q,
+                        &MissionOptions {
+                            epsilon,
+                            merge_across_arrivals: across,
+                            ..MissionOptions::default()
+                        },
+                    )
+                    .unwrap();
+                    assert!(!found.stats.cap_reached && !reference.stats.cap_reached);
+                    let ok = match (found.cost, reference.cost) {
+                        (Some(c), Some(r)) => {
+                            c <= s * r * (1.0 + 1e-9)
+                                && found.risk <= budget
+                                && found.legs.iter().all(|l| l.goal_trace <= q.eta)
+                        }
+                        (Some(_), None) => true,
+                        (None, r) => r.is_none(),
+                    };
+                    failures += usize::from(!ok);
+                    table += &format!(
+                        "seed {seed} eps {epsilon} across {across} budget {budget:.3e}: found {:?} (risk {:.3e}, {} labels, {} merged) vs eps-0 inflated {:?} ({} labels); ratio {:?} | {}\n",
+                        found.cost,
+                        found.risk,
+                        found.stats.labels,
+                        found.merged,
+                        reference.cost,
+                        reference.stats.labels,
+                        found.cost.zip(reference.cost).map(|(c, r)| c / r),
+                        if ok { "ok" } else { "FAIL" }
+                    );
+                }
             }
         }
     }

@@ -349,7 +349,7 @@ impl RiskModel {
     /// [`Self::edge_risk`] with every position covariance it reads scaled by `factor`
     /// beyond the model's own inflation (`factor · inflation · Σ_xy` at each step): the
     /// risk "with covariances inflated by `factor`", which the mission search's apexes
-    /// carry (`search/mission.rs`). Monotone in Σ as the risk is, at least it for
+    /// carry (`search/mission/`). Monotone in Σ as the risk is, at least it for
     /// `factor ≥ 1`, and the same bits as [`Self::edge_risk`] for `factor = 1`.
     pub fn edge_risk_scaled(
         &self,

@@ -34,7 +34,8 @@ use tmpnav_ekf::models::observe;
 use tmpnav_ekf::{Belief, EdgeDrive, Models, TransferEstimator};
 use tmpnav_prm::risk::{Segment, normal_tail};
 use tmpnav_prm::{
-    MissionOptions, MissionQuery, Prepared, Roadmap, Space, Uncertainty, mission, scenario,
+    MissionOptions, MissionQuery, MissionResult, Prepared, Roadmap, Space, Uncertainty, mission,
+    scenario,
 };
 use tmpnav_world::{Connection, Scenario};
 
@@ -444,6 +445,26 @@ fn query(sc: &Scenario, map: &Roadmap, targets: &[&str], budget: f64) -> Mission
 /// Seeds of the small roadmaps.
 const SEEDS: [u64; 4] = [1, 2, 3, 4];
 
+/// The mission c2, c3, then l at ε = 0 without a budget: the reference both tests scale
+/// their budgets from.
+fn unbudgeted_optimum(
+    sc: &Scenario,
+    map: &Roadmap,
+    prepared: &Prepared<TransferEstimator>,
+) -> MissionResult {
+    mission(
+        map,
+        prepared,
+        &Uncertainty,
+        &query(sc, map, &["c2", "c3"], f64::INFINITY),
+        &MissionOptions {
+            epsilon: 0.0,
+            ..MissionOptions::default()
+        },
+    )
+    .unwrap()
+}
+
 /// ε = 0 with a budget equals the brute force (see the module docs), for budgets of 1
 /// (just above), 1/2 and 1/4 of the unbudgeted optimum's risk; the search's mission re-priced by the
 /// brute force's model costs what it says and keeps the budget.
@@ -456,17 +477,7 @@ fn budgeted_mission_at_epsilon_zero_equals_brute_force() {
         let (sc, map) = small_office(seed);
         let prepared = prepared(&sc, &map, 1.0);
         let start = scenario::start_belief(&sc);
-        let free = mission(
-            &map,
-            &prepared,
-            &Uncertainty,
-            &query(&sc, &map, &["c2", "c3"], f64::INFINITY),
-            &MissionOptions {
-                epsilon: 0.0,
-                ..MissionOptions::default()
-            },
-        )
-        .unwrap();
+        let free = unbudgeted_optimum(&sc, &map, &prepared);
         let free_cost = free.cost.expect("a mission without a budget");
         let free_risk = BruteForce::new(&sc, &map, f64::INFINITY)
             .evaluate(
@@ -549,17 +560,7 @@ fn epsilon_mission_is_within_one_factor_of_the_inflated_optimum() {
         let (sc, map) = small_office(seed);
         let plain = prepared(&sc, &map, 1.0);
         let start = scenario::start_belief(&sc);
-        let free = mission(
-            &map,
-            &plain,
-            &Uncertainty,
-            &query(&sc, &map, &["c2", "c3"], f64::INFINITY),
-            &MissionOptions {
-                epsilon: 0.0,
-                ..MissionOptions::default()
-            },
-        )
-        .unwrap();
+        let free = unbudgeted_optimum(&sc, &map, &plain);
         let free_risk = free.risk_or_priced(&map, &plain, &start);
         for epsilon in [MissionOptions::default().epsilon, 0.5] {
             let s = 1.0 + epsilon;

@@ -92,6 +92,13 @@ pub(super) struct Hashed {
     hash: u64,
 }
 
+impl Hashed {
+    /// The probe of the state's fluent values this hash was made with.
+    pub(super) fn probe(&self) -> Probe {
+        self.probe
+    }
+}
+
 /// A dominance group found by [`Registry::group_ref`]: its hash and its place among the
 /// groups of that hash.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -435,12 +442,6 @@ impl Registry {
         &self.scratch
     }
 
-    /// The node of `state` and attachment state key `key`, in progress of a stepwise
-    /// action or not as `in_progress` says, if one was generated.
-    pub(super) fn find(&self, state: &State, key: &[u8], in_progress: bool) -> Option<usize> {
-        self.find_hashed(self.hash(state, key), state, key, in_progress)
-    }
-
     /// `state` and attachment state key `key` hashed for the duplicate index, for
     /// [`Registry::find_hashed`] and [`Registry::insert_hashed`] (hashing a state once
     /// for both).
@@ -452,7 +453,9 @@ impl Registry {
         }
     }
 
-    /// [`Registry::find`] with `hashed`, [`Registry::hash`] of `state` and `key`.
+    /// The node of `state` and attachment state key `key`, in progress of a stepwise
+    /// action or not as `in_progress` says, if one was generated; `hashed` is
+    /// [`Registry::hash`] of `state` and `key`.
     pub(super) fn find_hashed(
         &self,
         hashed: Hashed,
@@ -475,7 +478,19 @@ impl Registry {
     /// a [`GroupRef`] that later calls of the same scan reuse (a group is never removed
     /// nor moved within its hash's list, so the reference stays valid).
     pub(super) fn group_ref(&self, state: &State, class: &[u8]) -> Option<GroupRef> {
-        let probe = self.states.probe(state);
+        self.group_ref_probed(state, self.states.probe(state), class)
+    }
+
+    /// [`Registry::group_ref`] with `state`'s probe already made (by [`Registry::hash`]),
+    /// so that a caller that looks the state up as a duplicate too hashes its fluent
+    /// values once.
+    pub(super) fn group_ref_probed(
+        &self,
+        state: &State,
+        probe: Probe,
+        class: &[u8],
+    ) -> Option<GroupRef> {
+        debug_assert_eq!(probe, self.states.probe(state));
         let core = keyed_hash(&self.hasher, &state.bits, probe.fluent_hash, class);
         let index = self.by_core.get(&core)?.iter().position(|grp| {
             let r = grp.representative;

@@ -609,7 +609,9 @@ impl Search<'_> {
         let g = progress.g + progress.base + weighted.max(0.0);
         let mut key = attachment.state_key(&step.state)?;
         key.extend_from_slice(tag);
-        let existing = self.registry.find(mid, &key, true);
+        // Hashed once for the duplicate lookup, the dominance group and the insert.
+        let hashed = self.registry.hash(mid, &key);
+        let existing = self.registry.find_hashed(hashed, mid, &key, true);
         let parent_generation = self.registry.nodes[parent].generation;
         let id = match existing {
             Some(i) => {
@@ -644,7 +646,7 @@ impl Search<'_> {
                 let bounds = self.bounds_of(&step.state, true)?;
                 // Found once for both scans (nothing is stored between them).
                 let group = if self.use_step_dominance {
-                    self.registry.group_ref(mid, &class)
+                    self.registry.group_ref_probed(mid, hashed.probe(), &class)
                 } else {
                     None
                 };
@@ -707,7 +709,7 @@ impl Search<'_> {
                     + NODE_OVERHEAD
                     + key.len() as u64
                     + step.state.len() as u64;
-                self.registry.insert(
+                self.registry.insert_hashed(
                     Node {
                         att: step.state.clone(),
                         att_key: key,
@@ -731,6 +733,7 @@ impl Search<'_> {
                     },
                     mid,
                     bounds.as_ref(),
+                    hashed,
                 )
             }
         };
